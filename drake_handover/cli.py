@@ -1,0 +1,194 @@
+"""The `drake-handover` command line.
+
+    drake-handover run SCENARIO.yaml [--out DIR] [--seed N] [--meshcat]
+        [--meshcat_port P] [--html FILE] [--scenario_name NAME]
+        [--scenario_text YAML]
+    drake-handover montecarlo SCENARIO.yaml --seeds N [--workers K] [--out DIR]
+
+The CLI holds no physics: it loads the scenario, prepares the output folder
+and Meshcat, and dispatches on `scenario.kind` to the diagram module that
+runs it.  Any bad input (scenario, output folder, port) exits with status 2
+and one line on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import socket
+import sys
+from pathlib import Path
+
+from drake_handover.results import RunOptions, print_summary, write_metrics
+from drake_handover.scenario import ScenarioError, load_scenario
+
+# kind -> "module:function"; each function is run(scenario, options) -> dict.
+RUNNERS = {
+    "paper_1d": "drake_handover.example_1d:run",
+    "world": "drake_handover.world:run",
+    "reach": "drake_handover.reach:run",
+    "hold": "drake_handover.hold:run",
+    "handover": "drake_handover.handover:run",
+}
+
+# kind -> "module:function"; each is montecarlo(scenario, seeds, workers, out_dir) -> dict.
+MONTECARLO = {
+    "paper_1d": "drake_handover.montecarlo:montecarlo_1d",
+    "handover": "drake_handover.montecarlo:montecarlo_handover",
+}
+
+
+class UsageError(Exception):
+    """Bad command-line input: reported in one line, exit status 2."""
+
+
+def _resolve(spec: str):
+    module, func = spec.split(":")
+    return getattr(importlib.import_module(module), func)
+
+
+def _prepare_out(out: str | None, scenario_path: str | None,
+                 name: str | None) -> Path:
+    if out is None:
+        stem = name or (Path(scenario_path).stem if scenario_path else "scenario")
+        out = os.path.join("results", stem)
+    path = Path(out)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".write_test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as e:
+        raise UsageError(f"--out {str(path)!r} is not a writable folder "
+                         f"({e.strerror or e})") from None
+    return path
+
+
+def _port_free(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        try:
+            s.bind(("localhost", port))
+        except OSError:
+            return False
+    return True
+
+
+def _start_meshcat(port: int | None):
+    from pydrake.geometry import Meshcat, MeshcatParams
+    params = MeshcatParams()
+    params.host = "localhost"
+    if port is not None:
+        if not 1 <= port <= 65535:
+            raise UsageError(f"--meshcat_port {port} is out of range; "
+                             "allowed: [1, 65535]")
+        if not _port_free(port):
+            raise UsageError(f"--meshcat_port {port} is already in use; "
+                             "pick a free port or omit it")
+        params.port = port
+    try:
+        meshcat = Meshcat(params)
+    except RuntimeError as e:
+        raise UsageError(f"Meshcat could not start: {' '.join(str(e).split())}"
+                         ) from None
+    print(f"Meshcat is listening at {meshcat.web_url()}", flush=True)
+    return meshcat
+
+
+def _load(args) -> "Scenario":  # noqa: F821
+    return load_scenario(args.scenario, scenario_name=args.scenario_name,
+                         scenario_text=args.scenario_text,
+                         seed=getattr(args, "seed", None))
+
+
+def _cmd_run(args) -> int:
+    scenario = _load(args)
+    out = _prepare_out(args.out, args.scenario, args.scenario_name)
+    if args.html is not None:
+        html = Path(args.html)
+        if not html.parent.exists():
+            raise UsageError(f"--html {str(html)!r}: folder "
+                             f"{str(html.parent)!r} does not exist")
+    meshcat = _start_meshcat(args.meshcat_port) if args.meshcat else None
+    options = RunOptions(out_dir=out, meshcat=meshcat,
+                         html=Path(args.html) if args.html else None,
+                         progress=not args.quiet)
+    runner = _resolve(RUNNERS[scenario.kind])
+    metrics = runner(scenario, options)
+    write_metrics(out, metrics)
+    print_summary(scenario, out, metrics)
+    return 0
+
+
+def _cmd_montecarlo(args) -> int:
+    scenario = _load(args)
+    if scenario.kind not in MONTECARLO:
+        raise UsageError(f"montecarlo is not available for kind "
+                         f"{scenario.kind!r}; allowed: "
+                         + ", ".join(sorted(MONTECARLO)))
+    if args.seeds < 1:
+        raise UsageError(f"--seeds {args.seeds} is out of range; allowed: >= 1")
+    if args.workers < 1:
+        raise UsageError(f"--workers {args.workers} is out of range; "
+                         "allowed: >= 1")
+    out = _prepare_out(args.out, args.scenario, args.scenario_name)
+    _resolve(MONTECARLO[scenario.kind])(scenario, args.seeds, args.workers,
+                                        out)
+    return 0
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        # argparse's own errors also follow the one-line, status-2 rule.
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="drake-handover", description=__doc__.split("\n")[0])
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def common(sp):
+        sp.add_argument("scenario", help="scenario YAML file")
+        sp.add_argument("--scenario_name", default=None,
+                        help="pick a named scenario from a file of several")
+        sp.add_argument("--scenario_text", default=None,
+                        help="YAML applied on top of the file")
+        sp.add_argument("--out", default=None,
+                        help="output folder (default results/<scenario>/)")
+
+    r = sub.add_parser("run", help="run one scenario")
+    common(r)
+    r.add_argument("--seed", type=int, default=None,
+                   help="override the scenario's seed")
+    r.add_argument("--meshcat", action="store_true",
+                   help="live Meshcat view on localhost at real-time rate")
+    r.add_argument("--meshcat_port", type=int, default=None,
+                   help="Meshcat port (default: Drake's first free one)")
+    r.add_argument("--html", default=None,
+                   help="write a self-contained Meshcat replay here")
+    r.add_argument("--quiet", action="store_true", help="no progress line")
+    r.set_defaults(func=_cmd_run)
+
+    m = sub.add_parser("montecarlo", help="many seeds of every rule")
+    common(m)
+    m.add_argument("--seeds", type=int, required=True, help="number of seeds")
+    m.add_argument("--workers", type=int, default=1,
+                   help="worker processes (default 1)")
+    m.set_defaults(func=_cmd_montecarlo)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ScenarioError, UsageError) as e:
+        print(f"drake-handover: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("drake-handover: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
