@@ -1,0 +1,226 @@
+"""The confidence core (eqs. 5-8, NOTES.md): window, models, validation."""
+
+import math
+
+import numpy as np
+import numpy.testing as npt
+import pytest
+from scipy import stats
+
+from drake_handover import confidence as cf
+from drake_handover.confidence import (ConfidenceParams, ScalarWindow,
+                                       WindowBank, window_probability)
+
+
+def _stream(rng, n, d, mean=0.004, std=0.002, outliers=0.05, drops=0.05):
+    x = rng.normal(mean, std, (n, d))
+    x[rng.random(n) < outliers] += 0.05
+    x[rng.random(n) < drops] = np.nan
+    valid = rng.random(n) > drops
+    return x, valid
+
+
+def test_chi_mean_matches_scipy():
+    for d in (1, 2, 3, 6, 20):
+        assert cf.chi_mean(d) == pytest.approx(stats.chi(d).mean(), rel=1e-12)
+
+
+@pytest.mark.parametrize("model", cf.PROBABILITY_MODELS)
+@pytest.mark.parametrize("noise_std", [0.002, None])
+def test_running_window_equals_batch_recomputation(model, noise_std):
+    """After every update the O(1) window equals a batch recomputation on the
+    last T_k valid samples, for all three models."""
+    rng = np.random.default_rng(7)
+    T, d = 15, 6
+    p = ConfidenceParams(window=T, dim=d, delta=0.02, model=model,
+                         noise_std=noise_std)
+    w = ScalarWindow(p)
+    x, valid = _stream(rng, 400, d)
+    kept = []
+    for k in range(len(x)):
+        w.update(x[k], valid[k])
+        if valid[k] and np.all(np.isfinite(x[k])):
+            kept.append(x[k])
+        if len(kept) >= T:
+            batch = window_probability(np.array(kept[-T:]), p)
+            assert w.probability == pytest.approx(float(batch), abs=1e-12)
+            npt.assert_allclose(w.mean_vector, np.mean(kept[-T:], axis=0),
+                                atol=1e-15)
+        else:
+            assert w.probability == 0.0   # never claim contact without data
+
+
+def test_no_drift_after_a_million_updates():
+    """Running sums are re-summed from the ring buffer, so after 10^6
+    updates on large-offset data they still equal a batch recomputation."""
+    rng = np.random.default_rng(3)
+    T = 30
+    p = ConfidenceParams(window=T, dim=1, delta=0.02, noise_std=0.01)
+    w = ScalarWindow(p)
+    x = 1e6 + rng.normal(0.0, 0.01, 1_000_000)
+    for v in x.tolist():
+        w.update((v,))
+    tail = x[-T:]
+    assert w.sum_x[0] == pytest.approx(tail.sum(), rel=1e-15, abs=1e-8)
+    assert w.sum_x2 == pytest.approx((tail ** 2).sum(), rel=1e-14)
+    assert w.mean_vector[0] == pytest.approx(tail.mean(), rel=1e-15)
+
+
+def test_scalar_and_vectorised_paths_agree():
+    rng = np.random.default_rng(11)
+    for model in cf.PROBABILITY_MODELS:
+        for gate in (0.0, 4.0):
+            p = ConfidenceParams(window=10, dim=3, delta=0.02, model=model,
+                                 noise_std=0.002, outlier_gate=gate)
+            s, b = ScalarWindow(p), WindowBank(p, n=1)
+            x, valid = _stream(rng, 300, 3)
+            for k in range(len(x)):
+                s.update(x[k], valid[k])
+                b.update(x[k:k + 1], valid[k:k + 1])
+                assert s.probability == pytest.approx(b.probability[0],
+                                                      abs=1e-12)
+            npt.assert_allclose(s.get_state(), b.get_state(), atol=1e-15)
+
+
+def test_bank_windows_are_independent():
+    rng = np.random.default_rng(5)
+    p = ConfidenceParams(window=8, dim=2, delta=0.02, noise_std=0.003)
+    n = 5
+    bank = WindowBank(p, n=n)
+    singles = [ScalarWindow(p) for _ in range(n)]
+    for _ in range(50):
+        x = rng.normal(0.01, 0.003, (n, 2))
+        valid = rng.random(n) > 0.2
+        bank.update(x, valid)
+        for i, s in enumerate(singles):
+            s.update(x[i], valid[i])
+    npt.assert_allclose(bank.probability, [s.probability for s in singles],
+                        atol=1e-12)
+
+
+def test_posterior_is_the_noncentral_chi2_of_the_mean():
+    T, d, sigma, delta = 15, 6, 0.003, 0.01
+    rng = np.random.default_rng(0)
+    win = rng.normal(0.002, sigma, (T, d))
+    p = ConfidenceParams(window=T, dim=d, delta=delta, noise_std=sigma)
+    m = win.mean(axis=0)
+    expected = stats.ncx2.cdf(T * delta ** 2 / sigma ** 2, d,
+                              T * m @ m / sigma ** 2)
+    assert float(window_probability(win, p)) == pytest.approx(expected,
+                                                              rel=1e-10)
+
+
+def test_paper_models_use_the_norms_moments():
+    rng = np.random.default_rng(1)
+    T, d, delta = 30, 1, 0.02
+    win = rng.normal(0.01, 0.007, (T, d))
+    r = np.linalg.norm(win, axis=1)
+    mu, var = r.mean(), r.var(ddof=1)
+    pn = ConfidenceParams(window=T, dim=d, delta=delta, model="paper_normal")
+    assert float(window_probability(win, pn)) == pytest.approx(
+        stats.norm.cdf(delta, mu, math.sqrt(var)), rel=1e-10)
+    pc = ConfidenceParams(window=T, dim=d, delta=delta, model="paper_chi")
+    md = cf.chi_mean(d)
+    scale = math.sqrt(var / (d - md ** 2))
+    assert float(window_probability(win, pc)) == pytest.approx(
+        stats.chi(d, loc=mu - scale * md, scale=scale).cdf(delta), rel=1e-10)
+
+
+def test_posterior_is_calibrated():
+    """On 2x10^4 windows whose constant true Delta is spread uniformly over a
+    ball around delta (the flat prior), P is calibrated: in every P bin the
+    fraction truly within delta matches the mean P, and among P >= 0.9 at
+    least 90% are truly within delta."""
+    rng = np.random.default_rng(2024)
+    n, T, d, sigma, delta = 20000, 15, 6, 0.004, 0.02
+    u = rng.normal(size=(n, d))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    radius = 1.3 * delta * rng.random(n) ** (1.0 / d)  # uniform in the ball
+    true = u * radius[:, None]
+    win = true[:, None, :] + rng.normal(0, sigma, (n, T, d))
+    p = window_probability(win, ConfidenceParams(window=T, dim=d, delta=delta,
+                                                 noise_std=sigma))
+    inside = radius <= delta
+    sure = p >= 0.9
+    assert sure.sum() > 500
+    assert inside[sure].mean() >= 0.9
+    edges = np.linspace(0.0, 1.0, 11)
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        sel = (p >= lo) & (p < hi if hi < 1 else p <= hi)
+        if sel.sum() >= 200:
+            assert abs(inside[sel].mean() - p[sel].mean()) < 0.06, (lo, hi)
+
+
+def test_nan_and_invalid_samples_are_skipped_not_zero_filled():
+    p = ConfidenceParams(window=3, dim=1, delta=0.02, noise_std=0.001)
+    w = ScalarWindow(p)
+    for v, ok in [(0.1, True), (np.nan, True), (0.0, False), (0.1, True)]:
+        w.update([v], ok)
+    assert w.count == 2 and w.probability == 0.0
+    w.update([0.1])
+    assert w.full and w.mean_vector[0] == pytest.approx(0.1)
+    assert w.probability < 1e-12
+
+
+def test_outlier_gate_rejects_wrong_samples_but_follows_a_real_move():
+    p = ConfidenceParams(window=10, dim=3, delta=0.02, noise_std=0.001,
+                         outlier_gate=5.0)
+    w = ScalarWindow(p)
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        w.update(rng.normal(0, 0.001, 3))
+    w.update([0.3, 0.0, 0.0])            # one wrong sample: rejected
+    assert w.measured_distance < 0.01
+    assert w.probability > 0.99
+    for _ in range(5):                    # the world really moved: follow it
+        w.update(np.array([0.3, 0.0, 0.0]) + rng.normal(0, 0.001, 3))
+    assert w.measured_distance > 0.29
+    for _ in range(10):
+        w.update(np.array([0.3, 0.0, 0.0]) + rng.normal(0, 0.001, 3))
+    assert w.full and w.probability < 1e-6
+
+
+def test_zero_noise_is_a_step_not_a_division_by_zero():
+    for model in cf.PROBABILITY_MODELS:
+        p = ConfidenceParams(window=4, dim=2, delta=0.02, model=model,
+                             noise_std=0.0)
+        inside = np.full((4, 2), 0.01)     # norm 0.0141 <= delta
+        outside = np.full((4, 2), 0.015)   # norm 0.0212 > delta
+        with np.errstate(all="raise"):
+            assert float(window_probability(inside, p)) == 1.0
+            assert float(window_probability(outside, p)) == 0.0
+
+
+def test_estimated_noise_recovers_sigma():
+    rng = np.random.default_rng(9)
+    T, d, sigma = 200, 3, 0.004
+    win = rng.normal(0.0, sigma, (T, d))
+    known = ConfidenceParams(window=T, dim=d, delta=0.002, noise_std=sigma)
+    est = ConfidenceParams(window=T, dim=d, delta=0.002, noise_std=None)
+    assert float(window_probability(win, est)) == pytest.approx(
+        float(window_probability(win, known)), abs=0.05)
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    (dict(window=1, dim=1, delta=0.02), "window"),
+    (dict(window=5, dim=0, delta=0.02), "dim"),
+    (dict(window=5, dim=1, delta=0.0), "delta"),
+    (dict(window=5, dim=1, delta=0.02, noise_std=-0.1), "noise_std"),
+    (dict(window=3, dim=3, delta=0.02, noise_std=None), "window"),
+    (dict(window=5, dim=1, delta=0.02, model="gauss"), "model"),
+    (dict(window=5, dim=1, delta=0.02, outlier_gate=-1.0), "outlier_gate"),
+])
+def test_bad_parameters_name_the_parameter_and_range(kwargs, name):
+    kwargs.setdefault("noise_std", 0.01)
+    with pytest.raises(ValueError, match=name) as info:
+        ConfidenceParams(**kwargs)
+    assert "allowed" in str(info.value)
+
+
+@pytest.mark.parametrize("entry, exit, name", [
+    (1.5, 0.5, "entry_threshold"), (0.0, 0.0, "entry_threshold"),
+    (0.9, 0.95, "exit_threshold"), (0.9, -0.1, "exit_threshold")])
+def test_bad_thresholds(entry, exit, name):
+    with pytest.raises(ValueError, match=name):
+        cf.check_thresholds(entry, exit)
+    cf.check_thresholds(0.99, 0.99)   # the paper's rule exactly is allowed
