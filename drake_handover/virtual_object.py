@@ -1,0 +1,338 @@
+"""The virtual-object motion generator of Appendix A, eqs. (14)-(16).
+
+Pure numpy (no Drake).  The Drake wrapper is `systems/virtual_object.py`.
+
+State.  The virtual object is a POINT with a fixed orientation: its position
+x^v in R^3 (the centre between its two grab points) and velocity xd^v, both
+expressed with the intercept point x_IC as origin (the paper: "the origin is
+located on the desired intercept point").  The grab points are rigidly
+attached, x_i^v = x^v + o_i, with o_i the offset from the object's centre to
+grab point i pushed out by the standoff along the face normal; the offsets
+are given each step (the Drake wrapper takes them from the measured grab
+axis), so xd_i^v = xd^v and xdd_i^v = xdd^v.
+
+Gains.  A1, A2 (object) and A1R, A2R (arms) are the paper's Hurwitz
+matrices; we take them diagonal, A1 = -diag(a1), A2 = -diag(a2), with the
+POSITIVE numbers a1 = w^2, a2 = 2 zeta w stored in the scenario.
+
+Our reading of eqs. (14)-(16).  Write y = gamma x^e, so that
+yd = gamma_dot x^e + gamma xd^e and ydd = gamma xdd^e + 2 gamma_dot xd^e +
+gamma_ddot x^e: the first three terms of (14) are exactly ydd.
+
+* (16) is used as printed, with x_i the MEASURED pad state: the reference
+  acceleration of arm i is
+      xdd_i^d = xdd_i^v - A2R (xd_i^v - xd_i) - A1R (x_i^v - x_i),
+  which drives the pad onto its grab point (e_i = x_i^v - x_i obeys
+  edd_i = A2R ed_i + A1R e_i when the arm realises xdd_i^d).
+* (15) and (16) substitute into each other circularly: with (16) inserted in
+  (15), U_i = xdd_i^v = xdd^v identically, the arm's error cancels, and (14)
+  collapses to xdd^v = ydd + A2 (xd^v - yd) + A1 (x^v - y) with no coupling
+  at all.  We read the xdd_i^d of (15) as the FEED-FORWARD part xdd_i^v of
+  (16) only, so U_i = xdd^v + c [A2R (xd_i^v - xd_i) + A1R (x_i^v - x_i)],
+  with a coupling gain c >= 0 (c = 1 is (15) as printed).  The two xdd^v
+  terms then cancel the factor 1/3 of (14) exactly (3 = 1 + number of arms),
+  and (14) becomes
+      xdd^v = ydd + A2 (xd^v - yd) + A1 (x^v - y)
+              + c sum_i [A2R (xd_i^v - xd_i) + A1R (x_i^v - x_i)].
+  Properties kept (all tested):
+    1. with the arms on their grab points the coupling vanishes and
+       x^v - gamma x^e obeys edd = A2 ed + A1 e: x^v -> gamma x^e
+       exponentially; as gamma -> 1 the virtual object meets the real one;
+    2. both arms track grab points of ONE rigid virtual object with the same
+       error dynamics, so they arrive together;
+    3. an arm that lags (x_i^v - x_i along the motion) adds a Hurwitz term
+       pulling x^v back toward it: a held-back arm slows the virtual object,
+       and the other arm with it.
+* gamma is C^1, in (0, 1], grows as the object nears the intercept point
+  (a function of ||x_o - x_IC||).  Its derivatives use the filtered
+  object velocity and acceleration (see `ObjectFilter`).  Choices:
+  ``exp`` (the authors': exp(-k ||r||^2), already in (0, 1]),
+  ``rational`` (1 / (1 + k ||r||^2)) and ``constant`` (a fixed gamma, for
+  tests and the uncoordinated baseline).
+
+Integration is semi-implicit Euler at the control period (1 ms).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+GAMMA_FUNCTIONS = ("exp", "rational", "constant")
+
+
+def _fail(name, value, allowed):
+    raise ValueError(f"{name} = {value!r} is out of range; allowed: {allowed}")
+
+
+@dataclass(frozen=True)
+class GammaFunction:
+    """The coordination parameter gamma(r), r = x_o - x_IC."""
+    # exp, rational or constant.
+    kind: str = "exp"
+    # k of exp(-k||r||^2) or 1/(1+k||r||^2), 1/m^2 (> 0); the authors' 0.1.
+    gain: float = 0.1
+    # gamma for kind=constant, in (0, 1].
+    value: float = 0.5
+
+    def __post_init__(self):
+        if self.kind not in GAMMA_FUNCTIONS:
+            _fail("gamma kind", self.kind, ", ".join(GAMMA_FUNCTIONS))
+        if not self.gain > 0:
+            _fail("gamma gain", self.gain, "> 0")
+        if not 0 < self.value <= 1:
+            _fail("gamma value", self.value, "(0, 1]")
+
+    def __call__(self, r, rd=None, rdd=None):
+        """(gamma, gamma_dot, gamma_ddot) given r and its time derivatives."""
+        r = np.asarray(r, float)
+        rd = np.zeros(3) if rd is None else np.asarray(rd, float)
+        rdd = np.zeros(3) if rdd is None else np.asarray(rdd, float)
+        if self.kind == "constant":
+            return self.value, 0.0, 0.0
+        rho = float(r @ r)                       # ||r||^2
+        rho_d = 2.0 * float(r @ rd)
+        rho_dd = 2.0 * float(rd @ rd + r @ rdd)
+        k = self.gain
+        if self.kind == "exp":
+            g = np.exp(-k * rho)
+            g1, g2 = -k * g, k * k * g          # dg/drho, d2g/drho2
+        else:  # rational
+            s = 1.0 + k * rho
+            g = 1.0 / s
+            g1, g2 = -k / s**2, 2.0 * k * k / s**3
+        g = min(max(g, 0.0), 1.0)               # the authors' clip
+        return g, g1 * rho_d, g2 * rho_d**2 + g1 * rho_dd
+
+
+def _diag3(name, value) -> np.ndarray:
+    arr = np.asarray(value, float).reshape(-1)
+    if arr.size == 1:
+        arr = np.full(3, arr[0])
+    if arr.size != 3 or not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+        _fail(name, value, "1 or 3 entries, each > 0")
+    return arr
+
+
+@dataclass(frozen=True)
+class VirtualObjectParams:
+    """Gains of eqs. (14)-(16): A1 = -diag(a1), etc. (positive numbers)."""
+    # Object stiffness a1 (1/s^2) and damping a2 (1/s): A1, A2 of (14).
+    a1: tuple = (16.0, 16.0, 16.0)
+    a2: tuple = (8.0, 8.0, 8.0)
+    # Arm tracking stiffness/damping: A1R, A2R of (15)-(16).
+    a1r: tuple = (100.0, 100.0, 100.0)
+    a2r: tuple = (20.0, 20.0, 20.0)
+    # Coupling gain c of our reading of (15) (>= 0; 1 = as printed).
+    coupling: float = 1.0
+    # The coordination parameter.
+    gamma: GammaFunction = field(default_factory=GammaFunction)
+    # Clip of the reference accelerations, m/s^2 (> 0).
+    max_accel: float = 20.0
+
+    def __post_init__(self):
+        for name in ("a1", "a2", "a1r", "a2r"):
+            object.__setattr__(self, name, tuple(_diag3(name, getattr(self, name))))
+        if not self.coupling >= 0:
+            _fail("coupling", self.coupling, ">= 0")
+        if not self.max_accel > 0:
+            _fail("max_accel", self.max_accel, "> 0")
+
+
+class VirtualObject:
+    """The virtual object of eq. (14) (reading above), with n_arms grab points.
+
+    Coordinates are relative to the intercept point x_IC (pass world
+    coordinates to the methods; x_IC is subtracted inside)."""
+
+    def __init__(self, params: VirtualObjectParams, intercept, n_arms: int = 2):
+        self.params = params
+        self.intercept = np.asarray(intercept, float).reshape(3)
+        self.n_arms = n_arms
+        self._a1 = np.asarray(params.a1)
+        self._a2 = np.asarray(params.a2)
+        self._a1r = np.asarray(params.a1r)
+        self._a2r = np.asarray(params.a2r)
+        self.x = np.zeros(3)   # x^v relative to x_IC
+        self.v = np.zeros(3)
+        self.a = np.zeros(3)
+        self.gamma = 0.0
+
+    # -- state -----------------------------------------------------------
+    def reset(self, position_world, velocity=None):
+        self.x = np.asarray(position_world, float) - self.intercept
+        self.v = np.zeros(3) if velocity is None else np.asarray(velocity, float)
+        self.a = np.zeros(3)
+
+    def get_state(self) -> np.ndarray:
+        return np.concatenate([self.x, self.v])
+
+    def set_state(self, vec) -> None:
+        vec = np.asarray(vec, float)
+        self.x, self.v = vec[:3].copy(), vec[3:6].copy()
+
+    @property
+    def position(self) -> np.ndarray:
+        """x^v in the world frame."""
+        return self.x + self.intercept
+
+    # -- dynamics --------------------------------------------------------
+    def target(self, xe_world, xe_dot, xe_ddot):
+        """(y, yd, ydd): gamma x^e and its derivatives (origin x_IC)."""
+        r = np.asarray(xe_world, float) - self.intercept
+        rd = np.asarray(xe_dot, float)
+        rdd = np.asarray(xe_ddot, float)
+        g, gd, gdd = self.params.gamma(r, rd, rdd)
+        self.gamma = g
+        return g * r, gd * r + g * rd, g * rdd + 2.0 * gd * rd + gdd * r
+
+    def acceleration(self, xe_world, xe_dot, xe_ddot, offsets, pads, pad_vels,
+                     active=None) -> np.ndarray:
+        """xdd^v of eq. (14) with U_i of our reading of (15).
+
+        offsets, pads, pad_vels: (n_arms, 3) grab offsets o_i, measured pad
+        positions (world) and velocities.  active: (n_arms,) bools, an arm
+        whose pad state is unknown contributes no coupling."""
+        y, yd, ydd = self.target(xe_world, xe_dot, xe_ddot)
+        acc = ydd - self._a2 * (self.v - yd) - self._a1 * (self.x - y)
+        acc = acc + self.params.coupling * self.coupling_sum(
+            offsets, pads, pad_vels, active)
+        return acc
+
+    def coupling_sum(self, offsets, pads, pad_vels, active=None) -> np.ndarray:
+        """sum_i [A2R (xd_i^v - xd_i) + A1R (x_i^v - x_i)] (A's Hurwitz)."""
+        total = np.zeros(3)
+        for i in range(self.n_arms):
+            if active is not None and not active[i]:
+                continue
+            e = self.grab_point(offsets[i]) - np.asarray(pads[i], float)
+            ed = self.v - np.asarray(pad_vels[i], float)
+            total -= self._a2r * ed + self._a1r * e
+        return total
+
+    def step(self, dt, xe_world, xe_dot, xe_ddot, offsets, pads, pad_vels,
+             active=None) -> None:
+        """Advance x^v by dt (semi-implicit Euler)."""
+        acc = self.acceleration(xe_world, xe_dot, xe_ddot, offsets, pads,
+                                pad_vels, active)
+        acc = _clip_norm(acc, self.params.max_accel)
+        self.a = acc
+        self.v = self.v + dt * acc
+        self.x = self.x + dt * self.v
+
+    # -- the arms' references -------------------------------------------
+    def grab_point(self, offset) -> np.ndarray:
+        """x_i^v in the world frame."""
+        return self.position + np.asarray(offset, float)
+
+    def arm_reference(self, offset, pad, pad_vel):
+        """(x_i^v, xd_i^v, xdd_i^d) for arm i: eq. (16) on the measured pad."""
+        xv = self.grab_point(offset)
+        e = xv - np.asarray(pad, float)
+        ed = self.v - np.asarray(pad_vel, float)
+        acc = self.a + self._a2r * ed + self._a1r * e
+        return xv, self.v.copy(), _clip_norm(acc, self.params.max_accel)
+
+
+def _clip_norm(vec, limit):
+    n = float(np.linalg.norm(vec))
+    return vec if n <= limit else vec * (limit / n)
+
+
+def grab_offsets(grab_points, half_width, standoff):
+    """o_i for the two grab points (rows: left, right) from measured points.
+
+    The grab axis is the unit vector from the right to the left grab point;
+    the left offset is +(half_width + standoff) along it, the right one minus
+    that.  Returns (offsets (2, 3), axis (3,))."""
+    g = np.asarray(grab_points, float).reshape(2, 3)
+    axis = g[0] - g[1]
+    n = np.linalg.norm(axis)
+    axis = np.array([0.0, 1.0, 0.0]) if n < 1e-9 else axis / n
+    reach = half_width + standoff
+    return np.stack([reach * axis, -reach * axis]), axis
+
+
+class ObjectFilter:
+    """Constant-acceleration Kalman filter of a 3-D point, for the mocap.
+
+    Gives x^e, xd^e, xdd^e (needed by the gamma terms of (14)) from noisy
+    samples that may drop out.  Between samples it predicts; the predicted
+    acceleration and velocity decay (time constants `accel_decay_s`,
+    `velocity_decay_s`) so that a long dropout HOLDS the object rather than
+    extrapolating it away.  A sample farther than `gate` sigmas from the
+    prediction is rejected (Fig. 5: wrong samples), unless `gate` rejections
+    in a row say the object really moved (then the filter re-starts there).
+    The three axes share one covariance (they see the same samples).
+    """
+
+    def __init__(self, noise_std: float, jerk_std: float = 50.0,
+                 accel_decay_s: float = 0.3, velocity_decay_s: float = 1.0,
+                 gate: float = 0.0, max_rejections: int = 10):
+        self.r = max(noise_std, 1e-6) ** 2
+        self.q = jerk_std ** 2
+        self.accel_decay = accel_decay_s
+        self.velocity_decay = velocity_decay_s
+        self.gate = gate
+        self.max_rejections = max_rejections
+        self.reset()
+
+    def reset(self, position=None):
+        self.s = np.zeros((3, 3))         # rows p, v, a; columns x, y, z
+        self.P = np.diag([1.0, 1.0, 1.0])
+        self.initialised = False
+        self.since_sample = 0.0
+        self.rejections = 0
+        if position is not None:
+            self.s[0] = position
+            self.P = np.diag([self.r, 1.0, 10.0])
+            self.initialised = True
+
+    def predict(self, dt: float) -> None:
+        if not self.initialised:
+            return
+        self.since_sample += dt
+        fa = np.exp(-dt / self.accel_decay)
+        fv = np.exp(-dt / self.velocity_decay) if self.since_sample > 0.05 \
+            else 1.0
+        F = np.array([[1.0, dt, 0.5 * dt * dt], [0.0, fv, dt], [0.0, 0.0, fa]])
+        G = np.array([dt**3 / 6.0, dt * dt / 2.0, dt])
+        self.s = F @ self.s
+        self.P = F @ self.P @ F.T + self.q * np.outer(G, G)
+
+    def update(self, z) -> bool:
+        """Fuse one sample (3,); NaN is skipped.  Returns True if used."""
+        z = np.asarray(z, float)
+        if not np.all(np.isfinite(z)):
+            return False
+        if not self.initialised:
+            self.reset(z)
+            self.since_sample = 0.0
+            return True
+        innov = z - self.s[0]
+        S = self.P[0, 0] + self.r
+        if self.gate > 0 and float(innov @ innov) > self.gate**2 * S * 3:
+            self.rejections += 1
+            if self.rejections < self.max_rejections:
+                return False
+            self.reset(z)
+            return True
+        self.rejections = 0
+        K = self.P[:, 0] / S
+        self.s = self.s + np.outer(K, innov)
+        self.P = self.P - np.outer(K, self.P[0, :])
+        self.since_sample = 0.0
+        return True
+
+    @property
+    def position(self):
+        return self.s[0].copy()
+
+    @property
+    def velocity(self):
+        return self.s[1].copy()
+
+    @property
+    def acceleration(self):
+        return self.s[2].copy()

@@ -1,0 +1,227 @@
+"""The virtual object of eqs. (14)-(16) (numerics) and its mocap filter."""
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from drake_handover.virtual_object import (
+    GammaFunction, ObjectFilter, VirtualObject, VirtualObjectParams,
+    grab_offsets)
+
+DT = 0.001
+X_IC = np.array([0.7, 0.0, 1.0])
+OFFSETS = np.array([[0.0, 0.205, 0.0], [0.0, -0.205, 0.0]])
+
+
+def simulate(params, object_path, T=4.0, hold_arm=None, x0=None):
+    """Ideal arms: each pad realises its eq. (16) reference exactly.
+    hold_arm: index of an arm whose pad is held still.  Returns the times,
+    the virtual object's positions, gammas and pad positions."""
+    vo = VirtualObject(params, X_IC)
+    start = object_path(0.0)[0] if x0 is None else x0
+    vo.reset(X_IC if x0 is None else x0)
+    pads = np.array([vo.grab_point(o) for o in OFFSETS])
+    vels = np.zeros((2, 3))
+    ts, xs, gs, ps = [], [], [], []
+    for k in range(int(round(T / DT))):
+        t = k * DT
+        xe, xe_d, xe_dd = object_path(t)
+        vo.step(DT, xe, xe_d, xe_dd, OFFSETS, pads, vels)
+        for i in range(2):
+            if i == hold_arm:
+                vels[i] = 0.0
+                continue
+            _, _, acc = vo.arm_reference(OFFSETS[i], pads[i], vels[i])
+            vels[i] = vels[i] + DT * acc
+            pads[i] = pads[i] + DT * vels[i]
+        ts.append(t + DT)
+        xs.append(vo.position)
+        gs.append(vo.gamma)
+        ps.append(pads.copy())
+    del start
+    return np.array(ts), np.array(xs), np.array(gs), np.array(ps)
+
+
+def still(p):
+    p = np.asarray(p, float)
+    return lambda t: (p, np.zeros(3), np.zeros(3))
+
+
+def test_fixed_gamma_converges_to_gamma_xe_exponentially():
+    gamma = 0.6
+    params = VirtualObjectParams(gamma=GammaFunction("constant", value=gamma))
+    xe = X_IC + np.array([0.5, 0.1, -0.2])
+    t, x, g, _ = simulate(params, still(xe), T=4.0)
+    assert_allclose(g, gamma)
+    target = X_IC + gamma * (xe - X_IC)
+    err = np.linalg.norm(x - target, axis=1)
+    # a1 = 16, a2 = 8: critically damped at w = 4/s; e ~ (1 + 4t) e^(-4t).
+    assert err[-1] < 1e-5 * err[0]
+    # Exponential: the log-error falls at least ~3/s over the tail.
+    i1, i2 = np.searchsorted(t, [1.5, 3.5])
+    rate = (np.log(err[i1]) - np.log(err[i2])) / (t[i2] - t[i1])
+    assert rate > 3.0
+    # ... and not toward the real object.
+    assert np.linalg.norm(x[-1] - xe) > 0.1
+
+
+def test_fixed_gamma_tracks_a_moving_object():
+    """With gamma fixed, x^v - gamma x^e -> 0 also for a moving object (the
+    feed-forward ydd term of (14)).  Without coupling exactly; with it, the
+    arms' (here: one-step, 0.4 mm) lag slows the virtual object a little."""
+    gamma = 0.8
+    params = VirtualObjectParams(gamma=GammaFunction("constant", value=gamma),
+                                 coupling=0.0)
+    w = 1.5
+
+    def path(t):
+        a = np.array([0.3, 0.1, 0.05])
+        return (X_IC + a * np.sin(w * t), a * w * np.cos(w * t),
+                -a * w * w * np.sin(w * t))
+
+    t, x, _, _ = simulate(params, path, T=5.0)
+    target = np.array([X_IC + gamma * (path(ti)[0] - X_IC) for ti in t])
+    err = np.linalg.norm(x - target, axis=1)
+    assert err[-1000:].max() < 2e-4
+    coupled = VirtualObjectParams(gamma=GammaFunction("constant", value=gamma))
+    t, x, _, _ = simulate(coupled, path, T=5.0)
+    err_coupled = np.linalg.norm(x - target, axis=1)
+    assert 2e-4 < err_coupled[-1000:].max() < 1e-2
+
+
+def test_gamma_to_one_meets_the_object():
+    """An object that comes to rest at the intercept point: gamma -> 1, and
+    the virtual object (and both pads) end on the real object."""
+    params = VirtualObjectParams(gamma=GammaFunction("exp", gain=0.1))
+
+    def path(t):
+        # min-jerk from 1.2 m out to the intercept point in 2 s.
+        s = min(t / 2.0, 1.0)
+        p = 10 * s**3 - 15 * s**4 + 6 * s**5
+        pd = (30 * s**2 - 60 * s**3 + 30 * s**4) / 2.0 if t < 2 else 0.0
+        pdd = (60 * s - 180 * s**2 + 120 * s**3) / 4.0 if t < 2 else 0.0
+        d = np.array([1.2, 0.0, 0.0])
+        return X_IC + d * (1 - p), -d * pd, -d * pdd
+
+    t, x, g, pads = simulate(params, path, T=5.0)
+    assert g[0] < 0.9 and g[-1] == pytest.approx(1.0, abs=1e-9)
+    assert np.all(np.diff(g) >= -1e-12)          # grows as it nears x_IC
+    assert_allclose(x[-1], X_IC, atol=1e-4)
+    assert_allclose(pads[-1], X_IC + OFFSETS, atol=1e-4)
+
+
+def test_authors_gamma_stops_short_of_a_far_object():
+    """gamma = exp(-0.1 r^2) < 1 for an object resting off the intercept
+    point: the virtual object converges to gamma x^e, not to x^e."""
+    params = VirtualObjectParams(gamma=GammaFunction("exp", gain=0.1))
+    xe = X_IC + np.array([1.0, 0.0, 0.0])
+    _, x, g, _ = simulate(params, still(xe), T=4.0)
+    assert g[-1] == pytest.approx(np.exp(-0.1), rel=1e-9)
+    assert_allclose(x[-1], X_IC + np.exp(-0.1) * (xe - X_IC), atol=1e-4)
+
+
+def test_held_back_arm_slows_the_virtual_object():
+    params = VirtualObjectParams(gamma=GammaFunction("constant", value=1.0))
+    x0 = X_IC + np.array([0.4, 0.0, 0.0])
+    xe = X_IC
+    _, x_free, _, p_free = simulate(params, still(xe), T=1.0, x0=x0)
+    _, x_held, _, p_held = simulate(params, still(xe), T=1.0, x0=x0,
+                                    hold_arm=1)
+    travel_free = np.linalg.norm(x_free - x0, axis=1)
+    travel_held = np.linalg.norm(x_held - x0, axis=1)
+    # The held arm pulls the virtual object back: it travels much less,
+    # and the free arm (tracking the same object) is slowed with it.
+    assert travel_held[-1] < 0.5 * travel_free[-1]
+    assert np.all(travel_held[100:] < travel_free[100:])
+    free_arm_free = np.linalg.norm(p_free[-1, 0] - p_free[0, 0])
+    free_arm_held = np.linalg.norm(p_held[-1, 0] - p_held[0, 0])
+    assert free_arm_held < 0.5 * free_arm_free
+    # With no coupling (c = 0) holding an arm changes nothing.
+    nc = VirtualObjectParams(gamma=GammaFunction("constant", value=1.0),
+                             coupling=0.0)
+    _, a, _, _ = simulate(nc, still(xe), T=1.0, x0=x0)
+    _, b, _, _ = simulate(nc, still(xe), T=1.0, x0=x0, hold_arm=1)
+    assert_allclose(a, b, atol=1e-12)
+
+
+def test_both_arms_arrive_together():
+    params = VirtualObjectParams(gamma=GammaFunction("exp", gain=3.0))
+    xe = X_IC + np.array([0.05, 0.0, 0.0])
+    vo0 = X_IC + np.array([-0.3, 0.0, -0.2])
+    t, x, _, pads = simulate(params, still(xe), T=3.0, x0=vo0)
+    goal = x[-1] + OFFSETS
+    d = np.linalg.norm(pads - goal[None], axis=2)     # (T, 2)
+    arrive = [t[np.argmax(d[:, i] < 0.01)] for i in range(2)]
+    assert abs(arrive[0] - arrive[1]) < 0.01
+
+
+def test_gamma_derivatives_match_finite_differences():
+    for gf in (GammaFunction("exp", gain=0.7), GammaFunction("rational",
+                                                              gain=2.0)):
+        def r(t):
+            return np.array([0.5 * np.cos(t), 0.3 * t, 0.2 * t * t])
+
+        def rd(t):
+            return np.array([-0.5 * np.sin(t), 0.3, 0.4 * t])
+
+        def rdd(t):
+            return np.array([-0.5 * np.cos(t), 0.0, 0.4])
+
+        t, h = 0.7, 1e-5
+        g, gd, gdd = gf(r(t), rd(t), rdd(t))
+        gp, gpd, _ = gf(r(t + h), rd(t + h), rdd(t + h))
+        gm, gmd, _ = gf(r(t - h), rd(t - h), rdd(t - h))
+        assert 0 < g <= 1
+        assert gd == pytest.approx((gp - gm) / (2 * h), rel=1e-6)
+        assert gdd == pytest.approx((gpd - gmd) / (2 * h), rel=1e-5)
+
+
+def test_bad_parameters_name_themselves():
+    with pytest.raises(ValueError, match="gamma kind"):
+        GammaFunction("cubic")
+    with pytest.raises(ValueError, match="a1"):
+        VirtualObjectParams(a1=(1.0, -1.0, 1.0))
+    with pytest.raises(ValueError, match="coupling"):
+        VirtualObjectParams(coupling=-1.0)
+
+
+def test_grab_offsets_follow_the_measured_axis():
+    g = np.array([[1.0, 0.2, 1.0], [1.0, -0.2, 1.0]])
+    off, axis = grab_offsets(g, 0.2, 0.005)
+    assert_allclose(axis, [0, 1, 0])
+    assert_allclose(off, [[0, 0.205, 0], [0, -0.205, 0]])
+
+
+def test_object_filter_smooths_noise_and_holds_through_dropouts():
+    rng = np.random.default_rng(2)
+    f = ObjectFilter(noise_std=0.002, jerk_std=20.0)
+    v = np.array([0.3, 0.0, 0.0])
+    period = 1.0 / 240.0
+    errs = []
+    t = 0.0
+    for k in range(720):                      # 3 s at 240 Hz
+        t = k * period
+        f.predict(period if k else 0.0)
+        f.update(v * t + rng.normal(0, 0.002, 3))
+        if k > 240:
+            errs.append(np.linalg.norm(f.position - v * t))
+    assert np.sqrt(np.mean(np.square(errs))) < 0.002   # below raw noise
+    assert_allclose(f.velocity, v, atol=0.05)
+    # A 0.5 s dropout: no jump, the estimate coasts and then holds.
+    before = f.position
+    steps = []
+    for k in range(120):
+        f.predict(period)
+        f.update(np.full(3, np.nan))
+        steps.append(f.position)
+    steps = np.array(steps)
+    assert np.max(np.linalg.norm(np.diff(steps, axis=0), axis=1)) < 0.002
+    assert np.linalg.norm(steps[-1] - before) < 0.3 * 0.5
+    # A wild sample is rejected by the gate.
+    g = ObjectFilter(noise_std=0.002, gate=5.0)
+    for k in range(50):
+        g.predict(period)
+        g.update(np.zeros(3) + rng.normal(0, 0.002, 3))
+    g.predict(period)
+    assert not g.update(np.array([0.5, 0.0, 0.0]))
+    assert np.linalg.norm(g.position) < 0.01
