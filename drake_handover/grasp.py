@@ -1,0 +1,399 @@
+"""The numerics of the contact phase: projected inverse dynamics, eqs. (19)-(27).
+
+Two arms (n joints in all, here 14) hold one object with two flat pads.
+Every wrench here is a 6-vector in Drake's spatial-force order [m; f]
+(moment first), and every twist [w; v].
+
+Grasp geometry
+  G (6 x 12), the grasp matrix: the object wrench about the reference point
+  p_o produced by the two pad wrenches, each applied at its pad contact point
+  p_i:  F_o = G [F_1; F_2],  G_i = [[I, [p_i - p_o]x], [0, I]].
+  J_c = (I - G^+ G) blkdiag(J_1, J_2)                                   (24)
+  (I - G^+ G) projects the pads' stacked twists onto the null space of G:
+  the pads' motion relative to each other, which a rigid grasp forbids.
+  P = I - J_c^+ J_c, the projector onto the motions the grasp allows  (19, 20)
+  M_c = P M + I - P                                                     (22)
+  qdd = M_c^-1 P (tau - H)                                              (23)
+  tau = P u1u + (I - P) u1c                                             (25)
+
+u1u, the Cartesian impedance of eq. (26)
+  u1u = J^T [h_c + Lambda_c xdd_d - D_d (xd - xd_d) - K_d (x - x_d)]     (26)
+  with J the OBJECT Jacobian J = (G^T)^+ blkdiag(J_1, J_2) (the object twist
+  from the pads' twists).  As printed, Lambda_c = (J M_c^-1 P J_c^T)^-1 is
+  not square (6 x 12) and is in fact zero, because P J_c^T = 0 by the
+  definition of P.  We read it as the operational-space inertia of the
+  constrained system, Lambda_c = (J M_c^-1 P J^T)^-1 (6 x 6), which is the
+  only reading under which (26) decouples the object's acceleration:
+  xdd = xdd_d - Lambda_c^-1 (D_d ed + K_d e).  h_c is as printed,
+  h_c = Lambda_c (J M_c^-1 (P H - Pdot qd) - Jdot qd), except that the
+  Pdot qd term is dropped (it is second order in the slow motions of a held
+  box, and P is not differentiated analytically here).  K_d and D_d are in
+  force units (N/m, N m/rad): (26) does not multiply them by Lambda_c.
+  Added (not in the paper): the two arms have 14 - 6 (grasp) - 6 (object)
+  = 2 self-motion DOF (the elbows) that (26) leaves undamped; a joint
+  posture/damping torque tau_0 is added through the dynamically consistent
+  null space N^T = I - J^T Lambda_c J M_c^-1 P, which leaves xdd unchanged.
+
+The object's load.  Eq. (23) treats the grasp as a massless rigid link.  The
+box's own weight and inertia are a known load on the arms; we put it into
+H as H_aug = H + blkdiag(J)^T G^+ w_o, with w_o = [0; m_o (a_d - g)] the
+wrench the pads must exert on the box (G^+ w_o: shared evenly, with no
+internal part).  Every H below is this H_aug.
+
+u1c, the QP of eq. (27)
+  minimise  u1c^T (I - P) u1c            (+ eps |u1c|^2, added: the cost is
+                                          rank 6 of 14, eps makes the
+                                          minimiser unique)
+  subject to, at each pad, with the wrench that the PAD exerts on the object
+  expressed in the pad frame (+z the pad's outward normal, into the object):
+    lambda_z >= f_min                    (unilateral, with a small minimum)
+    lambda_z <= f_max                    (added: do not crush the object)
+    mu lambda_z >= |(lambda_x, lambda_y)| (friction cone)
+    gamma lambda_z >= |lambda_mz|        (torsion)
+    dy lambda_z >= |lambda_mx|,  dx lambda_z >= |lambda_my|  (centre of
+                                          pressure inside the pad)
+  The printed text pairs dx with lambda_mx; a moment about the pad's x axis
+  is produced by a pressure centre displaced along y, so we pair the pad's
+  y half-size with m_x (the same for a square pad).  mu here is the
+  controller's model of friction times a safety margin (GraspConfig).
+  The wrenches are PREDICTED from the model (NOTES.md), affine in u1c:
+      J_c^T lambda = (I - P)(M qdd + H - tau),  qdd from (23),
+  and since P tau = P u1u does not depend on u1c, qdd does not either:
+      F = G^+ w_o - lambda = B u1c + c,   B = (J_c^+)^T (I - P),
+      c = G^+ w_o - B (M qdd + H).
+  The friction cone is either the exact second-order cone (Clarabel) or an
+  8-facet inscribed pyramid (OSQP).  The program is built once;
+  `GraspQP.solve` updates its coefficients every step.
+
+Layer: numerics.  numpy and pydrake.solvers (MathematicalProgram) only: no
+MultibodyPlant, no systems.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from pydrake.solvers import (ClarabelSolver, MathematicalProgram,
+                             MathematicalProgramResult, OsqpSolver,
+                             SolverOptions)
+
+GRAVITY = np.array([0.0, 0.0, -9.81])
+CONE_TYPES = ("socp", "pyramid")
+
+
+def skew(v: np.ndarray) -> np.ndarray:
+    """[v]x, so that skew(a) @ b == cross(a, b)."""
+    x, y, z = v
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def grasp_matrix(p_contacts: np.ndarray, p_object: np.ndarray) -> np.ndarray:
+    """G (6 x 6k): object wrench [m; f] about p_object from the k contact
+    wrenches [m_i; f_i] applied at the points p_contacts (k x 3), all
+    expressed in the same frame."""
+    p_contacts = np.asarray(p_contacts, dtype=float).reshape(-1, 3)
+    blocks = []
+    for p in p_contacts:
+        Gi = np.eye(6)
+        Gi[:3, 3:] = skew(p - np.asarray(p_object, dtype=float))
+        blocks.append(Gi)
+    return np.hstack(blocks)
+
+
+def _pinv(A: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
+    return np.linalg.pinv(A, rcond=rtol)
+
+
+def stacked_jacobian(J1: np.ndarray, J2: np.ndarray) -> np.ndarray:
+    """blkdiag(J1, J2) of eq. (24), each J_i (6 x n_i) over its own arm's
+    joints."""
+    J1, J2 = np.atleast_2d(J1), np.atleast_2d(J2)
+    out = np.zeros((J1.shape[0] + J2.shape[0], J1.shape[1] + J2.shape[1]))
+    out[:J1.shape[0], :J1.shape[1]] = J1
+    out[J1.shape[0]:, J1.shape[1]:] = J2
+    return out
+
+
+def constraint_jacobian(G: np.ndarray, J_blk: np.ndarray) -> np.ndarray:
+    """J_c = (I - G^+ G) blkdiag(J1, J2), eq. (24)."""
+    N_G = np.eye(G.shape[1]) - _pinv(G) @ G
+    return N_G @ J_blk
+
+
+def projector(J_c: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
+    """P = I - J_c^+ J_c, eqs. (19)-(20): symmetric, idempotent, J_c P = 0."""
+    n = J_c.shape[1]
+    P = np.eye(n) - _pinv(J_c, rtol) @ J_c
+    return 0.5 * (P + P.T)
+
+
+def constrained_inertia(P: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """M_c = P M + I - P, eq. (22) (full rank when M is)."""
+    return P @ M + np.eye(M.shape[0]) - P
+
+
+def constrained_acceleration(M_c: np.ndarray, P: np.ndarray,
+                             tau: np.ndarray, H: np.ndarray) -> np.ndarray:
+    """qdd = M_c^-1 P (tau - H), eq. (23)."""
+    return np.linalg.solve(M_c, P @ (tau - H))
+
+
+def split_torque(P: np.ndarray, u1u: np.ndarray,
+                 u1c: np.ndarray) -> np.ndarray:
+    """tau = P u1u + (I - P) u1c, eq. (25)."""
+    return P @ u1u + u1c - P @ u1c
+
+
+def object_jacobian(G: np.ndarray, J_blk: np.ndarray) -> np.ndarray:
+    """J (6 x n): the object twist [w; v] at G's reference point from the
+    pads' twists, (G^T)^+ blkdiag(J1, J2).  Its transpose maps an object
+    wrench F_o to the joint torques of the pad wrenches G^+ F_o."""
+    return _pinv(G.T) @ J_blk
+
+
+def object_load(G: np.ndarray, J_blk: np.ndarray, mass: float,
+                accel_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The object's load: (w_o, tau_load).  w_o = [0; m (a_d - g)], the
+    wrench the pads must exert on the object; tau_load =
+    blkdiag(J)^T G^+ w_o, its joint torque (added to H: H_aug)."""
+    w_o = np.zeros(6)
+    w_o[3:] = mass * (np.asarray(accel_d, dtype=float) - GRAVITY)
+    return w_o, J_blk.T @ (_pinv(G) @ w_o)
+
+
+@dataclass
+class ImpedanceResult:
+    """What eq. (26) produced."""
+    u1u: np.ndarray          # (n) joint torque, before the projection P
+    Lambda_c: np.ndarray     # (6 x 6) constrained Cartesian inertia
+    h_c: np.ndarray          # (6) Cartesian bias force
+    F: np.ndarray            # (6) the commanded object wrench
+
+
+def cartesian_impedance(J: np.ndarray, M_c: np.ndarray, P: np.ndarray,
+                        H: np.ndarray, Jdot_qdot: np.ndarray,
+                        xdd_d: np.ndarray, xd_err: np.ndarray,
+                        x_err: np.ndarray, K: np.ndarray, D: np.ndarray,
+                        tau_0: np.ndarray | None = None) -> ImpedanceResult:
+    """u1u of eq. (26) with Lambda_c = (J M_c^-1 P J^T)^-1 (our reading, see
+    the module doc) and h_c = Lambda_c (J M_c^-1 P H - Jdot qd).
+
+    x_err = x - x_d and xd_err = xd - xd_d are 6-vectors [rotation; position]
+    (rotation as a world-frame rotation vector); K and D are 6-vectors or
+    6 x 6.  tau_0, if given, is a joint torque applied in the dynamically
+    consistent null space of the object task (leaves xdd unchanged)."""
+    K = np.diag(K) if np.ndim(K) == 1 else np.asarray(K)
+    D = np.diag(D) if np.ndim(D) == 1 else np.asarray(D)
+    MinvP = np.linalg.solve(M_c, P)                      # M_c^-1 P
+    JMinvP = J @ MinvP
+    Lambda_inv = JMinvP @ J.T
+    Lambda_c = np.linalg.inv(0.5 * (Lambda_inv + Lambda_inv.T))
+    h_c = Lambda_c @ (JMinvP @ H - Jdot_qdot)
+    F = h_c + Lambda_c @ xdd_d - D @ xd_err - K @ x_err
+    u1u = J.T @ F
+    if tau_0 is not None:
+        u1u = u1u + tau_0 - J.T @ (Lambda_c @ (JMinvP @ tau_0))
+    return ImpedanceResult(u1u=u1u, Lambda_c=Lambda_c, h_c=h_c, F=F)
+
+
+@dataclass
+class WrenchModel:
+    """The predicted pad-on-object wrenches, affine in u1c: F = B u1c + c
+    (12: [m1; f1; m2; f2], world frame, at each pad's contact point)."""
+    B: np.ndarray
+    c: np.ndarray
+
+    def __call__(self, u1c: np.ndarray) -> np.ndarray:
+        return self.B @ u1c + self.c
+
+
+def predicted_wrench_model(M: np.ndarray, H: np.ndarray, P: np.ndarray,
+                           M_c: np.ndarray, J_c: np.ndarray, G: np.ndarray,
+                           w_o: np.ndarray, u1u: np.ndarray) -> WrenchModel:
+    """The contact wrenches predicted from the model as affine functions of
+    u1c (NOTES.md): J_c^T lambda = (I - P)(M qdd + H - tau), qdd from eq.
+    (23) (H here includes the object's load: H_aug).  Returns the wrenches
+    the pads exert on the object: G^+ w_o - lambda."""
+    n = M.shape[0]
+    I_P = np.eye(n) - P
+    qdd = np.linalg.solve(M_c, P @ (P @ u1u - H))    # P tau = P u1u
+    B = _pinv(J_c).T @ I_P                            # (J_c^T)^+ (I - P)
+    c = _pinv(G) @ w_o - B @ (M @ qdd + H)
+    return WrenchModel(B=B, c=c)
+
+
+def to_pad_frames(F_world: np.ndarray, R_WC: list) -> np.ndarray:
+    """Stacked world wrenches [m; f] per pad -> each in its pad frame."""
+    out = np.empty_like(F_world, dtype=float)
+    for i, R in enumerate(R_WC):
+        out[6 * i:6 * i + 3] = R.T @ F_world[6 * i:6 * i + 3]
+        out[6 * i + 3:6 * i + 6] = R.T @ F_world[6 * i + 3:6 * i + 6]
+    return out
+
+
+@dataclass
+class PadLimits:
+    """One pad's constraints of eq. (27)."""
+    # Friction coefficient used by the QP (already including any margin).
+    mu: float
+    # Torsional coefficient gamma (m): |m_z| <= gamma f_z.
+    gamma: float
+    # Half-size of the pad along its x axis (m): |m_y| <= dx f_z.
+    dx: float
+    # Half-size of the pad along its y axis (m): |m_x| <= dy f_z.
+    dy: float
+    # Minimum normal force (N).
+    f_min: float
+    # Maximum normal force (N): the squeeze must not damage the object.
+    f_max: float = math.inf
+
+
+def cone_violation(w_local: np.ndarray, lim: PadLimits) -> float:
+    """The largest violation (N or N m; <= 0 inside) of the exact
+    constraints of eq. (27) for one pad-local wrench [mx, my, mz, fx, fy, fz]."""
+    mx, my, mz, fx, fy, fz = w_local
+    return max(lim.f_min - fz, fz - lim.f_max,
+               math.hypot(fx, fy) - lim.mu * fz,
+               abs(mz) - lim.gamma * fz,
+               abs(mx) - lim.dy * fz,
+               abs(my) - lim.dx * fz)
+
+
+def _pad_rows(lim: PadLimits, pyramid: bool, facets: int) -> np.ndarray:
+    """Rows A (k x 6) with A w_local <= 0, except the first two rows
+    -f_z <= -f_min (unilateral) and f_z <= f_max."""
+    rows = [[0, 0, 0, 0, 0, -1.0], [0, 0, 0, 0, 0, 1.0]]
+    if pyramid:
+        mu_in = lim.mu * math.cos(math.pi / facets)   # inscribed polygon
+        for k in range(facets):
+            th = 2 * math.pi * k / facets
+            rows.append([0, 0, 0, math.cos(th), math.sin(th), -mu_in])
+    rows += [[0, 0, 1.0, 0, 0, -lim.gamma], [0, 0, -1.0, 0, 0, -lim.gamma],
+             [1.0, 0, 0, 0, 0, -lim.dy], [-1.0, 0, 0, 0, 0, -lim.dy],
+             [0, 1.0, 0, 0, 0, -lim.dx], [0, -1.0, 0, 0, 0, -lim.dx]]
+    return np.array(rows, dtype=float)
+
+
+@dataclass
+class QpSolution:
+    """One step of the QP of eq. (27)."""
+    u1c: np.ndarray           # (n) the torque used (last feasible on failure)
+    success: bool             # the solver reported a feasible optimum
+    wrenches_local: np.ndarray  # (12) predicted pad-local wrenches at u1c
+    solve_time_s: float       # wall time of the solver call alone
+
+
+class GraspQP:
+    """The QP of eq. (27), built once; `solve` updates its coefficients.
+
+    Args:
+      n: number of joints (14).
+      limits: one PadLimits per pad.
+      cone: "socp" (exact Lorentz cone, Clarabel) or "pyramid" (8-facet
+        inscribed pyramid, OSQP).
+      regularization: eps of the added eps |u1c|^2 (> 0 makes it unique).
+    """
+
+    def __init__(self, n: int, limits: list, cone: str = "socp",
+                 regularization: float = 1e-6, pyramid_facets: int = 8):
+        if cone not in CONE_TYPES:
+            raise ValueError(f"cone = {cone!r}; allowed: {CONE_TYPES}")
+        self.n = n
+        self.limits = list(limits)
+        self.cone = cone
+        self._eps = regularization
+        self._pyramid = cone == "pyramid"
+        self._rows = [_pad_rows(lim, self._pyramid, pyramid_facets)
+                      for lim in self.limits]
+        self.prog = MathematicalProgram()
+        self._u = self.prog.NewContinuousVariables(n, "u1c")
+        self._cost = self.prog.AddQuadraticCost(
+            np.eye(n), np.zeros(n), 0.0, self._u, is_convex=True)
+        m = sum(r.shape[0] for r in self._rows)
+        self._lin = self.prog.AddLinearConstraint(
+            np.zeros((m, n)), np.full(m, -np.inf), np.zeros(m), self._u)
+        self._lorentz = []
+        if not self._pyramid:
+            for _ in self.limits:
+                self._lorentz.append(self.prog.AddLorentzConeConstraint(
+                    np.zeros((3, n)), np.array([1.0, 0.0, 0.0]), self._u))
+            self.solver = ClarabelSolver()
+        else:
+            self.solver = OsqpSolver()
+        self._options = SolverOptions()
+        if self._pyramid:
+            for key, value in (("eps_abs", 1e-6), ("eps_rel", 1e-6),
+                               ("polishing", 1), ("verbose", 0)):
+                self._options.SetOption(self.solver.solver_id(), key, value)
+        self._result = MathematicalProgramResult()
+        self._last = np.zeros(n)
+        self.failures = 0
+
+    @property
+    def last_feasible(self) -> np.ndarray:
+        return self._last.copy()
+
+    def reset(self, u1c: np.ndarray | None = None) -> None:
+        self._last = np.zeros(self.n) if u1c is None else np.array(u1c)
+        self.failures = 0
+
+    def solve(self, P: np.ndarray, model: WrenchModel,
+              R_WC: list) -> QpSolution:
+        """One step: the cost from P, the constraints from the predicted
+        wrench model F = B u1c + c and the pads' orientations R_WC."""
+        n = self.n
+        I_P = np.eye(n) - P
+        # Cost u^T (I-P) u + eps |u|^2 is 0.5 u^T Q u with Q = 2 (I-P+eps I).
+        self._cost.evaluator().UpdateCoefficients(
+            2.0 * (I_P + self._eps * np.eye(n)), np.zeros(n), 0.0,
+            is_convex=True)
+        A_blocks, ub_blocks = [], []
+        for i, lim in enumerate(self.limits):
+            T = np.zeros((6, 6))
+            T[:3, :3] = R_WC[i].T
+            T[3:, 3:] = R_WC[i].T
+            Bi = T @ model.B[6 * i:6 * i + 6]     # local wrench = Bi u + ci
+            ci = T @ model.c[6 * i:6 * i + 6]
+            rows = self._rows[i]
+            A_blocks.append(rows @ Bi)
+            ub = -(rows @ ci)
+            ub[0] -= lim.f_min
+            ub[1] += lim.f_max if math.isfinite(lim.f_max) else 1e9
+            ub_blocks.append(ub)
+            if not self._pyramid:
+                # z = [mu f_z, f_x, f_y] in the Lorentz cone.
+                A = np.vstack([lim.mu * Bi[5], Bi[3], Bi[4]])
+                b = np.array([lim.mu * ci[5], ci[3], ci[4]])
+                self._lorentz[i].evaluator().UpdateCoefficients(A, b)
+        A = np.vstack(A_blocks)
+        ub = np.concatenate(ub_blocks)
+        self._lin.evaluator().UpdateCoefficients(
+            A, np.full(ub.shape, -np.inf), ub)
+        start = time.perf_counter()
+        try:
+            self.solver.Solve(self.prog, None, self._options, self._result)
+            ok = self._result.is_success()
+        except RuntimeError:
+            ok = False
+        elapsed = time.perf_counter() - start
+        if ok:
+            u = self._result.GetSolution(self._u)
+            ok = bool(np.all(np.isfinite(u)))
+        if ok:
+            self._last = np.asarray(u, dtype=float)
+        else:
+            self.failures += 1
+        u = self._last
+        local = to_pad_frames(model(u), R_WC)
+        return QpSolution(u1c=u.copy(), success=ok, wrenches_local=local,
+                          solve_time_s=elapsed)
+
+
+def minimum_squeeze(weight_share_N: float, mu: float, f_min: float) -> float:
+    """The analytic least normal force per pad that holds a shear of
+    weight_share_N with friction mu (for tests and the docs)."""
+    return max(f_min, weight_share_N / mu)

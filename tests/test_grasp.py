@@ -1,0 +1,195 @@
+"""The numerics of projected inverse dynamics, eqs. (19)-(27), on random
+and analytic matrices (no MultibodyPlant)."""
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from drake_handover import grasp
+
+N = 14
+
+
+def _pad_rotation(z):
+    z = np.asarray(z, float) / np.linalg.norm(z)
+    x = np.array([1.0, 0.0, 0.0])
+    y = np.cross(z, x)
+    return np.column_stack([x, y, z])
+
+
+# Left pad at the box's +y face pushes along -y, right pad along +y.
+R_PADS = [_pad_rotation([0, -1, 0]), _pad_rotation([0, 1, 0])]
+P_PADS = np.array([[0.0, 0.2, 0.0], [0.0, -0.2, 0.0]])
+
+
+def _random_case(seed):
+    rng = np.random.default_rng(seed)
+    J_blk = grasp.stacked_jacobian(rng.normal(size=(6, 7)),
+                                   rng.normal(size=(6, 7)))
+    A = rng.normal(size=(N, N))
+    M = A @ A.T + N * np.eye(N)
+    H = 5.0 * rng.normal(size=N)
+    G = grasp.grasp_matrix(P_PADS, P_PADS.mean(axis=0))
+    J_c = grasp.constraint_jacobian(G, J_blk)
+    P = grasp.projector(J_c)
+    return rng, J_blk, M, H, G, J_c, P
+
+
+def _limits(mu=0.8, f_min=2.0, f_max=200.0):
+    return [grasp.PadLimits(mu=mu, gamma=0.02, dx=0.05, dy=0.05,
+                            f_min=f_min, f_max=f_max)] * 2
+
+
+def _kkt_wrenches(M, H, J_blk, J_c, G, w_o, tau):
+    """Independent oracle: the constrained dynamics solved as one linear
+    system, M qdd + H = tau - J_blk^T F, J_c qdd = 0, G F = w_o."""
+    K = np.zeros((N + 12 + 6, N + 12))
+    rhs = np.zeros(N + 12 + 6)
+    K[:N, :N], K[:N, N:], rhs[:N] = M, J_blk.T, tau - H
+    K[N:N + 12, :N] = J_c
+    K[N + 12:, N:], rhs[N + 12:] = G, w_o
+    sol, *_ = np.linalg.lstsq(K, rhs, rcond=None)
+    assert_allclose(K @ sol, rhs, atol=1e-9)
+    return sol[:N], sol[N:]
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_projector_properties(seed):
+    _, J_blk, M, H, G, J_c, P = _random_case(seed)
+    assert np.linalg.matrix_rank(J_c) == 6      # the internal motions
+    assert_allclose(P, P.T, atol=1e-12)         # symmetric
+    assert_allclose(P @ P, P, atol=1e-12)       # idempotent
+    assert_allclose(J_c @ P, 0.0, atol=1e-12)   # eq. (19): J_c P = 0
+    # The pads' relative motion is what J_c forbids: a common rigid motion
+    # of both pads (a twist in range(G^T)) is allowed.
+    qd = P @ np.random.default_rng(seed).normal(size=N)
+    V = J_blk @ qd
+    assert_allclose(V, G.T @ np.linalg.lstsq(G.T, V, rcond=None)[0],
+                    atol=1e-9)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_constrained_acceleration_eq23(seed):
+    rng, J_blk, M, H, G, J_c, P = _random_case(seed)
+    M_c = grasp.constrained_inertia(P, M)
+    assert np.linalg.matrix_rank(M_c) == N
+    Mc_inv = np.linalg.inv(M_c)
+    # P M_c^-1 P = M_c^-1 P: eq. (23)'s qdd lies in the allowed motions.
+    assert_allclose(P @ Mc_inv @ P, Mc_inv @ P, atol=1e-10)
+    tau = 10.0 * rng.normal(size=N)
+    qdd = grasp.constrained_acceleration(M_c, P, tau, H)
+    assert_allclose(P @ M @ qdd + P @ H, P @ tau, atol=1e-9)   # eq. (21)
+    assert_allclose(J_c @ qdd, 0.0, atol=1e-9)
+    qdd_kkt, _ = _kkt_wrenches(M, H, J_blk, J_c, G, np.zeros(6), tau)
+    # Without an object load G F = 0; eq. (23) is the constrained dynamics.
+    assert_allclose(qdd, qdd_kkt, atol=1e-8)
+
+
+def test_torque_split_eq25():
+    rng, *_, P = _random_case(3)
+    u1u, u1c = rng.normal(size=N), rng.normal(size=N)
+    tau = grasp.split_torque(P, u1u, u1c)
+    assert_allclose(P @ tau, P @ u1u, atol=1e-12)
+    assert_allclose(tau - P @ tau, u1c - P @ u1c, atol=1e-12)
+
+
+def test_grasp_matrix_analytic():
+    G = grasp.grasp_matrix(P_PADS, np.zeros(3))
+    # Equal and opposite squeezes along y produce no object wrench.
+    F = np.zeros(12)
+    F[4], F[10] = -5.0, 5.0
+    assert_allclose(G @ F, 0.0)
+    # Two upward forces of 1 N: 2 N up, no moment about the midpoint.
+    F = np.zeros(12)
+    F[5] = F[11] = 1.0
+    assert_allclose(G @ F, [0, 0, 0, 0, 0, 2.0])
+    # One upward force at +y produces a moment +x (r x f = y x z = x).
+    F = np.zeros(12)
+    F[5] = 1.0
+    assert_allclose(G @ F, [0.2, 0, 0, 0, 0, 1.0])
+
+
+def test_cartesian_impedance_decouples_object_acceleration():
+    rng, J_blk, M, H, G, J_c, P = _random_case(4)
+    M_c = grasp.constrained_inertia(P, M)
+    J = grasp.object_jacobian(G, J_blk)
+    K, D = np.full(6, 100.0), np.full(6, 20.0)
+    x_err, xd_err = rng.normal(size=6) * 0.01, rng.normal(size=6) * 0.1
+    xdd_d = rng.normal(size=6)
+    tau_0 = rng.normal(size=N)
+    imp = grasp.cartesian_impedance(J, M_c, P, H, np.zeros(6), xdd_d,
+                                    xd_err, x_err, K, D, tau_0=tau_0)
+    tau = grasp.split_torque(P, imp.u1u, rng.normal(size=N))
+    qdd = grasp.constrained_acceleration(M_c, P, tau, H)
+    expected = xdd_d - np.linalg.solve(imp.Lambda_c, D * xd_err + K * x_err)
+    assert_allclose(J @ qdd, expected, atol=1e-8)
+
+
+@pytest.mark.parametrize("cone", grasp.CONE_TYPES)
+@pytest.mark.parametrize("seed", [0, 5])
+def test_qp_solution_inside_every_cone(cone, seed):
+    rng, J_blk, M, H, G, J_c, P = _random_case(seed)
+    M_c = grasp.constrained_inertia(P, M)
+    w_o, tau_load = grasp.object_load(G, J_blk, 1.5, np.zeros(3))
+    H_aug = H + tau_load
+    u1u = 3.0 * rng.normal(size=N)
+    model = grasp.predicted_wrench_model(M, H_aug, P, M_c, J_c, G, w_o, u1u)
+    limits = _limits()
+    qp = grasp.GraspQP(N, limits, cone)
+    sol = qp.solve(P, model, R_PADS)
+    assert sol.success and qp.failures == 0
+    # The "true" wrench: the independent constrained-dynamics solution for
+    # the torque actually sent.
+    tau = grasp.split_torque(P, u1u, sol.u1c)
+    _, F_true = _kkt_wrenches(M, H, J_blk, J_c, G, w_o, tau)
+    local = grasp.to_pad_frames(F_true, R_PADS)
+    assert_allclose(local, sol.wrenches_local, atol=1e-7)
+    for i in range(2):
+        assert grasp.cone_violation(local[6 * i:6 * i + 6], limits[i]) < 1e-6
+    # The box's weight is carried: the vertical forces sum to m g.
+    assert_allclose(F_true[5] + F_true[11], 1.5 * 9.81, atol=1e-6)
+
+
+def _squeeze(mass, mu, cone="socp"):
+    rng, J_blk, M, H, G, J_c, P = _random_case(7)
+    M_c = grasp.constrained_inertia(P, M)
+    w_o, tau_load = grasp.object_load(G, J_blk, mass, np.zeros(3))
+    model = grasp.predicted_wrench_model(M, H + tau_load, P, M_c, J_c, G,
+                                         w_o, np.zeros(N))
+    sol = grasp.GraspQP(N, _limits(mu=mu, f_min=0.5), cone).solve(
+        P, model, R_PADS)
+    assert sol.success
+    return sol.wrenches_local[5], sol.wrenches_local[11]
+
+
+@pytest.mark.parametrize("cone", grasp.CONE_TYPES)
+def test_minimal_squeeze_scales_with_weight_and_friction(cone):
+    base = np.array(_squeeze(1.5, 0.8, cone))
+    heavy = np.array(_squeeze(3.0, 0.8, cone))
+    slippery = np.array(_squeeze(1.5, 0.4, cone))
+    # The least squeeze holds half the weight per pad on the friction cone
+    # (the inscribed pyramid needs 1/cos(pi/8) more).
+    scale = 1.0 if cone == "socp" else 1.0 / np.cos(np.pi / 8)
+    assert_allclose(base, scale * 1.5 * 9.81 / 2 / 0.8, rtol=1e-3)
+    assert np.all(heavy > 1.9 * base)
+    assert_allclose(slippery / base, 2.0, rtol=0.02)
+
+
+def test_failed_solve_keeps_last_feasible_and_counts():
+    rng, J_blk, M, H, G, J_c, P = _random_case(8)
+    M_c = grasp.constrained_inertia(P, M)
+    w_o, tau_load = grasp.object_load(G, J_blk, 1.5, np.zeros(3))
+    model = grasp.predicted_wrench_model(M, H + tau_load, P, M_c, J_c, G,
+                                         w_o, np.zeros(N))
+    qp = grasp.GraspQP(N, _limits(), "socp")
+    good = qp.solve(P, model, R_PADS)
+    assert good.success
+    # A pull of 1e6 N sideways that no squeeze under f_max can resist.
+    w_bad = w_o.copy()
+    w_bad[3] = 1e6
+    bad_model = grasp.predicted_wrench_model(M, H + tau_load, P, M_c, J_c, G,
+                                             w_bad, np.zeros(N))
+    bad = qp.solve(P, bad_model, R_PADS)
+    assert not bad.success and qp.failures == 1
+    assert_allclose(bad.u1c, good.u1c)
+    assert np.all(np.isfinite(bad.wrenches_local))
