@@ -466,31 +466,30 @@ class ScalarWindow:
         return self._bank.state_size()
 
     def get_state(self) -> np.ndarray:
-        b = self._bank
-        b.buf[0] = self.buf
-        b.sum_x[0] = self.sum_x
-        b.sum_x2[0] = b.sum_r2[0] = self.sum_x2
-        b.sum_r[0] = self.sum_r
-        b.count[0], b.head[0] = self.count, self.head
-        b.since_resum[0], b.rejected[0] = self.since_resum, self.rejected
-        b.measured_distance[0] = self.measured_distance
-        b.probability[0] = self.probability
-        b.estimated_distance[0] = self.estimated_distance
-        return b.get_state(0)
+        """The flat state, in `WindowBank`'s layout."""
+        flat = [v for row in self.buf for v in row]
+        flat += self.sum_x
+        flat += [self.sum_x2, self.sum_r, self.sum_x2, float(self.count),
+                 float(self.head), float(self.since_resum),
+                 float(self.rejected), self.measured_distance,
+                 self.probability, self.estimated_distance]
+        return np.array(flat)
 
     def set_state(self, v) -> None:
-        b = self._bank
-        b.set_state(v, 0)
-        self.buf = b.buf[0].tolist()
-        self.sum_x = b.sum_x[0].tolist()
-        self.sum_x2 = float(b.sum_x2[0])
-        self.sum_r = float(b.sum_r[0])
-        self.count, self.head = int(b.count[0]), int(b.head[0])
-        self.since_resum, self.rejected = int(b.since_resum[0]), int(
-            b.rejected[0])
-        self.measured_distance = float(b.measured_distance[0])
-        self.probability = float(b.probability[0])
-        self.estimated_distance = float(b.estimated_distance[0])
+        """Load a flat state made by `get_state` (or `WindowBank`)."""
+        T, d = self.params.window, self.params.dim
+        v = v.tolist() if isinstance(v, np.ndarray) else list(v)
+        if len(v) != self._bank.state_size():
+            raise ValueError(f"state has {len(v)} entries; allowed: "
+                             f"{self._bank.state_size()}")
+        self.buf = [v[k * d:(k + 1) * d] for k in range(T)]
+        o = T * d
+        self.sum_x = v[o:o + d]
+        (self.sum_x2, self.sum_r, _, count, head, since, rejected,
+         self.measured_distance, self.probability,
+         self.estimated_distance) = v[o + d:]
+        self.count, self.head = int(count), int(head)
+        self.since_resum, self.rejected = int(since), int(rejected)
 
     @property
     def full(self) -> bool:

@@ -1,0 +1,109 @@
+"""Benchmark: the confidence estimator's cost per sample.
+
+Prints a table:
+  * the scalar path (`ScalarWindow`, what the Drake system runs) and the
+    vectorised path (`WindowBank`, what Monte Carlo runs), in samples/s;
+  * the `ConfidenceEstimator`'s overhead per step inside a `Simulator`:
+    the same diagram with and without it, per simulated sample.
+
+Usage: python benchmarks/bench_confidence.py [--quick]
+"""
+
+import argparse
+import platform
+import time
+
+import numpy as np
+
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, ZeroOrderHold
+
+from drake_handover.confidence import ConfidenceParams, ScalarWindow, WindowBank
+from drake_handover.systems.confidence_estimator import ConfidenceEstimator
+
+
+def _rate(fn, samples):
+    t0 = time.perf_counter()
+    fn()
+    return samples / (time.perf_counter() - t0)
+
+
+def bench_numerics(T, d, model, steps, n_bank):
+    p = ConfidenceParams(window=T, dim=d, delta=0.02, model=model,
+                         noise_std=0.002)
+    rng = np.random.default_rng(0)
+    x = rng.normal(0.0, 0.002, (steps, d))
+    w = ScalarWindow(p)
+
+    def scalar():
+        for k in range(steps):
+            w.update(x[k])
+
+    bank = WindowBank(p, n=n_bank)
+    xb = rng.normal(0.0, 0.002, (max(steps // 10, 10), n_bank, d))
+
+    def vector():
+        for k in range(len(xb)):
+            bank.update(xb[k])
+
+    return _rate(scalar, steps), _rate(vector, xb.shape[0] * n_bank)
+
+
+def _diagram(with_estimator, T, d, period):
+    builder = DiagramBuilder()
+    src = builder.AddSystem(ConstantVectorSource(np.full(d, 0.001)))
+    zero = builder.AddSystem(ConstantVectorSource(np.zeros(d)))
+    ok = builder.AddSystem(ConstantVectorSource([1.0]))
+    # A periodic system of the same rate, so both diagrams step equally.
+    zoh = builder.AddSystem(ZeroOrderHold(period, d))
+    builder.Connect(src.get_output_port(), zoh.get_input_port())
+    if with_estimator:
+        est = builder.AddSystem(ConfidenceEstimator(
+            ConfidenceParams(window=T, dim=d, delta=0.02, noise_std=0.002),
+            period))
+        builder.Connect(zoh.get_output_port(), est.get_input_port(0))
+        builder.Connect(zero.get_output_port(), est.get_input_port(1))
+        builder.Connect(ok.get_output_port(), est.get_input_port(2))
+    return builder.Build()
+
+
+def bench_system(T, d, period, duration):
+    times = []
+    for with_estimator in (False, True):
+        sim = Simulator(_diagram(with_estimator, T, d, period))
+        sim.Initialize()
+        t0 = time.perf_counter()
+        sim.AdvanceTo(duration)
+        times.append(time.perf_counter() - t0)
+    steps = duration / period
+    return times[0] / steps * 1e6, times[1] / steps * 1e6
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="fewer samples")
+    args = ap.parse_args()
+    steps = 5_000 if args.quick else 50_000
+    print(f"machine: {platform.machine()} {platform.processor() or ''}, "
+          f"python {platform.python_version()}")
+    print("\nPer-sample update cost (samples/s)")
+    print(f"{'T_k':>4} {'d':>2} {'model':<13} {'scalar':>12} "
+          f"{'vectorised(n=1000)':>20} {'ratio':>7}")
+    for T, d, model in [(30, 1, "posterior"), (15, 6, "posterior"),
+                        (15, 6, "paper_normal"), (15, 6, "paper_chi")]:
+        s, v = bench_numerics(T, d, model, steps, 1000)
+        print(f"{T:>4} {d:>2} {model:<13} {s:>12,.0f} {v:>20,.0f} "
+              f"{v / s:>6.0f}x")
+    print("\nConfidenceEstimator inside a Simulator (us per sample)")
+    print(f"{'T_k':>4} {'d':>2} {'period':>8} {'without':>9} {'with':>9} "
+          f"{'overhead':>9}")
+    for T, d, period in [(30, 1, 0.001), (15, 6, 1 / 240)]:
+        duration = 2.0 if args.quick else 10.0
+        a, b = bench_system(T, d, period, duration)
+        print(f"{T:>4} {d:>2} {period:>8.5f} {a:>9.1f} {b:>9.1f} "
+              f"{b - a:>9.1f}")
+
+
+if __name__ == "__main__":
+    main()

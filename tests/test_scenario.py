@@ -1,0 +1,63 @@
+"""Scenario loading: typed YAML, overrides, and errors that name the field."""
+
+import pytest
+
+from drake_handover.scenario import (Scenario, ScenarioError, load_scenario,
+                                     scenario_to_yaml)
+
+
+def test_defaults_validate():
+    s = load_scenario(None)
+    assert isinstance(s, Scenario)
+    assert s.plant.time_step == 0.001
+    assert s.plant.discrete_contact_approximation == "sap"
+
+
+def test_file_text_and_seed_overrides(tmp_path):
+    f = tmp_path / "s.yaml"
+    f.write_text("seed: 3\nconfidence: {window: 12}\n")
+    s = load_scenario(f, scenario_text="confidence: {delta: 0.05}", seed=9)
+    assert (s.seed, s.confidence.window, s.confidence.delta) == (9, 12, 0.05)
+
+
+def test_scenario_name_picks_one_of_several(tmp_path):
+    f = tmp_path / "many.yaml"
+    f.write_text("a: {seed: 1}\nb: {seed: 2}\n")
+    assert load_scenario(f, scenario_name="b").seed == 2
+    with pytest.raises(ScenarioError, match="allowed: a, b"):
+        load_scenario(f, scenario_name="c")
+
+
+def test_round_trip_through_yaml():
+    s = load_scenario(None, scenario_text="seed: 5\nmocap: {rate_hz: 120}")
+    text = scenario_to_yaml(s)
+    again = load_scenario(None, scenario_text=text)
+    # (MultibodyPlantConfig, a bound C++ struct, has no ==: compare as YAML.)
+    assert scenario_to_yaml(again) == text
+    assert again.mocap.rate_hz == 120.0 and again.seed == 5
+
+
+@pytest.mark.parametrize("text, match", [
+    ("bogus: 1", r"^bogus is not a known field; allowed: .*confidence"),
+    ("confidence: {windw: 3}", r"^confidence.windw is not a known field"),
+    ("confidence: {window: 1}", r"confidence.window = 1 .*allowed: \[2, inf\]"),
+    ("rule: {entry_threshold: 1.5}", r"rule.entry_threshold .*\(0, 1\)"),
+    ("rule: {exit_threshold: 0.995}", r"rule.exit_threshold .*\[0, 0.99\]"),
+    ("confidence: {noise_std: -0.1}", r"confidence.noise_std"),
+    ("confidence: {delta: abc}", r"confidence.delta must be a number"),
+    ("kind: nope", r"kind = 'nope' is not allowed; allowed: 'paper_1d'"),
+    ("plant: {bogus: 1}", r"bogus"),
+    ("world: {box_size: [0.1, 0.2]}", r"world.box_size has 2 entries"),
+    ("montecarlo_rules: [{name: a, selector: x}]",
+     r"montecarlo_rules\[0\].selector"),
+    ("{unclosed", r"invalid YAML"),
+])
+def test_errors_name_the_field_and_the_allowed_values(text, match):
+    with pytest.raises(ScenarioError, match=match) as info:
+        load_scenario(None, scenario_text=text)
+    assert "\n" not in str(info.value)
+
+
+def test_missing_file():
+    with pytest.raises(ScenarioError, match="does not exist"):
+        load_scenario("/no/such/scenario.yaml")
