@@ -185,6 +185,11 @@ class Example1dConfig:
 # The dual-arm world (issue: the world).  Sections owned by the world blocks.
 # ---------------------------------------------------------------------------
 
+# A "ready" posture: upper arm nearly vertical, forearm forward, the pad
+# 0.6 m in front of the base at 0.64 m height, its normal along +x.
+READY_POSTURE = (0.0, 0.2, 0.0, -1.7, 0.0, -0.33, 0.0)
+
+
 @dataclass
 class ArmMount:
     """Where one arm's base is welded, in the world frame."""
@@ -192,13 +197,21 @@ class ArmMount:
     xyz: typing.List[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     # Base orientation [roll, pitch, yaw] in degrees.
     rpy_deg: typing.List[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    # Initial joint positions q1..q7 in radians.
-    q0: typing.List[float] = field(default_factory=lambda: [0.0] * 7)
+    # Initial (and held) joint positions q1..q7 in radians, within the
+    # model's joint limits (checked when the world is built).
+    q0: typing.List[float] = field(
+        default_factory=lambda: list(READY_POSTURE))
 
     def validate(self, path: str) -> None:
         check_length(f"{path}.xyz", self.xyz, 3)
         check_length(f"{path}.rpy_deg", self.rpy_deg, 3)
         check_length(f"{path}.q0", self.q0, 7)
+        for i, v in enumerate(self.xyz):
+            check_range(f"{path}.xyz[{i}]", v, -10.0, 10.0)
+        for i, v in enumerate(self.rpy_deg):
+            check_range(f"{path}.rpy_deg[{i}]", v, -360.0, 360.0)
+        for i, v in enumerate(self.q0):
+            check_range(f"{path}.q0[{i}]", v, -math.pi, math.pi)
 
 
 @dataclass
@@ -206,20 +219,43 @@ class WorldConfig:
     """The physical scene: arms, box, table."""
     # The arm model, a package:// URL or a path relative to models/.
     arm_model: str = "package://drake_handover/iiwa14/iiwa14.urdf"
-    # The scene's model directives (arms' welds and the table).
+    # The static scenery's model directives (table, floor), a package:// URL
+    # or a path relative to models/; the arms are added from arm_model.
     directives: str = "package://drake_handover/handover_scene.dmd.yaml"
     # The left arm's mount (the arm on +y).
-    left_arm: ArmMount = field(default_factory=ArmMount)
+    left_arm: ArmMount = field(
+        default_factory=lambda: ArmMount(xyz=[0.0, 0.4, 0.0]))
     # The right arm's mount (the arm on -y).
-    right_arm: ArmMount = field(default_factory=ArmMount)
+    right_arm: ArmMount = field(
+        default_factory=lambda: ArmMount(xyz=[0.0, -0.4, 0.0]))
     # Box size [x, y, z] in metres (each in (0, 1]).
     box_size: typing.List[float] = field(default_factory=lambda: [0.3, 0.4, 0.3])
     # Box mass in kg (> 0).
     box_mass: float = 1.5
-    # Coulomb friction between the pads and the box (> 0).
+    # The pads' Coulomb friction (> 0).  Drake combines two surfaces' mu as
+    # 2ab/(a+b): pad on box is 1.0 with the defaults.
     pad_friction: float = 1.0
-    # Coulomb friction of everything else (> 0).
+    # The box's Coulomb friction (> 0).
+    box_friction: float = 1.0
+    # Coulomb friction of everything else: table, floor, arm links (> 0).
     friction: float = 0.5
+    # The pads' hydroelastic modulus, Pa (> 0): compliant-hydroelastic pads.
+    pad_hydroelastic_modulus: float = 2.0e6
+    # The box's hydroelastic modulus, Pa (> 0): a compliant-hydroelastic box.
+    box_hydroelastic_modulus: float = 1.0e7
+    # Hunt-Crossley dissipation of the pads and the box, s/m (>= 0).
+    hunt_crossley_dissipation: float = 10.0
+    # Point-contact stiffness of the pads and the box, N/m (> 0), used
+    # where contact falls back to (or is configured as) point contact.
+    point_stiffness: float = 1.0e5
+    # SAP's dissipation time scale of the pads and the box, s (> 0); None
+    # leaves Drake's default.
+    relaxation_time: typing.Optional[float] = None
+    # The `world` job's hold: joint stiffness about q0, N m/rad (>= 0), on
+    # top of gravity compensation (systems/gravity_hold.py).
+    hold_stiffness: float = 200.0
+    # The `world` job's hold: joint damping, N m s/rad (>= 0).
+    hold_damping: float = 20.0
     # Initial box position [x, y, z] in metres.
     box_xyz: typing.List[float] = field(default_factory=lambda: [1.6, 0.0, 1.0])
     # Place target on the table [x, y] in metres.
@@ -233,35 +269,180 @@ class WorldConfig:
             check_range(f"{path}.box_size[{i}]", s, 0.0, 1.0, lo_open=True)
         check_range(f"{path}.box_mass", self.box_mass, 0.0, lo_open=True)
         check_range(f"{path}.pad_friction", self.pad_friction, 0.0, lo_open=True)
+        check_range(f"{path}.box_friction", self.box_friction, 0.0, lo_open=True)
         check_range(f"{path}.friction", self.friction, 0.0, lo_open=True)
+        check_range(f"{path}.pad_hydroelastic_modulus",
+                    self.pad_hydroelastic_modulus, 0.0, lo_open=True)
+        check_range(f"{path}.box_hydroelastic_modulus",
+                    self.box_hydroelastic_modulus, 0.0, lo_open=True)
+        check_range(f"{path}.hunt_crossley_dissipation",
+                    self.hunt_crossley_dissipation, 0.0)
+        check_range(f"{path}.point_stiffness", self.point_stiffness, 0.0,
+                    lo_open=True)
+        if self.relaxation_time is not None:
+            check_range(f"{path}.relaxation_time", self.relaxation_time, 0.0,
+                        lo_open=True)
+        check_range(f"{path}.hold_stiffness", self.hold_stiffness, 0.0)
+        check_range(f"{path}.hold_damping", self.hold_damping, 0.0)
+        if not self.arm_model.strip():
+            raise ScenarioError(f"{path}.arm_model is empty; allowed: a "
+                                "package:// URL or a path under models/")
         check_length(f"{path}.box_xyz", self.box_xyz, 3)
         check_length(f"{path}.place_target_xy", self.place_target_xy, 2)
 
 
 @dataclass
-class OperatorConfig:
-    """The simulated person who carries the box (operator.py)."""
-    # Whether the person carries the box at all.
-    enabled: bool = True
+class PushConfig:
+    """One push on the box by the person after the hand-over (Fig. 4 d-f)."""
+    # Start, seconds after the person lets go (>= 0).
+    time_s: float = 1.0
+    # Force [x, y, z] in newtons, world frame, applied at the box's centre of mass.
+    force: typing.List[float] = field(default_factory=lambda: [10.0, 0.0, 0.0])
+    # Duration of the (constant) push, seconds (> 0).
+    duration_s: float = 0.2
 
     def validate(self, path: str) -> None:
-        pass
+        check_range(f"{path}.time_s", self.time_s, 0.0)
+        check_length(f"{path}.force", self.force, 3)
+        check_range(f"{path}.duration_s", self.duration_s, 0.0, lo_open=True)
+
+
+@dataclass
+class OperatorConfig:
+    """The simulated person who carries the box (operator.py, hand_path.py)."""
+    # Whether the person carries the box at all.
+    enabled: bool = True
+    # Centre of the hand-over region [x, y, z], metres (the hand path's mean end point).
+    handover_xyz: typing.List[float] = field(
+        default_factory=lambda: [0.6, 0.0, 0.7])
+    # Half-extents [x, y, z] of the box the seeded end point is drawn in, metres (>= 0).
+    handover_half_extent: typing.List[float] = field(
+        default_factory=lambda: [0.04, 0.04, 0.03])
+    # Wait before the hand starts moving, seconds (>= 0).
+    start_delay_s: float = 0.2
+    # Nominal duration of the minimum-jerk approach, seconds (> 0).
+    approach_duration_s: float = 2.5
+    # Seeded speed variation: the duration is scaled by 1 + U(-v, v); in [0, 0.9].
+    speed_variation: float = 0.2
+    # Hesitation slots along the approach (>= 0); each is active with hesitation_probability.
+    hesitation_count: int = 2
+    # Probability that a hesitation slot is active, in [0, 1].
+    hesitation_probability: float = 0.5
+    # Range [lo, hi] of a hesitation's duration, seconds (0 < lo <= hi).
+    hesitation_duration_s: typing.List[float] = field(
+        default_factory=lambda: [0.2, 0.6])
+    # Largest fraction of the path speed a hesitation takes away, in [0, 1] (1: a stop).
+    hesitation_depth: float = 0.9
+    # Sway amplitude per axis, metres (>= 0): a slow wobble of a few centimetres.
+    sway_amplitude: float = 0.015
+    # Mean sway frequency, Hz (> 0); each axis is drawn within +-30 %.
+    sway_frequency_hz: float = 0.4
+    # Yaw sway amplitude of the hand, degrees (>= 0).
+    sway_yaw_deg: float = 2.0
+    # Translational stiffness of the hand's grip on the box, N/m (> 0).
+    stiffness: float = 2000.0
+    # Translational damping, N s/m (>= 0).
+    damping: float = 110.0
+    # Rotational stiffness, N m/rad (> 0).
+    rotational_stiffness: float = 20.0
+    # Rotational damping, N m s/rad (>= 0).
+    rotational_damping: float = 1.5
+    # The largest spring-damper force the hand can apply on top of the weight, N (> 0).
+    max_force: float = 80.0
+    # Let go when the hand's vertical support is below this fraction of the box's weight; in (0, 1).
+    release_fraction: float = 0.3
+    # ... continuously for this long, seconds (>= 0).
+    release_hold_s: float = 0.15
+    # After letting go, the hand withdraws this far (back along the approach), metres (>= 0).
+    withdraw_distance: float = 0.3
+    # Duration of the withdrawal, seconds (> 0).
+    withdraw_duration_s: float = 1.0
+    # Pushes on the box after the hand-over (empty: none).
+    pushes: typing.List[PushConfig] = field(default_factory=list)
+
+    def validate(self, path: str) -> None:
+        check_length(f"{path}.handover_xyz", self.handover_xyz, 3)
+        check_length(f"{path}.handover_half_extent",
+                     self.handover_half_extent, 3)
+        for i, h in enumerate(self.handover_half_extent):
+            check_range(f"{path}.handover_half_extent[{i}]", h, 0.0)
+        check_range(f"{path}.start_delay_s", self.start_delay_s, 0.0)
+        check_range(f"{path}.approach_duration_s", self.approach_duration_s,
+                    0.0, lo_open=True)
+        check_range(f"{path}.speed_variation", self.speed_variation, 0.0, 0.9)
+        check_range(f"{path}.hesitation_count", self.hesitation_count, 0)
+        check_range(f"{path}.hesitation_probability",
+                    self.hesitation_probability, 0.0, 1.0)
+        check_length(f"{path}.hesitation_duration_s",
+                     self.hesitation_duration_s, 2)
+        check_range(f"{path}.hesitation_duration_s[0]",
+                    self.hesitation_duration_s[0], 0.0, lo_open=True)
+        check_range(f"{path}.hesitation_duration_s[1]",
+                    self.hesitation_duration_s[1],
+                    self.hesitation_duration_s[0])
+        check_range(f"{path}.hesitation_depth", self.hesitation_depth,
+                    0.0, 1.0)
+        check_range(f"{path}.sway_amplitude", self.sway_amplitude, 0.0)
+        check_range(f"{path}.sway_frequency_hz", self.sway_frequency_hz,
+                    0.0, lo_open=True)
+        check_range(f"{path}.sway_yaw_deg", self.sway_yaw_deg, 0.0)
+        check_range(f"{path}.stiffness", self.stiffness, 0.0, lo_open=True)
+        check_range(f"{path}.damping", self.damping, 0.0)
+        check_range(f"{path}.rotational_stiffness", self.rotational_stiffness,
+                    0.0, lo_open=True)
+        check_range(f"{path}.rotational_damping", self.rotational_damping,
+                    0.0)
+        check_range(f"{path}.max_force", self.max_force, 0.0, lo_open=True)
+        check_range(f"{path}.release_fraction", self.release_fraction,
+                    0.0, 1.0, lo_open=True, hi_open=True)
+        check_range(f"{path}.release_hold_s", self.release_hold_s, 0.0)
+        check_range(f"{path}.withdraw_distance", self.withdraw_distance, 0.0)
+        check_range(f"{path}.withdraw_duration_s", self.withdraw_duration_s,
+                    0.0, lo_open=True)
+        for i, push in enumerate(self.pushes):
+            push.validate(f"{path}.pushes[{i}]")
 
 
 @dataclass
 class MocapConfig:
-    """The motion-capture sensor (mocap.py)."""
+    """The motion-capture sensor (mocap.py) and the pads' forward kinematics
+    (pad_kinematics.py)."""
     # Sampling rate in Hz (> 0); 240 in the paper.
     rate_hz: float = 240.0
     # Gaussian noise std per axis on each marker, metres (>= 0).
     noise_std: float = 0.001
     # Marker offset inside the box from each grab face, metres (>= 0); 0.17 in the paper.
     marker_offset: float = 0.17
+    # Pure latency, seconds (>= 0), rounded to whole samples.
+    latency_s: float = 0.0
+    # Std of the measured box orientation per axis, radians (>= 0); it moves the grab points.
+    orientation_noise_std: float = 0.0
+    # A marker is occluded while an end-effector pad is within this distance, metres (>= 0).
+    occlusion_radius: float = 0.25
+    # Probability that an occluded marker's sample drops out, in [0, 1].
+    occlusion_probability: float = 0.3
+    # Probability that any sample is wrong (an outlier), in [0, 1].
+    outlier_probability: float = 0.0
+    # Extra outlier probability while occluded (Fig. 5), in [0, 1].
+    occlusion_outlier_probability: float = 0.0
+    # Size of a wrong sample's error, metres (>= 0), in a uniformly random direction.
+    outlier_magnitude: float = 0.03
+    # Std of the joint encoders' noise in the pads' forward kinematics, radians (>= 0).
+    encoder_noise_std: float = 0.0
 
     def validate(self, path: str) -> None:
         check_range(f"{path}.rate_hz", self.rate_hz, 0.0, lo_open=True)
         check_range(f"{path}.noise_std", self.noise_std, 0.0)
         check_range(f"{path}.marker_offset", self.marker_offset, 0.0)
+        check_range(f"{path}.latency_s", self.latency_s, 0.0)
+        check_range(f"{path}.orientation_noise_std",
+                    self.orientation_noise_std, 0.0)
+        check_range(f"{path}.occlusion_radius", self.occlusion_radius, 0.0)
+        for name in ("occlusion_probability", "outlier_probability",
+                     "occlusion_outlier_probability"):
+            check_range(f"{path}.{name}", getattr(self, name), 0.0, 1.0)
+        check_range(f"{path}.outlier_magnitude", self.outlier_magnitude, 0.0)
+        check_range(f"{path}.encoder_noise_std", self.encoder_noise_std, 0.0)
 
 
 @dataclass
@@ -309,8 +490,14 @@ class VisualizationConfig:
     realtime_rate: float = 1.0
     # Publish period of the visualizer, seconds (> 0).
     publish_period_s: float = 1.0 / 32.0
+    # Draw contact forces (Drake's ContactVisualizer) in Meshcat.
+    show_contacts: bool = True
+    # Radius of the overlay spheres (grab points, mocap, pads), metres (> 0).
+    overlay_radius: float = 0.015
 
     def validate(self, path: str) -> None:
+        check_range(f"{path}.overlay_radius", self.overlay_radius, 0.0,
+                    lo_open=True)
         check_range(f"{path}.realtime_rate", self.realtime_rate, 0.0,
                     lo_open=True)
         check_range(f"{path}.publish_period_s", self.publish_period_s, 0.0,

@@ -1,0 +1,200 @@
+"""The simulated person's hand path: numerics only (numpy, no Drake).
+
+A minimum-jerk approach (Flash & Hogan, 1985) from the box's start pose into
+the hand-over region, time-warped by smooth hesitations, plus a slow sway of
+a few centimetres; and, after letting go, a minimum-jerk withdrawal.  The
+paper (Section IV) only says that a person hands the box over; this path is
+our model of that person, so that the mocap sees a natural, slightly wobbling
+motion rather than a straight line.
+
+All seeded variation enters through a vector of i.i.d. U(0, 1) draws
+(`HandPath.from_draws`), so that the Drake wrapper can take them from a
+random input port seeded by `SetRandomContext`.
+"""
+
+from dataclasses import dataclass
+
+import math
+
+import numpy as np
+
+# Number of U(0, 1) draws used for each hesitation slot: active?, where,
+# how long, how deep.
+DRAWS_PER_HESITATION = 4
+# Draws other than hesitations: end point (3), speed (1), sway phase (4),
+# sway frequency (4).
+BASE_DRAWS = 12
+
+
+def num_draws(hesitation_count: int) -> int:
+    """The length of the draw vector `HandPath.from_draws` consumes."""
+    return BASE_DRAWS + DRAWS_PER_HESITATION * hesitation_count
+
+
+def min_jerk(s):
+    """The minimum-jerk profile 10 s^3 - 15 s^4 + 6 s^5 on s clipped to [0, 1]."""
+    s = np.clip(s, 0.0, 1.0)
+    return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
+
+
+def _min_jerk_and_rate(s: float):
+    """(min_jerk(s), d min_jerk / ds) for a scalar s."""
+    if s <= 0.0:
+        return 0.0, 0.0
+    if s >= 1.0:
+        return 1.0, 0.0
+    return (s * s * s * (10.0 + s * (-15.0 + 6.0 * s)),
+            30.0 * s * s * (1.0 - s) * (1.0 - s))
+
+
+def _bump_integral(t: float, start: float, width: float):
+    """The integral over [start, t] of the raised-cosine bump
+    0.5 (1 - cos(2 pi u)), u = (t - start) / width on [0, 1] (zero outside),
+    and the bump itself at t."""
+    u = (t - start) / width
+    if u <= 0.0:
+        return 0.0, 0.0
+    if u >= 1.0:
+        return 0.5 * width, 0.0
+    return (0.5 * width * (u - math.sin(2.0 * math.pi * u) / (2.0 * math.pi)),
+            0.5 * (1.0 - math.cos(2.0 * math.pi * u)))
+
+
+@dataclass(frozen=True)
+class Hesitation:
+    """A smooth slowdown of the path: the path's speed drops by `depth`
+    (1: a full stop) at the middle of [start_s, start_s + duration_s]."""
+    start_s: float
+    duration_s: float
+    depth: float
+
+
+@dataclass(frozen=True)
+class HandPath:
+    """The hand's position p(t) and yaw(t) before letting go.
+
+    p(t) = p0 + (p1 - p0) min_jerk(theta(t) / T) + ramp(t) sway(t), where
+    theta(t) = t - t_delay - sum_h depth_h * integral(bump_h) is the path's
+    own clock (hesitations slow it smoothly, so velocity stays continuous),
+    and ramp(t) = min_jerk(t / sway_ramp_s) fades the sway in so the hand
+    starts exactly at the box.
+    """
+    p0: np.ndarray                      # start position (3,)
+    p1: np.ndarray                      # end position (3,)
+    start_delay_s: float
+    duration_s: float                   # T of the min-jerk segment
+    hesitations: tuple                  # of Hesitation
+    sway_amplitude: float               # metres, per axis
+    sway_frequency_hz: np.ndarray       # (3,) per axis
+    sway_phase: np.ndarray              # (3,) radians
+    sway_yaw: float                     # radians
+    sway_yaw_frequency_hz: float
+    sway_yaw_phase: float
+    sway_ramp_s: float = 1.0
+
+    @staticmethod
+    def from_draws(draws, p0, centre, half_extent, start_delay_s,
+                   duration_s, speed_variation, hesitation_probability,
+                   hesitation_duration_s, hesitation_depth, sway_amplitude,
+                   sway_frequency_hz, sway_yaw):
+        """Map U(0, 1) draws (length `num_draws(k)`, k hesitation slots) to
+        a path: end point uniform in centre +- half_extent; duration
+        duration_s * (1 + speed_variation * U(-1, 1)); each slot active with
+        hesitation_probability, placed uniformly within the approach, of a
+        duration uniform in hesitation_duration_s = [lo, hi] and a depth
+        uniform in [depth/2, depth]; sway frequencies within +-30 %."""
+        u = np.asarray(draws, dtype=float)
+        k = (len(u) - BASE_DRAWS) // DRAWS_PER_HESITATION
+        if len(u) != num_draws(k) or k < 0:
+            raise ValueError(f"draws has {len(u)} entries; allowed: "
+                             f"{BASE_DRAWS} + {DRAWS_PER_HESITATION}*k")
+        p0 = np.asarray(p0, dtype=float)
+        p1 = (np.asarray(centre, dtype=float)
+              + (2.0 * u[0:3] - 1.0) * np.asarray(half_extent, dtype=float))
+        duration = duration_s * (1.0 + speed_variation * (2.0 * u[3] - 1.0))
+        phase = 2.0 * np.pi * u[4:8]
+        freq = sway_frequency_hz * (0.7 + 0.6 * u[8:12])
+        lo, hi = hesitation_duration_s
+        hes = []
+        for i in range(k):
+            a, b, c, e = u[BASE_DRAWS + DRAWS_PER_HESITATION * i:
+                           BASE_DRAWS + DRAWS_PER_HESITATION * (i + 1)]
+            if a >= hesitation_probability:
+                continue
+            width = lo + (hi - lo) * c
+            # Start somewhere in the middle 80 % of the approach.
+            start = start_delay_s + duration * (0.1 + 0.8 * b) - 0.5 * width
+            hes.append(Hesitation(float(start), float(width),
+                                  float(hesitation_depth * (0.5 + 0.5 * e))))
+        hes.sort(key=lambda h: h.start_s)
+        return HandPath(p0=p0, p1=p1, start_delay_s=float(start_delay_s),
+                        duration_s=float(duration), hesitations=tuple(hes),
+                        sway_amplitude=float(sway_amplitude),
+                        sway_frequency_hz=freq[:3], sway_phase=phase[:3],
+                        sway_yaw=float(sway_yaw),
+                        sway_yaw_frequency_hz=float(freq[3]),
+                        sway_yaw_phase=float(phase[3]))
+
+    def path_clock(self, t: float) -> float:
+        """theta(t): time along the min-jerk segment, hesitations removed."""
+        return self._clock_and_rate(t)[0]
+
+    def _clock_and_rate(self, t: float):
+        theta = t - self.start_delay_s
+        rate = 1.0
+        for h in self.hesitations:
+            integral, bump = _bump_integral(t, h.start_s, h.duration_s)
+            theta -= h.depth * integral
+            rate -= h.depth * bump
+        return theta, rate
+
+    def arrival_time(self) -> float:
+        """When the min-jerk segment ends (the sway goes on)."""
+        return (self.start_delay_s + self.duration_s
+                + sum(0.5 * h.depth * h.duration_s for h in self.hesitations))
+
+    def evaluate(self, t: float):
+        """(p, v, yaw, yaw_rate) at time t, analytically: position (3,) and
+        velocity (3,) in the world; yaw about world z added to the start
+        orientation, and its rate.  The sway is
+        A (sin(2 pi f t + phi) - sin(phi)) per axis, faded in by
+        min_jerk(t / sway_ramp_s) so that the hand starts at the box."""
+        theta, theta_rate = self._clock_and_rate(t)
+        s, ds = _min_jerk_and_rate(theta / self.duration_s)
+        ds *= theta_rate / self.duration_s
+        ramp, dramp = _min_jerk_and_rate(t / self.sway_ramp_s)
+        dramp /= self.sway_ramp_s
+        omega = 2.0 * np.pi * self.sway_frequency_hz
+        arg = omega * t + self.sway_phase
+        sway = self.sway_amplitude * (np.sin(arg) - np.sin(self.sway_phase))
+        dsway = self.sway_amplitude * omega * np.cos(arg)
+        delta = self.p1 - self.p0
+        p = self.p0 + delta * s + ramp * sway
+        v = delta * ds + dramp * sway + ramp * dsway
+        omega_yaw = 2.0 * math.pi * self.sway_yaw_frequency_hz
+        arg = omega_yaw * t + self.sway_yaw_phase
+        yaw_sway = self.sway_yaw * (math.sin(arg)
+                                    - math.sin(self.sway_yaw_phase))
+        dyaw_sway = self.sway_yaw * omega_yaw * math.cos(arg)
+        return p, v, ramp * yaw_sway, dramp * yaw_sway + ramp * dyaw_sway
+
+    def position(self, t: float) -> np.ndarray:
+        return self.evaluate(t)[0]
+
+    def velocity(self, t: float) -> np.ndarray:
+        return self.evaluate(t)[1]
+
+    def yaw(self, t: float) -> float:
+        return self.evaluate(t)[2]
+
+    def yaw_rate(self, t: float) -> float:
+        return self.evaluate(t)[3]
+
+
+def withdrawal(p_release, direction, distance, duration_s, t_since):
+    """The hand's position t_since seconds after letting go: a minimum-jerk
+    retreat of `distance` along the unit `direction`, and its velocity."""
+    shape, rate = _min_jerk_and_rate(t_since / duration_s)
+    d = np.asarray(direction, dtype=float)
+    return (np.asarray(p_release, dtype=float) + distance * shape * d,
+            (distance * rate / duration_s) * d)

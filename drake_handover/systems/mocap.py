@@ -1,0 +1,218 @@
+"""The noisy motion capture of the box (Section IV: 240 Hz, markers 17 cm
+inside the box; Fig. 5: occlusions and wrong samples).
+
+Two markers sit `marker_offset` inside the box from the grab faces, on each
+face's normal: marker_i = X_WB (p_BG_i - offset z_BG_i), with G_i the grab
+frame (`grab_left`, `grab_right`; +z the outward face normal).  Each sample
+(zero-order hold at `rate_hz`) measures each marker with i.i.d. Gaussian
+noise of std `noise_std` per axis, and the box's orientation with a
+rotation-vector noise of std `orientation_noise_std`; the mocap reports the
+grab points computed from the measured pose,
+grab_i = marker~_i + offset R~_WB z_BG_i.  With zero orientation noise the
+grab-point noise is exactly the marker noise (sigma per axis).
+
+Errors: while an end-effector pad (input `pad_positions`) is within
+`occlusion_radius` of a marker, that marker's sample drops out with
+probability `occlusion_probability` (the outputs hold the last value and its
+`valid` flag is 0).  A sample is wrong (an outlier, moved by
+`outlier_magnitude` in a uniformly random direction) with probability
+`outlier_probability`, plus `occlusion_outlier_probability` while occluded.
+Latency: the outputs are the sample taken round(latency_s * rate_hz) periods
+earlier (invalid until then).
+
+All random draws come from the random input ports `noise` (Gaussian) and
+`uniform` (uniform), so `diagram.SetRandomContext(context,
+RandomGenerator(seed))` fixes them (use `add_mocap`).
+"""
+
+import numpy as np
+
+from pydrake.common import RandomDistribution
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import EventStatus, LeafSystem
+from pydrake.systems.primitives import RandomSource
+
+from drake_handover.scenario import MocapConfig
+
+# One sample: grab points (6), markers (6), valid flags (2).
+_GRAB, _MARKERS, _VALID, _SAMPLE = 0, 6, 12, 14
+# Gaussian draws per sample: marker noise (2 x 3), outlier directions
+# (2 x 3), orientation noise (3).
+NUM_GAUSSIAN = 15
+# Uniform draws per sample: drop-out (2), outlier (2).
+NUM_UNIFORM = 4
+
+
+def _rotation_from_vector(w) -> np.ndarray:
+    """exp([w]x) by Rodrigues' formula."""
+    angle = float(np.linalg.norm(w))
+    if angle < 1e-12:
+        return np.eye(3)
+    k = np.asarray(w) / angle
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * K @ K
+
+
+class Mocap(LeafSystem):
+    """The mocap: grab points of the box from two noisy markers.
+
+    Input ports:
+      body_poses     plant.get_body_poses_output_port() (the true box pose)
+      pad_positions  (6) the pads' [left xyz, right xyz] in the world, for
+                     occlusion (e.g. PadForwardKinematics); unconnected: no
+                     end-effector ever occludes
+      noise          (15) N(0, 1) random port
+      uniform        (4) U(0, 1) random port
+    Output ports (zero-order hold, from the state only):
+      grab_points    (6) measured [grab_left xyz, grab_right xyz], world
+      markers        (6) measured [marker_left xyz, marker_right xyz], world
+      valid          (2) 1 where that marker's latest sample is valid
+      all_valid      (1) 1 when both are (the d = 6 criterion's `valid`)
+    """
+
+    def __init__(self, config: MocapConfig, box_body, grab_frames):
+        super().__init__()
+        if len(grab_frames) != 2:
+            raise ValueError(f"grab_frames has {len(grab_frames)} entries; "
+                             "allowed: exactly 2 (left, right)")
+        self._config = config
+        self._box_index = box_body.index()
+        self._period = 1.0 / config.rate_hz
+        offset = config.marker_offset
+        self._p_BM = []    # marker positions in the box frame
+        self._n_B = []     # face normals in the box frame
+        for frame in grab_frames:
+            if frame.body().index() != self._box_index:
+                raise ValueError(f"grab frame {frame.name()!r} is not on "
+                                 f"body {box_body.name()!r}")
+            X_BG = frame.GetFixedPoseInBodyFrame()
+            n = np.array(X_BG.rotation().matrix()[:, 2])
+            self._n_B.append(n)
+            self._p_BM.append(np.array(X_BG.translation()) - offset * n)
+        self._latency_samples = int(round(config.latency_s * config.rate_hz))
+        self._slots = self._latency_samples + 1
+
+        self._poses_port = self.DeclareAbstractInputPort(
+            "body_poses", AbstractValue.Make([RigidTransform()]))
+        self._pads_port = self.DeclareVectorInputPort("pad_positions", 6)
+        self._noise_port = self.DeclareVectorInputPort(
+            "noise", NUM_GAUSSIAN, RandomDistribution.kGaussian)
+        self._uniform_port = self.DeclareVectorInputPort(
+            "uniform", NUM_UNIFORM, RandomDistribution.kUniform)
+
+        # A ring of samples, oldest first; the output is the oldest.
+        self._buffer = self.DeclareDiscreteState(self._slots * _SAMPLE)
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        # The first periodic sample is one period after the initial one.
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            self._period, self._period, self._sample_event)
+
+        state = {self.discrete_state_ticket(self._buffer)}
+        self.DeclareVectorOutputPort(
+            "grab_points", 6, self._output_slice(_GRAB, 6),
+            prerequisites_of_calc=state)
+        self.DeclareVectorOutputPort(
+            "markers", 6, self._output_slice(_MARKERS, 6),
+            prerequisites_of_calc=state)
+        self.DeclareVectorOutputPort(
+            "valid", 2, self._output_slice(_VALID, 2),
+            prerequisites_of_calc=state)
+        self.DeclareVectorOutputPort(
+            "all_valid", 1, self._calc_all_valid, prerequisites_of_calc=state)
+
+    def period(self) -> float:
+        """The sampling period, 1 / rate_hz."""
+        return self._period
+
+    def latency_samples(self) -> int:
+        """The latency in whole samples."""
+        return self._latency_samples
+
+    # ------------------------------------------------------------ sampling
+    def true_markers(self, X_WB: RigidTransform) -> np.ndarray:
+        """The two markers' true positions (2, 3) for box pose X_WB."""
+        return np.array([X_WB.multiply(p) for p in self._p_BM])
+
+    def _take_sample(self, context, previous: np.ndarray) -> np.ndarray:
+        """One new sample; `previous` is the latest sample (held on a drop)."""
+        c = self._config
+        X_WB = self._poses_port.Eval(context)[self._box_index]
+        markers = self.true_markers(X_WB)
+        if self._pads_port.HasValue(context):
+            pads = np.asarray(self._pads_port.Eval(context)).reshape(2, 3)
+        else:
+            pads = np.zeros((0, 3))
+        w = np.asarray(self._noise_port.Eval(context))
+        u = np.asarray(self._uniform_port.Eval(context))
+        R_meas = (_rotation_from_vector(c.orientation_noise_std * w[12:15])
+                  @ X_WB.rotation().matrix())
+        sample = previous.copy()
+        for i in range(2):
+            occluded = bool(pads.size) and bool(np.any(
+                np.linalg.norm(pads - markers[i], axis=1) < c.occlusion_radius))
+            if occluded and u[i] < c.occlusion_probability:
+                sample[_VALID + i] = 0.0
+                continue
+            m = markers[i] + c.noise_std * w[3 * i:3 * i + 3]
+            p_out = c.outlier_probability
+            if occluded:
+                p_out += c.occlusion_outlier_probability
+            if u[2 + i] < p_out:
+                direction = w[6 + 3 * i:9 + 3 * i]
+                norm = np.linalg.norm(direction)
+                direction = (direction / norm if norm > 1e-12
+                             else np.array([1.0, 0.0, 0.0]))
+                m = m + c.outlier_magnitude * direction
+            grab = m + c.marker_offset * (R_meas @ self._n_B[i])
+            sample[_MARKERS + 3 * i:_MARKERS + 3 * i + 3] = m
+            sample[_GRAB + 3 * i:_GRAB + 3 * i + 3] = grab
+            sample[_VALID + i] = 1.0
+        return sample
+
+    def _initialize(self, context, discrete_state):
+        sample = self._take_sample(context, np.zeros(_SAMPLE))
+        older = sample.copy()
+        older[_VALID:_VALID + 2] = 0.0
+        ring = np.tile(older, self._slots)
+        ring[-_SAMPLE:] = sample
+        discrete_state.set_value(self._buffer, ring)
+        return EventStatus.Succeeded()
+
+    def _sample_event(self, context, discrete_state):
+        ring = context.get_discrete_state(self._buffer).get_value()
+        sample = self._take_sample(context, ring[-_SAMPLE:])
+        discrete_state.set_value(
+            self._buffer, np.concatenate([ring[_SAMPLE:], sample]))
+        return EventStatus.Succeeded()
+
+    # -------------------------------------------------------------- outputs
+    def _output_slice(self, start: int, size: int):
+        def calc(context, output):
+            ring = context.get_discrete_state(self._buffer).get_value()
+            output.SetFromVector(ring[start:start + size])
+        return calc
+
+    def _calc_all_valid(self, context, output):
+        ring = context.get_discrete_state(self._buffer).get_value()
+        output.SetFromVector([float(np.all(ring[_VALID:_VALID + 2] > 0.5))])
+
+
+def add_mocap(builder, config: MocapConfig, plant, box_body, grab_frames,
+              name: str = "mocap") -> Mocap:
+    """Add the mocap wired to `plant.get_body_poses_output_port()`, plus its
+    two RandomSources (Gaussian and uniform, at the mocap's period).  Connect
+    `pad_positions` yourself (e.g. from PadForwardKinematics)."""
+    mocap = builder.AddSystem(Mocap(config, box_body, grab_frames))
+    mocap.set_name(name)
+    gauss = builder.AddSystem(RandomSource(
+        RandomDistribution.kGaussian, NUM_GAUSSIAN, mocap.period()))
+    gauss.set_name(f"{name}_noise")
+    unif = builder.AddSystem(RandomSource(
+        RandomDistribution.kUniform, NUM_UNIFORM, mocap.period()))
+    unif.set_name(f"{name}_uniform")
+    builder.Connect(gauss.get_output_port(0), mocap.GetInputPort("noise"))
+    builder.Connect(unif.get_output_port(0), mocap.GetInputPort("uniform"))
+    builder.Connect(plant.get_body_poses_output_port(),
+                    mocap.GetInputPort("body_poses"))
+    return mocap

@@ -1,0 +1,318 @@
+"""The simulated person who carries the box in and hands it over.
+
+The paper (Section IV) has a person bring the box to the two arms and let go
+once the robots hold it; it does not model the person.  Our model:
+
+* **Carrying.**  The hand holds the box with a stiff spring-damper toward the
+  hand's pose (position and orientation) plus the box's weight, applied as an
+  `ExternallyAppliedSpatialForce` at the box's centre of mass:
+  f = m (-g) + sat(k (p_h - p_b) + d (v_h - v_b)),
+  tau = k_r theta_err + d_r (w_h - w_b),
+  where sat() clips the spring-damper force to `max_force` (a person's grip
+  is finite).
+* **The hand's path** (`drake_handover.hand_path`): minimum-jerk approach from
+  wherever the box is at initialization into the hand-over region, with
+  seeded end point, speed and hesitations and a slow sway.
+* **Letting go.**  The person lets go when they *feel* the robots carry the
+  box: the vertical component of their own force (`holding_force`) stays
+  below `release_fraction` times the box's weight for `release_hold_s`.  The
+  robots' mode is never an input.  Afterwards the hand withdraws and applies
+  no force.
+* **Pushes** (Fig. 4 d-f): constant forces on the box at given times after
+  the release.
+
+Seeded variation: the path's U(0, 1) draws come from the random input port
+`path_draws` and are latched at initialization, so `SetRandomContext(context,
+RandomGenerator(seed))` on the diagram fixes the path (use `add_operator`).
+"""
+
+import math
+
+import numpy as np
+
+from pydrake.common import RandomDistribution
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.math import SpatialForce, SpatialVelocity
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+from pydrake.systems.framework import EventStatus, LeafSystem
+from pydrake.systems.primitives import RandomSource
+
+from drake_handover.hand_path import HandPath, num_draws, withdrawal
+from drake_handover.scenario import OperatorConfig
+
+# The release state vector: [released, t_release, below_since, p_release(3),
+# yaw_release].
+_RELEASED, _T_RELEASE, _BELOW_SINCE, _P_RELEASE, _YAW_RELEASE = 0, 1, 2, 3, 6
+_RELEASE_SIZE = 7
+
+
+class Operator(LeafSystem):
+    """The person: carries the box, lets go when the robots take its weight.
+
+    Input ports:
+      body_poses              plant.get_body_poses_output_port()
+      body_spatial_velocities plant.get_body_spatial_velocities_output_port()
+      path_draws              (num_draws) U(0, 1) random port; latched at
+                              initialization (`add_operator` wires a RandomSource)
+    Output ports:
+      applied_force           list[ExternallyAppliedSpatialForce] (one entry:
+                              the hand's wrench plus any push, at the box's
+                              centre of mass) for
+                              plant.get_applied_spatial_force_input_port()
+      hand_pose               RigidTransform, the hand's target pose
+      hand_position           (3) its translation
+      holding_force           (1) the vertical component of the person's force
+                              on the box, N (0 after letting go)
+      released                (1) 0 while holding, 1 once let go
+    """
+
+    def __init__(self, config: OperatorConfig, plant, box_body,
+                 check_period: float = 0.002):
+        super().__init__()
+        self._config = config
+        self._box_index = box_body.index()
+        self._mass = float(box_body.default_mass())
+        self._p_BoBcm = np.asarray(box_body.default_com(), dtype=float)
+        self._has_com_offset = bool(np.any(self._p_BoBcm != 0.0))
+        self._gravity = np.asarray(
+            plant.gravity_field().gravity_vector(), dtype=float)
+        self._weight = self._mass * float(np.linalg.norm(self._gravity))
+        self._num_draws = num_draws(config.hesitation_count)
+        self._path_cache = {}
+
+        self._poses_port = self.DeclareAbstractInputPort(
+            "body_poses", AbstractValue.Make([RigidTransform()]))
+        self._velocities_port = self.DeclareAbstractInputPort(
+            "body_spatial_velocities", AbstractValue.Make([SpatialVelocity()]))
+        self._draws_port = self.DeclareVectorInputPort(
+            "path_draws", self._num_draws, RandomDistribution.kUniform)
+
+        self._draws_state = self.DeclareDiscreteState(
+            np.full(self._num_draws, 0.5))
+        # Start pose: p0 (3) and R0 row-major (9).
+        self._start_state = self.DeclareDiscreteState(
+            np.concatenate([np.zeros(3), np.eye(3).ravel()]))
+        release0 = np.zeros(_RELEASE_SIZE)
+        release0[_BELOW_SINCE] = -1.0
+        self._release_state = self.DeclareDiscreteState(release0)
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            check_period, 0.0, self._check_release)
+
+        self.DeclareAbstractOutputPort(
+            "applied_force",
+            lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
+            self._calc_applied_force)
+        # The hand's target depends on time and state only (no feedthrough).
+        no_inputs = {self.time_ticket(), self.all_state_ticket()}
+        self.DeclareAbstractOutputPort(
+            "hand_pose", lambda: AbstractValue.Make(RigidTransform()),
+            self._calc_hand_pose, prerequisites_of_calc=no_inputs)
+        self.DeclareVectorOutputPort("hand_position", 3,
+                                     self._calc_hand_position,
+                                     prerequisites_of_calc=no_inputs)
+        self.DeclareVectorOutputPort("holding_force", 1,
+                                     self._calc_holding_force)
+        self.DeclareVectorOutputPort(
+            "released", 1, self._calc_released,
+            prerequisites_of_calc={
+                self.discrete_state_ticket(self._release_state)})
+
+    # ----------------------------------------------------------------- path
+    def num_draws(self) -> int:
+        """The size of the `path_draws` port."""
+        return self._num_draws
+
+    def path(self, context) -> HandPath:
+        """The hand path fixed by this context's latched draws."""
+        draws = context.get_discrete_state(self._draws_state).get_value()
+        p0 = context.get_discrete_state(self._start_state).get_value()[:3]
+        key = (draws.tobytes(), p0.tobytes())
+        path = self._path_cache.get(key)
+        if path is None:
+            c = self._config
+            path = HandPath.from_draws(
+                draws, p0=p0, centre=c.handover_xyz,
+                half_extent=c.handover_half_extent,
+                start_delay_s=c.start_delay_s,
+                duration_s=c.approach_duration_s,
+                speed_variation=c.speed_variation,
+                hesitation_probability=c.hesitation_probability,
+                hesitation_duration_s=c.hesitation_duration_s,
+                hesitation_depth=c.hesitation_depth,
+                sway_amplitude=c.sway_amplitude,
+                sway_frequency_hz=c.sway_frequency_hz,
+                sway_yaw=np.radians(c.sway_yaw_deg))
+            if len(self._path_cache) > 64:
+                self._path_cache.clear()
+            self._path_cache[key] = path
+        return path
+
+    def _start_rotation(self, context) -> np.ndarray:
+        return context.get_discrete_state(self._start_state).get_value()[
+            3:].reshape(3, 3)
+
+    def _hand(self, context):
+        """The hand's target: (p, v, R, w) in the world frame."""
+        t = context.get_time()
+        path = self.path(context)
+        R0 = self._start_rotation(context)
+        rel = context.get_discrete_state(self._release_state).get_value()
+        if rel[_RELEASED] > 0.5:
+            direction = path.p0 - path.p1
+            direction[2] = 0.0
+            norm = np.linalg.norm(direction)
+            direction = (direction / norm if norm > 1e-9
+                         else np.array([1.0, 0.0, 0.0]))
+            p, v = withdrawal(rel[_P_RELEASE:_P_RELEASE + 3], direction,
+                              self._config.withdraw_distance,
+                              self._config.withdraw_duration_s,
+                              t - rel[_T_RELEASE])
+            yaw, yaw_rate = rel[_YAW_RELEASE], 0.0
+        else:
+            p, v, yaw, yaw_rate = path.evaluate(t)
+        c, s = math.cos(yaw), math.sin(yaw)
+        R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ R0
+        w = np.array([0.0, 0.0, yaw_rate])
+        return p, v, R, w
+
+    # ---------------------------------------------------------------- force
+    def _box_kinematics(self, context):
+        """Box centre of mass position, velocity; rotation, angular velocity."""
+        X_WB = self._poses_port.Eval(context)[self._box_index]
+        V_WB = self._velocities_port.Eval(context)[self._box_index]
+        R = X_WB.rotation().matrix()
+        p_BoBcm_W = R @ self._p_BoBcm
+        w = V_WB.rotational()
+        p = X_WB.translation() + p_BoBcm_W
+        if self._has_com_offset:
+            v = V_WB.translational() + np.cross(w, p_BoBcm_W)
+        else:
+            v = V_WB.translational()
+        return p, v, R, w
+
+    def _hand_wrench(self, context):
+        """The person's (torque, force) on the box, world frame; zeros after
+        letting go."""
+        rel = context.get_discrete_state(self._release_state).get_value()
+        if rel[_RELEASED] > 0.5:
+            return np.zeros(3), np.zeros(3)
+        c = self._config
+        p_h, v_h, R_h, w_h = self._hand(context)
+        p_b, v_b, R_b, w_b = self._box_kinematics(context)
+        f = c.stiffness * (p_h - p_b) + c.damping * (v_h - v_b)
+        norm = np.linalg.norm(f)
+        if norm > c.max_force:
+            f *= c.max_force / norm
+        f = f - self._mass * self._gravity
+        aa = RotationMatrix(R_h @ R_b.T).ToAngleAxis()
+        theta = aa.angle() * aa.axis()
+        tau = (c.rotational_stiffness * theta
+               + c.rotational_damping * (w_h - w_b))
+        return tau, f
+
+    def _holding_force(self, context) -> float:
+        """Vertical support: the person's force along -g, N."""
+        _, f = self._hand_wrench(context)
+        up = -self._gravity / np.linalg.norm(self._gravity)
+        return float(f @ up)
+
+    def _push_force(self, context) -> np.ndarray:
+        rel = context.get_discrete_state(self._release_state).get_value()
+        total = np.zeros(3)
+        if rel[_RELEASED] < 0.5:
+            return total
+        since = context.get_time() - rel[_T_RELEASE]
+        for push in self._config.pushes:
+            if push.time_s <= since < push.time_s + push.duration_s:
+                total += np.asarray(push.force, dtype=float)
+        return total
+
+    # --------------------------------------------------------------- events
+    def _initialize(self, context, discrete_state):
+        draws = np.clip(self._draws_port.Eval(context), 0.0, 1.0)
+        discrete_state.set_value(self._draws_state, draws)
+        X_WB = self._poses_port.Eval(context)[self._box_index]
+        R = X_WB.rotation().matrix()
+        p0 = X_WB.translation() + R @ self._p_BoBcm
+        discrete_state.set_value(
+            self._start_state, np.concatenate([p0, R.ravel()]))
+        release0 = np.zeros(_RELEASE_SIZE)
+        release0[_BELOW_SINCE] = -1.0
+        discrete_state.set_value(self._release_state, release0)
+        return EventStatus.Succeeded()
+
+    def _check_release(self, context, discrete_state):
+        rel = context.get_discrete_state(self._release_state).get_value().copy()
+        if rel[_RELEASED] > 0.5:
+            return EventStatus.DidNothing()
+        t = context.get_time()
+        c = self._config
+        if self._holding_force(context) < c.release_fraction * self._weight:
+            if rel[_BELOW_SINCE] < 0.0:
+                rel[_BELOW_SINCE] = t
+            if t - rel[_BELOW_SINCE] >= c.release_hold_s:
+                path = self.path(context)
+                rel[_RELEASED] = 1.0
+                rel[_T_RELEASE] = t
+                p, _, yaw, _ = path.evaluate(t)
+                rel[_P_RELEASE:_P_RELEASE + 3] = p
+                rel[_YAW_RELEASE] = yaw
+        else:
+            rel[_BELOW_SINCE] = -1.0
+        discrete_state.set_value(self._release_state, rel)
+        return EventStatus.Succeeded()
+
+    # -------------------------------------------------------------- outputs
+    def _calc_applied_force(self, context, output):
+        tau, f = self._hand_wrench(context)
+        f = f + self._push_force(context)
+        force = ExternallyAppliedSpatialForce()
+        force.body_index = self._box_index
+        force.p_BoBq_B = self._p_BoBcm
+        force.F_Bq_W = SpatialForce(tau=tau, f=f)
+        output.set_value([force])
+
+    def _calc_hand_pose(self, context, output):
+        p, _, R, _ = self._hand(context)
+        output.set_value(RigidTransform(RotationMatrix(R), p))
+
+    def _calc_hand_position(self, context, output):
+        output.SetFromVector(self._hand(context)[0])
+
+    def _calc_holding_force(self, context, output):
+        output.SetFromVector([self._holding_force(context)])
+
+    def _calc_released(self, context, output):
+        rel = context.get_discrete_state(self._release_state).get_value()
+        output.SetFromVector([rel[_RELEASED]])
+
+
+def add_operator(builder, config: OperatorConfig, plant, box_body,
+                 name: str = "operator", check_period: float = 0.002,
+                 connect_force: bool = True) -> Operator:
+    """Add the person, wired to `plant`'s body poses and velocities, plus the
+    RandomSource of its path draws (seed it with
+    `diagram.SetRandomContext(context, RandomGenerator(seed))`).
+
+    With `connect_force` (default) `applied_force` drives
+    `plant.get_applied_spatial_force_input_port()`; if something else also
+    applies spatial forces, pass False and merge the lists with an
+    `ExternallyAppliedSpatialForceMultiplexer`."""
+    op = builder.AddSystem(Operator(config, plant, box_body, check_period))
+    op.set_name(name)
+    # The draws are latched at initialization: the source's period only
+    # needs to be long (its state is what SetRandomContext sets).
+    source = builder.AddSystem(RandomSource(
+        RandomDistribution.kUniform, op.num_draws(), 1e6))
+    source.set_name(f"{name}_path_draws")
+    builder.Connect(source.get_output_port(0), op.GetInputPort("path_draws"))
+    builder.Connect(plant.get_body_poses_output_port(),
+                    op.GetInputPort("body_poses"))
+    builder.Connect(plant.get_body_spatial_velocities_output_port(),
+                    op.GetInputPort("body_spatial_velocities"))
+    if connect_force:
+        builder.Connect(op.GetOutputPort("applied_force"),
+                        plant.get_applied_spatial_force_input_port())
+    return op

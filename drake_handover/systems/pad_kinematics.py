@@ -1,0 +1,89 @@
+"""The robots' own end-effector (pad) positions, from forward kinematics on
+the joint encoders (issue 3, part 4): the paper's x_k of eq. (8) for the
+dual-arm experiment is the stacked pad positions (d = 6).
+
+The encoders may be noisy: q~ = q + encoder_noise_std * w, w ~ N(0, I) from
+the Gaussian random input port `noise` (only declared when the std is > 0;
+`add_pad_forward_kinematics` wires a RandomSource), so the pad positions are
+FK(q~).  Takes the arms-only control plant (state [q_l, q_r, v_l, v_r]) and
+its pad frames; it does not import the world.
+"""
+
+import numpy as np
+
+from pydrake.common import RandomDistribution
+from pydrake.systems.framework import LeafSystem
+from pydrake.systems.primitives import RandomSource
+
+
+class PadForwardKinematics(LeafSystem):
+    """Pad positions and outward normals from the arms' joint encoders.
+
+    Input ports:
+      robot_state    (2 nq) the arms-only plant's state [q, v] (28 for two
+                     iiwa arms: q_left, q_right, v_left, v_right)
+      noise          (nq) N(0, 1) random port, only if encoder_noise_std > 0
+    Output ports (one 3-vector per frame, in the given frame order):
+      pad_positions  (3 n) each frame's origin in the world
+      pad_normals    (3 n) each frame's +z axis in the world
+    """
+
+    def __init__(self, plant, pad_frames, encoder_noise_std: float = 0.0):
+        super().__init__()
+        if encoder_noise_std < 0.0:
+            raise ValueError(f"encoder_noise_std = {encoder_noise_std!r}; "
+                             "allowed: >= 0")
+        if len(pad_frames) == 0:
+            raise ValueError("pad_frames is empty; allowed: >= 1 frame")
+        self._plant = plant
+        self._frames = list(pad_frames)
+        self._plant_context = plant.CreateDefaultContext()
+        self._nq = plant.num_positions()
+        self._noise_std = float(encoder_noise_std)
+        self._state_port = self.DeclareVectorInputPort(
+            "robot_state", plant.num_multibody_states())
+        self._noise_port = None
+        if self._noise_std > 0.0:
+            self._noise_port = self.DeclareVectorInputPort(
+                "noise", self._nq, RandomDistribution.kGaussian)
+        n = 3 * len(self._frames)
+        self.DeclareVectorOutputPort("pad_positions", n,
+                                     self._calc_positions)
+        self.DeclareVectorOutputPort("pad_normals", n, self._calc_normals)
+
+    def has_noise_port(self) -> bool:
+        return self._noise_port is not None
+
+    def _poses(self, context):
+        q = np.array(self._state_port.Eval(context)[:self._nq])
+        if self._noise_port is not None:
+            q += self._noise_std * np.asarray(self._noise_port.Eval(context))
+        self._plant.SetPositions(self._plant_context, q)
+        return [f.CalcPoseInWorld(self._plant_context) for f in self._frames]
+
+    def _calc_positions(self, context, output):
+        output.SetFromVector(np.concatenate(
+            [X.translation() for X in self._poses(context)]))
+
+    def _calc_normals(self, context, output):
+        output.SetFromVector(np.concatenate(
+            [X.rotation().matrix()[:, 2] for X in self._poses(context)]))
+
+
+def add_pad_forward_kinematics(builder, plant, pad_frames,
+                               encoder_noise_std: float = 0.0,
+                               period: float = 0.001,
+                               name: str = "pad_forward_kinematics"
+                               ) -> PadForwardKinematics:
+    """Add PadForwardKinematics and, when encoder_noise_std > 0, a Gaussian
+    RandomSource sampled at `period` (the encoder rate) for its noise.
+    Connect `robot_state` yourself."""
+    fk = builder.AddSystem(
+        PadForwardKinematics(plant, pad_frames, encoder_noise_std))
+    fk.set_name(name)
+    if fk.has_noise_port():
+        source = builder.AddSystem(RandomSource(
+            RandomDistribution.kGaussian, plant.num_positions(), period))
+        source.set_name(f"{name}_noise")
+        builder.Connect(source.get_output_port(0), fk.GetInputPort("noise"))
+    return fk
