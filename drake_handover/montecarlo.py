@@ -1,0 +1,327 @@
+"""Monte Carlo over seeds.
+
+The 1-D example (`montecarlo_1d`): every seed of every rule of
+``scenario.montecarlo_rules`` simulated at once, vectorised over seeds.  The
+equations are those of the Drake diagram (`example_1d`), the confidence
+window is the same `confidence.WindowBank` the `ConfidenceEstimator` uses,
+and the sensor -> estimator -> selector pipeline has the same 2-sample
+latency (see `systems/selector.py`).  The linear closed loop is integrated
+exactly between ticks (a 3x3 matrix exponential per mode).  Noise: seed s
+draws its measurement noise from ``numpy.random.default_rng(s)``; every rule
+sees the same noise for the same seed (common random numbers).  Agreement
+with the Drake diagram is tested seed for seed by replaying the Drake run's
+noise through `simulate_1d(noise=...)`.
+
+Layer: above the diagrams (imports example_1d for its constants).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.linalg import expm
+
+from drake_handover.confidence import WindowBank
+from drake_handover.example_1d import (A_SYSTEM, U_CONTACT, U_FREE,
+                                       confidence_params)
+from drake_handover.results import write_json
+from drake_handover.systems.selector import CONTACT, DWELL_EPS, FREE
+
+#: The keys of each entry of montecarlo.json's `rules`, in table order.
+TABLE_KEYS = ("rule", "seeds", "median_switches", "max_switches",
+              "frac_one_switch", "frac_false_contact", "frac_no_switch",
+              "median_delay_s", "p95_delay_s")
+
+
+def _transition_matrices(agent_velocity: float, period: float):
+    """Exact one-period maps of z = [x, x^e, 1] under u2 (free) and u1."""
+    out = []
+    for gain, const in (U_FREE, U_CONTACT):
+        a = np.array([[A_SYSTEM + gain[0], gain[1], const],
+                      [0.0, 0.0, agent_velocity],
+                      [0.0, 0.0, 0.0]])
+        out.append(expm(a * period))
+    return out
+
+
+class _VectorRule:
+    """One selector rule vectorised over seeds; the same decision logic as
+    `systems/selector.py` (that it matches is what the agreement test shows)."""
+
+    def __init__(self, rule, delta: float, n: int):
+        self.kind = rule.selector
+        self.entry = rule.entry_threshold
+        self.exit = rule.exit_threshold
+        self.dwell = rule.min_dwell_s
+        self.delta = delta
+        self.n_samples = (rule.debounce_samples if self.kind == "debounce"
+                          else rule.moving_average_samples)
+        self.mode = np.zeros(n, dtype=np.int64)
+        self.last_switch = np.full(n, -math.inf)
+        self.count = np.zeros(n, dtype=np.int64)
+        if self.kind == "debounce":
+            self.inside = np.zeros(n)
+            self.outside = np.zeros(n)
+        elif self.kind == "moving_average":
+            self.buf = np.zeros((n, self.n_samples))
+            self.slot = 0
+            self.filled = np.zeros(n, dtype=np.int64)
+
+    def want(self, value: np.ndarray) -> np.ndarray:
+        mode = self.mode
+        if self.kind == "confidence":
+            return np.where(mode == FREE, value > self.entry,
+                            ~(value <= self.exit)).astype(np.int64)
+        if self.kind == "threshold":
+            return (value <= self.delta).astype(np.int64)
+        nan = np.isnan(value)
+        if self.kind == "debounce":
+            ins = value <= self.delta
+            self.inside = np.where(nan | ~ins, 0.0, self.inside + 1)
+            self.outside = np.where(nan | ins, 0.0, self.outside + 1)
+            return np.where(mode == FREE, self.inside >= self.n_samples,
+                            ~(self.outside >= self.n_samples)).astype(np.int64)
+        # moving_average.  In 1-D every sample after the first is valid, so
+        # the seeds' buffers advance together; a NaN (no sample yet) is
+        # skipped per seed.
+        ok = ~nan
+        if ok.all():
+            self.buf[:, self.slot] = value
+            self.slot = (self.slot + 1) % self.n_samples
+            self.filled = np.minimum(self.filled + 1, self.n_samples)
+        elif ok.any():
+            raise AssertionError("seeds out of step in moving_average")
+        mean = self.buf.sum(axis=1) / self.n_samples
+        return ((self.filled >= self.n_samples)
+                & (mean <= self.delta)).astype(np.int64)
+
+    def step(self, t: float, value: np.ndarray):
+        """Decide at tick time t; returns the seeds that switched."""
+        want = self.want(value)
+        switch = (want != self.mode) & (t - self.last_switch
+                                        >= self.dwell - DWELL_EPS)
+        idx = np.nonzero(switch)[0]
+        if idx.size:
+            self.mode[idx] = want[idx]
+            self.last_switch[idx] = t
+            self.count[idx] += 1
+        return idx
+
+
+@dataclass
+class Sim1dResult:
+    """Per-seed outcome of `simulate_1d` for one rule."""
+    # Transitions per seed.
+    switch_count: np.ndarray
+    # Entries into contact while the true distance was > delta, per seed.
+    false_contacts: np.ndarray
+    # First entry into contact (s), NaN if none.
+    first_contact_time_s: np.ndarray
+    # First tick with true distance <= delta (s), NaN if none.
+    true_contact_time_s: np.ndarray
+    # Per seed, the list of (time_s, from, to, decision value); only when
+    # keep_transitions.
+    transitions: list = field(default_factory=list)
+    # (n, N) mode applied over [t_k, t_{k+1}) and (n, N+1) true x; only when
+    # keep_traces.
+    mode: np.ndarray | None = None
+    x: np.ndarray | None = None
+
+    @property
+    def detection_delay_s(self) -> np.ndarray:
+        return self.first_contact_time_s - self.true_contact_time_s
+
+
+def simulate_1d(scenario, rule, seeds=None, noise=None, noise_std=None,
+                keep_transitions: bool = False,
+                keep_traces: bool = False) -> Sim1dResult:
+    """Simulate the 1-D closed loop under `rule` for many seeds at once.
+
+    noise: optional (n, N, 2) measurement noise in metres on [x, x^e] for
+    the samples at t_k = k * period, k < N (e.g. replayed from a Drake run);
+    default: seed s draws ``default_rng(s).standard_normal((N, 2)) *
+    noise_std``.  noise_std defaults to scenario.example_1d.noise_std.
+    """
+    ex = scenario.example_1d
+    period = ex.sample_period_s
+    delta = scenario.confidence.delta
+    n_ticks = int(round(scenario.duration_s / period))
+    if noise_std is None:
+        noise_std = ex.noise_std
+    if noise is None:
+        seeds = list(seeds)
+        noise = np.stack([np.random.default_rng(s).standard_normal(
+            (n_ticks, 2)) for s in seeds]) * noise_std
+    noise = np.asarray(noise, dtype=float)
+    n = noise.shape[0]
+    if noise.shape[1] < n_ticks or noise.shape[2] != 2:
+        raise ValueError(f"noise has shape {noise.shape}; allowed: "
+                         f"({n}, >= {n_ticks}, 2)")
+    phi = _transition_matrices(ex.agent_velocity, period)
+    bank = WindowBank(confidence_params(scenario, rule, noise_std), n)
+    selector = _VectorRule(rule, delta, n)
+    use_probability = rule.selector == "confidence"
+
+    x = np.full(n, float(ex.x0))
+    xe = float(ex.xe0)
+    false_contacts = np.zeros(n, dtype=np.int64)
+    first_contact = np.full(n, np.nan)
+    t_star = np.full(n, np.nan)
+    transitions = [[] for _ in range(n)] if keep_transitions else []
+    modes = np.zeros((n, n_ticks), dtype=np.int8) if keep_traces else None
+    xs = np.zeros((n, n_ticks + 1)) if keep_traces else None
+    # The shift register of the pipeline: the sample taken one tick ago
+    # (it enters the window at this tick).
+    pending = None
+    for k in range(n_ticks):
+        t = k * period
+        distance = np.abs(x - xe)
+        t_star = np.where(np.isnan(t_star) & (distance <= delta), t, t_star)
+        if keep_traces:
+            xs[:, k] = x
+        # 1. The selector decides from the estimator's pre-tick outputs
+        #    (the window holding samples up to k-2).
+        value = bank.probability if use_probability else \
+            bank.measured_distance
+        value = value.copy()
+        before = selector.mode.copy()
+        idx = selector.step(t, value)
+        if idx.size:
+            entered = idx[selector.mode[idx] == CONTACT]
+            false_contacts[entered] += distance[entered] > delta
+            new_first = entered[np.isnan(first_contact[entered])]
+            first_contact[new_first] = t
+            if keep_transitions:
+                for i in idx:
+                    transitions[i].append((t, int(before[i]),
+                                           int(selector.mode[i]),
+                                           float(value[i])))
+        # 2. The estimator pushes the sample taken at tick k-1.
+        if pending is not None:
+            bank.update(pending.reshape(n, 1))
+        # 3. The sensor samples the true states at t_k.
+        sample_x = x + noise[:, k, 0]
+        sample_xe = xe + noise[:, k, 1]
+        pending = sample_x - sample_xe
+        # 4. Integrate [t_k, t_{k+1}) with the mode just decided.
+        m = selector.mode
+        if keep_traces:
+            modes[:, k] = m
+        x = np.where(m == CONTACT,
+                     phi[1][0, 0] * x + phi[1][0, 1] * xe + phi[1][0, 2],
+                     phi[0][0, 0] * x + phi[0][0, 1] * xe + phi[0][0, 2])
+        xe = phi[0][1, 1] * xe + phi[0][1, 2]
+    if keep_traces:
+        xs[:, n_ticks] = x
+    return Sim1dResult(switch_count=selector.count.copy(),
+                       false_contacts=false_contacts,
+                       first_contact_time_s=first_contact,
+                       true_contact_time_s=t_star,
+                       transitions=transitions, mode=modes, x=xs)
+
+
+def summarize(name: str, result: Sim1dResult) -> dict:
+    """The issue's per-rule statistics over the seeds."""
+    sc = result.switch_count
+    delay = result.detection_delay_s
+    delay = delay[np.isfinite(delay)]
+    return {
+        "rule": name,
+        "seeds": int(sc.size),
+        "median_switches": float(np.median(sc)),
+        "max_switches": int(sc.max()),
+        "frac_one_switch": float(np.mean(sc == 1)),
+        "frac_false_contact": float(np.mean(result.false_contacts > 0)),
+        "frac_no_switch": float(np.mean(sc == 0)),
+        "median_delay_s": float(np.median(delay)) if delay.size else None,
+        "p95_delay_s": float(np.percentile(delay, 95)) if delay.size else None,
+    }
+
+
+def format_table(rows: list[dict]) -> str:
+    """The Monte-Carlo table as fixed-width text (also valid Markdown)."""
+    head = ("| rule | seeds | median switches | max switches | exactly one "
+            "| any false contact | no switch | median delay (ms) "
+            "| p95 delay (ms) |")
+    lines = [head, "|" + "---|" * 9]
+
+    def ms(v):
+        return "-" if v is None else f"{1000 * v:.1f}"
+    for r in rows:
+        lines.append(
+            f"| {r['rule']} | {r['seeds']} | {r['median_switches']:g} "
+            f"| {r['max_switches']} | {r['frac_one_switch']:.3f} "
+            f"| {r['frac_false_contact']:.3f} | {r['frac_no_switch']:.3f} "
+            f"| {ms(r['median_delay_s'])} | {ms(r['p95_delay_s'])} |")
+    return "\n".join(lines)
+
+
+def _rules_for(scenario):
+    return list(scenario.montecarlo_rules) or [scenario.rule]
+
+
+def _chunk_job(args):
+    scenario, rule_index, seeds = args
+    rule = _rules_for(scenario)[rule_index]
+    return rule_index, simulate_1d(scenario, rule, seeds=seeds)
+
+
+def _merge(parts: list[Sim1dResult]) -> Sim1dResult:
+    cat = lambda name: np.concatenate([getattr(p, name) for p in parts])  # noqa: E731
+    return Sim1dResult(switch_count=cat("switch_count"),
+                       false_contacts=cat("false_contacts"),
+                       first_contact_time_s=cat("first_contact_time_s"),
+                       true_contact_time_s=cat("true_contact_time_s"))
+
+
+def montecarlo_1d(scenario, seeds: int, workers: int, out_dir,
+                  progress: bool = True, stream=None) -> dict:
+    """N seeds (scenario.seed .. scenario.seed + N - 1) of every rule of
+    scenario.montecarlo_rules; writes out_dir/montecarlo.json, prints the
+    table.  Returns {"rules": [...], "seeds": N, "wall_time_s": ...}."""
+    stream = sys.stdout if stream is None else stream
+    rules = _rules_for(scenario)
+    seed_list = [scenario.seed + i for i in range(seeds)]
+    # Chunks keep memory bounded ((chunk, N, 2) noise) and feed the workers.
+    chunk = 250
+    chunks = [seed_list[i:i + chunk] for i in range(0, seeds, chunk)]
+    jobs = [(scenario, r, c) for r in range(len(rules)) for c in chunks]
+    start = time.perf_counter()
+    parts: dict[int, list] = {r: [] for r in range(len(rules))}
+
+    def report(done):
+        if progress:
+            sys.stderr.write(f"\rmontecarlo: {done}/{len(jobs)} chunks "
+                             f"({seeds} seeds x {len(rules)} rules), "
+                             f"{time.perf_counter() - start:.0f} s   ")
+            sys.stderr.flush()
+    report(0)
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for done, (r, res) in enumerate(pool.map(_chunk_job, jobs), 1):
+                parts[r].append(res)
+                report(done)
+    else:
+        for done, job in enumerate(jobs, 1):
+            r, res = _chunk_job(job)
+            parts[r].append(res)
+            report(done)
+    if progress:
+        sys.stderr.write("\n")
+    wall = time.perf_counter() - start
+    rows = [summarize(rule.name, _merge(parts[r]))
+            for r, rule in enumerate(rules)]
+    result = {"seeds": seeds, "first_seed": scenario.seed,
+              "noise_std": scenario.example_1d.noise_std,
+              "wall_time_s": wall, "rules": rows}
+    write_json(out_dir / "montecarlo.json", result)
+    print(format_table(rows), file=stream)
+    print(f"{seeds} seeds x {len(rules)} rules in {wall:.1f} s "
+          f"-> {out_dir / 'montecarlo.json'}", file=stream)
+    stream.flush()
+    return result

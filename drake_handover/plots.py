@@ -1,0 +1,106 @@
+"""Figures.  Layer: bottom (matplotlib only; takes plain arrays/results).
+
+Each figure is one self-contained function; others append theirs below.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def _pyplot():
+    import matplotlib
+    if matplotlib.get_backend().lower() not in ("agg", "pdf", "svg"):
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+# ---------------------------------------------------------------------------
+# Fig. 2: the 1-D example.
+# ---------------------------------------------------------------------------
+
+def plot_fig2(cases, path, delta: float | None = None) -> Path:
+    """Fig. 2 of the paper: one column per case (e.g. noiseless/noisy under
+    eq. (2) and under eq. (9)); rows: x and x^e (true lines, measurements as
+    dots), the control input u, the mode with the estimator's P, and a zoom
+    on the contact moment: the true and measured distance |x - x^e| against
+    delta, with the mode.
+
+    `cases`: objects with name, rule, noise_std, t, x, xe, x_measured,
+    xe_measured, control, mode, probability, metrics (example_1d.CaseResult).
+    """
+    plt = _pyplot()
+    n = len(cases)
+    fig, axes = plt.subplots(4, n, figsize=(3.6 * n + 0.6, 9.0),
+                             squeeze=False)
+    for j, c in enumerate(cases):
+        ax_x, ax_u, ax_m, ax_z = axes[:, j]
+        m = c.metrics
+        title = f"{c.name}\nrule {c.rule}, sigma = {c.noise_std:g}"
+        ax_x.set_title(title, fontsize=9)
+        if c.noise_std > 0:
+            ax_x.plot(c.t, c.x_measured, ".", ms=1.0, color="tab:blue",
+                      alpha=0.25, rasterized=True)
+            ax_x.plot(c.t, c.xe_measured, ".", ms=1.0, color="tab:orange",
+                      alpha=0.25, rasterized=True)
+        ax_x.plot(c.t, c.x, color="tab:blue", lw=1.5, label="x (true)")
+        ax_x.plot(c.t, c.xe, color="tab:orange", lw=1.5, label="x^e (true)")
+        ax_u.plot(c.t, c.control, color="tab:green", lw=0.8)
+        ax_m.step(c.t, c.mode, where="post", color="tab:red", lw=0.8,
+                  label="mode (1 = contact, u1)")
+        ax_m.plot(c.t, c.probability, color="k", lw=0.9, ls="--",
+                  label="P(|x - x^e| <= delta)")
+        t_true = m.get("true_contact_time_s")
+        for ax in (ax_x, ax_u, ax_m, ax_z):
+            if t_true is not None:
+                ax.axvline(t_true, color="0.5", ls=":", lw=1.0)
+            ax.grid(alpha=0.3)
+        ax_m.set_ylim(-0.05, 1.45)
+        # Zoom on the contact moment.
+        lo = 0.0 if t_true is None else max(0.0, t_true - 0.2)
+        hi = lo + 0.4
+        sel = (c.t >= lo) & (c.t <= hi)
+        true_d = np.abs(c.x - c.xe)
+        if c.noise_std > 0:
+            ax_z.plot(c.t[sel], np.abs(c.x_measured - c.xe_measured)[sel], ".",
+                      ms=1.5, color="tab:purple", alpha=0.4,
+                      label="measured |x - x^e|")
+        ax_z.plot(c.t[sel], true_d[sel], color="tab:purple", lw=1.5,
+                  label="true |x - x^e|")
+        if delta is not None:
+            ax_z.axhline(delta, color="k", lw=0.8, label="delta")
+        top = max(float(np.nanmax(true_d[sel])) if sel.any() else 0.05, 0.05)
+        ax_z.step(c.t[sel], 0.25 * top * c.mode[sel], where="post",
+                  color="tab:red", lw=0.8, label="mode (scaled)")
+        ax_z.set_xlim(lo, hi)
+        ax_z.set_ylim(0.0, 1.05 * top)
+        ax_z.set_xlabel("t (s)")
+        delay = m.get("detection_delay_s")
+        delay_s = "-" if delay is None else f"{1000 * delay:.0f} ms"
+        ax_m.text(0.98, 0.45, f"switches: {m['switch_count']}\n"
+                  f"false contacts: {m['false_contacts']}\n"
+                  f"delay: {delay_s}", transform=ax_m.transAxes,
+                  ha="right", va="center", fontsize=8,
+                  bbox=dict(facecolor="white", alpha=0.8, lw=0))
+        if j == 0:
+            ax_x.set_ylabel("state")
+            ax_u.set_ylabel("control u")
+            ax_m.set_ylabel("mode / P")
+            ax_z.set_ylabel("distance (zoom)")
+        for ax in (ax_x, ax_u, ax_m):
+            ax.set_xlim(c.t[0], c.t[-1])
+    axes[0, 0].legend(loc="upper right", fontsize=7)
+    axes[2, 0].legend(loc="upper center", ncol=2, fontsize=7)
+    axes[3, -1].legend(loc="upper right", fontsize=7)
+    note = ("dotted: first time the true distance <= delta"
+            + (f" (delta = {delta:g})" if delta is not None else ""))
+    fig.suptitle("Fig. 2: the 1-D example (eqs. 10-11) under eq. (2) and "
+                 "eq. (9); " + note, fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,75 @@
+# The paper's 1-D example (eqs. 10-11, Fig. 2) and its Monte Carlo.
+#   drake-handover run scenarios/paper_1d.yaml --out results/paper_1d
+#   drake-handover montecarlo scenarios/paper_1d.yaml --seeds 1000 --out results/mc1d
+kind: paper_1d
+seed: 0
+# t_f of Fig. 2.
+duration_s: 3.0
+confidence:
+  # T_k
+  window: 30
+  # delta of eqs. (2) and (8), metres.
+  delta: 0.02
+  # sigma~ derived from the sensors: sqrt(2) * 0.007.
+  noise_std: null
+  estimate_noise: false
+  outlier_gate: 0.0
+# The rule `run` uses when a case does not name one (Fig. 2 cases do).
+rule:
+  name: posterior_hysteresis
+  selector: confidence
+  model: posterior
+  entry_threshold: 0.99
+  exit_threshold: 0.5
+example_1d:
+  x0: 0.1
+  xe0: 0.0
+  agent_velocity: 0.1
+  sample_period_s: 0.001
+  noise_std: 0.007
+  rules:
+    # Eq. (2): contact iff the latest measured distance <= delta.
+    - name: threshold
+      selector: threshold
+    # Eq. (9), corrected per NOTES.md: enter at P > 0.99, leave at P <= 0.5.
+    - name: posterior_hysteresis
+      selector: confidence
+      model: posterior
+      entry_threshold: 0.99
+      exit_threshold: 0.5
+  cases:
+    - {name: noiseless_eq2, rule: threshold, noise_std: 0.0}
+    - {name: noiseless_eq9, rule: posterior_hysteresis, noise_std: 0.0}
+    - {name: noisy_eq2, rule: threshold, noise_std: 0.007}
+    - {name: noisy_eq9, rule: posterior_hysteresis, noise_std: 0.007}
+# The rules `montecarlo` compares (noise: example_1d.noise_std).
+montecarlo_rules:
+  - name: threshold
+    selector: threshold
+  - name: debounce
+    selector: debounce
+    debounce_samples: 10
+  - name: moving_average
+    selector: moving_average
+    moving_average_samples: 30
+  # The paper's rule exactly (exit = entry) under each probability model.
+  - name: paper_normal
+    selector: confidence
+    model: paper_normal
+    entry_threshold: 0.99
+    exit_threshold: 0.99
+  - name: paper_chi
+    selector: confidence
+    model: paper_chi
+    entry_threshold: 0.99
+    exit_threshold: 0.99
+  - name: posterior
+    selector: confidence
+    model: posterior
+    entry_threshold: 0.99
+    exit_threshold: 0.99
+  - name: posterior_hysteresis
+    selector: confidence
+    model: posterior
+    entry_threshold: 0.99
+    exit_threshold: 0.5
