@@ -186,8 +186,12 @@ class Example1dConfig:
 # ---------------------------------------------------------------------------
 
 # A "ready" posture: upper arm nearly vertical, forearm forward, the pad
-# 0.6 m in front of the base at 0.64 m height, its normal along +x.
+# 0.6 m in front of the base at 0.64 m height, its normal along +x; the
+# left arm turned 0.35 rad outward (+y), the right arm mirrored, so that the
+# person can bring the 0.4 m box in between without touching them.
 READY_POSTURE = (0.0, 0.2, 0.0, -1.7, 0.0, -0.33, 0.0)
+READY_POSTURE_LEFT = (0.35,) + READY_POSTURE[1:]
+READY_POSTURE_RIGHT = (-0.35,) + READY_POSTURE[1:]
 
 
 @dataclass
@@ -223,11 +227,11 @@ class WorldConfig:
     # or a path relative to models/; the arms are added from arm_model.
     directives: str = "package://drake_handover/handover_scene.dmd.yaml"
     # The left arm's mount (the arm on +y).
-    left_arm: ArmMount = field(
-        default_factory=lambda: ArmMount(xyz=[0.0, 0.4, 0.0]))
+    left_arm: ArmMount = field(default_factory=lambda: ArmMount(
+        xyz=[0.0, 0.4, 0.0], q0=list(READY_POSTURE_LEFT)))
     # The right arm's mount (the arm on -y).
-    right_arm: ArmMount = field(
-        default_factory=lambda: ArmMount(xyz=[0.0, -0.4, 0.0]))
+    right_arm: ArmMount = field(default_factory=lambda: ArmMount(
+        xyz=[0.0, -0.4, 0.0], q0=list(READY_POSTURE_RIGHT)))
     # Box size [x, y, z] in metres (each in (0, 1]).
     box_size: typing.List[float] = field(default_factory=lambda: [0.3, 0.4, 0.3])
     # Box mass in kg (> 0).
@@ -251,10 +255,10 @@ class WorldConfig:
     # SAP's dissipation time scale of the pads and the box, s (> 0); None
     # leaves Drake's default.
     relaxation_time: typing.Optional[float] = None
-    # The `world` job's hold: joint stiffness about q0, N m/rad (>= 0), on
-    # top of gravity compensation (systems/gravity_hold.py).
-    hold_stiffness: float = 200.0
-    # The `world` job's hold: joint damping, N m s/rad (>= 0).
+    # The `world` job's hold about q0 on top of gravity compensation,
+    # tau = -tau_g + M(q)(K (q0 - q) - D v): K in 1/s^2 (>= 0).
+    hold_stiffness: float = 100.0
+    # The `world` job's hold damping D in 1/s (>= 0).
     hold_damping: float = 20.0
     # Initial box position [x, y, z] in metres.
     box_xyz: typing.List[float] = field(default_factory=lambda: [1.6, 0.0, 1.0])
