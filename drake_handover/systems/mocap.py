@@ -103,10 +103,16 @@ class Mocap(LeafSystem):
 
         # A ring of samples, oldest first; the output is the oldest.
         self._buffer = self.DeclareDiscreteState(self._slots * _SAMPLE)
+        # 1 while the newest sample is the provisional one taken at
+        # initialization; the periodic sample at that same instant (t = 0)
+        # replaces it instead of shifting the ring, so that the latency stays
+        # exactly `latency_samples`.
+        self._provisional = self.DeclareDiscreteState(1)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
-        # The first periodic sample is one period after the initial one.
+        # Offset 0, like the RandomSources, so that both fire at exactly the
+        # same times and each sample reads a fresh draw.
         self.DeclarePeriodicDiscreteUpdateEvent(
-            self._period, self._period, self._sample_event)
+            self._period, 0.0, self._sample_event)
 
         state = {self.discrete_state_ticket(self._buffer)}
         self.DeclareVectorOutputPort(
@@ -177,13 +183,21 @@ class Mocap(LeafSystem):
         ring = np.tile(older, self._slots)
         ring[-_SAMPLE:] = sample
         discrete_state.set_value(self._buffer, ring)
+        discrete_state.set_value(self._provisional, [1.0])
         return EventStatus.Succeeded()
 
     def _sample_event(self, context, discrete_state):
         ring = context.get_discrete_state(self._buffer).get_value()
-        sample = self._take_sample(context, ring[-_SAMPLE:])
-        discrete_state.set_value(
-            self._buffer, np.concatenate([ring[_SAMPLE:], sample]))
+        if context.get_discrete_state(self._provisional).get_value()[0] > 0.5:
+            previous = (ring[-2 * _SAMPLE:-_SAMPLE] if self._slots > 1
+                        else np.zeros(_SAMPLE))
+            sample = self._take_sample(context, previous)
+            new_ring = np.concatenate([ring[:-_SAMPLE], sample])
+            discrete_state.set_value(self._provisional, [0.0])
+        else:
+            sample = self._take_sample(context, ring[-_SAMPLE:])
+            new_ring = np.concatenate([ring[_SAMPLE:], sample])
+        discrete_state.set_value(self._buffer, new_ring)
         return EventStatus.Succeeded()
 
     # -------------------------------------------------------------- outputs
