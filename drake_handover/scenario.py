@@ -454,9 +454,59 @@ class PlannerConfig:
     """The virtual-object planner of eqs. (14)-(16) (virtual_object.py)."""
     # Standoff of each pad from its face before contact, metres (>= 0).
     standoff: float = 0.005
+    # The intercept point x_IC [x, y, z], metres; None: operator.handover_xyz.
+    intercept_xyz: typing.Optional[typing.List[float]] = None
+    # The coordination parameter gamma: exp (the authors'), rational or constant.
+    gamma: str = "exp"
+    # k of gamma = exp(-k r^2) or 1/(1 + k r^2), 1/m^2 (> 0); the authors' 0.1.
+    gamma_gain: float = 0.1
+    # gamma for gamma: constant, in (0, 1].
+    gamma_value: float = 0.5
+    # Object stiffness a1 (A1 = -a1 I of eq. 14), 1/s^2 (> 0).
+    object_stiffness: float = 16.0
+    # Object damping a2 (A2 = -a2 I of eq. 14), 1/s (> 0).
+    object_damping: float = 8.0
+    # Arm tracking stiffness a1R (A1R = -a1R I of eqs. 15-16), 1/s^2 (> 0).
+    arm_stiffness: float = 100.0
+    # Arm tracking damping a2R (A2R = -a2R I of eqs. 15-16), 1/s (> 0).
+    arm_damping: float = 20.0
+    # Coupling gain c of U_i (our reading of eq. 15; 1 = as printed; >= 0).
+    coupling: float = 1.0
+    # Clip on the virtual object's and the pads' reference accelerations, m/s^2 (> 0).
+    max_accel: float = 20.0
+    # The planner's update period, seconds (> 0); the control rate is 1 kHz.
+    period_s: float = 0.001
+    # Mocap filter: process noise (jerk std), m/s^3 (> 0).
+    filter_jerk_std: float = 50.0
+    # Mocap filter: reject samples this many sigmas off the prediction (0 disables; >= 0).
+    filter_gate: float = 0.0
+    # Mocap filter: decay time of the predicted acceleration in a dropout, s (> 0).
+    filter_accel_decay_s: float = 0.3
+    # Mocap filter: decay time of the predicted velocity in a long dropout, s (> 0).
+    filter_velocity_decay_s: float = 1.0
+    # Extra lateral opening of the pads while far from the object, metres (>= 0).
+    opening: float = 0.08
+    # Object-to-virtual-object distance at which the opening is full, metres (> 0).
+    opening_distance: float = 0.15
 
     def validate(self, path: str) -> None:
         check_range(f"{path}.standoff", self.standoff, 0.0)
+        if self.intercept_xyz is not None:
+            check_length(f"{path}.intercept_xyz", self.intercept_xyz, 3)
+        check_choice(f"{path}.gamma", self.gamma,
+                     ("exp", "rational", "constant"))
+        check_range(f"{path}.gamma_gain", self.gamma_gain, 0.0, lo_open=True)
+        check_range(f"{path}.gamma_value", self.gamma_value, 0.0, 1.0,
+                    lo_open=True)
+        for name in ("object_stiffness", "object_damping", "arm_stiffness",
+                     "arm_damping", "max_accel", "period_s",
+                     "filter_jerk_std", "filter_accel_decay_s",
+                     "filter_velocity_decay_s", "opening_distance"):
+            check_range(f"{path}.{name}", getattr(self, name), 0.0,
+                        lo_open=True)
+        check_range(f"{path}.coupling", self.coupling, 0.0)
+        check_range(f"{path}.filter_gate", self.filter_gate, 0.0)
+        check_range(f"{path}.opening", self.opening, 0.0)
 
 
 @dataclass
@@ -508,6 +558,50 @@ class VisualizationConfig:
                     lo_open=True)
 
 
+@dataclass
+class IkConfig:
+    """The centralised differential IK of both arms (systems/ik.py)."""
+    # QP period h, seconds (> 0); the reference is interpolated in between.
+    period_s: float = 0.005
+    # Pad position error gain k_p of the commanded velocity, 1/s (> 0).
+    position_gain: float = 20.0
+    # Pad normal alignment gain k_r, 1/s (> 0).
+    rotation_gain: float = 10.0
+    # Clamp on each pad's commanded linear speed, m/s (> 0).
+    max_speed: float = 1.0
+    # Clamp on each pad's commanded angular speed, rad/s (> 0).
+    max_angular_speed: float = 3.0
+    # Joint-centering gain toward the arms' q0, 1/s (>= 0).
+    posture_gain: float = 1.0
+    # Safety distance of the CollisionConstraint (arm-arm, arm-table), metres (> 0).
+    safety_distance: float = 0.03
+    # Pairs farther than this are ignored by the CollisionConstraint, metres (> safety_distance).
+    influence_distance: float = 0.15
+    # Joint limit margin where the velocity limit reaches 0, rad (>= 0).
+    joint_min_margin: float = 0.05
+    # Joint limit margin where the velocity limit is restored, rad (> joint_min_margin).
+    joint_influence_margin: float = 0.25
+    # Scale on the model's joint velocity limits, in (0, 1].
+    velocity_limit_scale: float = 1.0
+    # Feed qdd_d = (v[k] - v[k-1]) / h to the impedance controller (else 0).
+    acceleration_feedforward: bool = True
+
+    def validate(self, path: str) -> None:
+        for name in ("period_s", "position_gain", "rotation_gain",
+                     "max_speed", "max_angular_speed", "safety_distance"):
+            check_range(f"{path}.{name}", getattr(self, name), 0.0,
+                        lo_open=True)
+        check_range(f"{path}.posture_gain", self.posture_gain, 0.0)
+        check_range(f"{path}.influence_distance", self.influence_distance,
+                    self.safety_distance, lo_open=True)
+        check_range(f"{path}.joint_min_margin", self.joint_min_margin, 0.0)
+        check_range(f"{path}.joint_influence_margin",
+                    self.joint_influence_margin, self.joint_min_margin,
+                    lo_open=True)
+        check_range(f"{path}.velocity_limit_scale", self.velocity_limit_scale,
+                    0.0, 1.0, lo_open=True)
+
+
 # ---------------------------------------------------------------------------
 # The whole scenario.
 # ---------------------------------------------------------------------------
@@ -550,6 +644,8 @@ class Scenario:
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     # The free-space joint impedance controller.
     impedance: ImpedanceConfig = field(default_factory=ImpedanceConfig)
+    # The centralised IK of both arms.
+    ik: IkConfig = field(default_factory=IkConfig)
     # The contact-phase controller.
     grasp: GraspConfig = field(default_factory=GraspConfig)
     # Meshcat.
@@ -580,6 +676,7 @@ class Scenario:
         self.mocap.validate("mocap")
         self.planner.validate("planner")
         self.impedance.validate("impedance")
+        self.ik.validate("ik")
         self.grasp.validate("grasp")
         self.visualization.validate("visualization")
         return self

@@ -1,0 +1,316 @@
+"""The centralised IK of Appendix A: both arms in ONE differential-IK QP.
+
+The paper converts the desired end-effector states x_i^d into the desired
+joint state q^d with "the centralized IK solver proposed in [19]", so that
+the two arms cannot collide.  We use Drake's
+`DifferentialInverseKinematicsSystem` on a plant of BOTH arms plus the static
+scenery, with the recipe
+
+  * LeastSquaresCost on both pad frames (`left_arm::pad_contact`,
+    `right_arm::pad_contact`): |V_d - J v|^2 over the 12 stacked rows;
+  * JointCenteringCost toward the nominal posture (null-space only);
+  * JointVelocityLimitConstraint: velocity limits, scaled down near the
+    position limits (so the joint position limits hold too);
+  * CollisionConstraint: signed distance >= safety distance, for arm-arm
+    and arm-table (and floor) pairs, from a `SceneGraphCollisionChecker`
+    built on a `RobotDiagramBuilder` diagram.
+
+This LeafSystem clocks the QP at its period h and integrates its commanded
+velocity, q_d[k+1] = q_d[k] + h v[k] (open loop, the usual way a
+differential IK feeds a joint controller), starting from the measured
+posture.  Between two solves the output is the same integration, continuous
+in time: q_d(t) = q_d[k] + (t - t_k) v[k], qd_d = v[k], so the 1 kHz
+impedance controller sees a smooth reference even when the QP runs slower
+(h = 5 ms by default: one QP costs a few hundred microseconds, see
+benchmarks/bench_control.py).  qdd_d = (v[k] - v[k-1]) / h is the only
+acceleration consistent with that integration (optionally zeroed, see
+`IkConfig.acceleration_feedforward`).
+
+The desired pad motion arrives as positions, velocities and the desired
+outward pad normals (+z of `pad_contact`); the spatial velocity handed to the
+QP is  v_d = v_ff + k_p (p_d - p(q_d)),  w_d = k_r (z(q_d) x n_d):  the
+rotation about the pad normal is left where it is.
+
+Drake's OSQP prints "Polishing not needed ..." to stdout whenever no
+constraint is active (the message ignores OSQP's verbose flag, and the
+DifferentialInverseKinematicsSystem's solver options are fixed), so each
+solve runs with file descriptor 1 pointed at /dev/null.
+
+Layer: systems.  The robot diagram is built by the caller (reach.py).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.inverse_kinematics import (
+    DifferentialInverseKinematicsSystem as DiffIk)
+from pydrake.multibody.math import SpatialVelocity
+from pydrake.planning import DofMask, JointLimits, SceneGraphCollisionChecker
+from pydrake.systems.framework import BasicVector, BusValue, LeafSystem
+
+_LIBC = ctypes.CDLL(None)
+
+
+class _QuietStdout:
+    """Point fd 1 at /dev/null for the duration (C-level output only)."""
+
+    def __init__(self):
+        self._null = os.open(os.devnull, os.O_WRONLY)
+
+    def __enter__(self):
+        _LIBC.fflush(None)
+        self._saved = os.dup(1)
+        os.dup2(self._null, 1)
+
+    def __exit__(self, *exc):
+        _LIBC.fflush(None)
+        os.dup2(self._saved, 1)
+        os.close(self._saved)
+        return False
+
+
+@dataclass(frozen=True)
+class IkParams:
+    """Numbers of the IK (see scenario.IkConfig for their meaning)."""
+    position_gain: float = 20.0
+    rotation_gain: float = 10.0
+    max_speed: float = 1.0
+    max_angular_speed: float = 3.0
+    posture_gain: float = 1.0
+    safety_distance: float = 0.03
+    influence_distance: float = 0.15
+    joint_min_margin: float = 0.05
+    joint_influence_margin: float = 0.25
+    velocity_limit_scale: float = 1.0
+    acceleration_feedforward: bool = True
+
+
+def _clip(vec, limit):
+    n = float(np.linalg.norm(vec))
+    return vec if n <= limit else vec * (limit / n)
+
+
+class CentralizedIk(LeafSystem):
+    """Differential IK of both arms in one QP, integrated to q_d.
+
+    Ports (n = 14 for two arms):
+      inputs
+        robot_state               (2n) measured [q, v]; read once, at
+                                  initialization, to start q_d there
+        desired_pad_positions     (6)  [left xyz, right xyz], world
+        desired_pad_velocities    (6)  feed-forward linear velocities
+        desired_pad_normals       (6)  desired +z of each pad_contact, world
+      outputs
+        desired_state             (2n) [q_d, qd_d]
+        desired_acceleration      (n)  qdd_d
+        pad_positions             (6)  pads at q_d (the IK's own FK)
+        clearance                 (1)  the smallest signed distance seen by
+                                  the collision checker at q_d (influence-
+                                  limited: = influence_distance when nothing
+                                  is within it)
+
+    Args:
+      robot_diagram: a RobotDiagram (RobotDiagramBuilder) holding the two
+        arms and the scenery; its positions must be exactly [q_l, q_r].
+        Ownership passes to the collision checker.
+      robot_instances: the arms' ModelInstanceIndex list (left, right).
+      pad_frames: scoped names of the pads, e.g. "left_arm::pad_contact".
+      q_nominal: the joint-centering posture (n).
+      params: IkParams.  period: the control period dt (s).
+    """
+
+    def __init__(self, robot_diagram, robot_instances, pad_frames, q_nominal,
+                 params: IkParams, period: float):
+        super().__init__()
+        self._params = params
+        self._dt = float(period)
+        self._checker = SceneGraphCollisionChecker(
+            model=robot_diagram, robot_model_instances=list(robot_instances),
+            edge_step_size=0.05, env_collision_padding=0.0,
+            self_collision_padding=0.0)
+        plant = self._checker.plant()
+        self._plant = plant
+        n = plant.num_positions()
+        self._n = n
+        self._q_nominal = np.asarray(q_nominal, float).reshape(n)
+        self._pad_names = list(pad_frames)
+        self._pads = [plant.GetFrameByName(name.split("::")[1],
+                                           plant.GetModelInstanceByName(
+                                               name.split("::")[0]))
+                      for name in self._pad_names]
+        self._plant_context = plant.CreateDefaultContext()
+
+        limits = JointLimits(plant)
+        self._q_lo = limits.position_lower()
+        self._q_hi = limits.position_upper()
+        if params.velocity_limit_scale != 1.0:
+            s = params.velocity_limit_scale
+            limits = JointLimits(limits.position_lower(),
+                                 limits.position_upper(),
+                                 s * limits.velocity_lower(),
+                                 s * limits.velocity_upper(),
+                                 limits.acceleration_lower(),
+                                 limits.acceleration_upper())
+        recipe = DiffIk.Recipe()
+        ls = DiffIk.LeastSquaresCost.Config()
+        ls.cartesian_qp_weight = 1.0
+        recipe.AddIngredient(DiffIk.LeastSquaresCost(ls))
+        jc = DiffIk.JointCenteringCost.Config()
+        jc.posture_gain = params.posture_gain
+        recipe.AddIngredient(DiffIk.JointCenteringCost(jc))
+        jl = DiffIk.JointVelocityLimitConstraint.Config()
+        jl.min_margin = params.joint_min_margin
+        jl.influence_margin = params.joint_influence_margin
+        recipe.AddIngredient(DiffIk.JointVelocityLimitConstraint(jl, limits))
+        cc = DiffIk.CollisionConstraint.Config()
+        cc.safety_distance = params.safety_distance
+        cc.influence_distance = params.influence_distance
+        recipe.AddIngredient(DiffIk.CollisionConstraint(cc))
+        v_limit = SpatialVelocity(np.full(3, params.max_angular_speed),
+                                  np.full(3, params.max_speed))
+        self._ik = DiffIk(recipe, "world", self._checker, DofMask(n, True),
+                          self._dt, 1.0, v_limit)
+        self._ik_context = self._ik.CreateDefaultContext()
+        self._fixed_q = self._ik.get_input_port_position().FixValue(
+            self._ik_context, self._q_nominal)
+        self._ik.get_input_port_nominal_posture().FixValue(
+            self._ik_context, self._q_nominal)
+        self._bus = BusValue()
+        self._fixed_bus = self._ik.get_input_port_desired_cartesian_velocities(
+            ).FixValue(self._ik_context, self._bus)
+        self._quiet = _QuietStdout()
+        self._checker_context = self._checker.MakeStandaloneModelContext()
+
+        self._state_in = self.DeclareVectorInputPort("robot_state", 2 * n)
+        self._p_in = self.DeclareVectorInputPort("desired_pad_positions", 6)
+        self._v_in = self.DeclareVectorInputPort("desired_pad_velocities", 6)
+        self._n_in = self.DeclareVectorInputPort("desired_pad_normals", 6)
+        # State: q_d (n), v (n), a (n), pads at q_d (6), clearance (1),
+        # the time t_k of the last solve (1).
+        x0 = np.concatenate([self._q_nominal, np.zeros(2 * n),
+                             np.zeros(6), [params.influence_distance, 0.0]])
+        self._state = self.DeclareDiscreteState(x0)
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._update)
+        dep = {self.discrete_state_ticket(self._state)}
+        self.DeclareVectorOutputPort(
+            "desired_state", 2 * n, self._calc_desired_state,
+            prerequisites_of_calc={self.discrete_state_ticket(self._state),
+                                   self.time_ticket()})
+        self.DeclareVectorOutputPort(
+            "desired_acceleration", n,
+            lambda c, o: o.SetFromVector(self._x(c)[2 * n:3 * n]),
+            prerequisites_of_calc=dep)
+        self.DeclareVectorOutputPort(
+            "pad_positions", 6,
+            lambda c, o: o.SetFromVector(self._x(c)[3 * n:3 * n + 6]),
+            prerequisites_of_calc=dep)
+        self.DeclareVectorOutputPort(
+            "clearance", 1,
+            lambda c, o: o.SetAtIndex(0, self._x(c)[-2]),
+            prerequisites_of_calc=dep)
+
+    # -- helpers -------------------------------------------------------
+    @property
+    def collision_checker(self):
+        return self._checker
+
+    @property
+    def plant(self):
+        return self._plant
+
+    def _x(self, context) -> np.ndarray:
+        return context.get_discrete_state(self._state).value()
+
+    def _calc_desired_state(self, context, output: BasicVector) -> None:
+        n = self._n
+        x = self._x(context)
+        tau = min(max(context.get_time() - x[-1], 0.0), self._dt)
+        q = np.clip(x[:n] + tau * x[n:2 * n], self._q_lo, self._q_hi)
+        output.SetFromVector(np.concatenate([q, x[n:2 * n]]))
+
+    def _pad_kinematics(self, q):
+        self._plant.SetPositions(self._plant_context, q)
+        pos, z = [], []
+        for frame in self._pads:
+            X = frame.CalcPoseInWorld(self._plant_context)
+            pos.append(X.translation())
+            z.append(X.rotation().matrix()[:, 2])
+        return np.array(pos), np.array(z)
+
+    def _clearance(self, q) -> float:
+        clearance = self._checker.CalcContextRobotClearance(
+            self._checker_context, q, self._params.influence_distance)
+        d = clearance.distances()
+        return float(d.min()) if d.size else self._params.influence_distance
+
+    def solve(self, q_d, p_d, v_ff, n_d) -> np.ndarray:
+        """The QP's commanded velocity at q_d for the desired pad motion."""
+        P = self._params
+        pads, z = self._pad_kinematics(q_d)
+        bus = self._bus
+        for i, name in enumerate(self._pad_names):
+            v = v_ff[3 * i:3 * i + 3] + P.position_gain * (
+                p_d[3 * i:3 * i + 3] - pads[i])
+            nd = n_d[3 * i:3 * i + 3]
+            nn = np.linalg.norm(nd)
+            w = np.zeros(3) if nn < 1e-9 else P.rotation_gain * np.cross(
+                z[i], nd / nn)
+            bus.Set(name, AbstractValue.Make(SpatialVelocity(
+                _clip(w, P.max_angular_speed), _clip(v, P.max_speed))))
+        self._fixed_bus.GetMutableData().set_value(bus)
+        self._fixed_q.GetMutableData().get_mutable_value().SetFromVector(q_d)
+        with self._quiet:
+            v = np.array(self._ik.get_output_port_commanded_velocity().Eval(
+                self._ik_context))
+        return v
+
+    # -- events --------------------------------------------------------
+    def _initialize(self, context, discrete_state):
+        n = self._n
+        q = np.clip(np.array(self._state_in.Eval(context)[:n]), self._q_lo,
+                    self._q_hi)
+        pads, _ = self._pad_kinematics(q)
+        discrete_state.get_mutable_vector(self._state).SetFromVector(
+            np.concatenate([q, np.zeros(2 * n), pads.reshape(-1),
+                            [self._clearance(q), context.get_time()]]))
+
+    def _update(self, context, discrete_state):
+        """Solve at the current reference q_d(t) = q_k + (t - t_k) v_k; store
+        (q_d(t), v_new, t): the reference's next segment."""
+        n = self._n
+        x = self._x(context)
+        tau = min(max(context.get_time() - x[-1], 0.0), self._dt)
+        v_prev = x[n:2 * n]
+        q = np.clip(x[:n] + tau * v_prev, self._q_lo, self._q_hi)
+        v = self.solve(q, np.asarray(self._p_in.Eval(context)),
+                       np.asarray(self._v_in.Eval(context)),
+                       np.asarray(self._n_in.Eval(context)))
+        a = (v - v_prev) / self._dt if self._params.acceleration_feedforward \
+            else np.zeros(n)
+        pads, _ = self._pad_kinematics(q)
+        discrete_state.get_mutable_vector(self._state).SetFromVector(
+            np.concatenate([q, v, a, pads.reshape(-1),
+                            [self._clearance(q), context.get_time()]]))
+
+
+def ik_params_from_config(config) -> IkParams:
+    """IkParams from a scenario `IkConfig`."""
+    return IkParams(
+        position_gain=config.position_gain,
+        rotation_gain=config.rotation_gain,
+        max_speed=config.max_speed,
+        max_angular_speed=config.max_angular_speed,
+        posture_gain=config.posture_gain,
+        safety_distance=config.safety_distance,
+        influence_distance=config.influence_distance,
+        joint_min_margin=config.joint_min_margin,
+        joint_influence_margin=config.joint_influence_margin,
+        velocity_limit_scale=config.velocity_limit_scale,
+        acceleration_feedforward=config.acceleration_feedforward)

@@ -1,0 +1,113 @@
+"""The centralised IK of both arms (one DifferentialInverseKinematicsSystem
+QP): it reaches pad goals, keeps the arms apart and within their limits,
+and its solver prints nothing."""
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from pydrake.planning import RobotDiagramBuilder
+from pydrake.systems.analysis import Simulator
+
+from drake_handover.scenario import IkConfig, Scenario
+from drake_handover.systems.ik import CentralizedIk, ik_params_from_config
+
+PADS = ["left_arm::pad_contact", "right_arm::pad_contact"]
+NORMALS = np.array([0.0, -1.0, 0.0, 0.0, 1.0, 0.0])
+
+
+def make_ik(config=None):
+    from drake_handover.reach import make_robot_diagram
+    scenario = Scenario(kind="reach")
+    robot, instances = make_robot_diagram(scenario)
+    q0 = np.concatenate([scenario.world.left_arm.q0,
+                         scenario.world.right_arm.q0])
+    cfg = config or IkConfig()
+    ik = CentralizedIk(robot, instances, PADS, q0,
+                       ik_params_from_config(cfg), cfg.period_s)
+    return ik, q0
+
+
+def run_to(ik, q0, p_goal, T=2.0):
+    ctx = ik.CreateDefaultContext()
+    ik.GetInputPort("robot_state").FixValue(ctx, np.concatenate(
+        [q0, np.zeros(14)]))
+    ik.GetInputPort("desired_pad_positions").FixValue(ctx, p_goal)
+    ik.GetInputPort("desired_pad_velocities").FixValue(ctx, np.zeros(6))
+    ik.GetInputPort("desired_pad_normals").FixValue(ctx, NORMALS)
+    sim = Simulator(ik, ctx)
+    clear = []
+    qs = []
+
+    def monitor(root):
+        clear.append(ik.GetOutputPort("clearance").Eval(root)[0])
+        qs.append(np.array(ik.GetOutputPort("desired_state").Eval(root)[:14]))
+        from pydrake.systems.framework import EventStatus
+        return EventStatus.Succeeded()
+
+    sim.set_monitor(monitor)
+    sim.AdvanceTo(T)
+    return ctx, np.array(clear), np.array(qs)
+
+
+def test_reaches_both_pad_goals_with_normals_and_stays_quiet(capfd):
+    ik, q0 = make_ik()
+    goal = np.array([0.6, 0.3, 0.8, 0.6, -0.3, 0.8])
+    ctx, clear, qs = run_to(ik, q0, goal)
+    pads = ik.GetOutputPort("pad_positions").Eval(ctx)
+    assert_allclose(pads, goal, atol=2e-3)
+    x = ik.GetOutputPort("desired_state").Eval(ctx)
+    _, z = ik._pad_kinematics(np.asarray(x[:14]))
+    assert_allclose(z.reshape(-1), NORMALS, atol=0.02)
+    # the solver printed nothing on stdout
+    out, _ = capfd.readouterr()
+    assert "Polishing" not in out and out.strip() == ""
+    # joint limits respected all along
+    plant = ik.plant
+    lo, hi = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+    assert np.all(qs >= lo - 1e-9) and np.all(qs <= hi + 1e-9)
+
+
+def test_arms_never_closer_than_safety_distance():
+    """Goals that would make the pads overlap: the collision constraint keeps
+    the arms at least the safety distance apart instead."""
+    cfg = IkConfig(safety_distance=0.03)
+    ik, q0 = make_ik(cfg)
+    goal = np.array([0.6, 0.0, 0.8, 0.6, 0.0, 0.8])     # the same point
+    ctx, clear, _ = run_to(ik, q0, goal)
+    assert clear.min() >= cfg.safety_distance - 5e-3
+    pads = np.asarray(ik.GetOutputPort("pad_positions").Eval(ctx))
+    # pad_contact sits on the pad surfaces: their gap is the safety distance
+    assert np.linalg.norm(pads[:3] - pads[3:]) >= cfg.safety_distance - 5e-3
+
+
+def test_desired_velocity_is_consistent_with_desired_position():
+    """qd_d integrates to q_d: the reference is consistent for eq. (18)."""
+    ik, q0 = make_ik()
+    ctx = ik.CreateDefaultContext()
+    ik.GetInputPort("robot_state").FixValue(ctx, np.concatenate(
+        [q0, np.zeros(14)]))
+    ik.GetInputPort("desired_pad_positions").FixValue(
+        ctx, [0.6, 0.3, 0.8, 0.6, -0.3, 0.8])
+    ik.GetInputPort("desired_pad_velocities").FixValue(ctx, np.zeros(6))
+    ik.GetInputPort("desired_pad_normals").FixValue(ctx, NORMALS)
+    sim = Simulator(ik, ctx)
+    dt = 0.001
+    xs = []
+    for k in range(1, 200):
+        sim.AdvanceTo(k * dt)
+        xs.append(np.array(ik.GetOutputPort("desired_state").Eval(ctx)))
+    xs = np.array(xs)
+    dq = np.diff(xs[:, :14], axis=0) / dt
+    # between solves dq/dt equals the output velocity exactly
+    assert np.max(np.abs(dq - xs[:-1, 14:])) < 0.05 * np.max(np.abs(dq)) + 1e-6
+    assert np.max(np.abs(xs[:, 14:])) > 0.05   # it did move
+
+
+def test_bad_ik_config_is_a_scenario_error():
+    from drake_handover.scenario import ScenarioError, load_scenario
+    with pytest.raises(ScenarioError, match="ik.influence_distance"):
+        load_scenario(scenario_text="kind: reach\nik: {safety_distance: 0.2, "
+                      "influence_distance: 0.1}")
+    with pytest.raises(ScenarioError, match="ik.period_s"):
+        load_scenario(scenario_text="kind: reach\nik: {period_s: 0.0}")
