@@ -57,6 +57,9 @@ from pydrake.systems.primitives import Demultiplexer, MatrixGain, PassThrough
 from drake_handover.results import ProgressLine, RunOptions
 from drake_handover.scenario import ArmMount, Scenario, ScenarioError
 from drake_handover.systems.gravity_hold import GravityHold
+from drake_handover.systems.mocap import add_mocap as _add_mocap
+from drake_handover.systems.operator import add_operator as _add_operator
+from drake_handover.systems.pad_kinematics import add_pad_forward_kinematics
 
 #: The folder of our models, registered as package `drake_handover`.
 MODELS_DIR = Path(__file__).resolve().parents[1] / "models"
@@ -505,10 +508,24 @@ def build_world(builder: DiagramBuilder, scenario: Scenario, meshcat=None,
         body_poses=plant.get_body_poses_output_port(),
     )
     if add_operator and scenario.operator.enabled:
-        from drake_handover.systems.operator import add_operator as _add_op
-        world.operator = _add_op(builder, scenario.operator, plant, box_body)
+        world.operator = _add_operator(builder, scenario.operator, plant,
+                                       box_body)
         for name in ("hand_position", "holding_force", "released"):
             world.ports[f"operator_{name}"] = world.operator.GetOutputPort(name)
+    if add_mocap:
+        fk = add_pad_forward_kinematics(
+            builder, arms.plant, arms.pads,
+            encoder_noise_std=scenario.mocap.encoder_noise_std,
+            period=scenario.plant.time_step or 0.001)
+        builder.Connect(world.robot_state, fk.GetInputPort("robot_state"))
+        world.mocap = _add_mocap(builder, scenario.mocap, plant, box_body,
+                                [world.grab_left, world.grab_right])
+        builder.Connect(fk.GetOutputPort("pad_positions"),
+                        world.mocap.GetInputPort("pad_positions"))
+        world.ports["pad_positions"] = fk.GetOutputPort("pad_positions")
+        world.ports["pad_normals"] = fk.GetOutputPort("pad_normals")
+        for name in ("grab_points", "markers", "valid", "all_valid"):
+            world.ports[f"mocap_{name}"] = world.mocap.GetOutputPort(name)
     if meshcat is not None:
         add_visualization(builder, world, meshcat, scenario)
     return world
