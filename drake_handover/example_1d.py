@@ -213,7 +213,8 @@ class CaseResult:
     # The sample taken at t_k: x and x^e measured (NaN where none).
     x_measured: np.ndarray
     xe_measured: np.ndarray
-    # Control and mode applied over [t_k, t_{k+1}), probability at t_k.
+    # Mode applied over [t_k, t_{k+1}); control at t_k^- (the law of mode
+    # k-1 at the true state at t_k); P output at t_k^-.
     control: np.ndarray
     mode: np.ndarray
     probability: np.ndarray
@@ -277,8 +278,9 @@ def _collect(scenario, built: Diagram1d, context, rule, noise_std,
     """Align the loggers to the sample ticks.
 
     A periodic publish at t_k sees the state before that tick's discrete
-    updates: the true state at t_k, the sensor's sample from t_{k-1}, and
-    the selector's mode applied over [t_{k-1}, t_k).
+    updates: the true state at t_k, the sensor's sample from t_{k-1}, the
+    selector's mode applied over [t_{k-1}, t_k), and the control at t_k^-
+    (that mode's law at the true state at t_k).
     """
     period = scenario.example_1d.sample_period_s
     logs = {k: v.FindLog(context) for k, v in built.loggers.items()}
@@ -294,7 +296,7 @@ def _collect(scenario, built: Diagram1d, context, rule, noise_std,
     shifted = ticks[ticks >= 1] - 1
     meas_data = logs["measured"].data().T[ticks >= 1]
     measured[shifted] = meas_data
-    control[shifted] = logs["control"].data()[0][ticks >= 1]
+    control[ticks] = logs["control"].data()[0]
     mode[shifted] = logs["mode"].data()[0][ticks >= 1]
     probability[ticks] = logs["probability"].data()[0]
     sel_context = built.selector.GetMyContextFromRoot(context)

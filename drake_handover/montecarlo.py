@@ -267,6 +267,11 @@ def _rules_for(scenario):
 
 def _chunk_job(args):
     scenario, rule_index, seeds = args
+    if isinstance(scenario, str):
+        # From a worker process: the scenario travels as YAML (it holds
+        # bound C++ structs that do not pickle).
+        from drake_handover.scenario import load_scenario
+        scenario = load_scenario(scenario_text=scenario)
     rule = _rules_for(scenario)[rule_index]
     return rule_index, simulate_1d(scenario, rule, seeds=seeds)
 
@@ -302,6 +307,9 @@ def montecarlo_1d(scenario, seeds: int, workers: int, out_dir,
             sys.stderr.flush()
     report(0)
     if workers > 1:
+        from drake_handover.scenario import scenario_to_yaml
+        text = scenario_to_yaml(scenario)
+        jobs = [(text, r, c) for _, r, c in jobs]
         with ProcessPoolExecutor(max_workers=workers) as pool:
             for done, (r, res) in enumerate(pool.map(_chunk_job, jobs), 1):
                 parts[r].append(res)

@@ -111,7 +111,7 @@ class RuleConfig:
     model: str = "posterior"
     # delta_p: enter contact when P > entry_threshold; in (0, 1).
     entry_threshold: float = 0.99
-    # delta_p_exit: leave contact when P < exit_threshold; in [0, entry_threshold].
+    # delta_p_exit: leave contact when P <= exit_threshold; in [0, entry_threshold].
     # Equal to entry_threshold is the paper's rule exactly.
     exit_threshold: float = 0.5
     # Minimum time in a mode before the next switch, in seconds (>= 0).
