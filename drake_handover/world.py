@@ -603,8 +603,9 @@ def add_visualization(builder: DiagramBuilder, world: World, meshcat,
                       scenario: Scenario):
     """MeshcatVisualizer (illustration), optionally contact forces, and the
     overlays: true grab points (green), pads (blue), the place target (red
-    disc) and, when the mocap is wired, its grab-point estimates (orange,
-    grey while occluded).  Returns the MeshcatVisualizer."""
+    disc), the person's hand (skin-coloured, when the person is wired) and,
+    when the mocap is wired, its grab-point estimates (orange, grey while
+    occluded).  Returns the MeshcatVisualizer."""
     from pydrake.geometry import (
         MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Role)
     from pydrake.multibody.meshcat import (
@@ -640,10 +641,20 @@ def add_visualization(builder: DiagramBuilder, world: World, meshcat,
         orange = Rgba(1.0, 0.55, 0.0, 0.95)
         points = [EstimatedPoint("mocap_left", orange),
                   EstimatedPoint("mocap_right", orange)]
+    hand = world.ports.get("operator_hand_position")
+    positions = []
+    if hand is not None:
+        positions = [("hand", 0.05, Rgba(0.93, 0.75, 0.6, 0.8))]
     overlays = builder.AddNamedSystem("overlays", MeshcatOverlays(
         meshcat, frames=frames, points=points, static=static,
-        publish_period=vis.publish_period_s, radius=vis.overlay_radius))
+        publish_period=vis.publish_period_s, radius=vis.overlay_radius,
+        positions=positions))
     builder.Connect(world.body_poses, overlays.GetInputPort("body_poses"))
+    if positions:
+        builder.Connect(hand, overlays.GetInputPort("positions"))
+    # Look at the hand-over region from the front-left, above.
+    meshcat.SetCameraPose(camera_in_world=[2.4, 1.9, 1.7],
+                          target_in_world=[0.6, 0.0, 0.6])
     if points:
         builder.Connect(estimates, overlays.GetInputPort("estimates"))
         builder.Connect(valid, overlays.GetInputPort("valid"))

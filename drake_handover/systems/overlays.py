@@ -52,12 +52,15 @@ class MeshcatOverlays(LeafSystem):
       input body_poses  the plant's body_poses output (when frames are given)
       input estimates   (3k) the estimated points stacked (when points given)
       input valid       (k)  1 where that estimate is valid, 0 where occluded
+      input positions   (3m) points always drawn, e.g. the person's hand
+                        (when `positions` is given)
 
     Args:
       meshcat: a pydrake.geometry.Meshcat.
       frames: TrackedFrame list (plant frames).
       points: EstimatedPoint list (vector-input points).
       static: (name, RigidTransform, rgba) list drawn once as flat discs.
+      positions: (name, radius, rgba) list of always-drawn points.
       publish_period: seconds between updates.
       radius: sphere radius, metres.
     """
@@ -65,11 +68,13 @@ class MeshcatOverlays(LeafSystem):
     def __init__(self, meshcat, frames: Sequence[TrackedFrame] = (),
                  points: Sequence[EstimatedPoint] = (),
                  static: Sequence = (), publish_period: float = 1 / 32,
-                 radius: float = 0.015, prefix: str = "/overlays"):
+                 radius: float = 0.015, prefix: str = "/overlays",
+                 positions: Sequence = ()):
         super().__init__()
         self._meshcat = meshcat
         self._frames = list(frames)
         self._points = list(points)
+        self._positions = [name for name, _, _ in positions]
         self._prefix = prefix
         # Each frame: (path, body index, X_BF).
         self._frame_data = [
@@ -82,6 +87,10 @@ class MeshcatOverlays(LeafSystem):
             k = len(self._points)
             self.DeclareVectorInputPort("estimates", 3 * k)
             self.DeclareVectorInputPort("valid", k)
+        if self._positions:
+            self.DeclareVectorInputPort("positions", 3 * len(self._positions))
+        for name, r, rgba in positions:
+            meshcat.SetObject(f"{prefix}/{name}", Sphere(r), rgba)
         for f in self._frames:
             meshcat.SetObject(f"{prefix}/{f.name}", Sphere(radius), f.rgba)
         for p in self._points:
@@ -106,6 +115,11 @@ class MeshcatOverlays(LeafSystem):
             poses = self.GetInputPort("body_poses").Eval(context)
             for path, body, X_BF in self._frame_data:
                 mc.SetTransform(path, poses[int(body)].multiply(X_BF), t)
+        if self._positions:
+            xyz = self.GetInputPort("positions").Eval(context)
+            for i, name in enumerate(self._positions):
+                mc.SetTransform(f"{self._prefix}/{name}",
+                                RigidTransform(xyz[3 * i:3 * i + 3]), t)
         if self._points:
             est = self.GetInputPort("estimates").Eval(context)
             valid = self.GetInputPort("valid").Eval(context)

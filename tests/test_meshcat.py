@@ -1,0 +1,98 @@
+"""Meshcat: the live view on localhost and the self-contained replay
+(issue 3, parts 5 and 6)."""
+
+import base64
+import re
+import shutil
+import socket
+import subprocess
+import urllib.request
+
+import pytest
+import yaml
+
+from pydrake.systems.analysis import Simulator
+
+from drake_handover.results import RunOptions
+from drake_handover.scenario import load_scenario
+from drake_handover.world import build_world_job, make_local_meshcat, run
+
+CHROMIUM = shutil.which("chromium") or (
+    "/usr/bin/chromium" if shutil.os.path.exists("/usr/bin/chromium")
+    else None)
+
+
+def _free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("localhost", 0))
+        return s.getsockname()[1]
+
+
+def _scenario(**top):
+    return load_scenario(scenario_text=yaml.safe_dump(
+        {"kind": "world", "duration_s": 0.5, **top}))
+
+
+def test_live_meshcat_on_a_free_localhost_port_serves_the_page():
+    port = _free_port()
+    meshcat = make_local_meshcat(port)
+    assert meshcat.port() == port
+    url = meshcat.web_url()
+    assert url.startswith("http://localhost:")
+    diagram, world = build_world_job(_scenario(), meshcat)
+    assert world.visualizer is not None and world.overlays is not None
+    simulator = Simulator(diagram)
+    simulator.AdvanceTo(0.5)
+    with urllib.request.urlopen(url, timeout=10) as response:
+        assert response.status == 200
+        page = response.read().decode("utf-8", "replace")
+    assert "meshcat" in page.lower()
+    # The scene holds the arms, the box and the overlays.
+    assert meshcat.HasPath("/drake/illustration/left_arm")
+    assert meshcat.HasPath("/drake/illustration/box")
+    assert meshcat.HasPath("/overlays/grab_left")
+    assert meshcat.HasPath("/overlays/mocap_left/occluded")
+    assert meshcat.HasPath("/overlays/place_target")
+
+
+@pytest.fixture(scope="module")
+def replay(tmp_path_factory):
+    out = tmp_path_factory.mktemp("replay")
+    html = out / "world.html"
+    metrics = run(_scenario(), RunOptions(out_dir=out, html=html,
+                                          progress=False))
+    return html, metrics
+
+
+def test_replay_html_is_written_and_self_contained(replay):
+    html, metrics = replay
+    assert metrics["html"] == str(html)
+    text = html.read_text()
+    assert len(text) > 10_000
+    assert "<script src" not in re.sub(r"\s+", " ", text).lower()
+    # The embedded Meshcat commands (base64 msgpack) include the recorded
+    # animation, with tracks for the box, the arms and the overlays.
+    commands = [base64.b64decode(m) for m in
+                re.findall(r'base64,([A-Za-z0-9+/=]+)"', text)]
+    animations = [c for c in commands if b"set_animation" in c]
+    assert len(animations) == 1
+    for path in (b"/drake/illustration/box", b"/drake/illustration/left_arm",
+                 b"/overlays/mocap_left", b"/overlays/hand"):
+        assert path in animations[0], path
+
+
+@pytest.mark.skipif(CHROMIUM is None,
+                    reason="chromium is not installed (CI installs Debian's "
+                           "chromium; apt-get install chromium)")
+def test_replay_opens_in_headless_chromium(replay, tmp_path):
+    html, _ = replay
+    proc = subprocess.run(
+        [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
+         "--disable-background-networking", f"--user-data-dir={tmp_path}",
+         "--virtual-time-budget=3000", "--dump-dom", html.as_uri()],
+        capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    dom = proc.stdout
+    assert "<title>Drake MeshCat</title>" in dom
+    # three.js created its WebGL canvas: the viewer ran, offline.
+    assert re.search(r"<canvas[^>]*data-engine=\"three\.js", dom), dom[:2000]
