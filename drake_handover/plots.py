@@ -104,3 +104,43 @@ def plot_fig2(cases, path, delta: float | None = None) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+# ---------------------------------------------------------------------------
+# The reach job (issue 4): pad errors, arm-arm distance, gamma.
+# ---------------------------------------------------------------------------
+
+def plot_reach_distances(t, pad_errors, arm_arm, gamma, path,
+                         standoff_tol: float = 0.01, safety: float = 0.03,
+                         arrival=None, box_stop=None) -> Path:
+    """Distances over time in the reach job: each pad's distance to its
+    standoff point (log scale, with the 1 cm arrival tolerance), the smallest
+    arm-arm distance (with the IK's safety distance) and gamma."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    ax = axes[0]
+    for i, name in enumerate(("left", "right")):
+        ax.semilogy(t, np.maximum(pad_errors[:, i], 1e-5),
+                    label=f"{name} pad to standoff point")
+        if arrival is not None and np.isfinite(arrival[i]):
+            ax.axvline(arrival[i], ls=":", color=f"C{i}")
+    ax.axhline(standoff_tol, color="k", ls="--", lw=0.8, label="1 cm")
+    if box_stop is not None:
+        for a in axes:
+            a.axvline(box_stop, color="grey", ls="-.", lw=0.8)
+    ax.set_ylabel("distance (m)")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title("reach: pads to their grab points (grey: the box stops)")
+    axes[1].plot(t, arm_arm, color="C2", label="min arm-arm distance")
+    axes[1].axhline(safety, color="r", ls="--", lw=0.8, label="IK safety")
+    axes[1].set_ylabel("distance (m)")
+    axes[1].legend(loc="upper right", fontsize=8)
+    axes[2].plot(t, gamma, color="C3")
+    axes[2].set_ylabel("gamma")
+    axes[2].set_xlabel("time (s)")
+    axes[2].set_ylim(0, 1.05)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

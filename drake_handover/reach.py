@@ -12,13 +12,26 @@ Layer: diagram.
 
 from __future__ import annotations
 
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
 import numpy as np
 
 from pydrake.multibody.parsing import LoadModelDirectives, ProcessModelDirectives
 from pydrake.planning import RobotDiagramBuilder
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
 
 from drake_handover import world as world_mod
-from drake_handover.scenario import Scenario
+from drake_handover.plots import plot_reach_distances
+from drake_handover.results import ProgressLine, RunOptions
+from drake_handover.scenario import Scenario, ScenarioError
+from drake_handover.systems.ik import CentralizedIk, ik_params_from_config
+from drake_handover.systems.impedance import make_impedance_controller
+from drake_handover.systems.virtual_object import make_planner
 
 PAD_FRAMES = ("left_arm::pad_contact", "right_arm::pad_contact")
 
@@ -38,3 +51,213 @@ def make_robot_diagram(scenario: Scenario):
     plant.Finalize()
     assert plant.num_positions() == 14, "the IK model must hold only the arms"
     return rdb.Build(), (left, right)
+
+
+# ---------------------------------------------------------------------------
+# The diagram.
+# ---------------------------------------------------------------------------
+
+@dataclass
+class Reach:
+    """Handles of the reach diagram."""
+    diagram: object
+    world: object
+    planner: object
+    ik: object
+    impedance: object
+    saturation_log: object
+
+
+def build_reach(scenario: Scenario, meshcat=None) -> Reach:
+    """World + person + mocap + planner + IK + impedance, wired."""
+    builder = DiagramBuilder()
+    world = world_mod.build_world(builder, scenario, meshcat=meshcat)
+    if world.mocap is None or world.operator is None:
+        raise ScenarioError("operator.enabled = false: the reach job needs "
+                            "the person carrying the box; allowed: true")
+    arms = world.arms
+    planner = builder.AddNamedSystem("planner", make_planner(arms, scenario))
+    builder.Connect(world.ports["mocap_grab_points"],
+                    planner.GetInputPort("grab_points"))
+    builder.Connect(world.ports["mocap_valid"], planner.GetInputPort("valid"))
+    builder.Connect(world.robot_state, planner.GetInputPort("robot_state"))
+
+    robot, instances = make_robot_diagram(scenario)
+    ik = builder.AddNamedSystem("ik", CentralizedIk(
+        robot, instances, PAD_FRAMES, arms.q0,
+        ik_params_from_config(scenario.ik), scenario.ik.period_s))
+    builder.Connect(world.robot_state, ik.GetInputPort("robot_state"))
+    for name in ("desired_pad_positions", "desired_pad_velocities",
+                 "desired_pad_normals"):
+        builder.Connect(planner.GetOutputPort(name), ik.GetInputPort(name))
+
+    ctrl = builder.AddNamedSystem(
+        "impedance", make_impedance_controller(arms.plant, scenario.impedance))
+    builder.Connect(world.robot_state, ctrl.GetInputPort("estimated_state"))
+    builder.Connect(ik.GetOutputPort("desired_state"),
+                    ctrl.GetInputPort("desired_state"))
+    builder.Connect(ik.GetOutputPort("desired_acceleration"),
+                    ctrl.GetInputPort("desired_acceleration"))
+    builder.Connect(ctrl.GetOutputPort("actuation"), world.robot_actuation)
+    step = scenario.plant.time_step or 0.001
+    sat_log = LogVectorOutput(ctrl.GetOutputPort("saturated"), builder, step)
+    sat_log.set_name("saturation_log")
+    diagram = builder.Build()
+    diagram.set_name("reach")
+    return Reach(diagram=diagram, world=world, planner=planner, ik=ik,
+                 impedance=ctrl, saturation_log=sat_log)
+
+
+# ---------------------------------------------------------------------------
+# Measurements on the simulated plant (the truth, not the controllers' view).
+# ---------------------------------------------------------------------------
+
+class _Truth:
+    """True pad/grab geometry, arm-arm distance and joint-limit violation."""
+
+    def __init__(self, world, scenario: Scenario):
+        self.world = world
+        plant = world.plant
+        self.standoff = scenario.planner.standoff
+        inspector = world.scene_graph.model_inspector()
+        self._ids = []
+        for inst in (world.left_arm, world.right_arm):
+            ids = set()
+            for body_index in plant.GetBodyIndices(inst):
+                body = plant.get_body(body_index)
+                for gid in plant.GetCollisionGeometriesForBody(body):
+                    ids.add(gid)
+            self._ids.append(ids)
+        del inspector
+        self._joints = [plant.GetJointByName(name, inst)
+                        for inst in (world.left_arm, world.right_arm)
+                        for name in world_mod.JOINT_NAMES]
+        self._lo = np.array([j.position_lower_limits()[0]
+                             for j in self._joints])
+        self._hi = np.array([j.position_upper_limits()[0]
+                             for j in self._joints])
+
+    def pad_errors(self, ctx) -> np.ndarray:
+        """|pad_i - (grab_i + standoff n_i)| for both arms (2,)."""
+        w = self.world
+        errs = []
+        for pad, grab in zip(w.pads, w.grabs):
+            X_P = pad.CalcPoseInWorld(ctx)
+            X_G = grab.CalcPoseInWorld(ctx)
+            target = X_G.translation() + self.standoff * \
+                X_G.rotation().matrix()[:, 2]
+            errs.append(np.linalg.norm(X_P.translation() - target))
+        return np.array(errs)
+
+    def arm_arm_distance(self, ctx, max_distance=0.5) -> float:
+        query = self.world.plant.get_geometry_query_input_port().Eval(ctx)
+        best = max_distance
+        for pair in query.ComputeSignedDistancePairwiseClosestPoints(
+                max_distance):
+            a, b = pair.id_A, pair.id_B
+            if (a in self._ids[0] and b in self._ids[1]) or \
+                    (a in self._ids[1] and b in self._ids[0]):
+                best = min(best, pair.distance)
+        return float(best)
+
+    def joint_limit_violation(self, ctx) -> float:
+        q = np.array([j.get_angle(ctx) for j in self._joints])
+        return float(max(0.0, np.max(self._lo - q), np.max(q - self._hi)))
+
+
+def _arrival_time(t, err, tol=0.01):
+    """First time after which err stays within tol (NaN if never)."""
+    inside = err <= tol
+    if not inside[-1]:
+        return float("nan")
+    outside = np.nonzero(~inside)[0]
+    k = 0 if outside.size == 0 else outside[-1] + 1
+    return float(t[k])
+
+
+def run(scenario: Scenario, options: RunOptions) -> dict:
+    """Kind `reach`: the arms reach for the box the person carries in, and
+    wait at standoff.  Metrics: arrival_time_gap_s, max_tracking_error_m,
+    min_arm_arm_distance_m, max_joint_limit_violation_rad, saturated_steps,
+    and more; writes reach_distances.png (and the Meshcat replay with
+    options.html)."""
+    from pydrake.common import RandomGenerator
+
+    meshcat = options.meshcat
+    if meshcat is None and options.html is not None:
+        meshcat = world_mod.make_local_meshcat()
+    reach = build_reach(scenario, meshcat)
+    world = reach.world
+    simulator = Simulator(reach.diagram)
+    context = simulator.get_mutable_context()
+    reach.diagram.SetRandomContext(context, RandomGenerator(scenario.seed))
+    if options.meshcat is not None:
+        simulator.set_target_realtime_rate(
+            scenario.visualization.realtime_rate)
+    if meshcat is not None and options.html is not None:
+        meshcat.StartRecording(
+            frames_per_second=1.0 / scenario.visualization.publish_period_s,
+            set_visualizations_while_recording=options.meshcat is not None)
+    simulator.Initialize()
+    plant_ctx = world.plant.GetMyContextFromRoot(context)
+    op_ctx = world.operator.GetMyContextFromRoot(context)
+    box_stop = float(world.operator.path(op_ctx).arrival_time())
+    truth = _Truth(world, scenario)
+
+    progress = ProgressLine(scenario.duration_s, "reach",
+                            enabled=options.progress)
+    sample = 0.01
+    steps = max(1, int(math.ceil(scenario.duration_s / sample)))
+    ts, errs, dists, viol, gammas = [], [], [], [], []
+    wall0 = time.perf_counter()
+    for k in range(1, steps + 1):
+        t = min(scenario.duration_s, k * sample)
+        simulator.AdvanceTo(t)
+        ts.append(t)
+        errs.append(truth.pad_errors(plant_ctx))
+        dists.append(truth.arm_arm_distance(plant_ctx))
+        viol.append(truth.joint_limit_violation(plant_ctx))
+        gammas.append(reach.planner.GetOutputPort("gamma").Eval(
+            reach.planner.GetMyContextFromRoot(context))[0])
+        progress.update(t)
+    wall = time.perf_counter() - wall0
+    progress.done()
+    if meshcat is not None and options.html is not None:
+        meshcat.StopRecording()
+        meshcat.PublishRecording()
+        Path(options.html).write_text(meshcat.StaticHtml())
+
+    t = np.array(ts)
+    errs = np.array(errs)
+    dists = np.array(dists)
+    arrival = [_arrival_time(t, errs[:, i]) for i in range(2)]
+    both = max(arrival) if not np.isnan(arrival).any() else float("nan")
+    after = t >= both if not math.isnan(both) else np.zeros_like(t, bool)
+    sat = reach.saturation_log.FindLog(context).data()[0]
+    metrics = {
+        "arrival_time_gap_s": abs(arrival[0] - arrival[1]),
+        "max_tracking_error_m": float(errs[after].max()) if after.any()
+        else float("nan"),
+        "min_arm_arm_distance_m": float(dists.min()),
+        "max_joint_limit_violation_rad": float(max(viol)),
+        "saturated_steps": int(np.count_nonzero(sat > 0)),
+        "arrival_time_left_s": arrival[0],
+        "arrival_time_right_s": arrival[1],
+        "box_stop_time_s": box_stop,
+        "arrived_before_box_stopped": bool(both < box_stop),
+        "final_pad_error_m": errs[-1].tolist(),
+        "safety_distance_m": float(scenario.ik.safety_distance),
+        "final_gamma": float(gammas[-1]),
+        "sim_time_s": float(scenario.duration_s),
+        "wall_time_s": wall,
+        "real_time_factor": scenario.duration_s / wall if wall > 0 else None,
+    }
+    png = plot_reach_distances(
+        t, errs, dists, np.array(gammas), Path(options.out_dir) /
+        "reach_distances.png", standoff_tol=0.01,
+        safety=scenario.ik.safety_distance, arrival=arrival,
+        box_stop=box_stop)
+    metrics["plot"] = str(png)
+    if options.html is not None:
+        metrics["html"] = str(options.html)
+    return metrics

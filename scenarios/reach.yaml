@@ -1,0 +1,45 @@
+# The free-space phase (issue 4): the person carries the box in; the
+# virtual-object planner (eqs. 14-16), the centralised IK of both arms and
+# the joint impedance controller (eq. 18) bring the pads to a few millimetres
+# off the grab faces, together, while the box still moves; they then follow
+# its sway.  No contact controller: the pads wait at standoff.
+#   drake-handover run scenarios/reach.yaml --out results/reach
+#   drake-handover run scenarios/reach.yaml --meshcat
+#   drake-handover run scenarios/reach.yaml --html results/reach.html
+kind: reach
+seed: 0
+duration_s: 5.0
+plant:
+  time_step: 0.001
+  discrete_contact_approximation: sap
+  contact_model: hydroelastic_with_fallback
+world:
+  left_arm:
+    xyz: [0.0, 0.4, 0.0]
+    q0: [0.35, 0.2, 0.0, -1.7, 0.0, -0.33, 0.0]
+  right_arm:
+    xyz: [0.0, -0.4, 0.0]
+    q0: [-0.35, 0.2, 0.0, -1.7, 0.0, -0.33, 0.0]
+  box_xyz: [1.6, 0.0, 1.0]
+operator:
+  enabled: true
+mocap:
+  rate_hz: 240.0
+  noise_std: 0.001
+planner:
+  standoff: 0.005
+  gamma: exp
+  gamma_gain: 4.0
+  object_stiffness: 16.0
+  object_damping: 8.0
+  arm_stiffness: 100.0
+  arm_damping: 20.0
+  coupling: 1.0
+  opening: 0.08
+  opening_distance: 0.15
+impedance:
+  stiffness: [400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0]
+  damping: [40.0, 40.0, 40.0, 40.0, 40.0, 40.0, 40.0]
+ik:
+  period_s: 0.005
+  safety_distance: 0.03
