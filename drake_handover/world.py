@@ -42,7 +42,7 @@ from pydrake.geometry import (
     AddCompliantHydroelasticProperties, AddContactMaterial,
     AddRigidHydroelasticProperties, ProximityProperties, RoleAssign,
     SceneGraph)
-from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import (
     LoadModelDirectives, LoadModelDirectivesFromString, Parser,
     ProcessModelDirectives)
@@ -105,11 +105,6 @@ def resolve_model(path: str, value: str) -> str:
             f"{path} = {value!r}: no such model file ({file}); allowed: "
             f"a file under {MODELS_DIR}, e.g. {prefix}iiwa14/iiwa14.urdf")
     return url
-
-
-def _mount_transform(mount: ArmMount) -> RigidTransform:
-    rpy = RollPitchYaw(np.radians(mount.rpy_deg))
-    return RigidTransform(rpy, np.asarray(mount.xyz, dtype=float))
 
 
 def _arms_directives_yaml(scenario: Scenario) -> str:
@@ -713,6 +708,7 @@ def run(scenario: Scenario, options: RunOptions) -> dict:
                             enabled=options.progress)
     drift = 0.0
     box_min_z = world.box_pose(plant_context).translation()[2]
+    mocap_checks, mocap_valid, mocap_errors = 0, 0, []
     steps = max(1, int(math.ceil(scenario.duration_s / 0.05)))
     wall0 = time.perf_counter()
     for k in range(1, steps + 1):
@@ -722,6 +718,18 @@ def run(scenario: Scenario, options: RunOptions) -> dict:
         drift = max(drift, float(np.max(np.abs(q - world.arms.q0))))
         box_min_z = min(box_min_z,
                         float(world.box_pose(plant_context).translation()[2]))
+        if world.mocap is not None:
+            # The latest mocap sample against the true grab points now.
+            mocap_context = world.mocap.GetMyContextFromRoot(context)
+            grab = np.asarray(world.ports["mocap_grab_points"].Eval(
+                mocap_context)).reshape(2, 3)
+            valid = np.asarray(world.ports["mocap_valid"].Eval(mocap_context))
+            for i, frame in enumerate(world.grabs):
+                mocap_checks += 1
+                if valid[i] > 0.5:
+                    mocap_valid += 1
+                    true = frame.CalcPoseInWorld(plant_context).translation()
+                    mocap_errors.append(float(np.linalg.norm(grab[i] - true)))
         progress.update(t)
     wall = time.perf_counter() - wall0
     progress.done()
@@ -746,6 +754,12 @@ def run(scenario: Scenario, options: RunOptions) -> dict:
         "box_final_speed_mps": float(np.linalg.norm(v_box.translational())),
         "box_min_z_m": box_min_z,
     }
+    if world.mocap is not None and mocap_checks:
+        # Checked every 0.05 s: the valid fraction and the grab-point error
+        # (noise plus up to one sample period of motion, 1/rate_hz).
+        metrics["mocap_valid_fraction"] = mocap_valid / mocap_checks
+        metrics["mocap_grab_error_median_mm"] = (
+            1e3 * float(np.median(mocap_errors)) if mocap_errors else None)
     if world.operator is not None:
         op_context = world.operator.GetMyContextFromRoot(context)
         hand = world.operator.GetOutputPort("hand_position").Eval(op_context)
