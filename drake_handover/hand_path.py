@@ -153,6 +153,16 @@ class HandPath:
         return (self.start_delay_s + self.duration_s
                 + sum(0.5 * h.depth * h.duration_s for h in self.hesitations))
 
+    def __post_init__(self):
+        # Plain-float copies for `evaluate`, which runs at every plant step
+        # (scalar math is several times faster than numpy on 3-vectors).
+        object.__setattr__(self, "_scalars", (
+            tuple(float(x) for x in self.p0),
+            tuple(float(x) for x in np.asarray(self.p1) - self.p0),
+            tuple(2.0 * math.pi * float(f) for f in self.sway_frequency_hz),
+            tuple(float(x) for x in self.sway_phase),
+            tuple(math.sin(float(x)) for x in self.sway_phase)))
+
     def evaluate(self, t: float):
         """(p, v, yaw, yaw_rate) at time t, analytically: position (3,) and
         velocity (3,) in the world; yaw about world z added to the start
@@ -164,19 +174,22 @@ class HandPath:
         ds *= theta_rate / self.duration_s
         ramp, dramp = _min_jerk_and_rate(t / self.sway_ramp_s)
         dramp /= self.sway_ramp_s
-        omega = 2.0 * np.pi * self.sway_frequency_hz
-        arg = omega * t + self.sway_phase
-        sway = self.sway_amplitude * (np.sin(arg) - np.sin(self.sway_phase))
-        dsway = self.sway_amplitude * omega * np.cos(arg)
-        delta = self.p1 - self.p0
-        p = self.p0 + delta * s + ramp * sway
-        v = delta * ds + dramp * sway + ramp * dsway
+        p0, delta, omega, phase, sin_phase = self._scalars
+        a = self.sway_amplitude
+        p, v = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
+        for i in range(3):
+            arg = omega[i] * t + phase[i]
+            sway = a * (math.sin(arg) - sin_phase[i])
+            dsway = a * omega[i] * math.cos(arg)
+            p[i] = p0[i] + delta[i] * s + ramp * sway
+            v[i] = delta[i] * ds + dramp * sway + ramp * dsway
         omega_yaw = 2.0 * math.pi * self.sway_yaw_frequency_hz
         arg = omega_yaw * t + self.sway_yaw_phase
         yaw_sway = self.sway_yaw * (math.sin(arg)
                                     - math.sin(self.sway_yaw_phase))
         dyaw_sway = self.sway_yaw * omega_yaw * math.cos(arg)
-        return p, v, ramp * yaw_sway, dramp * yaw_sway + ramp * dyaw_sway
+        return (np.array(p), np.array(v), ramp * yaw_sway,
+                dramp * yaw_sway + ramp * dyaw_sway)
 
     def position(self, t: float) -> np.ndarray:
         return self.evaluate(t)[0]

@@ -35,7 +35,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.math import SpatialForce, SpatialVelocity
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
-from pydrake.systems.framework import EventStatus, LeafSystem
+from pydrake.systems.framework import (EventStatus, LeafSystem,
+                                       ValueProducer)
 from pydrake.systems.primitives import RandomSource
 
 from drake_handover.hand_path import HandPath, num_draws, withdrawal
@@ -45,6 +46,17 @@ from drake_handover.scenario import OperatorConfig
 # yaw_release].
 _RELEASED, _T_RELEASE, _BELOW_SINCE, _P_RELEASE, _YAW_RELEASE = 0, 1, 2, 3, 6
 _RELEASE_SIZE = 7
+
+
+def _rotation_vector(R: np.ndarray) -> np.ndarray:
+    """log(R) as angle * axis (the hand's orientation error stays far from
+    pi, where this formula loses accuracy)."""
+    cos = max(-1.0, min(1.0, 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)))
+    angle = math.acos(cos)
+    skew = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if angle < 1e-6:
+        return 0.5 * skew
+    return (angle / (2.0 * math.sin(angle))) * skew
 
 
 class Operator(LeafSystem):
@@ -68,7 +80,7 @@ class Operator(LeafSystem):
     """
 
     def __init__(self, config: OperatorConfig, plant, box_body,
-                 check_period: float = 0.002):
+                 check_period: float | None = None):
         super().__init__()
         self._config = config
         self._box_index = box_body.index()
@@ -97,8 +109,21 @@ class Operator(LeafSystem):
         release0[_BELOW_SINCE] = -1.0
         self._release_state = self.DeclareDiscreteState(release0)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
-        self.DeclarePeriodicDiscreteUpdateEvent(
+        # The release check runs at the plant's own step by default, so that
+        # both fire at bit-identical times; as an unrestricted update it is
+        # handled in the same round as the discrete plant's own (sampled
+        # output ports) update, from the same context, so both share the
+        # wrench cache below.
+        if check_period is None:
+            check_period = plant.time_step() if plant.time_step() > 0 else 1e-3
+        self.DeclarePeriodicUnrestrictedUpdateEvent(
             check_period, 0.0, self._check_release)
+        # The person's wrench [tau, f] (6), shared by applied_force,
+        # holding_force and the release check: computed once per context.
+        self._wrench_cache = self.DeclareCacheEntry(
+            "hand wrench [tau, f]", ValueProducer(
+                allocate=AbstractValue.Make(np.zeros(6)).Clone,
+                calc=self._calc_wrench_cache))
 
         self.DeclareAbstractOutputPort(
             "applied_force",
@@ -183,18 +208,24 @@ class Operator(LeafSystem):
         X_WB = self._poses_port.Eval(context)[self._box_index]
         V_WB = self._velocities_port.Eval(context)[self._box_index]
         R = X_WB.rotation().matrix()
-        p_BoBcm_W = R @ self._p_BoBcm
         w = V_WB.rotational()
-        p = X_WB.translation() + p_BoBcm_W
-        if self._has_com_offset:
-            v = V_WB.translational() + np.cross(w, p_BoBcm_W)
-        else:
-            v = V_WB.translational()
-        return p, v, R, w
+        if not self._has_com_offset:
+            return X_WB.translation(), V_WB.translational(), R, w
+        p_BoBcm_W = R @ self._p_BoBcm
+        return (X_WB.translation() + p_BoBcm_W,
+                V_WB.translational() + np.cross(w, p_BoBcm_W), R, w)
+
+    def _calc_wrench_cache(self, context, value):
+        tau, f = self._compute_hand_wrench(context)
+        value.set_value(np.concatenate([tau, f]))
 
     def _hand_wrench(self, context):
         """The person's (torque, force) on the box, world frame; zeros after
-        letting go."""
+        letting go (cached)."""
+        w = self._wrench_cache.Eval(context)
+        return w[:3], w[3:]
+
+    def _compute_hand_wrench(self, context):
         rel = context.get_discrete_state(self._release_state).get_value()
         if rel[_RELEASED] > 0.5:
             return np.zeros(3), np.zeros(3)
@@ -206,8 +237,7 @@ class Operator(LeafSystem):
         if norm > c.max_force:
             f *= c.max_force / norm
         f = f - self._mass * self._gravity
-        aa = RotationMatrix(R_h @ R_b.T).ToAngleAxis()
-        theta = aa.angle() * aa.axis()
+        theta = _rotation_vector(R_h @ R_b.T)
         tau = (c.rotational_stiffness * theta
                + c.rotational_damping * (w_h - w_b))
         return tau, f
@@ -243,7 +273,7 @@ class Operator(LeafSystem):
         discrete_state.set_value(self._release_state, release0)
         return EventStatus.Succeeded()
 
-    def _check_release(self, context, discrete_state):
+    def _check_release(self, context, state):
         rel = context.get_discrete_state(self._release_state).get_value().copy()
         if rel[_RELEASED] > 0.5:
             return EventStatus.DidNothing()
@@ -261,7 +291,7 @@ class Operator(LeafSystem):
                 rel[_YAW_RELEASE] = yaw
         else:
             rel[_BELOW_SINCE] = -1.0
-        discrete_state.set_value(self._release_state, rel)
+        state.get_mutable_discrete_state(self._release_state).set_value(rel)
         return EventStatus.Succeeded()
 
     # -------------------------------------------------------------- outputs
@@ -290,7 +320,7 @@ class Operator(LeafSystem):
 
 
 def add_operator(builder, config: OperatorConfig, plant, box_body,
-                 name: str = "operator", check_period: float = 0.002,
+                 name: str = "operator", check_period: float | None = None,
                  connect_force: bool = True) -> Operator:
     """Add the person, wired to `plant`'s body poses and velocities, plus the
     RandomSource of its path draws (seed it with
