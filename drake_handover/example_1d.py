@@ -312,29 +312,32 @@ def _collect(scenario, built: Diagram1d, context, rule, noise_std,
 
 
 def run(scenario, options) -> dict:
-    """Kind paper_1d: every case of scenario.example_1d.cases, fig2.png."""
+    """Kind paper_1d: every case of scenario.example_1d.cases (none: one
+    case with scenario.rule), metrics per case, and out_dir/fig2.png."""
     from drake_handover.plots import plot_fig2
 
     ex = scenario.example_1d
+    # (name, rule, noise_std) per case; no cases: the scenario's own rule.
+    cases = [(c.name, find_rule(scenario, c.rule), c.noise_std)
+             for c in ex.cases] or [(scenario.rule.name, scenario.rule,
+                                     ex.noise_std)]
     results = []
-    total = len(ex.cases) * scenario.duration_s
+    total = len(cases) * scenario.duration_s
     progress = ProgressLine(total, label="paper_1d", enabled=options.progress)
-    for i, case in enumerate(ex.cases):
-        rule = find_rule(scenario, case.rule)
+    for i, (name, rule, noise_std) in enumerate(cases):
         done = i * scenario.duration_s
         results.append(simulate_case(
-            scenario, rule, case.noise_std, scenario.seed, case.name,
-            progress=lambda t, d=done, c=case.name: progress.update(
+            scenario, rule, noise_std, scenario.seed, name,
+            progress=lambda t, d=done, c=name: progress.update(
                 d + t, f"case {c}")))
     progress.update(total)
     progress.done()
     out = options.out_dir
-    if results:
-        plot_fig2(results, out / "fig2.png", delta=scenario.confidence.delta)
-    cases = []
+    plot_fig2(results, out / "fig2.png", delta=scenario.confidence.delta)
+    metrics = []
     for r in results:
         entry = {"name": r.name, "rule": r.rule, "noise_std": r.noise_std}
         entry.update(r.metrics)
         entry["transitions"] = r.transitions
-        cases.append(entry)
-    return {"cases": cases}
+        metrics.append(entry)
+    return {"cases": metrics}

@@ -158,17 +158,22 @@ class Example1dConfig:
     xe0: float = 0.0
     # Agent velocity of eq. (11), x^e' (per second).
     agent_velocity: float = 0.1
-    # Sensor sampling period in seconds (> 0).
+    # Sensor sampling period in seconds, in (0, 1].
     sample_period_s: float = 0.001
-    # Measurement noise std on x and x^e, for Monte Carlo (>= 0).
+    # Measurement noise std on x and x^e, for Monte Carlo and the default
+    # case (>= 0).
     noise_std: float = 0.007
-    # The rules available to cases and Monte Carlo.
+    # The rules the cases may name (Monte Carlo uses montecarlo_rules).
     rules: typing.List[RuleConfig] = field(default_factory=list)
-    # The cases `run` simulates (Fig. 2 has four).
+    # The cases `run` simulates (Fig. 2 has four); empty: one case with the
+    # scenario's `rule` at noise_std.
     cases: typing.List[Example1dCase] = field(default_factory=list)
 
     def validate(self, path: str) -> None:
-        check_range(f"{path}.sample_period_s", self.sample_period_s, 0.0,
+        check_range(f"{path}.x0", self.x0, -10.0, 10.0)
+        check_range(f"{path}.xe0", self.xe0, -10.0, 10.0)
+        check_range(f"{path}.agent_velocity", self.agent_velocity, -10.0, 10.0)
+        check_range(f"{path}.sample_period_s", self.sample_period_s, 0.0, 1.0,
                     lo_open=True)
         check_range(f"{path}.noise_std", self.noise_std, 0.0)
         names = [r.name for r in self.rules]
@@ -176,6 +181,10 @@ class Example1dConfig:
             rule.validate(f"{path}.rules[{i}]")
         if len(set(names)) != len(names):
             raise ScenarioError(f"{path}.rules has duplicate names: {names}")
+        case_names = [c.name for c in self.cases]
+        if len(set(case_names)) != len(case_names):
+            raise ScenarioError(
+                f"{path}.cases has duplicate names: {case_names}")
         for i, case in enumerate(self.cases):
             check_choice(f"{path}.cases[{i}].rule", case.rule, names)
             check_range(f"{path}.cases[{i}].noise_std", case.noise_std, 0.0)

@@ -122,3 +122,14 @@ def test_same_seed_same_numbers_other_seed_other_numbers(scenario):
     assert a.transitions == b.transitions
     npt.assert_array_equal(a.x_measured, b.x_measured)
     assert not np.array_equal(a.x_measured[1:-1], c.x_measured[1:-1])
+
+
+def test_without_cases_run_simulates_the_scenario_rule(scenario, tmp_path):
+    ex = dataclasses.replace(scenario.example_1d, cases=[])
+    short = dataclasses.replace(scenario, duration_s=0.7, example_1d=ex)
+    metrics = run(short, RunOptions(out_dir=tmp_path, progress=False))
+    [case] = metrics["cases"]
+    assert case["name"] == case["rule"] == scenario.rule.name
+    assert case["noise_std"] == scenario.example_1d.noise_std
+    assert case["switch_count"] == 1
+    assert (tmp_path / "fig2.png").exists()
