@@ -126,7 +126,13 @@ class HandPath:
             start = start_delay_s + duration * (0.1 + 0.8 * b) - 0.5 * width
             hes.append(Hesitation(float(start), float(width),
                                   float(hesitation_depth * (0.5 + 0.5 * e))))
+        # Hesitations never overlap (so the path's clock never runs
+        # backwards): a later one starts when the previous one ends.
         hes.sort(key=lambda h: h.start_s)
+        for i in range(1, len(hes)):
+            end = hes[i - 1].start_s + hes[i - 1].duration_s
+            if hes[i].start_s < end:
+                hes[i] = Hesitation(end, hes[i].duration_s, hes[i].depth)
         return HandPath(p0=p0, p1=p1, start_delay_s=float(start_delay_s),
                         duration_s=float(duration), hesitations=tuple(hes),
                         sway_amplitude=float(sway_amplitude),
@@ -149,9 +155,19 @@ class HandPath:
         return theta, rate
 
     def arrival_time(self) -> float:
-        """When the min-jerk segment ends (the sway goes on)."""
-        return (self.start_delay_s + self.duration_s
-                + sum(0.5 * h.depth * h.duration_s for h in self.hesitations))
+        """When the min-jerk segment ends (the sway goes on): the t with
+        theta(t) = T (theta is non-decreasing; bisection to 1e-9 s)."""
+        lo = self.start_delay_s + self.duration_s
+        hi = lo + sum(0.5 * h.depth * h.duration_s for h in self.hesitations)
+        if hi == lo:
+            return lo
+        while hi - lo > 1e-9:
+            mid = 0.5 * (lo + hi)
+            if self._clock_and_rate(mid)[0] < self.duration_s:
+                lo = mid
+            else:
+                hi = mid
+        return hi
 
     def __post_init__(self):
         # Plain-float copies for `evaluate`, which runs at every plant step

@@ -250,3 +250,61 @@ def test_bad_operator_fields_name_the_field():
                        match=r"operator\.hesitation_duration_s\[1\]"):
         load_scenario(
             scenario_text="operator: {hesitation_duration_s: [0.5, 0.2]}")
+
+
+def _path(draws, **kw):
+    from drake_handover.hand_path import HandPath
+    args = dict(p0=START, centre=[0.6, 0.0, 0.7],
+                half_extent=[0.04, 0.04, 0.03], start_delay_s=0.2,
+                duration_s=2.0, speed_variation=0.2,
+                hesitation_probability=1.0, hesitation_duration_s=[0.3, 0.5],
+                hesitation_depth=1.0, sway_amplitude=0.015,
+                sway_frequency_hz=0.4, sway_yaw=0.03)
+    args.update(kw)
+    return HandPath.from_draws(draws, **args)
+
+
+def test_hand_path_velocity_is_the_derivative_of_its_position():
+    from drake_handover.hand_path import num_draws
+    path = _path(np.random.default_rng(0).uniform(size=num_draws(2)))
+    assert len(path.hesitations) == 2
+    h = 1e-6
+    for t in np.linspace(0.0, path.arrival_time() + 1.0, 37):
+        p, v, yaw, yaw_rate = path.evaluate(t)
+        fd = (path.position(t + h) - path.position(t - h)) / (2 * h)
+        npt.assert_allclose(v, fd, atol=1e-6)
+        npt.assert_allclose(yaw_rate, (path.yaw(t + h) - path.yaw(t - h))
+                            / (2 * h), atol=1e-6)
+    # It starts at rest exactly at the box.
+    p, v, yaw, _ = path.evaluate(0.0)
+    npt.assert_allclose(p, START, atol=1e-12)
+    npt.assert_allclose(v, 0.0, atol=1e-12)
+
+
+def test_hesitations_delay_the_arrival_at_the_drawn_end_point():
+    from drake_handover.hand_path import num_draws
+    draws = np.random.default_rng(1).uniform(size=num_draws(2))
+    still = dict(sway_amplitude=0.0, sway_yaw=0.0)
+    slow = _path(draws, **still)
+    fast = _path(draws, hesitation_probability=0.0, **still)
+    assert slow.arrival_time() > fast.arrival_time() + 0.2
+    for path in (slow, fast):
+        npt.assert_allclose(path.position(path.arrival_time()), path.p1,
+                            atol=1e-12)
+        assert np.linalg.norm(path.position(path.arrival_time() - 0.3)
+                              - path.p1) > 1e-3
+    # In the middle of a hesitation the hand moves (1 - depth) times as fast
+    # as it would at the same point of the path without hesitating.
+    h = slow.hesitations[0]
+    mid = h.start_s + h.duration_s / 2
+    same_point = slow.path_clock(mid) + fast.start_delay_s
+    npt.assert_allclose(slow.position(mid), fast.position(same_point),
+                        atol=1e-12)
+    npt.assert_allclose(np.linalg.norm(slow.velocity(mid)),
+                        (1 - h.depth) * np.linalg.norm(
+                            fast.velocity(same_point)), rtol=1e-9)
+    # They never overlap.
+    ends = [x.start_s + x.duration_s for x in slow.hesitations]
+    assert all(b.start_s >= e for b, e in zip(slow.hesitations[1:], ends))
+    assert np.all(np.abs(slow.p1 - [0.6, 0.0, 0.7])
+                  <= np.array([0.04, 0.04, 0.03]) + 1e-12)
