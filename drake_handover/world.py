@@ -307,21 +307,25 @@ def _pad_properties(scenario: Scenario) -> ProximityProperties:
     return props
 
 
-def _plain_properties(scenario: Scenario, rigid_hydro: bool
-                      ) -> ProximityProperties:
+def _rigid_properties(scenario: Scenario) -> ProximityProperties:
+    """world.friction, rigid hydroelastic: the compliant box and pads meet
+    these surfaces with hydroelastic contact; two rigid surfaces (arm on
+    arm, arm on table) fall back to point contact under
+    `hydroelastic_with_fallback` (strict `hydroelastic` rejects such pairs
+    once their bounding boxes overlap: a Drake limitation)."""
     mu = float(scenario.world.friction)
     props = ProximityProperties()
     AddContactMaterial(friction=CoulombFriction(mu, mu), properties=props)
-    if rigid_hydro:
-        AddRigidHydroelasticProperties(properties=props)
+    # The resolution hint tessellates rigid cylinders and spheres (2 cm).
+    AddRigidHydroelasticProperties(resolution_hint=0.02, properties=props)
     return props
 
 
 def _assign_contact_properties(plant: MultibodyPlant, scene_graph: SceneGraph,
                                scenario: Scenario, arms, scenery) -> None:
     """Replace the parsed proximity properties with the scenario's: the pads
-    (compliant hydroelastic, world.pad_*), the arm links (world.friction,
-    point contact) and the scenery (rigid hydroelastic, world.friction)."""
+    (compliant hydroelastic, world.pad_*), the arm links and the scenery
+    (rigid hydroelastic, world.friction)."""
     inspector = scene_graph.model_inspector()
     source = plant.get_source_id()
     pad_props = _pad_properties(scenario)
@@ -330,15 +334,14 @@ def _assign_contact_properties(plant: MultibodyPlant, scene_graph: SceneGraph,
             body = plant.get_body(body_index)
             for gid in plant.GetCollisionGeometriesForBody(body):
                 is_pad = inspector.GetName(gid).split("::")[-1] == "pad"
-                props = (pad_props if is_pad
-                         else _plain_properties(scenario, rigid_hydro=False))
+                props = pad_props if is_pad else _rigid_properties(scenario)
                 scene_graph.AssignRole(source, gid, props, RoleAssign.kReplace)
     for instance in scenery:
         for body_index in plant.GetBodyIndices(instance):
             body = plant.get_body(body_index)
             for gid in plant.GetCollisionGeometriesForBody(body):
                 scene_graph.AssignRole(
-                    source, gid, _plain_properties(scenario, rigid_hydro=True),
+                    source, gid, _rigid_properties(scenario),
                     RoleAssign.kReplace)
 
 

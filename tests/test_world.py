@@ -15,6 +15,7 @@ from pydrake.systems.framework import DiagramBuilder
 from drake_handover.cli import main
 from drake_handover.results import RunOptions
 from drake_handover.scenario import ScenarioError, load_scenario
+from drake_handover.systems.gravity_hold import GravityHold
 from drake_handover.world import build_world, build_world_job, run
 
 
@@ -158,3 +159,75 @@ def test_scenario_error_is_raised_by_the_builder_for_limits():
     with pytest.raises(ScenarioError, match=r"world\.right_arm\.q0\[6\].*"
                        r"allowed: \[-3\.05"):
         build_world(DiagramBuilder(), scenario)
+
+
+def _squeeze_slip(contact_model, depth=0.02, kp=400.0):
+    """Both pads pressed `depth` into the box's grab faces (postures by IK),
+    held by GravityHold; returns the box's sinking over [0.5, 1.5] s and the
+    pads' total vertical force."""
+    from pydrake.multibody.inverse_kinematics import InverseKinematics
+    from pydrake.solvers import Solve
+    box = [0.55, 0.0, 0.75]
+
+    def scenario(q=None):
+        world = {"box_xyz": box}
+        if q is not None:
+            world["left_arm"] = {"xyz": [0, 0.4, 0], "q0": q[:7].tolist()}
+            world["right_arm"] = {"xyz": [0, -0.4, 0], "q0": q[7:].tolist()}
+        return _scenario(world, operator={"enabled": False},
+                         plant={"time_step": 0.001,
+                                "discrete_contact_approximation": "sap",
+                                "contact_model": contact_model})
+
+    arms = build_world(DiagramBuilder(), scenario(), add_mocap=False).arms
+    plant = arms.plant
+
+    def posture(d):
+        ik = InverseKinematics(plant)
+        for pad, sign in ((arms.left_pad, 1), (arms.right_pad, -1)):
+            target = np.array(box) + [0, sign * (0.2 - d), 0]
+            ik.AddPositionConstraint(pad, np.zeros(3), plant.world_frame(),
+                                     target - 1e-5, target + 1e-5)
+            # The pad's normal anti-parallel to the grab face's normal.
+            ik.AddAngleBetweenVectorsConstraint(
+                pad, [0, 0, 1], plant.world_frame(), [0, -sign, 0], 0, 1e-3)
+        ik.get_mutable_prog().AddQuadraticErrorCost(np.eye(14), arms.q0,
+                                                     ik.q())
+        ik.get_mutable_prog().SetInitialGuess(ik.q(), arms.q0)
+        result = Solve(ik.prog())
+        assert result.is_success()
+        return result.GetSolution(ik.q())
+
+    q_touch, q_squeeze = posture(0.0), posture(depth)
+    builder = DiagramBuilder()
+    world = build_world(builder, scenario(q_touch), add_mocap=False)
+    hold = builder.AddSystem(GravityHold(world.arms.plant, q_squeeze, kp=kp,
+                                         kd=2 * np.sqrt(kp)))
+    builder.Connect(world.robot_state, hold.get_input_port())
+    builder.Connect(hold.get_output_port(), world.robot_actuation)
+    simulator = Simulator(builder.Build())
+    plant_context = world.plant.GetMyContextFromRoot(
+        simulator.get_mutable_context())
+    simulator.AdvanceTo(0.5)
+    z_settled = world.box_pose(plant_context).translation()[2]
+    simulator.AdvanceTo(1.5)
+    z_end = world.box_pose(plant_context).translation()[2]
+    contacts = world.plant.get_contact_results_output_port().Eval(
+        plant_context)
+    lift = sum(abs(contacts.hydroelastic_contact_info(i).F_Ac_W()
+                   .translational()[2])
+               for i in range(contacts.num_hydroelastic_contacts()))
+    return z_settled - z_end, z_settled - box[2], lift
+
+
+def test_hydroelastic_pads_squeezing_the_box_hold_it():
+    sink, settle, lift = _squeeze_slip("hydroelastic_with_fallback")
+    # Held: after settling (a few mm) the box does not slide down.
+    assert abs(sink) < 2e-4
+    assert abs(settle) < 0.01
+    # The two pad/box contact surfaces carry the box's weight (1.5 kg).
+    assert lift == pytest.approx(1.5 * 9.81, rel=0.05)
+    # Point contact (SAP) at the same squeeze lets it creep down: this is
+    # why the pads are compliant-hydroelastic.
+    sink_point, _, _ = _squeeze_slip("point")
+    assert sink_point > 10 * max(abs(sink), 1e-4)
