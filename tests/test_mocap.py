@@ -340,3 +340,38 @@ def test_encoder_noise_spreads_pads_by_the_jacobian():
     scale = np.sqrt(np.outer(np.diag(expected_cov), np.diag(expected_cov)))
     npt.assert_allclose(np.diag(cov), np.diag(expected_cov), rtol=0.15)
     npt.assert_array_less(np.abs(cov - expected_cov), 0.15 * scale + 1e-12)
+
+
+def test_in_the_world_fk_pads_and_mocap_agree_with_the_world_plant():
+    """Wired by build_world: the pads' FK from `robot_state` (the arms-only
+    control plant) equals the world plant's own pad frames, and the mocap's
+    grab points (noise off) equal the world plant's grab frames."""
+    from drake_handover.world import build_world
+    scenario = load_scenario(scenario_text=(
+        "kind: world\nmocap: {noise_std: 0.0}\n"
+        "world: {left_arm: {xyz: [0, 0.4, 0], q0: [0.3, 0.4, 0.1, -1.5, "
+        "0.2, 0.5, 0.3]}, right_arm: {xyz: [0, -0.4, 0], q0: [-0.3, 0.4, "
+        "-0.1, -1.5, -0.2, 0.5, -0.3]}}"))
+    builder = DiagramBuilder()
+    world = build_world(builder, scenario)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    diagram.SetRandomContext(context, RandomGenerator(0))
+    sim = Simulator(diagram, context)
+    sim.Initialize()
+    plant_context = world.plant.GetMyContextFromRoot(context)
+    pads = np.concatenate([f.CalcPoseInWorld(plant_context).translation()
+                           for f in world.pads])
+    fk = world.ports["pad_positions"]
+    npt.assert_allclose(fk.Eval(fk.get_system().GetMyContextFromRoot(
+        context)), pads, atol=1e-9)
+    grabs = np.concatenate([f.CalcPoseInWorld(plant_context).translation()
+                            for f in world.grabs])
+    mocap_context = world.mocap.GetMyContextFromRoot(context)
+    npt.assert_allclose(world.mocap.GetOutputPort("grab_points").Eval(
+        mocap_context), grabs, atol=1e-9)
+    markers = np.concatenate([
+        f.CalcPoseInWorld(plant_context).translation()
+        for f in (world.marker_left, world.marker_right)])
+    npt.assert_allclose(world.mocap.GetOutputPort("markers").Eval(
+        mocap_context), markers, atol=1e-9)
