@@ -35,15 +35,22 @@ u1u, the Cartesian impedance of eq. (26)
   null space N^T = I - J^T Lambda_c J M_c^-1 P, which leaves xdd unchanged.
 
 The object's load.  Eq. (23) treats the grasp as a massless rigid link.  The
-box's own weight and inertia are a known load on the arms; we put it into
-H as H_aug = H + blkdiag(J)^T G^+ w_o, with w_o = [0; m_o (a_d - g)] the
-wrench the pads must exert on the box (G^+ w_o: shared evenly, with no
-internal part).  Every H below is this H_aug.
+box is a known rigid body (mass m_o, inertia I_o, the object model M_o =
+blkdiag(I_o, m_o I)) moving with the pads, a_o = J qdd + Jdot_o qd, which
+the pads must push with G F = M_o a_o - w_g (w_g = [0; m_o g], gravity).
+Eliminating the object part of F, the arms see the augmented model
+  M_aug = M + J^T M_o J,   H_aug = H + J^T (M_o Jdot_o qd - w_g)
+(the classical augmented-object dynamics), and every M, H below is this
+M_aug, H_aug.  Without it, Lambda_c would miss the box's inertia, which
+about the grasp axis is ten times the pads' own: the impedance would be
+tuned for the wrong plant.
 
 u1c, the QP of eq. (27)
   minimise  u1c^T (I - P) u1c            (+ eps |u1c|^2, added: the cost is
                                           rank 6 of 14, eps makes the
-                                          minimiser unique)
+                                          minimiser unique; optionally
+                                          + w_m sum |m_i|^2 on the pads'
+                                          predicted moments, added)
   subject to, at each pad, with the wrench that the PAD exerts on the object
   expressed in the pad frame (+z the pad's outward normal, into the object):
     lambda_z >= f_min                    (unilateral, with a small minimum)
@@ -59,8 +66,9 @@ u1c, the QP of eq. (27)
   The wrenches are PREDICTED from the model (NOTES.md), affine in u1c:
       J_c^T lambda = (I - P)(M qdd + H - tau),  qdd from (23),
   and since P tau = P u1u does not depend on u1c, qdd does not either:
-      F = G^+ w_o - lambda = B u1c + c,   B = (J_c^+)^T (I - P),
-      c = G^+ w_o - B (M qdd + H).
+      F = G^+ (M_o a_o - w_g) - lambda = B u1c + c,
+      B = (J_c^+)^T (I - P),   c = G^+ (M_o a_o - w_g) - B (M qdd + H),
+  with a_o = J qdd + Jdot_o qd the object's predicted acceleration.
   The friction cone is either the exact second-order cone (Clarabel) or an
   8-facet inscribed pyramid (OSQP).  The program is built once;
   `GraspQP.solve` updates its coefficients every step.
@@ -155,14 +163,43 @@ def object_jacobian(G: np.ndarray, J_blk: np.ndarray) -> np.ndarray:
     return _pinv(G.T) @ J_blk
 
 
-def object_load(G: np.ndarray, J_blk: np.ndarray, mass: float,
-                accel_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The object's load: (w_o, tau_load).  w_o = [0; m (a_d - g)], the
-    wrench the pads must exert on the object; tau_load =
-    blkdiag(J)^T G^+ w_o, its joint torque (added to H: H_aug)."""
-    w_o = np.zeros(6)
-    w_o[3:] = mass * (np.asarray(accel_d, dtype=float) - GRAVITY)
-    return w_o, J_blk.T @ (_pinv(G) @ w_o)
+def box_inertia(mass: float, size) -> np.ndarray:
+    """The rotational inertia (3 x 3, about the centre, box axes) of a solid
+    box of the given mass and size [x, y, z]."""
+    sx, sy, sz = (float(v) for v in size)
+    return mass / 12.0 * np.diag([sy**2 + sz**2, sx**2 + sz**2,
+                                  sx**2 + sy**2])
+
+
+@dataclass
+class ObjectModel:
+    """The held object as the arms' load (see the module doc)."""
+    J: np.ndarray            # (6 x n) object Jacobian (G^T)^+ blkdiag(J)
+    M_o: np.ndarray          # (6 x 6) blkdiag(I_o, m_o I), world frame
+    w_g: np.ndarray          # (6) gravity wrench on the object [0; m_o g]
+    Jdot_qdot: np.ndarray    # (6) Jdot_o qd
+    M_add: np.ndarray        # (n x n) J^T M_o J
+    H_add: np.ndarray        # (n) J^T (M_o Jdot_o qd - w_g)
+
+    def required_wrench(self, qdd: np.ndarray) -> np.ndarray:
+        """The object wrench the pads must exert, M_o a_o - w_g."""
+        return self.M_o @ (self.J @ qdd + self.Jdot_qdot) - self.w_g
+
+
+def object_model(G: np.ndarray, J_blk: np.ndarray, mass: float,
+                 inertia_W: np.ndarray, Jdot_qdot_o: np.ndarray
+                 ) -> ObjectModel:
+    """The object's load on the arms: M_aug = M + M_add, H_aug = H + H_add."""
+    J = object_jacobian(G, J_blk)
+    M_o = np.zeros((6, 6))
+    M_o[:3, :3] = inertia_W
+    M_o[3:, 3:] = mass * np.eye(3)
+    w_g = np.zeros(6)
+    w_g[3:] = mass * GRAVITY
+    Jdot_qdot_o = np.asarray(Jdot_qdot_o, dtype=float)
+    return ObjectModel(J=J, M_o=M_o, w_g=w_g, Jdot_qdot=Jdot_qdot_o,
+                       M_add=J.T @ M_o @ J,
+                       H_add=J.T @ (M_o @ Jdot_qdot_o - w_g))
 
 
 @dataclass
@@ -213,16 +250,19 @@ class WrenchModel:
 
 def predicted_wrench_model(M: np.ndarray, H: np.ndarray, P: np.ndarray,
                            M_c: np.ndarray, J_c: np.ndarray, G: np.ndarray,
-                           w_o: np.ndarray, u1u: np.ndarray) -> WrenchModel:
+                           u1u: np.ndarray,
+                           obj: ObjectModel | None = None) -> WrenchModel:
     """The contact wrenches predicted from the model as affine functions of
     u1c (NOTES.md): J_c^T lambda = (I - P)(M qdd + H - tau), qdd from eq.
-    (23) (H here includes the object's load: H_aug).  Returns the wrenches
-    the pads exert on the object: G^+ w_o - lambda."""
+    (23).  M, H (and M_c) are the augmented ones when `obj` is given.
+    Returns the wrenches the pads exert on the object:
+    G^+ (M_o a_o - w_g) - lambda."""
     n = M.shape[0]
     I_P = np.eye(n) - P
     qdd = np.linalg.solve(M_c, P @ (P @ u1u - H))    # P tau = P u1u
     B = _pinv(J_c).T @ I_P                            # (J_c^T)^+ (I - P)
-    c = _pinv(G) @ w_o - B @ (M @ qdd + H)
+    external = (np.zeros(6) if obj is None else obj.required_wrench(qdd))
+    c = _pinv(G) @ external - B @ (M @ qdd + H)
     return WrenchModel(B=B, c=c)
 
 
@@ -296,16 +336,22 @@ class GraspQP:
       cone: "socp" (exact Lorentz cone, Clarabel) or "pyramid" (8-facet
         inscribed pyramid, OSQP).
       regularization: eps of the added eps |u1c|^2 (> 0 makes it unique).
+      moment_weight: w_m of an added w_m sum_i |m_i|^2 on the predicted pad
+        moments (0: the paper's cost).  The least-torque optimum puts the
+        centre of pressure on the edge of its allowed region; a small w_m
+        centres it, which keeps the pads flat on the faces.
     """
 
     def __init__(self, n: int, limits: list, cone: str = "socp",
-                 regularization: float = 1e-6, pyramid_facets: int = 8):
+                 regularization: float = 1e-6, pyramid_facets: int = 8,
+                 moment_weight: float = 0.0):
         if cone not in CONE_TYPES:
             raise ValueError(f"cone = {cone!r}; allowed: {CONE_TYPES}")
         self.n = n
         self.limits = list(limits)
         self.cone = cone
         self._eps = regularization
+        self._w_m = float(moment_weight)
         self._pyramid = cone == "pyramid"
         self._rows = [_pad_rows(lim, self._pyramid, pyramid_facets)
                       for lim in self.limits]
@@ -347,10 +393,8 @@ class GraspQP:
         wrench model F = B u1c + c and the pads' orientations R_WC."""
         n = self.n
         I_P = np.eye(n) - P
-        # Cost u^T (I-P) u + eps |u|^2 is 0.5 u^T Q u with Q = 2 (I-P+eps I).
-        self._cost.evaluator().UpdateCoefficients(
-            2.0 * (I_P + self._eps * np.eye(n)), np.zeros(n), 0.0,
-            is_convex=True)
+        Q = I_P + self._eps * np.eye(n)
+        lin = np.zeros(n)
         A_blocks, ub_blocks = [], []
         for i, lim in enumerate(self.limits):
             T = np.zeros((6, 6))
@@ -359,6 +403,10 @@ class GraspQP:
             Bi = T @ model.B[6 * i:6 * i + 6]     # local wrench = Bi u + ci
             ci = T @ model.c[6 * i:6 * i + 6]
             rows = self._rows[i]
+            if self._w_m > 0:
+                # w_m |m_i|^2 with m_i = Bi[:3] u + ci[:3]: centre the CoP.
+                Q = Q + self._w_m * Bi[:3].T @ Bi[:3]
+                lin = lin + self._w_m * Bi[:3].T @ ci[:3]
             A_blocks.append(rows @ Bi)
             ub = -(rows @ ci)
             ub[0] -= lim.f_min
@@ -369,6 +417,10 @@ class GraspQP:
                 A = np.vstack([lim.mu * Bi[5], Bi[3], Bi[4]])
                 b = np.array([lim.mu * ci[5], ci[3], ci[4]])
                 self._lorentz[i].evaluator().UpdateCoefficients(A, b)
+        # The cost is 0.5 u^T (2Q) u + (2 lin)^T u: u^T (I-P) u + eps |u|^2
+        # (+ w_m sum |m_i|^2, without its constant).
+        self._cost.evaluator().UpdateCoefficients(
+            2.0 * Q, 2.0 * lin, 0.0, is_convex=True)
         A = np.vstack(A_blocks)
         ub = np.concatenate(ub_blocks)
         self._lin.evaluator().UpdateCoefficients(

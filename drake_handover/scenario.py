@@ -541,9 +541,79 @@ class GraspConfig:
     """The projected inverse dynamics controller of eqs. (19)-(27)."""
     # Minimum normal force per pad in the QP of eq. (27), newtons (>= 0).
     min_normal_force: float = 2.0
+    # Maximum normal force per pad (do not crush the box), newtons (> min_normal_force).
+    max_normal_force: float = 150.0
+    # The controller's friction coefficient mu of eq. (27) (> 0); None: Drake's
+    # combination 2ab/(a+b) of world.pad_friction and world.box_friction.
+    friction: typing.Optional[float] = None
+    # Safety factor on mu used by the QP, in (0, 1]: the QP holds the box
+    # with margin * mu (1 puts the predicted wrench on the cone's surface).
+    friction_margin: float = 0.6
+    # Torsional coefficient gamma of eq. (27), metres (>= 0): |m_z| <= gamma f_z.
+    torsion_coefficient: float = 0.01
+    # Centre-of-pressure limits [dx, dy] of eq. (27), metres (>= 0; at most the
+    # pad's half-size 0.05): |m_y| <= dx f_z, |m_x| <= dy f_z.
+    cop_limits: typing.List[float] = field(
+        default_factory=lambda: [0.02, 0.02])
+    # Friction cone of the QP: socp (exact cone, Clarabel) or pyramid (8 facets, OSQP).
+    cone: str = "socp"
+    # Weight w_m of an added cost w_m sum |m_i|^2 on the pads' predicted moments,
+    # 1/(N m)^2 relative to the torque cost (>= 0; 0 is the paper's cost).
+    moment_weight: float = 10.0
+    # Object mass the controller assumes, kg (> 0); None: world.box_mass.
+    object_mass: typing.Optional[float] = None
+    # Object impedance K_d of eq. (26), translation, N/m (> 0).
+    translational_stiffness: float = 1500.0
+    # Object impedance D_d of eq. (26), translation, N s/m (>= 0).
+    translational_damping: float = 150.0
+    # Object impedance K_d of eq. (26), rotation, N m/rad (> 0).
+    rotational_stiffness: float = 40.0
+    # Object impedance D_d of eq. (26), rotation, N m s/rad (>= 0).  Keep it
+    # small: about the grasp axis the pads alone have ~0.003 kg m^2, and a
+    # 1 kHz loop is stable only for D_d * 1 ms below about that inertia.
+    rotational_damping: float = 2.0
+    # Null-space posture stiffness of the two elbow self-motions, N m/rad (>= 0; added).
+    null_stiffness: float = 5.0
+    # Null-space joint damping, N m s/rad (>= 0; added).
+    null_damping: float = 3.0
+    # Damping of the pads' relative (internal) translation, N s/m (>= 0; added):
+    # it damps the pads' closing onto the box and vanishes in a rigid grasp.
+    internal_translational_damping: float = 400.0
+    # Damping of the pads' relative (internal) rotation, N m s/rad (>= 0; added).
+    internal_rotational_damping: float = 0.5
 
     def validate(self, path: str) -> None:
         check_range(f"{path}.min_normal_force", self.min_normal_force, 0.0)
+        check_range(f"{path}.max_normal_force", self.max_normal_force,
+                    self.min_normal_force, lo_open=True)
+        if self.friction is not None:
+            check_range(f"{path}.friction", self.friction, 0.0, lo_open=True)
+        check_range(f"{path}.friction_margin", self.friction_margin, 0.0, 1.0,
+                    lo_open=True)
+        check_range(f"{path}.torsion_coefficient", self.torsion_coefficient,
+                    0.0)
+        check_length(f"{path}.cop_limits", self.cop_limits, 2)
+        for i, d in enumerate(self.cop_limits):
+            check_range(f"{path}.cop_limits[{i}]", d, 0.0, 0.05)
+        check_choice(f"{path}.cone", self.cone, ("socp", "pyramid"))
+        check_range(f"{path}.moment_weight", self.moment_weight, 0.0)
+        if self.object_mass is not None:
+            check_range(f"{path}.object_mass", self.object_mass, 0.0,
+                        lo_open=True)
+        check_range(f"{path}.translational_stiffness",
+                    self.translational_stiffness, 0.0, lo_open=True)
+        check_range(f"{path}.translational_damping",
+                    self.translational_damping, 0.0)
+        check_range(f"{path}.rotational_stiffness", self.rotational_stiffness,
+                    0.0, lo_open=True)
+        check_range(f"{path}.rotational_damping", self.rotational_damping,
+                    0.0)
+        check_range(f"{path}.null_stiffness", self.null_stiffness, 0.0)
+        check_range(f"{path}.null_damping", self.null_damping, 0.0)
+        check_range(f"{path}.internal_translational_damping",
+                    self.internal_translational_damping, 0.0)
+        check_range(f"{path}.internal_rotational_damping",
+                    self.internal_rotational_damping, 0.0)
 
 
 @dataclass
@@ -565,6 +635,51 @@ class VisualizationConfig:
                     lo_open=True)
         check_range(f"{path}.publish_period_s", self.publish_period_s, 0.0,
                     lo_open=True)
+
+
+@dataclass
+class HoldConfig:
+    """The hold job's timeline (hold.py): switch, hold, push, carry, place."""
+    # t0: the switch to the contact controller is forced at this time, s (>= 0).
+    switch_time_s: float = 0.3
+    # After the switch the arms lift the box this much to take it from the
+    # person (who lets go when they feel it), m (>= 0).
+    lift_m: float = 0.02
+    # The lift starts this long after the switch, s (>= 0) ...
+    lift_delay_s: float = 0.2
+    # ... and lasts this long, s (> 0).
+    lift_duration_s: float = 0.5
+    # When the arms start carrying the box to the place target, s (> switch_time_s).
+    carry_start_s: float = 11.0
+    # Duration of the carry to above the target (at the hold height), s (> 0).
+    carry_duration_s: float = 3.0
+    # Duration of the lowering onto the table, s (> 0).
+    lower_duration_s: float = 2.0
+    # The lowering aims this far below the box's resting height, m (>= 0): a light press.
+    place_press_m: float = 0.003
+    # Period of the logs (forces, poses) behind the metrics and plots, s (> 0).
+    log_period_s: float = 0.005
+    # Slip is measured from this long after the person lets go, s (>= 0).
+    slip_reference_delay_s: float = 0.1
+
+    def validate(self, path: str) -> None:
+        check_range(f"{path}.switch_time_s", self.switch_time_s, 0.0)
+        check_range(f"{path}.lift_m", self.lift_m, 0.0, 0.2)
+        check_range(f"{path}.lift_delay_s", self.lift_delay_s, 0.0)
+        check_range(f"{path}.lift_duration_s", self.lift_duration_s, 0.0,
+                    lo_open=True)
+        check_range(f"{path}.carry_start_s", self.carry_start_s,
+                    self.switch_time_s + self.lift_delay_s
+                    + self.lift_duration_s, lo_open=True)
+        check_range(f"{path}.carry_duration_s", self.carry_duration_s, 0.0,
+                    lo_open=True)
+        check_range(f"{path}.lower_duration_s", self.lower_duration_s, 0.0,
+                    lo_open=True)
+        check_range(f"{path}.place_press_m", self.place_press_m, 0.0, 0.05)
+        check_range(f"{path}.log_period_s", self.log_period_s, 0.0,
+                    lo_open=True)
+        check_range(f"{path}.slip_reference_delay_s",
+                    self.slip_reference_delay_s, 0.0)
 
 
 @dataclass
@@ -657,6 +772,8 @@ class Scenario:
     ik: IkConfig = field(default_factory=IkConfig)
     # The contact-phase controller.
     grasp: GraspConfig = field(default_factory=GraspConfig)
+    # The hold job's timeline (kind: hold).
+    hold: HoldConfig = field(default_factory=HoldConfig)
     # Meshcat.
     visualization: VisualizationConfig = field(
         default_factory=VisualizationConfig)
@@ -687,6 +804,7 @@ class Scenario:
         self.impedance.validate("impedance")
         self.ik.validate("ik")
         self.grasp.validate("grasp")
+        self.hold.validate("hold")
         self.visualization.validate("visualization")
         return self
 

@@ -40,14 +40,24 @@ def _limits(mu=0.8, f_min=2.0, f_max=200.0):
                             f_min=f_min, f_max=f_max)] * 2
 
 
-def _kkt_wrenches(M, H, J_blk, J_c, G, w_o, tau):
-    """Independent oracle: the constrained dynamics solved as one linear
-    system, M qdd + H = tau - J_blk^T F, J_c qdd = 0, G F = w_o."""
+def _obj(G, J_blk, mass=1.5):
+    return grasp.object_model(G, J_blk, mass,
+                              grasp.box_inertia(mass, [0.3, 0.4, 0.3]),
+                              np.zeros(6))
+
+
+def _kkt_wrenches(M, H, J_blk, J_c, G, tau, obj=None):
+    """Independent oracle: the arms and the rigid box solved as one linear
+    system: M qdd + H = tau - J_blk^T F (arms), J_c qdd = 0 (grasp),
+    G F = M_o J qdd - w_g (box; no object, G F = 0)."""
     K = np.zeros((N + 12 + 6, N + 12))
     rhs = np.zeros(N + 12 + 6)
     K[:N, :N], K[:N, N:], rhs[:N] = M, J_blk.T, tau - H
     K[N:N + 12, :N] = J_c
-    K[N + 12:, N:], rhs[N + 12:] = G, w_o
+    K[N + 12:, N:] = G
+    if obj is not None:
+        K[N + 12:, :N] = -obj.M_o @ obj.J
+        rhs[N + 12:] = -obj.w_g
     sol, *_ = np.linalg.lstsq(K, rhs, rcond=None)
     assert_allclose(K @ sol, rhs, atol=1e-9)
     return sol[:N], sol[N:]
@@ -80,7 +90,7 @@ def test_constrained_acceleration_eq23(seed):
     qdd = grasp.constrained_acceleration(M_c, P, tau, H)
     assert_allclose(P @ M @ qdd + P @ H, P @ tau, atol=1e-9)   # eq. (21)
     assert_allclose(J_c @ qdd, 0.0, atol=1e-9)
-    qdd_kkt, _ = _kkt_wrenches(M, H, J_blk, J_c, G, np.zeros(6), tau)
+    qdd_kkt, _ = _kkt_wrenches(M, H, J_blk, J_c, G, tau)
     # Without an object load G F = 0; eq. (23) is the constrained dynamics.
     assert_allclose(qdd, qdd_kkt, atol=1e-8)
 
@@ -129,11 +139,12 @@ def test_cartesian_impedance_decouples_object_acceleration():
 @pytest.mark.parametrize("seed", [0, 5])
 def test_qp_solution_inside_every_cone(cone, seed):
     rng, J_blk, M, H, G, J_c, P = _random_case(seed)
-    M_c = grasp.constrained_inertia(P, M)
-    w_o, tau_load = grasp.object_load(G, J_blk, 1.5, np.zeros(3))
-    H_aug = H + tau_load
+    obj = _obj(G, J_blk)
+    M_aug, H_aug = M + obj.M_add, H + obj.H_add
+    M_c = grasp.constrained_inertia(P, M_aug)
     u1u = 3.0 * rng.normal(size=N)
-    model = grasp.predicted_wrench_model(M, H_aug, P, M_c, J_c, G, w_o, u1u)
+    model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, J_c, G, u1u,
+                                         obj)
     limits = _limits()
     qp = grasp.GraspQP(N, limits, cone)
     sol = qp.solve(P, model, R_PADS)
@@ -141,21 +152,25 @@ def test_qp_solution_inside_every_cone(cone, seed):
     # The "true" wrench: the independent constrained-dynamics solution for
     # the torque actually sent.
     tau = grasp.split_torque(P, u1u, sol.u1c)
-    _, F_true = _kkt_wrenches(M, H, J_blk, J_c, G, w_o, tau)
+    qdd, F_true = _kkt_wrenches(M, H, J_blk, J_c, G, tau, obj)
     local = grasp.to_pad_frames(F_true, R_PADS)
     assert_allclose(local, sol.wrenches_local, atol=1e-7)
     for i in range(2):
         assert grasp.cone_violation(local[6 * i:6 * i + 6], limits[i]) < 1e-6
-    # The box's weight is carried: the vertical forces sum to m g.
-    assert_allclose(F_true[5] + F_true[11], 1.5 * 9.81, atol=1e-6)
+    # The box's weight and inertia are carried: the vertical forces sum to
+    # m (a_z + g).
+    a_o = obj.J @ qdd
+    assert_allclose(F_true[5] + F_true[11], 1.5 * (a_o[5] + 9.81), atol=1e-6)
 
 
 def _squeeze(mass, mu, cone="socp"):
     rng, J_blk, M, H, G, J_c, P = _random_case(7)
-    M_c = grasp.constrained_inertia(P, M)
-    w_o, tau_load = grasp.object_load(G, J_blk, mass, np.zeros(3))
-    model = grasp.predicted_wrench_model(M, H + tau_load, P, M_c, J_c, G,
-                                         w_o, np.zeros(N))
+    obj = _obj(G, J_blk, mass)
+    M_aug, H_aug = M + obj.M_add, H + obj.H_add
+    M_c = grasp.constrained_inertia(P, M_aug)
+    # u1u holding the arms and the box still: P u1u = P H_aug.
+    model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, J_c, G, H_aug,
+                                         obj)
     sol = grasp.GraspQP(N, _limits(mu=mu, f_min=0.5), cone).solve(
         P, model, R_PADS)
     assert sol.success
@@ -177,18 +192,20 @@ def test_minimal_squeeze_scales_with_weight_and_friction(cone):
 
 def test_failed_solve_keeps_last_feasible_and_counts():
     rng, J_blk, M, H, G, J_c, P = _random_case(8)
-    M_c = grasp.constrained_inertia(P, M)
-    w_o, tau_load = grasp.object_load(G, J_blk, 1.5, np.zeros(3))
-    model = grasp.predicted_wrench_model(M, H + tau_load, P, M_c, J_c, G,
-                                         w_o, np.zeros(N))
+    obj = _obj(G, J_blk)
+    M_aug, H_aug = M + obj.M_add, H + obj.H_add
+    M_c = grasp.constrained_inertia(P, M_aug)
+    model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, J_c, G, H_aug,
+                                         obj)
     qp = grasp.GraspQP(N, _limits(), "socp")
     good = qp.solve(P, model, R_PADS)
     assert good.success
-    # A pull of 1e6 N sideways that no squeeze under f_max can resist.
-    w_bad = w_o.copy()
-    w_bad[3] = 1e6
-    bad_model = grasp.predicted_wrench_model(M, H + tau_load, P, M_c, J_c, G,
-                                             w_bad, np.zeros(N))
+    # A box of 1e5 kg: no squeeze under f_max can hold its weight.
+    heavy = _obj(G, J_blk, 1e5)
+    M_aug, H_aug = M + heavy.M_add, H + heavy.H_add
+    M_c = grasp.constrained_inertia(P, M_aug)
+    bad_model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, J_c, G,
+                                             H_aug, heavy)
     bad = qp.solve(P, bad_model, R_PADS)
     assert not bad.success and qp.failures == 1
     assert_allclose(bad.u1c, good.u1c)

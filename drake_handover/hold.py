@@ -1,0 +1,491 @@
+"""The hold job: the contact controller holds, resists a push, carries, places.
+
+The box starts between the two pads, each pad `planner.standoff` from its
+grab face, held by the person (`operator.*`; for this job the person's hand
+stays where the box starts).  Before `hold.switch_time_s` (t0) the
+free-space joint impedance of eq. (18) holds the arms at the grasp posture
+(solved by inverse kinematics from the box's start pose).  At t0 the switch
+to the contact controller u1 (eqs. 19-27, `ProjectedInverseDynamics`) is
+FORCED: a `HybridSelector` fed a probability that steps from 0 to 1 at t0
+(detection by the confidence criterion is the end-to-end job's).  The
+controller squeezes the box with the least torque its QP allows and takes
+its weight; the person lets go by their own rule (the felt support falls
+below a fraction of the weight).  A push (`operator.pushes`) arrives after
+the release.  At `hold.carry_start_s` the desired object trajectory carries
+the box over the place target on the table and lowers it onto the table.
+
+Ground truth: the plant's contact results (hydroelastic contact surfaces)
+give the pads' true wrenches (`PadWrenchSensor`), logged beside the QP's
+predictions.
+
+Metrics (metrics.json): slip_m (the box relative to the pads, maximum over
+the hold from just after the release to the end of the lowering), dropped,
+held_after_push, place_error_m, max_predicted_vs_true_normal_force_error_N,
+qp_failures, saturated_steps, and more.
+
+Layer: diagrams.  Imports world, systems and the bottom layer.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pydrake.common import RandomGenerator
+from pydrake.math import RigidTransform
+from pydrake.multibody.inverse_kinematics import InverseKinematics
+from pydrake.solvers import Solve
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import (ConstantVectorSource, LogVectorOutput,
+                                        TrajectorySource)
+from pydrake.trajectories import PiecewisePolynomial
+
+from drake_handover.results import ProgressLine, RunOptions, write_json
+from drake_handover.scenario import Scenario, ScenarioError
+from drake_handover.systems.impedance import make_impedance_controller
+from drake_handover.systems.pad_wrench_sensor import PadWrenchSensor
+from drake_handover.systems.projected_inverse_dynamics import (
+    ProjectedInverseDynamics, controller_params)
+from drake_handover.systems.selector import HybridSelector
+from drake_handover.world import World, build_world, make_arms_plant
+
+CONTROL_PERIOD = 0.001
+
+
+# ---------------------------------------------------------------------------
+# Build-time helpers.
+# ---------------------------------------------------------------------------
+
+def grasp_posture(scenario: Scenario, box_xyz, standoff: float) -> np.ndarray:
+    """[q_l, q_r] (14) putting each pad_contact origin `standoff` outside its
+    grab point of a box (world-aligned) centred at box_xyz, with the pad's
+    +z anti-parallel to the grab face's outward normal.  Inverse kinematics
+    on the arms-only plant, near the scenario's q0.  Raises ScenarioError
+    when the grasp is out of reach."""
+    arms = make_arms_plant(scenario)
+    plant = arms.plant
+    ik = InverseKinematics(plant, plant.CreateDefaultContext())
+    q = ik.q()
+    half_width = scenario.world.box_size[1] / 2
+    for frame, sign in ((arms.left_pad, 1.0), (arms.right_pad, -1.0)):
+        p = np.asarray(box_xyz, float) + [0.0, sign * (half_width + standoff),
+                                          0.0]
+        ik.AddPositionConstraint(frame, np.zeros(3), plant.world_frame(),
+                                 p - 1e-4, p + 1e-4)
+        ik.AddAngleBetweenVectorsConstraint(
+            plant.world_frame(), np.array([0.0, -sign, 0.0]), frame,
+            np.array([0.0, 0.0, 1.0]), 0.0, 1e-3)
+    ik.prog().AddQuadraticErrorCost(np.eye(len(arms.q0)), arms.q0, q)
+    ik.prog().SetInitialGuess(q, arms.q0)
+    result = Solve(ik.prog())
+    if not result.is_success():
+        raise ScenarioError(
+            f"world.box_xyz = {list(map(float, box_xyz))}: the arms cannot "
+            "reach both grab faces there; allowed: a box within both arms' "
+            "reach (e.g. [0.6, 0.0, 0.7])")
+    return result.GetSolution(q)
+
+
+def rest_height(world: World, scenario: Scenario) -> float:
+    """The box centre's height when it rests on the table top."""
+    context = world.plant.CreateDefaultContext()
+    z_top = world.place_target.CalcPoseInWorld(context).translation()[2]
+    return float(z_top + scenario.world.box_size[2] / 2)
+
+
+def desired_object_trajectory(scenario: Scenario, start_xyz,
+                              z_rest: float) -> PiecewisePolynomial:
+    """The desired object position: hold at the start; hold.lift_delay_s
+    after the switch, lift by hold.lift_m (taking the box from the person);
+    at hold.carry_start_s carry it (cubic, rest to rest) over the place
+    target at the lifted height, lower it to z_rest - place_press_m, stay."""
+    h = scenario.hold
+    start = np.asarray(start_xyz, float)
+    lifted = start + [0.0, 0.0, h.lift_m]
+    target = np.array([*scenario.world.place_target_xy, lifted[2]])
+    placed = np.array([*scenario.world.place_target_xy,
+                       z_rest - h.place_press_m])
+    t_lift = h.switch_time_s + h.lift_delay_s
+    t1 = h.carry_start_s
+    t2 = t1 + h.carry_duration_s
+    t3 = t2 + h.lower_duration_s
+    t_end = max(scenario.duration_s, t3) + 1.0
+    breaks = [0.0, t_lift, t_lift + h.lift_duration_s, t1, t2, t3, t_end]
+    samples = np.column_stack([start, start, lifted, lifted, target, placed,
+                               placed])
+    return PiecewisePolynomial.CubicHermite(breaks, samples,
+                                            np.zeros_like(samples))
+
+
+def _pad_geometries(world: World):
+    inspector = world.scene_graph.model_inspector()
+    out = []
+    for frame in world.pads:
+        gids = [g for g in world.plant.GetCollisionGeometriesForBody(
+            frame.body()) if inspector.GetName(g).split("::")[-1] == "pad"]
+        out.append(gids)
+    return out
+
+
+@dataclass
+class HoldDiagram:
+    """The built hold diagram and the handles `run` needs."""
+    diagram: object
+    world: World
+    controller: ProjectedInverseDynamics
+    selector: HybridSelector
+    logs: dict
+    q_grasp: np.ndarray
+    z_rest: float
+    scenario: Scenario
+
+
+def build_hold(scenario: Scenario, meshcat=None) -> HoldDiagram:
+    """The hold diagram (see the module doc)."""
+    h = scenario.hold
+    t_place_end = h.carry_start_s + h.carry_duration_s + h.lower_duration_s
+    if scenario.duration_s < h.switch_time_s:
+        raise ScenarioError(
+            f"duration_s = {scenario.duration_s!r} ends before "
+            f"hold.switch_time_s = {h.switch_time_s!r}; allowed: duration_s "
+            f">= hold.switch_time_s")
+    box_xyz = np.asarray(scenario.world.box_xyz, float)
+    q_grasp = grasp_posture(scenario, box_xyz, scenario.planner.standoff)
+    sc = copy.deepcopy(scenario)
+    sc.world.left_arm.q0 = [float(v) for v in q_grasp[:7]]
+    sc.world.right_arm.q0 = [float(v) for v in q_grasp[7:]]
+    # The person holds the box where it starts (no approach).
+    sc.operator.handover_xyz = [float(v) for v in box_xyz]
+    sc.operator.handover_half_extent = [0.0, 0.0, 0.0]
+
+    builder = DiagramBuilder()
+    world = build_world(builder, sc, meshcat=meshcat, add_mocap=False)
+    arms = world.arms
+    n = arms.plant.num_velocities()
+
+    # Free space (before t0): eq. (18) holding the grasp posture.
+    free = builder.AddNamedSystem(
+        "free_space_impedance",
+        make_impedance_controller(arms.plant, sc.impedance))
+    x_grasp = np.concatenate([q_grasp, np.zeros(n)])
+    builder.Connect(world.robot_state, free.GetInputPort("estimated_state"))
+    builder.Connect(
+        builder.AddNamedSystem("grasp_posture",
+                               ConstantVectorSource(x_grasp)).get_output_port(),
+        free.GetInputPort("desired_state"))
+    builder.Connect(
+        builder.AddNamedSystem("zero_acceleration",
+                               ConstantVectorSource(np.zeros(n))
+                               ).get_output_port(),
+        free.GetInputPort("desired_acceleration"))
+
+    # Contact (from t0): projected inverse dynamics.
+    params = controller_params(sc.grasp, sc.world, period=CONTROL_PERIOD,
+                               start_time=h.switch_time_s)
+    ctrl = builder.AddNamedSystem(
+        "projected_inverse_dynamics",
+        ProjectedInverseDynamics(arms.plant, arms.pads, params))
+    z_rest = rest_height(world, sc)
+    traj = desired_object_trajectory(sc, box_xyz, z_rest)
+    desired = builder.AddNamedSystem(
+        "desired_object_trajectory", TrajectorySource(traj, 2))
+    builder.Connect(world.robot_state, ctrl.GetInputPort("robot_state"))
+    builder.Connect(desired.get_output_port(),
+                    ctrl.GetInputPort("desired_object_state"))
+
+    # The forced switch at t0 through the eq. (9) selector.
+    step = PiecewisePolynomial.ZeroOrderHold(
+        [0.0, h.switch_time_s, h.switch_time_s + 1.0],
+        np.array([[0.0, 1.0, 1.0]]))
+    forced = builder.AddNamedSystem("forced_switch", TrajectorySource(step))
+    selector = builder.AddNamedSystem(
+        "selector", HybridSelector(n, CONTROL_PERIOD, entry_threshold=0.5))
+    builder.Connect(free.GetOutputPort("actuation"),
+                    selector.GetInputPort("u_free"))
+    builder.Connect(ctrl.GetOutputPort("actuation"),
+                    selector.GetInputPort("u_contact"))
+    builder.Connect(forced.get_output_port(),
+                    selector.GetInputPort("probability"))
+    builder.Connect(selector.GetOutputPort("control"), world.robot_actuation)
+
+    # Ground truth and logs.
+    box_gids = world.plant.GetCollisionGeometriesForBody(world.box_body)
+    sensor = builder.AddNamedSystem("pad_wrench_sensor", PadWrenchSensor(
+        world.plant, world.pads, _pad_geometries(world), world.box_body,
+        box_gids))
+    builder.Connect(world.plant.get_contact_results_output_port(),
+                    sensor.GetInputPort("contact_results"))
+    builder.Connect(world.body_poses, sensor.GetInputPort("body_poses"))
+    period = h.log_period_s
+    logs = {
+        "predicted": LogVectorOutput(ctrl.GetOutputPort("predicted_wrenches"),
+                                     builder, period),
+        "true": LogVectorOutput(sensor.get_output_port(), builder, period),
+        "status": LogVectorOutput(ctrl.GetOutputPort("qp_status"), builder,
+                                  period),
+        "robot": LogVectorOutput(world.robot_state, builder, period),
+        "box": LogVectorOutput(world.box_state, builder, period),
+        "desired": LogVectorOutput(desired.get_output_port(), builder,
+                                   period),
+        "mode": LogVectorOutput(selector.GetOutputPort("mode"), builder,
+                                period),
+    }
+    if world.operator is not None:
+        logs["released"] = LogVectorOutput(
+            world.operator.GetOutputPort("released"), builder, period)
+        logs["holding_force"] = LogVectorOutput(
+            world.operator.GetOutputPort("holding_force"), builder, period)
+    diagram = builder.Build()
+    diagram.set_name("hold")
+    return HoldDiagram(diagram=diagram, world=world, controller=ctrl,
+                       selector=selector, logs=logs, q_grasp=q_grasp,
+                       z_rest=z_rest, scenario=sc)
+
+
+# ---------------------------------------------------------------------------
+# Metrics.
+# ---------------------------------------------------------------------------
+
+def _quat_to_R(q):
+    w, x, y, z = q / np.linalg.norm(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def pad_box_offsets(hd: HoldDiagram, robot: np.ndarray,
+                    box: np.ndarray) -> np.ndarray:
+    """(T, 2, 3): the box centre in each pad's frame at each log sample."""
+    arms = make_arms_plant(hd.scenario)
+    plant, ctx = arms.plant, arms.plant.CreateDefaultContext()
+    n = plant.num_positions()
+    out = np.zeros((robot.shape[1], 2, 3))
+    for k in range(robot.shape[1]):
+        plant.SetPositions(ctx, robot[:n, k])
+        p_WB = box[4:7, k]
+        for i, frame in enumerate(arms.pads):
+            X_WP = frame.CalcPoseInWorld(ctx)
+            out[k, i] = X_WP.inverse().multiply(p_WB)
+    return out
+
+
+def compute_metrics(hd: HoldDiagram, context, wall_s: float) -> dict:
+    sc, h = hd.scenario, hd.scenario.hold
+    logs = {k: v.FindLog(context) for k, v in hd.logs.items()}
+    t = logs["robot"].sample_times()
+    robot, box = logs["robot"].data(), logs["box"].data()
+    pred, true = logs["predicted"].data(), logs["true"].data()
+    status = logs["status"].data()
+    released = (logs["released"].data()[0] > 0.5 if "released" in logs
+                else np.zeros_like(t, dtype=bool))
+    t_release = float(t[np.argmax(released)]) if released.any() else None
+    t_ref = ((t_release if t_release is not None else h.switch_time_s + 0.5)
+             + h.slip_reference_delay_s)
+    t_place_end = h.carry_start_s + h.carry_duration_s + h.lower_duration_s
+    offsets = pad_box_offsets(hd, robot, box)
+    k_ref = int(np.searchsorted(t, t_ref))
+    k_ref = min(k_ref, len(t) - 1)
+    window = (t >= t_ref) & (t <= t_place_end)
+    slip = np.linalg.norm(offsets - offsets[k_ref], axis=2).max(axis=1)
+    slip_m = float(slip[window].max()) if window.any() else float("nan")
+    hold_window = (t >= t_ref) & (t <= h.carry_start_s)
+    slip_hold = (float(slip[hold_window].max()) if hold_window.any()
+                 else float("nan"))
+    # Dropped: the box left the grasp (its centre more than 3 cm from where
+    # it sat between the pads) at any time after the reference.
+    lost = slip > 0.03
+    after = t >= t_ref
+    dropped = bool(np.any(lost & after))
+    pushes = sc.operator.pushes
+    held_after_push = None
+    if pushes and t_release is not None:
+        t_push_end = t_release + max(p.time_s + p.duration_s for p in pushes)
+        after_push = (t >= t_push_end) & (t <= min(t_push_end + 1.0,
+                                                   h.carry_start_s))
+        held_after_push = bool(after_push.any() and not np.any(lost[after_push]))
+    # Predicted vs true normal force, from the reference on, while held.
+    fz_pred = pred[[5, 11]]
+    fz_true = true[[5, 11]]
+    err_window = after & (t <= t_place_end)
+    force_err = np.abs(fz_pred - fz_true)[:, err_window]
+    max_err = float(force_err.max()) if force_err.size else float("nan")
+    target = np.asarray(sc.world.place_target_xy, float)
+    p_final = box[4:7, -1]
+    final_status = status[:, -1]
+    squeeze = fz_true[:, hold_window] if hold_window.any() else fz_true
+    metrics = {
+        "slip_m": slip_m,
+        "slip_hold_m": slip_hold,
+        "dropped": dropped,
+        "held_after_push": held_after_push,
+        "place_error_m": float(np.linalg.norm(p_final[:2] - target)),
+        "place_height_error_m": float(p_final[2] - hd.z_rest),
+        "max_predicted_vs_true_normal_force_error_N": max_err,
+        "mean_predicted_vs_true_normal_force_error_N":
+            float(force_err.mean()) if force_err.size else float("nan"),
+        "qp_failures": int(final_status[1]),
+        "saturated_steps": int(final_status[2]),
+        "release_time_s": t_release,
+        "switch_time_s": float(h.switch_time_s),
+        "mean_squeeze_N": float(squeeze.mean()),
+        "mean_predicted_squeeze_N": float(
+            fz_pred[:, hold_window].mean() if hold_window.any() else
+            fz_pred.mean()),
+        "box_final_xyz": p_final.tolist(),
+        "sim_time_s": float(sc.duration_s),
+        "wall_time_s": wall_s,
+        "real_time_factor": sc.duration_s / wall_s if wall_s > 0 else None,
+        "time_step_s": float(sc.plant.time_step),
+        "contact_model": sc.plant.contact_model,
+        "discrete_contact_approximation":
+            sc.plant.discrete_contact_approximation,
+        "qp_cone": sc.grasp.cone,
+    }
+    series = {"t": t, "slip": slip, "fz_pred": fz_pred, "fz_true": fz_true,
+              "box_z": box[6], "box_xyz": box[4:7],
+              "desired_xyz": logs["desired"].data()[:3],
+              "pred": pred, "true": true, "t_release": t_release,
+              "mode": logs["mode"].data()[0]}
+    return metrics, series
+
+
+# ---------------------------------------------------------------------------
+# Plots (kept here until drake_handover/plots.py exists).
+# ---------------------------------------------------------------------------
+
+def plot_hold(series: dict, out_dir: Path, scenario: Scenario) -> list:
+    """contact_forces.png (predicted vs true normal and tangential force per
+    pad), box_height.png, internal_force.png.  Returns the paths."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = series["t"]
+    paths = []
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for i, name in enumerate(("left", "right")):
+        ax = axes[i]
+        ax.plot(t, series["true"][6 * i + 5], "k-", lw=1.2,
+                label="true normal (contact results)")
+        ax.plot(t, series["fz_pred"][i], "C1--", lw=1.0,
+                label="predicted normal (QP model)")
+        tang_true = np.hypot(series["true"][6 * i + 3], series["true"][6 * i + 4])
+        tang_pred = np.hypot(series["pred"][6 * i + 3], series["pred"][6 * i + 4])
+        ax.plot(t, tang_true, "C0-", lw=0.8, label="true tangential")
+        ax.plot(t, tang_pred, "C2--", lw=0.8, label="predicted tangential")
+        ax.set_ylabel(f"{name} pad force (N)")
+        ax.grid(alpha=0.3)
+        _mark(ax, series, scenario)
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[1].set_xlabel("time (s)")
+    fig.suptitle("Pad forces on the box: predicted (eq. 27 model) vs true")
+    fig.tight_layout()
+    paths.append(out_dir / "contact_forces.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    ax.plot(t, series["box_z"], "k-", label="box centre z")
+    ax.plot(t, series["desired_xyz"][2], "C1--", label="desired z")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("height (m)")
+    ax.grid(alpha=0.3)
+    _mark(ax, series, scenario)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    paths.append(out_dir / "box_height.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    internal_true = series["fz_true"].min(axis=0)
+    internal_pred = series["fz_pred"].min(axis=0)
+    ax.plot(t, internal_true, "k-", label="true squeeze min(f_z,L, f_z,R)")
+    ax.plot(t, internal_pred, "C1--", label="predicted squeeze")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("internal force (N)")
+    ax.grid(alpha=0.3)
+    _mark(ax, series, scenario)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    paths.append(out_dir / "internal_force.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    return paths
+
+
+def _mark(ax, series, scenario):
+    h = scenario.hold
+    ax.axvline(h.switch_time_s, color="C3", lw=0.8, ls=":")
+    if series["t_release"] is not None:
+        ax.axvline(series["t_release"], color="C4", lw=0.8, ls=":")
+        for p in scenario.operator.pushes:
+            t0 = series["t_release"] + p.time_s
+            ax.axvspan(t0, t0 + p.duration_s, color="C3", alpha=0.15)
+    ax.axvline(h.carry_start_s, color="C2", lw=0.8, ls=":")
+
+
+# ---------------------------------------------------------------------------
+# The job.
+# ---------------------------------------------------------------------------
+
+def simulate(scenario: Scenario, meshcat=None, progress: bool = False,
+             html: Path | None = None, live: bool = False):
+    """Build and run the hold diagram; returns (metrics, series, hd)."""
+    hd = build_hold(scenario, meshcat=meshcat)
+    simulator = Simulator(hd.diagram)
+    context = simulator.get_mutable_context()
+    hd.diagram.SetRandomContext(context, RandomGenerator(scenario.seed))
+    if live:
+        simulator.set_target_realtime_rate(
+            scenario.visualization.realtime_rate)
+    if meshcat is not None and html is not None:
+        meshcat.StartRecording(
+            frames_per_second=1.0 / scenario.visualization.publish_period_s,
+            set_visualizations_while_recording=live)
+    simulator.Initialize()
+    line = ProgressLine(scenario.duration_s, "hold", enabled=progress)
+    steps = max(1, int(math.ceil(scenario.duration_s / 0.1)))
+    wall0 = time.perf_counter()
+    for k in range(1, steps + 1):
+        t = min(scenario.duration_s, k * scenario.duration_s / steps)
+        simulator.AdvanceTo(t)
+        line.update(t)
+    wall = time.perf_counter() - wall0
+    line.done()
+    if meshcat is not None and html is not None:
+        meshcat.StopRecording()
+        meshcat.PublishRecording()
+        Path(html).write_text(meshcat.StaticHtml())
+    metrics, series = compute_metrics(hd, context, wall)
+    return metrics, series, hd
+
+
+def run(scenario: Scenario, options: RunOptions) -> dict:
+    """Kind `hold`: see the module doc.  Writes the plots and series.json
+    into options.out_dir and returns the metrics."""
+    meshcat = options.meshcat
+    if meshcat is None and options.html is not None:
+        from drake_handover.world import make_local_meshcat
+        meshcat = make_local_meshcat()
+    metrics, series, _ = simulate(scenario, meshcat=meshcat,
+                                  progress=options.progress,
+                                  html=options.html,
+                                  live=options.meshcat is not None)
+    out = Path(options.out_dir)
+    plots = plot_hold(series, out, scenario)
+    write_json(out / "series.json", {
+        "t": series["t"], "fz_pred": series["fz_pred"],
+        "fz_true": series["fz_true"], "box_z": series["box_z"],
+        "slip": series["slip"]})
+    metrics["plots"] = [str(p) for p in plots]
+    if options.html is not None:
+        metrics["html"] = str(options.html)
+    return metrics
