@@ -346,7 +346,7 @@ class OperatorConfig:
         default_factory=lambda: [0.2, 0.6])
     # Largest fraction of the path speed a hesitation takes away, in [0, 1] (1: a stop).
     hesitation_depth: float = 0.9
-    # Sway amplitude per axis, metres (>= 0): a slow wobble of a few centimetres.
+    # Sway amplitude A per axis, metres (>= 0): offset A (sin(2 pi f t + phi) - sin phi), at most 2A.
     sway_amplitude: float = 0.015
     # Mean sway frequency, Hz (> 0); each axis is drawn within +-30 %.
     sway_frequency_hz: float = 0.4
