@@ -8,9 +8,15 @@ are hydroelastic, arm links fall back to point contact), for
   * `resting`: the box resting on the table, no person (contact throughout);
   * `carried`: the person carrying the box in (scenarios/world.yaml), with
     the mocap running.
-The arms hold their posture with `GravityHold` in every case.  This is the
-physical limit every later controller is measured against.  Wall-clock
-numbers depend on the machine (2 shared cores here); nothing asserts them.
+  * `plant_only`: the resting box with no Python system at all: the arms
+    held by Drake's C++ `InverseDynamicsController` (same M(q)-scaled PD
+    plus gravity), no person, no mocap, so the row measures MultibodyPlant
+    and SceneGraph alone.
+The arms hold their posture with `GravityHold` in the other cases.  These
+rows are the physical limit every later controller is measured against.  Wall-clock
+numbers depend on the machine (2 shared cores here); `RTF cpu` divides by
+the process's CPU time instead, which is steadier on a loaded machine.
+Nothing asserts them.
 """
 
 from __future__ import annotations
@@ -25,15 +31,33 @@ from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import Simulator
 
 from drake_handover.scenario import load_scenario
-from drake_handover.world import build_world_job
+from drake_handover.world import build_world, build_world_job
 
 REPO = Path(__file__).resolve().parents[1]
 
-CASES = {
-    "resting": "operator: {enabled: false}\n"
-               "world: {box_xyz: [0.6, 0.0, 0.551]}\n",
-    "carried": "",
-}
+RESTING = "operator: {enabled: false}\nworld: {box_xyz: [0.6, 0.0, 0.551]}\n"
+CASES = {"resting": RESTING, "carried": "", "plant_only": RESTING}
+
+
+def _plant_only_diagram(scenario):
+    from pydrake.systems.controllers import InverseDynamicsController
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+    builder = DiagramBuilder()
+    world = build_world(builder, scenario, add_operator=False,
+                        add_mocap=False)
+    n = 14
+    kp = np.full(n, scenario.world.hold_stiffness)
+    kd = np.full(n, scenario.world.hold_damping)
+    idc = builder.AddSystem(InverseDynamicsController(
+        world.arms.plant, kp, np.zeros(n), kd, False))
+    desired = builder.AddSystem(ConstantVectorSource(
+        np.concatenate([world.arms.q0, np.zeros(n)])))
+    builder.Connect(world.robot_state, idc.get_input_port_estimated_state())
+    builder.Connect(desired.get_output_port(),
+                    idc.get_input_port_desired_state())
+    builder.Connect(idc.get_output_port_control(), world.robot_actuation)
+    return builder.Build(), world
 
 
 def measure(contact_model: str, case: str, duration: float) -> dict:
@@ -42,19 +66,24 @@ def measure(contact_model: str, case: str, duration: float) -> dict:
     scenario = load_scenario(REPO / "scenarios" / "world.yaml",
                              scenario_text=text)
     t0 = time.perf_counter()
-    diagram, world = build_world_job(scenario)
+    if case == "plant_only":
+        diagram, world = _plant_only_diagram(scenario)
+    else:
+        diagram, world = build_world_job(scenario)
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     diagram.SetRandomContext(context, RandomGenerator(scenario.seed))
     simulator.Initialize()
     build = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     simulator.AdvanceTo(duration)
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     plant_context = world.plant.GetMyContextFromRoot(context)
     drift = float(np.max(np.abs(world.arm_positions(plant_context)
                                 - world.arms.q0)))
-    return {"rtf": duration / wall, "wall": wall, "build": build,
+    return {"rtf": duration / wall, "rtf_cpu": duration / cpu, "wall": wall,
+            "build": build,
             "drift": drift,
             "box_z": float(world.box_pose(plant_context).translation()[2])}
 
@@ -68,7 +97,8 @@ def main() -> None:
     args = parser.parse_args()
     print(f"world, arms held, SAP, time step 1 ms, {args.duration:g} s "
           f"simulated, best of {args.repeats}")
-    header = (f"{'contact model':<28}{'case':<10}{'RTF':>8}{'wall s':>9}"
+    header = (f"{'contact model':<28}{'case':<12}{'RTF':>7}{'RTF cpu':>9}"
+              f"{'wall s':>8}"
               f"{'build s':>9}{'drift rad':>11}{'box z m':>9}")
     print(header)
     print("-" * len(header))
@@ -77,7 +107,8 @@ def main() -> None:
             runs = [measure(model, case, args.duration)
                     for _ in range(args.repeats)]
             r = max(runs, key=lambda r: r["rtf"])
-            print(f"{model:<28}{case:<10}{r['rtf']:>8.2f}{r['wall']:>9.2f}"
+            print(f"{model:<28}{case:<12}{r['rtf']:>7.2f}{r['rtf_cpu']:>9.2f}"
+                  f"{r['wall']:>8.2f}"
                   f"{r['build']:>9.2f}{r['drift']:>11.1e}{r['box_z']:>9.3f}")
 
 

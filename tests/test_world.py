@@ -231,3 +231,15 @@ def test_hydroelastic_pads_squeezing_the_box_hold_it():
     # why the pads are compliant-hydroelastic.
     sink_point, _, _ = _squeeze_slip("point")
     assert sink_point > 10 * max(abs(sink), 1e-4)
+
+
+def test_world_yaml_spells_out_the_world_defaults_and_builds(scenarios_dir):
+    from drake_handover.scenario import Scenario
+    scenario = load_scenario(scenarios_dir / "world.yaml")
+    assert scenario.kind == "world"
+    # Every physical number of the scene is in the file, equal to the
+    # documented defaults (a changed default must update the file).
+    assert scenario.world == Scenario().world
+    diagram, world = build_world_job(scenario)
+    assert world.operator is not None and world.mocap is not None
+    assert diagram.HasSubsystemNamed("gravity_hold")
