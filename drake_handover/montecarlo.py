@@ -285,15 +285,17 @@ def _merge(parts: list[Sim1dResult]) -> Sim1dResult:
 
 
 def montecarlo_1d(scenario, seeds: int, workers: int, out_dir,
-                  progress: bool = True, stream=None) -> dict:
+                  progress: bool = True, stream=None,
+                  chunk_seeds: int = 250) -> dict:
     """N seeds (scenario.seed .. scenario.seed + N - 1) of every rule of
     scenario.montecarlo_rules; writes out_dir/montecarlo.json, prints the
     table.  Returns {"rules": [...], "seeds": N, "wall_time_s": ...}."""
     stream = sys.stdout if stream is None else stream
     rules = _rules_for(scenario)
     seed_list = [scenario.seed + i for i in range(seeds)]
-    # Chunks keep memory bounded ((chunk, N, 2) noise) and feed the workers.
-    chunk = 250
+    # Chunks keep memory bounded ((chunk, N, 2) noise) and feed the workers;
+    # results do not depend on the chunking (each seed has its own stream).
+    chunk = max(1, int(chunk_seeds))
     chunks = [seed_list[i:i + chunk] for i in range(0, seeds, chunk)]
     jobs = [(scenario, r, c) for r in range(len(rules)) for c in chunks]
     start = time.perf_counter()

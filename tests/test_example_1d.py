@@ -27,9 +27,11 @@ def scenario(request):
 
 @pytest.fixture(scope="module")
 def run_output(scenario, tmp_path_factory):
-    """`run` on the shipped scenario (the four Fig. 2 cases)."""
+    """`run` on the shipped scenario (the four Fig. 2 cases), cut to 1.5 s:
+    every event of interest happens before 0.7 s."""
     out = tmp_path_factory.mktemp("paper_1d")
-    metrics = run(scenario, RunOptions(out_dir=out, progress=False))
+    short = dataclasses.replace(scenario, duration_s=1.5)
+    metrics = run(short, RunOptions(out_dir=out, progress=False))
     write_metrics(out, metrics)
     return out, metrics
 

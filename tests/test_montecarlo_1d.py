@@ -196,9 +196,9 @@ def test_summary_statistics_are_those_of_the_per_seed_numbers(scenario):
 
 def test_montecarlo_writes_json_and_table_and_workers_agree(scenario,
                                                             tmp_path):
-    short = dataclasses.replace(scenario, duration_s=0.8)
+    short = dataclasses.replace(scenario, duration_s=0.6)
     text = StringIO()
-    one = montecarlo_1d(short, 12, 1, tmp_path, progress=False, stream=text)
+    one = montecarlo_1d(short, 6, 1, tmp_path, progress=False, stream=text)
     data = json.loads((tmp_path / "montecarlo.json").read_text())
     names = [r.name for r in short.montecarlo_rules]
     assert [r["rule"] for r in data["rules"]] == names
@@ -207,6 +207,7 @@ def test_montecarlo_writes_json_and_table_and_workers_agree(scenario,
     table = text.getvalue()
     for name in names:
         assert f"| {name} |" in table
-    two = montecarlo_1d(short, 12, 2, tmp_path, progress=False,
-                        stream=StringIO())
+    # Two workers, seeds split in chunks of 4 + 2: the same numbers.
+    two = montecarlo_1d(short, 6, 2, tmp_path, progress=False,
+                        stream=StringIO(), chunk_seeds=4)
     assert one["rules"] == two["rules"]
