@@ -271,7 +271,9 @@ class WorldConfig:
     hold_damping: float = 20.0
     # Initial box position [x, y, z] in metres.
     box_xyz: typing.List[float] = field(default_factory=lambda: [1.6, 0.0, 1.0])
-    # Place target on the table [x, y] in metres.
+    # Place target [x, y] in metres, world frame; must lie on the table top
+    # (checked when the world is built; the default table spans x in
+    # [0.35, 0.95], y in [-0.5, 0.5]).
     place_target_xy: typing.List[float] = field(default_factory=lambda: [0.6, 0.0])
 
     def validate(self, path: str) -> None:

@@ -597,6 +597,24 @@ def make_local_meshcat(port: Optional[int] = None):
     return Meshcat(params)
 
 
+def start_recording(meshcat, scenario: Scenario, live: bool) -> None:
+    """Start recording Meshcat at the visualizer's publish rate; `live`
+    also sends each frame to open browsers (False for a headless replay)."""
+    meshcat.StartRecording(
+        frames_per_second=1.0 / scenario.visualization.publish_period_s,
+        set_visualizations_while_recording=live)
+
+
+def write_replay(meshcat, html: Path) -> Path:
+    """Stop recording, publish the animation and write Meshcat's
+    self-contained `StaticHtml()` replay to `html`."""
+    meshcat.StopRecording()
+    meshcat.PublishRecording()
+    html = Path(html)
+    html.write_text(meshcat.StaticHtml())
+    return html
+
+
 def add_visualization(builder: DiagramBuilder, world: World, meshcat,
                       scenario: Scenario):
     """MeshcatVisualizer (illustration), optionally contact forces, and the
@@ -701,9 +719,7 @@ def run(scenario: Scenario, options: RunOptions) -> dict:
             scenario.visualization.realtime_rate)
     plant_context = world.plant.GetMyContextFromRoot(context)
     if meshcat is not None and options.html is not None:
-        meshcat.StartRecording(
-            frames_per_second=1.0 / scenario.visualization.publish_period_s,
-            set_visualizations_while_recording=options.meshcat is not None)
+        start_recording(meshcat, scenario, live=options.meshcat is not None)
     simulator.Initialize()
 
     q_start = world.arm_positions(plant_context)
@@ -738,9 +754,7 @@ def run(scenario: Scenario, options: RunOptions) -> dict:
     progress.done()
 
     if meshcat is not None and options.html is not None:
-        meshcat.StopRecording()
-        meshcat.PublishRecording()
-        Path(options.html).write_text(meshcat.StaticHtml())
+        write_replay(meshcat, options.html)
 
     X_WB = world.box_pose(plant_context)
     v_box = world.plant.EvalBodySpatialVelocityInWorld(
