@@ -238,8 +238,11 @@ def summarize(name: str, result: Sim1dResult) -> dict:
         "frac_one_switch": float(np.mean(sc == 1)),
         "frac_false_contact": float(np.mean(result.false_contacts > 0)),
         "frac_no_switch": float(np.mean(sc == 0)),
-        "median_delay_s": float(np.median(delay)) if delay.size else None,
-        "p95_delay_s": float(np.percentile(delay, 95)) if delay.size else None,
+        # Rounded far below a tick (times are multiples of the period).
+        "median_delay_s": (round(float(np.median(delay)), 9)
+                           if delay.size else None),
+        "p95_delay_s": (round(float(np.percentile(delay, 95)), 9)
+                        if delay.size else None),
     }
 
 
