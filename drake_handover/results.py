@@ -66,8 +66,9 @@ def _fmt(value) -> str:
 
 
 def print_summary(scenario, out_dir: Path, metrics: dict,
-                  stream=sys.stdout) -> None:
+                  stream=None) -> None:
     """The last lines of a run: a one-screen summary of its metrics."""
+    stream = sys.stdout if stream is None else stream
     print(f"--- {scenario.kind} (seed {scenario.seed}) -> {out_dir}",
           file=stream)
     for key, value in metrics.items():
@@ -88,7 +89,8 @@ class ProgressLine:
     """A single updating line: simulated seconds of the total, and speed."""
 
     def __init__(self, total_s: float, label: str = "sim", enabled=True,
-                 stream=sys.stderr, min_interval_s: float = 0.5):
+                 stream=None, min_interval_s: float = 0.5):
+        stream = sys.stderr if stream is None else stream
         self._total = total_s
         self._label = label
         self._enabled = enabled
