@@ -660,7 +660,11 @@ def add_visualization(builder: DiagramBuilder, world: World, meshcat,
     hand = world.ports.get("operator_hand_position")
     positions = []
     if hand is not None:
-        positions = [("hand", 0.05, Rgba(0.93, 0.75, 0.6, 0.8))]
+        # The hand is the target of the box's centre; draw it on the box's
+        # person-side (+x) face, where a carrying hand would be.
+        reach = 0.5 * float(scenario.world.box_size[0]) + 0.045
+        positions = [("hand", 0.05, Rgba(0.93, 0.75, 0.6, 0.9),
+                      [reach, 0.0, 0.0])]
     overlays = builder.AddNamedSystem("overlays", MeshcatOverlays(
         meshcat, frames=frames, points=points, static=static,
         publish_period=vis.publish_period_s, radius=vis.overlay_radius,

@@ -60,7 +60,8 @@ class MeshcatOverlays(LeafSystem):
       frames: TrackedFrame list (plant frames).
       points: EstimatedPoint list (vector-input points).
       static: (name, RigidTransform, rgba) list drawn once as flat discs.
-      positions: (name, radius, rgba) list of always-drawn points.
+      positions: (name, radius, rgba[, offset]) list of always-drawn
+        points; the sphere sits `offset` (3, world axes) from the point.
       publish_period: seconds between updates.
       radius: sphere radius, metres.
     """
@@ -74,7 +75,7 @@ class MeshcatOverlays(LeafSystem):
         self._meshcat = meshcat
         self._frames = list(frames)
         self._points = list(points)
-        self._positions = [name for name, _, _ in positions]
+        self._positions = [entry[0] for entry in positions]
         self._prefix = prefix
         # Each frame: (path, body index, X_BF).
         self._frame_data = [
@@ -89,8 +90,11 @@ class MeshcatOverlays(LeafSystem):
             self.DeclareVectorInputPort("valid", k)
         if self._positions:
             self.DeclareVectorInputPort("positions", 3 * len(self._positions))
-        for name, r, rgba in positions:
-            meshcat.SetObject(f"{prefix}/{name}", Sphere(r), rgba)
+        for name, r, rgba, *offset in positions:
+            meshcat.SetObject(f"{prefix}/{name}/shape", Sphere(r), rgba)
+            if offset:
+                meshcat.SetTransform(f"{prefix}/{name}/shape",
+                                     RigidTransform(np.asarray(offset[0])))
         for f in self._frames:
             meshcat.SetObject(f"{prefix}/{f.name}", Sphere(radius), f.rgba)
         for p in self._points:
