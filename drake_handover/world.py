@@ -388,7 +388,12 @@ class World:
     meshcat: Any = None
     visualizer: Any = None
     overlays: Any = None
-    # Named ports of the optional systems, for diagrams: name -> port.
+    # Named output ports of the optional systems, for diagrams:
+    #   operator_hand_position (3), operator_holding_force (1),
+    #   operator_released (1)                       when the person is wired;
+    #   pad_positions (6), pad_normals (6)  FK of the encoders [left, right],
+    #   mocap_grab_points (6), mocap_markers (6), mocap_valid (2),
+    #   mocap_all_valid (1)                         when the mocap is wired.
     ports: dict = field(default_factory=dict)
 
     @property
