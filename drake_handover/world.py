@@ -429,8 +429,9 @@ def build_world(builder: DiagramBuilder, scenario: Scenario, meshcat=None,
     SceneGraph, the two arms at their mounts, the static scenery from
     `world.directives`, the box at `world.box_xyz`, the `place_target`
     frame; the `robot_state` output and `robot_actuation` input; the person
-    and the mocap when enabled (and their systems exist); and, with a
-    `meshcat`, the visualization (`add_visualization`).
+    (`add_operator` and `operator.enabled`: it drives the plant's applied
+    spatial force input), the pads' encoder FK and the mocap (`add_mocap`);
+    and, with a `meshcat`, the visualization (`add_visualization`).
 
     Nothing is connected to `robot_actuation`: the caller must connect a
     controller (or fix it).  Raises ScenarioError for bad world fields.
