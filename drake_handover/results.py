@@ -97,7 +97,10 @@ class ProgressLine:
         self._stream = stream
         self._start = time.perf_counter()
         self._last = -math.inf
-        self._min_interval = min_interval_s
+        # Not a terminal (a log, CI): one plain line every few seconds.
+        self._tty = bool(getattr(self._stream, "isatty", lambda: False)())
+        self._min_interval = min_interval_s if self._tty else max(
+            min_interval_s, 5.0)
 
     def update(self, t: float, extra: str = "") -> None:
         if not self._enabled:
@@ -108,12 +111,13 @@ class ProgressLine:
         self._last = now
         wall = now - self._start
         rate = t / wall if wall > 0 else 0.0
+        start, end = ("\r", "   ") if self._tty else ("", "\n")
         self._stream.write(
-            f"\r{self._label}: {t:6.2f} / {self._total:.2f} s simulated "
-            f"({rate:.2f}x real time) {extra}   ")
+            f"{start}{self._label}: {t:6.2f} / {self._total:.2f} s simulated "
+            f"({rate:.2f}x real time) {extra}{end}")
         self._stream.flush()
 
     def done(self) -> None:
-        if self._enabled:
+        if self._enabled and self._tty:
             self._stream.write("\n")
             self._stream.flush()
