@@ -20,8 +20,11 @@ predictions.
 
 Metrics (metrics.json): slip_m (the box relative to the pads, maximum over
 the hold from just after the release to the end of the lowering), dropped,
-held_after_push, place_error_m, max_predicted_vs_true_normal_force_error_N,
-qp_failures, saturated_steps, and more.
+held_after_push, place_error_m, max_predicted_vs_true_normal_force_error_N
+(while the box hangs in the grasp, from just after the release until it
+touches the table; the touch-down transient, which the controller's model
+does not contain, is max_normal_force_error_at_touchdown_N), qp_failures,
+saturated_steps, and more.
 
 Layer: diagrams.  Imports world, systems and the bottom layer.
 """
@@ -310,12 +313,22 @@ def compute_metrics(hd: HoldDiagram, context, wall_s: float) -> dict:
         after_push = (t >= t_push_end) & (t <= min(t_push_end + 1.0,
                                                    h.carry_start_s))
         held_after_push = bool(after_push.any() and not np.any(lost[after_push]))
-    # Predicted vs true normal force, from the reference on, while held.
+    # Predicted vs true normal force, from the reference on, while the box
+    # hangs in the grasp: until it first comes within 5 mm of resting on
+    # the table (the table's contact is not in the controller's model; the
+    # touch-down transient is reported separately).
     fz_pred = pred[[5, 11]]
     fz_true = true[[5, 11]]
-    err_window = after & (t <= t_place_end)
-    force_err = np.abs(fz_pred - fz_true)[:, err_window]
+    near_table = (t >= h.carry_start_s) & (box[6] < hd.z_rest + 0.005)
+    t_touch = float(t[np.argmax(near_table)]) if near_table.any() else None
+    t_free_end = t_place_end if t_touch is None else t_touch
+    err_all = np.abs(fz_pred - fz_true)
+    err_window = after & (t < t_free_end)
+    force_err = err_all[:, err_window]
     max_err = float(force_err.max()) if force_err.size else float("nan")
+    place_window = after & (t >= t_free_end) & (t <= t_place_end + 0.5)
+    max_err_place = (float(err_all[:, place_window].max())
+                     if place_window.any() else None)
     target = np.asarray(sc.world.place_target_xy, float)
     p_final = box[4:7, -1]
     final_status = status[:, -1]
@@ -330,6 +343,8 @@ def compute_metrics(hd: HoldDiagram, context, wall_s: float) -> dict:
         "max_predicted_vs_true_normal_force_error_N": max_err,
         "mean_predicted_vs_true_normal_force_error_N":
             float(force_err.mean()) if force_err.size else float("nan"),
+        "max_normal_force_error_at_touchdown_N": max_err_place,
+        "table_touch_time_s": t_touch,
         "qp_failures": int(final_status[1]),
         "saturated_steps": int(final_status[2]),
         "release_time_s": t_release,

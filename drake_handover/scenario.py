@@ -550,7 +550,10 @@ class GraspConfig:
     friction: typing.Optional[float] = None
     # Safety factor on mu used by the QP, in (0, 1]: the QP holds the box
     # with margin * mu (1 puts the predicted wrench on the cone's surface).
-    friction_margin: float = 0.6
+    # The margin also covers unmodelled loads (a push): SAP's regularised
+    # friction creeps when the shear nears the cone (0.4 let a 20 N push
+    # creep 6 mm; 0.3 keeps it under 3 mm).
+    friction_margin: float = 0.3
     # Torsional coefficient gamma of eq. (27), metres (>= 0): |m_z| <= gamma f_z.
     torsion_coefficient: float = 0.01
     # Centre-of-pressure limits [dx, dy] of eq. (27), metres (>= 0; at most the

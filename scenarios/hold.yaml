@@ -38,7 +38,7 @@ operator:
 grasp:
   min_normal_force: 2.0
   max_normal_force: 150.0
-  friction_margin: 0.4
+  friction_margin: 0.3
   torsion_coefficient: 0.01
   cop_limits: [0.02, 0.02]
   cone: socp

@@ -1,0 +1,77 @@
+"""The hold job end to end: a real MultibodyPlant (SAP, hydroelastic pads)
+with the contact controller holding, resisting a push, carrying and placing
+the box.  A shortened variant of scenarios/hold.yaml keeps it fast."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drake_handover import hold
+from drake_handover.scenario import load_scenario
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+
+# hold.yaml, shortened: the push 0.4 s after the release, the carry at
+# 2.4 s (1.5 s), the lowering 1.0 s, then 0.5 s on the table.
+SHORT = """
+duration_s: 5.4
+operator: {pushes: [{time_s: 0.4, force: [-20.0, 0.0, 0.0], duration_s: 0.3}]}
+hold: {carry_start_s: 2.4, carry_duration_s: 1.5, lower_duration_s: 1.0}
+"""
+
+# Only the grasp and the hold, no push, no carry.
+HOLD_ONLY = """
+duration_s: 1.4
+operator: {pushes: []}
+hold: {carry_start_s: 1.35}
+"""
+
+
+def _run(text, seed=0, extra=""):
+    scenario = load_scenario(SCENARIOS / "hold.yaml", scenario_text=text,
+                             seed=seed)
+    if extra:
+        scenario = load_scenario(SCENARIOS / "hold.yaml",
+                                 scenario_text=text + extra, seed=seed)
+    metrics, series, _ = hold.simulate(scenario)
+    return metrics, series
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_hold_push_carry_place(seed):
+    m, series = _run(SHORT, seed)
+    assert m["release_time_s"] is not None          # the person let go
+    assert not m["dropped"]
+    assert m["slip_m"] < 0.005
+    assert m["held_after_push"] is True
+    assert m["place_error_m"] < 0.02
+    assert abs(m["place_height_error_m"]) < 0.01    # resting on the table
+    assert m["qp_failures"] == 0
+    # The QP's model predicts the true (contact-results) squeeze.
+    assert m["max_predicted_vs_true_normal_force_error_N"] < 8.0
+    assert np.all(np.isfinite(series["fz_pred"]))
+
+
+def test_seeds_differ_but_repeat():
+    # Before the switch: the person's seeded sway moves the box.
+    short = "duration_s: 0.3\nhold: {switch_time_s: 0.25, carry_start_s: 1.0}\n"
+    a, _ = _run(short, seed=3)
+    b, _ = _run(short, seed=3)
+    c, _ = _run(short, seed=4)
+    assert a["box_final_xyz"] == b["box_final_xyz"]
+    assert a["box_final_xyz"] != c["box_final_xyz"]
+
+
+def test_minimal_squeeze_heavier_box_and_halved_friction():
+    base, _ = _run(HOLD_ONLY)
+    heavy, _ = _run(HOLD_ONLY, extra="world: {box_mass: 2.5}\n")
+    slippery, _ = _run(HOLD_ONLY, extra=(
+        "world: {pad_friction: 0.5, box_friction: 0.5}\n"))
+    for m in (base, heavy, slippery):
+        assert not m["dropped"] and m["slip_m"] < 0.005
+        assert m["qp_failures"] == 0
+    # The true squeeze (from the plant's contact results).
+    assert heavy["mean_squeeze_N"] > 1.4 * base["mean_squeeze_N"]
+    ratio = slippery["mean_squeeze_N"] / base["mean_squeeze_N"]
+    assert 1.8 < ratio < 2.2

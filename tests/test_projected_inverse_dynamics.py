@@ -1,0 +1,127 @@
+"""The contact controller LeafSystem on its own context (FixValue + one
+periodic update), at the hold scenario's grasp posture."""
+
+import copy
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from drake_handover import grasp
+from drake_handover.hold import grasp_posture
+from drake_handover.scenario import load_scenario
+from drake_handover.systems.projected_inverse_dynamics import (
+    ProjectedInverseDynamics, controller_params)
+from drake_handover.world import make_arms_plant
+
+N = 14
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+
+
+@pytest.fixture(scope="module")
+def setup():
+    scenario = load_scenario(SCENARIOS / "hold.yaml")
+    q = grasp_posture(scenario, scenario.world.box_xyz, 0.0)
+    sc = copy.deepcopy(scenario)
+    sc.world.left_arm.q0 = list(q[:7])
+    sc.world.right_arm.q0 = list(q[7:])
+    arms = make_arms_plant(sc)
+    return sc, arms, q
+
+
+def _step(sc, arms, q, t=1.0, start_time=0.5, mass=None, mu=None,
+          effort_limits=None, v=None):
+    g = copy.deepcopy(sc.grasp)
+    if mu is not None:
+        g.friction = mu
+    w = copy.deepcopy(sc.world)
+    if mass is not None:
+        w.box_mass = mass
+    ctrl = ProjectedInverseDynamics(
+        arms.plant, arms.pads, controller_params(g, w, start_time=start_time),
+        effort_limits=effort_limits)
+    context = ctrl.CreateDefaultContext()
+    context.SetTime(t)
+    x = np.concatenate([q, np.zeros(N) if v is None else v])
+    ctrl.GetInputPort("robot_state").FixValue(context, x)
+    # The desired object position: the pads' midpoint (the IK's 0.1 mm
+    # tolerance would otherwise be a 0.15 N spring force).
+    plant_context = arms.plant.CreateDefaultContext()
+    arms.plant.SetPositions(plant_context, q)
+    p_mid = np.mean([f.CalcPoseInWorld(plant_context).translation()
+                     for f in arms.pads], axis=0)
+    ctrl.GetInputPort("desired_object_state").FixValue(
+        context, np.concatenate([p_mid, np.zeros(6)]))
+    state = ctrl.EvalUniquePeriodicDiscreteUpdate(context)
+    context.SetDiscreteState(state)
+    out = {name: ctrl.GetOutputPort(name).Eval(context).copy()
+           for name in ("actuation", "predicted_wrenches", "qp_status",
+                        "object_pose_error")}
+    return ctrl, out
+
+
+def test_inactive_before_start_time(setup):
+    sc, arms, q = setup
+    _, out = _step(sc, arms, q, t=0.2, start_time=0.5)
+    assert_allclose(out["actuation"], 0.0)
+    assert out["qp_status"][3] == 0.0
+
+
+def test_static_hold_torque_produces_the_predicted_wrenches(setup):
+    """At rest at the desired pose, the torque sent holds the arms and the
+    box: the pad wrenches it implies in statics (tau - H = J^T F, the
+    arms' own equation) are the QP's predicted ones, they lift the box's
+    weight, and they lie in every cone of eq. (27)."""
+    sc, arms, q = setup
+    ctrl, out = _step(sc, arms, q)
+    status = out["qp_status"]
+    assert status[0] == 1.0 and status[1] == 0.0 and status[3] == 1.0
+    tau = out["actuation"]
+    assert np.all(np.isfinite(tau))
+    x = np.concatenate([q, np.zeros(N)])
+    M, H, J_blk, _, poses = ctrl._kinematics(x)
+    F = np.linalg.lstsq(J_blk.T, tau - H, rcond=None)[0]
+    assert_allclose(J_blk.T @ F, tau - H, atol=1e-6)
+    R = [X.rotation().matrix() for X in poses]
+    local = grasp.to_pad_frames(F, R)
+    assert_allclose(local, out["predicted_wrenches"], atol=1e-6)
+    p = np.array([X.translation() for X in poses])
+    G = grasp.grasp_matrix(p, p.mean(axis=0))
+    W = G @ F
+    assert_allclose(W[3:], [0, 0, sc.world.box_mass * 9.81], atol=1e-6)
+    limits = controller_params(sc.grasp, sc.world).pad_limits
+    for i in range(2):
+        assert grasp.cone_violation(local[6 * i:6 * i + 6], limits[i]) < 1e-6
+
+
+def _squeeze(out):
+    return out["predicted_wrenches"][[5, 11]]
+
+
+def test_minimal_squeeze_follows_weight_and_friction(setup):
+    sc, arms, q = setup
+    margin = sc.grasp.friction_margin
+    _, base = _step(sc, arms, q, mu=1.0)
+    _, heavy = _step(sc, arms, q, mu=1.0, mass=3.0)
+    _, slippery = _step(sc, arms, q, mu=0.5)
+    # Each pad holds half the weight on the (margin * mu) cone.
+    expected = sc.world.box_mass * 9.81 / 2 / (margin * 1.0)
+    assert_allclose(_squeeze(base), expected, rtol=0.03)
+    assert np.all(_squeeze(heavy) > 1.9 * _squeeze(base))
+    assert_allclose(_squeeze(slippery) / _squeeze(base), 2.0, rtol=0.05)
+
+
+def test_saturation_is_clipped_and_counted(setup):
+    sc, arms, q = setup
+    limits = np.full(N, 5.0)
+    _, out = _step(sc, arms, q, effort_limits=limits)
+    assert np.all(np.abs(out["actuation"]) <= 5.0 + 1e-12)
+    assert out["qp_status"][2] == 1.0
+
+
+def test_pose_error_is_reported(setup):
+    sc, arms, q = setup
+    _, out = _step(sc, arms, q)
+    # The desired pose is where the pads' midpoint is.
+    assert_allclose(out["object_pose_error"], 0.0, atol=1e-9)
