@@ -5,6 +5,7 @@ import base64
 import re
 import shutil
 import socket
+import struct
 import subprocess
 import urllib.request
 
@@ -96,3 +97,53 @@ def test_replay_opens_in_headless_chromium(replay, tmp_path):
     assert "<title>Drake MeshCat</title>" in dom
     # three.js created its WebGL canvas: the viewer ran, offline.
     assert re.search(r"<canvas[^>]*data-engine=\"three\.js", dom), dom[:2000]
+
+
+def _visible(meshcat, path) -> bool:
+    packed = meshcat._GetPackedProperty(path, "visible")
+    assert packed.endswith((b"\xc2", b"\xc3")), packed   # msgpack false/true
+    return packed.endswith(b"\xc3")
+
+
+def _translation(meshcat, path):
+    packed = meshcat._GetPackedTransform(path)
+    body = packed.split(b"matrix\xdc\x00\x10", 1)[1]
+    values = [struct.unpack(">d", body[9 * i + 1:9 * i + 9])[0]
+              for i in range(16)]                  # 0xcb + float64, column-major
+    return values[12:15]
+
+
+def test_overlays_grey_while_occluded_and_keep_the_last_valid_point():
+    from pydrake.geometry import Rgba
+    from drake_handover.systems.overlays import EstimatedPoint, MeshcatOverlays
+    meshcat = make_local_meshcat()
+    overlays = MeshcatOverlays(
+        meshcat, points=[EstimatedPoint("est", Rgba(1, 0.5, 0, 1))],
+        positions=[("hand", 0.05, Rgba(1, 1, 1, 1), [0.2, 0.0, 0.0])])
+    context = overlays.CreateDefaultContext()
+    overlays.GetInputPort("positions").FixValue(context, [1.0, 2.0, 3.0])
+    overlays.GetInputPort("estimates").FixValue(context, [0.1, 0.2, 0.3])
+    overlays.GetInputPort("valid").FixValue(context, [1.0])
+    overlays.ForcedPublish(context)
+    assert _visible(meshcat, "/overlays/est/valid")
+    assert not _visible(meshcat, "/overlays/est/occluded")
+    assert _translation(meshcat, "/overlays/est") == pytest.approx(
+        [0.1, 0.2, 0.3])
+    assert _translation(meshcat, "/overlays/hand") == pytest.approx(
+        [1.0, 2.0, 3.0])
+    assert _translation(meshcat, "/overlays/hand/shape") == pytest.approx(
+        [0.2, 0.0, 0.0])
+    # Occluded: the grey sphere shows, at the last valid estimate.
+    overlays.GetInputPort("estimates").FixValue(context, [9.0, 9.0, 9.0])
+    overlays.GetInputPort("valid").FixValue(context, [0.0])
+    overlays.ForcedPublish(context)
+    assert not _visible(meshcat, "/overlays/est/valid")
+    assert _visible(meshcat, "/overlays/est/occluded")
+    assert _translation(meshcat, "/overlays/est") == pytest.approx(
+        [0.1, 0.2, 0.3])
+    # A NaN estimate counts as missing too.
+    overlays.GetInputPort("estimates").FixValue(context,
+                                               [float("nan"), 0.0, 0.0])
+    overlays.GetInputPort("valid").FixValue(context, [1.0])
+    overlays.ForcedPublish(context)
+    assert _visible(meshcat, "/overlays/est/occluded")
