@@ -182,3 +182,27 @@ def test_gravity_compensation_holds_the_posture():
     # And without any torque the same arm falls: the check can fail.
     assert _hold_drift(scenario, 0.0, 0.0, compensate=False,
                        duration=0.5) > 0.1
+
+
+def test_gravity_hold_output_is_minus_tau_g_plus_mass_scaled_pd():
+    arms = make_arms_plant(_scenario())
+    plant = arms.plant
+    hold = GravityHold(plant, arms.q0, kp=100.0, kd=20.0)
+    context = hold.CreateDefaultContext()
+    q = arms.q0 + 0.01
+    v = np.full(14, 0.1)
+    hold.get_input_port().FixValue(context, np.concatenate([q, v]))
+    tau = hold.get_output_port().Eval(context)
+    pc = plant.CreateDefaultContext()
+    plant.SetPositions(pc, q)
+    M = plant.CalcMassMatrix(pc)
+    expected = (-plant.CalcGravityGeneralizedForces(pc)
+                + M @ (100.0 * (arms.q0 - q) - 20.0 * v))
+    assert_allclose(tau, expected, rtol=1e-12, atol=1e-9)
+    # The effort limits clip.
+    hold.get_input_port().FixValue(context, np.concatenate(
+        [arms.q0 + 2.0, np.zeros(14)]))
+    tau = hold.get_output_port().Eval(context)
+    limits = np.tile(EFFORT_LIMITS, 2)
+    assert np.all(np.abs(tau) <= limits + 1e-9)
+    assert np.any(np.isclose(np.abs(tau), limits))
