@@ -139,6 +139,41 @@ def projector(J_c: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
     return 0.5 * (P + P.T)
 
 
+def grasp_pinv(G: np.ndarray) -> np.ndarray:
+    """G^+ = G^T (G G^T)^-1 (G has full row rank 6 for two pads)."""
+    return G.T @ np.linalg.inv(G @ G.T)
+
+
+@dataclass
+class GraspProjection:
+    """The grasp's projections, computed once per step (see `grasp_projection`)."""
+    G_pinv: np.ndarray      # (12 x 6) G^+
+    J_c: np.ndarray         # (12 x n) eq. (24)
+    P: np.ndarray           # (n x n) eqs. (19)-(20)
+    JcT_pinv: np.ndarray    # (12 x n) (J_c^T)^+ = (J_c^+)^T
+    constrained_basis: np.ndarray  # (n x 6) orthonormal basis of range(I - P)
+
+
+def grasp_projection(G: np.ndarray, J_blk: np.ndarray) -> GraspProjection:
+    """J_c, P and (J_c^T)^+ without a 12 x 14 SVD: with U (12 x 6) an
+    orthonormal basis of null(G) (the internal wrenches), J_c = U U^T
+    blkdiag(J), and with A = U^T blkdiag(J) (6 x n, full row rank away from
+    singular postures) P = I - A^T (A A^T)^-1 A and (J_c^T)^+ =
+    U (A A^T)^-1 A.  The same matrices as `constraint_jacobian`,
+    `projector` and a pseudo-inverse (tests check it), about 5x cheaper."""
+    k = G.shape[1] // 2
+    G1, G2 = G[:, :k], G[:, k:]
+    Z = np.vstack([np.eye(k), -np.linalg.solve(G2, G1)])  # G Z = 0
+    U, _ = np.linalg.qr(Z)
+    A = U.T @ J_blk
+    AAT_inv_A = np.linalg.solve(A @ A.T, A)
+    P = np.eye(J_blk.shape[1]) - A.T @ AAT_inv_A
+    P = 0.5 * (P + P.T)
+    return GraspProjection(G_pinv=grasp_pinv(G), J_c=U @ A, P=P,
+                           JcT_pinv=U @ AAT_inv_A,
+                           constrained_basis=np.linalg.qr(A.T)[0])
+
+
 def constrained_inertia(P: np.ndarray, M: np.ndarray) -> np.ndarray:
     """M_c = P M + I - P, eq. (22) (full rank when M is)."""
     return P @ M + np.eye(M.shape[0]) - P
@@ -156,11 +191,14 @@ def split_torque(P: np.ndarray, u1u: np.ndarray,
     return P @ u1u + u1c - P @ u1c
 
 
-def object_jacobian(G: np.ndarray, J_blk: np.ndarray) -> np.ndarray:
+def object_jacobian(G: np.ndarray, J_blk: np.ndarray,
+                    G_pinv: np.ndarray | None = None) -> np.ndarray:
     """J (6 x n): the object twist [w; v] at G's reference point from the
-    pads' twists, (G^T)^+ blkdiag(J1, J2).  Its transpose maps an object
-    wrench F_o to the joint torques of the pad wrenches G^+ F_o."""
-    return _pinv(G.T) @ J_blk
+    pads' twists, (G^T)^+ blkdiag(J1, J2) = (G^+)^T blkdiag(J1, J2).  Its
+    transpose maps an object wrench F_o to the joint torques of the pad
+    wrenches G^+ F_o."""
+    G_pinv = _pinv(G) if G_pinv is None else G_pinv
+    return G_pinv.T @ J_blk
 
 
 def box_inertia(mass: float, size) -> np.ndarray:
@@ -187,10 +225,10 @@ class ObjectModel:
 
 
 def object_model(G: np.ndarray, J_blk: np.ndarray, mass: float,
-                 inertia_W: np.ndarray, Jdot_qdot_o: np.ndarray
-                 ) -> ObjectModel:
+                 inertia_W: np.ndarray, Jdot_qdot_o: np.ndarray,
+                 G_pinv: np.ndarray | None = None) -> ObjectModel:
     """The object's load on the arms: M_aug = M + M_add, H_aug = H + H_add."""
-    J = object_jacobian(G, J_blk)
+    J = object_jacobian(G, J_blk, G_pinv)
     M_o = np.zeros((6, 6))
     M_o[:3, :3] = inertia_W
     M_o[3:, 3:] = mass * np.eye(3)
@@ -251,7 +289,9 @@ class WrenchModel:
 def predicted_wrench_model(M: np.ndarray, H: np.ndarray, P: np.ndarray,
                            M_c: np.ndarray, J_c: np.ndarray, G: np.ndarray,
                            u1u: np.ndarray,
-                           obj: ObjectModel | None = None) -> WrenchModel:
+                           obj: ObjectModel | None = None,
+                           proj: GraspProjection | None = None
+                           ) -> WrenchModel:
     """The contact wrenches predicted from the model as affine functions of
     u1c (NOTES.md): J_c^T lambda = (I - P)(M qdd + H - tau), qdd from eq.
     (23).  M, H (and M_c) are the augmented ones when `obj` is given.
@@ -260,9 +300,13 @@ def predicted_wrench_model(M: np.ndarray, H: np.ndarray, P: np.ndarray,
     n = M.shape[0]
     I_P = np.eye(n) - P
     qdd = np.linalg.solve(M_c, P @ (P @ u1u - H))    # P tau = P u1u
-    B = _pinv(J_c).T @ I_P                            # (J_c^T)^+ (I - P)
+    if proj is None:
+        JcT_pinv, G_pinv = _pinv(J_c).T, _pinv(G)
+    else:
+        JcT_pinv, G_pinv = proj.JcT_pinv, proj.G_pinv
+    B = JcT_pinv @ I_P                                # (J_c^T)^+ (I - P)
     external = (np.zeros(6) if obj is None else obj.required_wrench(qdd))
-    c = _pinv(G) @ external - B @ (M @ qdd + H)
+    c = G_pinv @ external - B @ (M @ qdd + H)
     return WrenchModel(B=B, c=c)
 
 
@@ -340,11 +384,16 @@ class GraspQP:
         moments (0: the paper's cost).  The least-torque optimum puts the
         centre of pressure on the edge of its allowed region; a small w_m
         centres it, which keeps the pads flat on the faces.
+      reduced: if > 0, solve for z in R^reduced with u1c = Q z, Q an
+        orthonormal basis of range(I - P) passed to `solve` (6 for two
+        pads).  Only (I - P) u1c enters tau (25) and the wrenches, and
+        u1c^T (I - P) u1c = |z|^2, so it is the same QP in 6 instead of 14
+        unknowns (no eps needed).
     """
 
     def __init__(self, n: int, limits: list, cone: str = "socp",
                  regularization: float = 1e-6, pyramid_facets: int = 8,
-                 moment_weight: float = 0.0):
+                 moment_weight: float = 0.0, reduced: int = 0):
         if cone not in CONE_TYPES:
             raise ValueError(f"cone = {cone!r}; allowed: {CONE_TYPES}")
         self.n = n
@@ -355,18 +404,20 @@ class GraspQP:
         self._pyramid = cone == "pyramid"
         self._rows = [_pad_rows(lim, self._pyramid, pyramid_facets)
                       for lim in self.limits]
+        self._reduced = int(reduced)
+        k = self._reduced if self._reduced > 0 else n
         self.prog = MathematicalProgram()
-        self._u = self.prog.NewContinuousVariables(n, "u1c")
+        self._u = self.prog.NewContinuousVariables(k, "u1c")
         self._cost = self.prog.AddQuadraticCost(
-            np.eye(n), np.zeros(n), 0.0, self._u, is_convex=True)
+            np.eye(k), np.zeros(k), 0.0, self._u, is_convex=True)
         m = sum(r.shape[0] for r in self._rows)
         self._lin = self.prog.AddLinearConstraint(
-            np.zeros((m, n)), np.full(m, -np.inf), np.zeros(m), self._u)
+            np.zeros((m, k)), np.full(m, -np.inf), np.zeros(m), self._u)
         self._lorentz = []
         if not self._pyramid:
             for _ in self.limits:
                 self._lorentz.append(self.prog.AddLorentzConeConstraint(
-                    np.zeros((3, n)), np.array([1.0, 0.0, 0.0]), self._u))
+                    np.zeros((3, k)), np.array([1.0, 0.0, 0.0]), self._u))
             self.solver = ClarabelSolver()
         else:
             self.solver = OsqpSolver()
@@ -387,20 +438,30 @@ class GraspQP:
         self._last = np.zeros(self.n) if u1c is None else np.array(u1c)
         self.failures = 0
 
-    def solve(self, P: np.ndarray, model: WrenchModel,
-              R_WC: list) -> QpSolution:
+    def solve(self, P: np.ndarray, model: WrenchModel, R_WC: list,
+              basis: np.ndarray | None = None) -> QpSolution:
         """One step: the cost from P, the constraints from the predicted
-        wrench model F = B u1c + c and the pads' orientations R_WC."""
+        wrench model F = B u1c + c and the pads' orientations R_WC
+        (`basis`: range(I - P), n x reduced, when reduced)."""
         n = self.n
-        I_P = np.eye(n) - P
-        Q = I_P + self._eps * np.eye(n)
-        lin = np.zeros(n)
+        if self._reduced > 0:
+            if basis is None or basis.shape != (n, self._reduced):
+                raise ValueError("GraspQP(reduced): pass the basis of "
+                                 f"range(I - P), {n} x {self._reduced}")
+            k = self._reduced
+            B_model = model.B @ basis
+            Q = np.eye(k)
+        else:
+            k = n
+            B_model = model.B
+            Q = np.eye(n) - P + self._eps * np.eye(n)
+        lin = np.zeros(k)
         A_blocks, ub_blocks = [], []
         for i, lim in enumerate(self.limits):
             T = np.zeros((6, 6))
             T[:3, :3] = R_WC[i].T
             T[3:, 3:] = R_WC[i].T
-            Bi = T @ model.B[6 * i:6 * i + 6]     # local wrench = Bi u + ci
+            Bi = T @ B_model[6 * i:6 * i + 6]     # local wrench = Bi u + ci
             ci = T @ model.c[6 * i:6 * i + 6]
             rows = self._rows[i]
             if self._w_m > 0:
@@ -434,6 +495,8 @@ class GraspQP:
         elapsed = time.perf_counter() - start
         if ok:
             u = self._result.GetSolution(self._u)
+            if self._reduced > 0:
+                u = basis @ u
             ok = bool(np.all(np.isfinite(u)))
         if ok:
             self._last = np.asarray(u, dtype=float)

@@ -78,6 +78,38 @@ def test_projector_properties(seed):
                     atol=1e-9)
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_fast_projection_equals_the_pseudo_inverse_forms(seed):
+    _, J_blk, M, H, G, J_c, P = _random_case(seed)
+    proj = grasp.grasp_projection(G, J_blk)
+    assert_allclose(proj.J_c, J_c, atol=1e-10)
+    assert_allclose(proj.P, P, atol=1e-10)
+    assert_allclose(proj.JcT_pinv, np.linalg.pinv(J_c.T), atol=1e-10)
+    assert_allclose(proj.G_pinv, np.linalg.pinv(G), atol=1e-12)
+    Q = proj.constrained_basis
+    assert_allclose(Q.T @ Q, np.eye(6), atol=1e-12)
+    assert_allclose((np.eye(N) - P) @ Q, Q, atol=1e-10)
+
+
+@pytest.mark.parametrize("cone", grasp.CONE_TYPES)
+def test_reduced_qp_equals_full_qp(cone):
+    rng, J_blk, M, H, G, J_c, P = _random_case(9)
+    obj = _obj(G, J_blk)
+    M_aug, H_aug = M + obj.M_add, H + obj.H_add
+    M_c = grasp.constrained_inertia(P, M_aug)
+    model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, J_c, G,
+                                         3.0 * rng.normal(size=N), obj)
+    full = grasp.GraspQP(N, _limits(), cone, moment_weight=1.0).solve(
+        P, model, R_PADS)
+    basis = grasp.grasp_projection(G, J_blk).constrained_basis
+    red = grasp.GraspQP(N, _limits(), cone, moment_weight=1.0,
+                        reduced=6).solve(P, model, R_PADS, basis)
+    assert full.success and red.success
+    assert_allclose(red.wrenches_local, full.wrenches_local, atol=2e-3)
+    I_P = np.eye(N) - P
+    assert_allclose(I_P @ red.u1c, I_P @ full.u1c, atol=2e-3)
+
+
 @pytest.mark.parametrize("seed", [0, 1])
 def test_constrained_acceleration_eq23(seed):
     rng, J_blk, M, H, G, J_c, P = _random_case(seed)

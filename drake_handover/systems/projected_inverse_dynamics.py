@@ -138,7 +138,8 @@ class ProjectedInverseDynamics(LeafSystem):
         self._B_T = plant.MakeActuationMatrix().T
         self._context = plant.CreateDefaultContext()
         self._qp = grasp.GraspQP(n, params.pad_limits, params.cone,
-                                 moment_weight=params.moment_weight)
+                                 moment_weight=params.moment_weight,
+                                 reduced=6)
         # Wall time of the last QP solve and of the last whole step (s).
         self.last_solve_time_s = math.nan
         self.last_step_time_s = math.nan
@@ -193,8 +194,8 @@ class ProjectedInverseDynamics(LeafSystem):
         p_pads = np.array([X.translation() for X in poses])
         p_o = p_pads.mean(axis=0)
         G = grasp.grasp_matrix(p_pads, p_o)
-        J_c = grasp.constraint_jacobian(G, J_blk)
-        P = grasp.projector(J_c)
+        proj = grasp.grasp_projection(G, J_blk)
+        J_c, P = proj.J_c, proj.P
         p_d, v_d, a_d = xd[:3], xd[3:6], xd[6:9]
         # The object orientation: the mean of the two pads' (each times its
         # offset latched at activation), consistent with J's mean rotation.
@@ -203,9 +204,10 @@ class ProjectedInverseDynamics(LeafSystem):
         half = 0.5 * _rotation_vector(R_a.T @ R_b)
         R_WO = R_a @ _exp_rotation(half)
         q_ref = latch[18:18 + n]
-        Jdot_v_o = np.linalg.pinv(G.T) @ Jdot_v
+        Jdot_v_o = proj.G_pinv.T @ Jdot_v
         obj = grasp.object_model(G, J_blk, p.object_mass,
-                                 R_WO @ p.object_inertia @ R_WO.T, Jdot_v_o)
+                                 R_WO @ p.object_inertia @ R_WO.T, Jdot_v_o,
+                                 proj.G_pinv)
         J = obj.J
         M_aug, H_aug = M + obj.M_add, H + obj.H_add
         M_c = grasp.constrained_inertia(P, M_aug)
@@ -221,13 +223,13 @@ class ProjectedInverseDynamics(LeafSystem):
                                         xd_err, x_err, p.stiffness,
                                         p.damping, tau_0=tau_0)
         model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, J_c, G,
-                                             imp.u1u, obj)
-        sol = self._qp.solve(P, model, R_WC)
+                                             imp.u1u, obj, proj)
+        sol = self._qp.solve(P, model, R_WC, proj.constrained_basis)
         # The damping of the pads' relative motion, added after the QP.
         d = np.array([p.internal_rotational_damping] * 3
                      + [p.internal_translational_damping] * 3)
         V = J_blk @ v
-        N_G = np.eye(12) - np.linalg.pinv(G) @ G
+        N_G = np.eye(12) - proj.G_pinv @ G
         W_d = -N_G @ (np.concatenate([d, d]) * V)
         tau = grasp.split_torque(P, imp.u1u, sol.u1c) + J_blk.T @ W_d
         return tau, sol, x_err
