@@ -404,6 +404,19 @@ class World:
     def grabs(self):
         return (self.grab_left, self.grab_right)
 
+    def pad_geometries(self):
+        """([left pad GeometryIds], [right pad GeometryIds]): the pads'
+        collision geometries (named `pad` in the arm model)."""
+        inspector = self.scene_graph.model_inspector()
+        return tuple(
+            [g for g in self.plant.GetCollisionGeometriesForBody(f.body())
+             if inspector.GetName(g).split("::")[-1] == "pad"]
+            for f in self.pads)
+
+    def box_geometries(self):
+        """The box's collision GeometryIds."""
+        return list(self.plant.GetCollisionGeometriesForBody(self.box_body))
+
     def arm_positions(self, plant_context) -> np.ndarray:
         """[q_l, q_r] from a context of `plant`."""
         return np.concatenate([

@@ -108,17 +108,17 @@ def test_pad_and_box_contact_properties_come_from_the_scenario():
     world = build_world(builder, scenario, add_operator=False, add_mocap=False)
     inspector = world.scene_graph.model_inspector()
     plant = world.plant
-    for arm in (world.left_arm, world.right_arm):
-        body = plant.GetBodyByName("iiwa_link_7", arm)
-        pads = [g for g in plant.GetCollisionGeometriesForBody(body)
-                if inspector.GetName(g).endswith("::pad")]
+    for arm, pads in zip((world.left_arm, world.right_arm),
+                         world.pad_geometries()):
         assert len(pads) == 1
+        assert inspector.GetFrameId(pads[0]) == plant.GetBodyFrameIdOrThrow(
+            plant.GetBodyByName("iiwa_link_7", arm).index())
         props = inspector.GetProximityProperties(pads[0])
         assert props.GetProperty("material", "coulomb_friction"
                                  ).static_friction() == pytest.approx(1.7)
         assert props.GetProperty("hydroelastic", "hydroelastic_modulus"
                                  ) == pytest.approx(3.0e6)
-    (box_geom,) = plant.GetCollisionGeometriesForBody(world.box_body)
+    (box_geom,) = world.box_geometries()
     props = inspector.GetProximityProperties(box_geom)
     assert props.GetProperty("material", "coulomb_friction"
                              ).dynamic_friction() == pytest.approx(0.9)
