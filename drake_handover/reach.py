@@ -232,7 +232,10 @@ def run(scenario: Scenario, options: RunOptions) -> dict:
     dists = np.array(dists)
     arrival = [_arrival_time(t, errs[:, i]) for i in range(2)]
     both = max(arrival) if not np.isnan(arrival).any() else float("nan")
-    after = t >= both if not math.isnan(both) else np.zeros_like(t, bool)
+    # Tracking: after both pads have arrived AND the approach is over (the
+    # box only sways in the person's hand).
+    after = (t >= max(both, box_stop)) if not math.isnan(both) else \
+        np.zeros_like(t, bool)
     sat = reach.saturation_log.FindLog(context).data()[0]
     metrics = {
         "arrival_time_gap_s": abs(arrival[0] - arrival[1]),

@@ -714,10 +714,13 @@ class IkConfig:
     velocity_limit_scale: float = 1.0
     # Feed qdd_d = (v[k] - v[k-1]) / h to the impedance controller (else 0).
     acceleration_feedforward: bool = True
+    # Horizon T of the linearised collision constraint phi + dphi/dq v T >= phi_s, s (> 0).
+    collision_horizon_s: float = 0.05
 
     def validate(self, path: str) -> None:
         for name in ("period_s", "position_gain", "rotation_gain",
-                     "max_speed", "max_angular_speed", "safety_distance"):
+                     "max_speed", "max_angular_speed", "safety_distance",
+                     "collision_horizon_s"):
             check_range(f"{path}.{name}", getattr(self, name), 0.0,
                         lo_open=True)
         check_range(f"{path}.posture_gain", self.posture_gain, 0.0)

@@ -28,10 +28,14 @@ mocap:
   noise_std: 0.001
 planner:
   standoff: 0.005
+  # gamma = exp(-k ||x_o - x_IC||^2).  The authors' k = 0.1 puts the virtual
+  # object at 90 % of the way to a box still 1 m out, beyond an iiwa's
+  # reach; k = 20 keeps it near the intercept point until the box is
+  # ~25 cm away (gamma = 0.29 at 25 cm, 0.82 at 10 cm, 0.98 at 3 cm).
   gamma: exp
-  gamma_gain: 4.0
-  object_stiffness: 16.0
-  object_damping: 8.0
+  gamma_gain: 20.0
+  object_stiffness: 64.0
+  object_damping: 16.0
   arm_stiffness: 100.0
   arm_damping: 20.0
   coupling: 1.0
@@ -42,4 +46,6 @@ impedance:
   damping: [40.0, 40.0, 40.0, 40.0, 40.0, 40.0, 40.0]
 ik:
   period_s: 0.005
+  position_gain: 40.0
   safety_distance: 0.03
+  collision_horizon_s: 0.05

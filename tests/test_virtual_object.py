@@ -225,3 +225,84 @@ def test_object_filter_smooths_noise_and_holds_through_dropouts():
     g.predict(period)
     assert not g.update(np.array([0.5, 0.0, 0.0]))
     assert np.linalg.norm(g.position) < 0.01
+
+
+# ---------------------------------------------------------------------------
+# The planner LeafSystem (systems/virtual_object.py).
+# ---------------------------------------------------------------------------
+
+def _planner_and_context():
+    from drake_handover.scenario import Scenario
+    from drake_handover.systems.virtual_object import make_planner
+    from drake_handover.world import make_arms_plant
+    scenario = Scenario(kind="reach")
+    scenario.planner.gamma_gain = 4.0
+    arms = make_arms_plant(scenario)
+    planner = make_planner(arms, scenario)
+    ctx = planner.CreateDefaultContext()
+    x_arms = np.concatenate([arms.q0, np.zeros(14)])
+    planner.GetInputPort("robot_state").FixValue(ctx, x_arms)
+    return planner, ctx, scenario
+
+
+def _advance(planner, ctx, k):
+    """Apply the periodic update k times (1 ms each)."""
+    for _ in range(k):
+        xn = planner.EvalUniquePeriodicDiscreteUpdate(ctx)
+        ctx.SetDiscreteState(xn.get_vector(0).value())
+        ctx.SetTime(ctx.get_time() + 0.001)
+
+
+def test_planner_holds_the_pads_until_the_mocap_sees_the_box():
+    from pydrake.systems.framework import DiagramBuilder  # noqa: F401
+    planner, ctx, _ = _planner_and_context()
+    planner.ExecuteInitializationEvents(ctx)
+    start = np.array(planner.GetOutputPort("desired_pad_positions").Eval(ctx))
+    planner.GetInputPort("grab_points").FixValue(ctx, np.full(6, 9.0))
+    planner.GetInputPort("valid").FixValue(ctx, [0.0, 0.0])
+    _advance(planner, ctx, 50)
+    assert_allclose(planner.GetOutputPort("desired_pad_positions").Eval(ctx),
+                    start, atol=1e-12)
+
+
+def test_planner_rides_through_a_mocap_dropout_without_a_jump():
+    planner, ctx, scenario = _planner_and_context()
+    planner.ExecuteInitializationEvents(ctx)
+    rng = np.random.default_rng(0)
+    box = np.array([0.62, 0.0, 0.72])
+    half = np.array([0.0, 0.2, 0.0])
+    grab = planner.GetInputPort("grab_points")
+    valid = planner.GetInputPort("valid")
+
+    def sample():
+        g = np.concatenate([box + half, box - half])
+        return g + rng.normal(0, scenario.mocap.noise_std, 6)
+
+    outs = []
+    for k in range(1500):                         # 1.5 s, mocap at ~250 Hz
+        if k % 4 == 0:
+            grab.FixValue(ctx, sample())
+        valid.FixValue(ctx, [1.0, 1.0])
+        _advance(planner, ctx, 1)
+        outs.append(np.array(planner.GetOutputPort(
+            "desired_pad_positions").Eval(ctx)))
+    before = outs[-1]
+    # The pads' goals sit at the grab points pushed out by the standoff.
+    target = np.concatenate([box + half + [0, scenario.planner.standoff, 0],
+                             box - half - [0, scenario.planner.standoff, 0]])
+    # (ideal arms are not simulated here: the coupling keeps the virtual
+    # object near the still pads, so only check it moved toward the box)
+    assert np.linalg.norm(before - target) < np.linalg.norm(outs[0] - target)
+    # A 0.3 s dropout whose held output is garbage: no jump.
+    grab.FixValue(ctx, np.full(6, 5.0))
+    valid.FixValue(ctx, [0.0, 0.0])
+    drop = []
+    for k in range(300):
+        _advance(planner, ctx, 1)
+        drop.append(np.array(planner.GetOutputPort(
+            "desired_pad_positions").Eval(ctx)))
+    steps = np.linalg.norm(np.diff(np.array([before] + drop), axis=0), axis=1)
+    assert steps.max() < 2e-3                     # < 2 mm per 1 ms step
+    assert np.all(np.abs(np.array(drop)) < 2.0)   # never near the garbage
+    est = planner.GetOutputPort("object_estimate").Eval(ctx)
+    assert np.linalg.norm(np.asarray(est[:3]) - box) < 0.02

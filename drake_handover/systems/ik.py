@@ -13,7 +13,8 @@ scenery, with the recipe
     position limits (so the joint position limits hold too);
   * CollisionConstraint: signed distance >= safety distance, for arm-arm
     and arm-table (and floor) pairs, from a `SceneGraphCollisionChecker`
-    built on a `RobotDiagramBuilder` diagram.
+    built on a `RobotDiagramBuilder` diagram, linearised over a horizon T
+    (`collision_horizon_s`): phi + dphi/dq v T >= phi_s.
 
 This LeafSystem clocks the QP at its period h and integrates its commanded
 velocity, q_d[k+1] = q_d[k] + h v[k] (open loop, the usual way a
@@ -89,6 +90,7 @@ class IkParams:
     joint_influence_margin: float = 0.25
     velocity_limit_scale: float = 1.0
     acceleration_feedforward: bool = True
+    collision_horizon_s: float = 0.05
 
 
 def _clip(vec, limit):
@@ -174,8 +176,15 @@ class CentralizedIk(LeafSystem):
         recipe.AddIngredient(DiffIk.CollisionConstraint(cc))
         v_limit = SpatialVelocity(np.full(3, params.max_angular_speed),
                                   np.full(3, params.max_speed))
+        # The QP's own time step is the collision constraint's horizon T:
+        # phi + dphi/dq v T >= phi_s.  With T = h (one solve) a pair found
+        # 1 cm inside the safety distance demands 1 cm / 5 ms = 2 m/s at
+        # once, and the QP turns infeasible against the velocity limits;
+        # T = collision_horizon_s makes it a velocity damper that recovers
+        # the margin at 1/T.  (T is not used elsewhere with velocity goals.)
+        horizon = max(self._dt, params.collision_horizon_s)
         self._ik = DiffIk(recipe, "world", self._checker, DofMask(n, True),
-                          self._dt, 1.0, v_limit)
+                          horizon, 1.0, v_limit)
         self._ik_context = self._ik.CreateDefaultContext()
         self._fixed_q = self._ik.get_input_port_position().FixValue(
             self._ik_context, self._q_nominal)
@@ -313,4 +322,5 @@ def ik_params_from_config(config) -> IkParams:
         joint_min_margin=config.joint_min_margin,
         joint_influence_margin=config.joint_influence_margin,
         velocity_limit_scale=config.velocity_limit_scale,
-        acceleration_feedforward=config.acceleration_feedforward)
+        acceleration_feedforward=config.acceleration_feedforward,
+        collision_horizon_s=config.collision_horizon_s)

@@ -42,7 +42,8 @@ _LAST = 30                              # last sample (6)
 _AXIS = 36                              # grab axis (3)
 _STARTED = 39                           # 1 once the virtual object runs
 _OUT = 40                               # p (6), v (6), a (6), n (6), gamma
-_SIZE = _OUT + 25
+_EXTRA = _OUT + 25                      # the current opening (m)
+_SIZE = _EXTRA + 1
 
 
 def _smoothstep(s: float) -> float:
@@ -220,6 +221,11 @@ class VirtualObjectPlanner(LeafSystem):
         # 2.-3. The virtual object.
         gap = np.linalg.norm(f.position - vo.position)
         extra = self._opening * _smoothstep(gap / self._opening_distance)
+        if x[_STARTED] < 1.5:        # first step: no opening rate yet
+            x[_STARTED] = 2.0
+            x[_EXTRA] = extra
+        extra_rate = (extra - x[_EXTRA]) / self._dt
+        x[_EXTRA] = extra
         offsets, _ = grab_offsets(
             np.stack([axis, -axis]), self._half + extra, self._standoff)
         vo.step(self._dt, f.position, f.velocity, f.acceleration, offsets,
@@ -229,6 +235,9 @@ class VirtualObjectPlanner(LeafSystem):
         out = np.zeros(25)
         for i in range(2):
             p, v, a = vo.arm_reference(offsets[i], pads[i], pad_vels[i])
+            # The opening moves the grab point along the grab axis: feed
+            # its rate forward too (left: +axis, right: -axis).
+            v = v + (1.0 if i == 0 else -1.0) * extra_rate * axis
             out[3 * i:3 * i + 3] = p
             out[6 + 3 * i:9 + 3 * i] = v
             out[12 + 3 * i:15 + 3 * i] = a
@@ -236,7 +245,7 @@ class VirtualObjectPlanner(LeafSystem):
         out[21:24] = axis
         out[24] = vo.gamma
         self._store(x)
-        x[_OUT:] = out
+        x[_OUT:_OUT + 25] = out
         discrete_state.get_mutable_vector(self._state).SetFromVector(x)
 
 
