@@ -372,79 +372,33 @@ def compute_metrics(hd: HoldDiagram, context, wall_s: float) -> dict:
 
 
 # ---------------------------------------------------------------------------
-# Plots (kept here until drake_handover/plots.py exists).
+# Plots (drake_handover/plots.py).
 # ---------------------------------------------------------------------------
 
 def plot_hold(series: dict, out_dir: Path, scenario: Scenario) -> list:
     """contact_forces.png (predicted vs true normal and tangential force per
     pad), box_height.png, internal_force.png.  Returns the paths."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from drake_handover import plots
 
-    t = series["t"]
-    paths = []
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-    for i, name in enumerate(("left", "right")):
-        ax = axes[i]
-        ax.plot(t, series["true"][6 * i + 5], "k-", lw=1.2,
-                label="true normal (contact results)")
-        ax.plot(t, series["fz_pred"][i], "C1--", lw=1.0,
-                label="predicted normal (QP model)")
-        tang_true = np.hypot(series["true"][6 * i + 3], series["true"][6 * i + 4])
-        tang_pred = np.hypot(series["pred"][6 * i + 3], series["pred"][6 * i + 4])
-        ax.plot(t, tang_true, "C0-", lw=0.8, label="true tangential")
-        ax.plot(t, tang_pred, "C2--", lw=0.8, label="predicted tangential")
-        ax.set_ylabel(f"{name} pad force (N)")
-        ax.grid(alpha=0.3)
-        _mark(ax, series, scenario)
-    axes[0].legend(loc="upper right", fontsize=8)
-    axes[1].set_xlabel("time (s)")
-    fig.suptitle("Pad forces on the box: predicted (eq. 27 model) vs true")
-    fig.tight_layout()
-    paths.append(out_dir / "contact_forces.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
-
-    fig, ax = plt.subplots(figsize=(9, 3.5))
-    ax.plot(t, series["box_z"], "k-", label="box centre z")
-    ax.plot(t, series["desired_xyz"][2], "C1--", label="desired z")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("height (m)")
-    ax.grid(alpha=0.3)
-    _mark(ax, series, scenario)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    paths.append(out_dir / "box_height.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
-
-    fig, ax = plt.subplots(figsize=(9, 3.5))
-    internal_true = series["fz_true"].min(axis=0)
-    internal_pred = series["fz_pred"].min(axis=0)
-    ax.plot(t, internal_true, "k-", label="true squeeze min(f_z,L, f_z,R)")
-    ax.plot(t, internal_pred, "C1--", label="predicted squeeze")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("internal force (N)")
-    ax.grid(alpha=0.3)
-    _mark(ax, series, scenario)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    paths.append(out_dir / "internal_force.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
-    return paths
-
-
-def _mark(ax, series, scenario):
     h = scenario.hold
-    ax.axvline(h.switch_time_s, color="C3", lw=0.8, ls=":")
-    if series["t_release"] is not None:
-        ax.axvline(series["t_release"], color="C4", lw=0.8, ls=":")
-        for p in scenario.operator.pushes:
-            t0 = series["t_release"] + p.time_s
-            ax.axvspan(t0, t0 + p.duration_s, color="C3", alpha=0.15)
-    ax.axvline(h.carry_start_s, color="C2", lw=0.8, ls=":")
+    t_rel = series["t_release"]
+    events = {"switch": h.switch_time_s, "release": t_rel,
+              "carry": h.carry_start_s,
+              "pushes": ([] if t_rel is None else
+                         [(t_rel + p.time_s, t_rel + p.time_s + p.duration_s)
+                          for p in scenario.operator.pushes])}
+    out_dir = Path(out_dir)
+    t = series["t"]
+    return [
+        plots.plot_hold_contact_forces(t, series["pred"], series["true"],
+                                       events, out_dir / "contact_forces.png"),
+        plots.plot_hold_box_height(t, series["box_z"],
+                                   series["desired_xyz"][2], events,
+                                   out_dir / "box_height.png"),
+        plots.plot_hold_internal_force(t, series["fz_pred"],
+                                       series["fz_true"], events,
+                                       out_dir / "internal_force.png"),
+    ]
 
 
 # ---------------------------------------------------------------------------

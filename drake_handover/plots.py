@@ -144,3 +144,87 @@ def plot_reach_distances(t, pad_errors, arm_arm, gamma, path,
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+# ---------------------------------------------------------------------------
+# The hold job (contact phase, eqs. 19-27).
+# ---------------------------------------------------------------------------
+
+def _hold_marks(ax, events: dict) -> None:
+    """Vertical marks: switch (red), release (purple), pushes (shaded),
+    carry start (green)."""
+    if events.get("switch") is not None:
+        ax.axvline(events["switch"], color="C3", lw=0.8, ls=":")
+    if events.get("release") is not None:
+        ax.axvline(events["release"], color="C4", lw=0.8, ls=":")
+    for t0, t1 in events.get("pushes", []):
+        ax.axvspan(t0, t1, color="C3", alpha=0.15)
+    if events.get("carry") is not None:
+        ax.axvline(events["carry"], color="C2", lw=0.8, ls=":")
+
+
+def plot_hold_contact_forces(t, pred, true, events: dict, path) -> Path:
+    """Per pad, the normal and tangential force on the box: the QP model's
+    prediction (eq. 27, no force sensor) against the truth from the plant's
+    contact results.  pred, true: (12, T) pad-local [m; f] per pad."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for i, name in enumerate(("left", "right")):
+        ax = axes[i]
+        ax.plot(t, true[6 * i + 5], "k-", lw=1.2,
+                label="true normal (contact results)")
+        ax.plot(t, pred[6 * i + 5], "C1--", lw=1.0,
+                label="predicted normal (QP model)")
+        ax.plot(t, np.hypot(true[6 * i + 3], true[6 * i + 4]), "C0-",
+                lw=0.8, label="true tangential")
+        ax.plot(t, np.hypot(pred[6 * i + 3], pred[6 * i + 4]), "C2--",
+                lw=0.8, label="predicted tangential")
+        ax.set_ylabel(f"{name} pad force (N)")
+        ax.grid(alpha=0.3)
+        _hold_marks(ax, events)
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[1].set_xlabel("time (s)")
+    fig.suptitle("Pad forces on the box: predicted (eq. 27 model) vs true")
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_hold_box_height(t, z, z_desired, events: dict, path) -> Path:
+    """The box centre's height and the desired object height."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    ax.plot(t, z, "k-", label="box centre z")
+    ax.plot(t, z_desired, "C1--", label="desired object z")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("height (m)")
+    ax.grid(alpha=0.3)
+    _hold_marks(ax, events)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_hold_internal_force(t, fz_pred, fz_true, events: dict, path) -> Path:
+    """The internal (squeeze) force: the smaller of the two pads' normal
+    forces, predicted and true.  fz_*: (2, T)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    ax.plot(t, np.min(fz_true, axis=0), "k-",
+            label="true squeeze min(f_z,L, f_z,R)")
+    ax.plot(t, np.min(fz_pred, axis=0), "C1--", label="predicted squeeze")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("internal force (N)")
+    ax.grid(alpha=0.3)
+    _hold_marks(ax, events)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

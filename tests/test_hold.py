@@ -75,3 +75,33 @@ def test_minimal_squeeze_heavier_box_and_halved_friction():
     assert heavy["mean_squeeze_N"] > 1.4 * base["mean_squeeze_N"]
     ratio = slippery["mean_squeeze_N"] / base["mean_squeeze_N"]
     assert 1.8 < ratio < 2.2
+
+
+def test_cli_run_writes_metrics_and_plots(tmp_path, capsys):
+    import json
+    from drake_handover.cli import main
+    rc = main(["run", str(SCENARIOS / "hold.yaml"), "--out", str(tmp_path),
+               "--quiet", "--scenario_text",
+               "duration_s: 0.5\nhold: {switch_time_s: 0.3, carry_start_s: 2.0}"])
+    assert rc == 0
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    for key in ("slip_m", "dropped", "place_error_m",
+                "max_predicted_vs_true_normal_force_error_N", "qp_failures",
+                "saturated_steps"):
+        assert key in metrics
+    for name in ("contact_forces.png", "box_height.png", "internal_force.png"):
+        assert (tmp_path / name).stat().st_size > 1000
+
+
+@pytest.mark.parametrize("text, field", [
+    ("grasp: {friction_margin: 1.5}", "grasp.friction_margin"),
+    ("grasp: {cone: cube}", "grasp.cone"),
+    ("hold: {carry_start_s: 0.1}", "hold.carry_start_s"),
+])
+def test_bad_grasp_fields_name_the_field(tmp_path, capsys, text, field):
+    from drake_handover.cli import main
+    rc = main(["run", str(SCENARIOS / "hold.yaml"), "--out", str(tmp_path),
+               "--scenario_text", text])
+    assert rc == 2
+    err = capsys.readouterr().err.strip()
+    assert field in err and len(err.splitlines()) == 1

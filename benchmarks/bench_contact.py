@@ -1,0 +1,147 @@
+"""Per-step cost of the contact controller, and the real-time factor of hold.yaml.
+
+    /work/venv/bin/python benchmarks/bench_contact.py [--duration S] [--n N]
+
+Prints one table:
+  * the contact controller (projected inverse dynamics, eqs. 19-27): median
+    and p99 microseconds of one whole 1 kHz step, and of the QP solve alone,
+    for the exact second-order cone (Clarabel) and the 8-facet pyramid
+    (OSQP); measured on the controller's own context at robot states logged
+    from a hold simulation (grasp, release, push);
+  * the real-time factor of hold.yaml (headless, first S simulated seconds)
+    and of the same plant (SAP, hydroelastic, 1 ms) with the arms held at the
+    grasp posture by the world job's gravity hold and the person holding the
+    box, in the same run, and their ratio.
+
+The control budget is 1 ms per step at 1 kHz.  Row functions `rows_*` follow
+bench_control.py's structure (f(bench) -> list of (name, median, p99, note))
+so that script can import them.  Never asserts anything: it prints.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from drake_handover.scenario import load_scenario  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _stats(samples_s):
+    us = np.asarray(samples_s) * 1e6
+    return float(np.median(us)), float(np.percentile(us, 99))
+
+
+class ContactBench:
+    """The hold scenario and how many controller steps to measure."""
+
+    def __init__(self, n: int):
+        self.scenario = load_scenario(REPO / "scenarios" / "hold.yaml")
+        self.n = n
+
+
+def _controller_samples(b: ContactBench, cone: str):
+    from drake_handover.systems.projected_inverse_dynamics import (
+        ProjectedInverseDynamics, controller_params)
+    from pydrake.systems.analysis import Simulator
+    from pydrake.common import RandomGenerator
+    from drake_handover import hold
+
+    sc = copy.deepcopy(b.scenario)
+    sc.grasp.cone = cone
+    # Long enough for n steps after the switch (grasp, lift, release).
+    sc.duration_s = sc.hold.switch_time_s + b.n * 1e-3 + 0.01
+    hd = hold.build_hold(sc)
+    ctrl = hd.controller
+    ctrl.record_timing = True
+    sim = Simulator(hd.diagram)
+    ctx = sim.get_mutable_context()
+    hd.diagram.SetRandomContext(ctx, RandomGenerator(sc.seed))
+    sim.Initialize()
+    sim.AdvanceTo(sc.duration_s)
+    steps = ctrl.step_times[-b.n:]
+    solves = ctrl.solve_times[-b.n:]
+    return steps, solves
+
+
+def rows_contact_controller(b: ContactBench):
+    rows = []
+    for cone, solver in (("socp", "Clarabel"), ("pyramid", "OSQP")):
+        steps, solves = _controller_samples(b, cone)
+        rows.append((f"contact controller step ({cone})", *_stats(steps),
+                     f"whole eq. (19)-(27) step, {len(steps)} steps in a "
+                     "hold run"))
+        rows.append((f"  QP solve alone ({solver})", *_stats(solves),
+                     "6 unknowns, 2 pads"))
+    return rows
+
+
+def rows_contact_real_time(b: ContactBench, duration_s: float):
+    from pydrake.common import RandomGenerator
+    from pydrake.systems.analysis import Simulator
+    from drake_handover import hold
+    from drake_handover.world import build_world_job
+
+    sc = load_scenario(REPO / "scenarios" / "hold.yaml",
+                       scenario_text=f"duration_s: {duration_s}")
+    metrics, _, _ = hold.simulate(sc)
+    rtf_hold = metrics["real_time_factor"]
+
+    # The same plant and contact model, the arms held at the grasp posture
+    # by the world job's gravity hold, the person holding the box.
+    q = hold.grasp_posture(sc, sc.world.box_xyz, sc.planner.standoff)
+    held = copy.deepcopy(sc)
+    held.kind = "world"
+    held.world.left_arm.q0 = [float(v) for v in q[:7]]
+    held.world.right_arm.q0 = [float(v) for v in q[7:]]
+    held.operator.handover_xyz = list(sc.world.box_xyz)
+    held.operator.handover_half_extent = [0.0, 0.0, 0.0]
+    diagram, _ = build_world_job(held)
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    diagram.SetRandomContext(ctx, RandomGenerator(sc.seed))
+    sim.Initialize()
+    t0 = time.perf_counter()
+    sim.AdvanceTo(duration_s)
+    wall = time.perf_counter() - t0
+    rtf_held = duration_s / wall
+    note = (f"{sc.plant.discrete_contact_approximation}, "
+            f"{sc.plant.contact_model}, {sc.plant.time_step * 1e3:g} ms")
+    return [
+        ("real-time factor hold.yaml", rtf_hold, float("nan"),
+         f"first {duration_s:g} s, headless; {note}"),
+        ("real-time factor held arms", rtf_held, float("nan"),
+         "same plant, gravity hold, person holds the box"),
+        ("ratio hold / held arms", rtf_hold / rtf_held, float("nan"),
+         "the contact controller's share of the cost"),
+    ]
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--duration", type=float, default=4.0,
+                        help="simulated seconds for the real-time factors")
+    parser.add_argument("--n", type=int, default=1000,
+                        help="controller steps measured per cone")
+    args = parser.parse_args(argv)
+    b = ContactBench(args.n)
+    rows = rows_contact_controller(b)
+    rows += rows_contact_real_time(b, args.duration)
+    print(f"{'row':40s} {'median':>10s} {'p99':>10s}  note")
+    for name, med, p99, note in rows:
+        p99_s = "" if np.isnan(p99) else f"{p99:10.1f}"
+        print(f"{name:40s} {med:10.2f} {p99_s:>10s}  {note}")
+    print("(step and solve rows in microseconds; budget 1000 us at 1 kHz)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
