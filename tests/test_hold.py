@@ -13,18 +13,18 @@ from drake_handover.scenario import load_scenario
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 # hold.yaml, shortened: the push 0.4 s after the release, the carry at
-# 2.4 s (1.5 s), the lowering 1.0 s, then 0.5 s on the table.
+# 2.2 s (1.3 s), the lowering 0.9 s, then 0.3 s on the table.
 SHORT = """
-duration_s: 5.4
+duration_s: 4.7
 operator: {pushes: [{time_s: 0.4, force: [-20.0, 0.0, 0.0], duration_s: 0.3}]}
-hold: {carry_start_s: 2.4, carry_duration_s: 1.5, lower_duration_s: 1.0}
+hold: {carry_start_s: 2.2, carry_duration_s: 1.3, lower_duration_s: 0.9}
 """
 
 # Only the grasp and the hold, no push, no carry.
 HOLD_ONLY = """
-duration_s: 1.4
+duration_s: 1.2
 operator: {pushes: []}
-hold: {carry_start_s: 1.35}
+hold: {carry_start_s: 1.15}
 """
 
 
