@@ -104,12 +104,14 @@ def grasp_matrix(p_contacts: np.ndarray, p_object: np.ndarray) -> np.ndarray:
     wrenches [m_i; f_i] applied at the points p_contacts (k x 3), all
     expressed in the same frame."""
     p_contacts = np.asarray(p_contacts, dtype=float).reshape(-1, 3)
-    blocks = []
-    for p in p_contacts:
-        Gi = np.eye(6)
-        Gi[:3, 3:] = skew(p - np.asarray(p_object, dtype=float))
-        blocks.append(Gi)
-    return np.hstack(blocks)
+    k = p_contacts.shape[0]
+    G = np.zeros((6, 6 * k))
+    for i in range(k):
+        x, y, z = p_contacts[i] - p_object
+        G[:, 6 * i:6 * i + 6] = [[1, 0, 0, 0, -z, y], [0, 1, 0, z, 0, -x],
+                                 [0, 0, 1, -y, x, 0], [0, 0, 0, 1, 0, 0],
+                                 [0, 0, 0, 0, 1, 0], [0, 0, 0, 0, 0, 1]]
+    return G
 
 
 def _pinv(A: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
@@ -429,6 +431,29 @@ class GraspQP:
         self._result = MathematicalProgramResult()
         self._last = np.zeros(n)
         self.failures = 0
+        # Constant pieces of the per-step update, for all pads at once.
+        npad = len(self.limits)
+        self._T = np.zeros((6 * npad, 6 * npad))
+        self._rows_all = np.zeros((m, 6 * npad))
+        self._ub_offset = np.zeros(m)
+        self._lb = np.full(m, -np.inf)
+        r0 = 0
+        for i, (rows, lim) in enumerate(zip(self._rows, self.limits)):
+            self._rows_all[r0:r0 + rows.shape[0], 6 * i:6 * i + 6] = rows
+            self._ub_offset[r0] = -lim.f_min
+            self._ub_offset[r0 + 1] = (lim.f_max if math.isfinite(lim.f_max)
+                                       else 1e9)
+            r0 += rows.shape[0]
+        self._moment_rows = np.concatenate(
+            [np.arange(6 * i, 6 * i + 3) for i in range(npad)])
+        self._lorentz_sel = []
+        if not self._pyramid:
+            for i, lim in enumerate(self.limits):
+                L = np.zeros((3, 6 * npad))
+                L[0, 6 * i + 5] = lim.mu
+                L[1, 6 * i + 3] = 1.0
+                L[2, 6 * i + 4] = 1.0
+                self._lorentz_sel.append(L)
 
     @property
     def last_feasible(self) -> np.ndarray:
@@ -455,37 +480,31 @@ class GraspQP:
             k = n
             B_model = model.B
             Q = np.eye(n) - P + self._eps * np.eye(n)
-        lin = np.zeros(k)
-        A_blocks, ub_blocks = [], []
-        for i, lim in enumerate(self.limits):
-            T = np.zeros((6, 6))
-            T[:3, :3] = R_WC[i].T
-            T[3:, 3:] = R_WC[i].T
-            Bi = T @ B_model[6 * i:6 * i + 6]     # local wrench = Bi u + ci
-            ci = T @ model.c[6 * i:6 * i + 6]
-            rows = self._rows[i]
-            if self._w_m > 0:
-                # w_m |m_i|^2 with m_i = Bi[:3] u + ci[:3]: centre the CoP.
-                Q = Q + self._w_m * Bi[:3].T @ Bi[:3]
-                lin = lin + self._w_m * Bi[:3].T @ ci[:3]
-            A_blocks.append(rows @ Bi)
-            ub = -(rows @ ci)
-            ub[0] -= lim.f_min
-            ub[1] += lim.f_max if math.isfinite(lim.f_max) else 1e9
-            ub_blocks.append(ub)
-            if not self._pyramid:
-                # z = [mu f_z, f_x, f_y] in the Lorentz cone.
-                A = np.vstack([lim.mu * Bi[5], Bi[3], Bi[4]])
-                b = np.array([lim.mu * ci[5], ci[3], ci[4]])
-                self._lorentz[i].evaluator().UpdateCoefficients(A, b)
+        # Local (pad-frame) wrenches: w = T F = (T B) u + T c.
+        T = self._T
+        for i, R in enumerate(R_WC):
+            T[6 * i:6 * i + 3, 6 * i:6 * i + 3] = R.T
+            T[6 * i + 3:6 * i + 6, 6 * i + 3:6 * i + 6] = R.T
+        B_loc = T @ B_model
+        c_loc = T @ model.c
+        if self._w_m > 0:
+            # w_m sum |m_i|^2 with m = S_m (B_loc u + c_loc): centre the CoP.
+            Bm = B_loc[self._moment_rows]
+            Q = Q + self._w_m * Bm.T @ Bm
+            lin = self._w_m * Bm.T @ c_loc[self._moment_rows]
+        else:
+            lin = np.zeros(k)
         # The cost is 0.5 u^T (2Q) u + (2 lin)^T u: u^T (I-P) u + eps |u|^2
         # (+ w_m sum |m_i|^2, without its constant).
         self._cost.evaluator().UpdateCoefficients(
             2.0 * Q, 2.0 * lin, 0.0, is_convex=True)
-        A = np.vstack(A_blocks)
-        ub = np.concatenate(ub_blocks)
-        self._lin.evaluator().UpdateCoefficients(
-            A, np.full(ub.shape, -np.inf), ub)
+        A = self._rows_all @ B_loc
+        ub = self._ub_offset - self._rows_all @ c_loc
+        self._lin.evaluator().UpdateCoefficients(A, self._lb, ub)
+        for i, L in enumerate(self._lorentz_sel):
+            # z = [mu f_z, f_x, f_y] in the Lorentz cone.
+            self._lorentz[i].evaluator().UpdateCoefficients(L @ B_loc,
+                                                            L @ c_loc)
         start = time.perf_counter()
         try:
             self.solver.Solve(self.prog, None, self._options, self._result)
