@@ -31,7 +31,7 @@ def setup():
 
 
 def _step(sc, arms, q, t=1.0, start_time=0.5, mass=None, mu=None,
-          effort_limits=None, v=None):
+          effort_limits=None, v=None, mode=None):
     g = copy.deepcopy(sc.grasp)
     if mu is not None:
         g.friction = mu
@@ -53,6 +53,8 @@ def _step(sc, arms, q, t=1.0, start_time=0.5, mass=None, mu=None,
                      for f in arms.pads], axis=0)
     ctrl.GetInputPort("desired_object_state").FixValue(
         context, np.concatenate([p_mid, np.zeros(6)]))
+    if mode is not None:
+        ctrl.GetInputPort("contact_mode").FixValue(context, [mode])
     state = ctrl.EvalUniquePeriodicDiscreteUpdate(context)
     context.SetDiscreteState(state)
     out = {name: ctrl.GetOutputPort(name).Eval(context).copy()
@@ -125,3 +127,16 @@ def test_pose_error_is_reported(setup):
     _, out = _step(sc, arms, q)
     # The desired pose is where the pads' midpoint is.
     assert_allclose(out["object_pose_error"], 0.0, atol=1e-9)
+
+
+def test_contact_mode_input_overrides_start_time(setup):
+    sc, arms, q = setup
+    # Free mode before start_time: the law is computed (ready for the
+    # switch) but the controller is not active.
+    _, free = _step(sc, arms, q, t=0.2, start_time=0.5, mode=0.0)
+    assert free["qp_status"][3] == 0.0
+    assert np.all(np.isfinite(free["actuation"]))
+    assert np.any(free["actuation"] != 0.0)
+    _, on = _step(sc, arms, q, t=0.2, start_time=0.5, mode=1.0)
+    assert on["qp_status"][3] == 1.0
+    assert_allclose(on["actuation"], free["actuation"], atol=1e-9)

@@ -5,13 +5,14 @@ it evaluates, on its OWN model of the two arms (the arms-only plant's
 context, never the simulated plant's):
   * M(q), H(q, qd) = C(q, qd) qd - tau_g(q), the pads' Jacobians J_1, J_2
     and bias accelerations Jdot qd (pad_contact frames, world);
-  * G, J_c (24), P (19)-(20), M_c (22) with the object's load in H (the
-    box's weight and desired acceleration, see grasp.py);
+  * G, J_c (24), P (19)-(20), M_c (22) with the box as the arms' known
+    load (augmented M and H: its mass, inertia and weight, see grasp.py);
   * u1u, the object Cartesian impedance of eq. (26) toward the desired
     object trajectory, plus a null-space torque (added): the bias H_aug
     that h_c leaves out of the self-motion space, and a posture spring and
     damping toward the posture at activation;
-  * u1c, the QP of eq. (27) on the model-predicted pad wrenches;
+  * u1c, the QP of eq. (27) on the model-predicted pad wrenches (solved in
+    the 6 internal unknowns; Clarabel second-order cone by default);
   * tau = P u1u + (I - P) u1c (25), plus an added damping of the pads'
     relative motion, blkdiag(J)^T W_d with the internal wrench
     W_d = -(I - G^+ G) D_int blkdiag(J) qd (translation and rotation
@@ -25,19 +26,30 @@ The torque is held (zero-order hold) until the next period, like a real
 
 The object pose x is estimated from the pads alone (no force or object
 sensor): its position is the midpoint of the two pad_contact origins and its
-orientation that of the left pad times the offset latched at activation, so
-the object frame is world-aligned at activation.  The desired orientation is
+orientation the mean of the two pads' orientations, each times its offset
+latched at activation, so the object frame is world-aligned at activation.  The desired orientation is
 the one at activation (the hold job carries the box without turning it).
 
-Activation: the controller does nothing (outputs zero) before `start_time`;
-at the first period at or after it, it latches the object-orientation offset
-and the posture reference, then runs.  The hold job forces the switch at t0
+Activation, either by time or by mode:
+  * `contact_mode` input not connected: the controller does nothing
+    (outputs zero) before `start_time`; at the first period at or after it,
+    it latches the orientation offsets and the posture reference, then runs;
+  * `contact_mode` connected (e.g. `HybridSelector`'s `mode`, for the
+    end-to-end job): it runs every period; while the mode is free it
+    re-latches its references at the current pose each period (so its
+    torque is ready on the tick the selector declares contact, which reads
+    this output in the same tick); while the mode is contact it holds them,
+    and counts QP failures and saturated steps.  Before contact (a standoff gap), the QP's
+squeeze closes the pads, slowed by the internal damping; with the box's
+inertia in the model, the rotational gains must stay small enough for the
+pads' own small inertia about the grasp axis (see GraspConfig).  The hold job forces the switch at t0
 with `HybridSelector`; detection is the end-to-end job's.
 
 Ports
   inputs
     robot_state             (28) [q_l, q_r, v_l, v_r]
     desired_object_state    (9)  [p_d, v_d, a_d] of the object's centre, world
+    contact_mode            (1)  optional, see Activation
   outputs
     actuation               (14) [tau_l, tau_r], clipped at the effort limits
     predicted_wrenches      (12) per pad, the wrench the pad exerts on the
@@ -149,6 +161,10 @@ class ProjectedInverseDynamics(LeafSystem):
 
         self._x_in = self.DeclareVectorInputPort("robot_state", 2 * n)
         self._xd_in = self.DeclareVectorInputPort("desired_object_state", 9)
+        # Optional: when connected, the controller runs every period and is
+        # active (counts failures/saturation, holds its references) while
+        # contact_mode > 0.5; start_time is then ignored.
+        self._mode_in = self.DeclareVectorInputPort("contact_mode", 1)
         # Discrete state groups.
         self._tau_state = self.DeclareDiscreteState(n)
         self._wrench_state = self.DeclareDiscreteState(12)
@@ -243,32 +259,40 @@ class ProjectedInverseDynamics(LeafSystem):
         latch[:9] = poses[0].rotation().matrix().T.reshape(-1)
         latch[9:18] = poses[1].rotation().matrix().T.reshape(-1)
         latch[18:18 + n] = x[:n]
-        self._qp.reset()
         return latch
 
     def _update(self, context, discrete_state) -> None:
-        if context.get_time() < self._params.start_time - 1e-12:
+        if self._mode_in.HasValue(context):
+            active = float(self._mode_in.Eval(context)[0]) > 0.5
+        elif context.get_time() < self._params.start_time - 1e-12:
             return
+        else:
+            active = True
         start = time.perf_counter()
         n = self._n
         x = self._x_in.Eval(context)
         xd = self._xd_in.Eval(context)
         status = context.get_discrete_state(self._status_state).CopyToVector()
         latch = context.get_discrete_state(self._latch_state).CopyToVector()
-        if status[3] < 0.5:
+        if not active or status[3] < 0.5:
+            # (Re)latch the references at the current pose: on the first
+            # active tick, and on every tick while `contact_mode` says free
+            # (so the law is ready on the tick contact is declared).
+            last_u1c = latch[18 + n:].copy()
             latch = self._activate(x)
-            status[:] = [1.0, 0.0, 0.0, 1.0]
-        else:
-            self._qp.reset(latch[18 + n:])
-            self._qp.failures = int(status[1])
+            latch[18 + n:] = last_u1c
+        self._qp.reset(latch[18 + n:])
+        self._qp.failures = int(status[1])
         tau, sol, x_err = self.compute(x, xd, latch)
         u = self._B_T @ tau
         if not np.all(np.isfinite(u)):
             u = context.get_discrete_state(self._tau_state).CopyToVector()
         clipped = np.clip(u, -self._limits, self._limits)
         status[0] = 1.0 if sol.success else 0.0
-        status[1] = float(self._qp.failures)
-        status[2] += 1.0 if np.any(np.abs(u) > self._limits) else 0.0
+        if active:
+            status[1] = float(self._qp.failures)
+            status[2] += 1.0 if np.any(np.abs(u) > self._limits) else 0.0
+        status[3] = 1.0 if active else 0.0
         latch[18 + n:] = sol.u1c
         discrete_state.set_value(self._tau_state, clipped)
         discrete_state.set_value(self._wrench_state, sol.wrenches_local)
