@@ -228,3 +228,68 @@ def plot_hold_internal_force(t, fz_pred, fz_true, events: dict, path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+# ---------------------------------------------------------------------------
+# Fig. 5: the hand-over (handover.py).
+# ---------------------------------------------------------------------------
+
+def plot_fig5(series: dict, path, entry_threshold: float | None = None,
+              title: str = "") -> Path:
+    """Fig. 5 of the paper for one hand-over: the object's (true box centre,
+    true grab points, mocap grab points) and the end effectors' (pads)
+    positions over time, per axis; the probability of contact P of eq. (8)
+    with delta_p; the selector's mode and the true contact (both pads
+    touching, from the plant's contact results).  series: t (T,), box_xyz
+    (3, T), pads/grabs (T, 2, 3), mocap_grabs (6, T), probability, mode,
+    touching (T,), and the event times t_touch, t_switch, t_release."""
+    plt = _pyplot()
+    t = np.asarray(series["t"])
+    fig, axes = plt.subplots(5, 1, figsize=(10, 11), sharex=True,
+                             gridspec_kw={"height_ratios": [2, 2, 2, 1.3, 1]})
+    pads, grabs = np.asarray(series["pads"]), np.asarray(series["grabs"])
+    mocap = np.asarray(series["mocap_grabs"])
+    box = np.asarray(series["box_xyz"])
+    for a, ax in enumerate(axes[:3]):
+        ax.plot(t, box[a], "k-", lw=1.2, label="object centre (true)")
+        for i, (side, c) in enumerate((("left", "C0"), ("right", "C3"))):
+            ax.plot(t, mocap[3 * i + a], ".", color=c, ms=1.0, alpha=0.25)
+            ax.plot(t, grabs[:, i, a], "--", color=c, lw=1.0,
+                    label=f"grab point {side} (true; dots: mocap)")
+            ax.plot(t, pads[:, i, a], "-", color=c, lw=1.4,
+                    label=f"end effector {side}")
+        ax.set_ylabel(f"{'xyz'[a]} (m)")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, ncol=3, loc="best")
+    ax = axes[3]
+    ax.plot(t, series["probability"], "C2-", label="P of eq. (8)")
+    if entry_threshold is not None:
+        ax.axhline(entry_threshold, color="C2", ls=":", lw=1,
+                   label=f"delta_p = {entry_threshold:g}")
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_ylabel("P")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
+    ax = axes[4]
+    ax.step(t, series["mode"], "C1-", where="post", label="mode (1 contact)")
+    ax.step(t, 0.9 * np.asarray(series["touching"], float), "k--",
+            where="post", lw=1, label="true contact, both pads (x0.9)")
+    ax.set_ylim(-0.1, 1.1)
+    ax.set_ylabel("mode")
+    ax.set_xlabel("time (s)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
+    for name, style in (("t_touch", "k:"), ("t_switch", "C1:"),
+                        ("t_release", "m:")):
+        value = series.get(name)
+        if value is not None:
+            for ax in axes:
+                ax.axvline(value, color=style[0] if style[0] != "C" else
+                           style[:2], ls=":", lw=0.8)
+    if title:
+        axes[0].set_title(title)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

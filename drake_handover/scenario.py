@@ -716,6 +716,8 @@ class IkConfig:
     acceleration_feedforward: bool = True
     # Horizon T of the linearised collision constraint phi + dphi/dq v T >= phi_s, s (> 0).
     collision_horizon_s: float = 0.05
+    # Joint-centering posture: q0 (the start) or handover (pads at standoff on a box at x_IC).
+    centering_posture: str = "handover"
 
     def validate(self, path: str) -> None:
         for name in ("period_s", "position_gain", "rotation_gain",
@@ -732,6 +734,73 @@ class IkConfig:
                     lo_open=True)
         check_range(f"{path}.velocity_limit_scale", self.velocity_limit_scale,
                     0.0, 1.0, lo_open=True)
+        check_choice(f"{path}.centering_posture", self.centering_posture,
+                     ("q0", "handover"))
+
+
+@dataclass
+class HandoverConfig:
+    """The hand-over job's phases (handover.py, systems/phase_supervisor.py):
+    close onto the box, hold, carry, place, release, retreat."""
+    # Closing starts once both pads are within this of their standoff targets, m (> 0).
+    close_tolerance_m: float = 0.01
+    # ... and the box (the planner's filtered estimate) moves slower than this, m/s (> 0).
+    close_max_speed: float = 0.03
+    # ... continuously for this long, s (>= 0).
+    close_dwell_s: float = 0.1
+    # Duration of the closing ramp from the standoff into the faces, s (> 0).
+    close_duration_s: float = 0.5
+    # The closing aims this far inside each grab face: a light squeeze, m (>= 0).
+    squeeze_m: float = 0.003
+    # After the switch to contact the arms lift the box this much, m (>= 0).
+    lift_m: float = 0.02
+    # The lift starts this long after the switch, s (>= 0) ...
+    lift_delay_s: float = 0.2
+    # ... and lasts this long, s (> 0).
+    lift_duration_s: float = 0.5
+    # The carry to the place target starts this long after the switch, s
+    # (> lift_delay_s + lift_duration_s; leave time for the release and pushes).
+    carry_delay_s: float = 2.0
+    # Duration of the carry to above the target (at the lifted height), s (> 0).
+    carry_duration_s: float = 2.5
+    # Duration of the lowering onto the table, s (> 0).
+    lower_duration_s: float = 1.5
+    # The lowering aims this far below the box's resting height, m (>= 0).
+    place_press_m: float = 0.003
+    # Wait after the lowering before the commanded release, s (>= 0).
+    settle_s: float = 0.3
+    # On release each pad backs off this far along its normal, m (>= 0) ...
+    retreat_opening_m: float = 0.1
+    # ... and both rise this much, m (>= 0) ...
+    retreat_lift_m: float = 0.1
+    # ... over this long, s (> 0).
+    retreat_duration_s: float = 1.5
+    # Period of the logs behind the metrics and Fig. 5, s (> 0).
+    log_period_s: float = 0.002
+    # A pad truly touches the box when its normal force (contact results) exceeds this, N (> 0).
+    touch_force_n: float = 0.2
+    # An entry into contact is false when either pad's true gap to its face exceeds this, m (> 0).
+    false_gap_m: float = 0.01
+    # Slip is measured from this long after the person lets go, s (>= 0).
+    slip_reference_delay_s: float = 0.1
+
+    def validate(self, path: str) -> None:
+        for name in ("close_tolerance_m", "close_max_speed",
+                     "close_duration_s",
+                     "lift_duration_s", "carry_duration_s",
+                     "lower_duration_s", "retreat_duration_s",
+                     "log_period_s", "touch_force_n", "false_gap_m"):
+            check_range(f"{path}.{name}", getattr(self, name), 0.0,
+                        lo_open=True)
+        for name in ("close_dwell_s", "lift_delay_s", "settle_s",
+                     "retreat_opening_m", "retreat_lift_m",
+                     "slip_reference_delay_s"):
+            check_range(f"{path}.{name}", getattr(self, name), 0.0)
+        check_range(f"{path}.squeeze_m", self.squeeze_m, 0.0, 0.02)
+        check_range(f"{path}.lift_m", self.lift_m, 0.0, 0.2)
+        check_range(f"{path}.place_press_m", self.place_press_m, 0.0, 0.05)
+        check_range(f"{path}.carry_delay_s", self.carry_delay_s,
+                    self.lift_delay_s + self.lift_duration_s, lo_open=True)
 
 
 # ---------------------------------------------------------------------------
@@ -782,6 +851,8 @@ class Scenario:
     grasp: GraspConfig = field(default_factory=GraspConfig)
     # The hold job's timeline (kind: hold).
     hold: HoldConfig = field(default_factory=HoldConfig)
+    # The hand-over job's phases (kind: handover).
+    handover: HandoverConfig = field(default_factory=HandoverConfig)
     # Meshcat.
     visualization: VisualizationConfig = field(
         default_factory=VisualizationConfig)
@@ -813,6 +884,7 @@ class Scenario:
         self.ik.validate("ik")
         self.grasp.validate("grasp")
         self.hold.validate("hold")
+        self.handover.validate("handover")
         self.visualization.validate("visualization")
         return self
 
