@@ -49,14 +49,13 @@ from drake_handover.reach import PAD_FRAMES, make_robot_diagram
 from drake_handover.results import ProgressLine, RunOptions, write_json
 from drake_handover.scenario import Scenario, ScenarioError
 from drake_handover.systems.confidence_estimator import ConfidenceEstimator
-from drake_handover.systems.gated_contact import GatedProjectedInverseDynamics
 from drake_handover.systems.ik import CentralizedIk, ik_params_from_config
 from drake_handover.systems.impedance import make_impedance_controller
 from drake_handover.systems.pad_wrench_sensor import PadWrenchSensor
 from drake_handover.systems.phase_supervisor import (
     PhaseParams, PhaseSupervisor)
 from drake_handover.systems.projected_inverse_dynamics import (
-    controller_params)
+    ProjectedInverseDynamics, controller_params)
 from drake_handover.systems.selector import HybridSelector, make_selector
 from drake_handover.systems.virtual_object import make_planner
 from drake_handover.world import (World, build_world, make_local_meshcat,
@@ -125,7 +124,7 @@ class HandoverParts:
     impedance: object
     estimator: ConfidenceEstimator
     selector: object
-    contact: GatedProjectedInverseDynamics
+    contact: ProjectedInverseDynamics
     sensor: PadWrenchSensor
     logs: dict
     z_rest: float
@@ -190,7 +189,7 @@ def build_handover_diagram(scenario: Scenario, meshcat=None):
                                period=CONTROL_PERIOD, start_time=0.0)
     contact = builder.AddNamedSystem(
         "projected_inverse_dynamics",
-        GatedProjectedInverseDynamics(arms.plant, arms.pads, params))
+        ProjectedInverseDynamics(arms.plant, arms.pads, params))
     builder.Connect(world.robot_state, contact.GetInputPort("robot_state"))
     builder.Connect(supervisor.GetOutputPort("desired_object_state"),
                     contact.GetInputPort("desired_object_state"))
@@ -219,7 +218,7 @@ def build_handover_diagram(scenario: Scenario, meshcat=None):
     builder.Connect(contact.GetOutputPort("actuation"),
                     selector.GetInputPort("u_contact"))
     builder.Connect(selector.GetOutputPort("mode"),
-                    contact.GetInputPort("enable"))
+                    contact.GetInputPort("contact_mode"))
     builder.Connect(selector.GetOutputPort("mode"),
                     supervisor.GetInputPort("mode"))
     builder.Connect(selector.GetOutputPort("control"), world.robot_actuation)
