@@ -40,7 +40,6 @@ from pathlib import Path
 import numpy as np
 
 from pydrake.common import RandomGenerator
-from pydrake.math import RigidTransform
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.solvers import Solve
 from pydrake.systems.analysis import Simulator
@@ -152,7 +151,6 @@ class HoldDiagram:
 def build_hold(scenario: Scenario, meshcat=None) -> HoldDiagram:
     """The hold diagram (see the module doc)."""
     h = scenario.hold
-    t_place_end = h.carry_start_s + h.carry_duration_s + h.lower_duration_s
     if scenario.duration_s < h.switch_time_s:
         raise ScenarioError(
             f"duration_s = {scenario.duration_s!r} ends before "
