@@ -16,8 +16,10 @@ One `DiagramBuilder` holds every block (see docs/diagram.svg):
     u2, free space: VirtualObjectPlanner (eqs. 14-16) -> PhaseSupervisor
         (standoff, then closing INTO the faces) -> CentralizedIk ->
         JointImpedanceController (eq. 18), and
-    u1, contact: GatedProjectedInverseDynamics (eqs. 19-27), switched on by
-        the selector's mode, tracking the supervisor's object trajectory
+    u1, contact: ProjectedInverseDynamics (eqs. 19-27) with the selector's
+        mode on its `contact_mode` input (while free it re-latches its
+        references at the current pose every tick, so its torque is ready
+        on the switch tick), tracking the supervisor's object trajectory
         (hold, lift, carry, lower);
   after placing, the PhaseSupervisor commands the release (the decision
   value seen by the selector is overridden) and u2 retreats.

@@ -338,3 +338,152 @@ def montecarlo_1d(scenario, seeds: int, workers: int, out_dir,
           f"-> {out_dir / 'montecarlo.json'}", file=stream)
     stream.flush()
     return result
+
+
+# ---------------------------------------------------------------------------
+# The hand-over (issue 6, section 4): full Drake diagrams, one per run.
+# ---------------------------------------------------------------------------
+
+#: The per-run metrics kept in montecarlo.json's `runs`.
+HANDOVER_RUN_KEYS = ("success", "transition_count", "false_transitions",
+                     "detection_delay_s", "slip_m", "place_error_m",
+                     "dropped", "qp_failures", "switch_time_s",
+                     "true_touch_time_s", "real_time_factor", "wall_time_s")
+
+
+def _handover_job(args):
+    """One hand-over run in a worker: (scenario YAML, rule index, seed) ->
+    (rule index, seed, metrics).  Each worker builds its own diagram."""
+    text, rule_index, seed = args
+    from drake_handover import handover
+    from drake_handover.scenario import load_scenario
+    scenario = load_scenario(scenario_text=text)
+    scenario.rule = _rules_for(scenario)[rule_index]
+    scenario.seed = int(seed)
+    metrics, _, _ = handover.simulate(scenario, meshcat=None)
+    return rule_index, seed, {k: metrics.get(k) for k in HANDOVER_RUN_KEYS}
+
+
+def summarize_handover(name: str, runs: list[dict]) -> dict:
+    """The issue's per-rule statistics of the hand-over over the seeds."""
+    def finite(key):
+        vals = [r[key] for r in runs if r.get(key) is not None
+                and math.isfinite(r[key])]
+        return np.array(vals, float)
+    tc = finite("transition_count")
+    delay = finite("detection_delay_s")
+    slip = finite("slip_m")
+    return {
+        "rule": name,
+        "seeds": len(runs),
+        "success_rate": float(np.mean([bool(r["success"]) for r in runs])),
+        "mean_transitions": float(tc.mean()) if tc.size else None,
+        "max_transitions": int(tc.max()) if tc.size else None,
+        "runs_with_false_transition": int(sum(
+            1 for r in runs if (r["false_transitions"] or 0) > 0)),
+        "runs_without_switch": int(sum(
+            1 for r in runs if not r["transition_count"])),
+        "median_delay_s": float(np.median(delay)) if delay.size else None,
+        "p95_delay_s": (float(np.percentile(delay, 95)) if delay.size
+                        else None),
+        "median_slip_m": float(np.median(slip)) if slip.size else None,
+        "dropped": int(sum(1 for r in runs if r["dropped"])),
+    }
+
+
+def format_handover_table(rows: list[dict]) -> str:
+    """The hand-over Monte-Carlo table (fixed width, valid Markdown)."""
+    head = ("| rule | seeds | success | mean transitions | max transitions "
+            "| runs with a false transition | no switch | median delay (ms) "
+            "| p95 delay (ms) | median slip (mm) |")
+    lines = [head, "|" + "---|" * 10]
+
+    def ms(v, scale=1000.0):
+        return "-" if v is None else f"{scale * v:.1f}"
+    for r in rows:
+        mean_t = "-" if r["mean_transitions"] is None else \
+            f"{r['mean_transitions']:.2f}"
+        lines.append(
+            f"| {r['rule']} | {r['seeds']} | {r['success_rate']:.2f} "
+            f"| {mean_t} | {r['max_transitions']} "
+            f"| {r['runs_with_false_transition']} "
+            f"| {r['runs_without_switch']} | {ms(r['median_delay_s'])} "
+            f"| {ms(r['p95_delay_s'])} | {ms(r['median_slip_m'])} |")
+    return "\n".join(lines)
+
+
+def _progress_bar(done: int, total: int, start: float, width: int = 30
+                  ) -> str:
+    elapsed = time.perf_counter() - start
+    frac = done / total if total else 1.0
+    eta = elapsed / done * (total - done) if done else float("nan")
+    bar = "#" * int(round(width * frac)) + "." * (width - int(round(
+        width * frac)))
+    eta_s = "?" if not math.isfinite(eta) else f"{eta:.0f} s"
+    return (f"montecarlo [{bar}] {done}/{total} runs, {elapsed:.0f} s, "
+            f"ETA {eta_s}")
+
+
+def montecarlo_handover(scenario, seeds: int, workers: int, out_dir,
+                        progress: bool = True, stream=None) -> dict:
+    """N seeds (scenario.seed .. + N - 1) of every rule of
+    scenario.montecarlo_rules (or just `rule`), each a full hand-over
+    diagram; the seed varies the person's path, the mocap noise, occlusion
+    and outliers, and every rule sees the same seeds.  K worker processes
+    (`concurrent.futures`; the scenario travels as YAML, a diagram does not
+    pickle).  Writes out_dir/montecarlo.json (per-rule rows and every run)
+    and prints the table.  Returns the JSON's content."""
+    from concurrent.futures import as_completed
+
+    from drake_handover.scenario import scenario_to_yaml
+    stream = sys.stdout if stream is None else stream
+    rules = _rules_for(scenario)
+    text = scenario_to_yaml(scenario)
+    jobs = [(text, r, scenario.seed + i) for i in range(seeds)
+            for r in range(len(rules))]
+    runs: dict[int, list] = {r: [] for r in range(len(rules))}
+    start = time.perf_counter()
+    tty = bool(getattr(sys.stderr, "isatty", lambda: False)())
+    last = [-math.inf]
+
+    def report(done):
+        if not progress:
+            return
+        now = time.perf_counter()
+        if not tty and done not in (0, len(jobs)) and now - last[0] < 5.0:
+            return
+        last[0] = now
+        sys.stderr.write(("\r" if tty else "")
+                         + _progress_bar(done, len(jobs), start)
+                         + ("   " if tty else "\n"))
+        sys.stderr.flush()
+
+    report(0)
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futures = [pool.submit(_handover_job, job) for job in jobs]
+            for done, fut in enumerate(as_completed(futures), 1):
+                r, seed, m = fut.result()
+                runs[r].append(dict(seed=seed, **m))
+                report(done)
+    else:
+        for done, job in enumerate(jobs, 1):
+            r, seed, m = _handover_job(job)
+            runs[r].append(dict(seed=seed, **m))
+            report(done)
+    if progress and tty:
+        sys.stderr.write("\n")
+    wall = time.perf_counter() - start
+    for r in runs:
+        runs[r].sort(key=lambda m: m["seed"])
+    rows = [summarize_handover(rule.name, runs[r])
+            for r, rule in enumerate(rules)]
+    result = {"seeds": seeds, "first_seed": scenario.seed,
+              "workers": workers, "wall_time_s": wall, "rules": rows,
+              "runs": {rule.name: runs[r] for r, rule in enumerate(rules)}}
+    write_json(out_dir / "montecarlo.json", result)
+    print(format_handover_table(rows), file=stream)
+    print(f"{seeds} seeds x {len(rules)} rules in {wall:.1f} s on "
+          f"{workers} workers -> {out_dir / 'montecarlo.json'}", file=stream)
+    stream.flush()
+    return result

@@ -1,0 +1,93 @@
+# Baseline (issue 6, section 3): the same hand-over as handover.yaml (keep
+# the two in step: tests/test_handover.py checks they differ only in `rule`),
+# switched by eq. (2): contact iff the LATEST measured 6-D distance
+# ||pads - grab points|| <= delta; no window, no confidence.
+#   drake-handover run scenarios/handover_threshold.yaml
+kind: handover
+seed: 0
+duration_s: 11.0
+plant:
+  time_step: 0.001
+  discrete_contact_approximation: sap
+  contact_model: hydroelastic_with_fallback
+world:
+  box_size: [0.3, 0.4, 0.3]
+  box_mass: 1.5
+  box_xyz: [1.6, 0.0, 1.0]
+  place_target_xy: [0.55, 0.12]
+operator:
+  enabled: true
+  handover_xyz: [0.6, 0.0, 0.7]
+  # A person handing a box over holds it nearly still at the end of the
+  # approach (the sway is what is left of it).
+  sway_amplitude: 0.005
+  sway_yaw_deg: 1.0
+  pushes:
+  - time_s: 0.4
+    force: [-20.0, 0.0, 0.0]
+    duration_s: 0.3
+mocap:
+  rate_hz: 240.0
+  noise_std: 0.001
+  marker_offset: 0.17
+# eq. (8) with d = 6: both pads (FK on the encoders) against both grab points
+# (the mocap's, computed from the measured box pose).  The relative vector is
+# ~0 at contact, so delta is a contact TOLERANCE on the 6-D distance (the
+# paper's delta = 0.17 m is its marker offset: it compared the end effectors
+# with the markers 17 cm inside the box).  At the standoff the 6-D distance
+# is sqrt(2) * 5 mm = 7.1 mm > delta.
+confidence:
+  window: 15
+  delta: 0.004
+rule:
+  name: threshold_eq2
+  selector: threshold
+montecarlo_rules:
+- name: posterior_hysteresis
+  selector: confidence
+  model: posterior
+  entry_threshold: 0.99
+  exit_threshold: 0.5
+- name: paper_normal
+  selector: confidence
+  model: paper_normal
+  entry_threshold: 0.99
+  exit_threshold: 0.99
+- name: threshold_eq2
+  selector: threshold
+planner:
+  standoff: 0.005
+  gamma: exp
+  gamma_gain: 12.0
+  object_stiffness: 64.0
+  object_damping: 24.0
+  arm_stiffness: 100.0
+  arm_damping: 20.0
+  coupling: 1.0
+  opening: 0.08
+  opening_distance: 0.15
+impedance:
+  stiffness: [400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0]
+  damping: [40.0, 40.0, 40.0, 40.0, 40.0, 40.0, 40.0]
+ik:
+  period_s: 0.005
+  position_gain: 40.0
+  safety_distance: 0.03
+  collision_horizon_s: 0.05
+grasp:
+  min_normal_force: 2.0
+  max_normal_force: 150.0
+  friction_margin: 0.3
+  cone: socp
+handover:
+  close_tolerance_m: 0.01
+  close_dwell_s: 0.1
+  close_duration_s: 0.5
+  squeeze_m: 0.003
+  lift_m: 0.02
+  close_max_speed: 0.03
+  carry_delay_s: 1.8
+  carry_duration_s: 2.0
+  lower_duration_s: 1.2
+  settle_s: 0.3
+  retreat_duration_s: 1.0
