@@ -19,8 +19,9 @@ One `DiagramBuilder` holds every block (see docs/diagram.svg):
     u1, contact: ProjectedInverseDynamics (eqs. 19-27) with the selector's
         mode on its `contact_mode` input (while free it re-latches its
         references at the current pose every tick, so its torque is ready
-        on the switch tick), tracking the supervisor's object trajectory
-        (hold, lift, carry, lower);
+        on the switch tick; `ArmedProjectedInverseDynamics` skips that idle
+        work until the supervisor starts closing), tracking the
+        supervisor's object trajectory (hold, lift, carry, lower);
   after placing, the PhaseSupervisor commands the release (the decision
   value seen by the selector is overridden) and u2 retreats.
 
@@ -50,6 +51,8 @@ from drake_handover.hold import rest_height
 from drake_handover.reach import PAD_FRAMES, make_robot_diagram
 from drake_handover.results import ProgressLine, RunOptions, write_json
 from drake_handover.scenario import Scenario, ScenarioError
+from drake_handover.systems.armed_contact import (
+    ArmedProjectedInverseDynamics)
 from drake_handover.systems.confidence_estimator import ConfidenceEstimator
 from drake_handover.systems.ik import CentralizedIk, ik_params_from_config
 from drake_handover.systems.impedance import make_impedance_controller
@@ -57,7 +60,7 @@ from drake_handover.systems.pad_wrench_sensor import PadWrenchSensor
 from drake_handover.systems.phase_supervisor import (
     PhaseParams, PhaseSupervisor)
 from drake_handover.systems.projected_inverse_dynamics import (
-    ProjectedInverseDynamics, controller_params)
+    controller_params)
 from drake_handover.systems.selector import HybridSelector, make_selector
 from drake_handover.systems.virtual_object import make_planner
 from drake_handover.world import (World, build_world, make_local_meshcat,
@@ -126,7 +129,7 @@ class HandoverParts:
     impedance: object
     estimator: ConfidenceEstimator
     selector: object
-    contact: ProjectedInverseDynamics
+    contact: ArmedProjectedInverseDynamics
     sensor: PadWrenchSensor
     logs: dict
     z_rest: float
@@ -135,10 +138,13 @@ class HandoverParts:
     extra: dict = field(default_factory=dict)
 
 
-def build_handover_diagram(scenario: Scenario, meshcat=None):
+def build_handover_diagram(scenario: Scenario, meshcat=None,
+                           with_logs: bool = True):
     """The one diagram of the hand-over (module doc).  Returns
-    (diagram, HandoverParts).  Raises ScenarioError for a scenario that
-    cannot make a hand-over (no person)."""
+    (diagram, HandoverParts).  `with_logs` False leaves out the loggers
+    behind the metrics (for drawing docs/diagram.svg).  Raises
+    ScenarioError for a scenario that cannot make a hand-over (no
+    person)."""
     if not scenario.operator.enabled:
         raise ScenarioError("operator.enabled = false: the hand-over needs "
                             "the person carrying the box; allowed: true")
@@ -191,7 +197,7 @@ def build_handover_diagram(scenario: Scenario, meshcat=None):
                                period=CONTROL_PERIOD, start_time=0.0)
     contact = builder.AddNamedSystem(
         "projected_inverse_dynamics",
-        ProjectedInverseDynamics(arms.plant, arms.pads, params))
+        ArmedProjectedInverseDynamics(arms.plant, arms.pads, params))
     builder.Connect(world.robot_state, contact.GetInputPort("robot_state"))
     builder.Connect(supervisor.GetOutputPort("desired_object_state"),
                     contact.GetInputPort("desired_object_state"))
@@ -221,6 +227,8 @@ def build_handover_diagram(scenario: Scenario, meshcat=None):
                     selector.GetInputPort("u_contact"))
     builder.Connect(selector.GetOutputPort("mode"),
                     contact.GetInputPort("contact_mode"))
+    builder.Connect(supervisor.GetOutputPort("phase"),
+                    contact.GetInputPort("armed"))
     builder.Connect(selector.GetOutputPort("mode"),
                     supervisor.GetInputPort("mode"))
     builder.Connect(selector.GetOutputPort("control"), world.robot_actuation)
@@ -249,7 +257,7 @@ def build_handover_diagram(scenario: Scenario, meshcat=None):
         "holding_force": world.ports["operator_holding_force"],
     }
     logs = {}
-    for name, port in sources.items():
+    for name, port in (sources.items() if with_logs else ()):
         logs[name] = LogVectorOutput(port, builder, period)
         logs[name].set_name(f"log_{name}")
 

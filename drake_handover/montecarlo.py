@@ -436,7 +436,9 @@ def montecarlo_handover(scenario, seeds: int, workers: int, out_dir,
     from concurrent.futures import as_completed
 
     from drake_handover.scenario import scenario_to_yaml
+    from pathlib import Path
     stream = sys.stdout if stream is None else stream
+    out_dir = Path(out_dir)
     rules = _rules_for(scenario)
     text = scenario_to_yaml(scenario)
     jobs = [(text, r, scenario.seed + i) for i in range(seeds)
@@ -458,6 +460,14 @@ def montecarlo_handover(scenario, seeds: int, workers: int, out_dir,
                          + ("   " if tty else "\n"))
         sys.stderr.flush()
 
+    def keep(done):
+        # Every few runs, what is done so far (a long run stopped early
+        # keeps its finished seeds).
+        if done % 10 == 0 and done < len(jobs):
+            write_json(out_dir / "montecarlo.partial.json", {
+                "done": done, "of": len(jobs),
+                "runs": {rule.name: runs[r] for r, rule in enumerate(rules)}})
+
     report(0)
     if workers > 1:
         with ProcessPoolExecutor(max_workers=workers) as pool:
@@ -466,11 +476,14 @@ def montecarlo_handover(scenario, seeds: int, workers: int, out_dir,
                 r, seed, m = fut.result()
                 runs[r].append(dict(seed=seed, **m))
                 report(done)
+                keep(done)
     else:
         for done, job in enumerate(jobs, 1):
             r, seed, m = _handover_job(job)
             runs[r].append(dict(seed=seed, **m))
             report(done)
+            keep(done)
+    (out_dir / "montecarlo.partial.json").unlink(missing_ok=True)
     if progress and tty:
         sys.stderr.write("\n")
     wall = time.perf_counter() - start

@@ -5,7 +5,7 @@
 #   drake-handover run scenarios/handover_paper.yaml
 kind: handover
 seed: 0
-duration_s: 11.0
+duration_s: 9.5
 plant:
   time_step: 0.001
   discrete_contact_approximation: sap
@@ -89,8 +89,8 @@ handover:
   squeeze_m: 0.003
   lift_m: 0.02
   close_max_speed: 0.03
-  carry_delay_s: 1.8
-  carry_duration_s: 2.0
-  lower_duration_s: 1.2
-  settle_s: 0.3
-  retreat_duration_s: 1.0
+  carry_delay_s: 1.5
+  carry_duration_s: 1.5
+  lower_duration_s: 1.0
+  settle_s: 0.2
+  retreat_duration_s: 0.8

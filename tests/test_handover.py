@@ -1,0 +1,186 @@
+"""The hand-over end to end (issue 6): one full run through the command
+line, asserted as a user would judge it; the eq. (2) baseline on the same
+seed; the phase supervisor on its own."""
+
+import json
+
+import numpy as np
+import pytest
+
+from pydrake.systems.analysis import Simulator
+
+from drake_handover import cli
+from drake_handover.scenario import load_scenario, scenario_to_yaml
+from drake_handover.systems.phase_supervisor import (
+    APPROACH, CLOSING, CONTACT, RETREAT, PhaseParams, PhaseSupervisor)
+
+from conftest import SCENARIOS
+
+HANDOVER = str(SCENARIOS / "handover.yaml")
+THRESHOLD = str(SCENARIOS / "handover_threshold.yaml")
+PAPER = str(SCENARIOS / "handover_paper.yaml")
+
+# The same hand-over as handover.yaml (same approach, same detection),
+# with a quicker carry, lowering and retreat, to keep the test short.
+QUICK = ("{duration_s: 8.0, handover: {carry_delay_s: 1.4, "
+         "carry_duration_s: 1.2, lower_duration_s: 0.9, settle_s: 0.2, "
+         "retreat_duration_s: 0.5}}")
+
+
+@pytest.fixture(scope="module")
+def full_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("handover")
+    rc = cli.main(["run", HANDOVER, "--out", str(out), "--quiet",
+                   "--scenario_text", QUICK])
+    assert rc == 0
+    return out, json.loads((out / "metrics.json").read_text())
+
+
+def test_full_handover_switches_once_at_the_touch_and_places_the_box(
+        full_run):
+    out, m = full_run
+    assert m["success"] is True, m
+    assert m["transition_count"] == 1
+    assert m["false_transitions"] == 0
+    # From the first moment both pads truly touch (contact results) to the
+    # switch: after the touch, and well within the window's fill time.
+    assert 0.0 <= m["detection_delay_s"] < 0.25
+    assert max(m["gap_at_switch_m"]) < 0.001
+    assert m["dropped"] is False
+    assert m["place_error_m"] < 0.02
+    assert m["slip_m"] < 0.01
+    assert m["qp_failures"] == 0
+    # The person let go after the switch (the robots carried the weight),
+    # the robots released the box after placing it.
+    assert m["switch_time_s"] < m["person_release_time_s"] \
+        < m["robot_release_time_s"]
+    assert m["real_time_factor"] > 0
+
+
+def test_full_handover_writes_fig5_and_the_replay(full_run):
+    out, m = full_run
+    assert (out / "fig5.png").stat().st_size > 20_000
+    html = (out / "replay.html").read_text()
+    assert len(html) > 100_000 and "<html" in html.lower()
+    series = json.loads((out / "series.json").read_text())
+    mode = np.array(series["mode"])
+    assert set(np.unique(mode)) == {0.0, 1.0}
+    # The true contact (both pads) is on for most of the contact mode.
+    touching = np.array(series["touching"], bool)
+    assert touching[mode > 0.5].mean() > 0.95
+
+
+def test_threshold_baseline_runs_and_differs(full_run, tmp_path):
+    _, m_conf = full_run
+    out = tmp_path / "threshold"
+    rc = cli.main(["run", THRESHOLD, "--out", str(out), "--quiet",
+                   "--scenario_text", "{duration_s: 4.3}"])
+    assert rc == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["rule"] == "threshold_eq2"
+    # Eq. (2) on single noisy samples chatters at the touch: it enters
+    # contact many times where the confidence rule enters once.
+    assert m["transition_count"] > 1
+    assert m["transition_count"] != m_conf["transition_count"]
+
+
+def test_baseline_scenarios_differ_from_handover_only_in_the_rule():
+    base = load_scenario(HANDOVER)
+    for path, selector in ((THRESHOLD, "threshold"), (PAPER, "confidence")):
+        other = load_scenario(path)
+        assert other.rule.selector == selector
+        other.rule = base.rule
+        assert scenario_to_yaml(other) == scenario_to_yaml(base), path
+    assert load_scenario(PAPER).rule.model == "paper_normal"
+    assert load_scenario(PAPER).rule.exit_threshold == 0.99
+
+
+# ---------------------------------------------------------------------------
+# PhaseSupervisor on its own.
+# ---------------------------------------------------------------------------
+
+PARAMS = PhaseParams(
+    standoff=0.005, close_tolerance=0.01, close_max_speed=0.03,
+    close_dwell_s=0.05, close_duration_s=0.2, squeeze=0.003, lift=0.02,
+    lift_delay_s=0.1, lift_duration_s=0.2, carry_delay_s=0.5,
+    carry_duration_s=0.5, lower_duration_s=0.4, settle_s=0.1,
+    place_xy=(0.55, 0.12), place_z=0.547, retreat_opening=0.1,
+    retreat_lift=0.1, retreat_duration_s=0.3, release_value=0.0,
+    period=0.001)
+GRABS = np.array([0.6, 0.2, 0.7, 0.6, -0.2, 0.7])
+# Desired +z of each pad: into the box (left pad looks -y, right +y).
+NORMALS = np.array([0.0, -1.0, 0.0, 0.0, 1.0, 0.0])
+STANDOFF_PADS = GRABS - 0.005 * NORMALS
+
+
+def _supervisor(box_speed=0.0):
+    sup = PhaseSupervisor(PARAMS)
+    ctx = sup.CreateDefaultContext()
+    fix = lambda name, v: sup.GetInputPort(name).FixValue(ctx, v)  # noqa
+    fix("planner_pad_positions", STANDOFF_PADS)
+    fix("planner_pad_velocities", np.zeros(6))
+    fix("planner_pad_normals", NORMALS)
+    fix("pad_positions", STANDOFF_PADS)
+    fix("pad_normals", NORMALS)
+    fix("grab_points", GRABS)
+    fix("object_estimate", np.array([0.6, 0.0, 0.7, box_speed, 0.0, 0.0]))
+    fix("mode", [0.0])
+    fix("decision", [0.42])
+    return sup, ctx, fix
+
+
+def test_supervisor_closes_from_the_standoff_into_the_faces():
+    sup, ctx, _ = _supervisor()
+    sim = Simulator(sup, ctx)
+    sim.AdvanceTo(0.03)
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == APPROACH
+    np.testing.assert_allclose(
+        sup.GetOutputPort("desired_pad_positions").Eval(ctx), STANDOFF_PADS)
+    sim.AdvanceTo(0.06)
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == CLOSING
+    sim.AdvanceTo(0.06 + PARAMS.close_duration_s + 0.01)
+    # Each pad aims `squeeze` inside its face, along its normal.
+    np.testing.assert_allclose(
+        sup.GetOutputPort("desired_pad_positions").Eval(ctx),
+        GRABS + 0.003 * NORMALS, atol=1e-12)
+    np.testing.assert_allclose(
+        sup.GetOutputPort("desired_pad_velocities").Eval(ctx), 0, atol=1e-12)
+    # The decision reaches the selector untouched.
+    assert sup.GetOutputPort("decision").Eval(ctx)[0] == 0.42
+
+
+def test_supervisor_does_not_close_onto_a_fast_box():
+    sup, ctx, _ = _supervisor(box_speed=0.2)
+    Simulator(sup, ctx).AdvanceTo(0.3)
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == APPROACH
+
+
+def test_supervisor_carries_places_then_commands_the_release():
+    sup, ctx, fix = _supervisor()
+    sim = Simulator(sup, ctx)
+    sim.AdvanceTo(0.1)
+    fix("mode", [1.0])
+    sim.AdvanceTo(0.1005)
+    t_switch = sup.switch_time(ctx)
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == CONTACT
+    mid = STANDOFF_PADS.reshape(2, 3).mean(axis=0)
+    x = sup.GetOutputPort("desired_object_state").Eval(ctx)
+    np.testing.assert_allclose(x[:3], mid)
+    sim.AdvanceTo(t_switch + PARAMS.lift_delay_s + PARAMS.lift_duration_s)
+    x = sup.GetOutputPort("desired_object_state").Eval(ctx)
+    np.testing.assert_allclose(x[:3], mid + [0, 0, 0.02], atol=1e-12)
+    # In contact, u2's references follow the measured pads.
+    np.testing.assert_allclose(
+        sup.GetOutputPort("desired_pad_positions").Eval(ctx), STANDOFF_PADS)
+    sim.AdvanceTo(t_switch + PARAMS.release_delay_s - 0.01)
+    x = sup.GetOutputPort("desired_object_state").Eval(ctx)
+    np.testing.assert_allclose(x[:3], [0.55, 0.12, 0.547], atol=1e-12)
+    assert sup.GetOutputPort("decision").Eval(ctx)[0] == 0.42
+    sim.AdvanceTo(t_switch + PARAMS.release_delay_s + 0.01)
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == RETREAT
+    assert sup.GetOutputPort("decision").Eval(ctx)[0] == 0.0
+    sim.AdvanceTo(sup.release_time(ctx) + PARAMS.retreat_duration_s)
+    out = sup.GetOutputPort("desired_pad_positions").Eval(ctx).reshape(2, 3)
+    expect = STANDOFF_PADS.reshape(2, 3) - 0.1 * NORMALS.reshape(2, 3) + \
+        [0, 0, 0.1]
+    np.testing.assert_allclose(out, expect, atol=1e-12)
