@@ -434,23 +434,31 @@ def _push_generalized_force(parts: HandoverParts, force_xyz) -> np.ndarray:
 
 
 def simulate(scenario: Scenario, meshcat=None, live: bool = False,
-             progress: bool = False, html: Path | None = None):
+             progress: bool = False, html: Path | None = None,
+             controls=None):
     """Build and run the hand-over.  Returns (metrics, series, parts).
-    `live`: real time, with the Meshcat buttons and slider."""
+    `live`: real time, with the Meshcat buttons "Push box" (the first
+    `operator.pushes` force and duration, else 15 N along +x for 0.2 s, on
+    the box's centre of mass) and "Stop", and the delta_p slider acting on
+    the selector's entry threshold during the run (`controls`: anything
+    with MeshcatControls' poll()/close(); None makes MeshcatControls on
+    `meshcat`)."""
     diagram, parts = build_handover_diagram(scenario, meshcat=meshcat)
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     diagram.SetRandomContext(context, RandomGenerator(scenario.seed))
     plant_ctx = parts.world.plant.GetMyContextFromRoot(context)
     push_port = parts.world.plant.get_applied_generalized_force_input_port()
-    controls = None
-    if live:
+    if not live:
+        controls = None
+    else:
         from drake_handover.systems.meshcat_controls import MeshcatControls
         simulator.set_target_realtime_rate(
             scenario.visualization.realtime_rate)
         entry = (scenario.rule.entry_threshold
                  if isinstance(parts.selector, HybridSelector) else None)
-        controls = MeshcatControls(meshcat, entry)
+        if controls is None:
+            controls = MeshcatControls(meshcat, entry)
         push_port.FixValue(plant_ctx, np.zeros(push_port.size()))
     if meshcat is not None and html is not None:
         start_recording(meshcat, scenario, live)
@@ -490,6 +498,8 @@ def simulate(scenario: Scenario, meshcat=None, live: bool = False,
         write_replay(meshcat, html)
     metrics, series = compute_metrics(parts, context, wall,
                                       context.get_time())
+    parts.extra["simulator"] = simulator
+    parts.extra["context"] = context
     return metrics, series, parts
 
 

@@ -184,3 +184,44 @@ def test_supervisor_carries_places_then_commands_the_release():
     expect = STANDOFF_PADS.reshape(2, 3) - 0.1 * NORMALS.reshape(2, 3) + \
         [0, 0, 0.1]
     np.testing.assert_allclose(out, expect, atol=1e-12)
+
+
+# ---------------------------------------------------------------------------
+# The live controls, driven by a stand-in for the Meshcat buttons/slider.
+# ---------------------------------------------------------------------------
+
+class _FakeControls:
+    """Clicks "Push box" at the first poll, holds the delta_p slider at
+    0.95, and clicks "Stop" at poll `stop_poll` (one poll per 0.05 s
+    simulated chunk of a live run)."""
+
+    def __init__(self, stop_poll):
+        self.stop_poll, self.polls, self.closed = stop_poll, 0, 0
+
+    def poll(self):
+        self.polls += 1
+        return (1 if self.polls == 1 else 0, self.polls >= self.stop_poll,
+                0.95)
+
+    def close(self):
+        self.closed += 1
+
+
+def test_live_controls_push_the_box_set_delta_p_and_stop():
+    from drake_handover import handover
+    scenario = load_scenario(HANDOVER, scenario_text=(
+        "{duration_s: 2.0, visualization: {realtime_rate: 100.0}, "
+        "operator: {pushes: [{time_s: 0.0, force: [0.0, 30.0, 0.0], "
+        "duration_s: 0.5}]}}"))
+    controls = _FakeControls(stop_poll=6)
+    m, series, parts = handover.simulate(scenario, live=True,
+                                         controls=controls)
+    # "Stop" ended the run after 6 chunks of 0.05 s.
+    assert m["sim_time_s"] == pytest.approx(0.3, abs=1e-9)
+    assert controls.closed == 1
+    # The 30 N sideways push moved the box in the person's grip
+    # (2000 N/m: ~1.5 cm); the person's hand sways by a few millimetres.
+    assert series["box_xyz"][1, -1] > 0.008
+    # The slider set delta_p on the selector during the run.
+    sel_ctx = parts.selector.GetMyContextFromRoot(parts.extra["context"])
+    assert parts.selector.entry_threshold(sel_ctx) == pytest.approx(0.95)
