@@ -53,6 +53,24 @@ def make_robot_diagram(scenario: Scenario):
     return rdb.Build(), (left, right)
 
 
+def handover_posture(ik, scenario: Scenario, q0) -> np.ndarray:
+    """Both arms' posture with the pads at standoff on a box resting, axis-
+    aligned, at the intercept point: found by the IK itself from q0 (so it
+    is the posture the reach converges to, mirror-symmetric for mirrored
+    mounts).  The IK's joint centering pulls toward it (ik.centering_posture
+    = handover), which keeps the arms well conditioned at the hand-over:
+    centering toward q0 (pads facing +x) lets them drift into postures where
+    the elbow's 75 deg/s limit throttles the last centimetres."""
+    cfg = scenario.planner
+    x_ic = np.asarray(cfg.intercept_xyz if cfg.intercept_xyz is not None
+                      else scenario.operator.handover_xyz, float)
+    reach = 0.5 * scenario.world.box_size[1] + cfg.standoff
+    y = np.array([0.0, 1.0, 0.0])
+    p_d = np.concatenate([x_ic + reach * y, x_ic - reach * y])
+    n_d = np.concatenate([-y, y])
+    return ik.settle(q0, p_d, n_d, duration_s=2.0)
+
+
 # ---------------------------------------------------------------------------
 # The diagram.
 # ---------------------------------------------------------------------------
@@ -86,6 +104,8 @@ def build_reach(scenario: Scenario, meshcat=None) -> Reach:
     ik = builder.AddNamedSystem("ik", CentralizedIk(
         robot, instances, PAD_FRAMES, arms.q0,
         ik_params_from_config(scenario.ik), scenario.ik.period_s))
+    if scenario.ik.centering_posture == "handover":
+        ik.set_nominal_posture(handover_posture(ik, scenario, arms.q0))
     builder.Connect(world.robot_state, ik.GetInputPort("robot_state"))
     for name in ("desired_pad_positions", "desired_pad_velocities",
                  "desired_pad_normals"):
@@ -166,13 +186,11 @@ class _Truth:
 
 
 def _arrival_time(t, err, tol=0.01):
-    """First time after which err stays within tol (NaN if never)."""
-    inside = err <= tol
-    if not inside[-1]:
-        return float("nan")
-    outside = np.nonzero(~inside)[0]
-    k = 0 if outside.size == 0 else outside[-1] + 1
-    return float(t[k])
+    """Arrival at standoff: the first time err is within tol (NaN if never).
+    (Whether the pad then stays there is measured separately:
+    `max_error_after_arrival_m`, `max_tracking_error_m`.)"""
+    inside = np.nonzero(err <= tol)[0]
+    return float(t[inside[0]]) if inside.size else float("nan")
 
 
 def run(scenario: Scenario, options: RunOptions) -> dict:
@@ -236,6 +254,9 @@ def run(scenario: Scenario, options: RunOptions) -> dict:
     # box only sways in the person's hand).
     after = (t >= max(both, box_stop)) if not math.isnan(both) else \
         np.zeros_like(t, bool)
+    # Settling: the worst error from arrival to the end of the approach.
+    settle = (t >= both) & (t <= box_stop) if not math.isnan(both) else \
+        np.zeros_like(t, bool)
     sat = reach.saturation_log.FindLog(context).data()[0]
     metrics = {
         "arrival_time_gap_s": abs(arrival[0] - arrival[1]),
@@ -244,6 +265,8 @@ def run(scenario: Scenario, options: RunOptions) -> dict:
         "min_arm_arm_distance_m": float(dists.min()),
         "max_joint_limit_violation_rad": float(max(viol)),
         "saturated_steps": int(np.count_nonzero(sat > 0)),
+        "max_error_after_arrival_m": float(errs[settle].max())
+        if settle.any() else float("nan"),
         "arrival_time_left_s": arrival[0],
         "arrival_time_right_s": arrival[1],
         "box_stop_time_s": box_stop,

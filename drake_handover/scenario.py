@@ -467,9 +467,9 @@ class PlannerConfig:
     standoff: float = 0.005
     # The intercept point x_IC [x, y, z], metres; None: operator.handover_xyz.
     intercept_xyz: typing.Optional[typing.List[float]] = None
-    # The coordination parameter gamma: exp (the authors'), rational or constant.
+    # The coordination parameter gamma: exp (the authors'), rational, tanh or constant.
     gamma: str = "exp"
-    # k of gamma = exp(-k r^2) or 1/(1 + k r^2), 1/m^2 (> 0); the authors' 0.1.
+    # k of gamma = exp(-k r^2), 1/(1 + k r^2) or tanh(sqrt(k) r)/(sqrt(k) r), 1/m^2 (> 0); the authors' 0.1.
     gamma_gain: float = 0.1
     # gamma for gamma: constant, in (0, 1].
     gamma_value: float = 0.5
@@ -505,7 +505,7 @@ class PlannerConfig:
         if self.intercept_xyz is not None:
             check_length(f"{path}.intercept_xyz", self.intercept_xyz, 3)
         check_choice(f"{path}.gamma", self.gamma,
-                     ("exp", "rational", "constant"))
+                     ("exp", "rational", "tanh", "constant"))
         check_range(f"{path}.gamma_gain", self.gamma_gain, 0.0, lo_open=True)
         check_range(f"{path}.gamma_value", self.gamma_value, 0.0, 1.0,
                     lo_open=True)

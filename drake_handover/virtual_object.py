@@ -47,8 +47,15 @@ gamma_ddot x^e: the first three terms of (14) are exactly ydd.
   (a function of ||x_o - x_IC||).  Its derivatives use the filtered
   object velocity and acceleration (see `ObjectFilter`).  Choices:
   ``exp`` (the authors': exp(-k ||r||^2), already in (0, 1]),
-  ``rational`` (1 / (1 + k ||r||^2)) and ``constant`` (a fixed gamma, for
-  tests and the uncoordinated baseline).
+  ``rational`` (1 / (1 + k ||r||^2)), ``tanh`` (tanh(u) / u with
+  u = sqrt(k) ||r||) and ``constant`` (a fixed gamma, for tests and the
+  uncoordinated baseline).  With ``exp`` and ``rational``, gamma ||r|| is
+  not monotonic in ||r||: the virtual object first goes OUT to meet a far
+  object and then comes back with it, which an arm at its joint-speed limit
+  cannot follow.  ``tanh`` makes gamma ||r|| = tanh(u) / sqrt(k) increase
+  monotonically with ||r|| and saturate at 1 / sqrt(k): the virtual object
+  waits at most 1 / sqrt(k) out from x_IC toward the object and retreats
+  with it, never reversing (used by scenarios/reach.yaml).
 
 Integration is semi-implicit Euler at the control period (1 ms).
 """
@@ -59,7 +66,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-GAMMA_FUNCTIONS = ("exp", "rational", "constant")
+GAMMA_FUNCTIONS = ("exp", "rational", "tanh", "constant")
 
 
 def _fail(name, value, allowed):
@@ -95,6 +102,8 @@ class GammaFunction:
         rho_d = 2.0 * float(r @ rd)
         rho_dd = 2.0 * float(rd @ rd + r @ rdd)
         k = self.gain
+        if self.kind == "tanh":
+            return _tanh_gamma(r, rd, rdd, k)
         if self.kind == "exp":
             g = np.exp(-k * rho)
             g1, g2 = -k * g, k * k * g          # dg/drho, d2g/drho2
@@ -104,6 +113,29 @@ class GammaFunction:
             g1, g2 = -k / s**2, 2.0 * k * k / s**3
         g = min(max(g, 0.0), 1.0)               # the authors' clip
         return g, g1 * rho_d, g2 * rho_d**2 + g1 * rho_dd
+
+
+def _tanh_gamma(r, rd, rdd, k):
+    """gamma = tanh(u) / u, u = sqrt(k) ||r||, and its time derivatives."""
+    n = float(np.linalg.norm(r))
+    sk = np.sqrt(k)
+    u = sk * n
+    if n < 1e-9:
+        return 1.0, 0.0, -2.0 / 3.0 * k * float(rd @ rd)
+    rr = float(r @ rd)
+    u_d = sk * rr / n
+    u_dd = sk * ((float(rd @ rd) + float(r @ rdd)) / n - rr * rr / n**3)
+    if u < 1e-3:                                  # series about u = 0
+        g = 1.0 - u * u / 3.0
+        g1 = -2.0 * u / 3.0 + 8.0 * u**3 / 15.0
+        g2 = -2.0 / 3.0 + 8.0 * u * u / 5.0
+    else:
+        T = np.tanh(u)
+        S = 1.0 - T * T
+        g = T / u
+        g1 = (S * u - T) / (u * u)
+        g2 = -2.0 * S * T / u - 2.0 * (S * u - T) / u**3
+    return g, g1 * u_d, g2 * u_d * u_d + g1 * u_dd
 
 
 def _diag3(name, value) -> np.ndarray:

@@ -31,14 +31,18 @@ planner:
   # gamma = exp(-k ||x_o - x_IC||^2).  The authors' k = 0.1 puts the virtual
   # object at 90 % of the way to a box still 1 m out, beyond an iiwa's
   # reach; k = 20 keeps it near the intercept point until the box is
-  # ~25 cm away (gamma = 0.29 at 25 cm, 0.82 at 10 cm, 0.98 at 3 cm).
+  # ~30 cm away (gamma = 0.34 at 30 cm, 0.89 at 10 cm, 0.99 at 3 cm).
   gamma: exp
-  gamma_gain: 20.0
-  object_stiffness: 64.0
-  object_damping: 16.0
+  gamma_gain: 12.0
+  # A1 = -100 I, A2 = -20 I: critically damped at w = 10 rad/s.
+  object_stiffness: 100.0
+  object_damping: 20.0
   arm_stiffness: 100.0
   arm_damping: 20.0
-  coupling: 1.0
+  # Coupling gain c of U_i (1 = eq. 15 as printed): 3 makes a lagging arm
+  # hold the virtual object back firmly enough that both pads progress
+  # together when one arm's elbow is at its speed limit.
+  coupling: 3.0
   opening: 0.08
   opening_distance: 0.15
 impedance:

@@ -156,8 +156,9 @@ def test_both_arms_arrive_together():
 
 
 def test_gamma_derivatives_match_finite_differences():
-    for gf in (GammaFunction("exp", gain=0.7), GammaFunction("rational",
-                                                              gain=2.0)):
+    for gf in (GammaFunction("exp", gain=0.7),
+               GammaFunction("rational", gain=2.0),
+               GammaFunction("tanh", gain=40.0)):
         def r(t):
             return np.array([0.5 * np.cos(t), 0.3 * t, 0.2 * t * t])
 
@@ -306,3 +307,18 @@ def test_planner_rides_through_a_mocap_dropout_without_a_jump():
     assert np.all(np.abs(np.array(drop)) < 2.0)   # never near the garbage
     est = planner.GetOutputPort("object_estimate").Eval(ctx)
     assert np.linalg.norm(np.asarray(est[:3]) - box) < 0.02
+
+
+def test_tanh_gamma_keeps_the_virtual_object_from_reversing():
+    """gamma ||r|| grows monotonically with ||r|| for tanh (the virtual
+    object only ever retreats with an approaching object), not for exp."""
+    r = np.linspace(0.001, 1.5, 400)
+    tanh = GammaFunction("tanh", gain=44.0)
+    expo = GammaFunction("exp", gain=12.0)
+    reach_t = [tanh(np.array([x, 0, 0]))[0] * x for x in r]
+    reach_e = [expo(np.array([x, 0, 0]))[0] * x for x in r]
+    assert np.all(np.diff(reach_t) > 0)
+    assert max(reach_t) < 1 / np.sqrt(44.0)
+    assert np.any(np.diff(reach_e) < 0)
+    g = [tanh(np.array([x, 0, 0]))[0] for x in r]
+    assert np.all(np.diff(g) < 0) and g[0] == pytest.approx(1.0, abs=1e-4)

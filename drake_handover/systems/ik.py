@@ -280,6 +280,24 @@ class CentralizedIk(LeafSystem):
                 self._ik_context))
         return v
 
+    def set_nominal_posture(self, q) -> None:
+        """The joint-centering posture (n) from now on."""
+        self._q_nominal = np.asarray(q, float).reshape(self._n).copy()
+        self._ik.get_input_port_nominal_posture().FixValue(
+            self._ik_context, self._q_nominal)
+
+    def settle(self, q_start, p_d, n_d, duration_s: float = 2.0) -> np.ndarray:
+        """Integrate the QP from q_start toward constant pad goals (p_d,
+        n_d) for duration_s, outside any simulation; returns the posture.
+        Used to find the joint-centering posture at the hand-over."""
+        q = np.clip(np.asarray(q_start, float), self._q_lo, self._q_hi)
+        zero = np.zeros(6)
+        for _ in range(int(round(duration_s / self._dt))):
+            v = self.solve(q, np.asarray(p_d, float), zero,
+                           np.asarray(n_d, float))
+            q = np.clip(q + self._dt * v, self._q_lo, self._q_hi)
+        return q
+
     # -- events --------------------------------------------------------
     def _initialize(self, context, discrete_state):
         n = self._n
