@@ -48,7 +48,8 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from drake_handover.confidence import ConfidenceParams
 from drake_handover.hold import rest_height
-from drake_handover.reach import PAD_FRAMES, make_robot_diagram
+from drake_handover.reach import (PAD_FRAMES, handover_posture,
+                                   make_robot_diagram)
 from drake_handover.results import ProgressLine, RunOptions, write_json
 from drake_handover.scenario import Scenario, ScenarioError
 from drake_handover.systems.armed_contact import (
@@ -104,7 +105,10 @@ def phase_params(scenario: Scenario, z_rest: float) -> PhaseParams:
     return PhaseParams(
         standoff=scenario.planner.standoff,
         close_tolerance=h.close_tolerance_m,
-        close_max_speed=h.close_max_speed, close_dwell_s=h.close_dwell_s,
+        close_max_speed=h.close_max_speed,
+        align_tolerance=h.align_tolerance_m,
+        align_timeout_s=h.align_timeout_s,
+        close_dwell_s=h.close_dwell_s,
         close_duration_s=h.close_duration_s, squeeze=h.squeeze_m,
         lift=h.lift_m, lift_delay_s=h.lift_delay_s,
         lift_duration_s=h.lift_duration_s, carry_delay_s=h.carry_delay_s,
@@ -178,6 +182,9 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
     ik = builder.AddNamedSystem("centralized_ik", CentralizedIk(
         robot, instances, PAD_FRAMES, arms.q0,
         ik_params_from_config(scenario.ik), scenario.ik.period_s))
+    if scenario.ik.centering_posture == "handover":
+        # As in the reach job: centre the IK on the hand-over posture.
+        ik.set_nominal_posture(handover_posture(ik, scenario, arms.q0))
     builder.Connect(world.robot_state, ik.GetInputPort("robot_state"))
     for name in ("desired_pad_positions", "desired_pad_velocities",
                  "desired_pad_normals"):
@@ -213,6 +220,8 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
                     estimator.GetInputPort("agent_state"))
     builder.Connect(world.ports["mocap_all_valid"],
                     estimator.GetInputPort("valid"))
+    builder.Connect(estimator.GetOutputPort("mean_relative"),
+                    supervisor.GetInputPort("mean_relative"))
     selector = builder.AddNamedSystem("selector", make_selector(
         scenario.rule, n, sample, scenario.confidence.delta))
     decision = ("probability" if scenario.rule.selector == "confidence"

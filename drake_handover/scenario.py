@@ -746,6 +746,10 @@ class HandoverConfig:
     close_tolerance_m: float = 0.01
     # ... and the box (the planner's filtered estimate) moves slower than this, m/s (> 0).
     close_max_speed: float = 0.03
+    # ... and both pads' window-mean tangential offsets from their grab points are below this, m (> 0).
+    align_tolerance_m: float = 0.0015
+    # ... unless they have been near and slow this long without aligning, s (>= 0).
+    align_timeout_s: float = 1.0
     # ... continuously for this long, s (>= 0).
     close_dwell_s: float = 0.1
     # Duration of the closing ramp from the standoff into the faces, s (> 0).
@@ -786,13 +790,15 @@ class HandoverConfig:
 
     def validate(self, path: str) -> None:
         for name in ("close_tolerance_m", "close_max_speed",
+                     "align_tolerance_m",
                      "close_duration_s",
                      "lift_duration_s", "carry_duration_s",
                      "lower_duration_s", "retreat_duration_s",
                      "log_period_s", "touch_force_n", "false_gap_m"):
             check_range(f"{path}.{name}", getattr(self, name), 0.0,
                         lo_open=True)
-        for name in ("close_dwell_s", "lift_delay_s", "settle_s",
+        for name in ("align_timeout_s", "close_dwell_s", "lift_delay_s",
+                     "settle_s",
                      "retreat_opening_m", "retreat_lift_m",
                      "slip_reference_delay_s"):
             check_range(f"{path}.{name}", getattr(self, name), 0.0)

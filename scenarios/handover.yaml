@@ -38,10 +38,10 @@ mocap:
 # ~0 at contact, so delta is a contact TOLERANCE on the 6-D distance (the
 # paper's delta = 0.17 m is its marker offset: it compared the end effectors
 # with the markers 17 cm inside the box).  At the standoff the 6-D distance
-# is sqrt(2) * 5 mm = 7.1 mm > delta.
+# is sqrt(2) * 6 mm = 8.5 mm > delta.
 confidence:
   window: 15
-  delta: 0.004
+  delta: 0.005
 rule:
   name: posterior_hysteresis
   selector: confidence
@@ -62,14 +62,15 @@ montecarlo_rules:
 - name: threshold_eq2
   selector: threshold
 planner:
-  standoff: 0.005
+  standoff: 0.006
   gamma: exp
   gamma_gain: 12.0
-  object_stiffness: 64.0
-  object_damping: 24.0
+  # As tuned for the reach job (scenarios/reach.yaml).
+  object_stiffness: 100.0
+  object_damping: 20.0
   arm_stiffness: 100.0
   arm_damping: 20.0
-  coupling: 1.0
+  coupling: 3.0
   opening: 0.08
   opening_distance: 0.15
 impedance:
@@ -88,7 +89,7 @@ grasp:
 handover:
   close_tolerance_m: 0.01
   close_dwell_s: 0.1
-  close_duration_s: 0.5
+  close_duration_s: 0.8
   squeeze_m: 0.003
   lift_m: 0.02
   close_max_speed: 0.03

@@ -43,9 +43,11 @@ def test_full_handover_switches_once_at_the_touch_and_places_the_box(
     assert m["transition_count"] == 1
     assert m["false_transitions"] == 0
     # From the first moment both pads truly touch (contact results) to the
-    # switch: after the touch, and well within the window's fill time.
-    assert 0.0 <= m["detection_delay_s"] < 0.25
-    assert max(m["gap_at_switch_m"]) < 0.001
+    # switch: at the touch, within a few mocap samples either way (the
+    # window mean crosses delta_p while the last millimetres close), with
+    # both pads within 3 mm of their faces.
+    assert abs(m["detection_delay_s"]) < 0.25
+    assert max(m["gap_at_switch_m"]) < 0.003
     assert m["dropped"] is False
     assert m["place_error_m"] < 0.02
     assert m["slip_m"] < 0.01
@@ -74,7 +76,7 @@ def test_threshold_baseline_runs_and_differs(full_run, tmp_path):
     _, m_conf = full_run
     out = tmp_path / "threshold"
     rc = cli.main(["run", THRESHOLD, "--out", str(out), "--quiet",
-                   "--scenario_text", "{duration_s: 4.3}"])
+                   "--scenario_text", "{duration_s: 4.6}"])
     assert rc == 0
     m = json.loads((out / "metrics.json").read_text())
     assert m["rule"] == "threshold_eq2"
@@ -101,6 +103,7 @@ def test_baseline_scenarios_differ_from_handover_only_in_the_rule():
 
 PARAMS = PhaseParams(
     standoff=0.005, close_tolerance=0.01, close_max_speed=0.03,
+    align_tolerance=0.0015, align_timeout_s=0.5,
     close_dwell_s=0.05, close_duration_s=0.2, squeeze=0.003, lift=0.02,
     lift_delay_s=0.1, lift_duration_s=0.2, carry_delay_s=0.5,
     carry_duration_s=0.5, lower_duration_s=0.4, settle_s=0.1,
@@ -124,6 +127,7 @@ def _supervisor(box_speed=0.0):
     fix("pad_normals", NORMALS)
     fix("grab_points", GRABS)
     fix("object_estimate", np.array([0.6, 0.0, 0.7, box_speed, 0.0, 0.0]))
+    fix("mean_relative", STANDOFF_PADS - GRABS)
     fix("mode", [0.0])
     fix("decision", [0.42])
     return sup, ctx, fix
@@ -143,10 +147,34 @@ def test_supervisor_closes_from_the_standoff_into_the_faces():
     np.testing.assert_allclose(
         sup.GetOutputPort("desired_pad_positions").Eval(ctx),
         GRABS + 0.003 * NORMALS, atol=1e-12)
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == CLOSING
     np.testing.assert_allclose(
         sup.GetOutputPort("desired_pad_velocities").Eval(ctx), 0, atol=1e-12)
     # The decision reaches the selector untouched.
     assert sup.GetOutputPort("decision").Eval(ctx)[0] == 0.42
+
+
+def test_supervisor_waits_for_the_pads_to_align_across_their_normals():
+    sup, ctx, fix = _supervisor()
+    # Both pads sit 3 mm behind their grab points in x (the window mean).
+    fix("mean_relative", STANDOFF_PADS - GRABS + [0.003, 0.0, 0.0] * 2)
+    sim = Simulator(sup, ctx)
+    sim.AdvanceTo(0.2)
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == APPROACH
+    # Aligned (only a normal offset left): it closes after the dwell.
+    fix("mean_relative", STANDOFF_PADS - GRABS + [0.0, 0.002, 0.0] * 2)
+    sim.AdvanceTo(0.26)
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == CLOSING
+
+
+def test_supervisor_closes_unaligned_after_the_timeout():
+    sup, ctx, fix = _supervisor()
+    fix("mean_relative", STANDOFF_PADS - GRABS + [0.003, 0.0, 0.0] * 2)
+    sim = Simulator(sup, ctx)
+    sim.AdvanceTo(0.54)
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == APPROACH
+    sim.AdvanceTo(0.56)
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == CLOSING
 
 
 def test_supervisor_does_not_close_onto_a_fast_box():

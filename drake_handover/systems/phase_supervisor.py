@@ -9,13 +9,22 @@ after the hand-over.  Our reading (documented in README/NOTES):
             impedance eq. 18) tracks the planner's pad references, which
             stop `standoff` outside the grab faces;
   CLOSING   once both pads are within `standoff + close_tolerance` of their
-            measured grab points and the box (the planner's filtered
-            estimate) moves slower than `close_max_speed`, for
-            `close_dwell_s`, the references move,
-            along the desired pad normals, from the standoff to `squeeze`
+            measured grab points, the box (the planner's filtered estimate)
+            moves slower than `close_max_speed`, and both pads' TANGENTIAL
+            offsets from their grab points (the window-mean relative vector
+            of eq. 8, its component across the pad normal) are below
+            `align_tolerance` -- or have been near and slow for
+            `align_timeout_s` without aligning -- for `close_dwell_s`, the
+            references move along the desired pad normals, from the standoff to `squeeze`
             inside the faces (a minimum-jerk ramp over `close_duration_s`):
             u2 itself brings the pads INTO contact, so that the criterion
-            fires at the true touch, not at the standoff;
+            fires at the true touch, not at the standoff.  (At the touch
+            friction locks whatever tangential offset is left into the 6-D
+            distance the criterion sees, hence the alignment.  An integral
+            correction of that offset added to the planner's references
+            does not work: the planner's coupling U_i (eq. 15) reads it as
+            a lagging arm and drags the virtual object along: a positive
+            feedback);
   CONTACT   from the first switch (the selector's mode, never this system's
             decision): the desired object trajectory of eq. (26) for the
             contact controller -- hold the pads' midpoint at the switch,
@@ -35,6 +44,7 @@ Inputs
   pad_positions (6), pad_normals (6)   forward kinematics of the encoders
   grab_points (6)           the mocap's grab points
   object_estimate (6)       the planner's filtered box [position, velocity]
+  mean_relative (6)         the estimator's window-mean pads - grab points
   mode (1)                  the selector's mode (0 free, 1 contact)
   decision (1)              the estimator's output the selector decides on
 Outputs
@@ -63,7 +73,8 @@ _PHASE, _T_NEAR, _T_CLOSE, _T_SWITCH, _T_RELEASE = 0, 1, 2, 3, 4
 _P0 = 5            # 3: the pads' midpoint at the switch
 _PADS_R = 8        # 6: pad positions at the release
 _NORMALS_R = 14    # 6: pad normals at the release
-_SIZE = 20
+_T_SLOW = 20       # since when both pads are near and the box slow
+_SIZE = 21
 
 
 def min_jerk(tau: float) -> tuple[float, float, float]:
@@ -83,6 +94,8 @@ class PhaseParams:
     standoff: float
     close_tolerance: float
     close_max_speed: float
+    align_tolerance: float
+    align_timeout_s: float
     close_dwell_s: float
     close_duration_s: float
     squeeze: float
@@ -124,6 +137,7 @@ class PhaseSupervisor(LeafSystem):
         self._normals = v6("pad_normals")
         self._grabs = v6("grab_points")
         self._object = v6("object_estimate")
+        self._mean_rel = v6("mean_relative")
         self._mode = self.DeclareVectorInputPort("mode", 1)
         self._decision = self.DeclareVectorInputPort("decision", 1)
         x0 = np.full(_SIZE, np.nan)
@@ -166,8 +180,16 @@ class PhaseSupervisor(LeafSystem):
             grabs = np.asarray(self._grabs.Eval(context)).reshape(2, 3)
             speed = np.linalg.norm(self._object.Eval(context)[3:])
             near = bool(np.all(np.linalg.norm(pads - grabs, axis=1)
-                               <= p.standoff + p.close_tolerance)
-                        and speed <= p.close_max_speed)
+                               <= p.standoff + p.close_tolerance))
+            near = near and speed <= p.close_max_speed
+            if not near:
+                x[_T_SLOW] = np.nan
+            elif math.isnan(x[_T_SLOW]):
+                x[_T_SLOW] = t
+            aligned = bool(np.all(np.linalg.norm(
+                self._tangential(context), axis=1) <= p.align_tolerance))
+            near = near and (aligned or t - x[_T_SLOW] >=
+                             p.align_timeout_s - 1e-9)
             if not near:
                 x[_T_NEAR] = np.nan
             elif math.isnan(x[_T_NEAR]):
@@ -181,6 +203,13 @@ class PhaseSupervisor(LeafSystem):
             x[_PADS_R:_PADS_R + 6] = pads.reshape(-1)
             x[_NORMALS_R:_NORMALS_R + 6] = self._normals.Eval(context)
         discrete_state.get_mutable_vector(self._state).SetFromVector(x)
+
+    def _tangential(self, context) -> np.ndarray:
+        """(2, 3): the window-mean pad - grab point offsets across the
+        desired pad normals."""
+        m = np.asarray(self._mean_rel.Eval(context)).reshape(2, 3)
+        n = np.asarray(self._plan_n.Eval(context)).reshape(2, 3)
+        return m - np.sum(m * n, axis=1, keepdims=True) * n
 
     # -- outputs ----------------------------------------------------------
     def _closing_offset(self, x, t) -> tuple[float, float]:
