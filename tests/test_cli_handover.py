@@ -58,8 +58,7 @@ def busy_port():
 
 def _bad_scenario(tmp_path):
     path = tmp_path / "bad.yaml"
-    path.write_text((SCENARIOS / "handover.yaml").read_text().replace(
-        "  close_duration_s: 0.5", "  close_duration_s: -0.5"))
+    path.write_text("kind: handover\nhandover:\n  close_duration_s: -0.5\n")
     return str(path)
 
 
