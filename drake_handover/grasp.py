@@ -84,6 +84,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import lapack as _lapack
 
 from pydrake.solvers import (ClarabelSolver, MathematicalProgram,
                              MathematicalProgramResult, OsqpSolver,
@@ -91,6 +92,7 @@ from pydrake.solvers import (ClarabelSolver, MathematicalProgram,
 
 GRAVITY = np.array([0.0, 0.0, -9.81])
 CONE_TYPES = ("socp", "pyramid")
+_EYE6 = np.eye(6)
 
 
 def skew(v: np.ndarray) -> np.ndarray:
@@ -102,20 +104,40 @@ def skew(v: np.ndarray) -> np.ndarray:
 def grasp_matrix(p_contacts: np.ndarray, p_object: np.ndarray) -> np.ndarray:
     """G (6 x 6k): object wrench [m; f] about p_object from the k contact
     wrenches [m_i; f_i] applied at the points p_contacts (k x 3), all
-    expressed in the same frame."""
+    expressed in the same frame.  G_i = [[I, [r_i]x], [0, I]],
+    r_i = p_i - p_object."""
     p_contacts = np.asarray(p_contacts, dtype=float).reshape(-1, 3)
-    k = p_contacts.shape[0]
-    G = np.zeros((6, 6 * k))
-    for i in range(k):
-        x, y, z = p_contacts[i] - p_object
-        G[:, 6 * i:6 * i + 6] = [[1, 0, 0, 0, -z, y], [0, 1, 0, z, 0, -x],
-                                 [0, 0, 1, -y, x, 0], [0, 0, 0, 1, 0, 0],
-                                 [0, 0, 0, 0, 1, 0], [0, 0, 0, 0, 0, 1]]
-    return G
+    rows = ([], [], [], [], [], [])
+    for x, y, z in (p_contacts - p_object).tolist():
+        rows[0].extend((1.0, 0.0, 0.0, 0.0, -z, y))
+        rows[1].extend((0.0, 1.0, 0.0, z, 0.0, -x))
+        rows[2].extend((0.0, 0.0, 1.0, -y, x, 0.0))
+        rows[3].extend((0.0, 0.0, 0.0, 1.0, 0.0, 0.0))
+        rows[4].extend((0.0, 0.0, 0.0, 0.0, 1.0, 0.0))
+        rows[5].extend((0.0, 0.0, 0.0, 0.0, 0.0, 1.0))
+    return np.array(rows)
 
 
 def _pinv(A: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
     return np.linalg.pinv(A, rcond=rtol)
+
+
+# The per-step numerics below call LAPACK directly: numpy.linalg's wrappers
+# cost 10-50 us each on these 6 x 6 .. 14 x 14 matrices, LAPACK itself ~2-6.
+def _solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """A^-1 B by LU (LAPACK gesv, as numpy.linalg.solve)."""
+    _, _, X, info = _lapack.dgesv(A, B)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"singular matrix (gesv info {info})")
+    return X
+
+
+_UPPER6 = np.triu(np.ones((6, 6)))
+
+
+def _inv6(A: np.ndarray) -> np.ndarray:
+    """A^-1 for a 6 x 6 A (gesv on the identity, as numpy.linalg.inv)."""
+    return _solve(A, _EYE6)
 
 
 def stacked_jacobian(J1: np.ndarray, J2: np.ndarray) -> np.ndarray:
@@ -143,7 +165,7 @@ def projector(J_c: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
 
 def grasp_pinv(G: np.ndarray) -> np.ndarray:
     """G^+ = G^T (G G^T)^-1 (G has full row rank 6 for two pads)."""
-    return G.T @ np.linalg.inv(G @ G.T)
+    return G.T @ _inv6(G @ G.T)
 
 
 @dataclass
@@ -157,23 +179,39 @@ class GraspProjection:
 
 
 def grasp_projection(G: np.ndarray, J_blk: np.ndarray) -> GraspProjection:
-    """J_c, P and (J_c^T)^+ without a 12 x 14 SVD: with U (12 x 6) an
-    orthonormal basis of null(G) (the internal wrenches), J_c = U U^T
-    blkdiag(J), and with A = U^T blkdiag(J) (6 x n, full row rank away from
-    singular postures) P = I - A^T (A A^T)^-1 A and (J_c^T)^+ =
-    U (A A^T)^-1 A.  The same matrices as `constraint_jacobian`,
-    `projector` and a pseudo-inverse (tests check it), about 5x cheaper."""
+    """J_c, P and (J_c^T)^+ without a 12 x 14 SVD.  With Z (12 x 6) a basis
+    of null(G) (the internal wrenches; Z = [I; -G_2^-1 G_1], G Z = 0),
+    A = Z^T blkdiag(J) (6 x n, full row rank away from singular postures)
+    and its thin QR A^T = Q R (Q: n x 6 orthonormal):
+      J_c = Z (Z^T Z)^-1 A,   I - P = A^T (A A^T)^-1 A = Q Q^T,
+      (J_c^T)^+ = Z (A A^T)^-1 A = Z R^-1 Q^T,
+    each independent of the choice of the basis Z.  The same matrices as
+    `constraint_jacobian`, `projector` and a pseudo-inverse (tests check
+    it), one 14 x 6 QR and 6 x 6 solves (LAPACK, direct)."""
     k = G.shape[1] // 2
-    G1, G2 = G[:, :k], G[:, k:]
-    Z = np.vstack([np.eye(k), -np.linalg.solve(G2, G1)])  # G Z = 0
-    U, _ = np.linalg.qr(Z)
-    A = U.T @ J_blk
-    AAT_inv_A = np.linalg.solve(A @ A.T, A)
-    P = np.eye(J_blk.shape[1]) - A.T @ AAT_inv_A
+    n = J_blk.shape[1]
+    Z = np.empty((2 * k, k))
+    Z[:k] = np.eye(k)
+    Z[k:] = -_solve(G[:, k:], G[:, :k])               # G Z = 0
+    A = Z.T @ J_blk
+    # Householder QR of A^T (Fortran-ordered view: no copy).
+    qr, tau, _, info = _lapack.dgeqrf(A.T)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"geqrf info {info}")
+    Q, _, info = _lapack.dorgqr(qr, tau)
+    # R^-1 (dtrtri reads and writes the upper triangle only; below it are
+    # the Householder vectors).
+    R_inv, info2 = _lapack.dtrtri(qr[:k])
+    R_inv = R_inv * _UPPER6 if k == 6 else np.triu(R_inv)
+    if info != 0 or info2 != 0:
+        raise np.linalg.LinAlgError("A = Z^T blkdiag(J) is rank deficient "
+                                    "(singular posture)")
+    P = np.eye(n) - Q @ Q.T
     P = 0.5 * (P + P.T)
-    return GraspProjection(G_pinv=grasp_pinv(G), J_c=U @ A, P=P,
-                           JcT_pinv=U @ AAT_inv_A,
-                           constrained_basis=np.linalg.qr(A.T)[0])
+    return GraspProjection(G_pinv=grasp_pinv(G),
+                           J_c=Z @ _solve(Z.T @ Z, A), P=P,
+                           JcT_pinv=(Z @ R_inv) @ Q.T,
+                           constrained_basis=Q)
 
 
 def constrained_inertia(P: np.ndarray, M: np.ndarray) -> np.ndarray:
@@ -184,13 +222,13 @@ def constrained_inertia(P: np.ndarray, M: np.ndarray) -> np.ndarray:
 def constrained_acceleration(M_c: np.ndarray, P: np.ndarray,
                              tau: np.ndarray, H: np.ndarray) -> np.ndarray:
     """qdd = M_c^-1 P (tau - H), eq. (23)."""
-    return np.linalg.solve(M_c, P @ (tau - H))
+    return _solve(M_c, P @ (tau - H))
 
 
 def split_torque(P: np.ndarray, u1u: np.ndarray,
                  u1c: np.ndarray) -> np.ndarray:
     """tau = P u1u + (I - P) u1c, eq. (25)."""
-    return P @ u1u + u1c - P @ u1c
+    return P @ (u1u - u1c) + u1c
 
 
 def object_jacobian(G: np.ndarray, J_blk: np.ndarray,
@@ -249,6 +287,8 @@ class ImpedanceResult:
     Lambda_c: np.ndarray     # (6 x 6) constrained Cartesian inertia
     h_c: np.ndarray          # (6) Cartesian bias force
     F: np.ndarray            # (6) the commanded object wrench
+    # (n x n) M_c^-1 P, for reuse by `predicted_wrench_model`.
+    MinvP: np.ndarray | None = None
 
 
 def cartesian_impedance(J: np.ndarray, M_c: np.ndarray, P: np.ndarray,
@@ -265,16 +305,18 @@ def cartesian_impedance(J: np.ndarray, M_c: np.ndarray, P: np.ndarray,
     consistent null space of the object task (leaves xdd unchanged)."""
     K = np.diag(K) if np.ndim(K) == 1 else np.asarray(K)
     D = np.diag(D) if np.ndim(D) == 1 else np.asarray(D)
-    MinvP = np.linalg.solve(M_c, P)                      # M_c^-1 P
+    MinvP = _solve(M_c, P)                               # M_c^-1 P
     JMinvP = J @ MinvP
     Lambda_inv = JMinvP @ J.T
-    Lambda_c = np.linalg.inv(0.5 * (Lambda_inv + Lambda_inv.T))
+    Lambda_c = _inv6(0.5 * (Lambda_inv + Lambda_inv.T))
     h_c = Lambda_c @ (JMinvP @ H - Jdot_qdot)
     F = h_c + Lambda_c @ xdd_d - D @ xd_err - K @ x_err
-    u1u = J.T @ F
-    if tau_0 is not None:
-        u1u = u1u + tau_0 - J.T @ (Lambda_c @ (JMinvP @ tau_0))
-    return ImpedanceResult(u1u=u1u, Lambda_c=Lambda_c, h_c=h_c, F=F)
+    if tau_0 is None:
+        u1u = J.T @ F
+    else:
+        u1u = J.T @ (F - Lambda_c @ (JMinvP @ tau_0)) + tau_0
+    return ImpedanceResult(u1u=u1u, Lambda_c=Lambda_c, h_c=h_c, F=F,
+                           MinvP=MinvP)
 
 
 @dataclass
@@ -292,16 +334,21 @@ def predicted_wrench_model(M: np.ndarray, H: np.ndarray, P: np.ndarray,
                            M_c: np.ndarray, J_c: np.ndarray, G: np.ndarray,
                            u1u: np.ndarray,
                            obj: ObjectModel | None = None,
-                           proj: GraspProjection | None = None
+                           proj: GraspProjection | None = None,
+                           MinvP: np.ndarray | None = None
                            ) -> WrenchModel:
     """The contact wrenches predicted from the model as affine functions of
     u1c (NOTES.md): J_c^T lambda = (I - P)(M qdd + H - tau), qdd from eq.
     (23).  M, H (and M_c) are the augmented ones when `obj` is given.
     Returns the wrenches the pads exert on the object:
-    G^+ (M_o a_o - w_g) - lambda."""
+    G^+ (M_o a_o - w_g) - lambda.  `MinvP` (M_c^-1 P, e.g. from
+    `cartesian_impedance`) saves a solve: qdd = M_c^-1 P (P u1u - H)."""
     n = M.shape[0]
     I_P = np.eye(n) - P
-    qdd = np.linalg.solve(M_c, P @ (P @ u1u - H))    # P tau = P u1u
+    if MinvP is None:
+        qdd = _solve(M_c, P @ (P @ u1u - H))         # P tau = P u1u
+    else:
+        qdd = MinvP @ (u1u - H)                      # P P = P
     if proj is None:
         JcT_pinv, G_pinv = _pinv(J_c).T, _pinv(G)
     else:
@@ -454,6 +501,16 @@ class GraspQP:
                 L[1, 6 * i + 3] = 1.0
                 L[2, 6 * i + 4] = 1.0
                 self._lorentz_sel.append(L)
+        # Every row the update needs, stacked: the linear constraints, the
+        # Lorentz cones' affine maps, the pads' moments; one product per
+        # step, S [B_loc, c_loc], then views.
+        self._sel = np.vstack([self._rows_all, *self._lorentz_sel,
+                               np.eye(6 * npad)[self._moment_rows]])
+        self._m = m
+        self._num_vars = k
+        self._eye_k = np.eye(k)
+        self._zeros_k = np.zeros(k)
+        self._BC = np.zeros((6 * npad, k + 1))
 
     @property
     def last_feasible(self) -> np.ndarray:
@@ -469,42 +526,49 @@ class GraspQP:
         wrench model F = B u1c + c and the pads' orientations R_WC
         (`basis`: range(I - P), n x reduced, when reduced)."""
         n = self.n
+        k = self._num_vars
         if self._reduced > 0:
             if basis is None or basis.shape != (n, self._reduced):
                 raise ValueError("GraspQP(reduced): pass the basis of "
                                  f"range(I - P), {n} x {self._reduced}")
-            k = self._reduced
             B_model = model.B @ basis
-            Q = np.eye(k)
+            Q = self._eye_k
         else:
-            k = n
             B_model = model.B
             Q = np.eye(n) - P + self._eps * np.eye(n)
-        # Local (pad-frame) wrenches: w = T F = (T B) u + T c.
+        # Local (pad-frame) wrenches: w = T F = (T B) u + T c, as one
+        # product T [B, c].
         T = self._T
         for i, R in enumerate(R_WC):
             T[6 * i:6 * i + 3, 6 * i:6 * i + 3] = R.T
             T[6 * i + 3:6 * i + 6, 6 * i + 3:6 * i + 6] = R.T
-        B_loc = T @ B_model
-        c_loc = T @ model.c
+        BC = self._BC
+        BC[:, :k] = B_model
+        BC[:, k] = model.c
+        BC_loc = T @ BC
+        B_loc, c_loc = BC_loc[:, :k], BC_loc[:, k]
+        # All constraint rows (and the moments) at once.
+        S = self._sel @ BC_loc
+        m = self._m
         if self._w_m > 0:
             # w_m sum |m_i|^2 with m = S_m (B_loc u + c_loc): centre the CoP.
-            Bm = B_loc[self._moment_rows]
-            Q = Q + self._w_m * Bm.T @ Bm
-            lin = self._w_m * Bm.T @ c_loc[self._moment_rows]
+            Sm = S[m + 3 * len(self._lorentz):]
+            Bm = Sm[:, :k]
+            Q = Q + self._w_m * (Bm.T @ Bm)
+            lin = self._w_m * (Bm.T @ Sm[:, k])
         else:
-            lin = np.zeros(k)
+            lin = self._zeros_k
         # The cost is 0.5 u^T (2Q) u + (2 lin)^T u: u^T (I-P) u + eps |u|^2
         # (+ w_m sum |m_i|^2, without its constant).
         self._cost.evaluator().UpdateCoefficients(
             2.0 * Q, 2.0 * lin, 0.0, is_convex=True)
-        A = self._rows_all @ B_loc
-        ub = self._ub_offset - self._rows_all @ c_loc
-        self._lin.evaluator().UpdateCoefficients(A, self._lb, ub)
-        for i, L in enumerate(self._lorentz_sel):
+        self._lin.evaluator().UpdateCoefficients(
+            S[:m, :k], self._lb, self._ub_offset - S[:m, k])
+        for i, lorentz in enumerate(self._lorentz):
             # z = [mu f_z, f_x, f_y] in the Lorentz cone.
-            self._lorentz[i].evaluator().UpdateCoefficients(L @ B_loc,
-                                                            L @ c_loc)
+            r = m + 3 * i
+            lorentz.evaluator().UpdateCoefficients(S[r:r + 3, :k],
+                                                   S[r:r + 3, k])
         start = time.perf_counter()
         try:
             self.solver.Solve(self.prog, None, self._options, self._result)
@@ -513,18 +577,18 @@ class GraspQP:
             ok = False
         elapsed = time.perf_counter() - start
         if ok:
-            u = self._result.GetSolution(self._u)
-            if self._reduced > 0:
-                u = basis @ u
-            ok = bool(np.all(np.isfinite(u)))
+            # _u are the program's only decision variables, in order.
+            z = self._result.get_x_val()
+            u = basis @ z if self._reduced > 0 else z
+            ok = bool(np.isfinite(u).all())
         if ok:
-            self._last = np.asarray(u, dtype=float)
+            self._last = u
+            local = B_loc @ z + c_loc
         else:
             self.failures += 1
-        u = self._last
-        local = to_pad_frames(model(u), R_WC)
-        return QpSolution(u1c=u.copy(), success=ok, wrenches_local=local,
-                          solve_time_s=elapsed)
+            local = T @ model(self._last)
+        return QpSolution(u1c=self._last.copy(), success=ok,
+                          wrenches_local=local, solve_time_s=elapsed)
 
 
 def minimum_squeeze(weight_share_N: float, mu: float, f_min: float) -> float:

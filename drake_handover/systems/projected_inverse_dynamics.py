@@ -70,7 +70,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, JacobianWrtVariable
@@ -112,15 +111,33 @@ class ControllerParams:
 
 
 def _rotation_vector(R: np.ndarray) -> np.ndarray:
-    aa = RotationMatrix(RotationMatrix.ProjectToRotationMatrix(R)).ToAngleAxis()
-    return aa.angle() * aa.axis()
+    """log(R) as angle * axis.  Closed form (the rotations here stay far
+    from pi); within ~0.45 rad of pi, Drake's projection and AngleAxis."""
+    c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
+    if c < -0.9:
+        aa = RotationMatrix(
+            RotationMatrix.ProjectToRotationMatrix(R)).ToAngleAxis()
+        return aa.angle() * aa.axis()
+    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    s = 0.5 * math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    angle = math.atan2(s, c)
+    if angle < 1e-4:
+        return (0.5 * (1.0 + angle * angle / 6.0)) * v
+    return (0.5 * angle / s) * v
 
 
 def _exp_rotation(w: np.ndarray) -> np.ndarray:
-    angle = float(np.linalg.norm(w))
+    """exp([w]x) by Rodrigues' formula."""
+    wx, wy, wz = (float(c) for c in w)
+    angle = math.sqrt(wx * wx + wy * wy + wz * wz)
     if angle < 1e-12:
         return np.eye(3)
-    return RotationMatrix(AngleAxis(angle, w / angle)).matrix()
+    x, y, z = wx / angle, wy / angle, wz / angle
+    s, c = math.sin(angle), math.cos(angle)
+    t = 1.0 - c
+    return np.array([[c + x * x * t, x * y * t - z * s, x * z * t + y * s],
+                     [x * y * t + z * s, c + y * y * t, y * z * t - x * s],
+                     [x * z * t - y * s, y * z * t + x * s, c + z * z * t]])
 
 
 class ProjectedInverseDynamics(LeafSystem):
@@ -147,8 +164,21 @@ class ProjectedInverseDynamics(LeafSystem):
         self._params = params
         self._limits = (plant_effort_limits(plant) if effort_limits is None
                         else np.asarray(effort_limits, float))
+        self._neg_limits = -self._limits
         self._B_T = plant.MakeActuationMatrix().T
         self._context = plant.CreateDefaultContext()
+        # The last kinematics (_kinematics is memoised on the state).
+        self._kin_x = None
+        self._kin = None
+        # Constants of the per-step law.
+        self._zero3 = np.zeros(3)
+        self._K, self._D = (
+            np.diag(g) if np.ndim(g) == 1 else np.asarray(g, dtype=float)
+            for g in (np.asarray(params.stiffness, dtype=float),
+                      np.asarray(params.damping, dtype=float)))
+        d = np.array([params.internal_rotational_damping] * 3
+                     + [params.internal_translational_damping] * 3)
+        self._d_int = np.concatenate([d, d])
         self._qp = grasp.GraspQP(n, params.pad_limits, params.cone,
                                  moment_weight=params.moment_weight,
                                  reduced=6)
@@ -183,32 +213,41 @@ class ProjectedInverseDynamics(LeafSystem):
 
     # -- the law, on plain vectors ---------------------------------------
     def _kinematics(self, x: np.ndarray):
+        """M, H, blkdiag(J), the pads' Jdot v and poses at state x.  Memoised
+        on x (the re-latch and the law of one tick share it); callers must
+        not modify the returned arrays."""
+        if self._kin_x is not None and np.array_equal(x, self._kin_x):
+            return self._kin
         plant, ctx, n = self._plant, self._context, self._n
         plant.SetPositionsAndVelocities(ctx, x)
         M = plant.CalcMassMatrix(ctx)
         H = plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)
         world = plant.world_frame()
-        J_rows, bias, poses = [], [], []
-        for frame in self._pads:
-            J_rows.append(plant.CalcJacobianSpatialVelocity(
-                ctx, JacobianWrtVariable.kV, frame, np.zeros(3), world,
-                world))
+        J_blk = np.empty((12, n))                      # blkdiag(J1, J2)
+        bias = np.empty(12)
+        poses = []
+        for i, frame in enumerate(self._pads):
+            J_blk[6 * i:6 * i + 6] = plant.CalcJacobianSpatialVelocity(
+                ctx, JacobianWrtVariable.kV, frame, self._zero3, world,
+                world)
             a = plant.CalcBiasSpatialAcceleration(
-                ctx, JacobianWrtVariable.kV, frame, np.zeros(3), world, world)
-            bias.append(np.concatenate([a.rotational(), a.translational()]))
+                ctx, JacobianWrtVariable.kV, frame, self._zero3, world, world)
+            bias[6 * i:6 * i + 3] = a.rotational()
+            bias[6 * i + 3:6 * i + 6] = a.translational()
             poses.append(plant.CalcRelativeTransform(ctx, world, frame))
-        J_blk = np.vstack(J_rows)                      # blkdiag(J1, J2)
-        return M, H, J_blk, np.concatenate(bias), poses
+        self._kin_x = np.array(x, dtype=float)
+        self._kin = (M, H, J_blk, bias, poses)
+        return self._kin
 
     def compute(self, x: np.ndarray, xd: np.ndarray, latch: np.ndarray):
         """One step of the law on plain vectors.  Returns (tau unclipped,
-        QpSolution, pose error (6), new last-u1c)."""
+        QpSolution, pose error (6))."""
         n, p = self._n, self._params
         q, v = x[:n], x[n:]
         M, H, J_blk, Jdot_v, poses = self._kinematics(x)
         R_WC = [X.rotation().matrix() for X in poses]
         p_pads = np.array([X.translation() for X in poses])
-        p_o = p_pads.mean(axis=0)
+        p_o = 0.5 * (p_pads[0] + p_pads[1])
         G = grasp.grasp_matrix(p_pads, p_o)
         proj = grasp.grasp_projection(G, J_blk)
         J_c, P = proj.J_c, proj.P
@@ -227,26 +266,27 @@ class ProjectedInverseDynamics(LeafSystem):
         J = obj.J
         M_aug, H_aug = M + obj.M_add, H + obj.H_add
         M_c = grasp.constrained_inertia(P, M_aug)
-        x_err = np.concatenate([_rotation_vector(R_WO), p_o - p_d])
-        V_o = J @ v
-        xd_err = V_o - np.concatenate([np.zeros(3), v_d])
-        xdd_d = np.concatenate([np.zeros(3), a_d])
+        x_err = np.empty(6)
+        x_err[:3] = _rotation_vector(R_WO)
+        x_err[3:] = p_o - p_d
+        xd_err = J @ v
+        xd_err[3:] -= v_d
+        xdd_d = np.zeros(6)
+        xdd_d[3:] = a_d
         # The null-space torque carries the gravity/bias H_aug too: h_c of
         # eq. (26) compensates only the task part of P H (J^T h_c = H -
         # N^T H), and without N^T H the two elbows would sag.
         tau_0 = H_aug - p.null_stiffness * (q - q_ref) - p.null_damping * v
         imp = grasp.cartesian_impedance(J, M_c, P, H_aug, Jdot_v_o, xdd_d,
-                                        xd_err, x_err, p.stiffness,
-                                        p.damping, tau_0=tau_0)
+                                        xd_err, x_err, self._K, self._D,
+                                        tau_0=tau_0)
         model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, J_c, G,
-                                             imp.u1u, obj, proj)
+                                             imp.u1u, obj, proj, imp.MinvP)
         sol = self._qp.solve(P, model, R_WC, proj.constrained_basis)
-        # The damping of the pads' relative motion, added after the QP.
-        d = np.array([p.internal_rotational_damping] * 3
-                     + [p.internal_translational_damping] * 3)
-        V = J_blk @ v
-        N_G = np.eye(12) - proj.G_pinv @ G
-        W_d = -N_G @ (np.concatenate([d, d]) * V)
+        # The damping of the pads' relative motion, added after the QP:
+        # W_d = -(I - G^+ G) D_int blkdiag(J) v.
+        y = self._d_int * (J_blk @ v)
+        W_d = proj.G_pinv @ (G @ y) - y
         tau = grasp.split_torque(P, imp.u1u, sol.u1c) + J_blk.T @ W_d
         return tau, sol, x_err
 
@@ -285,13 +325,13 @@ class ProjectedInverseDynamics(LeafSystem):
         self._qp.failures = int(status[1])
         tau, sol, x_err = self.compute(x, xd, latch)
         u = self._B_T @ tau
-        if not np.all(np.isfinite(u)):
+        if not np.isfinite(u).all():
             u = context.get_discrete_state(self._tau_state).CopyToVector()
-        clipped = np.clip(u, -self._limits, self._limits)
+        clipped = np.minimum(np.maximum(u, self._neg_limits), self._limits)
         status[0] = 1.0 if sol.success else 0.0
         if active:
             status[1] = float(self._qp.failures)
-            status[2] += 1.0 if np.any(np.abs(u) > self._limits) else 0.0
+            status[2] += 1.0 if (np.abs(u) > self._limits).any() else 0.0
         status[3] = 1.0 if active else 0.0
         latch[18 + n:] = sol.u1c
         discrete_state.set_value(self._tau_state, clipped)
