@@ -80,10 +80,11 @@ def test_threshold_baseline_runs_and_differs(full_run, tmp_path):
     assert rc == 0
     m = json.loads((out / "metrics.json").read_text())
     assert m["rule"] == "threshold_eq2"
-    # Eq. (2) on single noisy samples chatters at the touch: it enters
-    # contact many times where the confidence rule enters once.
-    assert m["transition_count"] > 1
-    assert m["transition_count"] != m_conf["transition_count"]
+    assert m["transition_count"] >= 1
+    # Eq. (2) decides on the first single noisy sample within delta: it
+    # switches earlier than the windowed confidence rule, before the touch.
+    assert m["switch_time_s"] < m_conf["switch_time_s"]
+    assert m["detection_delay_s"] < m_conf["detection_delay_s"]
 
 
 def test_baseline_scenarios_differ_from_handover_only_in_the_rule():
