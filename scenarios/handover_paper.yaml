@@ -34,8 +34,12 @@ mocap:
 # (the mocap's, computed from the measured box pose).  The relative vector is
 # ~0 at contact, so delta is a contact TOLERANCE on the 6-D distance (the
 # paper's delta = 0.17 m is its marker offset: it compared the end effectors
-# with the markers 17 cm inside the box).  At the standoff the 6-D distance
-# is sqrt(2) * 6 mm = 8.5 mm > delta.
+# with the markers 17 cm inside the box).  delta must exceed what is left of
+# the relative vector at the touch -- friction locks the pads' tangential
+# offset from the grab points (1-3 mm after the alignment) -- and stay below
+# the standoff's sqrt(2) * 6 mm = 8.5 mm.  With sigma~ = 1 mm and T_k = 15,
+# the posterior P crosses delta_p = 0.99 at a window-mean 6-D distance of
+# 4.4 mm; at the standoff P ~ 1e-42.
 confidence:
   window: 15
   delta: 0.005
