@@ -185,12 +185,28 @@ class _Truth:
         return float(max(0.0, np.max(self._lo - q), np.max(q - self._hi)))
 
 
-def _arrival_time(t, err, tol=0.01):
-    """Arrival at standoff: the first time err is within tol (NaN if never).
-    (Whether the pad then stays there is measured separately:
-    `max_error_after_arrival_m`, `max_tracking_error_m`.)"""
+# Arrival at standoff: within ARRIVAL_TOL of the standoff point ...
+ARRIVAL_TOL = 0.01
+# ... and staying within STAY_TOL of it from then on (the box still sways;
+# an arm whose elbow is at its speed limit may lag up to ~2 cm meanwhile).
+STAY_TOL = 0.02
+
+
+def _first_entry(t, err, tol=ARRIVAL_TOL):
+    """The first time err is within tol (NaN if never)."""
     inside = np.nonzero(err <= tol)[0]
     return float(t[inside[0]]) if inside.size else float("nan")
+
+
+def _arrival_time(t, err, tol=ARRIVAL_TOL, stay=STAY_TOL):
+    """Arrival at standoff: the first time err is within tol AFTER WHICH it
+    never leaves the band `stay` again (NaN if never).  A pad that sweeps
+    through its grab point and falls behind again (a fly-by) has not
+    arrived; `_first_entry` reports the first touch of the 1 cm ball."""
+    outside = np.nonzero(err > stay)[0]
+    start = outside[-1] + 1 if outside.size else 0
+    inside = np.nonzero(err[start:] <= tol)[0]
+    return float(t[start + inside[0]]) if inside.size else float("nan")
 
 
 def run(scenario: Scenario, options: RunOptions) -> dict:
@@ -249,14 +265,19 @@ def run(scenario: Scenario, options: RunOptions) -> dict:
     errs = np.array(errs)
     dists = np.array(dists)
     arrival = [_arrival_time(t, errs[:, i]) for i in range(2)]
+    first = [_first_entry(t, errs[:, i]) for i in range(2)]
     both = max(arrival) if not np.isnan(arrival).any() else float("nan")
     # Tracking: after both pads have arrived AND the approach is over (the
     # box only sways in the person's hand).
     after = (t >= max(both, box_stop)) if not math.isnan(both) else \
         np.zeros_like(t, bool)
-    # Settling: the worst error from arrival to the end of the approach.
-    settle = (t >= both) & (t <= box_stop) if not math.isnan(both) else \
-        np.zeros_like(t, bool)
+    # After arrival: from both pads' arrival to the end of the run.
+    settled = (t >= both) if not math.isnan(both) else np.zeros_like(t, bool)
+    # Overshoot: the worst error from the FIRST entry into the 1 cm ball to
+    # the end of the approach (a fly-by shows here).
+    first_both = max(first) if not np.isnan(first).any() else float("nan")
+    settle = (t >= first_both) & (t <= box_stop) \
+        if not math.isnan(first_both) else np.zeros_like(t, bool)
     sat = reach.saturation_log.FindLog(context).data()[0]
     metrics = {
         "arrival_time_gap_s": abs(arrival[0] - arrival[1]),
@@ -265,10 +286,16 @@ def run(scenario: Scenario, options: RunOptions) -> dict:
         "min_arm_arm_distance_m": float(dists.min()),
         "max_joint_limit_violation_rad": float(max(viol)),
         "saturated_steps": int(np.count_nonzero(sat > 0)),
-        "max_error_after_arrival_m": float(errs[settle].max())
+        "max_error_after_arrival_m": float(errs[settled].max())
+        if settled.any() else float("nan"),
+        "max_overshoot_m": float(errs[settle].max())
         if settle.any() else float("nan"),
         "arrival_time_left_s": arrival[0],
         "arrival_time_right_s": arrival[1],
+        "first_entry_left_s": first[0],
+        "first_entry_right_s": first[1],
+        "arrival_tolerance_m": ARRIVAL_TOL,
+        "stay_tolerance_m": STAY_TOL,
         "box_stop_time_s": box_stop,
         "arrived_before_box_stopped": bool(both < box_stop),
         "final_pad_error_m": errs[-1].tolist(),

@@ -467,12 +467,14 @@ class PlannerConfig:
     standoff: float = 0.005
     # The intercept point x_IC [x, y, z], metres; None: operator.handover_xyz.
     intercept_xyz: typing.Optional[typing.List[float]] = None
-    # The coordination parameter gamma: exp (the authors'), rational, tanh or constant.
+    # The coordination parameter gamma: exp (the authors'), rational, tanh, saturating or constant.
     gamma: str = "exp"
     # k of gamma = exp(-k r^2), 1/(1 + k r^2) or tanh(sqrt(k) r)/(sqrt(k) r), 1/m^2 (> 0); the authors' 0.1.
     gamma_gain: float = 0.1
     # gamma for gamma: constant, in (0, 1].
     gamma_value: float = 0.5
+    # n of gamma: saturating, (1 + (k r^2)^(n/2))^(-1/n): the knee's sharpness (>= 4).
+    gamma_power: float = 6.0
     # Object stiffness a1 (A1 = -a1 I of eq. 14), 1/s^2 (> 0).
     object_stiffness: float = 16.0
     # Object damping a2 (A2 = -a2 I of eq. 14), 1/s (> 0).
@@ -505,7 +507,8 @@ class PlannerConfig:
         if self.intercept_xyz is not None:
             check_length(f"{path}.intercept_xyz", self.intercept_xyz, 3)
         check_choice(f"{path}.gamma", self.gamma,
-                     ("exp", "rational", "tanh", "constant"))
+                     ("exp", "rational", "tanh", "saturating", "constant"))
+        check_range(f"{path}.gamma_power", self.gamma_power, 4.0)
         check_range(f"{path}.gamma_gain", self.gamma_gain, 0.0, lo_open=True)
         check_range(f"{path}.gamma_value", self.gamma_value, 0.0, 1.0,
                     lo_open=True)

@@ -49,24 +49,36 @@ gamma_ddot x^e: the first three terms of (14) are exactly ydd.
   ``exp`` (the authors': exp(-k ||r||^2), already in (0, 1]),
   ``rational`` (1 / (1 + k ||r||^2)), ``tanh`` (tanh(u) / u with
   u = sqrt(k) ||r||) and ``constant`` (a fixed gamma, for tests and the
-  uncoordinated baseline).  With ``exp`` and ``rational``, gamma ||r|| is
+  uncoordinated baseline), and ``saturating``
+  ((1 + (k ||r||^2)^(n/2))^(-1/n), n = ``power``; see below).  With
+  ``exp`` and ``rational``, gamma ||r|| is
   not monotonic in ||r||: the virtual object first goes OUT to meet a far
   object and then comes back with it, which an arm at its joint-speed limit
   cannot follow.  ``tanh`` makes gamma ||r|| = tanh(u) / sqrt(k) increase
   monotonically with ||r|| and saturate at 1 / sqrt(k): the virtual object
   waits at most 1 / sqrt(k) out from x_IC toward the object and retreats
-  with it, never reversing (used by scenarios/reach.yaml).
+  with it, never reversing.  But tanh is soft: gamma(6 cm) = 0.89 for
+  k = 100, so a box that comes to rest 6 cm from x_IC (the person's end
+  point varies) keeps the virtual object 6 mm short of it for good.
+  ``saturating`` is the sharp version: gamma ||r|| = ||r|| / (1 + (||r|| /
+  D)^n)^(1/n), D = 1 / sqrt(k), is also monotonic and bounded by D, yet
+  gamma stays within 3 % of 1 out to 0.75 D (n = 6): the virtual object
+  waits at most D out toward the approaching box, never goes out to meet
+  it (which an arm whose elbow is nearly stretched cannot follow back) and
+  sits on the box wherever in the hand-over region it stops (used by
+  scenarios/reach.yaml).
 
 Integration is semi-implicit Euler at the control period (1 ms).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-GAMMA_FUNCTIONS = ("exp", "rational", "tanh", "constant")
+GAMMA_FUNCTIONS = ("exp", "rational", "tanh", "saturating", "constant")
 
 
 def _fail(name, value, allowed):
@@ -76,12 +88,14 @@ def _fail(name, value, allowed):
 @dataclass(frozen=True)
 class GammaFunction:
     """The coordination parameter gamma(r), r = x_o - x_IC."""
-    # exp, rational or constant.
+    # exp, rational, tanh, saturating or constant.
     kind: str = "exp"
     # k of exp(-k||r||^2) or 1/(1+k||r||^2), 1/m^2 (> 0); the authors' 0.1.
     gain: float = 0.1
     # gamma for kind=constant, in (0, 1].
     value: float = 0.5
+    # n of kind=saturating (>= 4): the sharpness of its knee.
+    power: float = 6.0
 
     def __post_init__(self):
         if self.kind not in GAMMA_FUNCTIONS:
@@ -90,6 +104,8 @@ class GammaFunction:
             _fail("gamma gain", self.gain, "> 0")
         if not 0 < self.value <= 1:
             _fail("gamma value", self.value, "(0, 1]")
+        if not self.power >= 4:
+            _fail("gamma power", self.power, ">= 4")
 
     def __call__(self, r, rd=None, rdd=None):
         """(gamma, gamma_dot, gamma_ddot) given r and its time derivatives."""
@@ -107,6 +123,16 @@ class GammaFunction:
         if self.kind == "exp":
             g = np.exp(-k * rho)
             g1, g2 = -k * g, k * k * g          # dg/drho, d2g/drho2
+        elif self.kind == "saturating":
+            # gamma = (1 + s^m)^(-1/(2m)), s = k rho, m = n / 2.
+            m = 0.5 * self.power
+            s = k * rho
+            A = 1.0 + s**m
+            c = -1.0 / (2.0 * m) - 1.0
+            g = A ** (-1.0 / (2.0 * m))
+            g1 = -0.5 * k * s ** (m - 1.0) * A**c
+            g2 = -0.5 * k * k * s ** (m - 2.0) * A ** (c - 1.0) * (
+                (m - 1.0) * A + c * m * s**m)
         else:  # rational
             s = 1.0 + k * rho
             g = 1.0 / s
@@ -268,7 +294,7 @@ class VirtualObject:
 
 
 def _clip_norm(vec, limit):
-    n = float(np.linalg.norm(vec))
+    n = math.sqrt(float(vec @ vec))
     return vec if n <= limit else vec * (limit / n)
 
 
@@ -308,6 +334,7 @@ class ObjectFilter:
         self.velocity_decay = velocity_decay_s
         self.gate = gate
         self.max_rejections = max_rejections
+        self._cache = {}
         self.reset()
 
     def reset(self, position=None):
@@ -325,13 +352,24 @@ class ObjectFilter:
         if not self.initialised:
             return
         self.since_sample += dt
-        fa = np.exp(-dt / self.accel_decay)
-        fv = np.exp(-dt / self.velocity_decay) if self.since_sample > 0.05 \
-            else 1.0
-        F = np.array([[1.0, dt, 0.5 * dt * dt], [0.0, fv, dt], [0.0, 0.0, fa]])
-        G = np.array([dt**3 / 6.0, dt * dt / 2.0, dt])
+        F, FT, QG = self._transition(dt, self.since_sample > 0.05)
         self.s = F @ self.s
-        self.P = F @ self.P @ F.T + self.q * np.outer(G, G)
+        self.P = F @ self.P @ FT + QG
+
+    def _transition(self, dt: float, decaying: bool):
+        """(F, F^T, q G G^T) for a step dt, cached (dt is the same each
+        control step, so this is built twice per run, not every step)."""
+        key = (dt, decaying)
+        hit = self._cache.get(key)
+        if hit is None:
+            fa = math.exp(-dt / self.accel_decay)
+            fv = math.exp(-dt / self.velocity_decay) if decaying else 1.0
+            F = np.array([[1.0, dt, 0.5 * dt * dt], [0.0, fv, dt],
+                          [0.0, 0.0, fa]])
+            G = np.array([dt**3 / 6.0, dt * dt / 2.0, dt])
+            hit = (F, F.T.copy(), self.q * np.outer(G, G))
+            self._cache[key] = hit
+        return hit
 
     def update(self, z) -> bool:
         """Fuse one sample (3,); NaN is skipped.  Returns True if used."""

@@ -28,12 +28,18 @@ mocap:
   noise_std: 0.001
 planner:
   standoff: 0.005
-  # gamma = exp(-k ||x_o - x_IC||^2).  The authors' k = 0.1 puts the virtual
-  # object at 90 % of the way to a box still 1 m out, beyond an iiwa's
-  # reach; k = 20 keeps it near the intercept point until the box is
-  # ~30 cm away (gamma = 0.34 at 30 cm, 0.89 at 10 cm, 0.99 at 3 cm).
-  gamma: exp
-  gamma_gain: 12.0
+  # gamma = (1 + (k r^2)^3)^(-1/6), r = ||x_o - x_IC|| ("saturating",
+  # n = 6): gamma r rises monotonically to D = 1/sqrt(k) = 8 cm, so the
+  # virtual object waits at most 8 cm out toward the approaching box and
+  # then retreats with it, never going out to meet it; gamma > 0.97 within
+  # 6 cm, so it sits on the box wherever in the hand-over region (+-4 cm)
+  # the person stops.  (The authors' exp(-0.1 r^2) puts the virtual object
+  # at 90 % of the way to a box still 1 m out, beyond an iiwa's reach;
+  # exp(-12 r^2) made it go 12 cm out to meet the box, where the elbow is
+  # nearly stretched, and the pads flew past the box and fell 2-6 cm behind.)
+  gamma: saturating
+  gamma_gain: 156.25
+  gamma_power: 6.0
   # A1 = -100 I, A2 = -20 I: critically damped at w = 10 rad/s.
   object_stiffness: 100.0
   object_damping: 20.0

@@ -158,7 +158,9 @@ def test_both_arms_arrive_together():
 def test_gamma_derivatives_match_finite_differences():
     for gf in (GammaFunction("exp", gain=0.7),
                GammaFunction("rational", gain=2.0),
-               GammaFunction("tanh", gain=40.0)):
+               GammaFunction("tanh", gain=40.0),
+               GammaFunction("saturating", gain=4.0),
+               GammaFunction("saturating", gain=4.0, power=4.0)):
         def r(t):
             return np.array([0.5 * np.cos(t), 0.3 * t, 0.2 * t * t])
 
@@ -177,9 +179,29 @@ def test_gamma_derivatives_match_finite_differences():
         assert gdd == pytest.approx((gpd - gmd) / (2 * h), rel=1e-5)
 
 
+def test_saturating_gamma_waits_at_most_d_out_yet_reaches_the_box():
+    """gamma r rises monotonically to D = 1/sqrt(k) (the virtual object
+    never goes out to meet the box and then reverses), while gamma ~ 1 a
+    little inside D (it sits on a box at rest anywhere in the region)."""
+    D = 0.08
+    gf = GammaFunction("saturating", gain=1.0 / D**2)
+    rho = np.linspace(0.0, 1.5, 3001)
+    g = np.array([gf(np.array([p, 0.0, 0.0]))[0] for p in rho])
+    f = g * rho
+    assert np.all(np.diff(f) > 0)
+    assert f[-1] < D and f[-1] > 0.99 * D
+    assert np.all(g[rho <= 0.75 * D] > 0.97)
+    # The authors' exp is not monotonic: it goes out to meet the box.
+    ge = np.array([GammaFunction("exp", gain=12.0)(np.array([p, 0, 0]))[0]
+                   for p in rho])
+    assert np.any(np.diff(ge * rho) < 0)
+
+
 def test_bad_parameters_name_themselves():
     with pytest.raises(ValueError, match="gamma kind"):
         GammaFunction("cubic")
+    with pytest.raises(ValueError, match="gamma power"):
+        GammaFunction("saturating", power=2.0)
     with pytest.raises(ValueError, match="a1"):
         VirtualObjectParams(a1=(1.0, -1.0, 1.0))
     with pytest.raises(ValueError, match="coupling"):

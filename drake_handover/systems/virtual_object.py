@@ -28,12 +28,15 @@ Layer: systems.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
 from drake_handover.virtual_object import (
-    ObjectFilter, VirtualObject, VirtualObjectParams, grab_offsets)
+    ObjectFilter, VirtualObject, VirtualObjectParams)
 
 # State layout.
 _F_S, _F_P, _F_MISC = 0, 9, 18          # filter state, covariance, misc (3)
@@ -87,6 +90,8 @@ class VirtualObjectPlanner(LeafSystem):
         self._plant = plant
         self._pads = list(pad_frames)
         self._pctx = plant.CreateDefaultContext()
+        self._world = plant.world_frame()
+        self._zero3 = np.zeros(3)
         self._nq = plant.num_positions()
         self._vo = VirtualObject(params, intercept)
         self._filter = ObjectFilter(noise_std, **(filter_kwargs or {}))
@@ -136,13 +141,12 @@ class VirtualObjectPlanner(LeafSystem):
         x = np.asarray(robot_state)
         self._plant.SetPositionsAndVelocities(self._pctx, x)
         pos, vel, z = [], [], []
-        W = self._plant.world_frame()
-        from pydrake.multibody.tree import JacobianWrtVariable
+        W = self._world
         v = x[self._nq:]
         for frame in self._pads:
             X = frame.CalcPoseInWorld(self._pctx)
             J = self._plant.CalcJacobianTranslationalVelocity(
-                self._pctx, JacobianWrtVariable.kV, frame, np.zeros(3), W, W)
+                self._pctx, JacobianWrtVariable.kV, frame, self._zero3, W, W)
             pos.append(X.translation())
             vel.append(J @ v)
             z.append(X.rotation().matrix()[:, 2])
@@ -219,15 +223,17 @@ class VirtualObjectPlanner(LeafSystem):
             vo.reset(pads.mean(axis=0))
 
         # 2.-3. The virtual object.
-        gap = np.linalg.norm(f.position - vo.position)
+        d = f.s[0] - vo.position
+        gap = math.sqrt(float(d @ d))
         extra = self._opening * _smoothstep(gap / self._opening_distance)
         if x[_STARTED] < 1.5:        # first step: no opening rate yet
             x[_STARTED] = 2.0
             x[_EXTRA] = extra
         extra_rate = (extra - x[_EXTRA]) / self._dt
         x[_EXTRA] = extra
-        offsets, _ = grab_offsets(
-            np.stack([axis, -axis]), self._half + extra, self._standoff)
+        # grab_offsets(...) of the points +-axis, without re-normalising.
+        reach = self._half + extra + self._standoff
+        offsets = np.array([reach * axis, -reach * axis])
         vo.step(self._dt, f.position, f.velocity, f.acceleration, offsets,
                 pads, pad_vels)
 
@@ -258,7 +264,7 @@ def make_planner(arms, scenario) -> VirtualObjectPlanner:
         a1r=(cfg.arm_stiffness,) * 3, a2r=(cfg.arm_damping,) * 3,
         coupling=cfg.coupling, max_accel=cfg.max_accel,
         gamma=GammaFunction(cfg.gamma, gain=cfg.gamma_gain,
-                            value=cfg.gamma_value))
+                            value=cfg.gamma_value, power=cfg.gamma_power))
     intercept = cfg.intercept_xyz if cfg.intercept_xyz is not None else \
         scenario.operator.handover_xyz
     filter_kwargs = dict(jerk_std=cfg.filter_jerk_std,
