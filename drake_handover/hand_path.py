@@ -185,6 +185,12 @@ class HandPath:
         orientation, and its rate.  The sway is
         A (sin(2 pi f t + phi) - sin(phi)) per axis, faded in by
         min_jerk(t / sway_ramp_s) so that the hand starts at the box."""
+        p, v, yaw, yaw_rate = self.evaluate_floats(t)
+        return np.array(p), np.array(v), yaw, yaw_rate
+
+    def evaluate_floats(self, t: float):
+        """`evaluate` as plain floats: (p as a 3-list, v as a 3-list, yaw,
+        yaw_rate), for the per-step force of the Drake wrapper."""
         theta, theta_rate = self._clock_and_rate(t)
         s, ds = _min_jerk_and_rate(theta / self.duration_s)
         ds *= theta_rate / self.duration_s
@@ -204,8 +210,7 @@ class HandPath:
         yaw_sway = self.sway_yaw * (math.sin(arg)
                                     - math.sin(self.sway_yaw_phase))
         dyaw_sway = self.sway_yaw * omega_yaw * math.cos(arg)
-        return (np.array(p), np.array(v), ramp * yaw_sway,
-                dramp * yaw_sway + ramp * dyaw_sway)
+        return (p, v, ramp * yaw_sway, dramp * yaw_sway + ramp * dyaw_sway)
 
     def position(self, t: float) -> np.ndarray:
         return self.evaluate(t)[0]

@@ -25,6 +25,8 @@ All random draws come from the random input ports `noise` (Gaussian) and
 RandomGenerator(seed))` fixes them (use `add_mocap`).
 """
 
+import math
+
 import numpy as np
 
 from pydrake.common import RandomDistribution
@@ -45,13 +47,18 @@ NUM_UNIFORM = 4
 
 
 def _rotation_from_vector(w) -> np.ndarray:
-    """exp([w]x) by Rodrigues' formula."""
-    angle = float(np.linalg.norm(w))
+    """exp([w]x) by Rodrigues' formula, I + sin K + (1 - cos) K^2 with
+    K = [w / |w|]x, written out on floats."""
+    wx, wy, wz = (float(c) for c in w)
+    angle = math.sqrt(wx * wx + wy * wy + wz * wz)
     if angle < 1e-12:
         return np.eye(3)
-    k = np.asarray(w) / angle
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * K @ K
+    x, y, z = wx / angle, wy / angle, wz / angle
+    s, c = math.sin(angle), math.cos(angle)
+    t = 1.0 - c
+    return np.array([[c + x * x * t, x * y * t - z * s, x * z * t + y * s],
+                     [x * y * t + z * s, c + y * y * t, y * z * t - x * s],
+                     [x * z * t - y * s, y * z * t + x * s, c + z * z * t]])
 
 
 class Mocap(LeafSystem):
@@ -90,6 +97,9 @@ class Mocap(LeafSystem):
             n = np.array(X_BG.rotation().matrix()[:, 2])
             self._n_B.append(n)
             self._p_BM.append(np.array(X_BG.translation()) - offset * n)
+        # Both markers and normals stacked (2 x 3), for one product each.
+        self._P_BM = np.array(self._p_BM)
+        self._N_B = np.array(self._n_B)
         self._latency_samples = int(round(config.latency_s * config.rate_hz))
         self._slots = self._latency_samples + 1
 
@@ -138,31 +148,39 @@ class Mocap(LeafSystem):
     # ------------------------------------------------------------ sampling
     def true_markers(self, X_WB: RigidTransform) -> np.ndarray:
         """The two markers' true positions (2, 3) for box pose X_WB."""
-        return np.array([X_WB.multiply(p) for p in self._p_BM])
+        return X_WB.translation() + self._P_BM @ X_WB.rotation().matrix().T
 
     def _take_sample(self, context, previous: np.ndarray) -> np.ndarray:
         """One new sample; `previous` is the latest sample (held on a drop)."""
         c = self._config
         X_WB = self._poses_port.Eval(context)[self._box_index]
-        markers = self.true_markers(X_WB)
+        R_WB = X_WB.rotation().matrix()
+        markers = X_WB.translation() + self._P_BM @ R_WB.T
+        w = np.asarray(self._noise_port.Eval(context))
+        u = self._uniform_port.Eval(context).tolist()
         if self._pads_port.HasValue(context):
             pads = np.asarray(self._pads_port.Eval(context)).reshape(2, 3)
+            # occluded[i]: a pad within the radius of marker i.
+            gaps = pads[np.newaxis, :, :] - markers[:, np.newaxis, :]
+            occluded = (np.sqrt((gaps * gaps).sum(axis=2))
+                        < c.occlusion_radius).any(axis=1).tolist()
         else:
-            pads = np.zeros((0, 3))
-        w = np.asarray(self._noise_port.Eval(context))
-        u = np.asarray(self._uniform_port.Eval(context))
-        R_meas = (_rotation_from_vector(c.orientation_noise_std * w[12:15])
-                  @ X_WB.rotation().matrix())
+            occluded = [False, False]
+        if c.orientation_noise_std > 0.0:
+            R_meas = (_rotation_from_vector(c.orientation_noise_std
+                                            * w[12:15]) @ R_WB)
+        else:
+            R_meas = R_WB               # exp(0) = I exactly
+        measured = markers + c.noise_std * w[:6].reshape(2, 3)
+        offsets = c.marker_offset * (self._N_B @ R_meas.T)   # offset R~ n_i
         sample = previous.copy()
         for i in range(2):
-            occluded = bool(pads.size) and bool(np.any(
-                np.linalg.norm(pads - markers[i], axis=1) < c.occlusion_radius))
-            if occluded and u[i] < c.occlusion_probability:
+            if occluded[i] and u[i] < c.occlusion_probability:
                 sample[_VALID + i] = 0.0
                 continue
-            m = markers[i] + c.noise_std * w[3 * i:3 * i + 3]
+            m = measured[i]
             p_out = c.outlier_probability
-            if occluded:
+            if occluded[i]:
                 p_out += c.occlusion_outlier_probability
             if u[2 + i] < p_out:
                 direction = w[6 + 3 * i:9 + 3 * i]
@@ -170,9 +188,8 @@ class Mocap(LeafSystem):
                 direction = (direction / norm if norm > 1e-12
                              else np.array([1.0, 0.0, 0.0]))
                 m = m + c.outlier_magnitude * direction
-            grab = m + c.marker_offset * (R_meas @ self._n_B[i])
             sample[_MARKERS + 3 * i:_MARKERS + 3 * i + 3] = m
-            sample[_GRAB + 3 * i:_GRAB + 3 * i + 3] = grab
+            sample[_GRAB + 3 * i:_GRAB + 3 * i + 3] = m + offsets[i]
             sample[_VALID + i] = 1.0
         return sample
 

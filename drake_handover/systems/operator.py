@@ -51,12 +51,12 @@ _RELEASE_SIZE = 7
 def _rotation_vector(R: np.ndarray) -> np.ndarray:
     """log(R) as angle * axis (the hand's orientation error stays far from
     pi, where this formula loses accuracy)."""
-    cos = max(-1.0, min(1.0, 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)))
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+    cos = max(-1.0, min(1.0, 0.5 * (r00 + r11 + r22 - 1.0)))
     angle = math.acos(cos)
-    skew = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    if angle < 1e-6:
-        return 0.5 * skew
-    return (angle / (2.0 * math.sin(angle))) * skew
+    sx, sy, sz = r21 - r12, r02 - r20, r10 - r01
+    scale = 0.5 if angle < 1e-6 else angle / (2.0 * math.sin(angle))
+    return np.array([scale * sx, scale * sy, scale * sz])
 
 
 class Operator(LeafSystem):
@@ -90,6 +90,11 @@ class Operator(LeafSystem):
         self._gravity = np.asarray(
             plant.gravity_field().gravity_vector(), dtype=float)
         self._weight = self._mass * float(np.linalg.norm(self._gravity))
+        self._weight_vector = self._mass * self._gravity
+        self._up = -self._gravity / np.linalg.norm(self._gravity)
+        self._force = ExternallyAppliedSpatialForce()
+        self._force.body_index = self._box_index
+        self._force.p_BoBq_B = self._p_BoBcm
         self._num_draws = num_draws(config.hesitation_count)
         self._path_cache = {}
 
@@ -125,6 +130,16 @@ class Operator(LeafSystem):
                 allocate=AbstractValue.Make(np.zeros(6)).Clone,
                 calc=self._calc_wrench_cache))
 
+        # The path and the start rotation (3 x 3), which change only when
+        # the draws and the start pose are latched: once per context.
+        self._path_entry = self.DeclareCacheEntry(
+            "hand path and start rotation", ValueProducer(
+                allocate=AbstractValue.Make((None, None)).Clone,
+                calc=self._calc_path_entry),
+            prerequisites_of_calc={
+                self.discrete_state_ticket(self._draws_state),
+                self.discrete_state_ticket(self._start_state)})
+
         self.DeclareAbstractOutputPort(
             "applied_force",
             lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
@@ -151,6 +166,13 @@ class Operator(LeafSystem):
 
     def path(self, context) -> HandPath:
         """The hand path fixed by this context's latched draws."""
+        return self._path_entry.Eval(context)[0]
+
+    def _calc_path_entry(self, context, value):
+        value.set_value((self._make_path(context),
+                         self._start_rotation(context).copy()))
+
+    def _make_path(self, context) -> HandPath:
         draws = context.get_discrete_state(self._draws_state).get_value()
         p0 = context.get_discrete_state(self._start_state).get_value()[:3]
         key = (draws.tobytes(), p0.tobytes())
@@ -229,24 +251,35 @@ class Operator(LeafSystem):
         rel = context.get_discrete_state(self._release_state).get_value()
         if rel[_RELEASED] > 0.5:
             return np.zeros(3), np.zeros(3)
+        # The same law as `_hand` + the spring-damper of the module doc, on
+        # plain floats (it runs at every plant step).
         c = self._config
-        p_h, v_h, R_h, w_h = self._hand(context)
+        path, R0 = self._path_entry.Eval(context)
+        p_h, v_h, yaw, yaw_rate = path.evaluate_floats(context.get_time())
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        R_h = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]]
+                       ) @ R0
         p_b, v_b, R_b, w_b = self._box_kinematics(context)
-        f = c.stiffness * (p_h - p_b) + c.damping * (v_h - v_b)
-        norm = np.linalg.norm(f)
+        (pbx, pby, pbz), (vbx, vby, vbz) = p_b.tolist(), v_b.tolist()
+        k, d = c.stiffness, c.damping
+        fx = k * (p_h[0] - pbx) + d * (v_h[0] - vbx)
+        fy = k * (p_h[1] - pby) + d * (v_h[1] - vby)
+        fz = k * (p_h[2] - pbz) + d * (v_h[2] - vbz)
+        norm = math.sqrt(fx * fx + fy * fy + fz * fz)
         if norm > c.max_force:
-            f *= c.max_force / norm
-        f = f - self._mass * self._gravity
+            scale = c.max_force / norm
+            fx, fy, fz = fx * scale, fy * scale, fz * scale
+        f = np.array([fx, fy, fz]) - self._weight_vector
         theta = _rotation_vector(R_h @ R_b.T)
-        tau = (c.rotational_stiffness * theta
-               + c.rotational_damping * (w_h - w_b))
+        wbx, wby, wbz = w_b.tolist()
+        d_r = c.rotational_damping
+        tau = c.rotational_stiffness * theta + np.array(
+            [-d_r * wbx, -d_r * wby, d_r * (yaw_rate - wbz)])
         return tau, f
 
     def _holding_force(self, context) -> float:
         """Vertical support: the person's force along -g, N."""
-        _, f = self._hand_wrench(context)
-        up = -self._gravity / np.linalg.norm(self._gravity)
-        return float(f @ up)
+        return float(self._wrench_cache.Eval(context)[3:] @ self._up)
 
     def _push_force(self, context) -> np.ndarray:
         rel = context.get_discrete_state(self._release_state).get_value()
@@ -274,13 +307,15 @@ class Operator(LeafSystem):
         return EventStatus.Succeeded()
 
     def _check_release(self, context, state):
-        rel = context.get_discrete_state(self._release_state).get_value().copy()
+        rel = context.get_discrete_state(self._release_state).get_value()
         if rel[_RELEASED] > 0.5:
             return EventStatus.DidNothing()
         t = context.get_time()
         c = self._config
+        below_since = rel[_BELOW_SINCE]
         if self._holding_force(context) < c.release_fraction * self._weight:
-            if rel[_BELOW_SINCE] < 0.0:
+            rel = rel.copy()
+            if below_since < 0.0:
                 rel[_BELOW_SINCE] = t
             if t - rel[_BELOW_SINCE] >= c.release_hold_s:
                 path = self.path(context)
@@ -289,19 +324,27 @@ class Operator(LeafSystem):
                 p, _, yaw, _ = path.evaluate(t)
                 rel[_P_RELEASE:_P_RELEASE + 3] = p
                 rel[_YAW_RELEASE] = yaw
+            elif below_since >= 0.0:
+                return EventStatus.DidNothing()     # still counting
+        elif below_since < 0.0:
+            return EventStatus.DidNothing()         # still held
         else:
+            rel = rel.copy()
             rel[_BELOW_SINCE] = -1.0
         state.get_mutable_discrete_state(self._release_state).set_value(rel)
         return EventStatus.Succeeded()
 
     # -------------------------------------------------------------- outputs
     def _calc_applied_force(self, context, output):
-        tau, f = self._hand_wrench(context)
-        f = f + self._push_force(context)
-        force = ExternallyAppliedSpatialForce()
-        force.body_index = self._box_index
-        force.p_BoBq_B = self._p_BoBcm
-        force.F_Bq_W = SpatialForce(tau=tau, f=f)
+        rel = context.get_discrete_state(self._release_state).get_value()
+        if rel[_RELEASED] > 0.5:
+            # The hand applies nothing after letting go; only the pushes.
+            w = np.zeros(6)
+            w[3:] = self._push_force(context)
+        else:
+            w = self._wrench_cache.Eval(context)
+        force = self._force          # body and point set once; set_value copies
+        force.F_Bq_W = SpatialForce(w)
         output.set_value([force])
 
     def _calc_hand_pose(self, context, output):
