@@ -11,7 +11,9 @@ Prints one table:
   * the real-time factor of hold.yaml (headless, first S simulated seconds)
     and of the same plant (SAP, hydroelastic, 1 ms) with the arms held at the
     grasp posture by the world job's gravity hold and the person holding the
-    box, in the same run, and their ratio.
+    box, in the same run, and their ratio;
+  * the same step and real-time factors on the process CPU clock
+    (time.process_time), steadier than the wall clock on a loaded machine.
 
 The control budget is 1 ms per step at 1 kHz.  Row functions `rows_*` follow
 bench_control.py's structure (f(bench) -> list of (name, median, p99, note))
@@ -49,17 +51,34 @@ class ContactBench:
 
 
 def _controller_samples(b: ContactBench, cone: str):
+    """(wall s, QP solve wall s, CPU s) of the last n controller steps of a
+    hold run.  The CPU time (time.process_time around the whole periodic
+    update) is steadier than the wall clock on a loaded, shared machine."""
     from drake_handover.systems.projected_inverse_dynamics import (
-        ProjectedInverseDynamics, controller_params)
+        ProjectedInverseDynamics)
     from pydrake.systems.analysis import Simulator
     from pydrake.common import RandomGenerator
     from drake_handover import hold
+
+    cpu = []
+    update = ProjectedInverseDynamics._update
+
+    def timed_update(self, context, discrete_state):
+        c0 = time.process_time()
+        update(self, context, discrete_state)
+        cpu.append(time.process_time() - c0)
 
     sc = copy.deepcopy(b.scenario)
     sc.grasp.cone = cone
     # Long enough for n steps after the switch (grasp, lift, release).
     sc.duration_s = sc.hold.switch_time_s + b.n * 1e-3 + 0.01
-    hd = hold.build_hold(sc)
+    # The periodic event binds self._update at construction: patch the
+    # class while building only.
+    ProjectedInverseDynamics._update = timed_update
+    try:
+        hd = hold.build_hold(sc)
+    finally:
+        ProjectedInverseDynamics._update = update
     ctrl = hd.controller
     ctrl.record_timing = True
     sim = Simulator(hd.diagram)
@@ -69,16 +88,18 @@ def _controller_samples(b: ContactBench, cone: str):
     sim.AdvanceTo(sc.duration_s)
     steps = ctrl.step_times[-b.n:]
     solves = ctrl.solve_times[-b.n:]
-    return steps, solves
+    return steps, solves, cpu[-b.n:]
 
 
 def rows_contact_controller(b: ContactBench):
     rows = []
     for cone, solver in (("socp", "Clarabel"), ("pyramid", "OSQP")):
-        steps, solves = _controller_samples(b, cone)
+        steps, solves, cpu = _controller_samples(b, cone)
         rows.append((f"contact controller step ({cone})", *_stats(steps),
                      f"whole eq. (19)-(27) step, {len(steps)} steps in a "
                      "hold run"))
+        rows.append((f"  same, CPU time ({cone})", *_stats(cpu),
+                     "process CPU time of the periodic update"))
         rows.append((f"  QP solve alone ({solver})", *_stats(solves),
                      "6 unknowns, 2 pads"))
     return rows
@@ -94,6 +115,15 @@ def rows_contact_real_time(b: ContactBench, duration_s: float):
                        scenario_text=f"duration_s: {duration_s}")
     metrics, _, _ = hold.simulate(sc)
     rtf_hold = metrics["real_time_factor"]
+    # The same run again, timed on the process CPU clock (simulation only).
+    hd = hold.build_hold(sc)
+    sim = Simulator(hd.diagram)
+    hd.diagram.SetRandomContext(sim.get_mutable_context(),
+                                RandomGenerator(sc.seed))
+    sim.Initialize()
+    c0 = time.process_time()
+    sim.AdvanceTo(duration_s)
+    cpu_hold = time.process_time() - c0
 
     # The same plant and contact model, the arms held at the grasp posture
     # by the world job's gravity hold, the person holding the box.
@@ -109,9 +139,10 @@ def rows_contact_real_time(b: ContactBench, duration_s: float):
     ctx = sim.get_mutable_context()
     diagram.SetRandomContext(ctx, RandomGenerator(sc.seed))
     sim.Initialize()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     sim.AdvanceTo(duration_s)
     wall = time.perf_counter() - t0
+    cpu_held = time.process_time() - c0
     rtf_held = duration_s / wall
     note = (f"{sc.plant.discrete_contact_approximation}, "
             f"{sc.plant.contact_model}, {sc.plant.time_step * 1e3:g} ms")
@@ -122,6 +153,10 @@ def rows_contact_real_time(b: ContactBench, duration_s: float):
          "same plant, gravity hold, person holds the box"),
         ("ratio hold / held arms", rtf_hold / rtf_held, float("nan"),
          "the contact controller's share of the cost"),
+        ("RTF cpu hold.yaml", duration_s / cpu_hold, float("nan"),
+         "sim s per process CPU s (steadier on a loaded machine)"),
+        ("RTF cpu held arms", duration_s / cpu_held, float("nan"),
+         "sim s per process CPU s"),
     ]
 
 
@@ -139,7 +174,8 @@ def main(argv=None) -> int:
     for name, med, p99, note in rows:
         p99_s = "" if np.isnan(p99) else f"{p99:10.1f}"
         print(f"{name:40s} {med:10.2f} {p99_s:>10s}  {note}")
-    print("(step and solve rows in microseconds; budget 1000 us at 1 kHz)")
+    print("(step and solve rows in microseconds, median and 99th percentile;"
+          " budget 1000 us at 1 kHz)")
     return 0
 
 

@@ -93,6 +93,17 @@ from pydrake.solvers import (ClarabelSolver, MathematicalProgram,
 GRAVITY = np.array([0.0, 0.0, -9.81])
 CONE_TYPES = ("socp", "pyramid")
 _EYE6 = np.eye(6)
+_EYES: dict = {}
+
+
+def _eye(n: int) -> np.ndarray:
+    """A shared, read-only n x n identity (np.eye costs ~3 us a call)."""
+    eye = _EYES.get(n)
+    if eye is None:
+        eye = np.eye(n)
+        eye.setflags(write=False)
+        _EYES[n] = eye
+    return eye
 
 
 def skew(v: np.ndarray) -> np.ndarray:
@@ -170,12 +181,25 @@ def grasp_pinv(G: np.ndarray) -> np.ndarray:
 
 @dataclass
 class GraspProjection:
-    """The grasp's projections, computed once per step (see `grasp_projection`)."""
+    """The grasp's projections, computed once per step (see `grasp_projection`).
+
+    `J_c` may be given as a callable returning it; it is then computed on
+    first access (the controller never reads it)."""
     G_pinv: np.ndarray      # (12 x 6) G^+
-    J_c: np.ndarray         # (12 x n) eq. (24)
+    _J_c: object            # (12 x n) eq. (24), or a callable producing it
     P: np.ndarray           # (n x n) eqs. (19)-(20)
     JcT_pinv: np.ndarray    # (12 x n) (J_c^T)^+ = (J_c^+)^T
     constrained_basis: np.ndarray  # (n x 6) orthonormal basis of range(I - P)
+
+    def __init__(self, G_pinv, J_c, P, JcT_pinv, constrained_basis):
+        self.G_pinv, self._J_c, self.P = G_pinv, J_c, P
+        self.JcT_pinv, self.constrained_basis = JcT_pinv, constrained_basis
+
+    @property
+    def J_c(self) -> np.ndarray:
+        if callable(self._J_c):
+            self._J_c = self._J_c()
+        return self._J_c
 
 
 def grasp_projection(G: np.ndarray, J_blk: np.ndarray) -> GraspProjection:
@@ -191,7 +215,7 @@ def grasp_projection(G: np.ndarray, J_blk: np.ndarray) -> GraspProjection:
     k = G.shape[1] // 2
     n = J_blk.shape[1]
     Z = np.empty((2 * k, k))
-    Z[:k] = np.eye(k)
+    Z[:k] = _eye(k)
     Z[k:] = -_solve(G[:, k:], G[:, :k])               # G Z = 0
     A = Z.T @ J_blk
     # Householder QR of A^T (Fortran-ordered view: no copy).
@@ -206,17 +230,17 @@ def grasp_projection(G: np.ndarray, J_blk: np.ndarray) -> GraspProjection:
     if info != 0 or info2 != 0:
         raise np.linalg.LinAlgError("A = Z^T blkdiag(J) is rank deficient "
                                     "(singular posture)")
-    P = np.eye(n) - Q @ Q.T
+    P = _eye(n) - Q @ Q.T
     P = 0.5 * (P + P.T)
     return GraspProjection(G_pinv=grasp_pinv(G),
-                           J_c=Z @ _solve(Z.T @ Z, A), P=P,
+                           J_c=lambda: Z @ _solve(Z.T @ Z, A), P=P,
                            JcT_pinv=(Z @ R_inv) @ Q.T,
                            constrained_basis=Q)
 
 
 def constrained_inertia(P: np.ndarray, M: np.ndarray) -> np.ndarray:
     """M_c = P M + I - P, eq. (22) (full rank when M is)."""
-    return P @ M + np.eye(M.shape[0]) - P
+    return P @ M + _eye(M.shape[0]) - P
 
 
 def constrained_acceleration(M_c: np.ndarray, P: np.ndarray,
@@ -271,7 +295,7 @@ def object_model(G: np.ndarray, J_blk: np.ndarray, mass: float,
     J = object_jacobian(G, J_blk, G_pinv)
     M_o = np.zeros((6, 6))
     M_o[:3, :3] = inertia_W
-    M_o[3:, 3:] = mass * np.eye(3)
+    M_o[3:, 3:] = mass * _eye(3)
     w_g = np.zeros(6)
     w_g[3:] = mass * GRAVITY
     Jdot_qdot_o = np.asarray(Jdot_qdot_o, dtype=float)
@@ -344,7 +368,7 @@ def predicted_wrench_model(M: np.ndarray, H: np.ndarray, P: np.ndarray,
     G^+ (M_o a_o - w_g) - lambda.  `MinvP` (M_c^-1 P, e.g. from
     `cartesian_impedance`) saves a solve: qdd = M_c^-1 P (P u1u - H)."""
     n = M.shape[0]
-    I_P = np.eye(n) - P
+    I_P = _eye(n) - P
     if MinvP is None:
         qdd = _solve(M_c, P @ (P @ u1u - H))         # P tau = P u1u
     else:
