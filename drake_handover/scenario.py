@@ -747,8 +747,9 @@ class HandoverConfig:
     close onto the box, hold, carry, place, release, retreat."""
     # Closing starts once both pads are within this of their standoff targets, m (> 0).
     close_tolerance_m: float = 0.01
-    # ... and the box (the planner's filtered estimate) moves slower than this, m/s (> 0).
-    close_max_speed: float = 0.03
+    # ... and the box (the planner's filtered estimate) moves slower than this, m/s (> 0);
+    # that estimate is noisy (a swaying box: median 0.02, 99th percentile 0.12 m/s).
+    close_max_speed: float = 0.15
     # ... and both pads' window-mean tangential offsets from their grab points are below this, m (> 0).
     align_tolerance_m: float = 0.0015
     # ... unless they have been near and slow this long without aligning, s (>= 0).

@@ -93,7 +93,7 @@ handover:
   close_duration_s: 0.8
   squeeze_m: 0.003
   lift_m: 0.02
-  close_max_speed: 0.03
+  close_max_speed: 0.15
   carry_delay_s: 1.5
   carry_duration_s: 1.5
   lower_duration_s: 1.0
