@@ -532,9 +532,14 @@ class GraspQP:
                                np.eye(6 * npad)[self._moment_rows]])
         self._m = m
         self._num_vars = k
-        self._eye_k = np.eye(k)
+        self._two_eye_k = 2.0 * np.eye(k)
         self._zeros_k = np.zeros(k)
         self._BC = np.zeros((6 * npad, k + 1))
+        # The 3 x 3 diagonal blocks of T (2 per pad), as one strided view.
+        st = self._T.strides
+        self._T_blocks = np.lib.stride_tricks.as_strided(
+            self._T, shape=(2 * npad, 3, 3),
+            strides=(3 * (st[0] + st[1]), st[0], st[1]), writeable=True)
 
     @property
     def last_feasible(self) -> np.ndarray:
@@ -551,21 +556,22 @@ class GraspQP:
         (`basis`: range(I - P), n x reduced, when reduced)."""
         n = self.n
         k = self._num_vars
+        # The cost is 0.5 u^T Q2 u + lin2^T u with Q2 = 2 (I - P + eps I)
+        # (reduced: 2 I) [+ 2 w_m Bm^T Bm], lin2 = [2 w_m Bm^T c_m]:
+        # u^T (I-P) u + eps |u|^2 (+ w_m sum |m_i|^2, without its constant).
         if self._reduced > 0:
             if basis is None or basis.shape != (n, self._reduced):
                 raise ValueError("GraspQP(reduced): pass the basis of "
                                  f"range(I - P), {n} x {self._reduced}")
             B_model = model.B @ basis
-            Q = self._eye_k
+            Q2 = self._two_eye_k
         else:
             B_model = model.B
-            Q = np.eye(n) - P + self._eps * np.eye(n)
+            Q2 = 2.0 * (np.eye(n) - P + self._eps * np.eye(n))
         # Local (pad-frame) wrenches: w = T F = (T B) u + T c, as one
         # product T [B, c].
         T = self._T
-        for i, R in enumerate(R_WC):
-            T[6 * i:6 * i + 3, 6 * i:6 * i + 3] = R.T
-            T[6 * i + 3:6 * i + 6, 6 * i + 3:6 * i + 6] = R.T
+        self._T_blocks[:] = [R.T for R in R_WC for _ in (0, 1)]
         BC = self._BC
         BC[:, :k] = B_model
         BC[:, k] = model.c
@@ -577,15 +583,13 @@ class GraspQP:
         if self._w_m > 0:
             # w_m sum |m_i|^2 with m = S_m (B_loc u + c_loc): centre the CoP.
             Sm = S[m + 3 * len(self._lorentz):]
-            Bm = Sm[:, :k]
-            Q = Q + self._w_m * (Bm.T @ Bm)
-            lin = self._w_m * (Bm.T @ Sm[:, k])
+            Bm2 = (2.0 * self._w_m) * Sm[:, :k].T
+            Q2 = Q2 + Bm2 @ Sm[:, :k]
+            lin2 = Bm2 @ Sm[:, k]
         else:
-            lin = self._zeros_k
-        # The cost is 0.5 u^T (2Q) u + (2 lin)^T u: u^T (I-P) u + eps |u|^2
-        # (+ w_m sum |m_i|^2, without its constant).
-        self._cost.evaluator().UpdateCoefficients(
-            2.0 * Q, 2.0 * lin, 0.0, is_convex=True)
+            lin2 = self._zeros_k
+        self._cost.evaluator().UpdateCoefficients(Q2, lin2, 0.0,
+                                                  is_convex=True)
         self._lin.evaluator().UpdateCoefficients(
             S[:m, :k], self._lb, self._ub_offset - S[:m, k])
         for i, lorentz in enumerate(self._lorentz):

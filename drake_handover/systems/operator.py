@@ -48,15 +48,15 @@ _RELEASED, _T_RELEASE, _BELOW_SINCE, _P_RELEASE, _YAW_RELEASE = 0, 1, 2, 3, 6
 _RELEASE_SIZE = 7
 
 
-def _rotation_vector(R: np.ndarray) -> np.ndarray:
-    """log(R) as angle * axis (the hand's orientation error stays far from
-    pi, where this formula loses accuracy)."""
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+def _rotation_vector_floats(row0, row1, row2):
+    """log(R) as angle * axis, 3 floats, for the matrix R with these rows
+    (the hand's orientation error stays far from pi, where this formula
+    loses accuracy)."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = row0, row1, row2
     cos = max(-1.0, min(1.0, 0.5 * (r00 + r11 + r22 - 1.0)))
     angle = math.acos(cos)
-    sx, sy, sz = r21 - r12, r02 - r20, r10 - r01
     scale = 0.5 if angle < 1e-6 else angle / (2.0 * math.sin(angle))
-    return np.array([scale * sx, scale * sy, scale * sz])
+    return (scale * (r21 - r12), scale * (r02 - r20), scale * (r10 - r01))
 
 
 class Operator(LeafSystem):
@@ -90,7 +90,8 @@ class Operator(LeafSystem):
         self._gravity = np.asarray(
             plant.gravity_field().gravity_vector(), dtype=float)
         self._weight = self._mass * float(np.linalg.norm(self._gravity))
-        self._weight_vector = self._mass * self._gravity
+        self._weight_floats = tuple(float(g) for g in
+                                    self._mass * self._gravity)
         self._up = -self._gravity / np.linalg.norm(self._gravity)
         self._force = ExternallyAppliedSpatialForce()
         self._force.body_index = self._box_index
@@ -238,8 +239,7 @@ class Operator(LeafSystem):
                 V_WB.translational() + np.cross(w, p_BoBcm_W), R, w)
 
     def _calc_wrench_cache(self, context, value):
-        tau, f = self._compute_hand_wrench(context)
-        value.set_value(np.concatenate([tau, f]))
+        value.set_value(self._compute_wrench6(context))
 
     def _hand_wrench(self, context):
         """The person's (torque, force) on the box, world frame; zeros after
@@ -248,17 +248,18 @@ class Operator(LeafSystem):
         return w[:3], w[3:]
 
     def _compute_hand_wrench(self, context):
+        w = self._compute_wrench6(context)
+        return w[:3], w[3:]
+
+    def _compute_wrench6(self, context) -> np.ndarray:
+        """[tau; f] (6): the law of the module doc with the hand of `_hand`,
+        written out on plain floats (it runs at every plant step)."""
         rel = context.get_discrete_state(self._release_state).get_value()
         if rel[_RELEASED] > 0.5:
-            return np.zeros(3), np.zeros(3)
-        # The same law as `_hand` + the spring-damper of the module doc, on
-        # plain floats (it runs at every plant step).
+            return np.zeros(6)
         c = self._config
         path, R0 = self._path_entry.Eval(context)
         p_h, v_h, yaw, yaw_rate = path.evaluate_floats(context.get_time())
-        cy, sy = math.cos(yaw), math.sin(yaw)
-        R_h = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]]
-                       ) @ R0
         p_b, v_b, R_b, w_b = self._box_kinematics(context)
         (pbx, pby, pbz), (vbx, vby, vbz) = p_b.tolist(), v_b.tolist()
         k, d = c.stiffness, c.damping
@@ -269,13 +270,19 @@ class Operator(LeafSystem):
         if norm > c.max_force:
             scale = c.max_force / norm
             fx, fy, fz = fx * scale, fy * scale, fz * scale
-        f = np.array([fx, fy, fz]) - self._weight_vector
-        theta = _rotation_vector(R_h @ R_b.T)
+        gx, gy, gz = self._weight_floats
+        # theta = log(R_h R_b^T), R_h = R_z(yaw) R0: R_z applied to the rows
+        # of A = R0 R_b^T.
+        a0, a1, a2 = (R0 @ R_b.T).tolist()
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        r0 = [cy * a0[j] - sy * a1[j] for j in range(3)]
+        r1 = [sy * a0[j] + cy * a1[j] for j in range(3)]
+        tx, ty, tz = _rotation_vector_floats(r0, r1, a2)
         wbx, wby, wbz = w_b.tolist()
-        d_r = c.rotational_damping
-        tau = c.rotational_stiffness * theta + np.array(
-            [-d_r * wbx, -d_r * wby, d_r * (yaw_rate - wbz)])
-        return tau, f
+        k_r, d_r = c.rotational_stiffness, c.rotational_damping
+        return np.array([k_r * tx - d_r * wbx, k_r * ty - d_r * wby,
+                         k_r * tz + d_r * (yaw_rate - wbz),
+                         fx - gx, fy - gy, fz - gz])
 
     def _holding_force(self, context) -> float:
         """Vertical support: the person's force along -g, N."""

@@ -113,17 +113,18 @@ class ControllerParams:
 def _rotation_vector(R: np.ndarray) -> np.ndarray:
     """log(R) as angle * axis.  Closed form (the rotations here stay far
     from pi); within ~0.45 rad of pi, Drake's projection and AngleAxis."""
-    c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+    c = 0.5 * (r00 + r11 + r22 - 1.0)
     if c < -0.9:
         aa = RotationMatrix(
             RotationMatrix.ProjectToRotationMatrix(R)).ToAngleAxis()
         return aa.angle() * aa.axis()
-    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    s = 0.5 * math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    vx, vy, vz = r21 - r12, r02 - r20, r10 - r01
+    s = 0.5 * math.sqrt(vx * vx + vy * vy + vz * vz)
     angle = math.atan2(s, c)
-    if angle < 1e-4:
-        return (0.5 * (1.0 + angle * angle / 6.0)) * v
-    return (0.5 * angle / s) * v
+    f = (0.5 * (1.0 + angle * angle / 6.0) if angle < 1e-4
+         else 0.5 * angle / s)
+    return np.array([f * vx, f * vy, f * vz])
 
 
 def _exp_rotation(w: np.ndarray) -> np.ndarray:
@@ -172,6 +173,7 @@ class ProjectedInverseDynamics(LeafSystem):
         self._kin = None
         # Constants of the per-step law.
         self._zero3 = np.zeros(3)
+        self._world = plant.world_frame()
         self._K, self._D = (
             np.diag(g) if np.ndim(g) == 1 else np.asarray(g, dtype=float)
             for g in (np.asarray(params.stiffness, dtype=float),
@@ -216,13 +218,14 @@ class ProjectedInverseDynamics(LeafSystem):
         """M, H, blkdiag(J), the pads' Jdot v and poses at state x.  Memoised
         on x (the re-latch and the law of one tick share it); callers must
         not modify the returned arrays."""
-        if self._kin_x is not None and np.array_equal(x, self._kin_x):
+        key = np.asarray(x, dtype=float).tobytes()
+        if key == self._kin_x:
             return self._kin
         plant, ctx, n = self._plant, self._context, self._n
         plant.SetPositionsAndVelocities(ctx, x)
         M = plant.CalcMassMatrix(ctx)
         H = plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)
-        world = plant.world_frame()
+        world = self._world
         J_blk = np.empty((12, n))                      # blkdiag(J1, J2)
         bias = np.empty(12)
         poses = []
@@ -235,7 +238,7 @@ class ProjectedInverseDynamics(LeafSystem):
             bias[6 * i:6 * i + 3] = a.rotational()
             bias[6 * i + 3:6 * i + 6] = a.translational()
             poses.append(plant.CalcRelativeTransform(ctx, world, frame))
-        self._kin_x = np.array(x, dtype=float)
+        self._kin_x = key
         self._kin = (M, H, J_blk, bias, poses)
         return self._kin
 
