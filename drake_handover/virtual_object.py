@@ -109,19 +109,24 @@ class GammaFunction:
 
     def __call__(self, r, rd=None, rdd=None):
         """(gamma, gamma_dot, gamma_ddot) given r and its time derivatives."""
-        r = np.asarray(r, float)
-        rd = np.zeros(3) if rd is None else np.asarray(rd, float)
-        rdd = np.zeros(3) if rdd is None else np.asarray(rdd, float)
         if self.kind == "constant":
             return self.value, 0.0, 0.0
-        rho = float(r @ r)                       # ||r||^2
-        rho_d = 2.0 * float(r @ rd)
-        rho_dd = 2.0 * float(rd @ rd + r @ rdd)
-        k = self.gain
         if self.kind == "tanh":
-            return _tanh_gamma(r, rd, rdd, k)
+            r = np.asarray(r, float)
+            rd = np.zeros(3) if rd is None else np.asarray(rd, float)
+            rdd = np.zeros(3) if rdd is None else np.asarray(rdd, float)
+            return _tanh_gamma(r, rd, rdd, self.gain)
+        # Plain floats: this runs at every 1 kHz planner step.
+        x, y, z = _floats3(r)
+        xd, yd, zd = (0.0, 0.0, 0.0) if rd is None else _floats3(rd)
+        xa, ya, za = (0.0, 0.0, 0.0) if rdd is None else _floats3(rdd)
+        rho = x * x + y * y + z * z              # ||r||^2
+        rho_d = 2.0 * (x * xd + y * yd + z * zd)
+        rho_dd = 2.0 * (xd * xd + yd * yd + zd * zd + x * xa + y * ya
+                        + z * za)
+        k = self.gain
         if self.kind == "exp":
-            g = np.exp(-k * rho)
+            g = math.exp(-k * rho)
             g1, g2 = -k * g, k * k * g          # dg/drho, d2g/drho2
         elif self.kind == "saturating":
             # gamma = (1 + s^m)^(-1/(2m)), s = k rho, m = n / 2.
@@ -139,6 +144,13 @@ class GammaFunction:
             g1, g2 = -k / s**2, 2.0 * k * k / s**3
         g = min(max(g, 0.0), 1.0)               # the authors' clip
         return g, g1 * rho_d, g2 * rho_d**2 + g1 * rho_dd
+
+
+def _floats3(v):
+    """A 3-vector as three Python floats."""
+    if isinstance(v, np.ndarray):
+        return v.astype(float, copy=False).reshape(3).tolist()
+    return [float(c) for c in v]
 
 
 def _tanh_gamma(r, rd, rdd, k):

@@ -45,10 +45,11 @@ planner:
   object_damping: 20.0
   arm_stiffness: 100.0
   arm_damping: 20.0
-  # Coupling gain c of U_i (1 = eq. 15 as printed): 3 makes a lagging arm
-  # hold the virtual object back firmly enough that both pads progress
-  # together when one arm's elbow is at its speed limit.
-  coupling: 3.0
+  # Coupling gain c of U_i: 1 = eq. (15) as printed.  With the saturating
+  # gamma the reference no longer outruns the arms, and c = 1 gives the
+  # smallest arrival gaps (c = 3, needed with exp, held the virtual object
+  # 1 cm behind the box while one elbow was at its speed limit).
+  coupling: 1.0
   opening: 0.08
   opening_distance: 0.15
 impedance:

@@ -223,13 +223,23 @@ class VirtualObjectPlanner(LeafSystem):
             vo.reset(pads.mean(axis=0))
 
         # 2.-3. The virtual object.
+        # The opening and its rate, analytically: d extra / dt =
+        # opening smoothstep'(s) d gap/dt / D, with d gap/dt from the
+        # filtered object velocity and the virtual object's.  (A finite
+        # difference of the opening at 1 kHz differentiates each 240 Hz
+        # mocap sample's step: spikes of ~1.5 m/s in the pads' feed-forward
+        # velocity, which the IK turned into torque saturation.)
         d = f.s[0] - vo.position
         gap = math.sqrt(float(d @ d))
-        extra = self._opening * _smoothstep(gap / self._opening_distance)
-        if x[_STARTED] < 1.5:        # first step: no opening rate yet
-            x[_STARTED] = 2.0
-            x[_EXTRA] = extra
-        extra_rate = (extra - x[_EXTRA]) / self._dt
+        s_open = gap / self._opening_distance
+        extra = self._opening * _smoothstep(s_open)
+        if 0.0 < s_open < 1.0:
+            gap_rate = float(d @ (f.s[1] - vo.v)) / gap
+            extra_rate = self._opening * 6.0 * s_open * (1.0 - s_open) * \
+                gap_rate / self._opening_distance
+        else:
+            extra_rate = 0.0
+        x[_STARTED] = 2.0
         x[_EXTRA] = extra
         # grab_offsets(...) of the points +-axis, without re-normalising.
         reach = self._half + extra + self._standoff
