@@ -211,12 +211,19 @@ def grasp_projection(G: np.ndarray, J_blk: np.ndarray) -> GraspProjection:
       (J_c^T)^+ = Z (A A^T)^-1 A = Z R^-1 Q^T,
     each independent of the choice of the basis Z.  The same matrices as
     `constraint_jacobian`, `projector` and a pseudo-inverse (tests check
-    it), one 14 x 6 QR and 6 x 6 solves (LAPACK, direct)."""
+    it), one 14 x 6 QR and 6 x 6 solves (LAPACK, direct).  G is a
+    `grasp_matrix` (blocks [[I, [r_i]x], [0, I]])."""
     k = G.shape[1] // 2
     n = J_blk.shape[1]
     Z = np.empty((2 * k, k))
     Z[:k] = _eye(k)
-    Z[k:] = -_solve(G[:, k:], G[:, :k])               # G Z = 0
+    if k == 6:
+        # G_i = [[I, S_i], [0, I]] (`grasp_matrix`), so G_2^-1 G_1 =
+        # [[I, S_1 - S_2], [0, I]] without a solve.
+        Z[k:] = -_EYE6
+        Z[6:9, 3:6] = G[:3, 9:12] - G[:3, 3:6]
+    else:
+        Z[k:] = -_solve(G[:, k:], G[:, :k])           # G Z = 0
     A = Z.T @ J_blk
     # Householder QR of A^T (Fortran-ordered view: no copy).
     qr, tau, _, info = _lapack.dgeqrf(A.T)
@@ -230,8 +237,7 @@ def grasp_projection(G: np.ndarray, J_blk: np.ndarray) -> GraspProjection:
     if info != 0 or info2 != 0:
         raise np.linalg.LinAlgError("A = Z^T blkdiag(J) is rank deficient "
                                     "(singular posture)")
-    P = _eye(n) - Q @ Q.T
-    P = 0.5 * (P + P.T)
+    P = _eye(n) - Q @ Q.T     # Q Q^T is a BLAS syrk: exactly symmetric
     return GraspProjection(G_pinv=grasp_pinv(G),
                            J_c=lambda: Z @ _solve(Z.T @ Z, A), P=P,
                            JcT_pinv=(Z @ R_inv) @ Q.T,
@@ -288,16 +294,33 @@ class ObjectModel:
         return self.M_o @ (self.J @ qdd + self.Jdot_qdot) - self.w_g
 
 
+_OBJECT_CONSTANTS: dict = {}
+
+
+def _object_constants(mass: float):
+    """(M_o with a zero inertia block, w_g) for this mass; built once."""
+    out = _OBJECT_CONSTANTS.get(mass)
+    if out is None:
+        M_o = np.zeros((6, 6))
+        M_o[3:, 3:] = mass * np.eye(3)
+        w_g = np.zeros(6)
+        w_g[3:] = mass * GRAVITY
+        M_o.setflags(write=False)
+        w_g.setflags(write=False)
+        if len(_OBJECT_CONSTANTS) > 64:
+            _OBJECT_CONSTANTS.clear()
+        out = _OBJECT_CONSTANTS[mass] = (M_o, w_g)
+    return out
+
+
 def object_model(G: np.ndarray, J_blk: np.ndarray, mass: float,
                  inertia_W: np.ndarray, Jdot_qdot_o: np.ndarray,
                  G_pinv: np.ndarray | None = None) -> ObjectModel:
     """The object's load on the arms: M_aug = M + M_add, H_aug = H + H_add."""
     J = object_jacobian(G, J_blk, G_pinv)
-    M_o = np.zeros((6, 6))
+    M_o, w_g = _object_constants(float(mass))
+    M_o = M_o.copy()
     M_o[:3, :3] = inertia_W
-    M_o[3:, 3:] = mass * _eye(3)
-    w_g = np.zeros(6)
-    w_g[3:] = mass * GRAVITY
     Jdot_qdot_o = np.asarray(Jdot_qdot_o, dtype=float)
     return ObjectModel(J=J, M_o=M_o, w_g=w_g, Jdot_qdot=Jdot_qdot_o,
                        M_add=J.T @ M_o @ J,

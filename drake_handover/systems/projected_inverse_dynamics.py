@@ -167,6 +167,7 @@ class ProjectedInverseDynamics(LeafSystem):
                         else np.asarray(effort_limits, float))
         self._neg_limits = -self._limits
         self._B_T = plant.MakeActuationMatrix().T
+        self._B_is_identity = bool(np.array_equal(self._B_T, np.eye(n)))
         self._context = plant.CreateDefaultContext()
         # The last kinematics (_kinematics is memoised on the state).
         self._kin_x = None
@@ -253,7 +254,7 @@ class ProjectedInverseDynamics(LeafSystem):
         p_o = 0.5 * (p_pads[0] + p_pads[1])
         G = grasp.grasp_matrix(p_pads, p_o)
         proj = grasp.grasp_projection(G, J_blk)
-        J_c, P = proj.J_c, proj.P
+        P = proj.P
         p_d, v_d, a_d = xd[:3], xd[3:6], xd[6:9]
         # The object orientation: the mean of the two pads' (each times its
         # offset latched at activation), consistent with J's mean rotation.
@@ -283,7 +284,8 @@ class ProjectedInverseDynamics(LeafSystem):
         imp = grasp.cartesian_impedance(J, M_c, P, H_aug, Jdot_v_o, xdd_d,
                                         xd_err, x_err, self._K, self._D,
                                         tau_0=tau_0)
-        model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, J_c, G,
+        # (J_c itself is not needed: proj carries (J_c^T)^+.)
+        model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, None, G,
                                              imp.u1u, obj, proj, imp.MinvP)
         sol = self._qp.solve(P, model, R_WC, proj.constrained_basis)
         # The damping of the pads' relative motion, added after the QP:
@@ -327,7 +329,7 @@ class ProjectedInverseDynamics(LeafSystem):
         self._qp.reset(latch[18 + n:])
         self._qp.failures = int(status[1])
         tau, sol, x_err = self.compute(x, xd, latch)
-        u = self._B_T @ tau
+        u = tau if self._B_is_identity else self._B_T @ tau
         if not np.isfinite(u).all():
             u = context.get_discrete_state(self._tau_state).CopyToVector()
         clipped = np.minimum(np.maximum(u, self._neg_limits), self._limits)
