@@ -4,11 +4,11 @@ off its faces, before it stops, and stay there while it sways; without
 hitting each other or leaving their joint limits.
 
 Three seeds chosen for what they exercise (the draws are the scenario's):
-seed 1 hesitates late (1.9 s) and stops last, seed 4 hesitates twice and
-stops first (it used to arrive after the box had stopped), seed 2 has no
-hesitation and comes in fastest (its pads used to fly past the box).  The
-run is cut at 4 s (every seed's box has stopped by 3.3 s).  All ten seeds:
-benchmarks/bench_reach.py."""
+seed 1 hesitates late (1.9 s) and stops late (3.2 s); seed 4 hesitates
+twice and stops early (2.53 s; it used to arrive after the box had
+stopped); seed 2 has no hesitation and comes in fastest (its pads used to
+fly past the box and fall 6 cm behind).  The run is cut at 4 s (every
+seed's box has stopped by 3.3 s).  All ten seeds: benchmarks/bench_reach.py."""
 
 import json
 from pathlib import Path
