@@ -19,39 +19,18 @@ from pathlib import Path
 
 import numpy as np
 
-from pydrake.multibody.parsing import LoadModelDirectives, ProcessModelDirectives
-from pydrake.planning import RobotDiagramBuilder
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from drake_handover import world as world_mod
+from drake_handover.world import PAD_FRAMES, make_robot_diagram  # noqa: F401
 from drake_handover.plots import plot_reach_distances
 from drake_handover.results import ProgressLine, RunOptions
 from drake_handover.scenario import Scenario, ScenarioError
 from drake_handover.systems.ik import CentralizedIk, ik_params_from_config
 from drake_handover.systems.impedance import make_impedance_controller
 from drake_handover.systems.virtual_object import make_planner
-
-PAD_FRAMES = ("left_arm::pad_contact", "right_arm::pad_contact")
-
-
-def make_robot_diagram(scenario: Scenario):
-    """The IK's model: both arms (as in the world) plus the static scenery,
-    in a RobotDiagram from a RobotDiagramBuilder (for the
-    SceneGraphCollisionChecker).  Its positions are exactly [q_l, q_r].
-    Returns (robot_diagram, (left_instance, right_instance))."""
-    rdb = RobotDiagramBuilder(time_step=0.0)
-    plant, parser = rdb.plant(), rdb.parser()
-    parser.package_map().AddPackageXml(str(world_mod.PACKAGE_XML))
-    left, right = world_mod._add_arms(plant, parser, scenario)
-    ProcessModelDirectives(
-        LoadModelDirectives(world_mod._directives_path(scenario)), plant,
-        parser)
-    plant.Finalize()
-    assert plant.num_positions() == 14, "the IK model must hold only the arms"
-    return rdb.Build(), (left, right)
-
 
 def handover_posture(ik, scenario: Scenario, q0) -> np.ndarray:
     """Both arms' posture with the pads at standoff on a box resting, axis-

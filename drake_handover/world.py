@@ -49,6 +49,7 @@ from pydrake.multibody.parsing import (
 from pydrake.multibody.plant import (
     AddMultibodyPlant, CoulombFriction, MultibodyPlant)
 from pydrake.multibody.tree import FixedOffsetFrame, Frame, ModelInstanceIndex
+from pydrake.planning import RobotDiagramBuilder
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import (
     DiagramBuilder, InputPort, OutputPort)
@@ -215,6 +216,28 @@ def make_arms_plant(scenario: Scenario, time_step: float = 0.0) -> ArmsPlant:
                      left_pad=plant.GetFrameByName("pad_contact", left),
                      right_pad=plant.GetFrameByName("pad_contact", right),
                      q0=q0)
+
+
+#: The pads' contact frames, scoped by arm, in the order [left, right].
+PAD_FRAMES = ("left_arm::pad_contact", "right_arm::pad_contact")
+
+
+def make_robot_diagram(scenario: Scenario):
+    """The IK's model: both arms (as in the world) plus the static scenery,
+    in a RobotDiagram from a RobotDiagramBuilder (for the
+    SceneGraphCollisionChecker).  Its positions are exactly [q_l, q_r].
+    Returns (robot_diagram, (left_instance, right_instance))."""
+    rdb = RobotDiagramBuilder(time_step=0.0)
+    plant, parser = rdb.plant(), rdb.parser()
+    parser.package_map().AddPackageXml(str(PACKAGE_XML))
+    left, right = _add_arms(plant, parser, scenario)
+    ProcessModelDirectives(
+        LoadModelDirectives(_directives_path(scenario)), plant,
+        parser)
+    plant.Finalize()
+    assert plant.num_positions() == 14, "the IK model must hold only the arms"
+    return rdb.Build(), (left, right)
+
 
 
 # ---------------------------------------------------------------------------
