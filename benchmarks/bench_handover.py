@@ -12,9 +12,10 @@ Prints, from one run on the same machine:
     simulated time, and the ratio of the two wall times;
   * the per-block share of the step time, from a cProfile run of the
     hand-over: the Python time of each block's module (own time of its
-    functions), and the rest as "Drake C++ (plant, SAP, SceneGraph,
-    framework)" (cProfile slows Python down, so the Python shares are upper
-    bounds).
+    functions), and the time inside C++ (the plant's step and SAP,
+    SceneGraph, the framework, and also the pydrake calls the Python
+    systems make, e.g. mass matrices and Jacobians) as "Drake C++"
+    (cProfile slows Python down, so the Python shares are upper bounds).
 Nothing asserts these numbers.
 """
 
@@ -97,7 +98,7 @@ def block_shares(scenario):
         if block is None and "Solve" in name:
             block = "solvers called from Python (QPs)"
         if block is None and (filename == "~" or "pydrake" in filename):
-            block = "Drake C++ (plant, SAP, SceneGraph, framework)"
+            block = "Drake C++ (plant step/SAP, SceneGraph, framework, and the pydrake calls made by the Python systems)"
         shares[block or "other Python (numpy, glue)"] += tottime
     return {k: v / total for k, v in shares.items()}, total
 
