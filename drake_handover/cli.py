@@ -95,7 +95,7 @@ def _start_meshcat(port: int | None):
     return meshcat
 
 
-def _load(args) -> "Scenario":  # noqa: F821
+def _load(args):
     return load_scenario(args.scenario, scenario_name=args.scenario_name,
                          scenario_text=args.scenario_text,
                          seed=getattr(args, "seed", None))

@@ -280,7 +280,7 @@ class WindowBank:
         valid (n,) bools (default all).  NaN rows and invalid ones are
         skipped; then P and the distance estimate are refreshed."""
         p = self.params
-        T, d = p.window, p.dim
+        d = p.dim
         rel = np.asarray(rel, dtype=float)
         if rel.ndim == 1:
             rel = rel.reshape(1, -1)

@@ -48,14 +48,12 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from drake_handover.confidence import ConfidenceParams
 from drake_handover.hold import rest_height
-from drake_handover.reach import (PAD_FRAMES, handover_posture,
-                                   make_robot_diagram)
+from drake_handover.reach import add_centralized_ik
 from drake_handover.results import ProgressLine, RunOptions, write_json
 from drake_handover.scenario import Scenario, ScenarioError
 from drake_handover.systems.armed_contact import (
     ArmedProjectedInverseDynamics)
 from drake_handover.systems.confidence_estimator import ConfidenceEstimator
-from drake_handover.systems.ik import CentralizedIk, ik_params_from_config
 from drake_handover.systems.impedance import make_impedance_controller
 from drake_handover.systems.pad_wrench_sensor import PadWrenchSensor
 from drake_handover.systems.phase_supervisor import (
@@ -178,14 +176,7 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
                     supervisor.GetInputPort("grab_points"))
     builder.Connect(planner.GetOutputPort("object_estimate"),
                     supervisor.GetInputPort("object_estimate"))
-    robot, instances = make_robot_diagram(scenario)
-    ik = builder.AddNamedSystem("centralized_ik", CentralizedIk(
-        robot, instances, PAD_FRAMES, arms.q0,
-        ik_params_from_config(scenario.ik), scenario.ik.period_s))
-    if scenario.ik.centering_posture == "handover":
-        # As in the reach job: centre the IK on the hand-over posture.
-        ik.set_nominal_posture(handover_posture(ik, scenario, arms.q0))
-    builder.Connect(world.robot_state, ik.GetInputPort("robot_state"))
+    ik = add_centralized_ik(builder, world, scenario)
     for name in ("desired_pad_positions", "desired_pad_velocities",
                  "desired_pad_normals"):
         builder.Connect(supervisor.GetOutputPort(name), ik.GetInputPort(name))

@@ -28,7 +28,7 @@ from drake_handover.world import PAD_FRAMES, make_robot_diagram  # noqa: F401
 from drake_handover.plots import plot_reach_distances
 from drake_handover.results import ProgressLine, RunOptions
 from drake_handover.scenario import Scenario, ScenarioError
-from drake_handover.systems.ik import CentralizedIk, ik_params_from_config
+from drake_handover.systems.ik import CentralizedIk
 from drake_handover.systems.impedance import make_impedance_controller
 from drake_handover.systems.virtual_object import make_planner
 
@@ -65,6 +65,21 @@ class Reach:
     saturation_log: object
 
 
+def add_centralized_ik(builder: DiagramBuilder, world, scenario: Scenario,
+                       name: str = "centralized_ik") -> CentralizedIk:
+    """Add the centralised IK of both arms on the world's robot model,
+    centred as `scenario.ik.centering_posture` says, its `robot_state`
+    connected; the caller connects the pad references."""
+    robot, instances = make_robot_diagram(scenario)
+    q0 = world.arms.q0
+    ik = builder.AddNamedSystem(name, CentralizedIk(
+        robot, instances, PAD_FRAMES, q0, scenario.ik))
+    if scenario.ik.centering_posture == "handover":
+        ik.set_nominal_posture(handover_posture(ik, scenario, q0))
+    builder.Connect(world.robot_state, ik.GetInputPort("robot_state"))
+    return ik
+
+
 def build_reach(scenario: Scenario, meshcat=None) -> Reach:
     """World + person + mocap + planner + IK + impedance, wired."""
     builder = DiagramBuilder()
@@ -79,13 +94,7 @@ def build_reach(scenario: Scenario, meshcat=None) -> Reach:
     builder.Connect(world.ports["mocap_valid"], planner.GetInputPort("valid"))
     builder.Connect(world.robot_state, planner.GetInputPort("robot_state"))
 
-    robot, instances = make_robot_diagram(scenario)
-    ik = builder.AddNamedSystem("ik", CentralizedIk(
-        robot, instances, PAD_FRAMES, arms.q0,
-        ik_params_from_config(scenario.ik), scenario.ik.period_s))
-    if scenario.ik.centering_posture == "handover":
-        ik.set_nominal_posture(handover_posture(ik, scenario, arms.q0))
-    builder.Connect(world.robot_state, ik.GetInputPort("robot_state"))
+    ik = add_centralized_ik(builder, world, scenario, "ik")
     for name in ("desired_pad_positions", "desired_pad_velocities",
                  "desired_pad_normals"):
         builder.Connect(planner.GetOutputPort(name), ik.GetInputPort(name))

@@ -6,11 +6,10 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from pydrake.planning import RobotDiagramBuilder
 from pydrake.systems.analysis import Simulator
 
 from drake_handover.scenario import IkConfig, Scenario
-from drake_handover.systems.ik import CentralizedIk, ik_params_from_config
+from drake_handover.systems.ik import CentralizedIk
 
 PADS = ["left_arm::pad_contact", "right_arm::pad_contact"]
 NORMALS = np.array([0.0, -1.0, 0.0, 0.0, 1.0, 0.0])
@@ -23,8 +22,7 @@ def make_ik(config=None):
     q0 = np.concatenate([scenario.world.left_arm.q0,
                          scenario.world.right_arm.q0])
     cfg = config or IkConfig()
-    ik = CentralizedIk(robot, instances, PADS, q0,
-                       ik_params_from_config(cfg), cfg.period_s)
+    ik = CentralizedIk(robot, instances, PADS, q0, cfg)
     return ik, q0
 
 

@@ -5,8 +5,6 @@ import pytest
 import yaml
 from numpy.testing import assert_allclose
 
-from pydrake.geometry import Role
-from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder

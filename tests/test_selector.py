@@ -4,7 +4,6 @@ and the decision sequences a user relies on."""
 
 import math
 
-import numpy as np
 import numpy.testing as npt
 import pytest
 

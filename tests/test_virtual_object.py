@@ -277,7 +277,6 @@ def _advance(planner, ctx, k):
 
 
 def test_planner_holds_the_pads_until_the_mocap_sees_the_box():
-    from pydrake.systems.framework import DiagramBuilder  # noqa: F401
     planner, ctx, _ = _planner_and_context()
     planner.ExecuteInitializationEvents(ctx)
     start = np.array(planner.GetOutputPort("desired_pad_positions").Eval(ctx))

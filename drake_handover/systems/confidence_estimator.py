@@ -8,7 +8,6 @@ relative vector x_k - x^e_k into it (skipped when `valid` <= 0.5 or NaN).
 
 from __future__ import annotations
 
-import numpy as np
 
 from pydrake.systems.framework import BasicVector, LeafSystem
 

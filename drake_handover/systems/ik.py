@@ -44,7 +44,6 @@ from __future__ import annotations
 
 import ctypes
 import os
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -54,6 +53,8 @@ from pydrake.multibody.inverse_kinematics import (
 from pydrake.multibody.math import SpatialVelocity
 from pydrake.planning import DofMask, JointLimits, SceneGraphCollisionChecker
 from pydrake.systems.framework import BasicVector, BusValue, LeafSystem
+
+from drake_handover.scenario import IkConfig
 
 _LIBC = ctypes.CDLL(None)
 
@@ -74,23 +75,6 @@ class _QuietStdout:
         os.dup2(self._saved, 1)
         os.close(self._saved)
         return False
-
-
-@dataclass(frozen=True)
-class IkParams:
-    """Numbers of the IK (see scenario.IkConfig for their meaning)."""
-    position_gain: float = 20.0
-    rotation_gain: float = 10.0
-    max_speed: float = 1.0
-    max_angular_speed: float = 3.0
-    posture_gain: float = 1.0
-    safety_distance: float = 0.03
-    influence_distance: float = 0.15
-    joint_min_margin: float = 0.05
-    joint_influence_margin: float = 0.25
-    velocity_limit_scale: float = 1.0
-    acceleration_feedforward: bool = True
-    collision_horizon_s: float = 0.05
 
 
 def _clip(vec, limit):
@@ -124,14 +108,16 @@ class CentralizedIk(LeafSystem):
       robot_instances: the arms' ModelInstanceIndex list (left, right).
       pad_frames: scoped names of the pads, e.g. "left_arm::pad_contact".
       q_nominal: the joint-centering posture (n).
-      params: IkParams.  period: the control period dt (s).
+      config: the scenario's IkConfig (gains, limits, collision
+        distances; its period_s is the QP period dt).
     """
 
     def __init__(self, robot_diagram, robot_instances, pad_frames, q_nominal,
-                 params: IkParams, period: float):
+                 config: IkConfig):
         super().__init__()
-        self._params = params
-        self._dt = float(period)
+        params = config
+        self._params = config
+        self._dt = float(config.period_s)
         self._checker = SceneGraphCollisionChecker(
             model=robot_diagram, robot_model_instances=list(robot_instances),
             edge_step_size=0.05, env_collision_padding=0.0,
@@ -325,20 +311,3 @@ class CentralizedIk(LeafSystem):
         discrete_state.get_mutable_vector(self._state).SetFromVector(
             np.concatenate([q, v, a, pads.reshape(-1),
                             [self._clearance(q), context.get_time()]]))
-
-
-def ik_params_from_config(config) -> IkParams:
-    """IkParams from a scenario `IkConfig`."""
-    return IkParams(
-        position_gain=config.position_gain,
-        rotation_gain=config.rotation_gain,
-        max_speed=config.max_speed,
-        max_angular_speed=config.max_angular_speed,
-        posture_gain=config.posture_gain,
-        safety_distance=config.safety_distance,
-        influence_distance=config.influence_distance,
-        joint_min_margin=config.joint_min_margin,
-        joint_influence_margin=config.joint_influence_margin,
-        velocity_limit_scale=config.velocity_limit_scale,
-        acceleration_feedforward=config.acceleration_feedforward,
-        collision_horizon_s=config.collision_horizon_s)

@@ -25,7 +25,6 @@ All random draws come from the random input ports `noise` (Gaussian) and
 RandomGenerator(seed))` fixes them (use `add_mocap`).
 """
 
-import math
 
 import numpy as np
 
@@ -35,6 +34,7 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import EventStatus, LeafSystem
 from pydrake.systems.primitives import RandomSource
 
+from drake_handover.rotation import exp_rotation
 from drake_handover.scenario import MocapConfig
 
 # One sample: grab points (6), markers (6), valid flags (2).
@@ -44,21 +44,6 @@ _GRAB, _MARKERS, _VALID, _SAMPLE = 0, 6, 12, 14
 NUM_GAUSSIAN = 15
 # Uniform draws per sample: drop-out (2), outlier (2).
 NUM_UNIFORM = 4
-
-
-def _rotation_from_vector(w) -> np.ndarray:
-    """exp([w]x) by Rodrigues' formula, I + sin K + (1 - cos) K^2 with
-    K = [w / |w|]x, written out on floats."""
-    wx, wy, wz = (float(c) for c in w)
-    angle = math.sqrt(wx * wx + wy * wy + wz * wz)
-    if angle < 1e-12:
-        return np.eye(3)
-    x, y, z = wx / angle, wy / angle, wz / angle
-    s, c = math.sin(angle), math.cos(angle)
-    t = 1.0 - c
-    return np.array([[c + x * x * t, x * y * t - z * s, x * z * t + y * s],
-                     [x * y * t + z * s, c + y * y * t, y * z * t - x * s],
-                     [x * z * t - y * s, y * z * t + x * s, c + z * z * t]])
 
 
 class Mocap(LeafSystem):
@@ -167,7 +152,7 @@ class Mocap(LeafSystem):
         else:
             occluded = [False, False]
         if c.orientation_noise_std > 0.0:
-            R_meas = (_rotation_from_vector(c.orientation_noise_std
+            R_meas = (exp_rotation(c.orientation_noise_std
                                             * w[12:15]) @ R_WB)
         else:
             R_meas = R_WB               # exp(0) = I exactly

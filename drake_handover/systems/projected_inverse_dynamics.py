@@ -75,6 +75,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
+from drake_handover.rotation import exp_rotation
 from drake_handover import grasp
 from drake_handover.systems.impedance import plant_effort_limits
 
@@ -125,20 +126,6 @@ def _rotation_vector(R: np.ndarray) -> np.ndarray:
     f = (0.5 * (1.0 + angle * angle / 6.0) if angle < 1e-4
          else 0.5 * angle / s)
     return np.array([f * vx, f * vy, f * vz])
-
-
-def _exp_rotation(w: np.ndarray) -> np.ndarray:
-    """exp([w]x) by Rodrigues' formula."""
-    wx, wy, wz = (float(c) for c in w)
-    angle = math.sqrt(wx * wx + wy * wy + wz * wz)
-    if angle < 1e-12:
-        return np.eye(3)
-    x, y, z = wx / angle, wy / angle, wz / angle
-    s, c = math.sin(angle), math.cos(angle)
-    t = 1.0 - c
-    return np.array([[c + x * x * t, x * y * t - z * s, x * z * t + y * s],
-                     [x * y * t + z * s, c + y * y * t, y * z * t - x * s],
-                     [x * z * t - y * s, y * z * t + x * s, c + z * z * t]])
 
 
 class ProjectedInverseDynamics(LeafSystem):
@@ -261,7 +248,7 @@ class ProjectedInverseDynamics(LeafSystem):
         R_a = R_WC[0] @ latch[:9].reshape(3, 3)
         R_b = R_WC[1] @ latch[9:18].reshape(3, 3)
         half = 0.5 * _rotation_vector(R_a.T @ R_b)
-        R_WO = R_a @ _exp_rotation(half)
+        R_WO = R_a @ exp_rotation(half)
         q_ref = latch[18:18 + n]
         Jdot_v_o = proj.G_pinv.T @ Jdot_v
         obj = grasp.object_model(G, J_blk, p.object_mass,

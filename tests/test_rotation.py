@@ -1,0 +1,19 @@
+"""exp_rotation equals Drake's AngleAxis rotation."""
+
+import numpy as np
+import numpy.testing as npt
+
+from pydrake.common.eigen_geometry import AngleAxis
+from pydrake.math import RotationMatrix
+
+from drake_handover.rotation import exp_rotation
+
+
+def test_exp_rotation_matches_drake():
+    rng = np.random.default_rng(0)
+    for w in list(rng.normal(size=(20, 3))) + [np.zeros(3), [1e-14, 0, 0]]:
+        w = np.asarray(w, dtype=float)
+        angle = np.linalg.norm(w)
+        axis = w / angle if angle > 0 else np.array([1.0, 0.0, 0.0])
+        R = RotationMatrix(AngleAxis(angle, axis)).matrix()
+        npt.assert_allclose(exp_rotation(w), R, atol=1e-12)
