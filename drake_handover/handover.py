@@ -49,6 +49,7 @@ from pydrake.systems.primitives import LogVectorOutput
 from drake_handover.confidence import ConfidenceParams
 from drake_handover.hold import rest_height
 from drake_handover.reach import add_centralized_ik
+from drake_handover.rotation import quaternion_to_rotation
 from drake_handover.results import ProgressLine, RunOptions, write_json
 from drake_handover.scenario import Scenario, ScenarioError
 from drake_handover.systems.armed_contact import (
@@ -282,14 +283,6 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
 # Ground truth and metrics.
 # ---------------------------------------------------------------------------
 
-def _quat_to_R(q):
-    w, x, y, z = q / np.linalg.norm(q)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
 def true_geometry(scenario: Scenario, robot: np.ndarray, box: np.ndarray):
     """From logged robot (28, T) and box (13, T) states, the true pads
     (T, 2, 3) and their +z (T, 2, 3), the grab points (T, 2, 3) and outward
@@ -305,7 +298,7 @@ def true_geometry(scenario: Scenario, robot: np.ndarray, box: np.ndarray):
     half = 0.5 * float(scenario.world.box_size[1])
     for k in range(T):
         plant.SetPositions(ctx, robot[:nq, k])
-        R_B = _quat_to_R(box[:4, k])
+        R_B = quaternion_to_rotation(box[:4, k])
         p_B = box[4:7, k]
         for i, frame in enumerate(arms.pads):
             X = frame.CalcPoseInWorld(ctx)

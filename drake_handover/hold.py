@@ -253,14 +253,6 @@ def build_hold(scenario: Scenario, meshcat=None) -> HoldDiagram:
 # Metrics.
 # ---------------------------------------------------------------------------
 
-def _quat_to_R(q):
-    w, x, y, z = q / np.linalg.norm(q)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
 def pad_box_offsets(hd: HoldDiagram, robot: np.ndarray,
                     box: np.ndarray) -> np.ndarray:
     """(T, 2, 3): the box centre in each pad's frame at each log sample."""

@@ -23,3 +23,13 @@ def exp_rotation(w) -> np.ndarray:
     return np.array([[c + x * x * t, x * y * t - z * s, x * z * t + y * s],
                      [x * y * t + z * s, c + y * y * t, y * z * t - x * s],
                      [x * z * t - y * s, y * z * t + x * s, c + z * z * t]])
+
+
+def quaternion_to_rotation(q) -> np.ndarray:
+    """The rotation matrix of a quaternion [w, x, y, z] (normalised first),
+    as a MultibodyPlant's free-body positions store it."""
+    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])

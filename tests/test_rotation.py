@@ -17,3 +17,12 @@ def test_exp_rotation_matches_drake():
         axis = w / angle if angle > 0 else np.array([1.0, 0.0, 0.0])
         R = RotationMatrix(AngleAxis(angle, axis)).matrix()
         npt.assert_allclose(exp_rotation(w), R, atol=1e-12)
+
+
+def test_quaternion_to_rotation_matches_drake():
+    from pydrake.common.eigen_geometry import Quaternion
+    from drake_handover.rotation import quaternion_to_rotation
+    rng = np.random.default_rng(1)
+    for q in rng.normal(size=(20, 4)):
+        R = RotationMatrix(Quaternion(q / np.linalg.norm(q))).matrix()
+        npt.assert_allclose(quaternion_to_rotation(3.0 * q), R, atol=1e-12)
