@@ -215,6 +215,37 @@ def test_supervisor_carries_places_then_commands_the_release():
     np.testing.assert_allclose(out, expect, atol=1e-12)
 
 
+def test_supervisor_releases_at_once_if_contact_ends_after_the_lowering():
+    """Seeds 24 and 41 of the hand-over: pressing the box onto the table
+    crept the pads past delta, the selector left contact 0.2 s before the
+    timed release, and u2 then dragged the box 8 cm off the target.  Once
+    the box is lowered, an exit of the selector is the release."""
+    sup, ctx, fix = _supervisor()
+    sim = Simulator(sup, ctx)
+    sim.AdvanceTo(0.1)
+    fix("mode", [1.0])
+    sim.AdvanceTo(0.1005)
+    t_switch = sup.switch_time(ctx)
+    lowered = PARAMS.release_delay_s - PARAMS.settle_s
+    # An exit during the carry is not a release (u2 follows the pads).
+    fix("mode", [0.0])
+    sim.AdvanceTo(t_switch + lowered - 0.05)
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == CONTACT
+    fix("mode", [1.0])
+    sim.AdvanceTo(t_switch + lowered + 0.02)
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == CONTACT
+    fix("pad_positions", STANDOFF_PADS + 0.001)
+    fix("mode", [0.0])
+    sim.AdvanceTo(t_switch + lowered + 0.03)
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == RETREAT
+    assert sup.release_time(ctx) < t_switch + PARAMS.release_delay_s - 0.05
+    # The retreat starts from where the pads are (~10 ms into its
+    # min-jerk opening, which has moved them by well under 0.1 mm).
+    np.testing.assert_allclose(
+        sup.GetOutputPort("desired_pad_positions").Eval(ctx),
+        STANDOFF_PADS + 0.001, atol=1e-4)
+
+
 # ---------------------------------------------------------------------------
 # The live controls, driven by a stand-in for the Meshcat buttons/slider.
 # ---------------------------------------------------------------------------

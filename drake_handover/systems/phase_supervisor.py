@@ -32,7 +32,9 @@ after the hand-over.  Our reading (documented in README/NOTES):
             weight), carry over the place target, lower onto the table;
             the IK's references follow the measured pads (so that u2 is
             continuous if the selector leaves contact);
-  RETREAT   `settle_s` after the lowering, a commanded release: the decision
+  RETREAT   `settle_s` after the lowering (or as soon as the selector leaves
+            contact by itself once the lowering is done), a commanded
+            release: the decision
             value passed to the selector is overridden (P := 0 for the
             confidence rule, distance := +inf for the baselines) so the
             selector returns to u2, whose references open each pad along
@@ -197,7 +199,15 @@ class PhaseSupervisor(LeafSystem):
             if near and t - x[_T_NEAR] >= p.close_dwell_s - 1e-9:
                 x[_PHASE] = CLOSING
                 x[_T_CLOSE] = t
-        elif phase == CONTACT and t - x[_T_SWITCH] >= p.release_delay_s - 1e-9:
+        elif phase == CONTACT and (
+                t - x[_T_SWITCH] >= p.release_delay_s - 1e-9
+                or (not mode and t - x[_T_SWITCH]
+                    >= p.release_delay_s - p.settle_s - 1e-9)):
+            # The timed release, or the selector left contact by itself
+            # once the box was lowered onto the target (pressing it into
+            # the table can creep the pads past delta): release from where
+            # the pads are, rather than let u2 chase the planner's
+            # references, which follow the very box it would drag away.
             x[_PHASE] = RETREAT
             x[_T_RELEASE] = t
             x[_PADS_R:_PADS_R + 6] = pads.reshape(-1)
