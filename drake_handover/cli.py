@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import logging
 import os
 import socket
 import sys
@@ -180,6 +181,9 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    # Drake's INFO chatter (context allocation, Meshcat's own URL line: we
+    # print the URL ourselves) stays out of the progress line and summary.
+    logging.getLogger("drake").setLevel(logging.WARNING)
     try:
         return args.func(args)
     except (ScenarioError, UsageError) as e:

@@ -17,6 +17,7 @@ Layer: above the diagrams (imports example_1d for its constants).
 
 from __future__ import annotations
 
+import logging
 import math
 import sys
 import time
@@ -355,6 +356,8 @@ def _handover_job(args):
     """One hand-over run in a worker: (scenario YAML, rule index, seed) ->
     (rule index, seed, metrics).  Each worker builds its own diagram."""
     text, rule_index, seed = args
+    # Drake's INFO lines (one per diagram) would break the progress bar.
+    logging.getLogger("drake").setLevel(logging.WARNING)
     from drake_handover import handover
     from drake_handover.scenario import load_scenario
     scenario = load_scenario(scenario_text=text)
