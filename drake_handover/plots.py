@@ -18,6 +18,15 @@ def _pyplot():
     return plt
 
 
+def _save(plt, fig, path, rect=None) -> Path:
+    """Lay out, write `path` (PNG, 110 dpi), close the figure."""
+    fig.tight_layout(**({} if rect is None else {"rect": rect}))
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 # ---------------------------------------------------------------------------
 # Fig. 2: the 1-D example.
 # ---------------------------------------------------------------------------
@@ -99,11 +108,7 @@ def plot_fig2(cases, path, delta: float | None = None) -> Path:
             + (f" (delta = {delta:g})" if delta is not None else ""))
     fig.suptitle("Fig. 2: the 1-D example (eqs. 10-11) under eq. (2) and "
                  "eq. (9); " + note, fontsize=10)
-    fig.tight_layout(rect=(0, 0, 1, 0.95))
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path, rect=(0, 0, 1, 0.95))
 
 
 # ---------------------------------------------------------------------------
@@ -139,11 +144,7 @@ def plot_reach_distances(t, pad_errors, arm_arm, gamma, path,
     axes[2].set_ylabel("gamma")
     axes[2].set_xlabel("time (s)")
     axes[2].set_ylim(0, 1.05)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)
 
 
 # ---------------------------------------------------------------------------
@@ -185,11 +186,7 @@ def plot_hold_contact_forces(t, pred, true, events: dict, path) -> Path:
     axes[0].legend(loc="upper right", fontsize=8)
     axes[1].set_xlabel("time (s)")
     fig.suptitle("Pad forces on the box: predicted (eq. 27 model) vs true")
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)
 
 
 def plot_hold_box_height(t, z, z_desired, events: dict, path) -> Path:
@@ -203,11 +200,7 @@ def plot_hold_box_height(t, z, z_desired, events: dict, path) -> Path:
     ax.grid(alpha=0.3)
     _hold_marks(ax, events)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)
 
 
 def plot_hold_internal_force(t, fz_pred, fz_true, events: dict, path) -> Path:
@@ -223,11 +216,7 @@ def plot_hold_internal_force(t, fz_pred, fz_true, events: dict, path) -> Path:
     ax.grid(alpha=0.3)
     _hold_marks(ax, events)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)
 
 
 # ---------------------------------------------------------------------------
@@ -288,8 +277,4 @@ def plot_fig5(series: dict, path, entry_threshold: float | None = None,
                            style[:2], ls=":", lw=0.8)
     if title:
         axes[0].set_title(title)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)
