@@ -326,7 +326,7 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
     gap = np.einsum("tij,tij->ti", pads - grabs, grab_z)
     force = np.linalg.norm(data["true_wrenches"].reshape(2, 6, -1)[:, 3:],
                            axis=1).T                      # (T, 2)
-    touching = force > h.touch_force_n
+    touching = force > sc.metrics.touch_force_n
     gap = np.where(touching, 0.0, np.maximum(gap, 0.0))
     both = touching.all(axis=1)
     t_touch = float(t[np.argmax(both)]) if both.any() else None
@@ -337,7 +337,7 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
     false = []
     for tr in entries:
         k = max(0, int(np.searchsorted(t, tr["time_s"], side="right")) - 1)
-        if np.any(gap[k] > h.false_gap_m):
+        if np.any(gap[k] > sc.metrics.false_gap_m):
             false.append({"time_s": tr["time_s"],
                           "gap_m": gap[k].tolist()})
     t_switch = entries[0]["time_s"] if entries else None
@@ -356,23 +356,23 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
     # person lets go to the end of the lowering.
     slip_m, dropped = None, False
     if t_release is not None and t_place_end is not None:
-        t_ref = t_release + h.slip_reference_delay_s
+        t_ref = t_release + sc.metrics.slip_reference_delay_s
         k_ref = min(int(np.searchsorted(t, t_ref)), len(t) - 1)
         window = (t >= t_ref) & (t <= t_place_end)
         drift = np.linalg.norm(box_in_pad - box_in_pad[k_ref], axis=1)
         if window.any():
             slip_m = float(drift[window].max())
-            dropped = bool(np.any(drift[window] > 0.03))
+            dropped = bool(np.any(drift[window] > sc.metrics.drop_slip_m))
     # The box must end resting on the table (not on the floor, not in a hand).
     final = box[4:7, -1]
-    on_table = abs(final[2] - parts.z_rest) < 0.01
+    on_table = abs(final[2] - parts.z_rest) < sc.metrics.rest_tolerance_m
     if t_release is not None and not on_table:
         dropped = True
     target = np.asarray(sc.world.place_target_xy, float)
     place_error = float(np.linalg.norm(final[:2] - target))
     qp = data["qp_status"][:, -1]
     success = bool(entries and not dropped and on_table
-                   and place_error < 0.02 and t_release is not None)
+                   and place_error < sc.metrics.place_tolerance_m and t_release is not None)
     metrics = {
         "success": success,
         "rule": sc.rule.name,

@@ -280,7 +280,7 @@ def compute_metrics(hd: HoldDiagram, context, wall_s: float) -> dict:
                 else np.zeros_like(t, dtype=bool))
     t_release = float(t[np.argmax(released)]) if released.any() else None
     t_ref = ((t_release if t_release is not None else h.switch_time_s + 0.5)
-             + h.slip_reference_delay_s)
+             + sc.metrics.slip_reference_delay_s)
     t_place_end = h.carry_start_s + h.carry_duration_s + h.lower_duration_s
     offsets = pad_box_offsets(hd, robot, box)
     k_ref = int(np.searchsorted(t, t_ref))
@@ -293,7 +293,7 @@ def compute_metrics(hd: HoldDiagram, context, wall_s: float) -> dict:
                  else float("nan"))
     # Dropped: the box left the grasp (its centre more than 3 cm from where
     # it sat between the pads) at any time after the reference.
-    lost = slip > 0.03
+    lost = slip > sc.metrics.drop_slip_m
     after = t >= t_ref
     dropped = bool(np.any(lost & after))
     pushes = sc.operator.pushes

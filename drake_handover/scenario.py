@@ -23,49 +23,11 @@ import yaml
 
 from pydrake.common.yaml import yaml_load_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import SimulatorConfig
 
 
-class ScenarioError(ValueError):
-    """A scenario that cannot be run.  The message is one line that names the
-    field (dotted path) and says what is allowed."""
-
-
-# ---------------------------------------------------------------------------
-# Field checks: each raises ScenarioError naming `path` and the allowed range.
-# ---------------------------------------------------------------------------
-
-def check_range(path: str, value: float, lo: float | None = None,
-                hi: float | None = None, lo_open: bool = False,
-                hi_open: bool = False) -> None:
-    """Raise unless lo (<|<=) value (<|<=) hi; None means unbounded."""
-    ok = isinstance(value, (int, float)) and not math.isnan(value)
-    if ok and lo is not None:
-        ok = value > lo if lo_open else value >= lo
-    if ok and hi is not None:
-        ok = value < hi if hi_open else value <= hi
-    if not ok:
-        left = "(" if lo_open else "["
-        right = ")" if hi_open else "]"
-        lo_s = "-inf" if lo is None else f"{lo:g}"
-        hi_s = "inf" if hi is None else f"{hi:g}"
-        raise ScenarioError(
-            f"{path} = {value!r} is out of range; allowed: "
-            f"{left}{lo_s}, {hi_s}{right}")
-
-
-def check_choice(path: str, value: str, choices: typing.Sequence[str]) -> None:
-    """Raise unless value is one of choices."""
-    if value not in choices:
-        raise ScenarioError(
-            f"{path} = {value!r} is not allowed; allowed: "
-            + ", ".join(repr(c) for c in choices))
-
-
-def check_length(path: str, value: typing.Sequence, n: int) -> None:
-    """Raise unless value has exactly n entries."""
-    if len(value) != n:
-        raise ScenarioError(
-            f"{path} has {len(value)} entries; allowed: exactly {n}")
+from drake_handover.errors import (  # noqa: F401  (re-exported)
+    ScenarioError, check_choice, check_length, check_range)
 
 
 # ---------------------------------------------------------------------------
@@ -667,8 +629,6 @@ class HoldConfig:
     place_press_m: float = 0.003
     # Period of the logs (forces, poses) behind the metrics and plots, s (> 0).
     log_period_s: float = 0.005
-    # Slip is measured from this long after the person lets go, s (>= 0).
-    slip_reference_delay_s: float = 0.1
 
     def validate(self, path: str) -> None:
         check_range(f"{path}.switch_time_s", self.switch_time_s, 0.0)
@@ -686,8 +646,6 @@ class HoldConfig:
         check_range(f"{path}.place_press_m", self.place_press_m, 0.0, 0.05)
         check_range(f"{path}.log_period_s", self.log_period_s, 0.0,
                     lo_open=True)
-        check_range(f"{path}.slip_reference_delay_s",
-                    self.slip_reference_delay_s, 0.0)
 
 
 @dataclass
@@ -785,12 +743,6 @@ class HandoverConfig:
     retreat_duration_s: float = 1.5
     # Period of the logs behind the metrics and Fig. 5, s (> 0).
     log_period_s: float = 0.002
-    # A pad truly touches the box when its normal force (contact results) exceeds this, N (> 0).
-    touch_force_n: float = 0.2
-    # An entry into contact is false when either pad's true gap to its face exceeds this, m (> 0).
-    false_gap_m: float = 0.01
-    # Slip is measured from this long after the person lets go, s (>= 0).
-    slip_reference_delay_s: float = 0.1
 
     def validate(self, path: str) -> None:
         for name in ("close_tolerance_m", "close_max_speed",
@@ -798,19 +750,44 @@ class HandoverConfig:
                      "close_duration_s",
                      "lift_duration_s", "carry_duration_s",
                      "lower_duration_s", "retreat_duration_s",
-                     "log_period_s", "touch_force_n", "false_gap_m"):
+                     "log_period_s"):
             check_range(f"{path}.{name}", getattr(self, name), 0.0,
                         lo_open=True)
         for name in ("align_timeout_s", "close_dwell_s", "lift_delay_s",
                      "settle_s",
-                     "retreat_opening_m", "retreat_lift_m",
-                     "slip_reference_delay_s"):
+                     "retreat_opening_m", "retreat_lift_m"):
             check_range(f"{path}.{name}", getattr(self, name), 0.0)
         check_range(f"{path}.squeeze_m", self.squeeze_m, 0.0, 0.02)
         check_range(f"{path}.lift_m", self.lift_m, 0.0, 0.2)
         check_range(f"{path}.place_press_m", self.place_press_m, 0.0, 0.05)
         check_range(f"{path}.carry_delay_s", self.carry_delay_s,
                     self.lift_delay_s + self.lift_duration_s, lo_open=True)
+
+
+@dataclass
+class MetricsConfig:
+    """The ground truth behind the metrics of reach, hold and hand-over:
+    one vocabulary, one set of limits (ground_truth.py)."""
+    # A pad truly touches the box when its contact force (contact results) exceeds this, N (> 0).
+    touch_force_n: float = 0.2
+    # An entry into contact is false when either pad's true gap to its face exceeds this, m (> 0).
+    false_gap_m: float = 0.01
+    # Slip is measured from this long after the person lets go, s (>= 0).
+    slip_reference_delay_s: float = 0.1
+    # The box is dropped when it moves more than this relative to a pad while held, m (> 0).
+    drop_slip_m: float = 0.03
+    # The box rests on the table when its centre is within this of its resting height, m (> 0).
+    rest_tolerance_m: float = 0.01
+    # A placement succeeds when the box's centre ends within this of the place target (xy), m (> 0).
+    place_tolerance_m: float = 0.02
+
+    def validate(self, path: str) -> None:
+        for name in ("touch_force_n", "false_gap_m", "drop_slip_m",
+                     "rest_tolerance_m", "place_tolerance_m"):
+            check_range(f"{path}.{name}", getattr(self, name), 0.0,
+                        lo_open=True)
+        check_range(f"{path}.slip_reference_delay_s",
+                    self.slip_reference_delay_s, 0.0)
 
 
 # ---------------------------------------------------------------------------
@@ -845,6 +822,9 @@ class Scenario:
     example_1d: Example1dConfig = field(default_factory=Example1dConfig)
     # The MultibodyPlant: SAP at 1 ms by default.
     plant: MultibodyPlantConfig = field(default_factory=_default_plant_config)
+    # Drake's SimulatorConfig, applied by the runner with ApplySimulatorConfig
+    # (target_realtime_rate applies to live Meshcat runs only).
+    simulator: SimulatorConfig = field(default_factory=SimulatorConfig)
     # The physical scene.
     world: WorldConfig = field(default_factory=WorldConfig)
     # The simulated person.
@@ -863,6 +843,8 @@ class Scenario:
     hold: HoldConfig = field(default_factory=HoldConfig)
     # The hand-over job's phases (kind: handover).
     handover: HandoverConfig = field(default_factory=HandoverConfig)
+    # The ground truth's limits behind the metrics (reach, hold, hand-over).
+    metrics: MetricsConfig = field(default_factory=MetricsConfig)
     # Meshcat.
     visualization: VisualizationConfig = field(
         default_factory=VisualizationConfig)
@@ -895,6 +877,7 @@ class Scenario:
         self.grasp.validate("grasp")
         self.hold.validate("hold")
         self.handover.validate("handover")
+        self.metrics.validate("metrics")
         self.visualization.validate("visualization")
         return self
 
