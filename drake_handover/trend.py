@@ -1,0 +1,217 @@
+"""A motion-compensated criterion for eq. (8): P for the distance *now*.
+
+The paper's models (and our `posterior`) assume the true relative vector is
+constant over the window of T_k samples (Section III; Section V names the
+moving case as future work). While the system approaches the agent it is
+not: the window mean lags the truth by half a window. This model fits a
+straight line per axis to the window's time-stamped relative vectors,
+
+    x_k = a + b (t_k - t*) + eps_k,   eps_k ~ N(0, sigma~^2 I),
+
+by least squares and evaluates it at the evaluation time t* (the newest
+sample's time, or later to predict across a known latency). Under a flat
+prior, a | data ~ N(a_hat, sigma~^2 v I) with
+
+    v = 1/c + (t* - t_bar)^2 / S_tt,   S_tt = sum_k (t_k - t_bar)^2,
+
+so, exactly as for the posterior model,
+
+    P(||a|| <= delta) = ncx2.cdf(delta^2 / (sigma~^2 v), d,
+                                 ||a_hat||^2 / (sigma~^2 v)).
+
+For T equally spaced samples evaluated at the newest one, v = 2(2T - 1) /
+(T(T + 1)) ~ 4/T: four times the variance of the window mean, with no lag.
+See docs/paper_reading.md.
+
+Everything is vectorised over n independent windows, with O(1) running sums
+(t, t^2, x, t x, |x|^2 about a per-window reference time, re-summed exactly
+from the ring buffer every T pushes). sigma~ is known, or estimated from the
+fit's residuals (needs T > 2). Layer: numerics (numpy/scipy only).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+from scipy import special
+
+from drake_handover.errors import fail
+
+# Below this ratio sigma~ sqrt(v) / delta the probability is the exact step.
+_STEP_RATIO = 1e-9
+
+
+@dataclass(frozen=True)
+class TrendParams:
+    """Parameters of the motion-compensated window."""
+    #: The number of valid samples in the window (>= 3).
+    window: int
+    #: d, the dimension of the relative vector (>= 1).
+    dim: int
+    #: delta, the contact distance threshold (> 0).
+    delta: float
+    #: sigma~, the per-axis std of the relative noise (>= 0); None estimates
+    #: it from the fit's residuals.
+    noise_std: Optional[float] = None
+
+    def __post_init__(self):
+        if not isinstance(self.window, (int, np.integer)) or self.window < 3:
+            fail("window", self.window, "an integer >= 3")
+        if not isinstance(self.dim, (int, np.integer)) or self.dim < 1:
+            fail("dim", self.dim, "an integer >= 1")
+        if not (self.delta > 0 and math.isfinite(self.delta)):
+            fail("delta", self.delta, "a finite number > 0")
+        if self.noise_std is not None and not (
+                self.noise_std >= 0 and math.isfinite(self.noise_std)):
+            fail("noise_std", self.noise_std, "a finite number >= 0")
+
+
+def line_fit(count, s_t, s_tt, s_x, s_tx, s_xx, tau_eval):
+    """The least-squares line of each window, evaluated at tau_eval.
+
+    All sums are about the window's reference time (tau = t - t_ref):
+    count (n,), s_t (n,), s_tt (n,), s_x (n, d), s_tx (n, d), s_xx (n,).
+    Returns (a_hat (n, d), v (n,), rss (n,)): the fitted value at tau_eval,
+    its variance factor (a_hat ~ N(a, sigma^2 v)) and the residual sum of
+    squares. A window whose times do not spread (S_tt ~ 0) is fitted by its
+    mean (v = 1/c).
+    """
+    c = np.maximum(np.asarray(count, dtype=float), 1.0)
+    t_bar = s_t / c
+    S_tt = np.maximum(s_tt - c * t_bar * t_bar, 0.0)
+    x_bar = s_x / c[:, None]
+    S_tx = s_tx - t_bar[:, None] * s_x
+    flat = S_tt <= 1e-18 * np.maximum(s_tt, 1e-300)
+    S_safe = np.where(flat, 1.0, S_tt)
+    slope = np.where(flat[:, None], 0.0, S_tx / S_safe[:, None])
+    lever = np.asarray(tau_eval, dtype=float) - t_bar
+    a_hat = x_bar + slope * lever[..., None]
+    v = 1.0 / c + np.where(flat, 0.0, lever * lever / S_safe)
+    rss = (s_xx - c * np.einsum("ij,ij->i", x_bar, x_bar)
+           - np.where(flat, 0.0, np.einsum("ij,ij->i", slope, S_tx)))
+    return a_hat, v, np.maximum(rss, 0.0)
+
+
+def trend_probability(params: TrendParams, count, a_hat, v, rss):
+    """P(||a|| <= delta) and the distance estimate ||a_hat|| (n,) each;
+    P = 0 for a window that is not full."""
+    T, d, delta = params.window, params.dim, params.delta
+    count = np.asarray(count, dtype=float)
+    est2 = np.einsum("ij,ij->i", a_hat, a_hat)
+    if params.noise_std is not None:
+        sigma = np.full(count.shape, float(params.noise_std))
+    else:
+        sigma = np.sqrt(rss / (np.maximum(count - 2.0, 1.0) * d))
+    s2 = sigma * sigma * v
+    step = np.sqrt(s2) <= _STEP_RATIO * delta
+    s2 = np.where(step, 1.0, s2)
+    with np.errstate(over="ignore", invalid="ignore"):
+        p = special.chndtr(delta * delta / s2, d, est2 / s2)
+    estimate = np.sqrt(est2)
+    p = np.where(step, (estimate <= delta).astype(float), p)
+    p = np.where(count >= T, np.clip(np.nan_to_num(p, nan=0.0), 0.0, 1.0), 0.0)
+    return p, np.where(count > 0, estimate, np.nan)
+
+
+class TrendBank:
+    """n independent windows of the last T valid time-stamped samples.
+
+    `update(t, rel, valid, t_eval)` pushes one sample per window (skipping
+    NaN or invalid rows) and refreshes `probability` and
+    `estimated_distance` at t_eval (default: the sample time t).
+    """
+
+    def __init__(self, params: TrendParams, n: int = 1):
+        if n < 1:
+            fail("n (windows)", n, ">= 1")
+        self.params = params
+        self.n = int(n)
+        self.reset()
+
+    def reset(self) -> None:
+        T, d, n = self.params.window, self.params.dim, self.n
+        self.buf_t = np.zeros((n, T))
+        self.buf_x = np.zeros((n, T, d))
+        self.t_ref = np.zeros(n)
+        self.s_t = np.zeros(n)
+        self.s_tt = np.zeros(n)
+        self.s_x = np.zeros((n, d))
+        self.s_tx = np.zeros((n, d))
+        self.s_xx = np.zeros(n)
+        self.count = np.zeros(n, dtype=np.int64)
+        self.head = np.zeros(n, dtype=np.int64)
+        self.since_resum = np.zeros(n, dtype=np.int64)
+        self.probability = np.zeros(n)
+        self.estimated_distance = np.full(n, np.nan)
+        self.variance_factor = np.full(n, np.nan)
+
+    @property
+    def full(self) -> np.ndarray:
+        return self.count >= self.params.window
+
+    def update(self, t, rel, valid=None, t_eval=None) -> None:
+        d = self.params.dim
+        rel = np.asarray(rel, dtype=float).reshape(self.n, d)
+        t = np.broadcast_to(np.asarray(t, dtype=float), (self.n,))
+        ok = np.all(np.isfinite(rel), axis=1) & np.isfinite(t)
+        if valid is not None:
+            ok &= np.asarray(valid, dtype=bool).reshape(self.n)
+        idx = np.nonzero(ok)[0]
+        if idx.size:
+            self._push(idx, t[idx], rel[idx])
+        t_eval = t if t_eval is None else np.broadcast_to(
+            np.asarray(t_eval, dtype=float), (self.n,))
+        a_hat, v, rss = line_fit(self.count, self.s_t, self.s_tt, self.s_x,
+                                 self.s_tx, self.s_xx, t_eval - self.t_ref)
+        self.variance_factor = v
+        self.probability, self.estimated_distance = trend_probability(
+            self.params, self.count, a_hat, v, rss)
+
+    def _push(self, idx, t, x) -> None:
+        T = self.params.window
+        empty = self.count[idx] == 0
+        self.t_ref[idx[empty]] = t[empty]
+        tau = t - self.t_ref[idx]
+        h = self.head[idx]
+        full = self.count[idx] >= T
+        old_tau = np.where(full, self.buf_t[idx, h] - self.t_ref[idx], 0.0)
+        old_x = np.where(full[:, None], self.buf_x[idx, h], 0.0)
+        self.buf_t[idx, h] = t
+        self.buf_x[idx, h] = x
+        self.s_t[idx] += tau - old_tau
+        self.s_tt[idx] += tau * tau - old_tau * old_tau
+        self.s_x[idx] += x - old_x
+        self.s_tx[idx] += tau[:, None] * x - old_tau[:, None] * old_x
+        self.s_xx[idx] += (np.einsum("ij,ij->i", x, x)
+                           - np.einsum("ij,ij->i", old_x, old_x))
+        self.head[idx] = (h + 1) % T
+        self.count[idx] = np.minimum(self.count[idx] + 1, T)
+        self.since_resum[idx] += 1
+        due = idx[self.since_resum[idx] >= T]
+        if due.size:
+            self._resum(due, t[self.since_resum[idx] >= T])
+
+    def _resum(self, idx, t_new) -> None:
+        """Exact sums from the buffer about a new reference time (the newest
+        sample), so that the running sums neither drift nor lose precision."""
+        T = self.params.window
+        rows = np.arange(T)[None, :] < self.count[idx][:, None]
+        self.t_ref[idx] = t_new
+        tau = np.where(rows, self.buf_t[idx] - t_new[:, None], 0.0)
+        x = self.buf_x[idx] * rows[:, :, None]
+        self.s_t[idx] = tau.sum(axis=1)
+        self.s_tt[idx] = (tau * tau).sum(axis=1)
+        self.s_x[idx] = x.sum(axis=1)
+        self.s_tx[idx] = np.einsum("kt,ktd->kd", tau, x)
+        self.s_xx[idx] = np.einsum("ktd,ktd->k", x, x)
+        self.since_resum[idx] = 0
+
+
+def endpoint_variance_factor(window: int) -> float:
+    """v for T equally spaced samples evaluated at the newest one:
+    2(2T - 1) / (T (T + 1))."""
+    T = int(window)
+    return 2.0 * (2 * T - 1) / (T * (T + 1))
