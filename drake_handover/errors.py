@@ -35,11 +35,17 @@ def check_range(path: str, value: float, lo: float | None = None,
     if not ok:
         left = "(" if lo_open else "["
         right = ")" if hi_open else "]"
-        lo_s = "-inf" if lo is None else f"{lo:g}"
-        hi_s = "inf" if hi is None else f"{hi:g}"
+        lo_s = "-inf" if lo is None else number_text(lo)
+        hi_s = "inf" if hi is None else number_text(hi)
         raise ScenarioError(
             f"{path} = {value!r} is out of range; allowed: "
             f"{left}{lo_s}, {hi_s}{right}")
+
+
+def number_text(value: float) -> str:
+    """A bound as messages and doc comments print it: ints exactly, floats
+    in %g."""
+    return str(value) if isinstance(value, int) else f"{value:g}"
 
 
 def check_choice(path: str, value: str, choices: typing.Sequence[str]) -> None:
@@ -55,3 +61,25 @@ def check_length(path: str, value: typing.Sequence, n: int) -> None:
     if len(value) != n:
         raise ScenarioError(
             f"{path} has {len(value)} entries; allowed: exactly {n}")
+
+
+def check_max_length(path: str, value: typing.Sequence, n: int,
+                     why: str) -> None:
+    """Raise unless value has at most n entries; `why` is the bound's reason."""
+    if len(value) > n:
+        raise ScenarioError(
+            f"{path} has {len(value)} entries; allowed: at most {n} ({why})")
+
+
+def check_finite(path: str, value: float) -> None:
+    """Raise if value is inf or nan."""
+    if not math.isfinite(value):
+        fail(path, value, "a finite number")
+
+
+def check_at_most(path: str, value: float, cap: float, why: str) -> None:
+    """Raise if value exceeds a size cap; `why` is the cap's reason."""
+    if value > cap:
+        raise ScenarioError(
+            f"{path} = {value!r} is too large; allowed: at most "
+            f"{number_text(cap)} ({why})")

@@ -1,0 +1,251 @@
+"""Scenario sections of the controllers and the jobs' timelines: the
+virtual-object planner (eqs. 14-16), the joint impedance (eq. 18), the
+centralised IK, the contact controller (eqs. 19-27), the hold and hand-over
+phases, the metrics' ground-truth limits and Meshcat.  Each field's doc
+comment states what its `spec` allows (fields.py checks it).  Layer: bottom.
+"""
+
+import typing
+from dataclasses import dataclass
+
+from drake_handover.scenario.fields import spec
+
+GAMMAS = ("exp", "rational", "tanh", "saturating", "constant")
+
+
+@dataclass
+class PlannerConfig:
+    """The virtual-object planner of eqs. (14)-(16) (virtual_object.py)."""
+    # Standoff of each pad from its face before contact, metres (>= 0).
+    standoff: float = spec(0.005, ge=0)
+    # The intercept point x_IC [x, y, z], metres; None: operator.handover_xyz.
+    intercept_xyz: typing.Optional[typing.List[float]] = spec(None, length=3)
+    # The coordination parameter gamma: exp (the authors'), rational, tanh, saturating or constant.
+    gamma: str = spec("exp", choices=GAMMAS)
+    # k of gamma = exp(-k r^2), 1/(1 + k r^2) or tanh(sqrt(k) r)/(sqrt(k) r), 1/m^2 (> 0); the authors' 0.1.
+    gamma_gain: float = spec(0.1, gt=0)
+    # gamma for gamma: constant, in (0, 1].
+    gamma_value: float = spec(0.5, gt=0, le=1)
+    # n of gamma: saturating, (1 + (k r^2)^(n/2))^(-1/n): the knee's sharpness (>= 4).
+    gamma_power: float = spec(6.0, ge=4)
+    # Object stiffness a1 (A1 = -a1 I of eq. 14), 1/s^2 (> 0).
+    object_stiffness: float = spec(16.0, gt=0)
+    # Object damping a2 (A2 = -a2 I of eq. 14), 1/s (> 0).
+    object_damping: float = spec(8.0, gt=0)
+    # Arm tracking stiffness a1R (A1R = -a1R I of eqs. 15-16), 1/s^2 (> 0).
+    arm_stiffness: float = spec(100.0, gt=0)
+    # Arm tracking damping a2R (A2R = -a2R I of eqs. 15-16), 1/s (> 0).
+    arm_damping: float = spec(20.0, gt=0)
+    # Coupling gain c of U_i (our reading of eq. 15; 1 = as printed; >= 0).
+    coupling: float = spec(1.0, ge=0)
+    # Clip on the virtual object's and the pads' reference accelerations, m/s^2 (> 0).
+    max_accel: float = spec(20.0, gt=0)
+    # The planner's update period, seconds (> 0); the control rate is 1 kHz.
+    period_s: float = spec(0.001, gt=0)
+    # Mocap filter: process noise (jerk std), m/s^3 (> 0).
+    filter_jerk_std: float = spec(50.0, gt=0)
+    # Mocap filter: reject samples this many sigmas off the prediction (0 disables; >= 0).
+    filter_gate: float = spec(0.0, ge=0)
+    # Mocap filter: decay time of the predicted acceleration in a dropout, s (> 0).
+    filter_accel_decay_s: float = spec(0.3, gt=0)
+    # Mocap filter: decay time of the predicted velocity in a long dropout, s (> 0).
+    filter_velocity_decay_s: float = spec(1.0, gt=0)
+    # Extra lateral opening of the pads while far from the object, metres (>= 0).
+    opening: float = spec(0.08, ge=0)
+    # Object-to-virtual-object distance at which the opening is full, metres (> 0).
+    opening_distance: float = spec(0.15, gt=0)
+
+
+@dataclass
+class ImpedanceConfig:
+    """The joint impedance controller of eq. (18) (impedance.py)."""
+    # K_d diagonal, one per joint (7 entries, shared by both arms; > 0).
+    stiffness: typing.List[float] = spec([400.0] * 7, length=7, gt=0)
+    # D_d diagonal, one per joint (7 entries; > 0).
+    damping: typing.List[float] = spec([40.0] * 7, length=7, gt=0)
+
+
+@dataclass
+class GraspConfig:
+    """The projected inverse dynamics controller of eqs. (19)-(27)."""
+    # Minimum normal force per pad in the QP of eq. (27), newtons (>= 0).
+    min_normal_force: float = spec(2.0, ge=0)
+    # Maximum normal force per pad (do not crush the box), newtons (> min_normal_force).
+    max_normal_force: float = spec(150.0, gt="min_normal_force")
+    # The controller's friction coefficient mu of eq. (27) (> 0); None: Drake's
+    # combination 2ab/(a+b) of world.pad_friction and world.box_friction.
+    friction: typing.Optional[float] = spec(None, gt=0)
+    # Safety factor on mu used by the QP, in (0, 1]: the QP holds the box
+    # with margin * mu (1 puts the predicted wrench on the cone's surface).
+    # The margin also covers unmodelled loads (a push): SAP's regularised
+    # friction creeps when the shear nears the cone (0.4 let a 20 N push
+    # creep 6 mm; 0.3 keeps it under 3 mm).
+    friction_margin: float = spec(0.3, gt=0, le=1)
+    # Torsional coefficient gamma of eq. (27), metres (>= 0): |m_z| <= gamma f_z.
+    torsion_coefficient: float = spec(0.01, ge=0)
+    # Centre-of-pressure limits [dx, dy] of eq. (27), metres (each in [0, 0.05]:
+    # at most the pad's half-size): |m_y| <= dx f_z, |m_x| <= dy f_z.
+    cop_limits: typing.List[float] = spec([0.02, 0.02], length=2, ge=0, le=0.05)
+    # Friction cone of the QP: socp (exact cone, Clarabel) or pyramid (8 facets, OSQP).
+    cone: str = spec("socp", choices=("socp", "pyramid"))
+    # Weight w_m of an added cost w_m sum |m_i|^2 on the pads' predicted moments,
+    # 1/(N m)^2 relative to the torque cost (>= 0; 0 is the paper's cost).
+    moment_weight: float = spec(10.0, ge=0)
+    # Object mass the controller assumes, kg (> 0); None: world.box_mass.
+    object_mass: typing.Optional[float] = spec(None, gt=0)
+    # Object impedance K_d of eq. (26), translation, N/m (> 0).
+    translational_stiffness: float = spec(1500.0, gt=0)
+    # Object impedance D_d of eq. (26), translation, N s/m (>= 0).
+    translational_damping: float = spec(150.0, ge=0)
+    # Object impedance K_d of eq. (26), rotation, N m/rad (> 0).
+    rotational_stiffness: float = spec(40.0, gt=0)
+    # Object impedance D_d of eq. (26), rotation, N m s/rad (>= 0).  Keep it
+    # small: about the grasp axis the pads alone have ~0.003 kg m^2, and a
+    # 1 kHz loop is stable only for D_d * 1 ms below about that inertia.
+    rotational_damping: float = spec(2.0, ge=0)
+    # Null-space posture stiffness of the two elbow self-motions, N m/rad (>= 0; added).
+    null_stiffness: float = spec(5.0, ge=0)
+    # Null-space joint damping, N m s/rad (>= 0; added).
+    null_damping: float = spec(3.0, ge=0)
+    # Damping of the pads' relative (internal) translation, N s/m (>= 0; added):
+    # it damps the pads' closing onto the box and vanishes in a rigid grasp.
+    internal_translational_damping: float = spec(400.0, ge=0)
+    # Damping of the pads' relative (internal) rotation, N m s/rad (>= 0; added).
+    internal_rotational_damping: float = spec(0.5, ge=0)
+
+
+@dataclass
+class VisualizationConfig:
+    """Meshcat options."""
+    # Real-time rate when Meshcat is live (> 0).
+    realtime_rate: float = spec(1.0, gt=0)
+    # Publish period of the visualizer, seconds (> 0).
+    publish_period_s: float = spec(1.0 / 32.0, gt=0)
+    # Draw contact forces (Drake's ContactVisualizer) in Meshcat.
+    show_contacts: bool = True
+    # Radius of the overlay spheres (grab points, mocap, pads), metres (> 0).
+    overlay_radius: float = spec(0.015, gt=0)
+
+
+@dataclass
+class HoldConfig:
+    """The hold job's timeline (hold.py): switch, hold, push, carry, place."""
+    # t0: the switch to the contact controller is forced at this time, s (>= 0).
+    switch_time_s: float = spec(0.3, ge=0)
+    # After the switch the arms lift the box this much to take it from the
+    # person (who lets go when they feel it), m (in [0, 0.2]).
+    lift_m: float = spec(0.02, ge=0, le=0.2)
+    # The lift starts this long after the switch, s (>= 0) ...
+    lift_delay_s: float = spec(0.2, ge=0)
+    # ... and lasts this long, s (> 0).
+    lift_duration_s: float = spec(0.5, gt=0)
+    # When the arms start carrying the box to the place target, s
+    # (> switch_time_s + lift_delay_s + lift_duration_s).
+    carry_start_s: float = spec(
+        11.0, gt=("switch_time_s", "lift_delay_s", "lift_duration_s"))
+    # Duration of the carry to above the target (at the hold height), s (> 0).
+    carry_duration_s: float = spec(3.0, gt=0)
+    # Duration of the lowering onto the table, s (> 0).
+    lower_duration_s: float = spec(2.0, gt=0)
+    # The lowering aims this far below the box's resting height, m (in [0, 0.05]): a light press.
+    place_press_m: float = spec(0.003, ge=0, le=0.05)
+    # Period of the logs (forces, poses) behind the metrics and plots, s (> 0).
+    log_period_s: float = spec(0.005, gt=0)
+
+
+@dataclass
+class IkConfig:
+    """The centralised differential IK of both arms (systems/ik.py)."""
+    # QP period h, seconds (> 0); the reference is interpolated in between.
+    period_s: float = spec(0.005, gt=0)
+    # Pad position error gain k_p of the commanded velocity, 1/s (> 0).
+    position_gain: float = spec(20.0, gt=0)
+    # Pad normal alignment gain k_r, 1/s (> 0).
+    rotation_gain: float = spec(10.0, gt=0)
+    # Clamp on each pad's commanded linear speed, m/s (> 0).
+    max_speed: float = spec(1.0, gt=0)
+    # Clamp on each pad's commanded angular speed, rad/s (> 0).
+    max_angular_speed: float = spec(3.0, gt=0)
+    # Joint-centering gain toward the arms' q0, 1/s (>= 0).
+    posture_gain: float = spec(1.0, ge=0)
+    # Safety distance of the CollisionConstraint (arm-arm, arm-table), metres (> 0).
+    safety_distance: float = spec(0.03, gt=0)
+    # Pairs farther than this are ignored by the CollisionConstraint, metres (> safety_distance).
+    influence_distance: float = spec(0.15, gt="safety_distance")
+    # Joint limit margin where the velocity limit reaches 0, rad (>= 0).
+    joint_min_margin: float = spec(0.05, ge=0)
+    # Joint limit margin where the velocity limit is restored, rad (> joint_min_margin).
+    joint_influence_margin: float = spec(0.25, gt="joint_min_margin")
+    # Scale on the model's joint velocity limits, in (0, 1].
+    velocity_limit_scale: float = spec(1.0, gt=0, le=1)
+    # Feed qdd_d = (v[k] - v[k-1]) / h to the impedance controller (else 0).
+    acceleration_feedforward: bool = True
+    # Horizon T of the linearised collision constraint phi + dphi/dq v T >= phi_s, s (> 0).
+    collision_horizon_s: float = spec(0.05, gt=0)
+    # Joint-centering posture: q0 (the start) or handover (pads at standoff on a box at x_IC).
+    centering_posture: str = spec("handover", choices=("q0", "handover"))
+
+
+@dataclass
+class HandoverConfig:
+    """The hand-over job's phases (handover.py, systems/phase_supervisor.py):
+    close onto the box, hold, carry, place, release, retreat."""
+    # Closing starts once both pads are within this of their standoff targets, m (> 0).
+    close_tolerance_m: float = spec(0.01, gt=0)
+    # ... and the box (the planner's filtered estimate) moves slower than this, m/s (> 0);
+    # that estimate is noisy (a swaying box: median 0.02, 99th percentile 0.12 m/s).
+    close_max_speed: float = spec(0.15, gt=0)
+    # ... and both pads' window-mean tangential offsets from their grab points are below this, m (> 0).
+    align_tolerance_m: float = spec(0.0015, gt=0)
+    # ... unless they have been near and slow this long without aligning, s (>= 0).
+    align_timeout_s: float = spec(1.0, ge=0)
+    # ... continuously for this long, s (>= 0).
+    close_dwell_s: float = spec(0.1, ge=0)
+    # Duration of the closing ramp from the standoff into the faces, s (> 0).
+    close_duration_s: float = spec(0.5, gt=0)
+    # The closing aims this far inside each grab face: a light squeeze, m (in [0, 0.02]).
+    squeeze_m: float = spec(0.003, ge=0, le=0.02)
+    # After the switch to contact the arms lift the box this much, m (in [0, 0.2]).
+    lift_m: float = spec(0.02, ge=0, le=0.2)
+    # The lift starts this long after the switch, s (>= 0) ...
+    lift_delay_s: float = spec(0.2, ge=0)
+    # ... and lasts this long, s (> 0).
+    lift_duration_s: float = spec(0.5, gt=0)
+    # The carry to the place target starts this long after the switch, s
+    # (> lift_delay_s + lift_duration_s; leave time for the release and pushes).
+    carry_delay_s: float = spec(2.0, gt=("lift_delay_s", "lift_duration_s"))
+    # Duration of the carry to above the target (at the lifted height), s (> 0).
+    carry_duration_s: float = spec(2.5, gt=0)
+    # Duration of the lowering onto the table, s (> 0).
+    lower_duration_s: float = spec(1.5, gt=0)
+    # The lowering aims this far below the box's resting height, m (in [0, 0.05]).
+    place_press_m: float = spec(0.003, ge=0, le=0.05)
+    # Wait after the lowering before the commanded release, s (>= 0).
+    settle_s: float = spec(0.3, ge=0)
+    # On release each pad backs off this far along its normal, m (>= 0) ...
+    retreat_opening_m: float = spec(0.1, ge=0)
+    # ... and both rise this much, m (>= 0) ...
+    retreat_lift_m: float = spec(0.1, ge=0)
+    # ... over this long, s (> 0).
+    retreat_duration_s: float = spec(1.5, gt=0)
+    # Period of the logs behind the metrics and Fig. 5, s (> 0).
+    log_period_s: float = spec(0.002, gt=0)
+
+
+@dataclass
+class MetricsConfig:
+    """The ground truth behind the metrics of reach, hold and hand-over:
+    one vocabulary, one set of limits (ground_truth.py)."""
+    # A pad truly touches the box when its contact force (contact results) exceeds this, N (> 0).
+    touch_force_n: float = spec(0.2, gt=0)
+    # An entry into contact is false when either pad's true gap to its face exceeds this, m (> 0).
+    false_gap_m: float = spec(0.01, gt=0)
+    # Slip is measured from this long after the person lets go, s (>= 0).
+    slip_reference_delay_s: float = spec(0.1, ge=0)
+    # The box is dropped when it moves more than this relative to a pad while held, m (> 0).
+    drop_slip_m: float = spec(0.03, gt=0)
+    # The box rests on the table when its centre is within this of its resting height, m (> 0).
+    rest_tolerance_m: float = spec(0.01, gt=0)
+    # A placement succeeds when the box's centre ends within this of the place target (xy), m (> 0).
+    place_tolerance_m: float = spec(0.02, gt=0)
+
