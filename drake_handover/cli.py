@@ -3,7 +3,8 @@
     drake-handover run SCENARIO.yaml [--out DIR] [--seed N] [--meshcat]
         [--meshcat_port P] [--html FILE] [--scenario_name NAME]
         [--scenario_text YAML]
-    drake-handover montecarlo SCENARIO.yaml --seeds N [--workers K] [--out DIR]
+    drake-handover montecarlo SCENARIO.yaml --seeds N [--workers K]
+        [--force_workers] [--out DIR]
 
 The CLI holds no physics: it loads the scenario, prepares the output folder
 and Meshcat, and dispatches on `scenario.kind` to the diagram module that
@@ -102,17 +103,59 @@ def _load(args):
                          seed=getattr(args, "seed", None))
 
 
+def _check_html(html: str | None) -> Path | None:
+    """The --html path, checked before simulating: a file that can be
+    written in an existing folder."""
+    if html is None:
+        return None
+    path = Path(html)
+    if path.is_dir():
+        raise UsageError(f"--html {html!r} is a directory; allowed: a file "
+                         "path such as replay.html")
+    if not path.parent.exists():
+        raise UsageError(f"--html {html!r}: folder {str(path.parent)!r} "
+                         "does not exist; allowed: a file in an existing "
+                         "folder")
+    existed = path.exists()
+    try:
+        with open(path, "a"):
+            pass
+    except OSError as e:
+        raise UsageError(f"--html {html!r} is not writable "
+                         f"({e.strerror or e}); allowed: a writable file"
+                         ) from None
+    if not existed:
+        path.unlink()
+    return path
+
+
+#: The most --seeds of one Monte Carlo: each seed's metrics are kept in
+#: memory and in montecarlo.json.
+MAX_SEEDS = 1_000_000
+
+
+def _worker_count(requested: int, jobs: int, force: bool) -> int:
+    """--workers capped at the number of jobs and, unless forced, at the
+    number of CPUs."""
+    if requested < 1:
+        raise UsageError(f"--workers {requested} is out of range; "
+                         "allowed: >= 1")
+    cpus = os.cpu_count() or 1
+    workers = min(requested, jobs) if force else min(requested, jobs, cpus)
+    if workers < requested:
+        print(f"drake-handover: --workers {requested} capped at {workers} "
+              f"({jobs} jobs, {cpus} CPUs"
+              + ("" if force else "; --force_workers exceeds the CPUs")
+              + ")", file=sys.stderr)
+    return workers
+
+
 def _cmd_run(args) -> int:
     scenario = _load(args)
     out = _prepare_out(args.out, args.scenario, args.scenario_name)
-    if args.html is not None:
-        html = Path(args.html)
-        if not html.parent.exists():
-            raise UsageError(f"--html {str(html)!r}: folder "
-                             f"{str(html.parent)!r} does not exist")
+    html = _check_html(args.html)
     meshcat = _start_meshcat(args.meshcat_port) if args.meshcat else None
-    options = RunOptions(out_dir=out, meshcat=meshcat,
-                         html=Path(args.html) if args.html else None,
+    options = RunOptions(out_dir=out, meshcat=meshcat, html=html,
                          progress=not args.quiet)
     runner = _resolve(RUNNERS[scenario.kind])
     metrics = runner(scenario, options)
@@ -127,14 +170,14 @@ def _cmd_montecarlo(args) -> int:
         raise UsageError(f"montecarlo is not available for kind "
                          f"{scenario.kind!r}; allowed: "
                          + ", ".join(sorted(MONTECARLO)))
-    if args.seeds < 1:
-        raise UsageError(f"--seeds {args.seeds} is out of range; allowed: >= 1")
-    if args.workers < 1:
-        raise UsageError(f"--workers {args.workers} is out of range; "
-                         "allowed: >= 1")
+    if not 1 <= args.seeds <= MAX_SEEDS:
+        raise UsageError(f"--seeds {args.seeds} is out of range; allowed: "
+                         f"[1, {MAX_SEEDS}] (the results are kept in memory)")
+    # A job is one (seed, rule) simulation.
+    jobs = args.seeds * max(1, len(scenario.montecarlo_rules))
+    workers = _worker_count(args.workers, jobs, args.force_workers)
     out = _prepare_out(args.out, args.scenario, args.scenario_name)
-    _resolve(MONTECARLO[scenario.kind])(scenario, args.seeds, args.workers,
-                                        out)
+    _resolve(MONTECARLO[scenario.kind])(scenario, args.seeds, workers, out)
     return 0
 
 
@@ -174,7 +217,10 @@ def _parser() -> argparse.ArgumentParser:
     common(m)
     m.add_argument("--seeds", type=int, required=True, help="number of seeds")
     m.add_argument("--workers", type=int, default=1,
-                   help="worker processes (default 1)")
+                   help="worker processes (default 1; at most the number of "
+                   "jobs and of CPUs)")
+    m.add_argument("--force_workers", action="store_true",
+                   help="allow more --workers than CPUs")
     m.set_defaults(func=_cmd_montecarlo)
     return p
 

@@ -61,3 +61,84 @@ def test_errors_name_the_field_and_the_allowed_values(text, match):
 def test_missing_file():
     with pytest.raises(ScenarioError, match="does not exist"):
         load_scenario("/no/such/scenario.yaml")
+
+
+def _sections(cls=Scenario, seen=None):
+    """Every section class of the scenario tree."""
+    import dataclasses
+    import typing
+    seen = [] if seen is None else seen
+    if cls in seen:
+        return seen
+    seen.append(cls)
+    for tp in typing.get_type_hints(cls).values():
+        for t in (tp, *typing.get_args(tp), *(
+                a for arg in typing.get_args(tp) for a in typing.get_args(arg))):
+            if dataclasses.is_dataclass(t):
+                _sections(t, seen)
+    return seen
+
+
+def _comments(cls) -> dict:
+    """field name -> its doc comment (the comment lines just above it)."""
+    import inspect
+    import re
+    out, block = {}, []
+    for line in inspect.getsource(cls).splitlines():
+        if re.match(r"^    # ", line):
+            block.append(line.strip()[2:])
+            continue
+        m = re.match(r"^    (\w+): ", line)
+        if m:
+            out[m.group(1)] = " ".join(" ".join(block).split())
+        block = []
+    return out
+
+
+def test_doc_comments_state_what_the_checks_allow():
+    import dataclasses
+    from drake_handover.scenario.fields import check_of
+    sections = _sections()
+    assert len(sections) > 15
+    for cls in sections:
+        comments = _comments(cls)
+        for f in dataclasses.fields(cls):
+            where = f"{cls.__name__}.{f.name}"
+            assert comments.get(f.name), f"{where} has no doc comment"
+            chk = check_of(f)
+            assert chk.doc() in comments[f.name], (where, chk.doc())
+            for choice in chk.choices or ():
+                assert choice in comments[f.name], (where, choice)
+
+
+def test_every_list_field_has_a_size_bound():
+    import dataclasses
+    import typing
+    from drake_handover.scenario.fields import check_of
+    for cls in _sections():
+        hints = typing.get_type_hints(cls)
+        for f in dataclasses.fields(cls):
+            tp = hints[f.name]
+            inner = [a for a in typing.get_args(tp) if a is not type(None)]
+            if typing.get_origin(tp) is list or (
+                    inner and typing.get_origin(inner[0]) is list):
+                chk = check_of(f)
+                assert chk.length or (chk.max_length and chk.why), f.name
+
+
+def test_cross_field_checks_use_the_other_fields_values():
+    with pytest.raises(ScenarioError, match=r"hold.carry_start_s = 1.0 is out "
+                       r"of range; allowed: \(1.5, inf\]"):
+        load_scenario(None, scenario_text="hold: {switch_time_s: 0.8, "
+                      "carry_start_s: 1.0}")
+    with pytest.raises(ScenarioError,
+                       match=r"grasp.max_normal_force .*\(200, inf\]"):
+        load_scenario(None, scenario_text="grasp: {min_normal_force: 200}")
+    with pytest.raises(ScenarioError, match="montecarlo_rules has duplicate "
+                       r"names: \['a', 'a'\]"):
+        load_scenario(None, scenario_text="montecarlo_rules: [{name: a}, "
+                      "{name: a}]")
+    with pytest.raises(ScenarioError, match=r"example_1d.cases\[0\].rule = "
+                       r"'x' is not allowed; allowed: 'r'"):
+        load_scenario(None, scenario_text="example_1d: {rules: [{name: r}], "
+                      "cases: [{name: c, rule: x}]}")

@@ -19,7 +19,8 @@ class PlannerConfig:
     # Standoff of each pad from its face before contact, metres (>= 0).
     standoff: float = spec(0.005, ge=0)
     # The intercept point x_IC [x, y, z], metres; None: operator.handover_xyz.
-    intercept_xyz: typing.Optional[typing.List[float]] = spec(None, length=3)
+    # (list, not typing.List: pydrake instantiates the Optional's inner type.)
+    intercept_xyz: typing.Optional[list[float]] = spec(None, length=3)
     # The coordination parameter gamma: exp (the authors'), rational, tanh, saturating or constant.
     gamma: str = spec("exp", choices=GAMMAS)
     # k of gamma = exp(-k r^2), 1/(1 + k r^2) or tanh(sqrt(k) r)/(sqrt(k) r), 1/m^2 (> 0); the authors' 0.1.
