@@ -58,6 +58,12 @@ def test_not_utf8(capsys, tmp_path):
     assert "allowed: a UTF-8 YAML file" in line
 
 
+def test_unprintable_text(capsys, tmp_path):
+    # A command line that is not UTF-8 reaches Python as lone surrogates.
+    line = _run_text(capsys, tmp_path, "seed: 1\udcff")
+    assert "--scenario_text: invalid YAML: unacceptable character" in line
+
+
 def test_empty_file(capsys, tmp_path):
     path = tmp_path / "empty.yaml"
     path.write_text("# nothing but a comment\n")

@@ -95,14 +95,15 @@ _Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_NO_DOT,
 
 def parse_yaml(text: str, where: str):
     """The raw YAML data of `text`, read by the strict loader."""
-    loader = _Loader(text, where)
     try:
-        return loader.get_single_data()
+        loader = _Loader(text, where)    # (it checks the characters)
+        try:
+            return loader.get_single_data()
+        finally:
+            loader.dispose()
     except yaml.YAMLError as e:
         first = str(e).splitlines()[0] if str(e) else "syntax error"
         raise ScenarioError(f"{where}: invalid YAML: {first}") from None
-    finally:
-        loader.dispose()
 
 
 def _mapping(data, path: str, what: str) -> None:
