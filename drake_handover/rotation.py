@@ -1,8 +1,12 @@
 """Small rotation helpers on plain floats (numpy only, no Drake).
 
-Shared by the mocap (orientation noise) and the contact controller (the
-object's mean orientation), which both need exp([w]x) every step, where
-numpy's general routines cost more than the arithmetic.
+  exp_rotation(w)           exp([w]x), w = angle * axis (rad)
+  rotation_log(R)           log(R) as angle * axis (rad), the inverse
+  quaternion_to_rotation(q) R of a quaternion [w, x, y, z]
+
+Used every step by the mocap (orientation noise), the person (orientation
+error of the hand) and the contact controller (object orientation and its
+error), where numpy's general routines cost more than the arithmetic.
 """
 
 import math
@@ -33,3 +37,41 @@ def quaternion_to_rotation(q) -> np.ndarray:
         [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def rotation_log(R) -> np.ndarray:
+    """log(R) as angle * axis (3,), angle in [0, pi], for a rotation matrix
+    R (3 x 3 array or rows).  Closed form angle = atan2(|v| / 2, (tr R - 1)
+    / 2), v = (r21 - r12, r02 - r20, r10 - r01); within ~0.45 rad of pi,
+    where v vanishes, the axis comes from the symmetric part of R projected
+    onto SO(3)."""
+    rows = R.tolist() if hasattr(R, "tolist") else R
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rows
+    c = 0.5 * (r00 + r11 + r22 - 1.0)
+    if c < -0.9:
+        return _log_near_pi(np.array(rows, dtype=float))
+    vx, vy, vz = r21 - r12, r02 - r20, r10 - r01
+    s = 0.5 * math.sqrt(vx * vx + vy * vy + vz * vz)
+    angle = math.atan2(s, c)
+    f = (0.5 * (1.0 + angle * angle / 6.0) if angle < 1e-4
+         else 0.5 * angle / s)
+    return np.array([f * vx, f * vy, f * vz])
+
+
+def _log_near_pi(R: np.ndarray) -> np.ndarray:
+    """rotation_log for an angle near pi: R projected onto SO(3) (SVD),
+    then (R + R^T) / 2 - cos(angle) I = (1 - cos(angle)) a a^T gives the
+    axis a up to sign, and the skew part 2 sin(angle) a its sign."""
+    U, _, Vt = np.linalg.svd(R)
+    if np.linalg.det(U @ Vt) < 0:
+        U[:, -1] = -U[:, -1]
+    R = U @ Vt
+    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    c = min(1.0, max(-1.0, 0.5 * (np.trace(R) - 1.0)))
+    angle = math.atan2(0.5 * float(np.linalg.norm(v)), c)
+    B = 0.5 * (R + R.T) - c * np.eye(3)
+    i = int(np.argmax(np.diag(B)))
+    axis = B[:, i] / math.sqrt(max(B[i, i] * (1.0 - c), 1e-300))
+    if float(axis @ v) < 0:
+        axis = -axis
+    return angle * axis / np.linalg.norm(axis)

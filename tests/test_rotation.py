@@ -26,3 +26,18 @@ def test_quaternion_to_rotation_matches_drake():
     for q in rng.normal(size=(20, 4)):
         R = RotationMatrix(Quaternion(q / np.linalg.norm(q))).matrix()
         npt.assert_allclose(quaternion_to_rotation(3.0 * q), R, atol=1e-12)
+
+
+def test_rotation_log_inverts_exp_and_matches_drake_near_pi():
+    from drake_handover.rotation import rotation_log
+    rng = np.random.default_rng(2)
+    ws = [w / np.linalg.norm(w) * a for w, a in
+          zip(rng.normal(size=(40, 3)), np.linspace(0.0, np.pi - 1e-3, 40))]
+    for w in ws + [np.zeros(3), np.array([1e-6, 0.0, 0.0])]:
+        R = exp_rotation(w)
+        npt.assert_allclose(rotation_log(R), w, atol=1e-9)
+        # The rows as plain lists give the same.
+        npt.assert_array_equal(rotation_log(R.tolist()), rotation_log(R))
+        aa = RotationMatrix(R).ToAngleAxis()
+        npt.assert_allclose(rotation_log(R), aa.angle() * aa.axis(),
+                            atol=1e-9)

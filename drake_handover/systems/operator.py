@@ -40,23 +40,13 @@ from pydrake.systems.framework import (EventStatus, LeafSystem,
 from pydrake.systems.primitives import RandomSource
 
 from drake_handover.hand_path import HandPath, num_draws, withdrawal
+from drake_handover.rotation import rotation_log
 from drake_handover.scenario import OperatorConfig
 
 # The release state vector: [released, t_release, below_since, p_release(3),
 # yaw_release].
 _RELEASED, _T_RELEASE, _BELOW_SINCE, _P_RELEASE, _YAW_RELEASE = 0, 1, 2, 3, 6
 _RELEASE_SIZE = 7
-
-
-def _rotation_vector_floats(row0, row1, row2):
-    """log(R) as angle * axis, 3 floats, for the matrix R with these rows
-    (the hand's orientation error stays far from pi, where this formula
-    loses accuracy)."""
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = row0, row1, row2
-    cos = max(-1.0, min(1.0, 0.5 * (r00 + r11 + r22 - 1.0)))
-    angle = math.acos(cos)
-    scale = 0.5 if angle < 1e-6 else angle / (2.0 * math.sin(angle))
-    return (scale * (r21 - r12), scale * (r02 - r20), scale * (r10 - r01))
 
 
 class Operator(LeafSystem):
@@ -241,16 +231,6 @@ class Operator(LeafSystem):
     def _calc_wrench_cache(self, context, value):
         value.set_value(self._compute_wrench6(context))
 
-    def _hand_wrench(self, context):
-        """The person's (torque, force) on the box, world frame; zeros after
-        letting go (cached)."""
-        w = self._wrench_cache.Eval(context)
-        return w[:3], w[3:]
-
-    def _compute_hand_wrench(self, context):
-        w = self._compute_wrench6(context)
-        return w[:3], w[3:]
-
     def _compute_wrench6(self, context) -> np.ndarray:
         """[tau; f] (6): the law of the module doc with the hand of `_hand`,
         written out on plain floats (it runs at every plant step)."""
@@ -277,7 +257,7 @@ class Operator(LeafSystem):
         cy, sy = math.cos(yaw), math.sin(yaw)
         r0 = [cy * a0[j] - sy * a1[j] for j in range(3)]
         r1 = [sy * a0[j] + cy * a1[j] for j in range(3)]
-        tx, ty, tz = _rotation_vector_floats(r0, r1, a2)
+        tx, ty, tz = rotation_log((r0, r1, a2)).tolist()
         wbx, wby, wbz = w_b.tolist()
         k_r, d_r = c.rotational_stiffness, c.rotational_damping
         return np.array([k_r * tx - d_r * wbx, k_r * ty - d_r * wby,
