@@ -18,6 +18,8 @@ import math
 
 import numpy as np
 
+from drake_handover.trajectories import min_jerk
+
 # Number of U(0, 1) draws used for each hesitation slot: active?, where,
 # how long, how deep.
 DRAWS_PER_HESITATION = 4
@@ -29,22 +31,6 @@ BASE_DRAWS = 12
 def num_draws(hesitation_count: int) -> int:
     """The length of the draw vector `HandPath.from_draws` consumes."""
     return BASE_DRAWS + DRAWS_PER_HESITATION * hesitation_count
-
-
-def min_jerk(s):
-    """The minimum-jerk profile 10 s^3 - 15 s^4 + 6 s^5 on s clipped to [0, 1]."""
-    s = np.clip(s, 0.0, 1.0)
-    return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
-
-
-def _min_jerk_and_rate(s: float):
-    """(min_jerk(s), d min_jerk / ds) for a scalar s."""
-    if s <= 0.0:
-        return 0.0, 0.0
-    if s >= 1.0:
-        return 1.0, 0.0
-    return (s * s * s * (10.0 + s * (-15.0 + 6.0 * s)),
-            30.0 * s * s * (1.0 - s) * (1.0 - s))
 
 
 def _bump_integral(t: float, start: float, width: float):
@@ -192,9 +178,9 @@ class HandPath:
         """`evaluate` as plain floats: (p as a 3-list, v as a 3-list, yaw,
         yaw_rate), for the per-step force of the Drake wrapper."""
         theta, theta_rate = self._clock_and_rate(t)
-        s, ds = _min_jerk_and_rate(theta / self.duration_s)
+        s, ds = min_jerk(theta / self.duration_s)[:2]
         ds *= theta_rate / self.duration_s
-        ramp, dramp = _min_jerk_and_rate(t / self.sway_ramp_s)
+        ramp, dramp = min_jerk(t / self.sway_ramp_s)[:2]
         dramp /= self.sway_ramp_s
         p0, delta, omega, phase, sin_phase = self._scalars
         a = self.sway_amplitude
@@ -228,7 +214,7 @@ class HandPath:
 def withdrawal(p_release, direction, distance, duration_s, t_since):
     """The hand's position t_since seconds after letting go: a minimum-jerk
     retreat of `distance` along the unit `direction`, and its velocity."""
-    shape, rate = _min_jerk_and_rate(t_since / duration_s)
+    shape, rate = min_jerk(t_since / duration_s)[:2]
     d = np.asarray(direction, dtype=float)
     return (np.asarray(p_release, dtype=float) + distance * shape * d,
             (distance * rate / duration_s) * d)

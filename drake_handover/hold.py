@@ -55,6 +55,7 @@ from drake_handover.systems.pad_wrench_sensor import PadWrenchSensor
 from drake_handover.systems.projected_inverse_dynamics import (
     ProjectedInverseDynamics, controller_params)
 from drake_handover.systems.selector import HybridSelector
+from drake_handover.trajectories import ObjectTimeline
 from drake_handover.world import World, build_world, make_arms_plant
 
 CONTROL_PERIOD = 0.001
@@ -108,19 +109,16 @@ def desired_object_trajectory(scenario: Scenario, start_xyz,
     at hold.carry_start_s carry it (cubic, rest to rest) over the place
     target at the lifted height, lower it to z_rest - place_press_m, stay."""
     h = scenario.hold
-    start = np.asarray(start_xyz, float)
-    lifted = start + [0.0, 0.0, h.lift_m]
-    target = np.array([*scenario.world.place_target_xy, lifted[2]])
-    placed = np.array([*scenario.world.place_target_xy,
-                       z_rest - h.place_press_m])
-    t_lift = h.switch_time_s + h.lift_delay_s
-    t1 = h.carry_start_s
-    t2 = t1 + h.carry_duration_s
-    t3 = t2 + h.lower_duration_s
-    t_end = max(scenario.duration_s, t3) + 1.0
-    breaks = [0.0, t_lift, t_lift + h.lift_duration_s, t1, t2, t3, t_end]
-    samples = np.column_stack([start, start, lifted, lifted, target, placed,
-                               placed])
+    timeline = ObjectTimeline(
+        start=np.asarray(start_xyz, float), lift=h.lift_m,
+        place_xy=tuple(scenario.world.place_target_xy),
+        place_z=z_rest - h.place_press_m,
+        lift_start_s=h.switch_time_s + h.lift_delay_s,
+        lift_duration_s=h.lift_duration_s, carry_start_s=h.carry_start_s,
+        carry_duration_s=h.carry_duration_s,
+        lower_duration_s=h.lower_duration_s)
+    breaks, samples = timeline.knots(
+        max(scenario.duration_s, timeline.end_s) + 1.0)
     return PiecewisePolynomial.CubicHermite(breaks, samples,
                                             np.zeros_like(samples))
 

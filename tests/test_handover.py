@@ -11,8 +11,8 @@ from pydrake.systems.analysis import Simulator
 
 from drake_handover import cli
 from drake_handover.scenario import load_scenario, scenario_to_yaml
-from drake_handover.systems.phase_supervisor import (
-    APPROACH, CLOSING, CONTACT, RETREAT, PhaseParams, PhaseSupervisor)
+from drake_handover.phases import Phase, PhaseParams
+from drake_handover.systems.phase_supervisor import PhaseSupervisor
 
 from conftest import SCENARIOS
 
@@ -138,17 +138,17 @@ def test_supervisor_closes_from_the_standoff_into_the_faces():
     sup, ctx, _ = _supervisor()
     sim = Simulator(sup, ctx)
     sim.AdvanceTo(0.03)
-    assert sup.GetOutputPort("phase").Eval(ctx)[0] == APPROACH
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == Phase.APPROACH
     np.testing.assert_allclose(
         sup.GetOutputPort("desired_pad_positions").Eval(ctx), STANDOFF_PADS)
     sim.AdvanceTo(0.06)
-    assert sup.GetOutputPort("phase").Eval(ctx)[0] == CLOSING
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == Phase.CLOSING
     sim.AdvanceTo(0.06 + PARAMS.close_duration_s + 0.01)
     # Each pad aims `squeeze` inside its face, along its normal.
     np.testing.assert_allclose(
         sup.GetOutputPort("desired_pad_positions").Eval(ctx),
         GRABS + 0.003 * NORMALS, atol=1e-12)
-    assert sup.GetOutputPort("phase").Eval(ctx)[0] == CLOSING
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == Phase.CLOSING
     np.testing.assert_allclose(
         sup.GetOutputPort("desired_pad_velocities").Eval(ctx), 0, atol=1e-12)
     # The decision reaches the selector untouched.
@@ -161,11 +161,11 @@ def test_supervisor_waits_for_the_pads_to_align_across_their_normals():
     fix("mean_relative", STANDOFF_PADS - GRABS + [0.003, 0.0, 0.0] * 2)
     sim = Simulator(sup, ctx)
     sim.AdvanceTo(0.2)
-    assert sup.GetOutputPort("phase").Eval(ctx)[0] == APPROACH
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == Phase.APPROACH
     # Aligned (only a normal offset left): it closes after the dwell.
     fix("mean_relative", STANDOFF_PADS - GRABS + [0.0, 0.002, 0.0] * 2)
     sim.AdvanceTo(0.26)
-    assert sup.GetOutputPort("phase").Eval(ctx)[0] == CLOSING
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == Phase.CLOSING
 
 
 def test_supervisor_closes_unaligned_after_the_timeout():
@@ -173,15 +173,15 @@ def test_supervisor_closes_unaligned_after_the_timeout():
     fix("mean_relative", STANDOFF_PADS - GRABS + [0.003, 0.0, 0.0] * 2)
     sim = Simulator(sup, ctx)
     sim.AdvanceTo(0.54)
-    assert sup.GetOutputPort("phase").Eval(ctx)[0] == APPROACH
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == Phase.APPROACH
     sim.AdvanceTo(0.56)
-    assert sup.GetOutputPort("phase").Eval(ctx)[0] == CLOSING
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == Phase.CLOSING
 
 
 def test_supervisor_does_not_close_onto_a_fast_box():
     sup, ctx, _ = _supervisor(box_speed=0.2)
     Simulator(sup, ctx).AdvanceTo(0.3)
-    assert sup.GetOutputPort("phase").Eval(ctx)[0] == APPROACH
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == Phase.APPROACH
 
 
 def test_supervisor_carries_places_then_commands_the_release():
@@ -191,7 +191,7 @@ def test_supervisor_carries_places_then_commands_the_release():
     fix("mode", [1.0])
     sim.AdvanceTo(0.1005)
     t_switch = sup.switch_time(ctx)
-    assert sup.GetOutputPort("phase").Eval(ctx)[0] == CONTACT
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == Phase.CONTACT
     mid = STANDOFF_PADS.reshape(2, 3).mean(axis=0)
     x = sup.GetOutputPort("desired_object_state").Eval(ctx)
     np.testing.assert_allclose(x[:3], mid)
@@ -206,7 +206,7 @@ def test_supervisor_carries_places_then_commands_the_release():
     np.testing.assert_allclose(x[:3], [0.55, 0.12, 0.547], atol=1e-12)
     assert sup.GetOutputPort("decision").Eval(ctx)[0] == 0.42
     sim.AdvanceTo(t_switch + PARAMS.release_delay_s + 0.01)
-    assert sup.GetOutputPort("phase").Eval(ctx)[0] == RETREAT
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == Phase.RETREAT
     assert sup.GetOutputPort("decision").Eval(ctx)[0] == 0.0
     sim.AdvanceTo(sup.release_time(ctx) + PARAMS.retreat_duration_s)
     out = sup.GetOutputPort("desired_pad_positions").Eval(ctx).reshape(2, 3)
@@ -230,14 +230,14 @@ def test_supervisor_releases_at_once_if_contact_ends_after_the_lowering():
     # An exit during the carry is not a release (u2 follows the pads).
     fix("mode", [0.0])
     sim.AdvanceTo(t_switch + lowered - 0.05)
-    assert sup.GetOutputPort("phase").Eval(ctx)[0] == CONTACT
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == Phase.CONTACT
     fix("mode", [1.0])
     sim.AdvanceTo(t_switch + lowered + 0.02)
-    assert sup.GetOutputPort("phase").Eval(ctx)[0] == CONTACT
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == Phase.CONTACT
     fix("pad_positions", STANDOFF_PADS + 0.001)
     fix("mode", [0.0])
     sim.AdvanceTo(t_switch + lowered + 0.03)
-    assert sup.GetOutputPort("phase").Eval(ctx)[0] == RETREAT
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == Phase.RETREAT
     assert sup.release_time(ctx) < t_switch + PARAMS.release_delay_s - 0.05
     # The retreat starts from where the pads are (~10 ms into its
     # min-jerk opening, which has moved them by well under 0.1 mm).
