@@ -60,13 +60,14 @@ def _controller_samples(b: ContactBench, cone: str):
     from pydrake.common import RandomGenerator
     from drake_handover import hold
 
-    cpu = []
+    cpu, steps, solves = [], [], []
     update = ProjectedInverseDynamics._update
 
     def timed_update(self, context, discrete_state):
-        c0 = time.process_time()
+        t0, c0 = time.perf_counter(), time.process_time()
         update(self, context, discrete_state)
         cpu.append(time.process_time() - c0)
+        steps.append(time.perf_counter() - t0)
 
     sc = copy.deepcopy(b.scenario)
     sc.grasp.cone = cone
@@ -79,16 +80,21 @@ def _controller_samples(b: ContactBench, cone: str):
         hd = hold.build_hold(sc)
     finally:
         ProjectedInverseDynamics._update = update
-    ctrl = hd.controller
-    ctrl.record_timing = True
+    qp = hd.controller._qp
+    solve = qp.solve
+
+    def timed_solve(*args, **kwargs):
+        sol = solve(*args, **kwargs)
+        solves.append(sol.solve_time_s)
+        return sol
+
+    qp.solve = timed_solve
     sim = Simulator(hd.diagram)
     ctx = sim.get_mutable_context()
     hd.diagram.SetRandomContext(ctx, RandomGenerator(sc.seed))
     sim.Initialize()
     sim.AdvanceTo(sc.duration_s)
-    steps = ctrl.step_times[-b.n:]
-    solves = ctrl.solve_times[-b.n:]
-    return steps, solves, cpu[-b.n:]
+    return steps[-b.n:], solves[-b.n:], cpu[-b.n:]
 
 
 def rows_contact_controller(b: ContactBench):

@@ -41,7 +41,6 @@ REPO = Path(__file__).resolve().parents[1]
 # Python modules -> block names of the diagram.
 BLOCKS = {
     "projected_inverse_dynamics.py": "contact controller u1 (eqs. 19-27)",
-    "armed_contact.py": "contact controller u1 (eqs. 19-27)",
     "grasp.py": "contact controller u1 (eqs. 19-27)",
     "clarabel": "contact controller u1 (eqs. 19-27)",
     "virtual_object.py": "virtual object planner (eqs. 14-16)",

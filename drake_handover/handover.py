@@ -19,7 +19,7 @@ One `DiagramBuilder` holds every block (see docs/diagram.svg):
     u1, contact: ProjectedInverseDynamics (eqs. 19-27) with the selector's
         mode on its `contact_mode` input (while free it re-latches its
         references at the current pose every tick, so its torque is ready
-        on the switch tick; `ArmedProjectedInverseDynamics` skips that idle
+        on the switch tick; `ProjectedInverseDynamics(armed_input=True)` skips that idle
         work until the supervisor starts closing), tracking the
         supervisor's object trajectory (hold, lift, carry, lower);
   after placing, the PhaseSupervisor commands the release (the decision
@@ -52,15 +52,13 @@ from drake_handover.reach import add_centralized_ik
 from drake_handover.rotation import quaternion_to_rotation
 from drake_handover.results import ProgressLine, RunOptions, write_json
 from drake_handover.scenario import Scenario, ScenarioError
-from drake_handover.systems.armed_contact import (
-    ArmedProjectedInverseDynamics)
 from drake_handover.systems.confidence_estimator import ConfidenceEstimator
 from drake_handover.systems.impedance import make_impedance_controller
 from drake_handover.systems.pad_wrench_sensor import PadWrenchSensor
-from drake_handover.systems.phase_supervisor import (
-    PhaseParams, PhaseSupervisor)
+from drake_handover.phases import PhaseParams, release_value_for
+from drake_handover.systems.phase_supervisor import PhaseSupervisor
 from drake_handover.systems.projected_inverse_dynamics import (
-    controller_params)
+    ProjectedInverseDynamics, controller_params)
 from drake_handover.systems.selector import HybridSelector, make_selector
 from drake_handover.systems.virtual_object import make_planner
 from drake_handover.world import (World, build_world, make_local_meshcat,
@@ -71,8 +69,6 @@ CONTROL_PERIOD = 0.001
 # The largest distance of an arm's pad from its base (iiwa14 + pad, ~1.0 m):
 # encoder noise (rad) times this bounds the pad position noise (m).
 ARM_REACH_M = 1.0
-# A decision value the distance baselines read as "far" (the release).
-FAR = 1.0e3
 
 
 def relative_noise_std(scenario: Scenario) -> float:
@@ -117,8 +113,7 @@ def phase_params(scenario: Scenario, z_rest: float) -> PhaseParams:
         place_z=z_rest - h.place_press_m,
         retreat_opening=h.retreat_opening_m, retreat_lift=h.retreat_lift_m,
         retreat_duration_s=h.retreat_duration_s,
-        release_value=(0.0 if scenario.rule.selector == "confidence"
-                       else FAR),
+        release_value=release_value_for(scenario.rule.selector),
         period=scenario.ik.period_s)
 
 
@@ -132,7 +127,7 @@ class HandoverParts:
     impedance: object
     estimator: ConfidenceEstimator
     selector: object
-    contact: ArmedProjectedInverseDynamics
+    contact: ProjectedInverseDynamics
     sensor: PadWrenchSensor
     logs: dict
     z_rest: float
@@ -196,7 +191,8 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
                                period=CONTROL_PERIOD, start_time=0.0)
     contact = builder.AddNamedSystem(
         "projected_inverse_dynamics",
-        ArmedProjectedInverseDynamics(arms.plant, arms.pads, params))
+        ProjectedInverseDynamics(arms.plant, arms.pads, params,
+                                 armed_input=True))
     builder.Connect(world.robot_state, contact.GetInputPort("robot_state"))
     builder.Connect(supervisor.GetOutputPort("desired_object_state"),
                     contact.GetInputPort("desired_object_state"))

@@ -39,17 +39,20 @@ Activation, either by time or by mode:
     re-latches its references at the current pose each period (so its
     torque is ready on the tick the selector declares contact, which reads
     this output in the same tick); while the mode is contact it holds them,
-    and counts QP failures and saturated steps.  Before contact (a standoff gap), the QP's
-squeeze closes the pads, slowed by the internal damping; with the box's
-inertia in the model, the rotational gains must stay small enough for the
-pads' own small inertia about the grasp axis (see GraspConfig).  The hold job forces the switch at t0
-with `HybridSelector`; detection is the end-to-end job's.
+    and counts QP failures and saturated steps;
+  * `armed` input (only with armed_input=True; connect `contact_mode`
+    too): while neither armed (> 0.5) nor in contact nor active, the
+    update is skipped and the torque is zero (the idle QP of a long
+    free-space approach costs most of a run's wall time); once armed it
+    is the law above exactly.  A contact declared before the arming gets
+    its first torque one period late.
 
 Ports
   inputs
     robot_state             (28) [q_l, q_r, v_l, v_r]
     desired_object_state    (9)  [p_d, v_d, a_d] of the object's centre, world
     contact_mode            (1)  optional, see Activation
+    armed                   (1)  only with armed_input=True, see Activation
   outputs
     actuation               (14) [tau_l, tau_r], clipped at the effort limits
     predicted_wrenches      (12) per pad, the wrench the pad exerts on the
@@ -58,24 +61,26 @@ Ports
     qp_status               (4)  [last solve ok (0/1), failures so far,
                                  saturated steps so far, active (0/1)]
     object_pose_error       (6)  [rotation vector; position] x - x_d
+  discrete state (one group each): actuation (14), predicted_wrenches (12),
+    qp_status (4, a namedview QpStatus), object_pose_error (6); latched at
+    activation: R_LO, R_RO (9 each, row-major, pad -> object), q_ref (14);
+    last_u1c (14, the last feasible QP torque)
 
 Layer: systems.  Imports numerics (grasp.py) and pydrake only.
 """
 
 from __future__ import annotations
 
-import math
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from pydrake.math import RotationMatrix
+from pydrake.common.containers import namedview
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
-from drake_handover.rotation import exp_rotation
+from drake_handover.rotation import exp_rotation, rotation_log
 from drake_handover import grasp
 from drake_handover.systems.impedance import plant_effort_limits
 
@@ -111,21 +116,8 @@ class ControllerParams:
     start_time: float = 0.0
 
 
-def _rotation_vector(R: np.ndarray) -> np.ndarray:
-    """log(R) as angle * axis.  Closed form (the rotations here stay far
-    from pi); within ~0.45 rad of pi, Drake's projection and AngleAxis."""
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
-    c = 0.5 * (r00 + r11 + r22 - 1.0)
-    if c < -0.9:
-        aa = RotationMatrix(
-            RotationMatrix.ProjectToRotationMatrix(R)).ToAngleAxis()
-        return aa.angle() * aa.axis()
-    vx, vy, vz = r21 - r12, r02 - r20, r10 - r01
-    s = 0.5 * math.sqrt(vx * vx + vy * vy + vz * vz)
-    angle = math.atan2(s, c)
-    f = (0.5 * (1.0 + angle * angle / 6.0) if angle < 1e-4
-         else 0.5 * angle / s)
-    return np.array([f * vx, f * vy, f * vz])
+QpStatus = namedview("QpStatus",
+                     ["ok", "failures", "saturated_steps", "active"])
 
 
 class ProjectedInverseDynamics(LeafSystem):
@@ -136,10 +128,12 @@ class ProjectedInverseDynamics(LeafSystem):
       pad_frames: (left, right) pad_contact frames of `plant`.
       params: ControllerParams.
       effort_limits: 14 clip limits; None takes the actuators' limits.
+      armed_input: declare the input `armed` (see the module doc).
     """
 
     def __init__(self, plant: MultibodyPlant, pad_frames: tuple,
-                 params: ControllerParams, effort_limits=None):
+                 params: ControllerParams, effort_limits=None,
+                 armed_input: bool = False):
         super().__init__()
         if not plant.is_finalized():
             raise ValueError("ProjectedInverseDynamics: the plant must be "
@@ -172,28 +166,24 @@ class ProjectedInverseDynamics(LeafSystem):
         self._qp = grasp.GraspQP(n, params.pad_limits, params.cone,
                                  moment_weight=params.moment_weight,
                                  reduced=6)
-        # Wall time of the last QP solve and of the last whole step (s).
-        self.last_solve_time_s = math.nan
-        self.last_step_time_s = math.nan
-        self.solve_times: list[float] = []
-        self.step_times: list[float] = []
-        self.record_timing = False
-
         self._x_in = self.DeclareVectorInputPort("robot_state", 2 * n)
         self._xd_in = self.DeclareVectorInputPort("desired_object_state", 9)
         # Optional: when connected, the controller runs every period and is
         # active (counts failures/saturation, holds its references) while
         # contact_mode > 0.5; start_time is then ignored.
         self._mode_in = self.DeclareVectorInputPort("contact_mode", 1)
+        self._armed_in = (self.DeclareVectorInputPort("armed", 1)
+                          if armed_input else None)
         # Discrete state groups.
         self._tau_state = self.DeclareDiscreteState(n)
         self._wrench_state = self.DeclareDiscreteState(12)
-        # [ok, failures, saturated_steps, active]
         self._status_state = self.DeclareDiscreteState(4)
         self._error_state = self.DeclareDiscreteState(6)
-        # Latched at activation: R_LO (9), R_RO (9), q_ref (n); then the
-        # last feasible u1c (n).
-        self._latch_state = self.DeclareDiscreteState(18 + 2 * n)
+        # Latched at activation.
+        self._R_LO_state = self.DeclareDiscreteState(9)
+        self._R_RO_state = self.DeclareDiscreteState(9)
+        self._q_ref_state = self.DeclareDiscreteState(n)
+        self._last_u1c_state = self.DeclareDiscreteState(n)
         self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0,
                                                 self._update)
         self.DeclareStateOutputPort("actuation", self._tau_state)
@@ -230,8 +220,10 @@ class ProjectedInverseDynamics(LeafSystem):
         self._kin = (M, H, J_blk, bias, poses)
         return self._kin
 
-    def compute(self, x: np.ndarray, xd: np.ndarray, latch: np.ndarray):
-        """One step of the law on plain vectors.  Returns (tau unclipped,
+    def compute(self, x: np.ndarray, xd: np.ndarray, R_LO: np.ndarray,
+                R_RO: np.ndarray, q_ref: np.ndarray):
+        """One step of the law on plain vectors (R_LO, R_RO: 9, row-major;
+        q_ref: n, latched at activation).  Returns (tau unclipped,
         QpSolution, pose error (6))."""
         n, p = self._n, self._params
         q, v = x[:n], x[n:]
@@ -245,11 +237,10 @@ class ProjectedInverseDynamics(LeafSystem):
         p_d, v_d, a_d = xd[:3], xd[3:6], xd[6:9]
         # The object orientation: the mean of the two pads' (each times its
         # offset latched at activation), consistent with J's mean rotation.
-        R_a = R_WC[0] @ latch[:9].reshape(3, 3)
-        R_b = R_WC[1] @ latch[9:18].reshape(3, 3)
-        half = 0.5 * _rotation_vector(R_a.T @ R_b)
+        R_a = R_WC[0] @ R_LO.reshape(3, 3)
+        R_b = R_WC[1] @ R_RO.reshape(3, 3)
+        half = 0.5 * rotation_log(R_a.T @ R_b)
         R_WO = R_a @ exp_rotation(half)
-        q_ref = latch[18:18 + n]
         Jdot_v_o = proj.G_pinv.T @ Jdot_v
         obj = grasp.object_model(G, J_blk, p.object_mass,
                                  R_WO @ p.object_inertia @ R_WO.T, Jdot_v_o,
@@ -258,7 +249,7 @@ class ProjectedInverseDynamics(LeafSystem):
         M_aug, H_aug = M + obj.M_add, H + obj.H_add
         M_c = grasp.constrained_inertia(P, M_aug)
         x_err = np.empty(6)
-        x_err[:3] = _rotation_vector(R_WO)
+        x_err[:3] = rotation_log(R_WO)
         x_err[3:] = p_o - p_d
         xd_err = J @ v
         xd_err[3:] -= v_d
@@ -283,59 +274,71 @@ class ProjectedInverseDynamics(LeafSystem):
         return tau, sol, x_err
 
     # -- events -----------------------------------------------------------
-    def _activate(self, x: np.ndarray) -> np.ndarray:
-        n = self._n
+    def _activate(self, x: np.ndarray):
+        """(R_LO, R_RO, q_ref) such that the object frame is world-aligned
+        now and the posture reference is the current one."""
         _, _, _, _, poses = self._kinematics(x)
-        latch = np.zeros(18 + 2 * n)
-        # R_LO, R_RO such that the object frame is world-aligned now.
-        latch[:9] = poses[0].rotation().matrix().T.reshape(-1)
-        latch[9:18] = poses[1].rotation().matrix().T.reshape(-1)
-        latch[18:18 + n] = x[:n]
-        return latch
+        return (poses[0].rotation().matrix().T.reshape(-1),
+                poses[1].rotation().matrix().T.reshape(-1),
+                np.array(x[:self._n]))
+
+    def _value(self, context, index) -> np.ndarray:
+        return context.get_discrete_state(index).CopyToVector()
+
+    def _idle(self, context) -> bool:
+        """With the `armed` input: neither armed nor in contact nor active."""
+        if self._armed_in is None:
+            return False
+        armed = self._armed_in.Eval(context)[0] > 0.5
+        contact = self._mode_in.Eval(context)[0] > 0.5
+        status = context.get_discrete_state(self._status_state)
+        return not (armed or contact or status.GetAtIndex(3) > 0.5)
 
     def _update(self, context, discrete_state) -> None:
+        if self._idle(context):
+            if np.any(context.get_discrete_state(
+                    self._tau_state).get_value() != 0.0):
+                discrete_state.set_value(self._tau_state, np.zeros(self._n))
+            return
         if self._mode_in.HasValue(context):
             active = float(self._mode_in.Eval(context)[0]) > 0.5
         elif context.get_time() < self._params.start_time - 1e-12:
             return
         else:
             active = True
-        start = time.perf_counter()
-        n = self._n
         x = self._x_in.Eval(context)
         xd = self._xd_in.Eval(context)
-        status = context.get_discrete_state(self._status_state).CopyToVector()
-        latch = context.get_discrete_state(self._latch_state).CopyToVector()
-        if not active or status[3] < 0.5:
+        status = QpStatus(self._value(context, self._status_state))
+        if not active or status.active < 0.5:
             # (Re)latch the references at the current pose: on the first
             # active tick, and on every tick while `contact_mode` says free
             # (so the law is ready on the tick contact is declared).
-            last_u1c = latch[18 + n:].copy()
-            latch = self._activate(x)
-            latch[18 + n:] = last_u1c
-        self._qp.reset(latch[18 + n:])
-        self._qp.failures = int(status[1])
-        tau, sol, x_err = self.compute(x, xd, latch)
+            R_LO, R_RO, q_ref = self._activate(x)
+        else:
+            R_LO, R_RO, q_ref = (self._value(context, i) for i in (
+                self._R_LO_state, self._R_RO_state, self._q_ref_state))
+        self._qp.reset(self._value(context, self._last_u1c_state))
+        self._qp.failures = int(status.failures)
+        tau, sol, x_err = self.compute(x, xd, R_LO, R_RO, q_ref)
         u = tau if self._B_is_identity else self._B_T @ tau
         if not np.isfinite(u).all():
-            u = context.get_discrete_state(self._tau_state).CopyToVector()
+            u = self._value(context, self._tau_state)
         clipped = np.minimum(np.maximum(u, self._neg_limits), self._limits)
-        status[0] = 1.0 if sol.success else 0.0
+        status.ok = 1.0 if sol.success else 0.0
         if active:
-            status[1] = float(self._qp.failures)
-            status[2] += 1.0 if (np.abs(u) > self._limits).any() else 0.0
-        status[3] = 1.0 if active else 0.0
-        latch[18 + n:] = sol.u1c
-        discrete_state.set_value(self._tau_state, clipped)
-        discrete_state.set_value(self._wrench_state, sol.wrenches_local)
-        discrete_state.set_value(self._status_state, status)
-        discrete_state.set_value(self._error_state, x_err)
-        discrete_state.set_value(self._latch_state, latch)
-        self.last_solve_time_s = sol.solve_time_s
-        self.last_step_time_s = time.perf_counter() - start
-        if self.record_timing:
-            self.solve_times.append(self.last_solve_time_s)
-            self.step_times.append(self.last_step_time_s)
+            status.failures = float(self._qp.failures)
+            status.saturated_steps += (
+                1.0 if (np.abs(u) > self._limits).any() else 0.0)
+        status.active = 1.0 if active else 0.0
+        for index, value in ((self._tau_state, clipped),
+                             (self._wrench_state, sol.wrenches_local),
+                             (self._status_state, status[:]),
+                             (self._error_state, x_err),
+                             (self._R_LO_state, R_LO),
+                             (self._R_RO_state, R_RO),
+                             (self._q_ref_state, q_ref),
+                             (self._last_u1c_state, sol.u1c)):
+            discrete_state.set_value(index, value)
 
 
 def controller_params(grasp_config, world_config, period: float = 0.001,
