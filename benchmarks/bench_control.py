@@ -87,7 +87,7 @@ class Bench:
 def rows_planner(b: Bench):
     planner = b.reach.planner
     ctx = b.sub_context(planner)
-    x0 = np.array(ctx.get_discrete_state_vector().value())
+    x0 = ctx.get_discrete_state().Clone()
 
     def step():
         ctx.SetDiscreteState(x0)

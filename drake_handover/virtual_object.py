@@ -45,7 +45,7 @@ gamma_ddot x^e: the first three terms of (14) are exactly ydd.
        and the other arm with it.
 * gamma is C^1, in (0, 1], grows as the object nears the intercept point
   (a function of ||x_o - x_IC||).  Its derivatives use the filtered
-  object velocity and acceleration (see `ObjectFilter`).  Choices:
+  object velocity and acceleration (see `object_filter.ObjectFilter`).  Choices:
   ``exp`` (the authors': exp(-k ||r||^2), already in (0, 1]),
   ``rational`` (1 / (1 + k ||r||^2)), ``tanh`` (tanh(u) / u with
   u = sqrt(k) ||r||) and ``constant`` (a fixed gamma, for tests and the
@@ -78,11 +78,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from drake_handover.errors import fail
+
 GAMMA_FUNCTIONS = ("exp", "rational", "tanh", "saturating", "constant")
-
-
-def _fail(name, value, allowed):
-    raise ValueError(f"{name} = {value!r} is out of range; allowed: {allowed}")
 
 
 @dataclass(frozen=True)
@@ -99,13 +97,13 @@ class GammaFunction:
 
     def __post_init__(self):
         if self.kind not in GAMMA_FUNCTIONS:
-            _fail("gamma kind", self.kind, ", ".join(GAMMA_FUNCTIONS))
+            fail("gamma kind", self.kind, ", ".join(GAMMA_FUNCTIONS))
         if not self.gain > 0:
-            _fail("gamma gain", self.gain, "> 0")
+            fail("gamma gain", self.gain, "> 0")
         if not 0 < self.value <= 1:
-            _fail("gamma value", self.value, "(0, 1]")
+            fail("gamma value", self.value, "(0, 1]")
         if not self.power >= 4:
-            _fail("gamma power", self.power, ">= 4")
+            fail("gamma power", self.power, ">= 4")
 
     def __call__(self, r, rd=None, rdd=None):
         """(gamma, gamma_dot, gamma_ddot) given r and its time derivatives."""
@@ -181,7 +179,7 @@ def _diag3(name, value) -> np.ndarray:
     if arr.size == 1:
         arr = np.full(3, arr[0])
     if arr.size != 3 or not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-        _fail(name, value, "1 or 3 entries, each > 0")
+        fail(name, value, "1 or 3 entries, each > 0")
     return arr
 
 
@@ -205,9 +203,9 @@ class VirtualObjectParams:
         for name in ("a1", "a2", "a1r", "a2r"):
             object.__setattr__(self, name, tuple(_diag3(name, getattr(self, name))))
         if not self.coupling >= 0:
-            _fail("coupling", self.coupling, ">= 0")
+            fail("coupling", self.coupling, ">= 0")
         if not self.max_accel > 0:
-            _fail("max_accel", self.max_accel, "> 0")
+            fail("max_accel", self.max_accel, "> 0")
 
 
 class VirtualObject:
@@ -322,99 +320,3 @@ def grab_offsets(grab_points, half_width, standoff):
     axis = np.array([0.0, 1.0, 0.0]) if n < 1e-9 else axis / n
     reach = half_width + standoff
     return np.stack([reach * axis, -reach * axis]), axis
-
-
-class ObjectFilter:
-    """Constant-acceleration Kalman filter of a 3-D point, for the mocap.
-
-    Gives x^e, xd^e, xdd^e (needed by the gamma terms of (14)) from noisy
-    samples that may drop out.  Between samples it predicts; the predicted
-    acceleration and velocity decay (time constants `accel_decay_s`,
-    `velocity_decay_s`) so that a long dropout HOLDS the object rather than
-    extrapolating it away.  A sample farther than `gate` sigmas from the
-    prediction is rejected (Fig. 5: wrong samples), unless `gate` rejections
-    in a row say the object really moved (then the filter re-starts there).
-    The three axes share one covariance (they see the same samples).
-    """
-
-    def __init__(self, noise_std: float, jerk_std: float = 50.0,
-                 accel_decay_s: float = 0.3, velocity_decay_s: float = 1.0,
-                 gate: float = 0.0, max_rejections: int = 10):
-        self.r = max(noise_std, 1e-6) ** 2
-        self.q = jerk_std ** 2
-        self.accel_decay = accel_decay_s
-        self.velocity_decay = velocity_decay_s
-        self.gate = gate
-        self.max_rejections = max_rejections
-        self._cache = {}
-        self.reset()
-
-    def reset(self, position=None):
-        self.s = np.zeros((3, 3))         # rows p, v, a; columns x, y, z
-        self.P = np.diag([1.0, 1.0, 1.0])
-        self.initialised = False
-        self.since_sample = 0.0
-        self.rejections = 0
-        if position is not None:
-            self.s[0] = position
-            self.P = np.diag([self.r, 1.0, 10.0])
-            self.initialised = True
-
-    def predict(self, dt: float) -> None:
-        if not self.initialised:
-            return
-        self.since_sample += dt
-        F, FT, QG = self._transition(dt, self.since_sample > 0.05)
-        self.s = F @ self.s
-        self.P = F @ self.P @ FT + QG
-
-    def _transition(self, dt: float, decaying: bool):
-        """(F, F^T, q G G^T) for a step dt, cached (dt is the same each
-        control step, so this is built twice per run, not every step)."""
-        key = (dt, decaying)
-        hit = self._cache.get(key)
-        if hit is None:
-            fa = math.exp(-dt / self.accel_decay)
-            fv = math.exp(-dt / self.velocity_decay) if decaying else 1.0
-            F = np.array([[1.0, dt, 0.5 * dt * dt], [0.0, fv, dt],
-                          [0.0, 0.0, fa]])
-            G = np.array([dt**3 / 6.0, dt * dt / 2.0, dt])
-            hit = (F, F.T.copy(), self.q * np.outer(G, G))
-            self._cache[key] = hit
-        return hit
-
-    def update(self, z) -> bool:
-        """Fuse one sample (3,); NaN is skipped.  Returns True if used."""
-        z = np.asarray(z, float)
-        if not np.all(np.isfinite(z)):
-            return False
-        if not self.initialised:
-            self.reset(z)
-            self.since_sample = 0.0
-            return True
-        innov = z - self.s[0]
-        S = self.P[0, 0] + self.r
-        if self.gate > 0 and float(innov @ innov) > self.gate**2 * S * 3:
-            self.rejections += 1
-            if self.rejections < self.max_rejections:
-                return False
-            self.reset(z)
-            return True
-        self.rejections = 0
-        K = self.P[:, 0] / S
-        self.s = self.s + np.outer(K, innov)
-        self.P = self.P - np.outer(K, self.P[0, :])
-        self.since_sample = 0.0
-        return True
-
-    @property
-    def position(self):
-        return self.s[0].copy()
-
-    @property
-    def velocity(self):
-        return self.s[1].copy()
-
-    @property
-    def acceleration(self):
-        return self.s[2].copy()

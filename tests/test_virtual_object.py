@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from drake_handover.object_filter import ObjectFilter
 from drake_handover.virtual_object import (
-    GammaFunction, ObjectFilter, VirtualObject, VirtualObjectParams,
-    grab_offsets)
+    GammaFunction, VirtualObject, VirtualObjectParams, grab_offsets)
 
 DT = 0.001
 X_IC = np.array([0.7, 0.0, 1.0])
@@ -272,7 +272,7 @@ def _advance(planner, ctx, k):
     """Apply the periodic update k times (1 ms each)."""
     for _ in range(k):
         xn = planner.EvalUniquePeriodicDiscreteUpdate(ctx)
-        ctx.SetDiscreteState(xn.get_vector(0).value())
+        ctx.SetDiscreteState(xn)
         ctx.SetTime(ctx.get_time() + 0.001)
 
 

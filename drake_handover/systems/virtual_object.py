@@ -1,27 +1,34 @@
 """The virtual-object planner (Appendix A, eqs. 14-16) as a LeafSystem.
 
-A thin wrapper over `drake_handover.virtual_object` (read its docstring for
-our reading of the circular eqs. 15/16).  Each period (1 ms) it
+A thin wrapper over `drake_handover.virtual_object` (its docstring has our
+reading of the circular eqs. 15/16) and `drake_handover.object_filter`.
+Each period (1 ms) it
 
-1. filters the mocap: a new valid sample of the grab points updates a
-   constant-acceleration Kalman filter of the box centre x^e (both points
-   valid: their midpoint; one valid: that point minus its last known
-   offset), which otherwise only predicts, so a dropout never makes the
-   reference jump; the grab axis (right -> left grab point) is low-passed
-   per sample.  A sample is "new" when the held mocap output changes;
+1. filters the mocap: a new valid sample of the grab points (the held mocap
+   output changed) updates the `ObjectFilter` of the box centre x^e (both
+   points valid: their midpoint; one valid: that point minus the grab axis
+   times half the width), which otherwise only predicts; the grab axis
+   (right -> left grab point) is low-passed per sample (0.8 / 0.2);
 2. measures both pads (position and velocity) from `robot_state` by forward
    kinematics on its own context of the arms plant;
 3. steps the virtual object x^v (eq. 14 with the coupling U_i of eq. 15)
    with gamma(x^e - x_IC) and the pads' errors;
 4. outputs each arm's desired pad state: position x_i^v (the grab point
-   pushed out along the face normal by the standoff, plus an opening that
-   closes as the virtual object meets the object), velocity xd^v, the
-   reference acceleration of eq. (16), and the desired outward pad normal
-   (anti-parallel to the grab face's outward normal: the pad faces its
-   grab point).
+   pushed out along the grab axis by half the width, the standoff and an
+   opening that closes, smoothstep over `opening_distance`, as the virtual
+   object meets the object), velocity xd^v (plus the opening's rate), and
+   the desired outward pad normal (anti-parallel to the grab face's outward
+   normal: the pad faces its grab point).
 
 Before the first mocap sample the outputs hold the pads where they are.
 All outputs come from the discrete state (no direct feedthrough).
+
+Discrete state (one group each): filter_mean (9: rows p, v, a),
+filter_covariance (9), filter_since_sample (1, s), filter_rejections (1),
+filter_initialised (1), virtual_object (3, world, m),
+virtual_object_velocity (3), virtual_object_acceleration (3), last_sample
+(6), grab_axis (3), started (1), and the outputs desired_pad_positions,
+desired_pad_velocities, desired_pad_normals (6 each), gamma (1).
 
 Layer: systems.
 """
@@ -35,18 +42,20 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
-from drake_handover.virtual_object import (
-    ObjectFilter, VirtualObject, VirtualObjectParams)
+from drake_handover.object_filter import ObjectFilter
+from drake_handover.virtual_object import VirtualObject, VirtualObjectParams
 
-# State layout.
-_F_S, _F_P, _F_MISC = 0, 9, 18          # filter state, covariance, misc (3)
-_VO = 21                                # x, v, a (9)
-_LAST = 30                              # last sample (6)
-_AXIS = 36                              # grab axis (3)
-_STARTED = 39                           # 1 once the virtual object runs
-_OUT = 40                               # p (6), v (6), a (6), n (6), gamma
-_EXTRA = _OUT + 25                      # the current opening (m)
-_SIZE = _EXTRA + 1
+# Named discrete-state groups: (name, size).
+_GROUPS = (("filter_mean", 9), ("filter_covariance", 9),
+           ("filter_since_sample", 1), ("filter_rejections", 1),
+           ("filter_initialised", 1), ("virtual_object", 3),
+           ("virtual_object_velocity", 3),
+           ("virtual_object_acceleration", 3), ("last_sample", 6),
+           ("grab_axis", 3), ("started", 1), ("desired_pad_positions", 6),
+           ("desired_pad_velocities", 6), ("desired_pad_normals", 6),
+           ("gamma", 1))
+_OUTPUTS = ("desired_pad_positions", "desired_pad_velocities",
+            "desired_pad_normals", "gamma", "virtual_object")
 
 
 def _smoothstep(s: float) -> float:
@@ -64,7 +73,6 @@ class VirtualObjectPlanner(LeafSystem):
     Outputs (from state):
       desired_pad_positions      (6)  x_i^v (standoff and opening included)
       desired_pad_velocities     (6)  xd_i^v = xd^v
-      desired_pad_accelerations  (6)  xdd_i^d of eq. (16)
       desired_pad_normals        (6)  desired +z of each pad_contact
       gamma                      (1)  the coordination parameter
       virtual_object             (3)  x^v in the world
@@ -105,35 +113,23 @@ class VirtualObjectPlanner(LeafSystem):
         self._valid_in = self.DeclareVectorInputPort("valid", 2)
         self._state_in = self.DeclareVectorInputPort(
             "robot_state", plant.num_multibody_states())
-        x0 = np.zeros(_SIZE)
-        x0[_AXIS:_AXIS + 3] = [0.0, 1.0, 0.0]
-        self._state = self.DeclareDiscreteState(x0)
+        self._groups = {name: self.DeclareDiscreteState(size)
+                        for name, size in _GROUPS}
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._update)
-        dep = {self.discrete_state_ticket(self._state)}
-
-        def out(name, start, size):
-            self.DeclareVectorOutputPort(
-                name, size,
-                lambda c, o: o.SetFromVector(self._x(c)[start:start + size]),
-                prerequisites_of_calc=dep)
-
-        out("desired_pad_positions", _OUT, 6)
-        out("desired_pad_velocities", _OUT + 6, 6)
-        out("desired_pad_accelerations", _OUT + 12, 6)
-        out("desired_pad_normals", _OUT + 18, 6)
-        out("gamma", _OUT + 24, 1)
-        out("virtual_object", _VO, 3)
+        for name in _OUTPUTS:
+            self.DeclareStateOutputPort(name, self._groups[name])
         self.DeclareVectorOutputPort(
             "object_estimate", 6, self._calc_object_estimate,
-            prerequisites_of_calc=dep)
+            prerequisites_of_calc={self.discrete_state_ticket(
+                self._groups["filter_mean"])})
 
     # -- helpers -------------------------------------------------------
-    def _x(self, context) -> np.ndarray:
-        return context.get_discrete_state(self._state).value()
+    def _get(self, context, name) -> np.ndarray:
+        return context.get_discrete_state(self._groups[name]).value()
 
     def _calc_object_estimate(self, context, output) -> None:
-        s = self._x(context)[_F_S:_F_S + 9].reshape(3, 3)
+        s = self._get(context, "filter_mean").reshape(3, 3)
         output.SetFromVector(np.concatenate([s[0], s[1]]))
 
     def pad_states(self, robot_state):
@@ -152,54 +148,58 @@ class VirtualObjectPlanner(LeafSystem):
             z.append(X.rotation().matrix()[:, 2])
         return np.array(pos), np.array(vel), np.array(z)
 
-    def _load(self, x):
+    def _load(self, context):
+        """The filter and the virtual object from the state."""
+        get = lambda name: self._get(context, name)  # noqa: E731
         f = self._filter
-        f.s = x[_F_S:_F_S + 9].reshape(3, 3).copy()
-        f.P = x[_F_P:_F_P + 9].reshape(3, 3).copy()
-        f.since_sample, rej, init = x[_F_MISC:_F_MISC + 3]
-        f.rejections = int(rej)
-        f.initialised = bool(init > 0.5)
-        self._vo.x = x[_VO:_VO + 3] - self._vo.intercept
-        self._vo.v = x[_VO + 3:_VO + 6].copy()
-        self._vo.a = x[_VO + 6:_VO + 9].copy()
+        f.s = get("filter_mean").reshape(3, 3).copy()
+        f.P = get("filter_covariance").reshape(3, 3).copy()
+        f.since_sample = get("filter_since_sample")[0]
+        f.rejections = int(get("filter_rejections")[0])
+        f.initialised = bool(get("filter_initialised")[0] > 0.5)
+        self._vo.x = get("virtual_object") - self._vo.intercept
+        self._vo.v = get("virtual_object_velocity").copy()
+        self._vo.a = get("virtual_object_acceleration").copy()
 
-    def _store(self, x):
-        f = self._filter
-        x[_F_S:_F_S + 9] = f.s.reshape(-1)
-        x[_F_P:_F_P + 9] = f.P.reshape(-1)
-        x[_F_MISC:_F_MISC + 3] = [f.since_sample, f.rejections,
-                                  1.0 if f.initialised else 0.0]
-        x[_VO:_VO + 3] = self._vo.position
-        x[_VO + 3:_VO + 6] = self._vo.v
-        x[_VO + 6:_VO + 9] = self._vo.a
+    def _store(self, discrete_state, **values):
+        """The filter, the virtual object and the given groups."""
+        f, vo = self._filter, self._vo
+        values.update(
+            filter_mean=f.s.reshape(-1), filter_covariance=f.P.reshape(-1),
+            filter_since_sample=[f.since_sample],
+            filter_rejections=[f.rejections],
+            filter_initialised=[1.0 if f.initialised else 0.0],
+            virtual_object=vo.position, virtual_object_velocity=vo.v,
+            virtual_object_acceleration=vo.a)
+        for name, value in values.items():
+            discrete_state.set_value(self._groups[name], value)
 
     # -- events --------------------------------------------------------
     def _initialize(self, context, discrete_state):
         pads, _, z = self.pad_states(self._state_in.Eval(context))
-        x = np.zeros(_SIZE)
-        x[_AXIS:_AXIS + 3] = [0.0, 1.0, 0.0]
-        x[_LAST:_LAST + 6] = np.nan
         self._filter.reset()
         self._vo.reset(pads.mean(axis=0))
-        self._store(x)
-        x[_OUT:_OUT + 6] = pads.reshape(-1)
-        x[_OUT + 18:_OUT + 24] = z.reshape(-1)
-        discrete_state.get_mutable_vector(self._state).SetFromVector(x)
+        zeros = {name: np.zeros(size) for name, size in _GROUPS}
+        zeros.update(grab_axis=[0.0, 1.0, 0.0],
+                     last_sample=np.full(6, np.nan),
+                     desired_pad_positions=pads.reshape(-1),
+                     desired_pad_normals=z.reshape(-1))
+        self._store(discrete_state, **zeros)
 
     def _update(self, context, discrete_state):
-        x = np.array(self._x(context))
-        self._load(x)
+        self._load(context)
         g = np.asarray(self._grab_in.Eval(context), float)
         valid = np.asarray(self._valid_in.Eval(context)) > 0.5
         pads, pad_vels, z = self.pad_states(self._state_in.Eval(context))
         f, vo = self._filter, self._vo
-        axis = x[_AXIS:_AXIS + 3]
+        axis = np.array(self._get(context, "grab_axis"))
+        last = self._get(context, "last_sample")
 
         # 1. The mocap filter.
         f.predict(self._dt)
-        new = np.any(valid) and not np.array_equal(g, x[_LAST:_LAST + 6])
+        new = np.any(valid) and not np.array_equal(g, last)
         if new:
-            x[_LAST:_LAST + 6] = g
+            last = g
             gl, gr = g[:3], g[3:]
             if valid[0] and valid[1]:
                 meas_axis = gl - gr
@@ -213,22 +213,21 @@ class VirtualObjectPlanner(LeafSystem):
             else:
                 centre = gr + self._half * axis
             f.update(centre)
-        x[_AXIS:_AXIS + 3] = axis
 
         if not f.initialised:
-            discrete_state.get_mutable_vector(self._state).SetFromVector(x)
+            # Nothing else has changed (the discrete update starts from the
+            # current state).
+            discrete_state.set_value(self._groups["grab_axis"], axis)
+            discrete_state.set_value(self._groups["last_sample"], last)
             return
-        if x[_STARTED] < 0.5:
-            x[_STARTED] = 1.0
+        if self._get(context, "started")[0] < 0.5:
             vo.reset(pads.mean(axis=0))
 
         # 2.-3. The virtual object.
         # The opening and its rate, analytically: d extra / dt =
         # opening smoothstep'(s) d gap/dt / D, with d gap/dt from the
-        # filtered object velocity and the virtual object's.  (A finite
-        # difference of the opening at 1 kHz differentiates each 240 Hz
-        # mocap sample's step: spikes of ~1.5 m/s in the pads' feed-forward
-        # velocity, which the IK turned into torque saturation.)
+        # filtered object velocity and the virtual object's (a finite
+        # difference would differentiate each mocap sample's step).
         d = f.s[0] - vo.position
         gap = math.sqrt(float(d @ d))
         s_open = gap / self._opening_distance
@@ -239,8 +238,6 @@ class VirtualObjectPlanner(LeafSystem):
                 gap_rate / self._opening_distance
         else:
             extra_rate = 0.0
-        x[_STARTED] = 2.0
-        x[_EXTRA] = extra
         # grab_offsets(...) of the points +-axis, without re-normalising.
         reach = self._half + extra + self._standoff
         offsets = np.array([reach * axis, -reach * axis])
@@ -248,21 +245,19 @@ class VirtualObjectPlanner(LeafSystem):
                 pads, pad_vels)
 
         # 4. The arms' references (eq. 16).
-        out = np.zeros(25)
+        positions, velocities = np.zeros(6), np.zeros(6)
         for i in range(2):
-            p, v, a = vo.arm_reference(offsets[i], pads[i], pad_vels[i])
+            p, v, _ = vo.arm_reference(offsets[i], pads[i], pad_vels[i])
             # The opening moves the grab point along the grab axis: feed
             # its rate forward too (left: +axis, right: -axis).
             v = v + (1.0 if i == 0 else -1.0) * extra_rate * axis
-            out[3 * i:3 * i + 3] = p
-            out[6 + 3 * i:9 + 3 * i] = v
-            out[12 + 3 * i:15 + 3 * i] = a
-        out[18:21] = -axis
-        out[21:24] = axis
-        out[24] = vo.gamma
-        self._store(x)
-        x[_OUT:_OUT + 25] = out
-        discrete_state.get_mutable_vector(self._state).SetFromVector(x)
+            positions[3 * i:3 * i + 3] = p
+            velocities[3 * i:3 * i + 3] = v
+        self._store(discrete_state, grab_axis=axis, last_sample=last,
+                    started=[1.0], desired_pad_positions=positions,
+                    desired_pad_velocities=velocities,
+                    desired_pad_normals=np.concatenate([-axis, axis]),
+                    gamma=[vo.gamma])
 
 
 def make_planner(arms, scenario) -> VirtualObjectPlanner:
