@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from drake_handover import grasp
+from drake_handover import grasp, grasp_qp
 
 N = 14
 
@@ -36,7 +36,7 @@ def _random_case(seed):
 
 
 def _limits(mu=0.8, f_min=2.0, f_max=200.0):
-    return [grasp.PadLimits(mu=mu, gamma=0.02, dx=0.05, dy=0.05,
+    return [grasp_qp.PadLimits(mu=mu, gamma=0.02, dx=0.05, dy=0.05,
                             f_min=f_min, f_max=f_max)] * 2
 
 
@@ -91,7 +91,7 @@ def test_fast_projection_equals_the_pseudo_inverse_forms(seed):
     assert_allclose((np.eye(N) - P) @ Q, Q, atol=1e-10)
 
 
-@pytest.mark.parametrize("cone", grasp.CONE_TYPES)
+@pytest.mark.parametrize("cone", grasp_qp.CONE_TYPES)
 def test_reduced_qp_equals_full_qp(cone):
     rng, J_blk, M, H, G, J_c, P = _random_case(9)
     obj = _obj(G, J_blk)
@@ -99,10 +99,10 @@ def test_reduced_qp_equals_full_qp(cone):
     M_c = grasp.constrained_inertia(P, M_aug)
     model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, J_c, G,
                                          3.0 * rng.normal(size=N), obj)
-    full = grasp.GraspQP(N, _limits(), cone, moment_weight=1.0).solve(
+    full = grasp_qp.GraspQP(N, _limits(), cone, moment_weight=1.0).solve(
         P, model, R_PADS)
     basis = grasp.grasp_projection(G, J_blk).constrained_basis
-    red = grasp.GraspQP(N, _limits(), cone, moment_weight=1.0,
+    red = grasp_qp.GraspQP(N, _limits(), cone, moment_weight=1.0,
                         reduced=6).solve(P, model, R_PADS, basis)
     assert full.success and red.success
     assert_allclose(red.wrenches_local, full.wrenches_local, atol=2e-3)
@@ -167,7 +167,7 @@ def test_cartesian_impedance_decouples_object_acceleration():
     assert_allclose(J @ qdd, expected, atol=1e-8)
 
 
-@pytest.mark.parametrize("cone", grasp.CONE_TYPES)
+@pytest.mark.parametrize("cone", grasp_qp.CONE_TYPES)
 @pytest.mark.parametrize("seed", [0, 5])
 def test_qp_solution_inside_every_cone(cone, seed):
     rng, J_blk, M, H, G, J_c, P = _random_case(seed)
@@ -178,7 +178,7 @@ def test_qp_solution_inside_every_cone(cone, seed):
     model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, J_c, G, u1u,
                                          obj)
     limits = _limits()
-    qp = grasp.GraspQP(N, limits, cone)
+    qp = grasp_qp.GraspQP(N, limits, cone)
     sol = qp.solve(P, model, R_PADS)
     assert sol.success and qp.failures == 0
     # The "true" wrench: the independent constrained-dynamics solution for
@@ -188,7 +188,7 @@ def test_qp_solution_inside_every_cone(cone, seed):
     local = grasp.to_pad_frames(F_true, R_PADS)
     assert_allclose(local, sol.wrenches_local, atol=1e-7)
     for i in range(2):
-        assert grasp.cone_violation(local[6 * i:6 * i + 6], limits[i]) < 1e-6
+        assert grasp_qp.cone_violation(local[6 * i:6 * i + 6], limits[i]) < 1e-6
     # The box's weight and inertia are carried: the vertical forces sum to
     # m (a_z + g).
     a_o = obj.J @ qdd
@@ -203,13 +203,13 @@ def _squeeze(mass, mu, cone="socp"):
     # u1u holding the arms and the box still: P u1u = P H_aug.
     model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, J_c, G, H_aug,
                                          obj)
-    sol = grasp.GraspQP(N, _limits(mu=mu, f_min=0.5), cone).solve(
+    sol = grasp_qp.GraspQP(N, _limits(mu=mu, f_min=0.5), cone).solve(
         P, model, R_PADS)
     assert sol.success
     return sol.wrenches_local[5], sol.wrenches_local[11]
 
 
-@pytest.mark.parametrize("cone", grasp.CONE_TYPES)
+@pytest.mark.parametrize("cone", grasp_qp.CONE_TYPES)
 def test_minimal_squeeze_scales_with_weight_and_friction(cone):
     base = np.array(_squeeze(1.5, 0.8, cone))
     heavy = np.array(_squeeze(3.0, 0.8, cone))
@@ -229,7 +229,7 @@ def test_failed_solve_keeps_last_feasible_and_counts():
     M_c = grasp.constrained_inertia(P, M_aug)
     model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, J_c, G, H_aug,
                                          obj)
-    qp = grasp.GraspQP(N, _limits(), "socp")
+    qp = grasp_qp.GraspQP(N, _limits(), "socp")
     good = qp.solve(P, model, R_PADS)
     assert good.success
     # A box of 1e5 kg: no squeeze under f_max can hold its weight.

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from drake_handover import grasp
+from drake_handover import grasp, grasp_qp
 from drake_handover.hold import grasp_posture
 from drake_handover.scenario import load_scenario
 from drake_handover.systems.projected_inverse_dynamics import (
@@ -94,7 +94,7 @@ def test_static_hold_torque_produces_the_predicted_wrenches(setup):
     assert_allclose(W[3:], [0, 0, sc.world.box_mass * 9.81], atol=1e-6)
     limits = controller_params(sc.grasp, sc.world).pad_limits
     for i in range(2):
-        assert grasp.cone_violation(local[6 * i:6 * i + 6], limits[i]) < 1e-6
+        assert grasp_qp.cone_violation(local[6 * i:6 * i + 6], limits[i]) < 1e-6
 
 
 def _squeeze(out):

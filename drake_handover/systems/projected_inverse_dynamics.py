@@ -66,7 +66,8 @@ Ports
     activation: R_LO, R_RO (9 each, row-major, pad -> object), q_ref (14);
     last_u1c (14, the last feasible QP torque)
 
-Layer: systems.  Imports numerics (grasp.py) and pydrake only.
+Layer: systems.  Imports numerics (grasp.py, grasp_qp.py, rotation.py)
+and pydrake only.
 """
 
 from __future__ import annotations
@@ -81,7 +82,7 @@ from pydrake.multibody.tree import Frame, JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
 from drake_handover.rotation import exp_rotation, rotation_log
-from drake_handover import grasp
+from drake_handover import grasp, grasp_qp
 from drake_handover.systems.impedance import plant_effort_limits
 
 
@@ -92,7 +93,7 @@ class ControllerParams:
     object_mass: float
     # Object rotational inertia about its centre (3 x 3, object axes).
     object_inertia: np.ndarray
-    # One grasp.PadLimits per pad (left, right).
+    # One grasp_qp.PadLimits per pad (left, right).
     pad_limits: list
     # "socp" (Clarabel) or "pyramid" (OSQP).
     cone: str = "socp"
@@ -163,7 +164,7 @@ class ProjectedInverseDynamics(LeafSystem):
         d = np.array([params.internal_rotational_damping] * 3
                      + [params.internal_translational_damping] * 3)
         self._d_int = np.concatenate([d, d])
-        self._qp = grasp.GraspQP(n, params.pad_limits, params.cone,
+        self._qp = grasp_qp.GraspQP(n, params.pad_limits, params.cone,
                                  moment_weight=params.moment_weight,
                                  reduced=6)
         self._x_in = self.DeclareVectorInputPort("robot_state", 2 * n)
@@ -349,7 +350,7 @@ def controller_params(grasp_config, world_config, period: float = 0.001,
     if mu is None:
         a, b = world_config.pad_friction, world_config.box_friction
         mu = 2 * a * b / (a + b)          # Drake's combination rule
-    lim = grasp.PadLimits(mu=g.friction_margin * mu,
+    lim = grasp_qp.PadLimits(mu=g.friction_margin * mu,
                           gamma=g.torsion_coefficient,
                           dx=g.cop_limits[0], dy=g.cop_limits[1],
                           f_min=g.min_normal_force, f_max=g.max_normal_force)

@@ -1,0 +1,268 @@
+"""u1c, the QP of eq. (27): the least constrained torque that keeps each
+pad's predicted wrench inside its contact constraints:
+
+  minimise  u1c^T (I - P) u1c            (+ eps |u1c|^2, added: the cost is
+                                          rank 6 of 14, eps makes the
+                                          minimiser unique; optionally
+                                          + w_m sum |m_i|^2 on the pads'
+                                          predicted moments, added)
+  subject to, at each pad, with the wrench that the PAD exerts on the object
+  expressed in the pad frame (+z the pad's outward normal, into the object):
+    lambda_z >= f_min                    (unilateral, with a small minimum)
+    lambda_z <= f_max                    (added: do not crush the object)
+    mu lambda_z >= |(lambda_x, lambda_y)| (friction cone)
+    gamma lambda_z >= |lambda_mz|        (torsion)
+    dy lambda_z >= |lambda_mx|,  dx lambda_z >= |lambda_my|  (centre of
+                                          pressure inside the pad)
+  The printed text pairs dx with lambda_mx; a moment about the pad's x axis
+  is produced by a pressure centre displaced along y, so we pair the pad's
+  y half-size with m_x (the same for a square pad).  mu here is the
+  controller's model of friction times a safety margin (GraspConfig).
+  The friction cone is either the exact second-order cone (Clarabel) or an
+  8-facet inscribed pyramid (OSQP).  The program is built once;
+  `GraspQP.solve` updates its coefficients every step.
+
+The predicted wrenches F = B u1c + c are `grasp.WrenchModel`'s (world
+frame, [m; f] per pad); each pad's wrench is constrained in its pad frame.
+
+Layer: numerics.  numpy and pydrake.solvers (MathematicalProgram) only.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from pydrake.solvers import (ClarabelSolver, MathematicalProgram,
+                             MathematicalProgramResult, OsqpSolver,
+                             SolverOptions)
+
+from drake_handover import grasp
+
+CONE_TYPES = ("socp", "pyramid")
+
+
+@dataclass
+class PadLimits:
+    """One pad's constraints of eq. (27)."""
+    # Friction coefficient used by the QP (already including any margin).
+    mu: float
+    # Torsional coefficient gamma (m): |m_z| <= gamma f_z.
+    gamma: float
+    # Half-size of the pad along its x axis (m): |m_y| <= dx f_z.
+    dx: float
+    # Half-size of the pad along its y axis (m): |m_x| <= dy f_z.
+    dy: float
+    # Minimum normal force (N).
+    f_min: float
+    # Maximum normal force (N): the squeeze must not damage the object.
+    f_max: float = math.inf
+
+
+def cone_violation(w_local: np.ndarray, lim: PadLimits) -> float:
+    """The largest violation (N or N m; <= 0 inside) of the exact
+    constraints of eq. (27) for one pad-local wrench [mx, my, mz, fx, fy, fz]."""
+    mx, my, mz, fx, fy, fz = w_local
+    return max(lim.f_min - fz, fz - lim.f_max,
+               math.hypot(fx, fy) - lim.mu * fz,
+               abs(mz) - lim.gamma * fz,
+               abs(mx) - lim.dy * fz,
+               abs(my) - lim.dx * fz)
+
+
+def _pad_rows(lim: PadLimits, pyramid: bool, facets: int) -> np.ndarray:
+    """Rows A (k x 6) with A w_local <= 0, except the first two rows
+    -f_z <= -f_min (unilateral) and f_z <= f_max."""
+    rows = [[0, 0, 0, 0, 0, -1.0], [0, 0, 0, 0, 0, 1.0]]
+    if pyramid:
+        mu_in = lim.mu * math.cos(math.pi / facets)   # inscribed polygon
+        for k in range(facets):
+            th = 2 * math.pi * k / facets
+            rows.append([0, 0, 0, math.cos(th), math.sin(th), -mu_in])
+    rows += [[0, 0, 1.0, 0, 0, -lim.gamma], [0, 0, -1.0, 0, 0, -lim.gamma],
+             [1.0, 0, 0, 0, 0, -lim.dy], [-1.0, 0, 0, 0, 0, -lim.dy],
+             [0, 1.0, 0, 0, 0, -lim.dx], [0, -1.0, 0, 0, 0, -lim.dx]]
+    return np.array(rows, dtype=float)
+
+
+@dataclass
+class QpSolution:
+    """One step of the QP of eq. (27)."""
+    u1c: np.ndarray           # (n) the torque used (last feasible on failure)
+    success: bool             # the solver reported a feasible optimum
+    wrenches_local: np.ndarray  # (12) predicted pad-local wrenches at u1c
+    solve_time_s: float       # wall time of the solver call alone
+
+
+class GraspQP:
+    """The QP of eq. (27), built once; `solve` updates its coefficients.
+
+    Args:
+      n: number of joints (14).
+      limits: one PadLimits per pad.
+      cone: "socp" (exact Lorentz cone, Clarabel) or "pyramid" (8-facet
+        inscribed pyramid, OSQP).
+      regularization: eps of the added eps |u1c|^2 (> 0 makes it unique).
+      moment_weight: w_m of an added w_m sum_i |m_i|^2 on the predicted pad
+        moments (0: the paper's cost).  The least-torque optimum puts the
+        centre of pressure on the edge of its allowed region; a small w_m
+        centres it, which keeps the pads flat on the faces.
+      reduced: if > 0, solve for z in R^reduced with u1c = Q z, Q an
+        orthonormal basis of range(I - P) passed to `solve` (6 for two
+        pads).  Only (I - P) u1c enters tau (25) and the wrenches, and
+        u1c^T (I - P) u1c = |z|^2, so it is the same QP in 6 instead of 14
+        unknowns (no eps needed).
+    """
+
+    def __init__(self, n: int, limits: list, cone: str = "socp",
+                 regularization: float = 1e-6, pyramid_facets: int = 8,
+                 moment_weight: float = 0.0, reduced: int = 0):
+        if cone not in CONE_TYPES:
+            raise ValueError(f"cone = {cone!r}; allowed: {CONE_TYPES}")
+        self.n = n
+        self.limits = list(limits)
+        self.cone = cone
+        self._eps = regularization
+        self._w_m = float(moment_weight)
+        self._pyramid = cone == "pyramid"
+        self._rows = [_pad_rows(lim, self._pyramid, pyramid_facets)
+                      for lim in self.limits]
+        self._reduced = int(reduced)
+        k = self._reduced if self._reduced > 0 else n
+        self.prog = MathematicalProgram()
+        self._u = self.prog.NewContinuousVariables(k, "u1c")
+        self._cost = self.prog.AddQuadraticCost(
+            np.eye(k), np.zeros(k), 0.0, self._u, is_convex=True)
+        m = sum(r.shape[0] for r in self._rows)
+        self._lin = self.prog.AddLinearConstraint(
+            np.zeros((m, k)), np.full(m, -np.inf), np.zeros(m), self._u)
+        self._lorentz = []
+        if not self._pyramid:
+            for _ in self.limits:
+                self._lorentz.append(self.prog.AddLorentzConeConstraint(
+                    np.zeros((3, k)), np.array([1.0, 0.0, 0.0]), self._u))
+            self.solver = ClarabelSolver()
+        else:
+            self.solver = OsqpSolver()
+        self._options = SolverOptions()
+        if self._pyramid:
+            for key, value in (("eps_abs", 1e-6), ("eps_rel", 1e-6),
+                               ("polishing", 1), ("verbose", 0)):
+                self._options.SetOption(self.solver.solver_id(), key, value)
+        self._result = MathematicalProgramResult()
+        self._last = np.zeros(n)
+        self.failures = 0
+        # Constant pieces of the per-step update, for all pads at once.
+        npad = len(self.limits)
+        self._T = np.zeros((6 * npad, 6 * npad))
+        self._rows_all = np.zeros((m, 6 * npad))
+        self._ub_offset = np.zeros(m)
+        self._lb = np.full(m, -np.inf)
+        r0 = 0
+        for i, (rows, lim) in enumerate(zip(self._rows, self.limits)):
+            self._rows_all[r0:r0 + rows.shape[0], 6 * i:6 * i + 6] = rows
+            self._ub_offset[r0] = -lim.f_min
+            self._ub_offset[r0 + 1] = (lim.f_max if math.isfinite(lim.f_max)
+                                       else 1e9)
+            r0 += rows.shape[0]
+        self._moment_rows = np.concatenate(
+            [np.arange(6 * i, 6 * i + 3) for i in range(npad)])
+        self._lorentz_sel = []
+        if not self._pyramid:
+            for i, lim in enumerate(self.limits):
+                L = np.zeros((3, 6 * npad))
+                L[0, 6 * i + 5] = lim.mu
+                L[1, 6 * i + 3] = 1.0
+                L[2, 6 * i + 4] = 1.0
+                self._lorentz_sel.append(L)
+        # Every row the update needs, stacked: the linear constraints, the
+        # Lorentz cones' affine maps, the pads' moments; one product per
+        # step, S [B_loc, c_loc], then views.
+        self._sel = np.vstack([self._rows_all, *self._lorentz_sel,
+                               np.eye(6 * npad)[self._moment_rows]])
+        self._m = m
+        self._num_vars = k
+        self._two_eye_k = 2.0 * np.eye(k)
+        self._zeros_k = np.zeros(k)
+        self._BC = np.zeros((6 * npad, k + 1))
+        # The 3 x 3 diagonal blocks of T (2 per pad), as one strided view.
+        st = self._T.strides
+        self._T_blocks = np.lib.stride_tricks.as_strided(
+            self._T, shape=(2 * npad, 3, 3),
+            strides=(3 * (st[0] + st[1]), st[0], st[1]), writeable=True)
+
+    def reset(self, u1c: np.ndarray | None = None) -> None:
+        self._last = np.zeros(self.n) if u1c is None else np.array(u1c)
+        self.failures = 0
+
+    def solve(self, P: np.ndarray, model: grasp.WrenchModel, R_WC: list,
+              basis: np.ndarray | None = None) -> QpSolution:
+        """One step: the cost from P, the constraints from the predicted
+        wrench model F = B u1c + c and the pads' orientations R_WC
+        (`basis`: range(I - P), n x reduced, when reduced)."""
+        n = self.n
+        k = self._num_vars
+        # The cost is 0.5 u^T Q2 u + lin2^T u with Q2 = 2 (I - P + eps I)
+        # (reduced: 2 I) [+ 2 w_m Bm^T Bm], lin2 = [2 w_m Bm^T c_m]:
+        # u^T (I-P) u + eps |u|^2 (+ w_m sum |m_i|^2, without its constant).
+        if self._reduced > 0:
+            if basis is None or basis.shape != (n, self._reduced):
+                raise ValueError("GraspQP(reduced): pass the basis of "
+                                 f"range(I - P), {n} x {self._reduced}")
+            B_model = model.B @ basis
+            Q2 = self._two_eye_k
+        else:
+            B_model = model.B
+            Q2 = 2.0 * (np.eye(n) - P + self._eps * np.eye(n))
+        # Local (pad-frame) wrenches: w = T F = (T B) u + T c, as one
+        # product T [B, c].
+        T = self._T
+        self._T_blocks[:] = [R.T for R in R_WC for _ in (0, 1)]
+        BC = self._BC
+        BC[:, :k] = B_model
+        BC[:, k] = model.c
+        BC_loc = T @ BC
+        B_loc, c_loc = BC_loc[:, :k], BC_loc[:, k]
+        # All constraint rows (and the moments) at once.
+        S = self._sel @ BC_loc
+        m = self._m
+        if self._w_m > 0:
+            # w_m sum |m_i|^2 with m = S_m (B_loc u + c_loc): centre the CoP.
+            Sm = S[m + 3 * len(self._lorentz):]
+            Bm2 = (2.0 * self._w_m) * Sm[:, :k].T
+            Q2 = Q2 + Bm2 @ Sm[:, :k]
+            lin2 = Bm2 @ Sm[:, k]
+        else:
+            lin2 = self._zeros_k
+        self._cost.evaluator().UpdateCoefficients(Q2, lin2, 0.0,
+                                                  is_convex=True)
+        self._lin.evaluator().UpdateCoefficients(
+            S[:m, :k], self._lb, self._ub_offset - S[:m, k])
+        for i, lorentz in enumerate(self._lorentz):
+            # z = [mu f_z, f_x, f_y] in the Lorentz cone.
+            r = m + 3 * i
+            lorentz.evaluator().UpdateCoefficients(S[r:r + 3, :k],
+                                                   S[r:r + 3, k])
+        start = time.perf_counter()
+        try:
+            self.solver.Solve(self.prog, None, self._options, self._result)
+            ok = self._result.is_success()
+        except RuntimeError:
+            ok = False
+        elapsed = time.perf_counter() - start
+        if ok:
+            # _u are the program's only decision variables, in order.
+            z = self._result.get_x_val()
+            u = basis @ z if self._reduced > 0 else z
+            ok = bool(np.isfinite(u).all())
+        if ok:
+            self._last = u
+            local = B_loc @ z + c_loc
+        else:
+            self.failures += 1
+            local = T @ model(self._last)
+        return QpSolution(u1c=self._last.copy(), success=ok,
+                          wrenches_local=local, solve_time_s=elapsed)
