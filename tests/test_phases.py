@@ -1,0 +1,232 @@
+"""The hand-over supervisor's logic as pure functions (no Drake):
+drake_handover.phases and the shared timeline of drake_handover.trajectories."""
+
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from drake_handover import phases
+from drake_handover.phases import (FAR_DECISION, Phase, PhaseParams,
+                                   SupervisorInputs, SupervisorState)
+from drake_handover.trajectories import (ObjectTimeline, min_jerk,
+                                         object_trajectory)
+
+P = PhaseParams(
+    standoff=0.005, close_tolerance=0.01, close_max_speed=0.03,
+    align_tolerance=0.0015, align_timeout_s=0.5,
+    close_dwell_s=0.05, close_duration_s=0.2, squeeze=0.003, lift=0.02,
+    lift_delay_s=0.1, lift_duration_s=0.2, carry_delay_s=0.5,
+    carry_duration_s=0.5, lower_duration_s=0.4, settle_s=0.1,
+    place_xy=(0.55, 0.12), place_z=0.547, retreat_opening=0.1,
+    retreat_lift=0.1, retreat_duration_s=0.3, release_value=0.0,
+    period=0.001)
+GRABS = np.array([[0.6, 0.2, 0.7], [0.6, -0.2, 0.7]])
+NORMALS = np.array([[0.0, -1.0, 0.0], [0.0, 1.0, 0.0]])
+PADS = GRABS - 0.005 * NORMALS                   # at the standoff
+DT = 0.001
+
+
+def _inputs(t, mode=False, pads=PADS, speed=0.0, tangential=0.0):
+    return SupervisorInputs(
+        t=t, mode=mode, pads=pads, pad_normals=NORMALS, grabs=GRABS,
+        object_velocity=np.array([speed, 0.0, 0.0]),
+        mean_relative=pads - GRABS + [tangential, 0.0, 0.0],
+        planner_normals=NORMALS)
+
+
+def _run(state, t0, t1, **kw):
+    """Step every DT on [t0, t1); returns the state and the last time."""
+    t = t0
+    for k in range(int(round((t1 - t0) / DT))):
+        t = t0 + k * DT
+        state = phases.step(state, _inputs(t, **kw), P)
+    return state, t
+
+
+def test_phase_values_are_named_and_distinct_from_the_selector_modes():
+    assert [int(p) for p in Phase] == [0, 1, 2, 3]
+    assert [p.name for p in Phase] == ["APPROACH", "CLOSING", "CONTACT",
+                                       "RETREAT"]
+
+
+def test_closing_needs_near_slow_aligned_for_the_dwell():
+    s, t = _run(SupervisorState(), 0.0, 0.05)
+    # 50 ticks (0 .. 49 ms): the dwell of 50 ms is not complete yet.
+    assert s.phase == Phase.APPROACH and s.t_near == 0.0
+    s = phases.step(s, _inputs(0.05), P)
+    assert s.phase == Phase.CLOSING and s.t_close == 0.05
+    # A fast box, or pads too far: never.
+    fast, _ = _run(SupervisorState(), 0.0, 0.3, speed=0.2)
+    assert fast.phase == Phase.APPROACH and math.isnan(fast.t_near)
+    far, _ = _run(SupervisorState(), 0.0, 0.3, pads=PADS - 0.02 * NORMALS)
+    assert far.phase == Phase.APPROACH
+    # Leaving the gate restarts the dwell.
+    s, _ = _run(SupervisorState(), 0.0, 0.03)
+    s = phases.step(s, _inputs(0.03, speed=0.2), P)
+    assert math.isnan(s.t_near) and math.isnan(s.t_slow)
+    s, _ = _run(s, 0.031, 0.031 + 0.05)
+    assert s.phase == Phase.APPROACH
+    s = phases.step(s, _inputs(0.031 + 0.05), P)
+    assert s.phase == Phase.CLOSING
+
+
+def test_unaligned_pads_close_after_the_alignment_timeout_and_dwell():
+    s, _ = _run(SupervisorState(), 0.0, 0.5, tangential=0.003)
+    assert s.phase == Phase.APPROACH and s.t_slow == 0.0
+    assert math.isnan(s.t_near)
+    # At the timeout the gate opens; the dwell runs from there.
+    s, _ = _run(s, 0.5, 0.55, tangential=0.003)
+    assert s.phase == Phase.APPROACH and s.t_near == pytest.approx(0.5)
+    s = phases.step(s, _inputs(0.55, tangential=0.003), P)
+    assert s.phase == Phase.CLOSING
+    # The tangential offset is measured across the normals only.
+    offsets = phases.tangential_offsets(
+        np.array([[0.003, 0.002, 0.0], [0.0, -0.004, 0.001]]), NORMALS)
+    assert_allclose(offsets, [[0.003, 0.0, 0.0], [0.0, 0.0, 0.001]])
+
+
+def test_the_closing_ramp_moves_the_references_into_the_faces():
+    planner = (PADS, np.zeros((2, 3)), NORMALS)
+    s = SupervisorState(phase=Phase.CLOSING, t_close=1.0)
+    depth = P.standoff + P.squeeze
+    for t, expect_s in ((0.9, 0.0), (1.0, 0.0), (1.1, 0.5), (1.2, 1.0),
+                        (2.0, 1.0)):
+        pos, vel, nrm = phases.pad_references(s, t, False, planner, PADS,
+                                              NORMALS, P)
+        assert_allclose(pos, PADS + depth * expect_s * NORMALS, atol=1e-15)
+        assert_allclose(nrm, NORMALS)
+    # Mid-ramp the velocity is the min-jerk rate (15/8 at tau = 1/2).
+    _, vel, _ = phases.pad_references(s, 1.1, False, planner, PADS,
+                                      NORMALS, P)
+    assert_allclose(vel, depth * 1.875 / P.close_duration_s * NORMALS)
+    # At the end: squeeze inside the grab faces.
+    pos, _, _ = phases.pad_references(s, 1.3, False, planner, PADS,
+                                      NORMALS, P)
+    assert_allclose(pos, GRABS + P.squeeze * NORMALS, atol=1e-15)
+    # Before any closing: the planner's references untouched.
+    pos, vel, _ = phases.pad_references(SupervisorState(), 1.1, False,
+                                        planner, PADS, NORMALS, P)
+    assert_allclose(pos, PADS)
+    assert phases.closing_offset(math.nan, 5.0, P) == (0.0, 0.0)
+
+
+def test_the_timeline_holds_lifts_carries_lowers_then_releases():
+    s = phases.step(SupervisorState(phase=Phase.CLOSING, t_close=0.5),
+                    _inputs(1.0, mode=True), P)
+    assert s.phase == Phase.CONTACT and s.t_switch == 1.0
+    mid = PADS.mean(axis=0)
+    assert_allclose(s.p0, mid)
+    x = lambda t: phases.object_reference(s, t, PADS, P)  # noqa: E731
+    # Hold for lift_delay_s, lift by `lift`, carry, lower onto place_z.
+    assert_allclose(x(1.05), [*mid, 0, 0, 0, 0, 0, 0])
+    assert_allclose(x(1.3)[:3], mid + [0, 0, 0.02], atol=1e-15)
+    assert_allclose(x(1.5)[:3], mid + [0, 0, 0.02], atol=1e-15)
+    above = [0.55, 0.12, mid[2] + 0.02]
+    assert_allclose(x(2.0)[:3], above, atol=1e-15)
+    assert_allclose(x(2.4)[:3], [0.55, 0.12, 0.547], atol=1e-15)
+    assert_allclose(x(2.4)[3:], 0.0, atol=1e-12)
+    # Mid-lift: halfway, at the min-jerk peak speed, zero acceleration.
+    assert_allclose(x(1.2), [*(mid + [0, 0, 0.01]), 0, 0,
+                             0.02 * 1.875 / 0.2, 0, 0, 0], atol=1e-12)
+    # Before the switch: the pads' midpoint at rest.
+    assert_allclose(phases.object_reference(SupervisorState(), 0.3,
+                                            PADS + 0.01, P),
+                    [*(mid + 0.01), 0, 0, 0, 0, 0, 0])
+    # The settle, then the timed release from where the pads are.
+    assert P.release_delay_s == pytest.approx(1.5)
+    s = phases.step(s, _inputs(2.49, mode=True), P)
+    assert s.phase == Phase.CONTACT
+    pads_now = PADS + [0.0, 0.0, 0.001]
+    s = phases.step(s, _inputs(2.5, mode=True, pads=pads_now), P)
+    assert s.phase == Phase.RETREAT and s.t_release == 2.5
+    assert_allclose(s.pads_release, pads_now)
+    # The retreat opens each pad along its normal and lifts it.
+    planner = (PADS, np.zeros((2, 3)), NORMALS)
+    pos, vel, nrm = phases.pad_references(s, 2.5, True, planner, PADS,
+                                          NORMALS, P)
+    assert_allclose(pos, pads_now)
+    pos, vel, nrm = phases.pad_references(s, 2.8, True, planner, PADS,
+                                          NORMALS, P)
+    assert_allclose(pos, pads_now - 0.1 * NORMALS + [0, 0, 0.1], atol=1e-15)
+    assert_allclose(vel, 0.0, atol=1e-15)
+    assert_allclose(nrm, NORMALS)
+    # RETREAT is final.
+    assert phases.step(s, _inputs(9.0, mode=True), P) is s
+
+
+def test_in_contact_u2_follows_the_measured_pads():
+    s = SupervisorState(phase=Phase.CONTACT, t_switch=0.0,
+                        p0=PADS.mean(axis=0))
+    planner = (PADS + 1.0, np.ones((2, 3)), -NORMALS)
+    pads = PADS + 0.002
+    pos, vel, nrm = phases.pad_references(s, 0.5, True, planner, pads,
+                                          NORMALS, P)
+    assert_allclose(pos, pads)
+    assert_allclose(vel, 0.0)
+    assert_allclose(nrm, NORMALS)
+    # The selector left contact during the carry: the planner's again.
+    pos, _, nrm = phases.pad_references(s, 0.5, False, planner, pads,
+                                        NORMALS, P)
+    assert_allclose(pos, PADS + 1.0)
+    assert_allclose(nrm, -NORMALS)
+
+
+def test_an_exit_after_the_lowering_is_the_release():
+    s = SupervisorState(phase=Phase.CONTACT, t_switch=1.0,
+                        p0=PADS.mean(axis=0))
+    lowered = 1.0 + P.release_delay_s - P.settle_s       # 2.4
+    # An exit during the carry or lowering is not a release.
+    assert phases.step(s, _inputs(lowered - 0.01), P).phase == Phase.CONTACT
+    # Staying in contact after the lowering: not yet (the settle).
+    assert phases.step(s, _inputs(lowered + 0.05, mode=True),
+                       P).phase == Phase.CONTACT
+    # An exit once lowered: the release, at once, from where the pads are.
+    r = phases.step(s, _inputs(lowered, pads=PADS + 0.001), P)
+    assert r.phase == Phase.RETREAT and r.t_release == lowered
+    assert_allclose(r.pads_release, PADS + 0.001)
+
+
+def test_release_override_values_for_each_rule():
+    assert phases.release_value_for("confidence") == 0.0
+    for rule in ("threshold", "debounce", "moving_average"):
+        assert phases.release_value_for(rule) == FAR_DECISION
+    far = PhaseParams(**{**P.__dict__,
+                         "release_value": phases.release_value_for("debounce")})
+    for phase in Phase:
+        expect_conf = 0.0 if phase == Phase.RETREAT else 0.42
+        expect_far = FAR_DECISION if phase == Phase.RETREAT else 0.42
+        assert phases.decision_override(phase, 0.42, P) == expect_conf
+        assert phases.decision_override(phase, 0.42, far) == expect_far
+
+
+def test_min_jerk_and_the_shared_timeline():
+    assert min_jerk(-1.0) == (0.0, 0.0, 0.0)
+    assert min_jerk(2.0) == (1.0, 0.0, 0.0)
+    s, ds, dds = min_jerk(0.5)
+    assert (s, ds, dds) == pytest.approx((0.5, 1.875, 0.0))
+    # The derivatives are those of s (central differences).
+    for tau in (0.1, 0.3, 0.77):
+        h = 1e-6
+        assert min_jerk(tau)[1] == pytest.approx(
+            (min_jerk(tau + h)[0] - min_jerk(tau - h)[0]) / (2 * h),
+            rel=1e-6)
+        assert min_jerk(tau)[2] == pytest.approx(
+            (min_jerk(tau + h)[1] - min_jerk(tau - h)[1]) / (2 * h),
+            rel=1e-5)
+    tl = ObjectTimeline(start=np.array([0.6, 0.0, 0.7]), lift=0.03,
+                        place_xy=(0.5, 0.2), place_z=0.6,
+                        lift_start_s=1.0, lift_duration_s=0.5,
+                        carry_start_s=2.0, carry_duration_s=1.0,
+                        lower_duration_s=0.5)
+    assert tl.end_s == 3.5
+    breaks, samples = tl.knots(5.0)
+    assert breaks == [0.0, 1.0, 1.5, 2.0, 3.0, 3.5, 5.0]
+    # The knots (the hold job's cubic) are where the min-jerk segments
+    # (the supervisor's) rest.
+    for t, column in zip(breaks, samples.T):
+        pos, vel, acc = object_trajectory(tl, t)
+        assert_allclose(pos, column, atol=1e-15)
+        assert_allclose(vel, 0.0, atol=1e-15)
+    assert_allclose(samples[:, -1], [0.5, 0.2, 0.6])
