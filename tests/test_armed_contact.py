@@ -3,31 +3,23 @@
 (zero torque, state untouched) while neither armed nor in contact; once
 armed, exactly the un-armed controller."""
 
-import copy
-
 import numpy as np
 import pytest
 from numpy.testing import assert_array_equal
 
-from drake_handover.hold import grasp_posture
-from drake_handover.scenario import load_scenario
 from drake_handover.systems.projected_inverse_dynamics import (
     ProjectedInverseDynamics, controller_params)
-from drake_handover.world import make_arms_plant
 
-from conftest import SCENARIOS
+# The contact controller's tests' fixture: the hold scenario's grasp.
+from test_projected_inverse_dynamics import setup  # noqa: F401
 
 N = 14
 
 
 @pytest.fixture(scope="module")
-def setup():
-    scenario = load_scenario(SCENARIOS / "hold.yaml")
-    q = grasp_posture(scenario, scenario.world.box_xyz, 0.0)
-    sc = copy.deepcopy(scenario)
-    sc.world.left_arm.q0 = list(q[:7])
-    sc.world.right_arm.q0 = list(q[7:])
-    arms = make_arms_plant(sc)
+def at_rest(setup):
+    """(scenario, arms, state at rest at the grasp, the pads' midpoint)."""
+    sc, arms, q = setup
     ctx = arms.plant.CreateDefaultContext()
     arms.plant.SetPositions(ctx, q)
     p_mid = np.mean([f.CalcPoseInWorld(ctx).translation()
@@ -35,8 +27,8 @@ def setup():
     return sc, arms, np.concatenate([q, np.zeros(N)]), p_mid
 
 
-def _controller(setup, armed_input):
-    sc, arms, x, p_mid = setup
+def _controller(at_rest, armed_input):
+    sc, arms, x, p_mid = at_rest
     ctrl = ProjectedInverseDynamics(
         arms.plant, arms.pads, controller_params(sc.grasp, sc.world),
         armed_input=armed_input)
@@ -59,9 +51,9 @@ def _tick(ctrl, ctx, mode, armed=None):
                          "object_pose_error")}
 
 
-def test_only_the_armed_variant_has_the_port(setup):
-    plain, _ = _controller(setup, armed_input=False)
-    armed, _ = _controller(setup, armed_input=True)
+def test_only_the_armed_variant_has_the_port(at_rest):
+    plain, _ = _controller(at_rest, armed_input=False)
+    armed, _ = _controller(at_rest, armed_input=True)
     assert not plain.HasInputPort("armed")
     assert armed.HasInputPort("armed")
     assert armed.GetInputPort("armed").size() == 1
@@ -70,8 +62,8 @@ def test_only_the_armed_variant_has_the_port(setup):
         "robot_state", "desired_object_state", "contact_mode", "armed"]
 
 
-def test_idle_while_not_armed_and_free(setup):
-    ctrl, ctx = _controller(setup, armed_input=True)
+def test_idle_while_not_armed_and_free(at_rest):
+    ctrl, ctx = _controller(at_rest, armed_input=True)
     before = ctx.get_discrete_state().Clone()
     for _ in range(3):
         out = _tick(ctrl, ctx, mode=0.0, armed=0.0)
@@ -83,9 +75,9 @@ def test_idle_while_not_armed_and_free(setup):
                            before.get_vector(i).value())
 
 
-def test_armed_is_the_unarmed_controller_exactly(setup):
-    plain, pctx = _controller(setup, armed_input=False)
-    armed, actx = _controller(setup, armed_input=True)
+def test_armed_is_the_unarmed_controller_exactly(at_rest):
+    plain, pctx = _controller(at_rest, armed_input=False)
+    armed, actx = _controller(at_rest, armed_input=True)
     # Free but armed (closing), then contact, then armed dropped while in
     # contact (stays on: it is active), then free and disarmed again.
     for mode, arm in ((0.0, 1.0), (0.0, 1.0), (1.0, 1.0), (1.0, 0.0),
@@ -107,9 +99,9 @@ def test_armed_is_the_unarmed_controller_exactly(setup):
     assert_array_equal(got["actuation"], np.zeros(N))
 
 
-def test_contact_without_arming_runs_the_law(setup):
-    plain, pctx = _controller(setup, armed_input=False)
-    armed, actx = _controller(setup, armed_input=True)
+def test_contact_without_arming_runs_the_law(at_rest):
+    plain, pctx = _controller(at_rest, armed_input=False)
+    armed, actx = _controller(at_rest, armed_input=True)
     expect = _tick(plain, pctx, 1.0)
     got = _tick(armed, actx, 1.0, 0.0)
     assert_array_equal(got["actuation"], expect["actuation"])

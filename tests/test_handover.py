@@ -11,7 +11,7 @@ from pydrake.systems.analysis import Simulator
 
 from drake_handover import cli
 from drake_handover.scenario import load_scenario, scenario_to_yaml
-from drake_handover.phases import Phase, PhaseParams
+from drake_handover.phases import Phase
 from drake_handover.systems.phase_supervisor import PhaseSupervisor
 
 from conftest import SCENARIOS
@@ -102,15 +102,9 @@ def test_baseline_scenarios_differ_from_handover_only_in_the_rule():
 # PhaseSupervisor on its own.
 # ---------------------------------------------------------------------------
 
-PARAMS = PhaseParams(
-    standoff=0.005, close_tolerance=0.01, close_max_speed=0.03,
-    align_tolerance=0.0015, align_timeout_s=0.5,
-    close_dwell_s=0.05, close_duration_s=0.2, squeeze=0.003, lift=0.02,
-    lift_delay_s=0.1, lift_duration_s=0.2, carry_delay_s=0.5,
-    carry_duration_s=0.5, lower_duration_s=0.4, settle_s=0.1,
-    place_xy=(0.55, 0.12), place_z=0.547, retreat_opening=0.1,
-    retreat_lift=0.1, retreat_duration_s=0.3, release_value=0.0,
-    period=0.001)
+# The pure-logic tests' parameters (tests/test_phases.py).
+from test_phases import P as PARAMS  # noqa: E402
+
 GRABS = np.array([0.6, 0.2, 0.7, 0.6, -0.2, 0.7])
 # Desired +z of each pad: into the box (left pad looks -y, right +y).
 NORMALS = np.array([0.0, -1.0, 0.0, 0.0, 1.0, 0.0])
