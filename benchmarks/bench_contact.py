@@ -58,7 +58,7 @@ def _controller_samples(b: ContactBench, cone: str):
         ProjectedInverseDynamics)
     from pydrake.systems.analysis import Simulator
     from pydrake.common import RandomGenerator
-    from drake_handover import hold
+    from drake_handover.jobs import hold
 
     cpu = []
     update = ProjectedInverseDynamics._update
@@ -108,8 +108,9 @@ def rows_contact_controller(b: ContactBench):
 def rows_contact_real_time(b: ContactBench, duration_s: float):
     from pydrake.common import RandomGenerator
     from pydrake.systems.analysis import Simulator
-    from drake_handover import hold
-    from drake_handover.world import build_world_job
+    from drake_handover.jobs import hold
+    from drake_handover.chains.numerics import grasp_posture
+    from drake_handover.jobs.world import build_world_job
 
     sc = load_scenario(REPO / "scenarios" / "hold.yaml",
                        scenario_text=f"duration_s: {duration_s}")
@@ -127,7 +128,7 @@ def rows_contact_real_time(b: ContactBench, duration_s: float):
 
     # The same plant and contact model, the arms held at the grasp posture
     # by the world job's gravity hold, the person holding the box.
-    q = hold.grasp_posture(sc, sc.world.box_xyz, sc.planner.standoff)
+    q = grasp_posture(sc, sc.world.box_xyz, sc.planner.standoff)
     held = copy.deepcopy(sc)
     held.kind = "world"
     held.world.left_arm.q0 = [float(v) for v in q[:7]]

@@ -56,7 +56,7 @@ class Bench:
     def __init__(self, n: int, warm_s: float = 2.0):
         from pydrake.common import RandomGenerator
         from pydrake.systems.analysis import Simulator
-        from drake_handover.reach import build_reach
+        from drake_handover.jobs.reach import build_reach
 
         self.n = n
         self.scenario = load_scenario(REPO / "scenarios" / "reach.yaml")
@@ -145,8 +145,8 @@ def rows_control_step(b: Bench):
 def rows_real_time(b: Bench, duration_s: float):
     from pydrake.common import RandomGenerator
     from pydrake.systems.analysis import Simulator
-    from drake_handover import world as world_mod
-    from drake_handover.reach import build_reach
+    from drake_handover.jobs import world as world_mod
+    from drake_handover.jobs.reach import build_reach
 
     def rtf(diagram, seed):
         sim = Simulator(diagram)

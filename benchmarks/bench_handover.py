@@ -32,9 +32,9 @@ from pathlib import Path
 from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import Simulator
 
-from drake_handover import handover
+from drake_handover.jobs import handover
 from drake_handover.scenario import load_scenario
-from drake_handover.world import build_world_job
+from drake_handover.jobs.world import build_world_job
 
 REPO = Path(__file__).resolve().parents[1]
 

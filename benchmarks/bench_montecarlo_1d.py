@@ -12,7 +12,7 @@ import argparse
 import time
 from pathlib import Path
 
-from drake_handover.example_1d import simulate_case
+from drake_handover.jobs.paper_1d import simulate_case
 from drake_handover.montecarlo import simulate_1d
 from drake_handover.scenario import load_scenario
 

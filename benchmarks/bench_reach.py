@@ -40,7 +40,7 @@ def _seeds(text: str):
 
 
 def one(seed: int, scenario_text):
-    from drake_handover.reach import run
+    from drake_handover.jobs.reach import run
     from drake_handover.results import RunOptions
     from drake_handover.scenario import load_scenario
     scenario = load_scenario(REPO / "scenarios" / "reach.yaml",

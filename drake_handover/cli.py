@@ -21,17 +21,13 @@ import socket
 import sys
 from pathlib import Path
 
+from drake_handover.jobs import JOBS
 from drake_handover.results import RunOptions, print_summary, write_metrics
+from drake_handover.runner import one_line
 from drake_handover.scenario import ScenarioError, load_scenario
 
 # kind -> "module:function"; each function is run(scenario, options) -> dict.
-RUNNERS = {
-    "paper_1d": "drake_handover.example_1d:run",
-    "world": "drake_handover.world:run",
-    "reach": "drake_handover.reach:run",
-    "hold": "drake_handover.hold:run",
-    "handover": "drake_handover.handover:run",
-}
+RUNNERS = {kind: f"{module}:run" for kind, module in JOBS.items()}
 
 # kind -> "module:function"; each is montecarlo(scenario, seeds, workers, out_dir) -> dict.
 MONTECARLO = {
@@ -115,10 +111,32 @@ def _cmd_run(args) -> int:
                          html=Path(args.html) if args.html else None,
                          progress=not args.quiet)
     runner = _resolve(RUNNERS[scenario.kind])
-    metrics = runner(scenario, options)
+    try:
+        metrics = runner(scenario, options)
+    except KeyboardInterrupt:
+        metrics = {"status": "interrupted", "signal": "SIGINT"}
+    except (ScenarioError, UsageError):
+        raise
+    except Exception as e:  # noqa: BLE001 - reported in metrics.json
+        metrics = {"status": one_line(e)}
+    # metrics.json also when the run stopped part-way (its "status").
     write_metrics(out, metrics)
     print_summary(scenario, out, metrics)
-    return 0
+    status = metrics.get("status", "completed")
+    if status.startswith("failed"):
+        print(f"drake-handover: run {status}", file=sys.stderr)
+    elif status == "interrupted":
+        print("drake-handover: interrupted", file=sys.stderr)
+    return _exit_code(metrics)
+
+
+def _exit_code(metrics: dict) -> int:
+    """0 for a completed or stopped run, 1 for a failed one, 128 + the
+    signal for an interrupted one (130 SIGINT, 143 SIGTERM)."""
+    status = metrics.get("status", "completed")
+    if status == "interrupted":
+        return 143 if metrics.get("signal") == "SIGTERM" else 130
+    return 1 if status.startswith("failed") else 0
 
 
 def _cmd_montecarlo(args) -> int:

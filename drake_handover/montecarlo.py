@@ -28,7 +28,7 @@ import numpy as np
 from scipy.linalg import expm
 
 from drake_handover.confidence import WindowBank
-from drake_handover.example_1d import (A_SYSTEM, U_CONTACT, U_FREE,
+from drake_handover.jobs.paper_1d import (A_SYSTEM, U_CONTACT, U_FREE,
                                        confidence_params)
 from drake_handover.results import write_json
 from drake_handover.systems.selector import CONTACT, DWELL_EPS, FREE
@@ -358,7 +358,7 @@ def _handover_job(args):
     text, rule_index, seed = args
     # Drake's INFO lines (one per diagram) would break the progress bar.
     logging.getLogger("drake").setLevel(logging.WARNING)
-    from drake_handover import handover
+    from drake_handover.jobs import handover
     from drake_handover.scenario import load_scenario
     scenario = load_scenario(scenario_text=text)
     scenario.rule = _rules_for(scenario)[rule_index]

@@ -8,7 +8,7 @@ import numpy as np
 import numpy.testing as npt
 import pytest
 
-from drake_handover.example_1d import (U_CONTACT, U_FREE, build_1d_diagram,
+from drake_handover.jobs.paper_1d import (U_CONTACT, U_FREE, build_1d_diagram,
                                        find_rule, run, simulate_case)
 from drake_handover.results import RunOptions, write_metrics
 from drake_handover.scenario import load_scenario

@@ -268,7 +268,7 @@ class _FakeControls:
 
 
 def test_live_controls_push_the_box_set_delta_p_and_stop():
-    from drake_handover import handover
+    from drake_handover.jobs import handover
     scenario = load_scenario(HANDOVER, scenario_text=(
         "{duration_s: 2.0, visualization: {realtime_rate: 100.0}, "
         "operator: {pushes: [{time_s: 0.0, force: [0.0, 30.0, 0.0], "

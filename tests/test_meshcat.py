@@ -16,7 +16,8 @@ from pydrake.systems.analysis import Simulator
 
 from drake_handover.results import RunOptions
 from drake_handover.scenario import load_scenario
-from drake_handover.world import build_world_job, make_local_meshcat, run
+from drake_handover.chains.world import make_local_meshcat
+from drake_handover.jobs.world import build_world_job, run
 
 CHROMIUM = shutil.which("chromium") or (
     "/usr/bin/chromium" if shutil.os.path.exists("/usr/bin/chromium")

@@ -9,11 +9,11 @@ import pytest
 from numpy.testing import assert_allclose
 
 from drake_handover import grasp
-from drake_handover.hold import grasp_posture
+from drake_handover.chains.numerics import grasp_posture
 from drake_handover.scenario import load_scenario
 from drake_handover.systems.projected_inverse_dynamics import (
     ProjectedInverseDynamics, controller_params)
-from drake_handover.world import make_arms_plant
+from drake_handover.models import make_arms_plant
 
 N = 14
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"

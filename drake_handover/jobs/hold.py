@@ -1,4 +1,4 @@
-"""The hold job: the contact controller holds, resists a push, carries, places.
+"""Kind `hold`: the contact controller holds, resists a push, carries, places.
 
 The box starts between the two pads, each pad `planner.standoff` from its
 grab face, held by the person (`operator.*`; for this job the person's hand
@@ -25,80 +25,32 @@ held_after_push, place_error_m, max_predicted_vs_true_normal_force_error_N
 touches the table; the touch-down transient, which the controller's model
 does not contain, is max_normal_force_error_at_touchdown_N), qp_failures,
 saturated_steps, and more.
-
-Layer: diagrams.  Imports world, systems and the bottom layer.
+Layer: jobs (composes chains and systems; runs with runner.py).
 """
 
 from __future__ import annotations
 
 import copy
-import math
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from pydrake.common import RandomGenerator
-from pydrake.multibody.inverse_kinematics import InverseKinematics
-from pydrake.solvers import Solve
-from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import (ConstantVectorSource, LogVectorOutput,
-                                        TrajectorySource)
+from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_handover.results import ProgressLine, RunOptions, write_json
+from drake_handover import ground_truth as gt
+from drake_handover.chains.contact import (CONTROL_PERIOD, ContactChain,
+                                           add_contact_chain)
+from drake_handover.chains.ground_truth import add_ground_truth
+from drake_handover.chains.numerics import grasp_posture, rest_height
+from drake_handover.chains.world import World, add_world, make_local_meshcat
+from drake_handover.results import RunOptions, write_json
+from drake_handover.runner import measure, run_simulation
 from drake_handover.scenario import Scenario, ScenarioError
 from drake_handover.systems.impedance import make_impedance_controller
-from drake_handover.systems.pad_wrench_sensor import PadWrenchSensor
-from drake_handover.systems.projected_inverse_dynamics import (
-    ProjectedInverseDynamics, controller_params)
 from drake_handover.systems.selector import HybridSelector
-from drake_handover.world import World, build_world, make_arms_plant
-
-CONTROL_PERIOD = 0.001
-
-
-# ---------------------------------------------------------------------------
-# Build-time helpers.
-# ---------------------------------------------------------------------------
-
-def grasp_posture(scenario: Scenario, box_xyz, standoff: float) -> np.ndarray:
-    """[q_l, q_r] (14) putting each pad_contact origin `standoff` outside its
-    grab point of a box (world-aligned) centred at box_xyz, with the pad's
-    +z anti-parallel to the grab face's outward normal.  Inverse kinematics
-    on the arms-only plant, near the scenario's q0.  Raises ScenarioError
-    when the grasp is out of reach."""
-    arms = make_arms_plant(scenario)
-    plant = arms.plant
-    ik = InverseKinematics(plant, plant.CreateDefaultContext())
-    q = ik.q()
-    half_width = scenario.world.box_size[1] / 2
-    for frame, sign in ((arms.left_pad, 1.0), (arms.right_pad, -1.0)):
-        p = np.asarray(box_xyz, float) + [0.0, sign * (half_width + standoff),
-                                          0.0]
-        ik.AddPositionConstraint(frame, np.zeros(3), plant.world_frame(),
-                                 p - 1e-4, p + 1e-4)
-        ik.AddAngleBetweenVectorsConstraint(
-            plant.world_frame(), np.array([0.0, -sign, 0.0]), frame,
-            np.array([0.0, 0.0, 1.0]), 0.0, 1e-3)
-    ik.prog().AddQuadraticErrorCost(np.eye(len(arms.q0)), arms.q0, q)
-    ik.prog().SetInitialGuess(q, arms.q0)
-    result = Solve(ik.prog())
-    if not result.is_success():
-        raise ScenarioError(
-            f"world.box_xyz = {list(map(float, box_xyz))}: the arms cannot "
-            "reach both grab faces there; allowed: a box within both arms' "
-            "reach (e.g. [0.6, 0.0, 0.7])")
-    return result.GetSolution(q)
-
-
-def rest_height(world: World, scenario: Scenario) -> float:
-    """The box centre's height when it rests on the table top."""
-    context = world.plant.CreateDefaultContext()
-    z_top = world.place_target.CalcPoseInWorld(context).translation()[2]
-    return float(z_top + scenario.world.box_size[2] / 2)
 
 
 def desired_object_trajectory(scenario: Scenario, start_xyz,
@@ -125,27 +77,18 @@ def desired_object_trajectory(scenario: Scenario, start_xyz,
                                             np.zeros_like(samples))
 
 
-def _pad_geometries(world: World):
-    inspector = world.scene_graph.model_inspector()
-    out = []
-    for frame in world.pads:
-        gids = [g for g in world.plant.GetCollisionGeometriesForBody(
-            frame.body()) if inspector.GetName(g).split("::")[-1] == "pad"]
-        out.append(gids)
-    return out
-
-
 @dataclass
 class HoldDiagram:
     """The built hold diagram and the handles `run` needs."""
     diagram: object
     world: World
-    controller: ProjectedInverseDynamics
+    controller: object
     selector: HybridSelector
     logs: dict
     q_grasp: np.ndarray
     z_rest: float
     scenario: Scenario
+    contact: ContactChain = None
 
 
 def build_hold(scenario: Scenario, meshcat=None) -> HoldDiagram:
@@ -166,7 +109,7 @@ def build_hold(scenario: Scenario, meshcat=None) -> HoldDiagram:
     sc.operator.handover_half_extent = [0.0, 0.0, 0.0]
 
     builder = DiagramBuilder()
-    world = build_world(builder, sc, meshcat=meshcat, add_mocap=False)
+    world = add_world(builder, sc, meshcat=meshcat, add_mocap=False)
     arms = world.arms
     n = arms.plant.num_velocities()
 
@@ -186,19 +129,14 @@ def build_hold(scenario: Scenario, meshcat=None) -> HoldDiagram:
                                ).get_output_port(),
         free.GetInputPort("desired_acceleration"))
 
-    # Contact (from t0): projected inverse dynamics.
-    params = controller_params(sc.grasp, sc.world, period=CONTROL_PERIOD,
-                               start_time=h.switch_time_s)
-    ctrl = builder.AddNamedSystem(
-        "projected_inverse_dynamics",
-        ProjectedInverseDynamics(arms.plant, arms.pads, params))
+    # Contact (from t0): projected inverse dynamics on the desired object
+    # trajectory.
     z_rest = rest_height(world, sc)
     traj = desired_object_trajectory(sc, box_xyz, z_rest)
     desired = builder.AddNamedSystem(
         "desired_object_trajectory", TrajectorySource(traj, 2))
-    builder.Connect(world.robot_state, ctrl.GetInputPort("robot_state"))
-    builder.Connect(desired.get_output_port(),
-                    ctrl.GetInputPort("desired_object_state"))
+    contact = add_contact_chain(builder, world, sc, desired.get_output_port(),
+                                start_time=h.switch_time_s)
 
     # The forced switch at t0 through the eq. (9) selector.
     step = PiecewisePolynomial.ZeroOrderHold(
@@ -209,93 +147,64 @@ def build_hold(scenario: Scenario, meshcat=None) -> HoldDiagram:
         "selector", HybridSelector(n, CONTROL_PERIOD, entry_threshold=0.5))
     builder.Connect(free.GetOutputPort("actuation"),
                     selector.GetInputPort("u_free"))
-    builder.Connect(ctrl.GetOutputPort("actuation"),
-                    selector.GetInputPort("u_contact"))
+    builder.Connect(contact.actuation, selector.GetInputPort("u_contact"))
     builder.Connect(forced.get_output_port(),
                     selector.GetInputPort("probability"))
     builder.Connect(selector.GetOutputPort("control"), world.robot_actuation)
 
     # Ground truth and logs.
-    box_gids = world.plant.GetCollisionGeometriesForBody(world.box_body)
-    sensor = builder.AddNamedSystem("pad_wrench_sensor", PadWrenchSensor(
-        world.plant, world.pads, _pad_geometries(world), world.box_body,
-        box_gids))
-    builder.Connect(world.plant.get_contact_results_output_port(),
-                    sensor.GetInputPort("contact_results"))
-    builder.Connect(world.body_poses, sensor.GetInputPort("body_poses"))
-    period = h.log_period_s
-    logs = {
-        "predicted": LogVectorOutput(ctrl.GetOutputPort("predicted_wrenches"),
-                                     builder, period),
-        "true": LogVectorOutput(sensor.get_output_port(), builder, period),
-        "status": LogVectorOutput(ctrl.GetOutputPort("qp_status"), builder,
-                                  period),
-        "robot": LogVectorOutput(world.robot_state, builder, period),
-        "box": LogVectorOutput(world.box_state, builder, period),
-        "desired": LogVectorOutput(desired.get_output_port(), builder,
-                                   period),
-        "mode": LogVectorOutput(selector.GetOutputPort("mode"), builder,
-                                period),
-    }
+    sources = {"predicted": contact.predicted_wrenches,
+               "status": contact.qp_status,
+               "desired": desired.get_output_port(),
+               "mode": selector.GetOutputPort("mode")}
     if world.operator is not None:
-        logs["released"] = LogVectorOutput(
-            world.operator.GetOutputPort("released"), builder, period)
-        logs["holding_force"] = LogVectorOutput(
-            world.operator.GetOutputPort("holding_force"), builder, period)
+        sources["released"] = world.operator.GetOutputPort("released")
+        sources["holding_force"] = world.operator.GetOutputPort(
+            "holding_force")
+    truth = add_ground_truth(builder, world, h.log_period_s, sources)
     diagram = builder.Build()
     diagram.set_name("hold")
-    return HoldDiagram(diagram=diagram, world=world, controller=ctrl,
-                       selector=selector, logs=logs, q_grasp=q_grasp,
-                       z_rest=z_rest, scenario=sc)
+    return HoldDiagram(diagram=diagram, world=world,
+                       controller=contact.controller, selector=selector,
+                       logs=truth.logs, q_grasp=q_grasp, z_rest=z_rest,
+                       scenario=sc, contact=contact)
 
 
 # ---------------------------------------------------------------------------
-# Metrics.
+# Metrics (the vocabulary of ground_truth.py).
 # ---------------------------------------------------------------------------
 
-def pad_box_offsets(hd: HoldDiagram, robot: np.ndarray,
-                    box: np.ndarray) -> np.ndarray:
-    """(T, 2, 3): the box centre in each pad's frame at each log sample."""
-    arms = make_arms_plant(hd.scenario)
-    plant, ctx = arms.plant, arms.plant.CreateDefaultContext()
-    n = plant.num_positions()
-    out = np.zeros((robot.shape[1], 2, 3))
-    for k in range(robot.shape[1]):
-        plant.SetPositions(ctx, robot[:n, k])
-        p_WB = box[4:7, k]
-        for i, frame in enumerate(arms.pads):
-            X_WP = frame.CalcPoseInWorld(ctx)
-            out[k, i] = X_WP.inverse().multiply(p_WB)
-    return out
+def _nan(value):
+    return float("nan") if value is None else value
 
 
-def compute_metrics(hd: HoldDiagram, context, wall_s: float) -> dict:
+def compute_metrics(hd: HoldDiagram, context, wall_s: float,
+                    sim_s: float = None) -> tuple:
+    """metrics (dict) and series (dict of arrays) of a (partial) run."""
     sc, h = hd.scenario, hd.scenario.hold
+    sim_s = float(sc.duration_s) if sim_s is None else sim_s
     logs = {k: v.FindLog(context) for k, v in hd.logs.items()}
     t = logs["robot"].sample_times()
     robot, box = logs["robot"].data(), logs["box"].data()
-    pred, true = logs["predicted"].data(), logs["true"].data()
+    pred, true = logs["predicted"].data(), logs["true_wrenches"].data()
     status = logs["status"].data()
     released = (logs["released"].data()[0] > 0.5 if "released" in logs
                 else np.zeros_like(t, dtype=bool))
-    t_release = float(t[np.argmax(released)]) if released.any() else None
+    t_release = gt.first_time(t, released)
     t_ref = ((t_release if t_release is not None else h.switch_time_s + 0.5)
              + sc.metrics.slip_reference_delay_s)
     t_place_end = h.carry_start_s + h.carry_duration_s + h.lower_duration_s
-    offsets = pad_box_offsets(hd, robot, box)
-    k_ref = int(np.searchsorted(t, t_ref))
-    k_ref = min(k_ref, len(t) - 1)
-    window = (t >= t_ref) & (t <= t_place_end)
-    slip = np.linalg.norm(offsets - offsets[k_ref], axis=2).max(axis=1)
-    slip_m = float(slip[window].max()) if window.any() else float("nan")
+    offsets = gt.true_geometry(sc, robot, box).box_in_pads
+    slip = gt.slip_series(t, offsets, t_ref)
+    slip_m = _nan(gt.window_max(t, slip, t_ref, t_place_end))
     hold_window = (t >= t_ref) & (t <= h.carry_start_s)
-    slip_hold = (float(slip[hold_window].max()) if hold_window.any()
-                 else float("nan"))
-    # Dropped: the box left the grasp (its centre more than 3 cm from where
-    # it sat between the pads) at any time after the reference.
+    slip_hold = _nan(gt.window_max(t, slip, t_ref, h.carry_start_s))
+    # Dropped: the box left the grasp (its centre more than
+    # metrics.drop_slip_m from where it sat between the pads) at any time
+    # after the reference.
     lost = slip > sc.metrics.drop_slip_m
     after = t >= t_ref
-    dropped = bool(np.any(lost & after))
+    dropped = gt.dropped(slip, after, sc.metrics.drop_slip_m)
     pushes = sc.operator.pushes
     held_after_push = None
     if pushes and t_release is not None:
@@ -310,7 +219,7 @@ def compute_metrics(hd: HoldDiagram, context, wall_s: float) -> dict:
     fz_pred = pred[[5, 11]]
     fz_true = true[[5, 11]]
     near_table = (t >= h.carry_start_s) & (box[6] < hd.z_rest + 0.005)
-    t_touch = float(t[np.argmax(near_table)]) if near_table.any() else None
+    t_touch = gt.first_time(t, near_table)
     t_free_end = t_place_end if t_touch is None else t_touch
     err_all = np.abs(fz_pred - fz_true)
     err_window = after & (t < t_free_end)
@@ -319,7 +228,6 @@ def compute_metrics(hd: HoldDiagram, context, wall_s: float) -> dict:
     place_window = after & (t >= t_free_end) & (t <= t_place_end + 0.5)
     max_err_place = (float(err_all[:, place_window].max())
                      if place_window.any() else None)
-    target = np.asarray(sc.world.place_target_xy, float)
     p_final = box[4:7, -1]
     final_status = status[:, -1]
     squeeze = fz_true[:, hold_window] if hold_window.any() else fz_true
@@ -328,7 +236,7 @@ def compute_metrics(hd: HoldDiagram, context, wall_s: float) -> dict:
         "slip_hold_m": slip_hold,
         "dropped": dropped,
         "held_after_push": held_after_push,
-        "place_error_m": float(np.linalg.norm(p_final[:2] - target)),
+        "place_error_m": gt.place_error(p_final, sc.world.place_target_xy),
         "place_height_error_m": float(p_final[2] - hd.z_rest),
         "max_predicted_vs_true_normal_force_error_N": max_err,
         "mean_predicted_vs_true_normal_force_error_N":
@@ -344,9 +252,9 @@ def compute_metrics(hd: HoldDiagram, context, wall_s: float) -> dict:
             fz_pred[:, hold_window].mean() if hold_window.any() else
             fz_pred.mean()),
         "box_final_xyz": p_final.tolist(),
-        "sim_time_s": float(sc.duration_s),
+        "sim_time_s": sim_s,
         "wall_time_s": wall_s,
-        "real_time_factor": sc.duration_s / wall_s if wall_s > 0 else None,
+        "real_time_factor": sim_s / wall_s if wall_s > 0 else None,
         "time_step_s": float(sc.plant.time_step),
         "contact_model": sc.plant.contact_model,
         "discrete_contact_approximation":
@@ -399,31 +307,17 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool = False,
              html: Path | None = None, live: bool = False):
     """Build and run the hold diagram; returns (metrics, series, hd)."""
     hd = build_hold(scenario, meshcat=meshcat)
-    simulator = Simulator(hd.diagram)
-    context = simulator.get_mutable_context()
-    hd.diagram.SetRandomContext(context, RandomGenerator(scenario.seed))
-    if live:
-        simulator.set_target_realtime_rate(
-            scenario.visualization.realtime_rate)
-    if meshcat is not None and html is not None:
-        meshcat.StartRecording(
-            frames_per_second=1.0 / scenario.visualization.publish_period_s,
-            set_visualizations_while_recording=live)
-    simulator.Initialize()
-    line = ProgressLine(scenario.duration_s, "hold", enabled=progress)
-    steps = max(1, int(math.ceil(scenario.duration_s / 0.1)))
-    wall0 = time.perf_counter()
-    for k in range(1, steps + 1):
-        t = min(scenario.duration_s, k * scenario.duration_s / steps)
-        simulator.AdvanceTo(t)
-        line.update(t)
-    wall = time.perf_counter() - wall0
-    line.done()
-    if meshcat is not None and html is not None:
-        meshcat.StopRecording()
-        meshcat.PublishRecording()
-        Path(html).write_text(meshcat.StaticHtml())
-    metrics, series = compute_metrics(hd, context, wall)
+    record = run_simulation(hd.diagram, scenario, meshcat=meshcat, live=live,
+                            progress=progress, html=html, label="hold")
+    series = {}
+
+    def compute():
+        metrics, s = compute_metrics(hd, record.context, record.wall_s,
+                                     record.sim_s)
+        series.update(s)
+        return metrics
+
+    metrics = measure(record, compute)
     return metrics, series, hd
 
 
@@ -432,19 +326,19 @@ def run(scenario: Scenario, options: RunOptions) -> dict:
     into options.out_dir and returns the metrics."""
     meshcat = options.meshcat
     if meshcat is None and options.html is not None:
-        from drake_handover.world import make_local_meshcat
         meshcat = make_local_meshcat()
     metrics, series, _ = simulate(scenario, meshcat=meshcat,
                                   progress=options.progress,
                                   html=options.html,
                                   live=options.meshcat is not None)
     out = Path(options.out_dir)
-    plots = plot_hold(series, out, scenario)
-    write_json(out / "series.json", {
-        "t": series["t"], "fz_pred": series["fz_pred"],
-        "fz_true": series["fz_true"], "box_z": series["box_z"],
-        "slip": series["slip"]})
-    metrics["plots"] = [str(p) for p in plots]
+    if series:
+        plots = plot_hold(series, out, scenario)
+        write_json(out / "series.json", {
+            "t": series["t"], "fz_pred": series["fz_pred"],
+            "fz_true": series["fz_true"], "box_z": series["box_z"],
+            "slip": series["slip"]})
+        metrics["plots"] = [str(p) for p in plots]
     if options.html is not None:
         metrics["html"] = str(options.html)
     return metrics

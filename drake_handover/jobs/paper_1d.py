@@ -1,4 +1,5 @@
-"""The paper's 1-D example (eqs. 10-11, Fig. 2) as a Drake diagram.
+"""Kind `paper_1d`: the paper's 1-D example (eqs. 10-11, Fig. 2) as a Drake
+diagram.
 
     system (10):  x'   = x + u,   x(0)   = 0.1
     agent  (11):  x^e' = 0.1,     x^e(0) = 0
@@ -9,7 +10,8 @@ The control laws use the TRUE states; only the switching decision sees the
 measurements: a `NoisySensor` samples [x, x^e] every `sample_period_s` with
 Gaussian noise (sigma on each), a `ConfidenceEstimator` (d = 1) keeps the
 window of x_k - x^e_k, and a selector (`systems.selector.make_selector`:
-eq. (9) with hysteresis, or an eq. (2)-style baseline) picks u1 or u2.
+eq. (9) with hysteresis, or an eq. (2)-style baseline; chains/switching.py)
+picks u1 or u2.
 Sensor, estimator and selector tick together; see `systems/selector.py` for
 the resulting 2-sample latency (which `montecarlo.simulate_1d` reproduces).
 
@@ -19,28 +21,30 @@ e' = -9 e, so contact holds once made (NOTES.md).
 
 `run(scenario, options)` (kind ``paper_1d``) simulates every case of
 ``scenario.example_1d.cases``, writes ``fig2.png`` and returns the metrics.
-Layer: diagrams.
+The runner applies ``scenario.simulator`` tightened to
+INTEGRATOR_ACCURACY and a maximum step of one sample period.
+Layer: jobs (composes chains and systems; runs with runner.py).
 """
 
 from __future__ import annotations
 
+import copy
 import math
+import signal
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from pydrake.common import RandomGenerator
-from pydrake.systems.analysis import (ApplySimulatorConfig, Simulator,
-                                      SimulatorConfig)
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import (AffineSystem, ConstantVectorSource,
                                         Demultiplexer, LogVectorOutput,
                                         Multiplexer)
 
-from drake_handover.confidence import ConfidenceParams, relative_noise_std
+from drake_handover.chains.switching import (add_switching,
+                                             confidence_params as _params)
+from drake_handover.confidence import relative_noise_std
 from drake_handover.results import ProgressLine
-from drake_handover.systems.confidence_estimator import ConfidenceEstimator
-from drake_handover.systems.selector import make_selector
+from drake_handover.runner import run_simulation
 from drake_handover.systems.sensor import add_noisy_sensor
 
 # The control laws of the example, u = K . [x, x^e] + c.
@@ -87,24 +91,13 @@ def _linear_law(gain: np.ndarray, constant: float) -> AffineSystem:
                         D=gain.reshape(1, 2), y0=np.array([constant]))
 
 
-def confidence_params(scenario, rule, sensor_noise_std: float
-                      ) -> ConfidenceParams:
-    """The estimator parameters for `rule` in the 1-D example (d = 1).
-
-    sigma~: scenario.confidence.noise_std if given; else estimated from the
-    window if confidence.estimate_noise; else sqrt(2) * the sensor's sigma
-    (both x and x^e carry it; NOTES.md, eq. (5) corrected).
-    """
-    conf = scenario.confidence
-    if conf.noise_std is not None:
-        sigma = conf.noise_std
-    elif conf.estimate_noise:
-        sigma = None
-    else:
-        sigma = relative_noise_std(sensor_noise_std, sensor_noise_std)
-    return ConfidenceParams(window=conf.window, dim=1, delta=conf.delta,
-                            model=rule.model, noise_std=sigma,
-                            outlier_gate=conf.outlier_gate)
+def confidence_params(scenario, rule, sensor_noise_std: float):
+    """The estimator parameters for `rule` in the 1-D example (d = 1), by
+    the noise rule (chains/switching.py) with the derived sigma~ =
+    sqrt(2) * the sensor's sigma (both x and x^e carry it; eq. 5,
+    docs/paper_reading.md)."""
+    return _params(scenario, rule, 1,
+                   relative_noise_std(sensor_noise_std, sensor_noise_std))
 
 
 def find_rule(scenario, name: str):
@@ -155,26 +148,17 @@ def build_1d_diagram(scenario, rule, noise_std: float) -> Diagram1d:
     split = builder.AddNamedSystem("measured_states", Demultiplexer(2, 1))
     builder.Connect(sensor.GetOutputPort("measured"), split.get_input_port(0))
 
-    params = confidence_params(scenario, rule, noise_std)
-    estimator = builder.AddNamedSystem(
-        "estimator", ConfidenceEstimator(params, period))
-    builder.Connect(split.get_output_port(0),
-                    estimator.GetInputPort("system_state"))
-    builder.Connect(split.get_output_port(1),
-                    estimator.GetInputPort("agent_state"))
-    builder.Connect(sensor.GetOutputPort("valid"),
-                    estimator.GetInputPort("valid"))
-
-    n_ticks = int(math.ceil(scenario.duration_s / period)) + 2
-    selector = builder.AddNamedSystem(
-        "selector", make_selector(rule, 1, period, scenario.confidence.delta,
-                                  log_capacity=n_ticks))
-    builder.Connect(
-        estimator.GetOutputPort(selector.decision_input().get_name()),
-        selector.decision_input())
-    builder.Connect(u_free.get_output_port(), selector.GetInputPort("u_free"))
-    builder.Connect(u_contact.get_output_port(),
-                    selector.GetInputPort("u_contact"))
+    # sigma~ derived from the sensor: both x and x^e carry noise_std.
+    switching = add_switching(
+        builder, scenario, rule, system_state=split.get_output_port(0),
+        agent_state=split.get_output_port(1),
+        valid=sensor.GetOutputPort("valid"),
+        derived_noise_std=relative_noise_std(noise_std, noise_std),
+        period=period, u_free=u_free.get_output_port(),
+        u_contact=u_contact.get_output_port(),
+        log_capacity=int(math.ceil(scenario.duration_s / period)) + 2,
+        names=("estimator", "selector"))
+    estimator, selector = switching.estimator, switching.selector
     builder.Connect(selector.GetOutputPort("control"),
                     system.get_input_port(0))
 
@@ -220,6 +204,9 @@ class CaseResult:
     probability: np.ndarray
     transitions: list
     metrics: dict
+    # The runner's status of this case (runner.RunRecord.status).
+    status: str = "completed"
+    signal: int | None = None
 
 
 def case_metrics(t: np.ndarray, true_distance: np.ndarray, transitions,
@@ -250,27 +237,32 @@ def case_metrics(t: np.ndarray, true_distance: np.ndarray, transitions,
             "detection_delay_s": delay}
 
 
+def simulator_config(scenario):
+    """scenario.simulator, tightened to INTEGRATOR_ACCURACY and a maximum
+    step of one sample period (so the Drake run and the exact per-sample
+    integration of `montecarlo.simulate_1d` agree to ~1e-10)."""
+    config = copy.copy(scenario.simulator)
+    config.accuracy = min(config.accuracy, INTEGRATOR_ACCURACY)
+    config.max_step_size = min(config.max_step_size,
+                               scenario.example_1d.sample_period_s)
+    return config
+
+
 def simulate_case(scenario, rule, noise_std: float, seed: int,
                   name: str = "", progress=None) -> CaseResult:
-    """Build and simulate one case for scenario.duration_s.
+    """Build and simulate one case for scenario.duration_s (runner.py).
 
     progress: optional callable(t) called as the simulation advances."""
-    ex = scenario.example_1d
-    period = ex.sample_period_s
     built = build_1d_diagram(scenario, rule, noise_std)
-    simulator = Simulator(built.diagram)
-    ApplySimulatorConfig(SimulatorConfig(accuracy=INTEGRATOR_ACCURACY,
-                                         max_step_size=period),
-                         simulator)
-    context = simulator.get_mutable_context()
-    built.diagram.SetRandomContext(context, RandomGenerator(seed))
-    if progress is not None:
-        def monitor(root_context):
-            progress(root_context.get_time())
-        simulator.set_monitor(monitor)
-    simulator.Initialize()
-    simulator.AdvanceTo(scenario.duration_s)
-    return _collect(scenario, built, context, rule, noise_std, name)
+    record = run_simulation(
+        built.diagram, scenario, seed=seed, config=simulator_config(scenario),
+        progress=(lambda t, extra: progress(t)) if progress else False)
+    if record.error is not None:
+        raise record.error
+    result = _collect(scenario, built, record.context, rule, noise_std, name)
+    result.status = record.status
+    result.signal = record.signal
+    return result
 
 
 def _collect(scenario, built: Diagram1d, context, rule, noise_std,
@@ -324,13 +316,20 @@ def run(scenario, options) -> dict:
     results = []
     total = len(cases) * scenario.duration_s
     progress = ProgressLine(total, label="paper_1d", enabled=options.progress)
+    status = {"status": "completed"}
     for i, (name, rule, noise_std) in enumerate(cases):
         done = i * scenario.duration_s
         results.append(simulate_case(
             scenario, rule, noise_std, scenario.seed, name,
             progress=lambda t, d=done, c=name: progress.update(
                 d + t, f"case {c}")))
-    progress.update(total)
+        if results[-1].status != "completed":
+            # Interrupted: report the cases simulated so far.
+            status = {"status": results[-1].status}
+            if results[-1].signal is not None:
+                status["signal"] = signal.Signals(results[-1].signal).name
+            break
+    progress.update(done + results[-1].t[-1] if results else 0.0)
     progress.done()
     out = options.out_dir
     plot_fig2(results, out / "fig2.png", delta=scenario.confidence.delta)
@@ -340,4 +339,4 @@ def run(scenario, options) -> dict:
         entry.update(r.metrics)
         entry["transitions"] = r.transitions
         metrics.append(entry)
-    return {"cases": metrics}
+    return {"cases": metrics, **status}

@@ -1,0 +1,71 @@
+"""The contact chain u1: ProjectedInverseDynamics (eqs. 19-27) on the
+robots' state, tracking a desired object state.
+
+    contact = add_contact_chain(builder, world, scenario,
+                                desired_object_state=port, armed=True)
+    builder.Connect(contact.actuation, ...)
+
+The controller's `contact_mode` input (and, armed, its `armed` input: the
+supervisor's phase) are left for the caller to connect.
+
+Layer: chains.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
+
+from drake_handover.scenario import Scenario
+from drake_handover.systems.armed_contact import (
+    ArmedProjectedInverseDynamics)
+from drake_handover.systems.projected_inverse_dynamics import (
+    ProjectedInverseDynamics, controller_params)
+
+#: The contact controller's period, s.
+CONTROL_PERIOD = 0.001
+
+
+@dataclass
+class ContactChain:
+    """What `add_contact_chain` added."""
+    controller: ProjectedInverseDynamics
+    # u1: [tau_l, tau_r] (14).
+    actuation: OutputPort
+    # [qp status, qp failures, saturated steps, ...] (see the controller).
+    qp_status: OutputPort
+    # The QP's predicted pad wrenches (12).
+    predicted_wrenches: OutputPort
+    # Input: the selector's mode (1).
+    contact_mode: InputPort
+    # Input: the phase gating the idle work (1), when armed (else None).
+    armed: Optional[InputPort] = None
+
+
+def add_contact_chain(builder: DiagramBuilder, world, scenario: Scenario,
+                      desired_object_state: OutputPort,
+                      start_time: float = 0.0, armed: bool = False,
+                      period: float = CONTROL_PERIOD) -> ContactChain:
+    """Add the contact controller of `scenario.grasp` on `world`'s arms,
+    `robot_state` and `desired_object_state` (9) connected.  `armed`: skip
+    the idle re-latching until the `armed` input says the closing started
+    (the hand-over)."""
+    arms = world.arms
+    params = controller_params(scenario.grasp, scenario.world, period=period,
+                               start_time=start_time)
+    cls = ArmedProjectedInverseDynamics if armed else ProjectedInverseDynamics
+    controller = builder.AddNamedSystem(
+        "projected_inverse_dynamics", cls(arms.plant, arms.pads, params))
+    builder.Connect(world.robot_state,
+                    controller.GetInputPort("robot_state"))
+    builder.Connect(desired_object_state,
+                    controller.GetInputPort("desired_object_state"))
+    return ContactChain(
+        controller=controller,
+        actuation=controller.GetOutputPort("actuation"),
+        qp_status=controller.GetOutputPort("qp_status"),
+        predicted_wrenches=controller.GetOutputPort("predicted_wrenches"),
+        contact_mode=controller.GetInputPort("contact_mode"),
+        armed=controller.GetInputPort("armed") if armed else None)

@@ -1,0 +1,75 @@
+"""Build-time numbers the jobs share: postures and heights solved on the
+scenario's models before a diagram runs.
+
+  grasp_posture(scenario, box_xyz, standoff)  [q_l, q_r] (14) at a grasp
+  handover_posture(ik, scenario, q0)          the IK's posture at standoff
+  rest_height(world, scenario)                the box centre resting, m
+
+Layer: chains (helpers of the sub-diagrams; no systems are added here).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pydrake.multibody.inverse_kinematics import InverseKinematics
+from pydrake.solvers import Solve
+
+from drake_handover.models import make_arms_plant
+from drake_handover.scenario import Scenario, ScenarioError
+
+
+def grasp_posture(scenario: Scenario, box_xyz, standoff: float) -> np.ndarray:
+    """[q_l, q_r] (14) putting each pad_contact origin `standoff` outside its
+    grab point of a box (world-aligned) centred at box_xyz, with the pad's
+    +z anti-parallel to the grab face's outward normal.  Inverse kinematics
+    on the arms-only plant, near the scenario's q0.  Raises ScenarioError
+    when the grasp is out of reach."""
+    arms = make_arms_plant(scenario)
+    plant = arms.plant
+    ik = InverseKinematics(plant, plant.CreateDefaultContext())
+    q = ik.q()
+    half_width = scenario.world.box_size[1] / 2
+    for frame, sign in ((arms.left_pad, 1.0), (arms.right_pad, -1.0)):
+        p = np.asarray(box_xyz, float) + [0.0, sign * (half_width + standoff),
+                                          0.0]
+        ik.AddPositionConstraint(frame, np.zeros(3), plant.world_frame(),
+                                 p - 1e-4, p + 1e-4)
+        ik.AddAngleBetweenVectorsConstraint(
+            plant.world_frame(), np.array([0.0, -sign, 0.0]), frame,
+            np.array([0.0, 0.0, 1.0]), 0.0, 1e-3)
+    ik.prog().AddQuadraticErrorCost(np.eye(len(arms.q0)), arms.q0, q)
+    ik.prog().SetInitialGuess(q, arms.q0)
+    result = Solve(ik.prog())
+    if not result.is_success():
+        raise ScenarioError(
+            f"world.box_xyz = {list(map(float, box_xyz))}: the arms cannot "
+            "reach both grab faces there; allowed: a box within both arms' "
+            "reach (e.g. [0.6, 0.0, 0.7])")
+    return result.GetSolution(q)
+
+
+def handover_posture(ik, scenario: Scenario, q0) -> np.ndarray:
+    """Both arms' posture with the pads at standoff on a box resting, axis-
+    aligned, at the intercept point: found by the IK itself from q0 (so it
+    is the posture the reach converges to, mirror-symmetric for mirrored
+    mounts).  The IK's joint centering pulls toward it (ik.centering_posture
+    = handover), which keeps the arms well conditioned at the hand-over:
+    centering toward q0 (pads facing +x) lets them drift into postures where
+    the elbow's 75 deg/s limit throttles the last centimetres."""
+    cfg = scenario.planner
+    x_ic = np.asarray(cfg.intercept_xyz if cfg.intercept_xyz is not None
+                      else scenario.operator.handover_xyz, float)
+    reach = 0.5 * scenario.world.box_size[1] + cfg.standoff
+    y = np.array([0.0, 1.0, 0.0])
+    p_d = np.concatenate([x_ic + reach * y, x_ic - reach * y])
+    n_d = np.concatenate([-y, y])
+    return ik.settle(q0, p_d, n_d, duration_s=2.0)
+
+
+def rest_height(world, scenario: Scenario) -> float:
+    """The box centre's height when it rests on the table top (`world`:
+    chains.world.World)."""
+    context = world.plant.CreateDefaultContext()
+    z_top = world.place_target.CalcPoseInWorld(context).translation()[2]
+    return float(z_top + scenario.world.box_size[2] / 2)

@@ -1,0 +1,206 @@
+"""Kind `reach` (issue 4): the free-space phase of the hand-over.
+
+The person carries the box in; the mocap sees it; the free-space chain
+(chains/free_space.py: planner, eqs. 14-16 -> centralised IK -> joint
+impedance, eq. 18) moves both arms to `planner.standoff` from the faces,
+the planner driving the IK directly: no supervisor, no contact controller.
+
+Metrics: arrival_time_gap_s, max_tracking_error_m, min_arm_arm_distance_m,
+max_joint_limit_violation_rad, saturated_steps, and more (ground truth:
+ground_truth.ReachProbe, sampled every 0.01 s); writes
+reach_distances.png.
+
+Layer: jobs (composes chains and systems; runs with runner.py).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
+
+from drake_handover.chains.free_space import add_free_space_chain
+from drake_handover.chains.world import add_world, make_local_meshcat
+from drake_handover.ground_truth import ReachProbe
+from drake_handover.plots import plot_reach_distances
+from drake_handover.results import RunOptions
+from drake_handover.runner import measure, run_simulation
+from drake_handover.scenario import Scenario, ScenarioError
+
+#: The period at which the truth is sampled, s.
+SAMPLE_S = 0.01
+# Arrival at standoff: within ARRIVAL_TOL of the standoff point ...
+ARRIVAL_TOL = 0.01
+# ... and staying within STAY_TOL of it from then on (the box still sways;
+# an arm whose elbow is at its speed limit may lag up to ~2 cm meanwhile).
+STAY_TOL = 0.02
+
+
+@dataclass
+class Reach:
+    """Handles of the reach diagram."""
+    diagram: object
+    world: object
+    planner: object
+    ik: object
+    impedance: object
+    saturation_log: object
+
+
+def build_reach(scenario: Scenario, meshcat=None) -> Reach:
+    """World + person + mocap + the free-space chain, wired."""
+    builder = DiagramBuilder()
+    world = add_world(builder, scenario, meshcat=meshcat)
+    if world.mocap is None or world.operator is None:
+        raise ScenarioError("operator.enabled = false: the reach job needs "
+                            "the person carrying the box; allowed: true")
+    chain = add_free_space_chain(builder, world, scenario)
+    builder.Connect(chain.actuation, world.robot_actuation)
+    step = scenario.plant.time_step or 0.001
+    sat_log = LogVectorOutput(chain.saturated, builder, step)
+    sat_log.set_name("saturation_log")
+    diagram = builder.Build()
+    diagram.set_name("reach")
+    return Reach(diagram=diagram, world=world, planner=chain.planner,
+                 ik=chain.ik, impedance=chain.impedance,
+                 saturation_log=sat_log)
+
+
+def _first_entry(t, err, tol=ARRIVAL_TOL):
+    """The first time err is within tol (NaN if never)."""
+    inside = np.nonzero(err <= tol)[0]
+    return float(t[inside[0]]) if inside.size else float("nan")
+
+
+def _arrival_time(t, err, tol=ARRIVAL_TOL, stay=STAY_TOL):
+    """Arrival at standoff: the first time err is within tol AFTER WHICH it
+    never leaves the band `stay` again (NaN if never).  A pad that sweeps
+    through its grab point and falls behind again (a fly-by) has not
+    arrived; `_first_entry` reports the first touch of the 1 cm ball."""
+    outside = np.nonzero(err > stay)[0]
+    start = outside[-1] + 1 if outside.size else 0
+    inside = np.nonzero(err[start:] <= tol)[0]
+    return float(t[start + inside[0]]) if inside.size else float("nan")
+
+
+class _Samples:
+    """The truth after every chunk: pad errors, arm-arm distance, joint-limit
+    violation and the planner's gamma."""
+
+    def __init__(self, reach: Reach, scenario: Scenario):
+        self.reach = reach
+        self.truth = ReachProbe(reach.world, scenario.planner.standoff)
+        self.ts, self.errs, self.dists, self.viol, self.gammas = \
+            [], [], [], [], []
+        self.box_stop = float("nan")
+
+    def start(self, context):
+        operator = self.reach.world.operator
+        self.box_stop = float(operator.path(
+            operator.GetMyContextFromRoot(context)).arrival_time())
+
+    def __call__(self, t, context):
+        plant_ctx = self.reach.world.plant.GetMyContextFromRoot(context)
+        planner = self.reach.planner
+        self.ts.append(t)
+        self.errs.append(self.truth.pad_errors(plant_ctx))
+        self.dists.append(self.truth.arm_arm_distance(plant_ctx))
+        self.viol.append(self.truth.joint_limit_violation(plant_ctx))
+        self.gammas.append(planner.GetOutputPort("gamma").Eval(
+            planner.GetMyContextFromRoot(context))[0])
+
+
+def compute_metrics(reach: Reach, samples: _Samples, record,
+                    scenario: Scenario) -> dict:
+    context = record.context
+    box_stop = samples.box_stop
+    t = np.array(samples.ts)
+    errs = np.array(samples.errs)
+    dists = np.array(samples.dists)
+    arrival = [_arrival_time(t, errs[:, i]) for i in range(2)]
+    first = [_first_entry(t, errs[:, i]) for i in range(2)]
+    both = max(arrival) if not np.isnan(arrival).any() else float("nan")
+    # Tracking: after both pads have arrived AND the approach is over (the
+    # box only sways in the person's hand).
+    after = (t >= max(both, box_stop)) if not math.isnan(both) else \
+        np.zeros_like(t, bool)
+    # After arrival: from both pads' arrival to the end of the run.
+    settled = (t >= both) if not math.isnan(both) else np.zeros_like(t, bool)
+    # Overshoot: the worst error from the FIRST entry into the 1 cm ball to
+    # the end of the approach (a fly-by shows here).
+    first_both = max(first) if not np.isnan(first).any() else float("nan")
+    settle = (t >= first_both) & (t <= box_stop) \
+        if not math.isnan(first_both) else np.zeros_like(t, bool)
+    sat = reach.saturation_log.FindLog(context).data()[0]
+    wall, sim = record.wall_s, record.sim_s
+    return {
+        "arrival_time_gap_s": abs(arrival[0] - arrival[1]),
+        "max_tracking_error_m": float(errs[after].max()) if after.any()
+        else float("nan"),
+        "min_arm_arm_distance_m": float(dists.min()),
+        "max_joint_limit_violation_rad": float(max(samples.viol)),
+        "saturated_steps": int(np.count_nonzero(sat > 0)),
+        "max_error_after_arrival_m": float(errs[settled].max())
+        if settled.any() else float("nan"),
+        "max_overshoot_m": float(errs[settle].max())
+        if settle.any() else float("nan"),
+        "arrival_time_left_s": arrival[0],
+        "arrival_time_right_s": arrival[1],
+        "first_entry_left_s": first[0],
+        "first_entry_right_s": first[1],
+        "arrival_tolerance_m": ARRIVAL_TOL,
+        "stay_tolerance_m": STAY_TOL,
+        "box_stop_time_s": box_stop,
+        "arrived_before_box_stopped": bool(both < box_stop),
+        "final_pad_error_m": errs[-1].tolist(),
+        "safety_distance_m": float(scenario.ik.safety_distance),
+        "final_gamma": float(samples.gammas[-1]),
+        "sim_time_s": sim,
+        "wall_time_s": wall,
+        "real_time_factor": sim / wall if wall > 0 else None,
+    }
+
+
+def simulate(scenario: Scenario, meshcat=None, live: bool = False,
+             progress: bool = False, html=None):
+    """Build and run the reach; returns (metrics, samples, reach)."""
+    reach = build_reach(scenario, meshcat)
+    samples = _Samples(reach, scenario)
+    record = run_simulation(reach.diagram, scenario, meshcat=meshcat,
+                            live=live, progress=progress, html=html,
+                            on_start=samples.start, on_chunk=samples,
+                            chunk_s=SAMPLE_S,
+                            label="reach")
+    metrics = measure(record, lambda: compute_metrics(reach, samples, record,
+                                                      scenario))
+    return metrics, samples, reach
+
+
+def run(scenario: Scenario, options: RunOptions) -> dict:
+    """Kind `reach` (module doc); writes reach_distances.png (and the
+    Meshcat replay with options.html)."""
+    meshcat = options.meshcat
+    if meshcat is None and options.html is not None:
+        meshcat = make_local_meshcat()
+    metrics, samples, _ = simulate(scenario, meshcat=meshcat,
+                                   live=options.meshcat is not None,
+                                   progress=options.progress,
+                                   html=options.html)
+    if samples.ts:
+        arrival = [metrics.get("arrival_time_left_s"),
+                   metrics.get("arrival_time_right_s")]
+        png = plot_reach_distances(
+            np.array(samples.ts), np.array(samples.errs),
+            np.array(samples.dists), np.array(samples.gammas),
+            Path(options.out_dir) / "reach_distances.png", standoff_tol=0.01,
+            safety=scenario.ik.safety_distance, arrival=arrival,
+            box_stop=metrics.get("box_stop_time_s"))
+        metrics["plot"] = str(png)
+    if options.html is not None:
+        metrics["html"] = str(options.html)
+    return metrics

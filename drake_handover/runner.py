@@ -1,0 +1,252 @@
+"""The one simulation runner of every job.
+
+    record = run_simulation(diagram, scenario, meshcat=m, live=True,
+                            progress=True, html=path, controls=c,
+                            on_chunk=f)
+
+  * builds the Simulator, applies `scenario.simulator` (Drake's
+    SimulatorConfig) with ApplySimulatorConfig (a job may pass its own
+    `config`); its target_realtime_rate applies to live runs only, which
+    run at `visualization.realtime_rate`;
+  * seeds every random source: diagram.SetRandomContext(context,
+    RandomGenerator(seed)), seed = scenario.seed unless given;
+  * advances to scenario.duration_s in chunks of `chunk_s` (t_k =
+    min(D, k D / ceil(D / chunk_s))), calling on_chunk(t, context) after
+    each and updating the progress line (the achieved real-time rate;
+    live runs also show the target);
+  * live, with `controls` (LiveControls): polls the Meshcat buttons and
+    slider once per chunk: "Push box" applies the push for its duration,
+    the delta_p slider sets the entry threshold, "Stop" ends the run;
+  * with a `meshcat` and `html`, records the run and writes Meshcat's
+    self-contained replay (also after a stop, an interrupt or a failure);
+  * SIGINT/SIGTERM and exceptions during the run end it; the RunRecord's
+    status is "completed", "stopped" (Meshcat Stop), "interrupted"
+    (signal) or "failed: <one line>", and the jobs compute their metrics
+    from whatever was simulated.
+
+Layer: above the jobs' composition (imports the bottom layer and
+chains.world's Meshcat helpers).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import signal
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Optional
+
+from pydrake.common import RandomGenerator
+from pydrake.systems.analysis import (ApplySimulatorConfig, Simulator,
+                                      SimulatorConfig)
+
+from drake_handover.chains.world import start_recording, write_replay
+from drake_handover.results import ProgressLine
+
+#: Chunk lengths (simulated seconds) of headless and live runs.
+CHUNK_S = 0.1
+LIVE_CHUNK_S = 0.05
+
+COMPLETED, STOPPED, INTERRUPTED = "completed", "stopped", "interrupted"
+
+
+@dataclass
+class LiveControls:
+    """What the live Meshcat controls act on, made by the job.
+
+    source: poll() -> (new pushes, stop pressed, slider value or None) and
+    close() (MeshcatControls, or a test double); push(context, on) applies
+    (on) or removes the push force; entry_threshold(context) and
+    set_entry_threshold(context, value) read/set the selector's delta_p
+    (None: the rule has no threshold)."""
+    source: Any
+    push: Optional[Callable] = None
+    push_duration_s: float = 0.2
+    entry_threshold: Optional[Callable] = None
+    set_entry_threshold: Optional[Callable] = None
+
+
+@dataclass
+class RunRecord:
+    """What a run did: the simulator and its context (at the end), wall and
+    simulated seconds, the status, and the live controls' log ({"pushes",
+    "entry_threshold", "stopped"}, None when not live)."""
+    simulator: Simulator
+    context: Any
+    wall_s: float
+    sim_s: float
+    status: str
+    controls_log: Optional[dict] = None
+    # The signal that interrupted the run (signal.SIGINT/SIGTERM), or None.
+    signal: Optional[int] = None
+    # The exception that failed the run, or None.
+    error: Optional[BaseException] = field(default=None, repr=False)
+
+    @property
+    def ok(self) -> bool:
+        return self.status in (COMPLETED, STOPPED)
+
+    def fields(self) -> dict:
+        """The metrics every job reports about the run itself."""
+        out = {"status": self.status}
+        if self.signal is not None:
+            out["signal"] = signal.Signals(self.signal).name
+        if self.controls_log is not None:
+            out["controls"] = dict(self.controls_log)
+        return out
+
+
+def one_line(error: BaseException) -> str:
+    """An exception as "failed: <Type: message>" on one line."""
+    text = " ".join(str(error).split())
+    return f"failed: {type(error).__name__}" + (f": {text}" if text else "")
+
+
+class _Interrupt(Exception):
+    """Raised by our signal handler inside the run."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+class _Signals:
+    """SIGINT/SIGTERM raise _Interrupt while the run lasts (main thread
+    only; elsewhere the process's handlers stay)."""
+
+    def __enter__(self):
+        self._old = {}
+        if threading.current_thread() is threading.main_thread():
+            for s in (signal.SIGINT, signal.SIGTERM):
+                self._old[s] = signal.signal(s, self._handle)
+        return self
+
+    @staticmethod
+    def _handle(signum, frame):
+        raise _Interrupt(signum)
+
+    def __exit__(self, *exc):
+        for s, old in self._old.items():
+            signal.signal(s, old)
+        return False
+
+
+def chunk_times(duration_s: float, chunk_s: float) -> list:
+    """The chunk ends t_k = min(D, k D / n), n = ceil(D / chunk_s)."""
+    steps = max(1, int(math.ceil(duration_s / chunk_s)))
+    return [min(duration_s, k * duration_s / steps)
+            for k in range(1, steps + 1)]
+
+
+def run_simulation(diagram, scenario, *, meshcat=None, live: bool = False,
+                   progress=False, html=None,
+                   controls: Optional[LiveControls] = None,
+                   on_start: Optional[Callable] = None,
+                   on_chunk: Optional[Callable] = None,
+                   seed: Optional[int] = None, chunk_s: Optional[float] = None,
+                   config: Optional[SimulatorConfig] = None,
+                   label: Optional[str] = None,
+                   status_text: Optional[Callable] = None) -> RunRecord:
+    """Run `diagram` for scenario.duration_s (module doc).  `progress`: a
+    bool (our ProgressLine) or a callable(t, extra) of the caller's;
+    status_text(context) -> str is shown on the progress line;
+    on_start(context) runs after Initialize, on_chunk(t, context) after
+    every chunk."""
+    simulator = Simulator(diagram)
+    cfg = copy.copy(config if config is not None else scenario.simulator)
+    cfg.target_realtime_rate = (float(scenario.visualization.realtime_rate)
+                                if live else 0.0)
+    ApplySimulatorConfig(cfg, simulator)
+    context = simulator.get_mutable_context()
+    diagram.SetRandomContext(context, RandomGenerator(
+        scenario.seed if seed is None else seed))
+    if not live:
+        controls = None
+    if controls is not None and controls.push is not None:
+        controls.push(context, False)
+    recording = meshcat is not None and html is not None
+    if recording:
+        start_recording(meshcat, scenario, live)
+    duration = float(scenario.duration_s)
+    if callable(progress):
+        line, update = None, progress
+    else:
+        line = ProgressLine(duration, label or diagram.get_name(),
+                            enabled=bool(progress))
+        update = line.update
+    log = (None if controls is None else
+           {"pushes": 0, "entry_threshold": None, "stopped": False})
+    status, signum, error = COMPLETED, None, None
+    push_until = -1.0
+    times = chunk_times(duration, chunk_s or (LIVE_CHUNK_S if live
+                                              else CHUNK_S))
+    wall0 = time.perf_counter()
+    with _Signals():
+        try:
+            simulator.Initialize()
+            if on_start is not None:
+                on_start(context)
+            if log is not None and controls.entry_threshold is not None:
+                log["entry_threshold"] = float(
+                    controls.entry_threshold(context))
+            for t in times:
+                simulator.AdvanceTo(t)
+                if on_chunk is not None:
+                    on_chunk(t, context)
+                extra = status_text(context) if status_text else ""
+                if live:
+                    extra = (f"{extra} target "
+                             f"{cfg.target_realtime_rate:g}x").strip()
+                update(t, extra)
+                if controls is None:
+                    continue
+                new_pushes, stop, value = controls.source.poll()
+                if new_pushes > 0 and controls.push is not None:
+                    log["pushes"] += int(new_pushes)
+                    push_until = t + controls.push_duration_s
+                    controls.push(context, True)
+                elif 0 <= push_until <= t:
+                    push_until = -1.0
+                    controls.push(context, False)
+                if (value is not None and controls.set_entry_threshold
+                        is not None and abs(value - controls.entry_threshold(
+                            context)) > 1e-9):
+                    controls.set_entry_threshold(context, float(value))
+                    log["entry_threshold"] = float(value)
+                if stop:
+                    status = STOPPED
+                    log["stopped"] = True
+                    break
+        except _Interrupt as e:
+            status, signum = INTERRUPTED, e.signum
+        except KeyboardInterrupt:
+            status, signum = INTERRUPTED, int(signal.SIGINT)
+        except Exception as e:   # noqa: BLE001 - reported in the status
+            status, error = one_line(e), e
+    wall = time.perf_counter() - wall0
+    if line is not None:
+        line.done()
+    if controls is not None:
+        controls.source.close()
+    if recording:
+        write_replay(meshcat, html)
+    return RunRecord(simulator=simulator, context=context, wall_s=wall,
+                     sim_s=float(context.get_time()), status=status,
+                     controls_log=log, signal=signum, error=error)
+
+
+def measure(record: RunRecord, compute: Callable[[], dict]) -> dict:
+    """compute() -> metrics, plus the record's fields (status, signal,
+    controls).  When a run ended early and its partial logs cannot be
+    measured, the metrics say so ("metrics_error") instead of failing."""
+    try:
+        metrics = compute()
+    except Exception as e:   # noqa: BLE001
+        if record.status == COMPLETED:
+            raise
+        metrics = {"metrics_error": one_line(e)[len("failed: "):]}
+    metrics.setdefault("sim_time_s", record.sim_s)
+    metrics.update(record.fields())
+    return metrics
