@@ -1,0 +1,84 @@
+"""ground_truth.py on synthetic arrays: the one metric vocabulary."""
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from drake_handover import ground_truth as gt
+
+
+def _offsets(T=11):
+    """The box centre in each pad's frame: still until k = 5, then the box
+    slides 2 mm (left pad) and 7 mm (right pad) along the pads' x."""
+    t = np.linspace(0.0, 1.0, T)
+    off = np.zeros((T, 2, 3))
+    off[:, 0] = [0.0, 0.0, 0.02]
+    off[:, 1] = [0.0, 0.0, 0.02]
+    ramp = np.clip((t - 0.5) / 0.5, 0.0, 1.0)
+    off[:, 0, 0] += 0.002 * ramp
+    off[:, 1, 0] += 0.007 * ramp
+    return t, off
+
+
+def test_slip_is_the_maximum_over_both_pads():
+    t, off = _offsets()
+    slip = gt.slip_series(t, off, t_ref=0.2)
+    # Before the slide nothing moved; at the end the right pad's 7 mm wins.
+    assert_allclose(slip[:6], 0.0, atol=1e-15)
+    assert slip[-1] == pytest.approx(0.007)
+    # The left pad alone would have said 2 mm.
+    left = np.linalg.norm(off[:, 0] - off[2, 0], axis=1)
+    assert left[-1] == pytest.approx(0.002)
+    assert gt.window_max(t, slip, 0.2, 0.8) == pytest.approx(0.007 * 0.6)
+    assert gt.window_max(t, slip, 2.0, 3.0) is None
+
+
+def test_slip_reference_is_the_first_sample_at_or_after_t_ref():
+    t, off = _offsets()
+    # From t_ref = 0.75 (sample 8, ramp 0.6) on, the displacement is
+    # measured from there: at the end 0.4 of the slide.
+    slip = gt.slip_series(t, off, t_ref=0.75)
+    assert slip[8] == pytest.approx(0.0, abs=1e-15)
+    assert slip[-1] == pytest.approx(0.007 * 0.4)
+    # Past the end: the last sample.
+    assert gt.slip_series(t, off, t_ref=5.0)[-1] == 0.0
+
+
+def test_dropped_only_where_the_mask_holds():
+    t, off = _offsets()
+    off[-1, 1, 0] += 0.05           # the box leaves the right pad
+    slip = gt.slip_series(t, off, t_ref=0.0)
+    assert gt.dropped(slip, t >= 0.0, drop_slip_m=0.03)
+    assert not gt.dropped(slip, t <= 0.9, drop_slip_m=0.03)
+    assert not gt.dropped(slip, t >= 0.0, drop_slip_m=0.1)
+
+
+def test_on_table_and_place_error():
+    assert gt.on_table([0.6, 0.1, 0.505], z_rest=0.5, rest_tolerance_m=0.01)
+    assert not gt.on_table([0.6, 0.1, 0.52], 0.5, 0.01)
+    # On the floor, far below.
+    assert not gt.on_table([0.6, 0.1, 0.05], 0.5, 0.01)
+    assert gt.place_error([0.63, 0.14, 0.5], [0.6, 0.1]) == pytest.approx(0.05)
+
+
+def test_touching_and_gaps():
+    T = 3
+    wrench = np.zeros((12, T))
+    wrench[5, 1:] = 1.0              # the left pad's normal force from k = 1
+    wrench[9:12, 2] = [0.1, 0.1, 0.1]   # right: |f| = 0.17 N at k = 2
+    touch = gt.touching(wrench, touch_force_n=0.2)
+    assert touch.tolist() == [[False, False], [True, False], [True, False]]
+    pads = np.zeros((T, 2, 3))
+    grabs = np.zeros((T, 2, 3))
+    grab_z = np.zeros((T, 2, 3))
+    grab_z[:, 0] = [0.0, 1.0, 0.0]
+    grab_z[:, 1] = [0.0, -1.0, 0.0]
+    pads[:, 0] = [0.0, 0.004, 0.0]       # 4 mm outside the left face
+    pads[:, 1] = [0.0, 0.001, 0.0]       # 1 mm INSIDE the right face
+    geometry = gt.TrueGeometry(pads=pads, pad_z=-grab_z, grabs=grabs,
+                               grab_z=grab_z, box_in_pads=np.zeros((T, 2, 3)))
+    gap = gt.gaps(geometry, touch)
+    assert_allclose(gap[:, 0], [0.004, 0.0, 0.0])
+    assert_allclose(gap[:, 1], 0.0)
+    assert gt.first_time(np.array([0.0, 0.1, 0.2]), touch.all(axis=1)) is None
+    assert gt.first_time(np.array([0.0, 0.1, 0.2]), touch[:, 0]) == 0.1
