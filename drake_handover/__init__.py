@@ -3,10 +3,12 @@ hand-over, as one Drake systems diagram.
 
 Layers (each uses only those below it):
   scenario.py, results.py, plots.py                 typed config, output
-  confidence.py, virtual_object.py, grasp.py        numerics (numpy/scipy)
+  confidence.py, virtual_object.py, grasp.py,
+  models.py, ground_truth.py                        numerics, models, truth
   systems/                                          one LeafSystem per block
-  example_1d.py, world.py, reach.py, hold.py,
-  handover.py                                       diagrams
+  chains/                                           sub-diagrams (add_*)
+  jobs/ (paper_1d, world, reach, hold, handover)    one diagram per kind
+  runner.py                                         the one simulation runner
   montecarlo.py                                     many seeds
   cli.py                                            the command line
 """

@@ -39,7 +39,7 @@ def plot_fig2(cases, path, delta: float | None = None) -> Path:
     delta, with the mode.
 
     `cases`: objects with name, rule, noise_std, t, x, xe, x_measured,
-    xe_measured, control, mode, probability, metrics (example_1d.CaseResult).
+    xe_measured, control, mode, probability, metrics (jobs.paper_1d.CaseResult).
     """
     plt = _pyplot()
     n = len(cases)
@@ -220,7 +220,7 @@ def plot_hold_internal_force(t, fz_pred, fz_true, events: dict, path) -> Path:
 
 
 # ---------------------------------------------------------------------------
-# Fig. 5: the hand-over (handover.py).
+# Fig. 5: the hand-over (jobs/handover.py).
 # ---------------------------------------------------------------------------
 
 def plot_fig5(series: dict, path, entry_threshold: float | None = None,
