@@ -250,3 +250,16 @@ def measure(record: RunRecord, compute: Callable[[], dict]) -> dict:
     metrics.setdefault("sim_time_s", record.sim_s)
     metrics.update(record.fields())
     return metrics
+
+
+def measure_series(record: RunRecord, compute: Callable[[], tuple]) -> tuple:
+    """`measure` for a compute() -> (metrics, series): returns (metrics,
+    series), series {} when the partial run could not be measured."""
+    series = {}
+
+    def metrics_only():
+        metrics, s = compute()
+        series.update(s)
+        return metrics
+
+    return measure(record, metrics_only), series

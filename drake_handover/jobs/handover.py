@@ -47,7 +47,8 @@ from drake_handover.chains.switching import (add_switching,
                                              mocap_relative_noise_std)
 from drake_handover.chains.world import World, add_world, make_local_meshcat
 from drake_handover.results import RunOptions, write_json
-from drake_handover.runner import LiveControls, measure, run_simulation
+from drake_handover.runner import (LiveControls, measure_series,
+                                   run_simulation)
 from drake_handover.scenario import Scenario, ScenarioError
 from drake_handover.systems.phase_supervisor import (
     PhaseParams, PhaseSupervisor)
@@ -329,15 +330,8 @@ def simulate(scenario: Scenario, meshcat=None, live: bool = False,
         html=html, label="handover", status_text=mode_text,
         controls=(_live_controls(parts, scenario, meshcat, controls)
                   if live else None))
-    series = {}
-
-    def compute():
-        metrics, s = compute_metrics(parts, record.context, record.wall_s,
-                                     record.sim_s)
-        series.update(s)
-        return metrics
-
-    metrics = measure(record, compute)
+    metrics, series = measure_series(record, lambda: compute_metrics(
+        parts, record.context, record.wall_s, record.sim_s))
     parts.extra["simulator"] = record.simulator
     parts.extra["context"] = record.context
     parts.extra["record"] = record

@@ -47,7 +47,7 @@ from drake_handover.chains.ground_truth import add_ground_truth
 from drake_handover.chains.numerics import grasp_posture, rest_height
 from drake_handover.chains.world import World, add_world, make_local_meshcat
 from drake_handover.results import RunOptions, write_json
-from drake_handover.runner import measure, run_simulation
+from drake_handover.runner import measure_series, run_simulation
 from drake_handover.scenario import Scenario, ScenarioError
 from drake_handover.systems.impedance import make_impedance_controller
 from drake_handover.systems.selector import HybridSelector
@@ -309,15 +309,8 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool = False,
     hd = build_hold(scenario, meshcat=meshcat)
     record = run_simulation(hd.diagram, scenario, meshcat=meshcat, live=live,
                             progress=progress, html=html, label="hold")
-    series = {}
-
-    def compute():
-        metrics, s = compute_metrics(hd, record.context, record.wall_s,
-                                     record.sim_s)
-        series.update(s)
-        return metrics
-
-    metrics = measure(record, compute)
+    metrics, series = measure_series(record, lambda: compute_metrics(
+        hd, record.context, record.wall_s, record.sim_s))
     return metrics, series, hd
 
 
