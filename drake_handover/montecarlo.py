@@ -27,11 +27,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import expm
 
+from drake_handover import rules
 from drake_handover.confidence import WindowBank
 from drake_handover.example_1d import (A_SYSTEM, U_CONTACT, U_FREE,
                                        confidence_params)
 from drake_handover.results import write_json
-from drake_handover.systems.selector import CONTACT, DWELL_EPS, FREE
+from drake_handover.rules import CONTACT
 
 #: The keys of each entry of montecarlo.json's `rules`, in table order.
 TABLE_KEYS = ("rule", "seeds", "median_switches", "max_switches",
@@ -48,70 +49,6 @@ def _transition_matrices(agent_velocity: float, period: float):
                       [0.0, 0.0, 0.0]])
         out.append(expm(a * period))
     return out
-
-
-class _VectorRule:
-    """One selector rule vectorised over seeds; the same decision logic as
-    `systems/selector.py` (that it matches is what the agreement test shows)."""
-
-    def __init__(self, rule, delta: float, n: int):
-        self.kind = rule.selector
-        self.entry = rule.entry_threshold
-        self.exit = rule.exit_threshold
-        self.dwell = rule.min_dwell_s
-        self.delta = delta
-        self.n_samples = (rule.debounce_samples if self.kind == "debounce"
-                          else rule.moving_average_samples)
-        self.mode = np.zeros(n, dtype=np.int64)
-        self.last_switch = np.full(n, -math.inf)
-        self.count = np.zeros(n, dtype=np.int64)
-        if self.kind == "debounce":
-            self.inside = np.zeros(n)
-            self.outside = np.zeros(n)
-        elif self.kind == "moving_average":
-            self.buf = np.zeros((n, self.n_samples))
-            self.slot = 0
-            self.filled = np.zeros(n, dtype=np.int64)
-
-    def want(self, value: np.ndarray) -> np.ndarray:
-        mode = self.mode
-        if self.kind == "confidence":
-            return np.where(mode == FREE, value > self.entry,
-                            ~(value <= self.exit)).astype(np.int64)
-        if self.kind == "threshold":
-            return (value <= self.delta).astype(np.int64)
-        nan = np.isnan(value)
-        if self.kind == "debounce":
-            ins = value <= self.delta
-            self.inside = np.where(nan | ~ins, 0.0, self.inside + 1)
-            self.outside = np.where(nan | ins, 0.0, self.outside + 1)
-            return np.where(mode == FREE, self.inside >= self.n_samples,
-                            ~(self.outside >= self.n_samples)).astype(np.int64)
-        # moving_average.  In 1-D every sample after the first is valid, so
-        # the seeds' buffers advance together; a NaN (no sample yet) is
-        # skipped per seed.
-        ok = ~nan
-        if ok.all():
-            self.buf[:, self.slot] = value
-            self.slot = (self.slot + 1) % self.n_samples
-            self.filled = np.minimum(self.filled + 1, self.n_samples)
-        elif ok.any():
-            raise AssertionError("seeds out of step in moving_average")
-        mean = self.buf.sum(axis=1) / self.n_samples
-        return ((self.filled >= self.n_samples)
-                & (mean <= self.delta)).astype(np.int64)
-
-    def step(self, t: float, value: np.ndarray):
-        """Decide at tick time t; returns the seeds that switched."""
-        want = self.want(value)
-        switch = (want != self.mode) & (t - self.last_switch
-                                        >= self.dwell - DWELL_EPS)
-        idx = np.nonzero(switch)[0]
-        if idx.size:
-            self.mode[idx] = want[idx]
-            self.last_switch[idx] = t
-            self.count[idx] += 1
-        return idx
 
 
 @dataclass
@@ -165,7 +102,8 @@ def simulate_1d(scenario, rule, seeds=None, noise=None, noise_std=None,
                          f"({n}, >= {n_ticks}, 2)")
     phi = _transition_matrices(ex.agent_velocity, period)
     bank = WindowBank(confidence_params(scenario, rule, noise_std), n)
-    selector = _VectorRule(rule, delta, n)
+    params = rules.RuleParams.from_rule(rule, delta)
+    state = rules.initial_state(params, n)
     use_probability = rule.selector == "confidence"
 
     x = np.full(n, float(ex.x0))
@@ -189,18 +127,18 @@ def simulate_1d(scenario, rule, seeds=None, noise=None, noise_std=None,
         #    (the window holding samples up to k-2).
         value = bank.probability if use_probability else \
             bank.measured_distance
-        value = value.copy()
-        before = selector.mode.copy()
-        idx = selector.step(t, value)
+        before = state.mode
+        state, switched = rules.step(params, state, t, value)
+        idx = np.nonzero(switched)[0]
         if idx.size:
-            entered = idx[selector.mode[idx] == CONTACT]
+            entered = idx[state.mode[idx] == CONTACT]
             false_contacts[entered] += distance[entered] > delta
             new_first = entered[np.isnan(first_contact[entered])]
             first_contact[new_first] = t
             if keep_transitions:
                 for i in idx:
                     transitions[i].append((t, int(before[i]),
-                                           int(selector.mode[i]),
+                                           int(state.mode[i]),
                                            float(value[i])))
         # 2. The estimator pushes the sample taken at tick k-1.
         if pending is not None:
@@ -210,7 +148,7 @@ def simulate_1d(scenario, rule, seeds=None, noise=None, noise_std=None,
         sample_xe = xe + noise[:, k, 1]
         pending = sample_x - sample_xe
         # 4. Integrate [t_k, t_{k+1}) with the mode just decided.
-        m = selector.mode
+        m = state.mode
         if keep_traces:
             modes[:, k] = m
         x = np.where(m == CONTACT,
@@ -219,7 +157,7 @@ def simulate_1d(scenario, rule, seeds=None, noise=None, noise_std=None,
         xe = phi[0][1, 1] * xe + phi[0][1, 2]
     if keep_traces:
         xs[:, n_ticks] = x
-    return Sim1dResult(switch_count=selector.count.copy(),
+    return Sim1dResult(switch_count=state.count.copy(),
                        false_contacts=false_contacts,
                        first_contact_time_s=first_contact,
                        true_contact_time_s=t_star,

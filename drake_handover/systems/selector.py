@@ -1,6 +1,8 @@
 """Hybrid control selectors: the confidence rule of eq. (9) and three baselines.
 
-Every selector has the same interface, so that a scenario can swap the rule
+Thin LeafSystems around the pure rules of `drake_handover.rules` (where the
+rules, the hysteresis of eq. (9) and the minimum dwell are stated).  Every
+selector has the same interface, so that a scenario can swap the rule
 without rewiring the diagram:
 
 - inputs ``u_free`` (size n, the free-space law u2 of eq. (2b)/(9b)) and
@@ -8,30 +10,17 @@ without rewiring the diagram:
   decision input (``probability`` for `HybridSelector`, ``measured_distance``
   for the baselines), both outputs of `ConfidenceEstimator`;
 - outputs ``control`` (u_contact in contact mode, else u_free; direct
-  feedthrough of the two u inputs only) and ``mode`` (0 free, 1 contact);
-- a periodic discrete update that re-decides the mode, an optional minimum
-  dwell time between switches, and a transition log kept IN THE STATE
-  (time, from, to, decision value), read back with `transitions(context)`.
+  feedthrough of the two u inputs only) and ``mode`` (`rules.FREE` = 0,
+  `rules.CONTACT` = 1);
+- a periodic discrete update that calls `rules.step`, and a transition log
+  kept IN THE STATE (time, from, to, decision value), read back with
+  `transitions(context)`.
 
-Rules (``v`` is the decision input at the tick):
-
-- `HybridSelector`, eq. (9) as corrected by NOTES.md: enter contact when
-  P > delta_p (entry threshold), leave it when P <= delta_p_exit (exit
-  threshold).  The printed eq. (9) has the two cases swapped; we implement
-  the text ("once P ~ 1 ... switch (2b) to (2a)").  With
-  delta_p_exit = delta_p this is exactly the paper's rule (u1 iff P > delta_p);
-  delta_p_exit < delta_p adds hysteresis.
-- `ThresholdSelector`, eq. (2): contact iff the latest measured distance
-  <= delta (NaN, i.e. no sample yet, means free).
-- `DebounceSelector`: enter after N consecutive ticks with distance <= delta,
-  leave after N consecutive ticks with distance > delta.
-- `MovingAverageSelector`: contact iff the mean of the last N measured
-  distances <= delta (free until N samples have been seen).
-
-Minimum dwell: a switch is allowed only if at least ``min_dwell_s`` has
-passed since the previous switch (the first switch is always allowed); the
-rule's own memory (debounce counters, moving-average buffer) keeps running
-while a switch is held back.
+State: one discrete group per quantity of `rules.RuleState` that the rule
+uses (mode, since, count; debounce: inside, outside; moving average: ring,
+slot, filled), and the log.  The thresholds (delta_p, delta_p_exit; delta)
+and the dwell are Drake numeric parameters (changeable in a context, e.g.
+by a Meshcat slider: `HybridSelector.set_thresholds`).
 
 Timing.  The selector is meant to run at the sensor period with the same
 offset as `NoisySensor` and `ConfidenceEstimator`.  Drake computes all the
@@ -40,13 +29,9 @@ pipeline is a clean shift register: the sample taken at tick k (true value at
 t_k plus noise) enters the estimator's window at tick k+1, and the selector
 acts on it at tick k+2; the new mode drives ``control`` over
 [t_{k+2}, t_{k+3}).  That is 2 sample periods (2 ms in the 1-D example) of
-pure, deterministic latency, like a real sensor-estimator-controller chain,
-and it needs no event ordering tricks.  `drake_handover.montecarlo`
-reproduces exactly this pipeline.  A transition is logged at the tick time at
-which the mode changes.
-
-The thresholds are Drake numeric parameters (changeable in a context, e.g.
-by a Meshcat slider: `HybridSelector.set_thresholds`).
+pure, deterministic latency, and it needs no event ordering tricks.
+`drake_handover.montecarlo` reproduces exactly this pipeline.  A transition
+is logged at the tick time at which the mode changes.
 """
 
 from __future__ import annotations
@@ -57,32 +42,36 @@ import numpy as np
 
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-FREE = 0
-CONTACT = 1
+from drake_handover import rules
+from drake_handover.errors import fail
+from drake_handover.rules import CONTACT, FREE, RuleParams  # noqa: F401
 
-# Layout of the core discrete-state group.
-_MODE, _LAST_SWITCH, _COUNT = 0, 1, 2
-_CORE = 3
-# Floating-point slack when comparing elapsed time to the minimum dwell.
-DWELL_EPS = 1e-9
 # Default number of transitions the state log can hold (the count is always
 # exact; only the entries beyond the capacity are dropped).
 DEFAULT_LOG_CAPACITY = 4096
+# Entries per log row: time, from, to, decision value.
+_ROW = 4
+# The RuleState fields each rule keeps (besides mode, since, count).
+_MEMORY = {"confidence": (), "threshold": (),
+           "debounce": ("inside", "outside"),
+           "moving_average": ("ring", "slot", "filled")}
+_INT_FIELDS = ("mode", "count", "inside", "outside", "slot", "filled")
 
 
-def _check(name: str, value: float, ok: bool, allowed: str) -> None:
+def _check(name: str, value, ok: bool, allowed: str) -> None:
     if not ok:
-        raise ValueError(f"{name} = {value!r} is out of range; allowed: {allowed}")
+        fail(name, value, allowed)
 
 
 class _SelectorBase(LeafSystem):
-    """Shared ports, state, dwell and transition log of every selector."""
+    """Shared ports, named state, transition log and the call of
+    `rules.step` of every selector."""
 
     # The name of the decision input port (and of the logged value).
     decision_name = "probability"
 
     def __init__(self, size: int, period: float, offset: float,
-                 parameters: list[float], extra_state: list[float],
+                 rule: RuleParams, parameters: list[float],
                  log_capacity: int):
         super().__init__()
         _check("size", size, isinstance(size, int) and size >= 1, ">= 1")
@@ -93,64 +82,76 @@ class _SelectorBase(LeafSystem):
         self._size = size
         self._period = float(period)
         self._capacity = log_capacity
+        self._rule = rule
         self._u_free = self.DeclareVectorInputPort("u_free", size)
         self._u_contact = self.DeclareVectorInputPort("u_contact", size)
         self._decision = self.DeclareVectorInputPort(self.decision_name, 1)
         self._param = self.DeclareNumericParameter(BasicVector(parameters))
-        self._core = self.DeclareDiscreteState(
-            np.array([FREE, -math.inf, 0.0] + list(extra_state)))
-        self._log = self.DeclareDiscreteState(np.full(4 * log_capacity, np.nan))
-        core_ticket = self.discrete_state_ticket(self._core)
+        initial = self._initial = rules.initial_state(rule, 1)
+        self._fields = ("mode", "since", "count") + _MEMORY[rule.kind]
+        self._groups = {name: self.DeclareDiscreteState(
+            np.asarray(getattr(initial, name), dtype=float).ravel())
+            for name in self._fields}
+        self._log = self.DeclareDiscreteState(
+            np.full(_ROW * log_capacity, np.nan))
+        mode_ticket = self.discrete_state_ticket(self._groups["mode"])
         self.DeclareVectorOutputPort(
             "control", size, self._calc_control,
             prerequisites_of_calc={
-                core_ticket,
+                mode_ticket,
                 self.input_port_ticket(self._u_free.get_index()),
                 self.input_port_ticket(self._u_contact.get_index())})
         self.DeclareVectorOutputPort("mode", 1, self._calc_mode,
-                                     prerequisites_of_calc={core_ticket})
+                                     prerequisites_of_calc={mode_ticket})
         self.DeclarePeriodicDiscreteUpdateEvent(period, offset, self._update)
 
-    # ---- subclass hooks -------------------------------------------------
-    def _decide(self, mode: int, value: float, params: np.ndarray,
-                extra: np.ndarray) -> tuple[int, np.ndarray]:
-        """The rule: (wanted mode, new rule memory)."""
+    # ---- subclass hook --------------------------------------------------
+    def _rule_params(self, params: np.ndarray) -> RuleParams:
+        """The rule with this context's numeric parameters."""
         raise NotImplementedError
 
-    def _dwell_index(self) -> int:
-        """Index of min_dwell_s in the numeric parameter vector."""
-        raise NotImplementedError
+    # ---- state ----------------------------------------------------------
+    def _group(self, context, name: str) -> np.ndarray:
+        return context.get_discrete_state(self._groups[name]).get_value()
+
+    def _state(self, context) -> rules.RuleState:
+        """This context's `rules.RuleState` (n = 1)."""
+        initial = self._initial
+        values = {}
+        for name in self._fields:
+            v = np.array(self._group(context, name))
+            if name in _INT_FIELDS:
+                v = v.astype(np.int64)
+            values[name] = v.reshape(getattr(initial, name).shape)
+        return rules.RuleState(**{**initial.__dict__, **values})
 
     # ---- calc methods ---------------------------------------------------
     def _calc_control(self, context, output):
-        if context.get_discrete_state(self._core).GetAtIndex(_MODE) > 0.5:
+        if self._group(context, "mode")[0] > 0.5:
             output.SetFromVector(self._u_contact.Eval(context))
         else:
             output.SetFromVector(self._u_free.Eval(context))
 
     def _calc_mode(self, context, output):
-        output.SetAtIndex(
-            0, context.get_discrete_state(self._core).GetAtIndex(_MODE))
+        output.SetAtIndex(0, self._group(context, "mode")[0])
 
     def _update(self, context, discrete_state):
-        core = context.get_discrete_state(self._core).CopyToVector()
-        params = context.get_numeric_parameter(self._param).CopyToVector()
+        params = context.get_numeric_parameter(self._param).get_value()
         value = float(self._decision.Eval(context)[0])
         t = context.get_time()
-        mode = int(core[_MODE] > 0.5)
-        want, extra = self._decide(mode, value, params, core[_CORE:])
-        core[_CORE:] = extra
-        dwell = params[self._dwell_index()]
-        if want != mode and t - core[_LAST_SWITCH] >= dwell - DWELL_EPS:
-            count = int(core[_COUNT])
+        state = self._state(context)
+        new, switched = rules.step(self._rule_params(params), state, t,
+                                   np.array([value]))
+        if switched[0]:
+            count = int(state.count[0])
             if count < self._capacity:
                 log = discrete_state.get_mutable_vector(self._log)
-                for j, entry in enumerate((t, mode, want, value)):
-                    log.SetAtIndex(4 * count + j, entry)
-            core[_MODE] = want
-            core[_LAST_SWITCH] = t
-            core[_COUNT] = count + 1
-        discrete_state.get_mutable_vector(self._core).SetFromVector(core)
+                row = (t, int(state.mode[0]), int(new.mode[0]), value)
+                for j, entry in enumerate(row):
+                    log.SetAtIndex(_ROW * count + j, entry)
+        for name in self._fields:
+            discrete_state.get_mutable_vector(self._groups[name]).SetFromVector(
+                np.asarray(getattr(new, name), dtype=float).ravel())
 
     # ---- public accessors -----------------------------------------------
     def decision_input(self):
@@ -162,12 +163,12 @@ class _SelectorBase(LeafSystem):
         return self._period
 
     def mode(self, context) -> int:
-        """The current mode (0 free, 1 contact) in this system's context."""
-        return int(context.get_discrete_state(self._core).GetAtIndex(_MODE) > 0.5)
+        """The current mode (FREE or CONTACT) in this system's context."""
+        return int(self._group(context, "mode")[0] > 0.5)
 
     def switch_count(self, context) -> int:
         """The number of transitions so far (exact, even past the log capacity)."""
-        return int(context.get_discrete_state(self._core).GetAtIndex(_COUNT))
+        return int(self._group(context, "count")[0])
 
     def log_overflowed(self, context) -> bool:
         """True if more transitions happened than the log can hold."""
@@ -177,19 +178,14 @@ class _SelectorBase(LeafSystem):
         """Every logged transition: dicts with time_s, from, to and the
         decision value under `decision_name`."""
         n = min(self.switch_count(context), self._capacity)
-        log = context.get_discrete_state(self._log).get_value()[:4 * n]
-        rows = np.asarray(log).reshape(n, 4)
+        log = context.get_discrete_state(self._log).get_value()[:_ROW * n]
+        rows = np.asarray(log).reshape(n, _ROW)
         return [{"time_s": float(r[0]), "from": int(r[1]), "to": int(r[2]),
                  self.decision_name: float(r[3])} for r in rows]
 
-    def set_min_dwell(self, context, min_dwell_s: float) -> None:
-        _check("min_dwell_s", min_dwell_s, min_dwell_s >= 0, ">= 0")
-        context.get_mutable_numeric_parameter(self._param).SetAtIndex(
-            self._dwell_index(), min_dwell_s)
-
 
 class HybridSelector(_SelectorBase):
-    """Eq. (9), corrected per NOTES.md, with hysteresis and minimum dwell.
+    """Eq. (9) with hysteresis and minimum dwell (`rules.confidence_want`).
 
     Enter contact (u_contact = u1) when P > entry_threshold (delta_p); leave
     it when P <= exit_threshold (delta_p_exit).  exit_threshold ==
@@ -202,28 +198,21 @@ class HybridSelector(_SelectorBase):
     def __init__(self, size: int, period: float, entry_threshold: float,
                  exit_threshold: float | None = None, min_dwell_s: float = 0.0,
                  offset: float = 0.0, log_capacity: int = DEFAULT_LOG_CAPACITY):
-        if exit_threshold is None:
-            exit_threshold = entry_threshold
-        self._check_thresholds(entry_threshold, exit_threshold)
-        _check("min_dwell_s", min_dwell_s, min_dwell_s >= 0, ">= 0")
-        super().__init__(size, period, offset,
-                         [entry_threshold, exit_threshold, min_dwell_s], [],
-                         log_capacity)
+        rule = RuleParams("confidence", entry_threshold=entry_threshold,
+                          exit_threshold=exit_threshold,
+                          min_dwell_s=min_dwell_s)
+        super().__init__(size, period, offset, rule,
+                         [rule.entry_threshold, rule.exit_threshold,
+                          rule.min_dwell_s], log_capacity)
 
-    @staticmethod
-    def _check_thresholds(entry: float, exit: float) -> None:
-        _check("entry_threshold", entry, 0.0 < entry < 1.0, "(0, 1)")
-        _check("exit_threshold", exit, 0.0 <= exit <= entry,
-               f"[0, entry_threshold = {entry:g}]")
-
-    def _dwell_index(self) -> int:
-        return 2
-
-    def _decide(self, mode, value, params, extra):
-        entry, exit = params[0], params[1]
-        if mode == FREE:
-            return (CONTACT if value > entry else FREE), extra
-        return (FREE if value <= exit else CONTACT), extra
+    def _rule_params(self, params):
+        rule = self._rule
+        if (params[0], params[1], params[2]) != (
+                rule.entry_threshold, rule.exit_threshold, rule.min_dwell_s):
+            rule = RuleParams("confidence", entry_threshold=float(params[0]),
+                              exit_threshold=float(params[1]),
+                              min_dwell_s=float(params[2]))
+        return rule
 
     def entry_threshold(self, context) -> float:
         return float(context.get_numeric_parameter(self._param).GetAtIndex(0))
@@ -242,7 +231,7 @@ class HybridSelector(_SelectorBase):
             exit = min(self.exit_threshold(context), entry)
         else:
             exit = float(exit_threshold)
-        self._check_thresholds(entry, exit)
+        rules.check_thresholds(entry, exit)
         p = context.get_mutable_numeric_parameter(self._param)
         p.SetAtIndex(0, entry)
         p.SetAtIndex(1, exit)
@@ -253,22 +242,23 @@ class _DistanceSelector(_SelectorBase):
 
     decision_name = "measured_distance"
 
-    def __init__(self, size, period, delta, min_dwell_s, offset, extra_state,
-                 log_capacity):
-        _check("delta", delta, delta > 0, "(0, inf)")
-        _check("min_dwell_s", min_dwell_s, min_dwell_s >= 0, ">= 0")
-        super().__init__(size, period, offset, [delta, min_dwell_s],
-                         extra_state, log_capacity)
+    def __init__(self, size, period, kind, delta, samples, min_dwell_s,
+                 offset, log_capacity):
+        rule = RuleParams(kind, delta=delta, samples=samples,
+                          min_dwell_s=min_dwell_s)
+        super().__init__(size, period, offset, rule,
+                         [rule.delta, rule.min_dwell_s], log_capacity)
 
-    def _dwell_index(self) -> int:
-        return 1
+    def _rule_params(self, params):
+        rule = self._rule
+        if (params[0], params[1]) != (rule.delta, rule.min_dwell_s):
+            rule = RuleParams(rule.kind, delta=float(params[0]),
+                              samples=rule.samples,
+                              min_dwell_s=float(params[1]))
+        return rule
 
     def delta(self, context) -> float:
         return float(context.get_numeric_parameter(self._param).GetAtIndex(0))
-
-    def set_delta(self, context, delta: float) -> None:
-        _check("delta", delta, delta > 0, "(0, inf)")
-        context.get_mutable_numeric_parameter(self._param).SetAtIndex(0, delta)
 
 
 class ThresholdSelector(_DistanceSelector):
@@ -277,67 +267,30 @@ class ThresholdSelector(_DistanceSelector):
     def __init__(self, size: int, period: float, delta: float,
                  min_dwell_s: float = 0.0, offset: float = 0.0,
                  log_capacity: int = DEFAULT_LOG_CAPACITY):
-        super().__init__(size, period, delta, min_dwell_s, offset, [],
-                         log_capacity)
-
-    def _decide(self, mode, value, params, extra):
-        return (CONTACT if value <= params[0] else FREE), extra
+        super().__init__(size, period, "threshold", delta, 1, min_dwell_s,
+                         offset, log_capacity)
 
 
 class DebounceSelector(_DistanceSelector):
     """Enter after N consecutive ticks within delta, leave after N
-    consecutive ticks outside it.  State: [ticks inside, ticks outside]."""
+    consecutive ticks outside it.  State groups: inside, outside."""
 
     def __init__(self, size: int, period: float, delta: float, samples: int,
                  min_dwell_s: float = 0.0, offset: float = 0.0,
                  log_capacity: int = DEFAULT_LOG_CAPACITY):
-        _check("samples", samples, isinstance(samples, int) and samples >= 1,
-               ">= 1")
-        self._n = samples
-        super().__init__(size, period, delta, min_dwell_s, offset, [0.0, 0.0],
-                         log_capacity)
-
-    def _decide(self, mode, value, params, extra):
-        inside, outside = extra
-        if math.isnan(value):
-            inside = outside = 0.0
-        elif value <= params[0]:
-            inside, outside = inside + 1, 0.0
-        else:
-            inside, outside = 0.0, outside + 1
-        if mode == FREE:
-            want = CONTACT if inside >= self._n else FREE
-        else:
-            want = FREE if outside >= self._n else CONTACT
-        return want, np.array([inside, outside])
+        super().__init__(size, period, "debounce", delta, samples,
+                         min_dwell_s, offset, log_capacity)
 
 
 class MovingAverageSelector(_DistanceSelector):
     """Contact iff the mean of the last N measured distances <= delta (free
-    until N have been seen).  State: [ring buffer (N), next slot, filled]."""
+    until N have been seen).  State groups: ring (N), slot, filled."""
 
     def __init__(self, size: int, period: float, delta: float, samples: int,
                  min_dwell_s: float = 0.0, offset: float = 0.0,
                  log_capacity: int = DEFAULT_LOG_CAPACITY):
-        _check("samples", samples, isinstance(samples, int) and samples >= 1,
-               ">= 1")
-        self._n = samples
-        super().__init__(size, period, delta, min_dwell_s, offset,
-                         [0.0] * samples + [0.0, 0.0], log_capacity)
-
-    def _decide(self, mode, value, params, extra):
-        n = self._n
-        extra = extra.copy()
-        if not math.isnan(value):
-            slot = int(extra[n])
-            extra[slot] = value
-            extra[n] = (slot + 1) % n
-            extra[n + 1] = min(extra[n + 1] + 1, n)
-        if extra[n + 1] < n:
-            return FREE, extra
-        # The buffer is short: summing it afresh cannot drift.
-        mean = float(np.sum(extra[:n])) / n
-        return (CONTACT if mean <= params[0] else FREE), extra
+        super().__init__(size, period, "moving_average", delta, samples,
+                         min_dwell_s, offset, log_capacity)
 
 
 def make_selector(rule, size: int, period: float, delta: float,
@@ -364,6 +317,5 @@ def make_selector(rule, size: int, period: float, delta: float,
     if rule.selector == "moving_average":
         return MovingAverageSelector(size, period, delta,
                                      rule.moving_average_samples, **common)
-    raise ValueError(f"rule.selector = {rule.selector!r} is not allowed; "
-                     "allowed: 'confidence', 'threshold', 'debounce', "
-                     "'moving_average'")
+    fail("rule.selector", rule.selector,
+         ", ".join(repr(k) for k in rules.KINDS))
