@@ -4,7 +4,7 @@ Pure numpy/scipy (no Drake).  Everything is vectorised over `n` independent
 windows, so that the Drake `ConfidenceEstimator` (n = 1) and the vectorised
 Monte Carlo (n = seeds) call the very same code.
 
-Reading of the paper (see ../shared/paper/NOTES.md):
+Reading of the paper (docs/paper_reading.md):
 
 * Eqs. (5)-(6) have garbled exponents.  For i.i.d. Gaussian noise per axis the
   relative noise eps~ = eps - eps^e has per-axis std sigma~ = sqrt(sigma^2 +
@@ -23,6 +23,9 @@ Reading of the paper (see ../shared/paper/NOTES.md):
     T_k ||m||^2 / sigma~^2), exact for Delta constant over the window.
     sigma~ is known (the calibrated sensors) or estimated from the window's
     pooled sample covariance, sigma^2 = tr(S) / d, which we require T_k > d for.
+    Which one is the scenario's rule, `noise_std_for`, the same for every job.
+    ncx2 is evaluated only where P is neither 0 nor 1 in double precision
+    (a proven band of ||m||, next to `_Z_ZERO`).
 
 * The window holds the last T_k *valid* samples: a NaN or invalid sample is
   skipped, never zero-filled, and P = 0 until the window is full.  An optional
@@ -40,6 +43,7 @@ Per-sample updates are O(1): a ring buffer with running sums of x, ||x||^2,
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Optional
@@ -47,15 +51,43 @@ from typing import Optional
 import numpy as np
 from scipy import special
 
+from drake_handover.errors import fail
+from drake_handover.rules import check_thresholds  # noqa: F401 (re-export)
+
 PROBABILITY_MODELS = ("paper_normal", "paper_chi", "posterior")
 
 # Below this ratio sigma~/delta the probability is the exact step function
 # (the ncx2 arguments would overflow long before sigma~ reaches 0).
 _STEP_RATIO = 1e-9
+# The posterior P (eq. (8)) is exactly 0 or 1 in double precision outside a
+# band of ||m||, with s = sigma~ / sqrt(T_k) and Z ~ N(0, I_d):
+# * P = P(||s Z + m|| <= delta) <= Phi(-(||m|| - delta) / s)
+#   <= exp(-z^2 / 2) / 2 with z = (||m|| - delta) / s; for z >= _Z_ZERO that
+#   is <= 2^-1100, far below the least subnormal 2^-1074: P is 0.
+# * 1 - P <= P(||Z|| > r), r = (delta - ||m||) / s (triangle inequality),
+#   and P(||Z|| > r) <= 2^-70 for r >= _one_radius(d): d = 1,
+#   2 Phi(-r) <= 2 phi(r) / r (Mills' ratio); d > 1, r^2 >= d + 2 sqrt(d u)
+#   + 2 u with u = 70 ln 2 (Laurent & Massart 2000, Lemma 1).  2^-70 is 2^-16
+#   of the half-ulp below 1: P is 1.
+# Only the windows in the band call special.chndtr (tests/test_confidence.py
+# checks chndtr against both bounds on a dense grid).
+_Z_ZERO = math.sqrt(2.0 * 1099.0 * math.log(2.0))
+_LOG_ONE = -70.0 * math.log(2.0)
 
 
-def _fail(name: str, value, allowed: str):
-    raise ValueError(f"{name} = {value!r} is out of range; allowed: {allowed}")
+@functools.lru_cache(maxsize=None)
+def _one_radius(d: int) -> float:
+    """r with P(||Z||_d > r) <= 2^-70 (the bound above)."""
+    if d > 1:
+        u = -_LOG_ONE
+        return math.sqrt(d + 2.0 * math.sqrt(d * u) + 2.0 * u)
+    lo, hi = 1.0, 40.0     # log(2 phi(r) / r) decreases on r >= 1
+    for _ in range(60):
+        r = 0.5 * (lo + hi)
+        log_tail = math.log(2.0) - 0.5 * r * r - 0.5 * math.log(
+            2.0 * math.pi) - math.log(r)
+        lo, hi = (r, hi) if log_tail > _LOG_ONE else (lo, r)
+    return hi
 
 
 @dataclass(frozen=True)
@@ -77,39 +109,41 @@ class ConfidenceParams:
 
     def __post_init__(self):
         if not isinstance(self.window, (int, np.integer)) or self.window < 2:
-            _fail("window (T_k)", self.window, "an integer >= 2")
+            fail("window (T_k)", self.window, "an integer >= 2")
         if not isinstance(self.dim, (int, np.integer)) or self.dim < 1:
-            _fail("dim (d)", self.dim, "an integer >= 1")
+            fail("dim (d)", self.dim, "an integer >= 1")
         if not (self.delta > 0 and math.isfinite(self.delta)):
-            _fail("delta", self.delta, "a finite number > 0")
+            fail("delta", self.delta, "a finite number > 0")
         if self.model not in PROBABILITY_MODELS:
-            raise ValueError(f"model = {self.model!r} is not allowed; allowed: "
-                             + ", ".join(PROBABILITY_MODELS))
+            fail("model", self.model, ", ".join(PROBABILITY_MODELS))
         if self.noise_std is not None and not (
                 self.noise_std >= 0 and math.isfinite(self.noise_std)):
-            _fail("noise_std (sigma)", self.noise_std, "a finite number >= 0")
+            fail("noise_std (sigma)", self.noise_std, "a finite number >= 0")
         if self.noise_std is None and self.window <= self.dim:
-            _fail("window (T_k)", self.window,
+            fail("window (T_k)", self.window,
                   f"> dim = {self.dim} when noise_std is estimated")
         if not (self.outlier_gate >= 0 and math.isfinite(self.outlier_gate)):
-            _fail("outlier_gate", self.outlier_gate, "a finite number >= 0")
-
-
-def check_thresholds(entry: float, exit: float) -> None:
-    """The selector's thresholds of eq. (9) with hysteresis: 0 < delta_p < 1
-    and 0 <= delta_p_exit <= delta_p; ValueError otherwise."""
-    if not 0.0 < entry < 1.0:
-        _fail("entry_threshold (delta_p)", entry, "(0, 1)")
-    if not 0.0 <= exit <= entry:
-        _fail("exit_threshold (delta_p_exit)", exit,
-              f"[0, entry_threshold = {entry:g}]")
+            fail("outlier_gate", self.outlier_gate, "a finite number >= 0")
 
 
 def relative_noise_std(sigma_system: float, sigma_agent: float) -> float:
-    """sigma~ of eps - eps^e for independent per-axis noises (NOTES.md)."""
+    """sigma~ of eps - eps^e for independent per-axis noises (eqs. (5)-(6),
+    docs/paper_reading.md)."""
     if sigma_system < 0 or sigma_agent < 0:
-        _fail("sigma", min(sigma_system, sigma_agent), ">= 0")
+        fail("sigma", min(sigma_system, sigma_agent), ">= 0")
     return math.hypot(sigma_system, sigma_agent)
+
+
+def noise_std_for(confidence, derived_sigma: float) -> float | None:
+    """sigma~ of the estimator, the one rule for every job: the scenario's
+    confidence.noise_std if set; else None (estimate it from the window) if
+    confidence.estimate_noise; else `derived_sigma`, the job's value from its
+    sensors' noise (`relative_noise_std`)."""
+    if confidence.noise_std is not None:
+        return float(confidence.noise_std)
+    if confidence.estimate_noise:
+        return None
+    return float(derived_sigma)
 
 
 def chi_mean(d: int) -> float:
@@ -135,37 +169,75 @@ def probability_from_sums(params: ConfidenceParams, count, sum_x, sum_x2,
     mean = sum_x / n_safe[:, None]
     mean_sq = np.einsum("ij,ij->i", mean, mean)
     if params.model == "posterior":
-        estimate = np.sqrt(mean_sq)
-        if params.noise_std is not None:
-            sigma = np.full(count.shape, float(params.noise_std))
-        else:
-            resid = np.maximum(sum_x2 - n_safe * mean_sq, 0.0)
-            sigma = np.sqrt(resid / (np.maximum(n_safe - 1.0, 1.0) * d))
-        step = sigma <= _STEP_RATIO * delta
-        s2 = np.where(step, 1.0, sigma * sigma) / T
-        with np.errstate(over="ignore", invalid="ignore"):
-            p = special.chndtr(delta * delta / s2, d, mean_sq / s2)
-        p = np.where(step, (estimate <= delta).astype(float), p)
-    else:
-        mu = sum_r / n_safe
-        var = np.maximum(sum_r2 - n_safe * mu * mu, 0.0) / np.maximum(
-            n_safe - 1.0, 1.0)
-        std = np.sqrt(var)
-        estimate = mu
-        step = std <= _STEP_RATIO * delta
-        std_safe = np.where(step, 1.0, std)
-        if params.model == "paper_normal":
-            p = special.ndtr((delta - mu) / std_safe)
-        else:  # paper_chi: r = loc + scale * chi_d, moment-matched.
-            md = chi_mean(d)
-            scale = std_safe / math.sqrt(max(d - md * md, 1e-300))
-            loc = mu - scale * md
-            z = np.maximum((delta - loc) / scale, 0.0)
-            p = special.gammainc(d / 2.0, 0.5 * z * z)
-        p = np.where(step, (mu <= delta).astype(float), p)
+        p, estimate = _posterior(params, full, mean_sq, n_safe, sum_x2)
+        return p, np.where(count > 0, estimate, np.nan)
+    mu = sum_r / n_safe
+    var = np.maximum(sum_r2 - n_safe * mu * mu, 0.0) / np.maximum(
+        n_safe - 1.0, 1.0)
+    std = np.sqrt(var)
+    estimate = mu
+    step = std <= _STEP_RATIO * delta
+    std_safe = np.where(step, 1.0, std)
+    if params.model == "paper_normal":
+        p = special.ndtr((delta - mu) / std_safe)
+    else:  # paper_chi: r = loc + scale * chi_d, moment-matched.
+        md = chi_mean(d)
+        scale = std_safe / math.sqrt(max(d - md * md, 1e-300))
+        loc = mu - scale * md
+        z = np.maximum((delta - loc) / scale, 0.0)
+        p = special.gammainc(d / 2.0, 0.5 * z * z)
+    p = np.where(step, (mu <= delta).astype(float), p)
     p = np.where(full, np.clip(np.nan_to_num(p, nan=0.0), 0.0, 1.0), 0.0)
     estimate = np.where(count > 0, estimate, np.nan)
     return p, estimate
+
+
+def _posterior(params: ConfidenceParams, full, mean_sq, n_safe, sum_x2):
+    """The posterior model's (P, ||m||); ncx2 only inside the band of ||m||
+    where P is neither 0 nor 1 (bounds above `_one_radius`)."""
+    T, d, delta = params.window, params.dim, params.delta
+    estimate = np.sqrt(mean_sq)
+    if params.noise_std is not None:
+        # One sigma~ for every window: scalar arithmetic, same values.
+        sigma = float(params.noise_std)
+        if sigma <= _STEP_RATIO * delta:
+            return (full & (estimate <= delta)).astype(float), estimate
+        s2 = sigma * sigma / T
+        step = np.False_
+    else:
+        resid = np.maximum(sum_x2 - n_safe * mean_sq, 0.0)
+        sigma = np.sqrt(resid / (np.maximum(n_safe - 1.0, 1.0) * d))
+        step = sigma <= _STEP_RATIO * delta
+        s2 = np.where(step, 1.0, sigma * sigma) / T
+    s = np.sqrt(s2)
+    p = (full & (estimate <= delta - _one_radius(d) * s)).astype(float)
+    band = full & ~step & (p == 0.0) & (estimate < delta + _Z_ZERO * s)
+    if band.any():
+        s2_band = s2 if np.ndim(s2) == 0 else s2[band]
+        with np.errstate(over="ignore", invalid="ignore"):
+            value = special.chndtr(delta * delta / s2_band, d,
+                                   mean_sq[band] / s2_band)
+        p[band] = np.clip(np.nan_to_num(value, nan=0.0), 0.0, 1.0)
+    if np.ndim(step):
+        p = np.where(step & full, (estimate <= delta).astype(float), p)
+    return p, estimate
+
+
+def state_layout(params: ConfidenceParams) -> dict[str, slice]:
+    """The named slices of one window's flat state (the ConfidenceEstimator's
+    discrete state): buf (T_k * d, the ring), sum_x (d), sum_x2, sum_r,
+    sum_r2, count, head, since_resum, rejected, last_distance (the measured
+    distance), probability, estimate."""
+    T, d = params.window, params.dim
+    layout, offset = {}, 0
+    for name, size in (("buf", T * d), ("sum_x", d), ("sum_x2", 1),
+                       ("sum_r", 1), ("sum_r2", 1), ("count", 1),
+                       ("head", 1), ("since_resum", 1), ("rejected", 1),
+                       ("last_distance", 1), ("probability", 1),
+                       ("estimate", 1)):
+        layout[name] = slice(offset, offset + size)
+        offset += size
+    return layout
 
 
 class WindowBank:
@@ -177,24 +249,20 @@ class WindowBank:
     discrete state.
     """
 
-    def __init__(self, params: ConfidenceParams, n: int = 1):
+    def __init__(self, params: ConfidenceParams, n: int = 1,
+                 with_probability: bool = True):
         if n < 1:
-            _fail("n (windows)", n, ">= 1")
+            fail("n (windows)", n, ">= 1")
         self.params = params
         self.n = int(n)
-        T, d = params.window, params.dim
-        # Layout of one window's flat state.
-        self._layout = {}
-        offset = 0
-        for name, size in (("buf", T * d), ("sum_x", d), ("sum_x2", 1),
-                           ("sum_r", 1), ("sum_r2", 1), ("count", 1),
-                           ("head", 1), ("since_resum", 1),
-                           ("rejected", 1), ("last_distance", 1),
-                           ("probability", 1), ("estimate", 1)):
-            self._layout[name] = slice(offset, offset + size)
-            offset += size
-        self._size = offset
+        # False: `update` keeps only the window and measured_distance (what
+        # the distance rules read); probability stays 0, the estimate NaN.
+        self.with_probability = bool(with_probability)
+        T = params.window
+        self._layout = state_layout(params)
+        self._size = self._layout["estimate"].stop
         self._gate_streak = int(math.ceil(T / 2.0))
+        self._rows = np.arange(self.n)
         self.reset()
 
     # -- state -------------------------------------------------------------
@@ -266,14 +334,6 @@ class WindowBank:
         """(n, d) window-mean relative vector (zeros for an empty window)."""
         return self.sum_x / np.maximum(self.count, 1)[:, None]
 
-    def window_samples(self, i: int = 0) -> np.ndarray:
-        """The valid samples of window i, oldest first, shape (count, d)."""
-        c, T = int(self.count[i]), self.params.window
-        if c < T:
-            return self.buf[i, :c].copy()
-        h = int(self.head[i])
-        return np.concatenate([self.buf[i, h:], self.buf[i, :h]])
-
     # -- update ------------------------------------------------------------
     def update(self, rel, valid=None) -> None:
         """Push one sample per window: rel (n, d), or (d,) when n == 1;
@@ -293,10 +353,37 @@ class WindowBank:
         if p.outlier_gate > 0 and ok.any():
             ok = self._gate(rel, ok)
         idx = np.nonzero(ok)[0]
-        if idx.size:
+        if idx.size == self.n:
+            self._push_all(rel)
+        elif idx.size:
             self._push(idx, rel[idx])
+        if not self.with_probability:
+            return
         self.probability, self.estimated_distance = probability_from_sums(
             p, self.count, self.sum_x, self.sum_x2, self.sum_r, self.sum_r2)
+
+    def _push_all(self, x) -> None:
+        """`_push` into every window at once: whole arrays, no index lists
+        (the same arithmetic)."""
+        T = self.params.window
+        r2 = np.einsum("ij,ij->i", x, x)
+        r = np.sqrt(r2)
+        self.measured_distance = r
+        h = self.head
+        old = self.buf[self._rows, h]
+        old = np.where((self.count >= T)[:, None], old, 0.0)
+        old_r2 = np.einsum("ij,ij->i", old, old)
+        self.buf[self._rows, h] = x
+        self.sum_x += x - old
+        self.sum_x2 += r2 - old_r2
+        self.sum_r += r - np.sqrt(old_r2)
+        self.sum_r2 += r2 - old_r2
+        self.head = (h + 1) % T
+        self.count = np.minimum(self.count + 1, T)
+        self.since_resum += 1
+        due = np.nonzero(self.since_resum >= T)[0]
+        if due.size:
+            self._resum(due)
 
     def _push(self, idx, x) -> None:
         T = self.params.window
@@ -444,8 +531,8 @@ class ScalarWindow:
 
     def __init__(self, params: ConfidenceParams):
         self.params = params
-        self._bank = WindowBank(params, n=1)   # for the state layout only
-        self._gate_streak = self._bank._gate_streak
+        self._size = state_layout(params)["estimate"].stop
+        self._gate_streak = int(math.ceil(params.window / 2.0))
         self.reset()
 
     def reset(self) -> None:
@@ -463,7 +550,7 @@ class ScalarWindow:
         self.estimated_distance = math.nan
 
     def state_size(self) -> int:
-        return self._bank.state_size()
+        return self._size
 
     def get_state(self) -> np.ndarray:
         """The flat state, in `WindowBank`'s layout."""
@@ -479,9 +566,9 @@ class ScalarWindow:
         """Load a flat state made by `get_state` (or `WindowBank`)."""
         T, d = self.params.window, self.params.dim
         v = v.tolist() if isinstance(v, np.ndarray) else list(v)
-        if len(v) != self._bank.state_size():
+        if len(v) != self._size:
             raise ValueError(f"state has {len(v)} entries; allowed: "
-                             f"{self._bank.state_size()}")
+                             f"{self._size}")
         self.buf = [v[k * d:(k + 1) * d] for k in range(T)]
         o = T * d
         self.sum_x = v[o:o + d]

@@ -37,7 +37,8 @@ from pydrake.systems.primitives import (AffineSystem, ConstantVectorSource,
                                         Demultiplexer, LogVectorOutput,
                                         Multiplexer)
 
-from drake_handover.confidence import ConfidenceParams, relative_noise_std
+from drake_handover.confidence import (ConfidenceParams, noise_std_for,
+                                       relative_noise_std)
 from drake_handover.results import ProgressLine
 from drake_handover.systems.confidence_estimator import ConfidenceEstimator
 from drake_handover.systems.selector import make_selector
@@ -96,12 +97,8 @@ def confidence_params(scenario, rule, sensor_noise_std: float
     (both x and x^e carry it; NOTES.md, eq. (5) corrected).
     """
     conf = scenario.confidence
-    if conf.noise_std is not None:
-        sigma = conf.noise_std
-    elif conf.estimate_noise:
-        sigma = None
-    else:
-        sigma = relative_noise_std(sensor_noise_std, sensor_noise_std)
+    sigma = noise_std_for(conf, relative_noise_std(sensor_noise_std,
+                                                   sensor_noise_std))
     return ConfidenceParams(window=conf.window, dim=1, delta=conf.delta,
                             model=rule.model, noise_std=sigma,
                             outlier_gate=conf.outlier_gate)

@@ -46,7 +46,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from drake_handover.confidence import ConfidenceParams
+from drake_handover.confidence import ConfidenceParams, noise_std_for
 from drake_handover.hold import rest_height
 from drake_handover.reach import add_centralized_ik
 from drake_handover.rotation import quaternion_to_rotation
@@ -94,8 +94,8 @@ def confidence_params(scenario: Scenario) -> ConfidenceParams:
     c = scenario.confidence
     return ConfidenceParams(window=int(c.window), dim=6, delta=float(c.delta),
                             model=scenario.rule.model,
-                            noise_std=(None if c.estimate_noise else
-                                       relative_noise_std(scenario)),
+                            noise_std=noise_std_for(
+                                c, relative_noise_std(scenario)),
                             outlier_gate=float(c.outlier_gate))
 
 

@@ -101,10 +101,12 @@ def simulate_1d(scenario, rule, seeds=None, noise=None, noise_std=None,
         raise ValueError(f"noise has shape {noise.shape}; allowed: "
                          f"({n}, >= {n_ticks}, 2)")
     phi = _transition_matrices(ex.agent_velocity, period)
-    bank = WindowBank(confidence_params(scenario, rule, noise_std), n)
     params = rules.RuleParams.from_rule(rule, delta)
+    use_probability = params.decision == "probability"
+    # The distance rules read only measured_distance: P is not computed.
+    bank = WindowBank(confidence_params(scenario, rule, noise_std), n,
+                      with_probability=use_probability)
     state = rules.initial_state(params, n)
-    use_probability = rule.selector == "confidence"
 
     x = np.full(n, float(ex.x0))
     xe = float(ex.xe0)
