@@ -370,10 +370,12 @@ class WindowBank:
         r = np.sqrt(r2)
         self.measured_distance = r
         h = self.head
-        old = self.buf[self._rows, h]
-        old = np.where((self.count >= T)[:, None], old, 0.0)
+        # Windows pushed in step share one head: a slice, not a gather.
+        at = (slice(None), int(h[0])) if (h == h[0]).all() else \
+            (self._rows, h)
+        old = np.where((self.count >= T)[:, None], self.buf[at], 0.0)
         old_r2 = np.einsum("ij,ij->i", old, old)
-        self.buf[self._rows, h] = x
+        self.buf[at] = x
         self.sum_x += x - old
         self.sum_x2 += r2 - old_r2
         self.sum_r += r - np.sqrt(old_r2)

@@ -27,12 +27,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import expm
 
-from drake_handover import rules
 from drake_handover.confidence import WindowBank
 from drake_handover.example_1d import (A_SYSTEM, U_CONTACT, U_FREE,
                                        confidence_params)
 from drake_handover.results import write_json
-from drake_handover.rules import CONTACT
+from drake_handover.rules import CONTACT, RuleParams, initial_state, step
 
 #: The keys of each entry of montecarlo.json's `rules`, in table order.
 TABLE_KEYS = ("rule", "seeds", "median_switches", "max_switches",
@@ -91,22 +90,29 @@ def simulate_1d(scenario, rule, seeds=None, noise=None, noise_std=None,
     n_ticks = int(round(scenario.duration_s / period))
     if noise_std is None:
         noise_std = ex.noise_std
+    # Tick-major draws (N, 2, n): each tick reads two contiguous rows.
     if noise is None:
         seeds = list(seeds)
-        noise = np.stack([np.random.default_rng(s).standard_normal(
-            (n_ticks, 2)) for s in seeds]) * noise_std
-    noise = np.asarray(noise, dtype=float)
-    n = noise.shape[0]
-    if noise.shape[1] < n_ticks or noise.shape[2] != 2:
-        raise ValueError(f"noise has shape {noise.shape}; allowed: "
-                         f"({n}, >= {n_ticks}, 2)")
+        draws = np.empty((n_ticks, 2, len(seeds)))
+        for i, s in enumerate(seeds):
+            draws[:, :, i] = np.random.default_rng(s).standard_normal(
+                (n_ticks, 2))
+        draws *= noise_std
+    else:
+        noise = np.asarray(noise, dtype=float)
+        if noise.ndim != 3 or noise.shape[1] < n_ticks or \
+                noise.shape[2] != 2:
+            raise ValueError(f"noise has shape {noise.shape}; allowed: "
+                             f"(n, >= {n_ticks}, 2)")
+        draws = np.ascontiguousarray(noise[:, :n_ticks].transpose(1, 2, 0))
+    n = draws.shape[2]
     phi = _transition_matrices(ex.agent_velocity, period)
-    params = rules.RuleParams.from_rule(rule, delta)
+    params = RuleParams.from_rule(rule, delta)
     use_probability = params.decision == "probability"
     # The distance rules read only measured_distance: P is not computed.
     bank = WindowBank(confidence_params(scenario, rule, noise_std), n,
                       with_probability=use_probability)
-    state = rules.initial_state(params, n)
+    state = initial_state(params, n)
 
     x = np.full(n, float(ex.x0))
     xe = float(ex.xe0)
@@ -130,7 +136,7 @@ def simulate_1d(scenario, rule, seeds=None, noise=None, noise_std=None,
         value = bank.probability if use_probability else \
             bank.measured_distance
         before = state.mode
-        state, switched = rules.step(params, state, t, value)
+        state, switched = step(params, state, t, value)
         idx = np.nonzero(switched)[0]
         if idx.size:
             entered = idx[state.mode[idx] == CONTACT]
@@ -146,8 +152,8 @@ def simulate_1d(scenario, rule, seeds=None, noise=None, noise_std=None,
         if pending is not None:
             bank.update(pending.reshape(n, 1))
         # 3. The sensor samples the true states at t_k.
-        sample_x = x + noise[:, k, 0]
-        sample_xe = xe + noise[:, k, 1]
+        sample_x = x + draws[k, 0]
+        sample_xe = xe + draws[k, 1]
         pending = sample_x - sample_xe
         # 4. Integrate [t_k, t_{k+1}) with the mode just decided.
         m = state.mode
@@ -230,7 +236,7 @@ def _merge(parts: list[Sim1dResult]) -> Sim1dResult:
 
 def montecarlo_1d(scenario, seeds: int, workers: int, out_dir,
                   progress: bool = True, stream=None,
-                  chunk_seeds: int = 250) -> dict:
+                  chunk_seeds: int = 2000) -> dict:
     """N seeds (scenario.seed .. scenario.seed + N - 1) of every rule of
     scenario.montecarlo_rules; writes out_dir/montecarlo.json, prints the
     table.  Returns {"rules": [...], "seeds": N, "wall_time_s": ...}."""
