@@ -224,3 +224,46 @@ def test_bad_thresholds(entry, exit, name):
     with pytest.raises(ValueError, match=name):
         cf.check_thresholds(entry, exit)
     cf.check_thresholds(0.99, 0.99)   # the paper's rule exactly is allowed
+
+
+@pytest.mark.parametrize("d", [1, 2, 3, 6])
+def test_outside_the_band_chndtr_is_exactly_zero_or_one(d):
+    # The posterior skips ncx2 where the bounds prove P is 0 or 1 in double
+    # precision; scipy's chndtr must agree there, bit for bit.
+    from scipy import special
+    for a in (3.0, 11.07, 14.0, 40.0):          # delta / s
+        r1 = cf._one_radius(d)
+        if a > r1:
+            m = np.linspace(0.0, a - r1, 4001)
+            npt.assert_array_equal(special.chndtr(a * a, d, m * m), 1.0)
+        m = np.linspace(a + cf._Z_ZERO, a + cf._Z_ZERO + 60.0, 4001)
+        npt.assert_array_equal(special.chndtr(a * a, d, m * m), 0.0)
+
+
+@pytest.mark.parametrize("noise_std", [0.004, None])
+def test_banded_posterior_equals_chndtr_everywhere(noise_std):
+    from scipy import special
+    rng = np.random.default_rng(8)
+    T, d, delta = 20, 2, 0.02
+    p = ConfidenceParams(window=T, dim=d, delta=delta, noise_std=noise_std)
+    centres = rng.uniform(0.0, 0.1, (4000, 1)) * np.array([[0.6, 0.8]])
+    win = centres[:, None, :] + 0.004 * rng.standard_normal((4000, T, d))
+    got = window_probability(win, p)
+    m = win.mean(axis=1)
+    if noise_std is None:
+        resid = win - m[:, None, :]
+        sigma2 = np.einsum("ktd,ktd->k", resid, resid) / ((T - 1) * d)
+    else:
+        sigma2 = noise_std ** 2
+    s2 = sigma2 / T
+    want = special.chndtr(delta ** 2 / s2, d, np.sum(m * m, axis=1) / s2)
+    if noise_std is None:
+        # The reference sigma~ is summed differently: tails agree to 1e-6.
+        npt.assert_allclose(got, want, rtol=1e-6, atol=0)
+    else:
+        npt.assert_allclose(got, want, rtol=1e-12, atol=0)
+    # Skipping ncx2 never turns a 0 or a 1 into anything else.
+    npt.assert_array_equal(got[want == 0.0], 0.0)
+    npt.assert_array_equal(got[want == 1.0], 1.0)
+    assert 0 < np.mean((got > 0) & (got < 1)) < 1
+    assert np.any(got == 0.0) and np.any(got == 1.0)

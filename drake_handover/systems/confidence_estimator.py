@@ -1,17 +1,21 @@
 """`ConfidenceEstimator`: the windowed criterion of eq. (8) as a LeafSystem.
 
 A thin wrapper around `drake_handover.confidence.ScalarWindow`: the window
-(ring buffer and running sums) lives in the system's discrete state, and one
-periodic discrete update at the sensor period pushes the latest measured
-relative vector x_k - x^e_k into it (skipped when `valid` <= 0.5 or NaN).
+(ring buffer and running sums) lives in the system's discrete state, one
+group whose named slices are `confidence.state_layout` (buf, sum_x, ...,
+probability, estimate).  One periodic discrete update at the sensor period
+pushes the latest measured relative vector x_k - x^e_k into it (skipped when
+`valid` <= 0.5 or NaN).  Every output is a slice of that state, so each one
+depends on the discrete state only.
 """
 
 from __future__ import annotations
 
-
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_handover.confidence import ConfidenceParams, ScalarWindow
+from drake_handover.confidence import (ConfidenceParams, ScalarWindow,
+                                       state_layout)
+from drake_handover.errors import fail
 
 
 class ConfidenceEstimator(LeafSystem):
@@ -35,47 +39,42 @@ class ConfidenceEstimator(LeafSystem):
                  offset: float = 0.0):
         super().__init__()
         if not period > 0:
-            raise ValueError(f"period = {period!r} is out of range; "
-                             "allowed: > 0")
+            fail("period", period, "> 0")
         self._params = params
         self._window = ScalarWindow(params)   # scratch; state is in context
         d = params.dim
-        self._layout = self._window._bank._layout
-        self.DeclareVectorInputPort("system_state", d)
-        self.DeclareVectorInputPort("agent_state", d)
-        self.DeclareVectorInputPort("valid", 1)
-        initial = self._window.get_state()
-        self._state_index = self.DeclareDiscreteState(initial)
+        self._layout = state_layout(params)
+        self._system_state = self.DeclareVectorInputPort("system_state", d)
+        self._agent_state = self.DeclareVectorInputPort("agent_state", d)
+        self._valid = self.DeclareVectorInputPort("valid", 1)
+        self._window_state = self.DeclareDiscreteState(
+            self._window.get_state())
         self.DeclarePeriodicDiscreteUpdateEvent(period, offset, self._update)
-        self.DeclareVectorOutputPort(
-            "probability", 1, self._calc_probability,
-            prerequisites_of_calc={self.xd_ticket()})
-        self.DeclareVectorOutputPort(
-            "estimated_distance", 1, self._calc_estimate,
-            prerequisites_of_calc={self.xd_ticket()})
-        self.DeclareVectorOutputPort(
-            "mean_relative", d, self._calc_mean,
-            prerequisites_of_calc={self.xd_ticket()})
-        self.DeclareVectorOutputPort(
-            "measured_distance", 1, self._calc_measured,
-            prerequisites_of_calc={self.xd_ticket()})
+        state_only = {self.discrete_state_ticket(self._window_state)}
+        for name, size, calc in (
+                ("probability", 1, self._calc_probability),
+                ("estimated_distance", 1, self._calc_estimate),
+                ("mean_relative", d, self._calc_mean),
+                ("measured_distance", 1, self._calc_measured)):
+            self.DeclareVectorOutputPort(name, size, calc,
+                                         prerequisites_of_calc=state_only)
 
     @property
     def params(self) -> ConfidenceParams:
         return self._params
 
     def _update(self, context, discrete_state):
-        x = self.get_input_port(0).Eval(context)
-        xe = self.get_input_port(1).Eval(context)
-        valid = self.get_input_port(2).Eval(context)[0] > 0.5
+        x = self._system_state.Eval(context)
+        xe = self._agent_state.Eval(context)
+        valid = self._valid.Eval(context)[0] > 0.5
         w = self._window
-        w.set_state(context.get_discrete_state(self._state_index).value())
+        w.set_state(context.get_discrete_state(self._window_state).value())
         w.update(x - xe, valid)
-        discrete_state.get_mutable_vector(self._state_index).SetFromVector(
+        discrete_state.get_mutable_vector(self._window_state).SetFromVector(
             w.get_state())
 
     def _slice(self, context, name):
-        return context.get_discrete_state(self._state_index).value()[
+        return context.get_discrete_state(self._window_state).value()[
             self._layout[name]]
 
     def _calc_probability(self, context, output: BasicVector):

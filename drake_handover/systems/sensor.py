@@ -18,6 +18,8 @@ from pydrake.common import RandomDistribution
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import RandomSource
 
+from drake_handover.errors import fail
+
 
 class NoisySensor(LeafSystem):
     """Samples `true_value` every `period` and holds true + noise.
@@ -28,72 +30,75 @@ class NoisySensor(LeafSystem):
     Output ports:
       measured (size): the held measurement (zeros before the first sample).
       valid (1): 1 once a measurement has been output, else 0.
+    State: one discrete group, named slices `layout`: measured (size),
+    valid (1), fifo (latency_samples * size, oldest first), taken (1, the
+    number of samples taken).
     """
 
     def __init__(self, size: int, period: float, noise_std,
                  offset: float = 0.0, latency_samples: int = 0):
         super().__init__()
         if size < 1:
-            raise ValueError(f"size = {size!r} is out of range; allowed: >= 1")
+            fail("size", size, ">= 1")
         if not period > 0:
-            raise ValueError(f"period = {period!r} is out of range; "
-                             "allowed: > 0")
+            fail("period", period, "> 0")
         std = np.broadcast_to(np.asarray(noise_std, dtype=float),
                               (size,)).copy()
         if np.any(~np.isfinite(std)) or np.any(std < 0):
-            raise ValueError(f"noise_std = {noise_std!r} is out of range; "
-                             "allowed: finite and >= 0")
+            fail("noise_std", noise_std, "finite and >= 0")
         if latency_samples < 0:
-            raise ValueError(f"latency_samples = {latency_samples!r} is out "
-                             "of range; allowed: >= 0")
+            fail("latency_samples", latency_samples, ">= 0")
         self._size = size
         self._std = std
         self._latency = int(latency_samples)
         self.period = period
         self.offset = offset
-        self.DeclareVectorInputPort("true_value", size)
-        self.DeclareVectorInputPort("noise", size,
-                                    RandomDistribution.kGaussian)
-        # State: [held measurement (size), valid, FIFO of latency samples,
-        #         number of samples taken].
-        n_state = size + 1 + self._latency * size + 1
-        self._xd = self.DeclareDiscreteState(n_state)
+        fifo = self._latency * size
+        self.layout = {"measured": slice(0, size),
+                       "valid": slice(size, size + 1),
+                       "fifo": slice(size + 1, size + 1 + fifo),
+                       "taken": slice(size + 1 + fifo, size + 2 + fifo)}
+        self._true_value = self.DeclareVectorInputPort("true_value", size)
+        self._noise = self.DeclareVectorInputPort(
+            "noise", size, RandomDistribution.kGaussian)
+        self._xd = self.DeclareDiscreteState(size + 2 + fifo)
         self.DeclarePeriodicDiscreteUpdateEvent(period, offset, self._sample)
+        state_only = {self.discrete_state_ticket(self._xd)}
         self.DeclareVectorOutputPort("measured", size, self._calc_measured,
-                                     prerequisites_of_calc={self.xd_ticket()})
+                                     prerequisites_of_calc=state_only)
         self.DeclareVectorOutputPort("valid", 1, self._calc_valid,
-                                     prerequisites_of_calc={self.xd_ticket()})
+                                     prerequisites_of_calc=state_only)
 
     @property
     def noise_std(self) -> np.ndarray:
         return self._std.copy()
 
     def _sample(self, context, discrete_state):
-        n, L = self._size, self._latency
+        n, L, at = self._size, self._latency, self.layout
         x = context.get_discrete_state(self._xd).value().copy()
-        new = (self.get_input_port(0).Eval(context)
-               + self._std * self.get_input_port(1).Eval(context))
-        taken = x[-1] + 1
+        new = (self._true_value.Eval(context)
+               + self._std * self._noise.Eval(context))
+        taken = x[at["taken"]][0] + 1
         if L:
-            fifo = x[n + 1:n + 1 + L * n].reshape(L, n)
+            fifo = x[at["fifo"]].reshape(L, n)
             out = fifo[0].copy()
-            fifo = np.vstack([fifo[1:], new])
-            x[n + 1:n + 1 + L * n] = fifo.ravel()
+            x[at["fifo"]] = np.vstack([fifo[1:], new]).ravel()
         else:
             out = new
         if taken > L:
-            x[:n] = out
-            x[n] = 1.0
-        x[-1] = taken
+            x[at["measured"]] = out
+            x[at["valid"]] = 1.0
+        x[at["taken"]] = taken
         discrete_state.get_mutable_vector(self._xd).SetFromVector(x)
 
     def _calc_measured(self, context, output: BasicVector):
         output.SetFromVector(
-            context.get_discrete_state(self._xd).value()[:self._size])
+            context.get_discrete_state(self._xd).value()[
+                self.layout["measured"]])
 
     def _calc_valid(self, context, output: BasicVector):
-        output.SetAtIndex(
-            0, context.get_discrete_state(self._xd).value()[self._size])
+        output.SetFromVector(
+            context.get_discrete_state(self._xd).value()[self.layout["valid"]])
 
 
 def add_noisy_sensor(builder: DiagramBuilder, size: int, period: float,
@@ -109,5 +114,5 @@ def add_noisy_sensor(builder: DiagramBuilder, size: int, period: float,
     source = builder.AddNamedSystem(
         f"{name}_noise", RandomSource(RandomDistribution.kGaussian, size,
                                       period))
-    builder.Connect(source.get_output_port(0), sensor.get_input_port(1))
+    builder.Connect(source.get_output_port(0), sensor.GetInputPort("noise"))
     return sensor
