@@ -106,13 +106,11 @@ def _scalar_step(params, s, t, v):
     elif kind == "threshold":
         want = int(v <= delta)
     elif kind == "debounce":
-        if math.isnan(v):
-            inside = outside = 0
-        elif v <= delta:
-            inside, outside = inside + 1, 0
-        else:
-            inside, outside = 0, outside + 1
-        want = int(inside >= n) if mode == FREE else int(not outside >= n)
+        # NaN compares False both ways: it ends both runs.
+        inside = inside + 1 if v <= delta else 0
+        outside = outside + 1 if v > delta else 0
+        want = (CONTACT if inside >= n else FREE) if mode == FREE else \
+            (FREE if outside >= n else CONTACT)
     else:
         if not math.isnan(v):
             ring = (ring + [v])[-n:]
