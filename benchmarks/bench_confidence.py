@@ -19,7 +19,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, ZeroOrderHold
 
-from drake_handover.confidence import ConfidenceParams, ScalarWindow, WindowBank
+from drake_handover.confidence import ConfidenceParams
+from drake_handover.windows import ScalarWindow, WindowBank
 from drake_handover.systems.confidence_estimator import ConfidenceEstimator
 
 

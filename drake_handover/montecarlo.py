@@ -3,7 +3,7 @@
 The 1-D example (`montecarlo_1d`): every seed of every rule of
 ``scenario.montecarlo_rules`` simulated at once, vectorised over seeds.  The
 equations are those of the Drake diagram (`example_1d`), the confidence
-window is the same `confidence.WindowBank` the `ConfidenceEstimator` uses,
+window is the same `windows.WindowBank` the `ConfidenceEstimator` uses,
 and the sensor -> estimator -> selector pipeline has the same 2-sample
 latency (see `systems/selector.py`).  The linear closed loop is integrated
 exactly between ticks (a 3x3 matrix exponential per mode).  Noise: seed s
@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import expm
 
-from drake_handover.confidence import WindowBank
+from drake_handover.windows import WindowBank
 from drake_handover.example_1d import (A_SYSTEM, U_CONTACT, U_FREE,
                                        confidence_params)
 from drake_handover.results import write_json

@@ -8,8 +8,8 @@ import pytest
 from scipy import stats
 
 from drake_handover import confidence as cf
-from drake_handover.confidence import (ConfidenceParams, ScalarWindow,
-                                       WindowBank, window_probability)
+from drake_handover.confidence import ConfidenceParams, window_probability
+from drake_handover.windows import ScalarWindow, WindowBank
 
 
 def _stream(rng, n, d, mean=0.004, std=0.002, outliers=0.05, drops=0.05):

@@ -1,8 +1,8 @@
 """`ConfidenceEstimator`: the windowed criterion of eq. (8) as a LeafSystem.
 
-A thin wrapper around `drake_handover.confidence.ScalarWindow`: the window
+A thin wrapper around `drake_handover.windows.ScalarWindow`: the window
 (ring buffer and running sums) lives in the system's discrete state, one
-group whose named slices are `confidence.state_layout` (buf, sum_x, ...,
+group whose named slices are `windows.state_layout` (buf, sum_x, ...,
 probability, estimate).  One periodic discrete update at the sensor period
 pushes the latest measured relative vector x_k - x^e_k into it (skipped when
 `valid` <= 0.5 or NaN).  Every output is a slice of that state, so each one
@@ -13,8 +13,8 @@ from __future__ import annotations
 
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_handover.confidence import (ConfidenceParams, ScalarWindow,
-                                       state_layout)
+from drake_handover.confidence import ConfidenceParams
+from drake_handover.windows import ScalarWindow, state_layout
 from drake_handover.errors import fail
 
 

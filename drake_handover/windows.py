@@ -1,0 +1,442 @@
+"""The sliding windows of eq. (8): the last T_k valid relative vectors and
+their running sums, from which `confidence.probability_from_sums` gives P.
+
+* `WindowBank`: n independent windows vectorised over numpy arrays (the
+  Monte Carlo, n = seeds).
+* `ScalarWindow`: one window in plain Python floats (what the Drake
+  `ConfidenceEstimator` runs at every sample), the same semantics.
+* `state_layout`: the named slices of one window's flat state, shared by
+  both (their `get_state` / `set_state` are interchangeable).
+
+The window holds the last T_k *valid* samples: a NaN or invalid sample is
+skipped, never zero-filled.  The optional median gate, its restart after
+ceil(T_k / 2) rejections in a row and the O(1) running sums (re-summed from
+the buffer every T_k pushes) are described in `drake_handover.confidence`.
+
+Layer: numerics (numpy/scipy; no Drake).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import special
+
+from drake_handover.confidence import (_STEP_RATIO, ConfidenceParams,
+                                       chi_mean, probability_from_sums)
+from drake_handover.errors import fail
+
+
+def state_layout(params: ConfidenceParams) -> dict[str, slice]:
+    """The named slices of one window's flat state (the ConfidenceEstimator's
+    discrete state): buf (T_k * d, the ring), sum_x (d), sum_x2, sum_r,
+    sum_r2, count, head, since_resum, rejected, last_distance (the measured
+    distance), probability, estimate."""
+    T, d = params.window, params.dim
+    layout, offset = {}, 0
+    for name, size in (("buf", T * d), ("sum_x", d), ("sum_x2", 1),
+                       ("sum_r", 1), ("sum_r2", 1), ("count", 1),
+                       ("head", 1), ("since_resum", 1), ("rejected", 1),
+                       ("last_distance", 1), ("probability", 1),
+                       ("estimate", 1)):
+        layout[name] = slice(offset, offset + size)
+        offset += size
+    return layout
+
+
+class WindowBank:
+    """n independent windows of the last T_k valid relative vectors.
+
+    `update` is O(1) per window (plus O(T_k) when the outlier gate is on, for
+    the median).  The state of window i is a flat float vector
+    (`get_state` / `set_state`), so that a Drake system can keep it in its
+    discrete state.
+    """
+
+    def __init__(self, params: ConfidenceParams, n: int = 1,
+                 with_probability: bool = True):
+        if n < 1:
+            fail("n (windows)", n, ">= 1")
+        self.params = params
+        self.n = int(n)
+        # False: `update` keeps only the window and measured_distance (what
+        # the distance rules read); probability stays 0, the estimate NaN.
+        self.with_probability = bool(with_probability)
+        T = params.window
+        self._layout = state_layout(params)
+        self._size = self._layout["estimate"].stop
+        self._gate_streak = int(math.ceil(T / 2.0))
+        self._rows = np.arange(self.n)
+        self.reset()
+
+    # -- state -------------------------------------------------------------
+    def reset(self) -> None:
+        T, d, n = self.params.window, self.params.dim, self.n
+        self.buf = np.zeros((n, T, d))
+        self.sum_x = np.zeros((n, d))
+        self.sum_x2 = np.zeros(n)
+        self.sum_r = np.zeros(n)
+        self.sum_r2 = np.zeros(n)
+        self.count = np.zeros(n, dtype=np.int64)
+        self.head = np.zeros(n, dtype=np.int64)
+        self.since_resum = np.zeros(n, dtype=np.int64)
+        self.rejected = np.zeros(n, dtype=np.int64)
+        self.measured_distance = np.full(n, np.nan)
+        self.probability = np.zeros(n)
+        self.estimated_distance = np.full(n, np.nan)
+
+    def state_size(self) -> int:
+        """Length of one window's flat state vector."""
+        return self._size
+
+    def get_state(self, i: int = 0) -> np.ndarray:
+        """Window i as a flat float vector."""
+        v = np.empty(self._size)
+        L = self._layout
+        v[L["buf"]] = self.buf[i].ravel()
+        v[L["sum_x"]] = self.sum_x[i]
+        v[L["sum_x2"]] = self.sum_x2[i]
+        v[L["sum_r"]] = self.sum_r[i]
+        v[L["sum_r2"]] = self.sum_r2[i]
+        v[L["count"]] = self.count[i]
+        v[L["head"]] = self.head[i]
+        v[L["since_resum"]] = self.since_resum[i]
+        v[L["rejected"]] = self.rejected[i]
+        v[L["last_distance"]] = self.measured_distance[i]
+        v[L["probability"]] = self.probability[i]
+        v[L["estimate"]] = self.estimated_distance[i]
+        return v
+
+    def set_state(self, v, i: int = 0) -> None:
+        """Load window i from a flat vector made by `get_state`."""
+        v = np.asarray(v, dtype=float)
+        if v.shape != (self._size,):
+            raise ValueError(f"state has shape {v.shape}; allowed: "
+                             f"({self._size},)")
+        L = self._layout
+        T, d = self.params.window, self.params.dim
+        self.buf[i] = v[L["buf"]].reshape(T, d)
+        self.sum_x[i] = v[L["sum_x"]]
+        self.sum_x2[i] = v[L["sum_x2"]][0]
+        self.sum_r[i] = v[L["sum_r"]][0]
+        self.sum_r2[i] = v[L["sum_r2"]][0]
+        self.count[i] = int(v[L["count"]][0])
+        self.head[i] = int(v[L["head"]][0])
+        self.since_resum[i] = int(v[L["since_resum"]][0])
+        self.rejected[i] = int(v[L["rejected"]][0])
+        self.measured_distance[i] = v[L["last_distance"]][0]
+        self.probability[i] = v[L["probability"]][0]
+        self.estimated_distance[i] = v[L["estimate"]][0]
+
+    # -- derived -----------------------------------------------------------
+    @property
+    def full(self) -> np.ndarray:
+        return self.count >= self.params.window
+
+    @property
+    def mean_vector(self) -> np.ndarray:
+        """(n, d) window-mean relative vector (zeros for an empty window)."""
+        return self.sum_x / np.maximum(self.count, 1)[:, None]
+
+    # -- update ------------------------------------------------------------
+    def update(self, rel, valid=None) -> None:
+        """Push one sample per window: rel (n, d), or (d,) when n == 1;
+        valid (n,) bools (default all).  NaN rows and invalid ones are
+        skipped; then P and the distance estimate are refreshed."""
+        p = self.params
+        d = p.dim
+        rel = np.asarray(rel, dtype=float)
+        if rel.ndim == 1:
+            rel = rel.reshape(1, -1)
+        if rel.shape != (self.n, d):
+            raise ValueError(f"rel has shape {rel.shape}; allowed: "
+                             f"({self.n}, {d})")
+        ok = np.all(np.isfinite(rel), axis=1)
+        if valid is not None:
+            ok &= np.asarray(valid, dtype=bool).reshape(self.n)
+        if p.outlier_gate > 0 and ok.any():
+            ok = self._gate(rel, ok)
+        idx = np.nonzero(ok)[0]
+        if idx.size == self.n:
+            self._push_all(rel)
+        elif idx.size:
+            self._push(idx, rel[idx])
+        if not self.with_probability:
+            return
+        self.probability, self.estimated_distance = probability_from_sums(
+            p, self.count, self.sum_x, self.sum_x2, self.sum_r, self.sum_r2)
+
+    def _push_all(self, x) -> None:
+        """`_push` into every window at once: whole arrays, no index lists
+        (the same arithmetic)."""
+        T = self.params.window
+        r2 = np.einsum("ij,ij->i", x, x)
+        r = np.sqrt(r2)
+        self.measured_distance = r
+        h = self.head
+        # Windows pushed in step share one head: a slice, not a gather.
+        at = (slice(None), int(h[0])) if (h == h[0]).all() else \
+            (self._rows, h)
+        old = np.where((self.count >= T)[:, None], self.buf[at], 0.0)
+        old_r2 = np.einsum("ij,ij->i", old, old)
+        self.buf[at] = x
+        self.sum_x += x - old
+        self.sum_x2 += r2 - old_r2
+        self.sum_r += r - np.sqrt(old_r2)
+        self.sum_r2 += r2 - old_r2
+        self.head = (h + 1) % T
+        self.count = np.minimum(self.count + 1, T)
+        self.since_resum += 1
+        due = np.nonzero(self.since_resum >= T)[0]
+        if due.size:
+            self._resum(due)
+
+    def _push(self, idx, x) -> None:
+        T = self.params.window
+        r2 = np.einsum("ij,ij->i", x, x)
+        r = np.sqrt(r2)
+        self.measured_distance[idx] = r
+        h = self.head[idx]
+        full = self.count[idx] >= T
+        old = self.buf[idx, h]                        # (k, d)
+        old = np.where(full[:, None], old, 0.0)
+        old_r2 = np.einsum("ij,ij->i", old, old)
+        self.buf[idx, h] = x
+        self.sum_x[idx] += x - old
+        self.sum_x2[idx] += r2 - old_r2
+        self.sum_r[idx] += r - np.sqrt(old_r2)
+        self.sum_r2[idx] += r2 - old_r2
+        self.head[idx] = (h + 1) % T
+        self.count[idx] = np.minimum(self.count[idx] + 1, T)
+        self.since_resum[idx] += 1
+        due = idx[self.since_resum[idx] >= T]
+        if due.size:
+            self._resum(due)
+
+    def _resum(self, idx) -> None:
+        """Exact sums from the buffer: keeps the running sums from drifting."""
+        T = self.params.window
+        c = self.count[idx]
+        rows = np.arange(T)[None, :] < c[:, None]            # (k, T)
+        b = self.buf[idx] * rows[:, :, None]
+        r2 = np.einsum("ktd,ktd->kt", b, b)
+        self.sum_x[idx] = b.sum(axis=1)
+        self.sum_x2[idx] = r2.sum(axis=1)
+        self.sum_r[idx] = np.sqrt(r2).sum(axis=1)
+        self.sum_r2[idx] = self.sum_x2[idx]
+        self.since_resum[idx] = 0
+
+    def _gate(self, rel, ok) -> np.ndarray:
+        """The median outlier gate (only on full windows)."""
+        p = self.params
+        T, d = p.window, p.dim
+        check = np.nonzero(ok & (self.count >= T))[0]
+        if not check.size:
+            return ok
+        med = np.median(self.buf[check], axis=1)              # (k, d)
+        if p.noise_std is not None:
+            sigma = np.full(check.size, float(p.noise_std))
+        else:
+            m = self.sum_x[check] / T
+            resid = np.maximum(self.sum_x2[check]
+                               - T * np.einsum("ij,ij->i", m, m), 0.0)
+            sigma = np.sqrt(resid / ((T - 1) * d))
+        radius = p.outlier_gate * np.maximum(sigma, 1e-12)
+        dist = np.linalg.norm(rel[check] - med, axis=1)
+        bad = dist > radius
+        ok = ok.copy()
+        ok[check[bad]] = False
+        self.rejected[check[bad]] += 1
+        self.rejected[check[~bad]] = 0
+        restart = check[self.rejected[check] >= self._gate_streak]
+        if restart.size:
+            # The world moved: start a new window from this sample on.
+            self.count[restart] = 0
+            self.head[restart] = 0
+            self.buf[restart] = 0.0
+            self.sum_x[restart] = 0.0
+            self.sum_x2[restart] = 0.0
+            self.sum_r[restart] = 0.0
+            self.sum_r2[restart] = 0.0
+            self.since_resum[restart] = 0
+            self.rejected[restart] = 0
+            ok[restart] = True
+        return ok
+
+
+def _probability_scalar(params: ConfidenceParams, count: int, sum_x,
+                        sum_x2: float, sum_r: float) -> tuple[float, float]:
+    """`probability_from_sums` for one window, in plain Python floats (the
+    scalar path: the same formulas without numpy's per-call overhead)."""
+    T, d, delta = params.window, params.dim, params.delta
+    if count == 0:
+        return 0.0, math.nan
+    mean_sq = sum(s * s for s in sum_x) / (count * count)
+    if params.model == "posterior":
+        estimate = math.sqrt(mean_sq)
+        if params.noise_std is not None:
+            sigma = float(params.noise_std)
+        else:
+            resid = max(sum_x2 - count * mean_sq, 0.0)
+            sigma = math.sqrt(resid / (max(count - 1, 1) * d))
+        if sigma <= _STEP_RATIO * delta:
+            p = 1.0 if estimate <= delta else 0.0
+        else:
+            s2 = sigma * sigma / T
+            p = float(special.chndtr(delta * delta / s2, d, mean_sq / s2))
+    else:
+        mu = sum_r / count
+        var = max(sum_x2 - count * mu * mu, 0.0) / max(count - 1, 1)
+        std = math.sqrt(var)
+        estimate = mu
+        if std <= _STEP_RATIO * delta:
+            p = 1.0 if mu <= delta else 0.0
+        elif params.model == "paper_normal":
+            p = float(special.ndtr((delta - mu) / std))
+        else:
+            md = chi_mean(d)
+            scale = std / math.sqrt(max(d - md * md, 1e-300))
+            z = max((delta - (mu - scale * md)) / scale, 0.0)
+            p = float(special.gammainc(d / 2.0, 0.5 * z * z))
+    if count < T or not math.isfinite(p):
+        p = 0.0
+    return min(max(p, 0.0), 1.0), estimate
+
+
+class ScalarWindow:
+    """One window (the scalar path), in plain Python floats.
+
+    The same semantics as `WindowBank(params, n=1)` and the same flat state
+    layout (`get_state` / `set_state` are interchangeable), at a fraction of
+    numpy's per-call overhead: this is what the Drake `ConfidenceEstimator`
+    runs at every sensor sample.
+    """
+
+    def __init__(self, params: ConfidenceParams):
+        self.params = params
+        self._size = state_layout(params)["estimate"].stop
+        self._gate_streak = int(math.ceil(params.window / 2.0))
+        self.reset()
+
+    def reset(self) -> None:
+        T, d = self.params.window, self.params.dim
+        self.buf = [[0.0] * d for _ in range(T)]
+        self.sum_x = [0.0] * d
+        self.sum_x2 = 0.0
+        self.sum_r = 0.0
+        self.count = 0
+        self.head = 0
+        self.since_resum = 0
+        self.rejected = 0
+        self.measured_distance = math.nan
+        self.probability = 0.0
+        self.estimated_distance = math.nan
+
+    def state_size(self) -> int:
+        return self._size
+
+    def get_state(self) -> np.ndarray:
+        """The flat state, in `WindowBank`'s layout."""
+        flat = [v for row in self.buf for v in row]
+        flat += self.sum_x
+        flat += [self.sum_x2, self.sum_r, self.sum_x2, float(self.count),
+                 float(self.head), float(self.since_resum),
+                 float(self.rejected), self.measured_distance,
+                 self.probability, self.estimated_distance]
+        return np.array(flat)
+
+    def set_state(self, v) -> None:
+        """Load a flat state made by `get_state` (or `WindowBank`)."""
+        T, d = self.params.window, self.params.dim
+        v = v.tolist() if isinstance(v, np.ndarray) else list(v)
+        if len(v) != self._size:
+            raise ValueError(f"state has {len(v)} entries; allowed: "
+                             f"{self._size}")
+        self.buf = [v[k * d:(k + 1) * d] for k in range(T)]
+        o = T * d
+        self.sum_x = v[o:o + d]
+        (self.sum_x2, self.sum_r, _, count, head, since, rejected,
+         self.measured_distance, self.probability,
+         self.estimated_distance) = v[o + d:]
+        self.count, self.head = int(count), int(head)
+        self.since_resum, self.rejected = int(since), int(rejected)
+
+    @property
+    def full(self) -> bool:
+        return self.count >= self.params.window
+
+    @property
+    def mean_vector(self) -> np.ndarray:
+        return np.asarray(self.sum_x) / max(self.count, 1)
+
+    def update(self, rel, valid: bool = True) -> None:
+        """Push one sample (d,); skipped when invalid or not finite."""
+        if isinstance(rel, np.ndarray):
+            x = rel.ravel().tolist()
+        else:
+            x = [float(v) for v in np.ravel(rel)]
+        if len(x) != self.params.dim:
+            raise ValueError(f"rel has {len(x)} entries; allowed: "
+                             f"{self.params.dim}")
+        ok = bool(valid) and all(math.isfinite(v) for v in x)
+        if ok and self.params.outlier_gate > 0:
+            ok = self._gate(x)
+        if ok:
+            self._push(x)
+        self.probability, self.estimated_distance = _probability_scalar(
+            self.params, self.count, self.sum_x, self.sum_x2, self.sum_r)
+
+    def _push(self, x) -> None:
+        T = self.params.window
+        r2 = sum(v * v for v in x)
+        r = math.sqrt(r2)
+        self.measured_distance = r
+        if self.count >= T:
+            old = self.buf[self.head]
+            o2 = sum(v * v for v in old)
+            self.sum_x = [s + a - b for s, a, b in zip(self.sum_x, x, old)]
+            self.sum_x2 += r2 - o2
+            self.sum_r += r - math.sqrt(o2)
+        else:
+            self.sum_x = [s + a for s, a in zip(self.sum_x, x)]
+            self.sum_x2 += r2
+            self.sum_r += r
+            self.count += 1
+        self.buf[self.head] = x
+        self.head = (self.head + 1) % T
+        self.since_resum += 1
+        if self.since_resum >= T:
+            rows = self.buf[:self.count]
+            self.sum_x = [sum(col) for col in zip(*rows)]
+            norms2 = [sum(v * v for v in row) for row in rows]
+            self.sum_x2 = sum(norms2)
+            self.sum_r = sum(math.sqrt(v) for v in norms2)
+            self.since_resum = 0
+
+    def _gate(self, x) -> bool:
+        p = self.params
+        T, d = p.window, p.dim
+        if self.count < T:
+            return True
+        med = np.median(np.asarray(self.buf), axis=0)
+        if p.noise_std is not None:
+            sigma = float(p.noise_std)
+        else:
+            m2 = sum(s * s for s in self.sum_x) / (T * T)
+            sigma = math.sqrt(max(self.sum_x2 - T * m2, 0.0) / ((T - 1) * d))
+        dist = math.sqrt(sum((a - b) ** 2 for a, b in zip(x, med)))
+        if dist <= p.outlier_gate * max(sigma, 1e-12):
+            self.rejected = 0
+            return True
+        self.rejected += 1
+        if self.rejected >= self._gate_streak:
+            self.reset_window()
+            return True
+        return False
+
+    def reset_window(self) -> None:
+        """Empty the window (keeps nothing but the last measured distance)."""
+        last = self.measured_distance
+        self.reset()
+        self.measured_distance = last
