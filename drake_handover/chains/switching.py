@@ -29,7 +29,8 @@ from typing import Optional
 
 from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
 
-from drake_handover.confidence import ConfidenceParams, relative_noise_std
+from drake_handover.confidence import (ConfidenceParams, noise_std_for,
+                                       relative_noise_std)
 from drake_handover.scenario import Scenario
 from drake_handover.systems.confidence_estimator import ConfidenceEstimator
 from drake_handover.systems.selector import make_selector
@@ -37,15 +38,6 @@ from drake_handover.systems.selector import make_selector
 # The largest distance of an arm's pad from its base (iiwa14 + pad, ~1.0 m):
 # encoder noise (rad) times this bounds the pad position noise (m).
 ARM_REACH_M = 1.0
-
-
-def noise_std_for(confidence_cfg, derived_sigma: float) -> Optional[float]:
-    """sigma~ of the estimator by the one noise rule (module doc)."""
-    if confidence_cfg.noise_std is not None:
-        return float(confidence_cfg.noise_std)
-    if confidence_cfg.estimate_noise:
-        return None
-    return float(derived_sigma)
 
 
 def mocap_relative_noise_std(scenario: Scenario) -> float:
