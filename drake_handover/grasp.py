@@ -360,7 +360,7 @@ def predicted_wrench_model(M: np.ndarray, H: np.ndarray, P: np.ndarray,
                            MinvP: np.ndarray | None = None
                            ) -> WrenchModel:
     """The contact wrenches predicted from the model as affine functions of
-    u1c (NOTES.md): J_c^T lambda = (I - P)(M qdd + H - tau), qdd from eq.
+    u1c (docs/paper_reading.md): J_c^T lambda = (I - P)(M qdd + H - tau), qdd from eq.
     (23).  M, H (and M_c) are the augmented ones when `obj` is given.
     Returns the wrenches the pads exert on the object:
     G^+ (M_o a_o - w_g) - lambda.  `MinvP` (M_c^-1 P, e.g. from

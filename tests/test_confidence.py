@@ -1,4 +1,4 @@
-"""The confidence core (eqs. 5-8, NOTES.md): window, models, validation."""
+"""The confidence core (eqs. 5-8, docs/paper_reading.md): window, models, validation."""
 
 import math
 

@@ -14,7 +14,7 @@ from drake_handover.results import RunOptions, write_metrics
 from drake_handover.scenario import load_scenario
 
 # The true distance first reaches delta = 0.02 at ln(1/0.6) under u2
-# (NOTES.md); the first 1 ms tick at or after it.
+# (docs/paper_reading.md); the first 1 ms tick at or after it.
 T_STAR = math.log(1 / 0.6)
 FIRST_TICK = math.ceil(T_STAR * 1000) / 1000
 

@@ -17,7 +17,7 @@ the resulting 2-sample latency (which `montecarlo.simulate_1d` reproduces).
 
 Under u2 the error e = x - x^e obeys e' = -e - 0.1, e(t) = -0.1 + 0.2 e^-t,
 which first reaches delta = 0.02 at t = ln(1/0.6) = 0.511 s; under u1,
-e' = -9 e, so contact holds once made (NOTES.md).
+e' = -9 e, so contact holds once made (docs/paper_reading.md).
 
 `run(scenario, options)` (kind ``paper_1d``) simulates every case of
 ``scenario.example_1d.cases``, writes ``fig2.png`` and returns the metrics.
