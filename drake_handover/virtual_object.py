@@ -44,29 +44,14 @@ gamma_ddot x^e: the first three terms of (14) are exactly ydd.
        pulling x^v back toward it: a held-back arm slows the virtual object,
        and the other arm with it.
 * gamma is C^1, in (0, 1], grows as the object nears the intercept point
-  (a function of ||x_o - x_IC||).  Its derivatives use the filtered
-  object velocity and acceleration (see `object_filter.ObjectFilter`).  Choices:
-  ``exp`` (the authors': exp(-k ||r||^2), already in (0, 1]),
-  ``rational`` (1 / (1 + k ||r||^2)), ``tanh`` (tanh(u) / u with
-  u = sqrt(k) ||r||) and ``constant`` (a fixed gamma, for tests and the
-  uncoordinated baseline), and ``saturating``
-  ((1 + (k ||r||^2)^(n/2))^(-1/n), n = ``power``; see below).  With
-  ``exp`` and ``rational``, gamma ||r|| is
-  not monotonic in ||r||: the virtual object first goes OUT to meet a far
-  object and then comes back with it, which an arm at its joint-speed limit
-  cannot follow.  ``tanh`` makes gamma ||r|| = tanh(u) / sqrt(k) increase
-  monotonically with ||r|| and saturate at 1 / sqrt(k): the virtual object
-  waits at most 1 / sqrt(k) out from x_IC toward the object and retreats
-  with it, never reversing.  But tanh is soft: gamma(6 cm) = 0.89 for
-  k = 100, so a box that comes to rest 6 cm from x_IC (the person's end
-  point varies) keeps the virtual object 6 mm short of it for good.
-  ``saturating`` is the sharp version: gamma ||r|| = ||r|| / (1 + (||r|| /
-  D)^n)^(1/n), D = 1 / sqrt(k), is also monotonic and bounded by D, yet
-  gamma stays within 3 % of 1 out to 0.75 D (n = 6): the virtual object
-  waits at most D out toward the approaching box, never goes out to meet
-  it (which an arm whose elbow is nearly stretched cannot follow back) and
-  sits on the box wherever in the hand-over region it stops (used by
-  scenarios/reach.yaml).
+  (a function of r = ||x_o - x_IC||); its derivatives use the filtered object
+  velocity and acceleration (`object_filter.ObjectFilter`).  Choices
+  (`GAMMA_FUNCTIONS`): ``exp`` (the authors' exp(-k r^2)), ``rational``
+  (1 / (1 + k r^2)), ``tanh`` (tanh(u) / u, u = sqrt(k) r), ``saturating``
+  ((1 + (k r^2)^(n/2))^(-1/n), n = ``power``) and ``constant``.  With
+  ``tanh`` and ``saturating``, gamma r rises monotonically to 1 / sqrt(k);
+  with ``exp`` and ``rational`` it does not (docs/paper_reading.md says why
+  that matters).
 
 Integration is semi-implicit Euler at the control period (1 ms).
 """
