@@ -2,7 +2,7 @@
 hand-over, as one Drake systems diagram.
 
 Layers (each uses only those below it):
-  scenario.py, results.py, plots.py                 typed config, output
+  scenario.py, results.py, plots.py, resources.py   config, output, data
   confidence.py, virtual_object.py, grasp.py        numerics (numpy/scipy)
   systems/                                          one LeafSystem per block
   example_1d.py, world.py, reach.py, hold.py,
@@ -11,11 +11,4 @@ Layers (each uses only those below it):
   cli.py                                            the command line
 """
 
-from pathlib import Path
-
 __version__ = "0.1.0"
-
-#: The repository's models/ folder (registered as package://drake_handover).
-MODELS_DIR = Path(__file__).resolve().parents[1] / "models"
-#: The repository's scenarios/ folder.
-SCENARIOS_DIR = Path(__file__).resolve().parents[1] / "scenarios"

@@ -1,9 +1,13 @@
 """The `drake-handover` command line.
 
-    drake-handover run SCENARIO.yaml [--out DIR] [--seed N] [--meshcat]
+    drake-handover run SCENARIO [--out DIR] [--seed N] [--meshcat]
         [--meshcat_port P] [--html FILE] [--scenario_name NAME]
         [--scenario_text YAML]
-    drake-handover montecarlo SCENARIO.yaml --seeds N [--workers K] [--out DIR]
+    drake-handover montecarlo SCENARIO --seeds N [--workers K] [--out DIR]
+        [--scheduler local|tcp://HOST:PORT]
+
+SCENARIO is a YAML file or the name of a packaged scenario (`handover`,
+`hold`, ...: `drake_handover.resources.scenario_names()`).
 
 The CLI holds no physics: it loads the scenario, prepares the output folder
 and Meshcat, and dispatches on `scenario.kind` to the diagram module that
@@ -21,6 +25,7 @@ import socket
 import sys
 from pathlib import Path
 
+from drake_handover import resources
 from drake_handover.results import RunOptions, print_summary, write_metrics
 from drake_handover.scenario import ScenarioError, load_scenario
 
@@ -97,7 +102,7 @@ def _start_meshcat(port: int | None):
 
 
 def _load(args):
-    return load_scenario(args.scenario, scenario_name=args.scenario_name,
+    return load_scenario(resources.scenario_path(args.scenario), scenario_name=args.scenario_name,
                          scenario_text=args.scenario_text,
                          seed=getattr(args, "seed", None))
 
@@ -149,7 +154,8 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def common(sp):
-        sp.add_argument("scenario", help="scenario YAML file")
+        sp.add_argument("scenario", help="scenario YAML file, or the name "
+                        "of a packaged one (e.g. handover)")
         sp.add_argument("--scenario_name", default=None,
                         help="pick a named scenario from a file of several")
         sp.add_argument("--scenario_text", default=None,

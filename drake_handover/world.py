@@ -55,6 +55,7 @@ from pydrake.systems.framework import (
     DiagramBuilder, InputPort, OutputPort)
 from pydrake.systems.primitives import Demultiplexer, MatrixGain, PassThrough
 
+from drake_handover import resources
 from drake_handover.results import ProgressLine, RunOptions
 from drake_handover.scenario import ArmMount, Scenario, ScenarioError
 from drake_handover.systems.gravity_hold import GravityHold
@@ -63,8 +64,8 @@ from drake_handover.systems.operator import add_operator as _add_operator
 from drake_handover.systems.pad_kinematics import add_pad_forward_kinematics
 
 #: The folder of our models, registered as package `drake_handover`.
-MODELS_DIR = Path(__file__).resolve().parents[1] / "models"
-PACKAGE_XML = MODELS_DIR / "package.xml"
+MODELS_DIR = resources.models_dir()
+PACKAGE_XML = resources.package_xml()
 
 ARM_NAMES = ("left_arm", "right_arm")
 N_ARM = 7
