@@ -10,10 +10,11 @@ The repository's top-level `models/` and `scenarios/` folders are installed
 as the subpackages `drake_handover.models` and `drake_handover.scenarios`
 (pyproject's `[tool.setuptools] package-dir`), so an installed wheel, a
 `pip install .` and an editable install all find them through
-`importlib.resources`, from any working directory.  Only when the package
-is imported from an uninstalled source tree (PYTHONPATH pointing at a
-checkout, where no finder knows the mapping) are the same folders taken
-beside the package folder; an installed package never looks there.
+`importlib.resources`, from any working directory.  When the package itself
+is imported from a source tree (its folder beside pyproject.toml: a checkout
+on PYTHONPATH or an editable install), that tree's own folders are used, so
+a checkout never picks up another installed copy's models; an installed
+package has no pyproject.toml beside it and always uses importlib.resources.
 
 Layer: bottom (imports errors only).
 """
@@ -25,27 +26,25 @@ from pathlib import Path
 
 from drake_handover.errors import ScenarioError
 
-#: The data subpackages -> a file each must hold (their folders in the
-#: source tree have the same names).
+#: The data subpackages -> a file each holds (their folders in the source
+#: tree have the same names).
 _MARKERS = {"models": "package.xml", "scenarios": "handover.yaml"}
 
 
 def _data_dir(name: str) -> Path:
     marker = _MARKERS[name]
-    try:
-        root = importlib.resources.files(f"drake_handover.{name}")
-    except ModuleNotFoundError:
-        root = None
-    if root is not None:
-        # The folders have no __init__.py: a namespace package, whose
-        # files() may span several folders; ours holds the marker.
-        file = root.joinpath(marker)
-        if file.is_file():
-            return Path(str(file)).parent
+    # Imported from a source tree (a checkout on PYTHONPATH, or an editable
+    # install): the folder of that same tree, never another installed copy.
     source = Path(__file__).resolve().parent.parent / name
     if (source / marker).is_file() and (source.parent
                                         / "pyproject.toml").is_file():
         return source
+    try:
+        file = importlib.resources.files(f"drake_handover.{name}") / marker
+    except ModuleNotFoundError:
+        file = None
+    if file is not None and file.is_file():
+        return Path(str(file)).parent
     raise FileNotFoundError(
         f"drake_handover.{name} is not installed with the package "
         "(reinstall it: pip install drake_handover)")
