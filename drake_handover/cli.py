@@ -26,6 +26,7 @@ import sys
 from pathlib import Path
 
 from drake_handover import resources
+from drake_handover.executors import SchedulerError
 from drake_handover.results import RunOptions, print_summary, write_metrics
 from drake_handover.scenario import ScenarioError, load_scenario
 
@@ -38,7 +39,8 @@ RUNNERS = {
     "handover": "drake_handover.handover:run",
 }
 
-# kind -> "module:function"; each is montecarlo(scenario, seeds, workers, out_dir) -> dict.
+# kind -> "module:function"; each is montecarlo(scenario, seeds, workers,
+# out_dir, scheduler=None) -> dict.
 MONTECARLO = {
     "paper_1d": "drake_handover.montecarlo:montecarlo_1d",
     "handover": "drake_handover.montecarlo:montecarlo_handover",
@@ -138,8 +140,11 @@ def _cmd_montecarlo(args) -> int:
         raise UsageError(f"--workers {args.workers} is out of range; "
                          "allowed: >= 1")
     out = _prepare_out(args.out, args.scenario, args.scenario_name)
-    _resolve(MONTECARLO[scenario.kind])(scenario, args.seeds, args.workers,
-                                        out)
+    try:
+        _resolve(MONTECARLO[scenario.kind])(
+            scenario, args.seeds, args.workers, out, scheduler=args.scheduler)
+    except SchedulerError as e:
+        raise UsageError(str(e)) from None
     return 0
 
 
@@ -180,7 +185,11 @@ def _parser() -> argparse.ArgumentParser:
     common(m)
     m.add_argument("--seeds", type=int, required=True, help="number of seeds")
     m.add_argument("--workers", type=int, default=1,
-                   help="worker processes (default 1)")
+                   help="worker processes (default 1); with --scheduler "
+                   "local, the LocalCluster's workers")
+    m.add_argument("--scheduler", default=None,
+                   help="run the tasks on Dask: 'local' (a LocalCluster) or "
+                   "a scheduler address, e.g. tcp://HOST:8786")
     m.set_defaults(func=_cmd_montecarlo)
     return p
 

@@ -21,16 +21,17 @@ import logging
 import math
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from scipy.linalg import expm
 
 from drake_handover.confidence import WindowBank
+from drake_handover.executors import run_tasks
 from drake_handover.example_1d import (A_SYSTEM, U_CONTACT, U_FREE,
                                        confidence_params)
-from drake_handover.results import write_json
+from drake_handover.results import to_jsonable, write_json
 from drake_handover.systems.selector import CONTACT, DWELL_EPS, FREE
 
 #: The keys of each entry of montecarlo.json's `rules`, in table order.
@@ -280,6 +281,14 @@ def _chunk_job(args):
     return rule_index, simulate_1d(scenario, rule, seeds=seeds)
 
 
+def _fresh_journal(out_dir: Path) -> Path:
+    """out_dir/montecarlo.runs.jsonl, emptied: one JSON line per finished
+    task, written as each arrives (`executors.run_tasks`)."""
+    journal = out_dir / "montecarlo.runs.jsonl"
+    journal.write_text("")
+    return journal
+
+
 def _merge(parts: list[Sim1dResult]) -> Sim1dResult:
     cat = lambda name: np.concatenate([getattr(p, name) for p in parts])  # noqa: E731
     return Sim1dResult(switch_count=cat("switch_count"),
@@ -290,11 +299,16 @@ def _merge(parts: list[Sim1dResult]) -> Sim1dResult:
 
 def montecarlo_1d(scenario, seeds: int, workers: int, out_dir,
                   progress: bool = True, stream=None,
-                  chunk_seeds: int = 250) -> dict:
+                  chunk_seeds: int = 250, scheduler: str | None = None
+                  ) -> dict:
     """N seeds (scenario.seed .. scenario.seed + N - 1) of every rule of
     scenario.montecarlo_rules; writes out_dir/montecarlo.json, prints the
-    table.  Returns {"rules": [...], "seeds": N, "wall_time_s": ...}."""
+    table.  Returns {"rules": [...], "seeds": N, "wall_time_s": ...}.
+    The chunks run on `executors.run_tasks` (K processes, or a Dask
+    `scheduler`); each finished chunk's per-seed numbers are appended to
+    out_dir/montecarlo.runs.jsonl as it arrives."""
     stream = sys.stdout if stream is None else stream
+    out_dir = Path(out_dir)
     rules = _rules_for(scenario)
     seed_list = [scenario.seed + i for i in range(seeds)]
     # Chunks keep memory bounded ((chunk, N, 2) noise) and feed the workers;
@@ -303,7 +317,7 @@ def montecarlo_1d(scenario, seeds: int, workers: int, out_dir,
     chunks = [seed_list[i:i + chunk] for i in range(0, seeds, chunk)]
     jobs = [(scenario, r, c) for r in range(len(rules)) for c in chunks]
     start = time.perf_counter()
-    parts: dict[int, list] = {r: [] for r in range(len(rules))}
+    done_parts: dict[int, tuple] = {}
 
     def report(done):
         if progress:
@@ -311,20 +325,31 @@ def montecarlo_1d(scenario, seeds: int, workers: int, out_dir,
                              f"({seeds} seeds x {len(rules)} rules), "
                              f"{time.perf_counter() - start:.0f} s   ")
             sys.stderr.flush()
+
+    def record(i, result):
+        r, res = result
+        return to_jsonable({"rule": rules[r].name, "seeds": jobs[i][2],
+                            **{k: getattr(res, k) for k in (
+                                "switch_count", "false_contacts",
+                                "first_contact_time_s",
+                                "true_contact_time_s")}})
     report(0)
-    if workers > 1:
+    if workers > 1 or scheduler is not None:
+        # Worker processes get the scenario as YAML (it holds bound C++
+        # structs that do not pickle).
         from drake_handover.scenario import scenario_to_yaml
         text = scenario_to_yaml(scenario)
         jobs = [(text, r, c) for _, r, c in jobs]
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            for done, (r, res) in enumerate(pool.map(_chunk_job, jobs), 1):
-                parts[r].append(res)
-                report(done)
-    else:
-        for done, job in enumerate(jobs, 1):
-            r, res = _chunk_job(job)
-            parts[r].append(res)
-            report(done)
+    journal = _fresh_journal(out_dir)
+    for done, (i, result) in enumerate(run_tasks(
+            _chunk_job, jobs, workers=workers, scheduler=scheduler,
+            journal=journal, record=record), 1):
+        done_parts[i] = result
+        report(done)
+    parts: dict[int, list] = {r: [] for r in range(len(rules))}
+    for i in sorted(done_parts):
+        r, res = done_parts[i]
+        parts[r].append(res)
     if progress:
         sys.stderr.write("\n")
     wall = time.perf_counter() - start
@@ -428,18 +453,18 @@ def _progress_bar(done: int, total: int, start: float, width: int = 30
 
 
 def montecarlo_handover(scenario, seeds: int, workers: int, out_dir,
-                        progress: bool = True, stream=None) -> dict:
+                        progress: bool = True, stream=None,
+                        scheduler: str | None = None) -> dict:
     """N seeds (scenario.seed .. + N - 1) of every rule of
     scenario.montecarlo_rules (or just `rule`), each a full hand-over
     diagram; the seed varies the person's path, the mocap noise, occlusion
-    and outliers, and every rule sees the same seeds.  K worker processes
-    (`concurrent.futures`; the scenario travels as YAML, a diagram does not
-    pickle).  Writes out_dir/montecarlo.json (per-rule rows and every run)
-    and prints the table.  Returns the JSON's content."""
-    from concurrent.futures import as_completed
-
+    and outliers, and every rule sees the same seeds.  The runs go through
+    `executors.run_tasks`: K worker processes or a Dask `scheduler` (the
+    scenario travels as YAML, a diagram does not pickle).  Each finished
+    run is appended to out_dir/montecarlo.runs.jsonl as it arrives; writes
+    out_dir/montecarlo.json (per-rule rows and every run) and prints the
+    table.  Returns the JSON's content."""
     from drake_handover.scenario import scenario_to_yaml
-    from pathlib import Path
     stream = sys.stdout if stream is None else stream
     out_dir = Path(out_dir)
     rules = _rules_for(scenario)
@@ -463,30 +488,18 @@ def montecarlo_handover(scenario, seeds: int, workers: int, out_dir,
                          + ("   " if tty else "\n"))
         sys.stderr.flush()
 
-    def keep(done):
-        # Every few runs, what is done so far (a long run stopped early
-        # keeps its finished seeds).
-        if done % 10 == 0 and done < len(jobs):
-            write_json(out_dir / "montecarlo.partial.json", {
-                "done": done, "of": len(jobs),
-                "runs": {rule.name: runs[r] for r, rule in enumerate(rules)}})
+    def record(i, result):
+        # What is done so far (a long run stopped early keeps its seeds).
+        r, seed, m = result
+        return to_jsonable({"rule": rules[r].name, "seed": seed, **m})
 
     report(0)
-    if workers > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = [pool.submit(_handover_job, job) for job in jobs]
-            for done, fut in enumerate(as_completed(futures), 1):
-                r, seed, m = fut.result()
-                runs[r].append(dict(seed=seed, **m))
-                report(done)
-                keep(done)
-    else:
-        for done, job in enumerate(jobs, 1):
-            r, seed, m = _handover_job(job)
-            runs[r].append(dict(seed=seed, **m))
-            report(done)
-            keep(done)
-    (out_dir / "montecarlo.partial.json").unlink(missing_ok=True)
+    journal = _fresh_journal(out_dir)
+    for done, (_, (r, seed, m)) in enumerate(run_tasks(
+            _handover_job, jobs, workers=workers, scheduler=scheduler,
+            journal=journal, record=record), 1):
+        runs[r].append(dict(seed=seed, **m))
+        report(done)
     if progress and tty:
         sys.stderr.write("\n")
     wall = time.perf_counter() - start
