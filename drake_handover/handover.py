@@ -461,6 +461,12 @@ def simulate(scenario: Scenario, meshcat=None, live: bool = False,
     push_force = pushes[0].force if pushes else [15.0, 0.0, 0.0]
     push_duration = pushes[0].duration_s if pushes else 0.2
     push_until = -1.0
+    # The live controls' log (metrics["controls"]); the box's velocity at
+    # the start and end of the last push shows that it was pushed.
+    log = {"pushes": 0, "entry_threshold": None, "stopped": False,
+           "max_connections": 0, "push_box_dv_mps": None}
+    box_v = lambda: parts.world.plant.EvalBodySpatialVelocityInWorld(  # noqa: E731
+        plant_ctx, parts.world.box_body).translational().copy()
     line = ProgressLine(scenario.duration_s, "handover", enabled=progress)
     chunk = 0.05 if live else 0.1
     t, wall0 = 0.0, time.perf_counter()
@@ -471,17 +477,26 @@ def simulate(scenario: Scenario, meshcat=None, live: bool = False,
         line.update(t, f"mode={'contact' if mode else 'free'}")
         if controls is not None:
             new_pushes, stop, value = controls.poll()
+            if meshcat is not None:
+                log["max_connections"] = max(
+                    log["max_connections"], meshcat.GetNumActiveConnections())
             if new_pushes > 0:
+                log["pushes"] += new_pushes
+                v_push = box_v()
                 push_until = t + push_duration
                 push_port.FixValue(plant_ctx, _push_generalized_force(
                     parts, push_force))
             elif 0 <= push_until <= t:
                 push_until = -1.0
+                log["push_box_dv_mps"] = float(np.linalg.norm(
+                    box_v() - v_push))
                 push_port.FixValue(plant_ctx, np.zeros(push_port.size()))
             if value is not None and abs(
                     value - parts.selector.entry_threshold(sel_ctx)) > 1e-9:
                 parts.selector.set_thresholds(sel_ctx, entry_threshold=value)
+                log["entry_threshold"] = float(value)
             if stop:
+                log["stopped"] = True
                 break
     wall = time.perf_counter() - wall0
     line.done()
@@ -491,6 +506,9 @@ def simulate(scenario: Scenario, meshcat=None, live: bool = False,
         write_replay(meshcat, html)
     metrics, series = compute_metrics(parts, context, wall,
                                       context.get_time())
+    metrics["status"] = "stopped" if log["stopped"] else "completed"
+    if controls is not None:
+        metrics["controls"] = log
     parts.extra["simulator"] = simulator
     parts.extra["context"] = context
     return metrics, series, parts

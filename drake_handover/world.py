@@ -669,6 +669,7 @@ def add_visualization(builder: DiagramBuilder, world: World, meshcat,
         MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Role)
     from pydrake.multibody.meshcat import (
         ContactVisualizer, ContactVisualizerParams)
+    from drake_handover.systems.meshcat_controls import set_default_camera
     from drake_handover.systems.overlays import (
         EstimatedPoint, MeshcatOverlays, TrackedFrame)
 
@@ -715,9 +716,7 @@ def add_visualization(builder: DiagramBuilder, world: World, meshcat,
     builder.Connect(world.body_poses, overlays.GetInputPort("body_poses"))
     if positions:
         builder.Connect(hand, overlays.GetInputPort("positions"))
-    # Look at the hand-over region from the front-left, above.
-    meshcat.SetCameraPose(camera_in_world=[2.4, 1.9, 1.7],
-                          target_in_world=[0.6, 0.0, 0.6])
+    set_default_camera(meshcat)
     if points:
         builder.Connect(estimates, overlays.GetInputPort("estimates"))
         builder.Connect(valid, overlays.GetInputPort("valid"))

@@ -5,7 +5,8 @@ Colours the given Meshcat paths (the true grab-point spheres drawn by
 visualizer's publish rate; while Meshcat is recording, each change is
 recorded at the context time, so the replay shows it too.  `MeshcatControls`
 (a plain helper, not a system) adds the live run's buttons and slider and
-is polled by the run loop between simulation chunks.
+is polled by the run loop between simulation chunks.  `set_default_camera`
+points Meshcat's default camera at the work cell.
 
 Layer: systems.
 """
@@ -41,6 +42,22 @@ class ProbabilityColour(LeafSystem):
         for path in self._paths:
             self._meshcat.SetProperty(path, "color", rgba, t)
         return EventStatus.Succeeded()
+
+
+#: The default view (world frame, m): from the person's side (+x), to the
+#: left (+y) and above, looking at the middle of the work cell, close
+#: enough that the arms (x ~ 0), the table (x 0.35..0.95, y -0.5..0.5, top
+#: z = 0.4) and the box at the hand-over point (~0.6, 0, 0.7) fill the
+#: view of Meshcat's 75-degree perspective camera.
+CAMERA_IN_WORLD = (1.8, 0.6, 1.45)
+TARGET_IN_WORLD = (0.35, 0.0, 0.4)
+
+
+def set_default_camera(meshcat) -> None:
+    """Point Meshcat's default camera at the arms, the box and the table
+    (live and, since it is part of the scene tree, in the replay)."""
+    meshcat.SetCameraPose(camera_in_world=list(CAMERA_IN_WORLD),
+                          target_in_world=list(TARGET_IN_WORLD))
 
 
 class MeshcatControls:
