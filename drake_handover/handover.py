@@ -497,6 +497,9 @@ def simulate(scenario: Scenario, meshcat=None, live: bool = False,
                 log["entry_threshold"] = float(value)
             if stop:
                 log["stopped"] = True
+                if push_until >= 0:  # stopped during a push
+                    log["push_box_dv_mps"] = float(np.linalg.norm(
+                        box_v() - v_push))
                 break
     wall = time.perf_counter() - wall0
     line.done()

@@ -42,9 +42,10 @@ pytestmark = pytest.mark.skipif(
            f"found chromium={CHROMIUM}, chromedriver={CHROMEDRIVER}")
 
 DURATION_S = 6.0
-#: Half real time: 12 s of wall time for the clicks, also on a busy machine
-#: (the run does not wait for the browser).
-REALTIME_RATE = 0.5
+#: A tenth of real time: a minute of wall time for the clicks.  The run
+#: does not wait for the browser, and headless Chromium's software WebGL
+#: makes each WebDriver command take seconds on a busy machine.
+REALTIME_RATE = 0.1
 TIMEOUT_S = 120
 
 
@@ -96,7 +97,7 @@ def browser(tmp_path):
                  "--disable-quic", "--no-first-run",
                  "--disable-background-networking",
                  "--disable-component-update", "--disable-sync",
-                 "--window-size=1280,800",
+                 "--window-size=960,600",
                  f"--user-data-dir={tmp_path / 'chromium'}"):
         options.add_argument(flag)
     driver = webdriver.Chrome(
@@ -117,6 +118,13 @@ def _control(driver, name):
         ec.presence_of_element_located((By.XPATH, xpath)))
 
 
+T0 = time.monotonic()
+
+
+def _log(what):
+    print(f"{time.monotonic() - T0:6.1f} s  {what}", flush=True)
+
+
 def _retry(action, timeout=30.0):
     """Run `action` (which finds its elements afresh) until the page holds
     still: Meshcat rebuilds its control panel when the scene tree grows."""
@@ -125,7 +133,8 @@ def _retry(action, timeout=30.0):
         try:
             return action()
         except (StaleElementReferenceException,
-                ElementNotInteractableException):
+                ElementNotInteractableException) as e:
+            _log(f"retry: {type(e).__name__}")
             if time.monotonic() > deadline:
                 raise
             time.sleep(0.1)
@@ -160,20 +169,25 @@ def test_push_slider_and_stop_from_a_browser(live_run, browser):
     # The controls are sent over the websocket once the run has built its
     # diagram: their presence means the browser is connected.
     _control(browser, "Push box")
+    _log('_control(browser, "Push box")')
     _retry(lambda: _open_controls(browser))
+    _log('_retry(lambda: _open_controls(')
     shot = os.environ.get("DRAKE_HANDOVER_SCREENSHOT")
     if shot:
         time.sleep(2.0)  # a few frames of the live view
         browser.save_screenshot(shot)
     _retry(lambda: _click(browser, "Push box"))
+    _log('_retry(lambda: _click(browser,')
     # 30% of the bar: delta_p = 0.5 + 0.3 * (0.9999 - 0.5).
     shown = _retry(lambda: _move_slider(browser, "delta_p", 0.3))
     assert 0.55 < shown < 0.75
-    # Let the run poll the push (it lasts 0.3 s of simulated time) and the
-    # slider before stopping it.
-    time.sleep(1.5)
+    _log('assert 0.55 < shown < 0.75')
+    # Let the run poll the slider and finish the push (0.3 s simulated, 3 s
+    # at a tenth of real time) before stopping it.
+    time.sleep(0.3 / REALTIME_RATE + 1.5)
     assert proc.poll() is None, "the run ended before Stop was clicked"
     _retry(lambda: _click(browser, "Stop"))
+    _log('_retry(lambda: _click(browser,')
     assert proc.wait(timeout=TIMEOUT_S) == 0, proc.stdout.read()
 
     metrics = json.loads((out / "metrics.json").read_text())
