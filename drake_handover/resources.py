@@ -84,6 +84,6 @@ def scenario_path(name_or_path: str | Path) -> Path:
         if stem and packaged.is_file():
             return packaged
     raise ScenarioError(
-        f"scenario {text!r} is neither a file nor a packaged scenario; "
-        "allowed: a path to a YAML file or one of "
+        f"scenario file {text!r} does not exist and is not a packaged "
+        "scenario's name; allowed: a path to a YAML file or one of "
         + ", ".join(scenario_names()))
