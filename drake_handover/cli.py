@@ -1,10 +1,13 @@
 """The `drake-handover` command line.
 
-    drake-handover run SCENARIO.yaml [--out DIR] [--seed N] [--meshcat]
+    drake-handover run SCENARIO [--out DIR] [--seed N] [--meshcat]
         [--meshcat_port P] [--html FILE] [--scenario_name NAME]
         [--scenario_text YAML]
-    drake-handover montecarlo SCENARIO.yaml --seeds N [--workers K]
-        [--force_workers] [--out DIR]
+    drake-handover montecarlo SCENARIO --seeds N [--workers K]
+        [--force_workers] [--out DIR] [--scheduler local|tcp://HOST:PORT]
+
+SCENARIO is a YAML file or the name of a packaged scenario (`handover`,
+`hold`, ...: `drake_handover.resources.scenario_names()`).
 
 The CLI holds no physics: it loads the scenario, prepares the output folder
 and Meshcat, and dispatches on `scenario.kind` to the diagram module that
@@ -22,6 +25,8 @@ import socket
 import sys
 from pathlib import Path
 
+from drake_handover import resources
+from drake_handover.executors import SchedulerError
 from drake_handover.jobs import JOBS
 from drake_handover.results import RunOptions, print_summary, write_metrics
 from drake_handover.runner import one_line
@@ -30,7 +35,8 @@ from drake_handover.scenario import ScenarioError, load_scenario
 # kind -> "module:function"; each function is run(scenario, options) -> dict.
 RUNNERS = {kind: f"{module}:run" for kind, module in JOBS.items()}
 
-# kind -> "module:function"; each is montecarlo(scenario, seeds, workers, out_dir) -> dict.
+# kind -> "module:function"; each is montecarlo(scenario, seeds, workers,
+# out_dir, scheduler=None) -> dict.
 MONTECARLO = {
     "paper_1d": "drake_handover.montecarlo:montecarlo_1d",
     "handover": "drake_handover.montecarlo:montecarlo_handover",
@@ -94,7 +100,7 @@ def _start_meshcat(port: int | None):
 
 
 def _load(args):
-    return load_scenario(args.scenario, scenario_name=args.scenario_name,
+    return load_scenario(resources.scenario_path(args.scenario), scenario_name=args.scenario_name,
                          scenario_text=args.scenario_text,
                          seed=getattr(args, "seed", None))
 
@@ -195,7 +201,11 @@ def _cmd_montecarlo(args) -> int:
     jobs = args.seeds * max(1, len(scenario.montecarlo_rules))
     workers = _worker_count(args.workers, jobs, args.force_workers)
     out = _prepare_out(args.out, args.scenario, args.scenario_name)
-    _resolve(MONTECARLO[scenario.kind])(scenario, args.seeds, workers, out)
+    try:
+        _resolve(MONTECARLO[scenario.kind])(
+            scenario, args.seeds, workers, out, scheduler=args.scheduler)
+    except SchedulerError as e:
+        raise UsageError(str(e)) from None
     return 0
 
 
@@ -210,7 +220,8 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def common(sp):
-        sp.add_argument("scenario", help="scenario YAML file")
+        sp.add_argument("scenario", help="scenario YAML file, or the name "
+                        "of a packaged one (e.g. handover)")
         sp.add_argument("--scenario_name", default=None,
                         help="pick a named scenario from a file of several")
         sp.add_argument("--scenario_text", default=None,
@@ -236,9 +247,13 @@ def _parser() -> argparse.ArgumentParser:
     m.add_argument("--seeds", type=int, required=True, help="number of seeds")
     m.add_argument("--workers", type=int, default=1,
                    help="worker processes (default 1; at most the number of "
-                   "jobs and of CPUs)")
+                   "jobs and of CPUs); with --scheduler local, the "
+                   "LocalCluster's workers")
     m.add_argument("--force_workers", action="store_true",
                    help="allow more --workers than CPUs")
+    m.add_argument("--scheduler", default=None,
+                   help="run the tasks on Dask: 'local' (a LocalCluster) or "
+                   "a scheduler address, e.g. tcp://HOST:8786")
     m.set_defaults(func=_cmd_montecarlo)
     return p
 

@@ -43,11 +43,12 @@ from pydrake.multibody.plant import CoulombFriction, MultibodyPlant
 from pydrake.multibody.tree import FixedOffsetFrame, Frame, ModelInstanceIndex
 from pydrake.planning import RobotDiagramBuilder
 
+from drake_handover import resources
 from drake_handover.scenario import ArmMount, Scenario, ScenarioError
 
 #: The folder of our models, registered as package `drake_handover`.
-MODELS_DIR = Path(__file__).resolve().parents[1] / "models"
-PACKAGE_XML = MODELS_DIR / "package.xml"
+MODELS_DIR = resources.models_dir()
+PACKAGE_XML = resources.package_xml()
 
 ARM_NAMES = ("left_arm", "right_arm")
 N_ARM = 7

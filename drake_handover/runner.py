@@ -38,6 +38,8 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional
 
+import numpy as np
+
 from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import (ApplySimulatorConfig, Simulator,
                                       SimulatorConfig)
@@ -66,13 +68,17 @@ class LiveControls:
     push_duration_s: float = 0.2
     entry_threshold: Optional[Callable] = None
     set_entry_threshold: Optional[Callable] = None
+    # push_probe(context) -> vector whose change over a push shows it worked
+    # (the box's velocity); logged as "push_box_dv_mps".
+    push_probe: Optional[Callable] = None
 
 
 @dataclass
 class RunRecord:
     """What a run did: the simulator and its context (at the end), wall and
     simulated seconds, the status, and the live controls' log ({"pushes",
-    "entry_threshold", "stopped"}, None when not live)."""
+    "entry_threshold", "stopped", "max_connections", "push_box_dv_mps"},
+    None when not live)."""
     simulator: Simulator
     context: Any
     wall_s: float
@@ -177,9 +183,15 @@ def run_simulation(diagram, scenario, *, meshcat=None, live: bool = False,
                             enabled=bool(progress))
         update = line.update
     log = (None if controls is None else
-           {"pushes": 0, "entry_threshold": None, "stopped": False})
+           {"pushes": 0, "entry_threshold": None, "stopped": False,
+            "max_connections": 0, "push_box_dv_mps": None})
     status, signum, error = COMPLETED, None, None
-    push_until = -1.0
+    push_until, probe0 = -1.0, None
+
+    def probe_change(context):
+        if controls.push_probe is not None and probe0 is not None:
+            log["push_box_dv_mps"] = float(np.linalg.norm(
+                controls.push_probe(context) - probe0))
     times = chunk_times(duration, chunk_s or (LIVE_CHUNK_S if live
                                               else CHUNK_S))
     wall0 = time.perf_counter()
@@ -203,12 +215,19 @@ def run_simulation(diagram, scenario, *, meshcat=None, live: bool = False,
                 if controls is None:
                     continue
                 new_pushes, stop, value = controls.source.poll()
+                if meshcat is not None:
+                    log["max_connections"] = max(
+                        log["max_connections"],
+                        int(meshcat.GetNumActiveConnections()))
                 if new_pushes > 0 and controls.push is not None:
                     log["pushes"] += int(new_pushes)
                     push_until = t + controls.push_duration_s
+                    if controls.push_probe is not None:
+                        probe0 = np.array(controls.push_probe(context))
                     controls.push(context, True)
                 elif 0 <= push_until <= t:
                     push_until = -1.0
+                    probe_change(context)
                     controls.push(context, False)
                 if (value is not None and controls.set_entry_threshold
                         is not None and abs(value - controls.entry_threshold(
@@ -218,6 +237,8 @@ def run_simulation(diagram, scenario, *, meshcat=None, live: bool = False,
                 if stop:
                     status = STOPPED
                     log["stopped"] = True
+                    if push_until >= 0:
+                        probe_change(context)
                     break
         except _Interrupt as e:
             status, signum = INTERRUPTED, e.signum

@@ -295,7 +295,7 @@ def captured_workers(monkeypatch):
     """Replace the Monte Carlo runner: record the workers it is given."""
     seen = []
     monkeypatch.setattr(cli, "_resolve", lambda spec: (
-        lambda scenario, seeds, workers, out: seen.append(workers)))
+        lambda scenario, seeds, workers, out, **kw: seen.append(workers)))
     return seen
 
 

@@ -156,7 +156,8 @@ def test_live_controls_push_set_the_threshold_and_stop():
                       (pytest.approx(0.15), False)]
     assert threshold["value"] == 0.95
     assert record.fields()["controls"] == {
-        "pushes": 1, "entry_threshold": 0.95, "stopped": True}
+        "pushes": 1, "entry_threshold": 0.95, "stopped": True,
+        "max_connections": 0, "push_box_dv_mps": None}
 
 
 def _sigterm_run(scenario, options):

@@ -304,7 +304,10 @@ def _live_controls(parts: HandoverParts, scenario: Scenario, meshcat,
         entry_threshold=((lambda c: selector.entry_threshold(sel(c)))
                          if hybrid else None),
         set_entry_threshold=((lambda c, v: selector.set_thresholds(
-            sel(c), entry_threshold=v)) if hybrid else None))
+            sel(c), entry_threshold=v)) if hybrid else None),
+        push_probe=lambda c: world.plant.EvalBodySpatialVelocityInWorld(
+            world.plant.GetMyContextFromRoot(c),
+            world.box_body).translational().copy())
 
 
 def simulate(scenario: Scenario, meshcat=None, live: bool = False,
