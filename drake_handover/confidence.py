@@ -29,7 +29,11 @@ Reading of the paper (docs/paper_reading.md):
     (a proven band of ||m||, next to `_Z_ZERO`).
 
 * The window holds the last T_k *valid* samples: a NaN or invalid sample is
-  skipped, never zero-filled, and P = 0 until the window is full.  An optional
+  skipped, never zero-filled.  A window that is not full reports P *held*
+  at its last full-window value (0 before the first), so that neither a
+  dropout nor a restarted window counts as evidence either way.  With
+  ``max_gap`` > 0, a window whose newest sample is ``max_gap`` updates old
+  is stale: it is emptied (P still held) and refills from fresh samples.  An optional
   gate rejects a sample whose relative vector lies more than k sigma~ from the
   window's component-wise median (Fig. 5: occlusion also gives *wrong*
   samples).  If ceil(T_k / 2) samples in a row are rejected, the world has
@@ -55,7 +59,7 @@ from scipy import special
 from drake_handover.errors import fail
 from drake_handover.rules import check_thresholds  # noqa: F401 (re-export)
 
-PROBABILITY_MODELS = ("paper_normal", "paper_chi", "posterior")
+PROBABILITY_MODELS = ("paper_normal", "paper_chi", "posterior", "trend")
 
 # Below this ratio sigma~/delta the probability is the exact step function
 # (the ncx2 arguments would overflow long before sigma~ reaches 0).
@@ -107,6 +111,11 @@ class ConfidenceParams:
     noise_std: Optional[float] = None
     #: k of the median outlier gate (>= 0; 0 disables it).
     outlier_gate: float = 0.0
+    #: Updates without a valid sample after which the window is stale and
+    #: emptied (P held); 0 never.
+    max_gap: int = 0
+    #: model "trend" only: its own window length (>= 3); None = window.
+    trend_window: Optional[int] = None
 
     def __post_init__(self):
         if not isinstance(self.window, (int, np.integer)) or self.window < 2:
@@ -125,6 +134,16 @@ class ConfidenceParams:
                   f"> dim = {self.dim} when noise_std is estimated")
         if not (self.outlier_gate >= 0 and math.isfinite(self.outlier_gate)):
             fail("outlier_gate", self.outlier_gate, "a finite number >= 0")
+        if not isinstance(self.max_gap, (int, np.integer)) or self.max_gap < 0:
+            fail("max_gap", self.max_gap, "an integer >= 0")
+        if self.trend_window is not None and not (
+                isinstance(self.trend_window, (int, np.integer))
+                and self.trend_window >= 3):
+            fail("trend_window", self.trend_window, "an integer >= 3")
+        if self.model == "trend" and (self.outlier_gate > 0
+                                      or self.max_gap > 0):
+            fail("outlier_gate/max_gap", (self.outlier_gate, self.max_gap),
+                 "0 with model trend (it has neither gate nor staleness)")
 
 
 def relative_noise_std(sigma_system: float, sigma_agent: float) -> float:

@@ -8,7 +8,11 @@ and the sensor -> estimator -> selector pipeline has the same 2-sample
 latency (see `systems/selector.py`).  The linear closed loop is integrated
 exactly between ticks (a 3x3 matrix exponential per mode).  Noise: seed s
 draws its measurement noise from ``numpy.random.default_rng(s)``; every rule
-sees the same noise for the same seed (common random numbers).  Agreement
+sees the same noise for the same seed (common random numbers).  Wrong
+samples (``example_1d.outlier_probability`` p, ``outlier_magnitude`` M):
+seed s also draws, from ``default_rng([s, 1])`` (the Gaussian stream is
+unchanged), per tick u ~ U(0, 1) and a sign; the sample of x is moved by
++-M where u < p.  Agreement
 with the Drake diagram is tested seed for seed by replaying the Drake run's
 noise through `simulate_1d(noise=...)`.
 
@@ -27,7 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import expm
 
-from drake_handover.windows import WindowBank
+from drake_handover.windows import make_bank
 from drake_handover.jobs.paper_1d import (A_SYSTEM, U_CONTACT, U_FREE,
                                        confidence_params)
 from drake_handover.results import write_json
@@ -82,7 +86,8 @@ def simulate_1d(scenario, rule, seeds=None, noise=None, noise_std=None,
     noise: optional (n, N, 2) measurement noise in metres on [x, x^e] for
     the samples at t_k = k * period, k < N (e.g. replayed from a Drake run);
     default: seed s draws ``default_rng(s).standard_normal((N, 2)) *
-    noise_std``.  noise_std defaults to scenario.example_1d.noise_std.
+    noise_std``, plus the wrong samples of the module doc.  noise_std
+    defaults to scenario.example_1d.noise_std.
     """
     ex = scenario.example_1d
     period = ex.sample_period_s
@@ -98,6 +103,10 @@ def simulate_1d(scenario, rule, seeds=None, noise=None, noise_std=None,
             draws[:, :, i] = np.random.default_rng(s).standard_normal(
                 (n_ticks, 2))
         draws *= noise_std
+        if ex.outlier_probability > 0:
+            draws[:, 0, :] += _outliers(seeds, n_ticks,
+                                        ex.outlier_probability,
+                                        ex.outlier_magnitude)
     else:
         noise = np.asarray(noise, dtype=float)
         if noise.ndim != 3 or noise.shape[1] < n_ticks or \
@@ -110,8 +119,9 @@ def simulate_1d(scenario, rule, seeds=None, noise=None, noise_std=None,
     params = RuleParams.from_rule(rule, delta)
     use_probability = params.decision == "probability"
     # The distance rules read only measured_distance: P is not computed.
-    bank = WindowBank(confidence_params(scenario, rule, noise_std), n,
-                      with_probability=use_probability)
+    cparams = confidence_params(scenario, rule, noise_std)
+    bank = make_bank(cparams, n, with_probability=use_probability)
+    timed = cparams.model == "trend"
     state = initial_state(params, n)
 
     x = np.full(n, float(ex.x0))
@@ -150,7 +160,10 @@ def simulate_1d(scenario, rule, seeds=None, noise=None, noise_std=None,
                                            float(value[i])))
         # 2. The estimator pushes the sample taken at tick k-1.
         if pending is not None:
-            bank.update(pending.reshape(n, 1))
+            if timed:
+                bank.update(t, pending.reshape(n, 1))
+            else:
+                bank.update(pending.reshape(n, 1))
         # 3. The sensor samples the true states at t_k.
         sample_x = x + draws[k, 0]
         sample_xe = xe + draws[k, 1]
@@ -170,6 +183,19 @@ def simulate_1d(scenario, rule, seeds=None, noise=None, noise_std=None,
                        first_contact_time_s=first_contact,
                        true_contact_time_s=t_star,
                        transitions=transitions, mode=modes, x=xs)
+
+
+def _outliers(seeds, n_ticks: int, probability: float, magnitude: float
+              ) -> np.ndarray:
+    """(N, n) wrong-sample errors on x: +-magnitude where U(0,1) < p, from
+    each seed's own stream default_rng([s, 1])."""
+    out = np.empty((n_ticks, len(seeds)))
+    for i, s in enumerate(seeds):
+        u = np.random.default_rng([int(s), 1]).random((2, n_ticks))
+        out[:, i] = np.where(u[0] < probability,
+                             np.where(u[1] < 0.5, -magnitude, magnitude),
+                             0.0)
+    return out
 
 
 def summarize(name: str, result: Sim1dResult) -> dict:

@@ -23,6 +23,14 @@ For T equally spaced samples evaluated at the newest one, v = 2(2T - 1) /
 (T(T + 1)) ~ 4/T: four times the variance of the window mean, with no lag.
 See docs/paper_reading.md.
 
+As a model of `confidence.ConfidenceParams` (``model: trend``, its own
+window ``trend_window``), `TrendBank` is the vector path (the 1-D Monte
+Carlo) and `ScalarTrendWindow` (one window, the `windows.ScalarWindow`
+interface) is what the Drake `ConfidenceEstimator` runs; both keep one flat
+state (`trend_layout`).  A window that is not full holds P at its last
+full-window value (0 before the first), as the other models do; the median
+gate and the staleness rule are not implemented for this model.
+
 Everything is vectorised over n independent windows, with O(1) running sums
 (t, t^2, x, t x, |x|^2 about a per-window reference time, re-summed exactly
 from the ring buffer every T pushes). sigma~ is known, or estimated from the
@@ -116,6 +124,26 @@ def trend_probability(params: TrendParams, count, a_hat, v, rss):
     return p, np.where(count > 0, estimate, np.nan)
 
 
+def trend_layout(window: int, dim: int) -> dict[str, slice]:
+    """The named slices of one trend window's flat state."""
+    layout, offset = {}, 0
+    for name, size in (("buf_t", window), ("buf_x", window * dim),
+                       ("t_ref", 1), ("s_t", 1), ("s_tt", 1), ("sum_x", dim),
+                       ("s_tx", dim), ("s_xx", 1), ("count", 1), ("head", 1),
+                       ("since_resum", 1), ("held", 1), ("last_distance", 1),
+                       ("probability", 1), ("estimate", 1)):
+        layout[name] = slice(offset, offset + size)
+        offset += size
+    return layout
+
+
+def trend_params(params) -> TrendParams:
+    """The TrendParams of a `confidence.ConfidenceParams` with model trend."""
+    return TrendParams(window=int(params.trend_window or params.window),
+                       dim=params.dim, delta=params.delta,
+                       noise_std=params.noise_std)
+
+
 class TrendBank:
     """n independent windows of the last T valid time-stamped samples.
 
@@ -145,8 +173,43 @@ class TrendBank:
         self.head = np.zeros(n, dtype=np.int64)
         self.since_resum = np.zeros(n, dtype=np.int64)
         self.probability = np.zeros(n)
+        self.held = np.zeros(n)
+        self.measured_distance = np.full(n, np.nan)
         self.estimated_distance = np.full(n, np.nan)
         self.variance_factor = np.full(n, np.nan)
+
+    # Flat state (`trend_layout`): name -> attribute.
+    _FIELDS = (("buf_t", "buf_t"), ("buf_x", "buf_x"), ("t_ref", "t_ref"),
+               ("s_t", "s_t"), ("s_tt", "s_tt"), ("sum_x", "s_x"),
+               ("s_tx", "s_tx"), ("s_xx", "s_xx"), ("count", "count"),
+               ("head", "head"), ("since_resum", "since_resum"),
+               ("held", "held"), ("last_distance", "measured_distance"),
+               ("probability", "probability"),
+               ("estimate", "estimated_distance"))
+
+    def get_state(self, i: int = 0) -> np.ndarray:
+        """Window i as a flat float vector (`trend_layout`)."""
+        layout = trend_layout(self.params.window, self.params.dim)
+        v = np.empty(layout["estimate"].stop)
+        for name, attr in self._FIELDS:
+            v[layout[name]] = np.ravel(getattr(self, attr)[i])
+        return v
+
+    def set_state(self, v, i: int = 0) -> None:
+        """Load window i from a flat vector made by `get_state`."""
+        layout = trend_layout(self.params.window, self.params.dim)
+        v = np.asarray(v, dtype=float)
+        if v.shape != (layout["estimate"].stop,):
+            raise ValueError(f"state has shape {v.shape}; allowed: "
+                             f"({layout['estimate'].stop},)")
+        for name, attr in self._FIELDS:
+            arr = getattr(self, attr)
+            arr[i] = v[layout[name]].reshape(np.shape(arr[i]))
+
+    @property
+    def mean_vector(self) -> np.ndarray:
+        """(n, d) window-mean relative vector (zeros for an empty window)."""
+        return self.s_x / np.maximum(self.count, 1)[:, None]
 
     @property
     def full(self) -> np.ndarray:
@@ -167,11 +230,15 @@ class TrendBank:
         a_hat, v, rss = line_fit(self.count, self.s_t, self.s_tt, self.s_x,
                                  self.s_tx, self.s_xx, t_eval - self.t_ref)
         self.variance_factor = v
-        self.probability, self.estimated_distance = trend_probability(
+        fresh, self.estimated_distance = trend_probability(
             self.params, self.count, a_hat, v, rss)
+        # Not full: P held at its last full-window value.
+        self.held = np.where(self.full, fresh, self.held)
+        self.probability = self.held.copy()
 
     def _push(self, idx, t, x) -> None:
         T = self.params.window
+        self.measured_distance[idx] = np.linalg.norm(x, axis=1)
         empty = self.count[idx] == 0
         self.t_ref[idx[empty]] = t[empty]
         tau = t - self.t_ref[idx]
@@ -215,3 +282,47 @@ def endpoint_variance_factor(window: int) -> float:
     2(2T - 1) / (T (T + 1))."""
     T = int(window)
     return 2.0 * (2 * T - 1) / (T * (T + 1))
+
+
+class ScalarTrendWindow:
+    """One trend window behind `windows.ScalarWindow`'s interface (what the
+    Drake `ConfidenceEstimator` calls): a `TrendBank` with n = 1."""
+
+    def __init__(self, params):
+        self.params = params
+        self._bank = TrendBank(trend_params(params), 1)
+
+    def state_size(self) -> int:
+        tp = self._bank.params
+        return trend_layout(tp.window, tp.dim)["estimate"].stop
+
+    def get_state(self) -> np.ndarray:
+        return self._bank.get_state(0)
+
+    def set_state(self, v) -> None:
+        self._bank.set_state(v, 0)
+
+    def update(self, rel, valid: bool = True, t: float = 0.0) -> None:
+        """Push one sample (d,) taken at time t; skipped when invalid."""
+        self._bank.update(t, np.reshape(np.asarray(rel, dtype=float),
+                                        (1, -1)), [bool(valid)])
+
+    @property
+    def probability(self) -> float:
+        return float(self._bank.probability[0])
+
+    @property
+    def estimated_distance(self) -> float:
+        return float(self._bank.estimated_distance[0])
+
+    @property
+    def measured_distance(self) -> float:
+        return float(self._bank.measured_distance[0])
+
+    @property
+    def mean_vector(self) -> np.ndarray:
+        return self._bank.mean_vector[0]
+
+    @property
+    def full(self) -> bool:
+        return bool(self._bank.full[0])

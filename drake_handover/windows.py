@@ -9,7 +9,10 @@ their running sums, from which `confidence.probability_from_sums` gives P.
   both (their `get_state` / `set_state` are interchangeable).
 
 The window holds the last T_k *valid* samples: a NaN or invalid sample is
-skipped, never zero-filled.  The optional median gate, its restart after
+skipped, never zero-filled.  Dropouts are no evidence either way: a window
+that is not full reports P held at its last full-window value (`held`; 0
+before the first), and with ``max_gap`` > 0 a window that has seen no valid
+sample for ``max_gap`` updates is emptied (stale) and refills, P held.  The optional median gate, its restart after
 ceil(T_k / 2) rejections in a row and the O(1) running sums (re-summed from
 the buffer every T_k pushes) are described in `drake_handover.confidence`.
 
@@ -31,14 +34,15 @@ from drake_handover.errors import fail
 def state_layout(params: ConfidenceParams) -> dict[str, slice]:
     """The named slices of one window's flat state (the ConfidenceEstimator's
     discrete state): buf (T_k * d, the ring), sum_x (d), sum_x2, sum_r,
-    sum_r2, count, head, since_resum, rejected, last_distance (the measured
-    distance), probability, estimate."""
+    sum_r2, count, head, since_resum, rejected, gap (updates since the last
+    valid sample), held (the last full-window P), last_distance (the
+    measured distance), probability, estimate."""
     T, d = params.window, params.dim
     layout, offset = {}, 0
     for name, size in (("buf", T * d), ("sum_x", d), ("sum_x2", 1),
                        ("sum_r", 1), ("sum_r2", 1), ("count", 1),
                        ("head", 1), ("since_resum", 1), ("rejected", 1),
-                       ("last_distance", 1), ("probability", 1),
+                       ("gap", 1), ("held", 1), ("last_distance", 1), ("probability", 1),
                        ("estimate", 1)):
         layout[name] = slice(offset, offset + size)
         offset += size
@@ -82,6 +86,8 @@ class WindowBank:
         self.head = np.zeros(n, dtype=np.int64)
         self.since_resum = np.zeros(n, dtype=np.int64)
         self.rejected = np.zeros(n, dtype=np.int64)
+        self.gap = np.zeros(n, dtype=np.int64)
+        self.held = np.zeros(n)
         self.measured_distance = np.full(n, np.nan)
         self.probability = np.zeros(n)
         self.estimated_distance = np.full(n, np.nan)
@@ -103,6 +109,8 @@ class WindowBank:
         v[L["head"]] = self.head[i]
         v[L["since_resum"]] = self.since_resum[i]
         v[L["rejected"]] = self.rejected[i]
+        v[L["gap"]] = self.gap[i]
+        v[L["held"]] = self.held[i]
         v[L["last_distance"]] = self.measured_distance[i]
         v[L["probability"]] = self.probability[i]
         v[L["estimate"]] = self.estimated_distance[i]
@@ -125,6 +133,8 @@ class WindowBank:
         self.head[i] = int(v[L["head"]][0])
         self.since_resum[i] = int(v[L["since_resum"]][0])
         self.rejected[i] = int(v[L["rejected"]][0])
+        self.gap[i] = int(v[L["gap"]][0])
+        self.held[i] = v[L["held"]][0]
         self.measured_distance[i] = v[L["last_distance"]][0]
         self.probability[i] = v[L["probability"]][0]
         self.estimated_distance[i] = v[L["estimate"]][0]
@@ -155,6 +165,11 @@ class WindowBank:
         ok = np.all(np.isfinite(rel), axis=1)
         if valid is not None:
             ok &= np.asarray(valid, dtype=bool).reshape(self.n)
+        if p.max_gap > 0:
+            self.gap = np.where(ok, 0, self.gap + 1)
+            stale = np.nonzero((self.gap >= p.max_gap) & (self.count > 0))[0]
+            if stale.size:
+                self._empty(stale)
         if p.outlier_gate > 0 and ok.any():
             ok = self._gate(rel, ok)
         idx = np.nonzero(ok)[0]
@@ -164,8 +179,11 @@ class WindowBank:
             self._push(idx, rel[idx])
         if not self.with_probability:
             return
-        self.probability, self.estimated_distance = probability_from_sums(
+        fresh, self.estimated_distance = probability_from_sums(
             p, self.count, self.sum_x, self.sum_x2, self.sum_r, self.sum_r2)
+        # Not full: P held at its last full-window value.
+        self.held = np.where(self.count >= p.window, fresh, self.held)
+        self.probability = self.held
 
     def _push_all(self, x) -> None:
         """`_push` into every window at once: whole arrays, no index lists
@@ -252,17 +270,41 @@ class WindowBank:
         restart = check[self.rejected[check] >= self._gate_streak]
         if restart.size:
             # The world moved: start a new window from this sample on.
-            self.count[restart] = 0
-            self.head[restart] = 0
-            self.buf[restart] = 0.0
-            self.sum_x[restart] = 0.0
-            self.sum_x2[restart] = 0.0
-            self.sum_r[restart] = 0.0
-            self.sum_r2[restart] = 0.0
-            self.since_resum[restart] = 0
-            self.rejected[restart] = 0
+            self._empty(restart)
             ok[restart] = True
         return ok
+
+    def _empty(self, idx) -> None:
+        """Empty windows idx (P stays held, measured_distance kept)."""
+        self.count[idx] = 0
+        self.head[idx] = 0
+        self.buf[idx] = 0.0
+        self.sum_x[idx] = 0.0
+        self.sum_x2[idx] = 0.0
+        self.sum_r[idx] = 0.0
+        self.sum_r2[idx] = 0.0
+        self.since_resum[idx] = 0
+        self.rejected[idx] = 0
+
+
+def make_window(params: ConfidenceParams):
+    """The scalar window of `params.model`: ScalarWindow, or the trend
+    model's `trend.ScalarTrendWindow`; (window, its state layout)."""
+    if params.model == "trend":
+        from drake_handover.trend import (ScalarTrendWindow, trend_layout,
+                                          trend_params)
+        tp = trend_params(params)
+        return ScalarTrendWindow(params), trend_layout(tp.window, tp.dim)
+    return ScalarWindow(params), state_layout(params)
+
+
+def make_bank(params: ConfidenceParams, n: int, with_probability=True):
+    """n windows of `params.model` (WindowBank or trend.TrendBank); both
+    take `update(rel, valid)`, the trend bank also the sample time t."""
+    if params.model == "trend":
+        from drake_handover.trend import TrendBank, trend_params
+        return TrendBank(trend_params(params), n)
+    return WindowBank(params, n, with_probability=with_probability)
 
 
 def _probability_scalar(params: ConfidenceParams, count: int, sum_x,
@@ -329,6 +371,8 @@ class ScalarWindow:
         self.head = 0
         self.since_resum = 0
         self.rejected = 0
+        self.gap = 0
+        self.held = 0.0
         self.measured_distance = math.nan
         self.probability = 0.0
         self.estimated_distance = math.nan
@@ -342,7 +386,8 @@ class ScalarWindow:
         flat += self.sum_x
         flat += [self.sum_x2, self.sum_r, self.sum_x2, float(self.count),
                  float(self.head), float(self.since_resum),
-                 float(self.rejected), self.measured_distance,
+                 float(self.rejected), float(self.gap), self.held,
+                 self.measured_distance,
                  self.probability, self.estimated_distance]
         return np.array(flat)
 
@@ -356,11 +401,12 @@ class ScalarWindow:
         self.buf = [v[k * d:(k + 1) * d] for k in range(T)]
         o = T * d
         self.sum_x = v[o:o + d]
-        (self.sum_x2, self.sum_r, _, count, head, since, rejected,
-         self.measured_distance, self.probability,
+        (self.sum_x2, self.sum_r, _, count, head, since, rejected, gap,
+         self.held, self.measured_distance, self.probability,
          self.estimated_distance) = v[o + d:]
         self.count, self.head = int(count), int(head)
         self.since_resum, self.rejected = int(since), int(rejected)
+        self.gap = int(gap)
 
     @property
     def full(self) -> bool:
@@ -370,8 +416,9 @@ class ScalarWindow:
     def mean_vector(self) -> np.ndarray:
         return np.asarray(self.sum_x) / max(self.count, 1)
 
-    def update(self, rel, valid: bool = True) -> None:
-        """Push one sample (d,); skipped when invalid or not finite."""
+    def update(self, rel, valid: bool = True, t: float = 0.0) -> None:
+        """Push one sample (d,); skipped when invalid or not finite (t, the
+        sample time, is for the trend model's interface only)."""
         if isinstance(rel, np.ndarray):
             x = rel.ravel().tolist()
         else:
@@ -380,12 +427,20 @@ class ScalarWindow:
             raise ValueError(f"rel has {len(x)} entries; allowed: "
                              f"{self.params.dim}")
         ok = bool(valid) and all(math.isfinite(v) for v in x)
+        max_gap = self.params.max_gap
+        if max_gap > 0:
+            self.gap = 0 if ok else self.gap + 1
+            if self.gap >= max_gap and self.count > 0:
+                self.reset_window()
         if ok and self.params.outlier_gate > 0:
             ok = self._gate(x)
         if ok:
             self._push(x)
-        self.probability, self.estimated_distance = _probability_scalar(
+        fresh, self.estimated_distance = _probability_scalar(
             self.params, self.count, self.sum_x, self.sum_x2, self.sum_r)
+        if self.count >= self.params.window:
+            self.held = fresh
+        self.probability = self.held
 
     def _push(self, x) -> None:
         T = self.params.window
@@ -436,7 +491,9 @@ class ScalarWindow:
         return False
 
     def reset_window(self) -> None:
-        """Empty the window (keeps nothing but the last measured distance)."""
-        last = self.measured_distance
+        """Empty the window (keeps the last measured distance, the held P
+        and the gap count)."""
+        last, held, gap = self.measured_distance, self.held, self.gap
         self.reset()
-        self.measured_distance = last
+        self.measured_distance, self.held, self.gap = last, held, gap
+        self.probability = held

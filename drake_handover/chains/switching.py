@@ -8,7 +8,17 @@ baseline of eq. 2) choosing between u1 and u2.
     builder.Connect(sw.control, plant_actuation)
 
 d is the size of `system_state` (1 in the paper's example, 6 for the two
-pads against the two grab points).  The selector decides on the
+pads against the two grab points).  For the hand-over (`pads_valid` given:
+the mocap's per-marker flags), two things are added:
+
+* time alignment: the pads' FK pass through a `PadHistory` that delays them
+  by the latency the estimator assumes (`assumed_latency_s`:
+  confidence.latency_s, or the mocap's configured latency when null), so
+  that each mocap sample is compared with the pads at its own time;
+* the criterion (confidence.criterion): ``per_pad`` (default) is a
+  `PadConfidenceEstimator`, d = 3 per pad, each with its own window,
+  validity and P_i, deciding on P = min_i P_i; ``joint_6d`` is the
+  paper's stacked d = 6 `ConfidenceEstimator` on `valid` (both tracked).  The selector decides on the
 estimator's output named like its decision input (`probability` for the
 confidence rule, `measured_distance` for the distance baselines); with
 `connect_decision=False` the caller routes it (the hand-over passes it
@@ -33,6 +43,9 @@ from drake_handover.confidence import (ConfidenceParams, noise_std_for,
                                        relative_noise_std)
 from drake_handover.scenario import Scenario
 from drake_handover.systems.confidence_estimator import ConfidenceEstimator
+from drake_handover.systems.pad_confidence_estimator import (
+    PAD_DIM, PadConfidenceEstimator)
+from drake_handover.systems.pad_history import PadHistory
 from drake_handover.systems.selector import make_selector
 
 # The largest distance of an arm's pad from its base (iiwa14 + pad, ~1.0 m):
@@ -52,22 +65,40 @@ def mocap_relative_noise_std(scenario: Scenario) -> float:
     return relative_noise_std(system, agent)
 
 
+def assumed_latency_s(scenario: Scenario) -> float:
+    """The mocap latency the estimator assumes: confidence.latency_s, or
+    (null) the mocap's own, round(latency_s * rate_hz) / rate_hz."""
+    if scenario.confidence.latency_s is not None:
+        return float(scenario.confidence.latency_s)
+    m = scenario.mocap
+    return round(m.latency_s * m.rate_hz) / m.rate_hz
+
+
 def confidence_params(scenario: Scenario, rule, dim: int,
-                      derived_noise_std: float) -> ConfidenceParams:
+                      derived_noise_std: float,
+                      period: float | None = None) -> ConfidenceParams:
     """The estimator's parameters: scenario.confidence's window, delta and
-    gate, `rule`'s model, d = dim, sigma~ by the noise rule."""
+    gate, `rule`'s model (and trend window), d = dim, sigma~ by the noise
+    rule; max_gap = ceil(max_age_s / period) updates (0: never stale)."""
     c = scenario.confidence
+    max_gap = 0
+    if c.max_age_s > 0 and period:
+        max_gap = max(1, math.ceil(c.max_age_s / period - 1e-9))
     return ConfidenceParams(window=int(c.window), dim=dim,
                             delta=float(c.delta), model=rule.model,
                             noise_std=noise_std_for(c, derived_noise_std),
-                            outlier_gate=float(c.outlier_gate))
+                            outlier_gate=float(c.outlier_gate),
+                            max_gap=max_gap,
+                            trend_window=getattr(rule, "trend_window", None))
 
 
 @dataclass
 class Switching:
     """What `add_switching` added."""
-    estimator: ConfidenceEstimator
+    estimator: object
     selector: object
+    # The pads' FK history (time alignment); None without pads_valid.
+    history: Optional[PadHistory]
     # The estimator's value the rule decides on (probability or distance).
     decision: OutputPort
     # The selector's decision input (connected unless connect_decision=False).
@@ -82,18 +113,31 @@ def add_switching(builder: DiagramBuilder, scenario: Scenario, rule, *,
                   valid: OutputPort, derived_noise_std: float,
                   period: float, u_free: OutputPort, u_contact: OutputPort,
                   connect_decision: bool = True,
+                  pads_valid: Optional[OutputPort] = None,
                   log_capacity: Optional[int] = None,
                   names=("confidence_estimator", "selector")) -> Switching:
     """Add the estimator and the selector of `rule` (module doc), both
     ticking every `period`; the inputs given are connected."""
     c = scenario.confidence
-    params = confidence_params(scenario, rule, system_state.size(),
-                               derived_noise_std)
-    estimator = builder.AddNamedSystem(names[0],
-                                       ConfidenceEstimator(params, period))
+    history = None
+    per_pad = pads_valid is not None and c.criterion == "per_pad"
+    dim = PAD_DIM if per_pad else system_state.size()
+    params = confidence_params(scenario, rule, dim, derived_noise_std, period)
+    if per_pad:
+        estimator = PadConfidenceEstimator(
+            params, period, pads=system_state.size() // PAD_DIM)
+    else:
+        estimator = ConfidenceEstimator(params, period)
+    builder.AddNamedSystem(names[0], estimator)
+    if pads_valid is not None:
+        history = builder.AddNamedSystem("pad_history", PadHistory(
+            system_state.size(), period, assumed_latency_s(scenario)))
+        builder.Connect(system_state, history.get_input_port())
+        system_state = history.get_output_port()
     builder.Connect(system_state, estimator.GetInputPort("system_state"))
     builder.Connect(agent_state, estimator.GetInputPort("agent_state"))
-    builder.Connect(valid, estimator.GetInputPort("valid"))
+    builder.Connect(pads_valid if per_pad else valid,
+                    estimator.GetInputPort("valid"))
     extra = {} if log_capacity is None else {"log_capacity": log_capacity}
     selector = builder.AddNamedSystem(names[1], make_selector(
         rule, u_free.size(), period, c.delta, **extra))
@@ -102,7 +146,7 @@ def add_switching(builder: DiagramBuilder, scenario: Scenario, rule, *,
         builder.Connect(decision, selector.decision_input())
     builder.Connect(u_free, selector.GetInputPort("u_free"))
     builder.Connect(u_contact, selector.GetInputPort("u_contact"))
-    return Switching(estimator=estimator, selector=selector,
+    return Switching(estimator=estimator, selector=selector, history=history,
                      decision=decision,
                      decision_input=selector.decision_input(),
                      mode=selector.GetOutputPort("mode"),

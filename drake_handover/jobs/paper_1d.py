@@ -97,7 +97,8 @@ def confidence_params(scenario, rule, sensor_noise_std: float):
     sqrt(2) * the sensor's sigma (both x and x^e carry it; eq. 5,
     docs/paper_reading.md)."""
     return _params(scenario, rule, 1,
-                   relative_noise_std(sensor_noise_std, sensor_noise_std))
+                   relative_noise_std(sensor_noise_std, sensor_noise_std),
+                   scenario.example_1d.sample_period_s)
 
 
 def find_rule(scenario, name: str):

@@ -10,7 +10,8 @@ from dataclasses import dataclass
 from drake_handover.errors import check_choice, fail
 from drake_handover.scenario.fields import spec
 
-PROBABILITY_MODELS = ("paper_normal", "paper_chi", "posterior")
+PROBABILITY_MODELS = ("paper_normal", "paper_chi", "posterior", "trend")
+CRITERIA = ("per_pad", "joint_6d")
 SELECTOR_RULES = ("confidence", "threshold", "debounce", "moving_average")
 
 # The estimators keep a window of samples per seed (250 seeds per Monte
@@ -36,6 +37,16 @@ class ConfidenceConfig:
     # Outlier gate k: reject a sample farther than k*sigma~ from the window
     # median (>= 0; 0 disables).
     outlier_gate: float = spec(0.0, ge=0)
+    # A window that has had no valid sample for this long, in seconds, is
+    # stale: it is emptied and refills while P is held (>= 0; 0 never).
+    max_age_s: float = spec(0.0, ge=0)
+    # The hand-over's criterion: per_pad (d = 3 per pad, P = min of the
+    # pads' P) or joint_6d (both pads stacked, d = 6).
+    criterion: str = spec("per_pad", choices=CRITERIA)
+    # The mocap latency the hand-over's estimator assumes, in seconds
+    # (>= 0): the pads' FK are compared with each mocap sample at that
+    # sample's time; None = the mocap's configured latency (calibrated).
+    latency_s: typing.Optional[float] = spec(None, ge=0)
 
     def constraints(self, path: str) -> None:
         # The one noise rule (confidence.noise_std_for): noise_std, else the
@@ -54,8 +65,12 @@ class RuleConfig:
     name: str = "posterior_hysteresis"
     # confidence (eq. 9), threshold (eq. 2), debounce, or moving_average.
     selector: str = spec("confidence", choices=SELECTOR_RULES)
-    # For selector=confidence: paper_normal, paper_chi or posterior.
+    # For selector=confidence: paper_normal, paper_chi, posterior or trend.
     model: str = spec("posterior", choices=PROBABILITY_MODELS)
+    # For model=trend: its own window length in samples (>= 3; at most
+    # 10000); None = confidence.window.
+    trend_window: typing.Optional[int] = spec(None, ge=3, cap=10_000,
+                                              why=_SAMPLES_WHY)
     # delta_p: enter contact when P > entry_threshold; in (0, 1).
     entry_threshold: float = spec(0.99, gt=0, lt=1)
     # delta_p_exit: leave contact when P <= exit_threshold; in [0, entry_threshold].
@@ -94,6 +109,11 @@ class Example1dConfig:
     # Measurement noise std on x and x^e, for Monte Carlo and the default
     # case (>= 0).
     noise_std: float = spec(0.007, ge=0)
+    # Monte Carlo only: probability that a sample of x is wrong, in [0, 1].
+    outlier_probability: float = spec(0.0, ge=0, le=1)
+    # Monte Carlo only: a wrong sample's error, +-this in metres with a
+    # random sign (>= 0).
+    outlier_magnitude: float = spec(0.1, ge=0)
     # The rules the cases may name (Monte Carlo uses montecarlo_rules);
     # unique names, at most 64.
     rules: typing.List[RuleConfig] = spec(

@@ -1,9 +1,10 @@
 """`ConfidenceEstimator`: the windowed criterion of eq. (8) as a LeafSystem.
 
-A thin wrapper around `drake_handover.windows.ScalarWindow`: the window
-(ring buffer and running sums) lives in the system's discrete state, one
-group whose named slices are `windows.state_layout` (buf, sum_x, ...,
-probability, estimate).  One periodic discrete update at the sensor period
+A thin wrapper around `drake_handover.windows.ScalarWindow` (or, for
+``model: trend``, `trend.ScalarTrendWindow`, the motion-compensated eq. (8)):
+the window (ring buffer and running sums) lives in the system's discrete
+state, one group whose named slices are `windows.state_layout` (or
+`trend.trend_layout`: buf, sum_x, ..., probability, estimate).  One periodic discrete update at the sensor period
 pushes the latest measured relative vector x_k - x^e_k into it (skipped when
 `valid` <= 0.5 or NaN).  Every output is a slice of that state, so each one
 depends on the discrete state only.
@@ -14,7 +15,7 @@ from __future__ import annotations
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_handover.confidence import ConfidenceParams
-from drake_handover.windows import ScalarWindow, state_layout
+from drake_handover.windows import make_window
 from drake_handover.errors import fail
 
 
@@ -41,9 +42,9 @@ class ConfidenceEstimator(LeafSystem):
         if not period > 0:
             fail("period", period, "> 0")
         self._params = params
-        self._window = ScalarWindow(params)   # scratch; state is in context
+        # Scratch; the state is in the context.
+        self._window, self._layout = make_window(params)
         d = params.dim
-        self._layout = state_layout(params)
         self._system_state = self.DeclareVectorInputPort("system_state", d)
         self._agent_state = self.DeclareVectorInputPort("agent_state", d)
         self._valid = self.DeclareVectorInputPort("valid", 1)
@@ -69,7 +70,7 @@ class ConfidenceEstimator(LeafSystem):
         valid = self._valid.Eval(context)[0] > 0.5
         w = self._window
         w.set_state(context.get_discrete_state(self._window_state).value())
-        w.update(x - xe, valid)
+        w.update(x - xe, valid, context.get_time())
         discrete_state.get_mutable_vector(self._window_state).SetFromVector(
             w.get_state())
 

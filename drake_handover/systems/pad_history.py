@@ -1,0 +1,91 @@
+"""`PadHistory`: the pads' forward kinematics at the mocap sample's own time.
+
+The mocap reports a sample taken `latency` seconds before it is output
+(`systems/mocap.py`: a zero-order hold of the sample taken
+round(latency_s * rate_hz) periods earlier).  Eq. (8) compares the system's
+state with the agent's *at the same time*; comparing the mocap's grab
+points with the pads' FK *now* opens a gap of carry speed x latency (4 mm
+at 0.2 m/s and 20 ms, against delta = 5 mm).  This system keeps a short
+history of its input and outputs it delayed:
+
+* one periodic update every `period` (the mocap's period, same offset)
+  shifts the input into a ring of S = floor(delay / period) + 2 samples;
+* the output ``delayed`` is, from the state only, the newest sample delayed
+  by `delay` seconds: with lambda = delay / period, i = floor(lambda) and
+  f = lambda - i, delayed = (1 - f) ring[i] + f ring[i + 1] (linear
+  interpolation between ticks; exact for a whole number of periods).
+
+Ticking with the mocap, its output at a tick is the input of the previous
+tick delayed by `delay`, as the mocap's output is its previous tick's
+sample delayed by its latency: with delay = the mocap's latency the two
+are aligned exactly, whatever the pipeline.  An initialization event fills
+the ring with the input at t = 0 (no false history before the start).
+
+Ports: input ``positions`` (n), output ``delayed`` (n).  State: one group,
+``history`` (S * n, newest first).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from drake_handover.errors import fail
+
+
+class PadHistory(LeafSystem):
+    """The input delayed by `delay` seconds, sampled every `period`."""
+
+    def __init__(self, size: int, period: float, delay: float,
+                 offset: float = 0.0):
+        super().__init__()
+        if not (isinstance(size, int) and size >= 1):
+            fail("size", size, "an integer >= 1")
+        if not period > 0:
+            fail("period", period, "> 0")
+        if not (delay >= 0 and math.isfinite(delay)):
+            fail("delay", delay, "a finite number >= 0")
+        self._size = size
+        lam = delay / period
+        # Whole periods within 1e-9 of an integer are exact (no blend).
+        i = int(math.floor(lam + 1e-9))
+        f = lam - i
+        self._i, self._f = i, (f if f > 1e-9 else 0.0)
+        self._slots = i + 2
+        self._input = self.DeclareVectorInputPort("positions", size)
+        self._history = self.DeclareDiscreteState(self._slots * size)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, offset, self._shift)
+        self.DeclareInitializationDiscreteUpdateEvent(self._fill)
+        self.DeclareVectorOutputPort(
+            "delayed", size, self._calc_delayed,
+            prerequisites_of_calc={self.discrete_state_ticket(
+                self._history)})
+
+    @property
+    def slots(self) -> int:
+        """S, the number of samples kept."""
+        return self._slots
+
+    def _fill(self, context, discrete_state):
+        u = self._input.Eval(context)
+        discrete_state.get_mutable_vector(self._history).SetFromVector(
+            np.tile(u, self._slots))
+
+    def _shift(self, context, discrete_state):
+        n = self._size
+        old = context.get_discrete_state(self._history).value()
+        new = np.empty_like(old)
+        new[n:] = old[:-n]
+        new[:n] = self._input.Eval(context)
+        discrete_state.get_mutable_vector(self._history).SetFromVector(new)
+
+    def _calc_delayed(self, context, output: BasicVector):
+        ring = context.get_discrete_state(self._history).value()
+        n, i, f = self._size, self._i, self._f
+        value = ring[i * n:(i + 1) * n]
+        if f:
+            value = (1.0 - f) * value + f * ring[(i + 1) * n:(i + 2) * n]
+        output.SetFromVector(value)
