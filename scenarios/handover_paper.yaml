@@ -40,9 +40,15 @@ mocap:
 # the standoff's sqrt(2) * 6 mm = 8.5 mm.  With sigma~ = 1 mm and T_k = 15,
 # the posterior P crosses delta_p = 0.99 at a window-mean 6-D distance of
 # 4.4 mm; at the standoff P ~ 1e-42.
+# The paper's stacked criterion (d = 6), with the time alignment, the
+# median gate (k = 6) and the dropout rule of handover.yaml.
 confidence:
   window: 15
   delta: 0.005
+  criterion: joint_6d
+  latency_s: null
+  outlier_gate: 6.0
+  max_age_s: 0.1
 rule:
   name: paper_normal
   selector: confidence
