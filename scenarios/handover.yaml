@@ -1,6 +1,6 @@
 # The hand-over, end to end (issue 6): the person brings the box, the arms
 # intercept it while it still moves, close onto it, the confidence criterion
-# (eq. 8, d = 6) switches them to the contact controller (eqs. 19-27) once,
+# (eq. 8, per pad) switches them to the contact controller (eqs. 19-27) once,
 # at the touch; the person lets go, a push, the arms place the box on the
 # table, let go and retreat.
 #   drake-handover run scenarios/handover.yaml            # headless
@@ -33,7 +33,7 @@ mocap:
   rate_hz: 240.0
   noise_std: 0.001
   marker_offset: 0.17
-# eq. (8) with d = 6: both pads (FK on the encoders) against both grab points
+# The paper: eq. (8) with d = 6, both pads (FK on the encoders) against both grab points
 # (the mocap's, computed from the measured box pose).  The relative vector is
 # ~0 at contact, so delta is a contact TOLERANCE on the 6-D distance (the
 # paper's delta = 0.17 m is its marker offset: it compared the end effectors

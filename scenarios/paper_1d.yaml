@@ -73,3 +73,24 @@ montecarlo_rules:
     model: posterior
     entry_threshold: 0.99
     exit_threshold: 0.5
+  # The motion-compensated eq. (8) (trend.py): a least-squares line over its
+  # own window, P for the distance now.  Its endpoint variance is ~4/W of
+  # sigma~^2 against 1/T for the mean, so W > T; it has no half-window lag.
+  - name: trend_120_hysteresis
+    selector: confidence
+    model: trend
+    trend_window: 120
+    entry_threshold: 0.99
+    exit_threshold: 0.5
+  - name: trend_200_hysteresis
+    selector: confidence
+    model: trend
+    trend_window: 200
+    entry_threshold: 0.99
+    exit_threshold: 0.5
+  - name: trend_300_hysteresis
+    selector: confidence
+    model: trend
+    trend_window: 300
+    entry_threshold: 0.99
+    exit_threshold: 0.5
