@@ -59,7 +59,10 @@ from scipy import special
 from drake_handover.errors import fail
 from drake_handover.rules import check_thresholds  # noqa: F401 (re-export)
 
-PROBABILITY_MODELS = ("paper_normal", "paper_chi", "posterior", "trend")
+# The models of the windows here (windows.py); plus the motion-compensated
+# one of trend.py, every model `ConfidenceParams` accepts.
+PROBABILITY_MODELS = ("paper_normal", "paper_chi", "posterior")
+MODELS = PROBABILITY_MODELS + ("trend",)
 
 # Below this ratio sigma~/delta the probability is the exact step function
 # (the ncx2 arguments would overflow long before sigma~ reaches 0).
@@ -124,8 +127,8 @@ class ConfidenceParams:
             fail("dim (d)", self.dim, "an integer >= 1")
         if not (self.delta > 0 and math.isfinite(self.delta)):
             fail("delta", self.delta, "a finite number > 0")
-        if self.model not in PROBABILITY_MODELS:
-            fail("model", self.model, ", ".join(PROBABILITY_MODELS))
+        if self.model not in MODELS:
+            fail("model", self.model, ", ".join(MODELS))
         if self.noise_std is not None and not (
                 self.noise_std >= 0 and math.isfinite(self.noise_std)):
             fail("noise_std (sigma)", self.noise_std, "a finite number >= 0")
