@@ -189,9 +189,13 @@ def run_simulation(diagram, scenario, *, meshcat=None, live: bool = False,
     push_until, probe0 = -1.0, None
 
     def probe_change(context):
+        # The largest change of the probe since the push began, over the
+        # chunk ends while it lasts.
         if controls.push_probe is not None and probe0 is not None:
-            log["push_box_dv_mps"] = float(np.linalg.norm(
-                controls.push_probe(context) - probe0))
+            change = float(np.linalg.norm(controls.push_probe(context)
+                                          - probe0))
+            log["push_box_dv_mps"] = max(log["push_box_dv_mps"] or 0.0,
+                                         change)
     times = chunk_times(duration, chunk_s or (LIVE_CHUNK_S if live
                                               else CHUNK_S))
     wall0 = time.perf_counter()
@@ -225,10 +229,11 @@ def run_simulation(diagram, scenario, *, meshcat=None, live: bool = False,
                     if controls.push_probe is not None:
                         probe0 = np.array(controls.push_probe(context))
                     controls.push(context, True)
-                elif 0 <= push_until <= t:
-                    push_until = -1.0
+                elif push_until >= 0:
                     probe_change(context)
-                    controls.push(context, False)
+                    if push_until <= t:
+                        push_until = -1.0
+                        controls.push(context, False)
                 if (value is not None and controls.set_entry_threshold
                         is not None and abs(value - controls.entry_threshold(
                             context)) > 1e-9):
