@@ -17,6 +17,15 @@ From logged states (robot (28, T) = [q_l, q_r, v_l, v_r], box (13, T) =
   on_table           the final centre within metrics.rest_tolerance_m of
                      the resting height
   place_error        |p_xy(final) - place_target_xy|
+  false_entries      the selector's entries into contact (transitions
+                     {"time_s", "to": 1}) while either pad's true gap
+                     exceeds metrics.false_gap_m
+  false_exits        its exits from contact ("to": 0) while both pads truly
+                     touch and no release was commanded: an exit is the
+                     release when the robots' release (t_release) follows
+                     within `slack` (the supervisor answers an exit once the
+                     box is lowered by the release, one of its periods
+                     later); false_transitions = false entries + exits
 
 Live, on a plant context during a run: `ReachProbe` (pads against their
 standoff points, arm-arm distance, joint-limit violation).  Units SI.
@@ -113,6 +122,42 @@ def place_error(final_xyz, target_xy) -> float:
     """The horizontal distance of the box's final centre to the target."""
     return float(np.linalg.norm(np.asarray(final_xyz, float)[:2]
                                 - np.asarray(target_xy, float)))
+
+
+def sample_index(t: np.ndarray, time_s: float) -> int:
+    """The index of the last log sample at or before time_s (0 before)."""
+    return max(0, int(np.searchsorted(t, time_s, side="right")) - 1)
+
+
+def false_entries(t: np.ndarray, transitions, gap: np.ndarray,
+                  false_gap_m: float) -> list:
+    """[{"time_s", "gap_m"}]: the entries ("to" == 1) at which either pad's
+    true gap (T, 2) exceeds false_gap_m."""
+    out = []
+    for tr in transitions:
+        if tr["to"] != 1:
+            continue
+        k = sample_index(t, tr["time_s"])
+        if np.any(gap[k] > false_gap_m):
+            out.append({"time_s": tr["time_s"], "gap_m": gap[k].tolist()})
+    return out
+
+
+def false_exits(t: np.ndarray, transitions, touch: np.ndarray,
+                t_release=None, slack: float = 0.0) -> list:
+    """[{"time_s"}]: the exits ("to" == 0) at which both pads truly touch
+    (touch (T, 2)) and that are not the release (t_release None, or later
+    than the exit by more than slack)."""
+    out = []
+    for tr in transitions:
+        if tr["to"] != 0:
+            continue
+        time_s = tr["time_s"]
+        if t_release is not None and time_s >= t_release - slack - 1e-9:
+            continue
+        if np.all(touch[sample_index(t, time_s)]):
+            out.append({"time_s": time_s})
+    return out
 
 
 def first_time(t: np.ndarray, flags: np.ndarray):

@@ -292,7 +292,8 @@ def montecarlo_1d(scenario, seeds: int, workers: int, out_dir,
 # ---------------------------------------------------------------------------
 
 #: The per-run metrics kept in montecarlo.json's `runs`.
-HANDOVER_RUN_KEYS = ("success", "transition_count", "false_transitions",
+HANDOVER_RUN_KEYS = ("success", "transition_count", "exit_count",
+                     "false_entries", "false_exits", "false_transitions",
                      "detection_delay_s", "slip_m", "place_error_m",
                      "dropped", "qp_failures", "switch_time_s",
                      "true_touch_time_s", "real_time_factor", "wall_time_s")
@@ -337,6 +338,12 @@ def summarize_handover(name: str, runs: list[dict]) -> dict:
                         else None),
         "median_slip_m": float(np.median(slip)) if slip.size else None,
         "dropped": int(sum(1 for r in runs if r["dropped"])),
+        "mean_exits": (float(np.mean([r.get("exit_count") or 0
+                                      for r in runs])) if runs else None),
+        "runs_with_false_entry": int(sum(
+            1 for r in runs if (r.get("false_entries") or 0) > 0)),
+        "runs_with_false_exit": int(sum(
+            1 for r in runs if (r.get("false_exits") or 0) > 0)),
     }
 
 
@@ -344,20 +351,28 @@ def format_handover_table(rows: list[dict]) -> str:
     """The hand-over Monte-Carlo table (fixed width, valid Markdown)."""
     head = ("| rule | seeds | success | mean transitions | max transitions "
             "| runs with a false transition | no switch | median delay (ms) "
-            "| p95 delay (ms) | median slip (mm) |")
-    lines = [head, "|" + "---|" * 10]
+            "| p95 delay (ms) | median slip (mm) | mean exits "
+            "| runs with a false entry | runs with a false exit "
+            "| dropped |")
+    lines = [head, "|" + "---|" * 14]
 
     def ms(v, scale=1000.0):
         return "-" if v is None else f"{scale * v:.1f}"
     for r in rows:
         mean_t = "-" if r["mean_transitions"] is None else \
             f"{r['mean_transitions']:.2f}"
+        mean_e = "-" if r.get("mean_exits") is None else \
+            f"{r['mean_exits']:.2f}"
         lines.append(
             f"| {r['rule']} | {r['seeds']} | {r['success_rate']:.2f} "
             f"| {mean_t} | {r['max_transitions']} "
             f"| {r['runs_with_false_transition']} "
             f"| {r['runs_without_switch']} | {ms(r['median_delay_s'])} "
-            f"| {ms(r['p95_delay_s'])} | {ms(r['median_slip_m'])} |")
+            f"| {ms(r['p95_delay_s'])} | {ms(r['median_slip_m'])} "
+            f"| {mean_e} "
+            f"| {r.get('runs_with_false_entry', '-')} "
+            f"| {r.get('runs_with_false_exit', '-')} "
+            f"| {r['dropped']} |")
     return "\n".join(lines)
 
 

@@ -5,6 +5,18 @@
 covariance shared by the axes), giving x^e, xd^e and xdd^e of eq. (14)
 from noisy mocap samples (sigma `noise_std`, m) that may drop out or be
 wrong (Fig. 5).  Process noise: white jerk of std `jerk_std` (m/s^3).
+
+Dropouts: between samples the filter predicts; the predicted acceleration
+decays with time constant `accel_decay_s` and, 50 ms after the last valid
+sample, the velocity with `velocity_decay_s`; once `hold_s` (s) have passed
+without a valid sample the filter HOLDS: velocity and acceleration are zero
+and the position stays where it was predicted then (the covariance keeps
+growing, so the first sample after the dropout is weighed as new).  A
+dropout of length T therefore moves the estimate by at most about
+|v| min(T, hold_s).  Wrong samples: with `gate` > 0 a sample farther than
+`gate` sigmas (3-D: |innovation|^2 > gate^2 * 3 S) from the prediction is
+rejected, unless `max_rejections` in a row say the object really moved
+(then the filter re-starts there).
 """
 
 from __future__ import annotations
@@ -18,24 +30,22 @@ class ObjectFilter:
     """Constant-acceleration Kalman filter of a 3-D point, for the mocap.
 
     Gives x^e, xd^e, xdd^e (needed by the gamma terms of (14)) from noisy
-    samples that may drop out.  Between samples it predicts; the predicted
-    acceleration and velocity decay (time constants `accel_decay_s`,
-    `velocity_decay_s`) so that a long dropout HOLDS the object rather than
-    extrapolating it away.  A sample farther than `gate` sigmas from the
-    prediction is rejected (Fig. 5: wrong samples), unless `gate` rejections
-    in a row say the object really moved (then the filter re-starts there).
-    The three axes share one covariance (they see the same samples).
+    samples that may drop out or be wrong (the module doc: the decay and
+    hold through dropouts, the gate).  The three axes share one covariance
+    (they see the same samples).
     """
 
     def __init__(self, noise_std: float, jerk_std: float = 50.0,
                  accel_decay_s: float = 0.3, velocity_decay_s: float = 1.0,
-                 gate: float = 0.0, max_rejections: int = 10):
+                 gate: float = 0.0, max_rejections: int = 10,
+                 hold_s: float = math.inf):
         self.r = max(noise_std, 1e-6) ** 2
         self.q = jerk_std ** 2
         self.accel_decay = accel_decay_s
         self.velocity_decay = velocity_decay_s
         self.gate = gate
         self.max_rejections = max_rejections
+        self.hold_s = hold_s
         self._cache = {}
         self.reset()
 
@@ -57,6 +67,8 @@ class ObjectFilter:
         F, FT, QG = self._transition(dt, self.since_sample > 0.05)
         self.s = F @ self.s
         self.P = F @ self.P @ FT + QG
+        if self.since_sample >= self.hold_s - 1e-12:
+            self.s[1:] = 0.0
 
     def _transition(self, dt: float, decaying: bool):
         """(F, F^T, q G G^T) for a step dt, cached (dt is the same each

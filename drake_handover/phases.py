@@ -16,15 +16,43 @@ hand-over are ours (the LeafSystem is `systems/phase_supervisor.py`):
             `close_duration_s` (`pad_references`);
   CONTACT   from the selector's first switch: the desired object trajectory
             of eq. (26) (`object_reference`: hold, lift, carry, lower, the
-            one `trajectories.ObjectTimeline`); u2's references follow the
-            measured pads;
-  RETREAT   `release_delay_s` after the switch, or as soon as the selector
-            leaves contact once the lowering is done: the decision passed to
-            the selector is overridden by `release_value` (P := 0 for the
-            confidence rule, a far distance for the baselines,
-            `release_value_for`), and u2's references open each pad by
-            `retreat_opening` along its normal and lift it by
-            `retreat_lift` (m) over `retreat_duration_s`.
+            one `trajectories.ObjectTimeline` on the clock of the time since
+            the first switch); while the selector is in contact, u2's
+            references follow the measured pads;
+  RETREAT   the commanded release: `release_delay_s` after the switch while
+            the selector is in contact, or as soon as the selector leaves
+            contact once the lowering is done (the box is on the table): the
+            decision passed to the selector is overridden by
+            `release_value` (P := 0 for the confidence rule, a far distance
+            for the baselines, `release_value_for`), and u2's references
+            open each pad by `retreat_opening` along its normal and lift it
+            by `retreat_lift` (m) over `retreat_duration_s`.
+
+The safe exit (an exit of the selector from contact in CONTACT, before the
+lowering is done, or while still out of contact at the timed release): the
+pads never open.  At the exit (`t_exit`) u2's references latch the measured
+pads and their normals and hold them (they do not chase the planner, whose
+references follow the box at the standoff), brought to rest from the
+object reference's velocity at the exit, v_exit: p = p_exit + v_exit tau
+(1 - exp(-(t - t_exit) / tau)), tau = `regrasp_stop_s`, so that the pads
+do not stop dead under a box carried at speed.  While the mocap's grab points
+(held at their last sample when occluded) are within `regrasp_tolerance`
+(m) of both latched pads (checked from the exit's own tick on), the box
+is still between them: the references
+re-close from the latched pads along the latched normals by the normal gap
+then measured (clipped to [0, standoff + close_tolerance]) plus
+`regrasp_squeeze`, minimum-jerk over `regrasp_close_s` (`t_reclose`; once
+started it is kept): quicker and deeper than the first closing, because
+the person no longer holds the box and u2's joint impedance must squeeze
+its weight by friction.  A box that left the pads leaves them holding.  While out of
+contact the object reference is the pads' midpoint at rest, so the contact
+controller (which re-latches its references every free tick) is ready.
+When the selector re-enters contact (`t_reentry`, midpoint `p_reentry`),
+the object timeline continues on its clock, blended from the box where it
+is: x_d = p_re + s (x_tl(t) - p_re), s = min_jerk((t - t_reentry) /
+`regrasp_blend_s`), so p, v and a of x_d are continuous at the re-entry
+(`object_reference`).  The timed release waits for the contact: a box held
+by u2 after a lost contact is never let go.
 
 `step(state, inputs, params) -> state` is the transition at one tick.
 Times in s, positions in m, world frame; pads as (2, 3) rows (left, right).
@@ -86,6 +114,19 @@ class PhaseParams:
     # The decision value that means "free" for the selector in use.
     release_value: float = 0.0
     period: float = 0.001
+    # The safe exit: the box is between the latched pads while both grab
+    # points are within this of them, m; the re-entry's blend into the
+    # object timeline, s.
+    regrasp_tolerance: float = 0.02
+    regrasp_blend_s: float = 0.5
+    # The re-closing: this far inside the faces (m; u2's joint impedance
+    # must squeeze the box's weight by friction), minimum-jerk over this
+    # long (s; the box is falling).
+    regrasp_squeeze: float = 0.01
+    regrasp_close_s: float = 0.05
+    # The held references come to rest from the object reference's
+    # velocity at the exit with this time constant, s.
+    regrasp_stop_s: float = 0.1
 
     @property
     def release_delay_s(self) -> float:
@@ -126,6 +167,19 @@ class SupervisorState:
     # The pads' positions and normals at the release (2, 3).
     pads_release: np.ndarray = _nan(2, 3)
     normals_release: np.ndarray = _nan(2, 3)
+    # The safe exit (module doc): since when the selector is out of
+    # contact in CONTACT, the pads and normals latched then (2, 3), since
+    # when they re-close and by how much along each normal (2,).
+    t_exit: float = math.nan
+    pads_exit: np.ndarray = _nan(2, 3)
+    # The object reference's velocity at the exit (3,).
+    v_exit: np.ndarray = _nan(3)
+    normals_exit: np.ndarray = _nan(2, 3)
+    t_reclose: float = math.nan
+    reclose_depth: np.ndarray = _nan(2)
+    # The last re-entry into contact and the pads' midpoint then (3,).
+    t_reentry: float = math.nan
+    p_reentry: np.ndarray = _nan(3)
 
 
 @dataclass(frozen=True, eq=False)
@@ -157,19 +211,76 @@ def step(state: SupervisorState, u: SupervisorInputs,
     if state.phase == Phase.APPROACH:
         return _approach(state, u, p)
     if state.phase == Phase.CONTACT:
-        since = t - state.t_switch
-        # The timed release, or the selector left contact by itself once
-        # the box was lowered onto the target: release from where the pads
-        # are, rather than let u2 chase the planner's references, which
-        # follow the very box it would drag away.
-        if (since >= p.release_delay_s - 1e-9
-                or (not u.mode
-                    and since >= p.release_delay_s - p.settle_s - 1e-9)):
+        return _contact(state, u, p)
+    return state
+
+
+def lowered(state: SupervisorState, t: float, p: PhaseParams) -> bool:
+    """The object reference has reached the end of the lowering: on the
+    timeline's clock, and, after a re-entry that came later, at the end of
+    its blend."""
+    t_low = state.t_switch + p.release_delay_s - p.settle_s
+    if t < t_low - 1e-9:
+        return False
+    return (math.isnan(state.t_reentry) or state.t_reentry <= t_low
+            or t >= state.t_reentry + p.regrasp_blend_s - 1e-9)
+
+
+def box_between(pads_exit, grabs, p: PhaseParams) -> bool:
+    """Both grab points (finite) within `regrasp_tolerance` of the pads."""
+    g = np.asarray(grabs, float).reshape(2, 3)
+    return bool(np.all(np.isfinite(g)) and np.all(np.linalg.norm(
+        g - pads_exit, axis=1) <= p.regrasp_tolerance))
+
+
+def reclose_depth(pads_exit, normals_exit, grabs, p: PhaseParams):
+    """(2,): how far each pad re-closes along its normal: its normal gap
+    to the grab point, clipped to [0, standoff + close_tolerance], plus
+    `regrasp_squeeze`."""
+    gap = np.sum((np.asarray(grabs, float).reshape(2, 3) - pads_exit)
+                 * normals_exit, axis=1)
+    return np.clip(gap, 0.0, p.standoff + p.close_tolerance) + \
+        p.regrasp_squeeze
+
+
+def _release(state: SupervisorState, u: SupervisorInputs):
+    return dataclasses.replace(
+        state, phase=Phase.RETREAT, t_release=u.t,
+        pads_release=np.array(u.pads, float).reshape(2, 3),
+        normals_release=np.array(u.pad_normals, float).reshape(2, 3))
+
+
+def _contact(state: SupervisorState, u: SupervisorInputs,
+             p: PhaseParams) -> SupervisorState:
+    """CONTACT: the timed release, the release on an exit once lowered,
+    and the safe exit (module doc)."""
+    t = u.t
+    exited = not math.isnan(state.t_exit)
+    if u.mode:
+        if exited:
             return dataclasses.replace(
-                state, phase=Phase.RETREAT, t_release=t,
-                pads_release=np.array(u.pads, float).reshape(2, 3),
-                normals_release=np.array(u.pad_normals,
-                                         float).reshape(2, 3))
+                state, t_exit=math.nan, t_reclose=math.nan, t_reentry=t,
+                p_reentry=np.asarray(u.pads, float).reshape(2, 3).mean(0))
+        blended = (math.isnan(state.t_reentry) or t >= state.t_reentry
+                   + p.regrasp_blend_s + p.settle_s - 1e-9)
+        if t - state.t_switch >= p.release_delay_s - 1e-9 and blended:
+            return _release(state, u)
+        return state
+    if not exited:
+        # The selector left contact once the box was lowered onto the
+        # target: release from where the pads are.  Before: hold them.
+        if lowered(state, t, p):
+            return _release(state, u)
+        state = dataclasses.replace(
+            state, t_exit=t,
+            v_exit=object_reference(state, t, u.pads, p)[3:6],
+            pads_exit=np.array(u.pads, float).reshape(2, 3),
+            normals_exit=np.array(u.pad_normals, float).reshape(2, 3))
+    if math.isnan(state.t_reclose) and box_between(state.pads_exit,
+                                                   u.grabs, p):
+        return dataclasses.replace(
+            state, t_reclose=t, reclose_depth=reclose_depth(
+                state.pads_exit, state.normals_exit, u.grabs, p))
     return state
 
 
@@ -229,24 +340,52 @@ def pad_references(state: SupervisorState, t: float, mode: bool,
     if state.phase == Phase.RETREAT:
         pos, vel = retreat_references(state, t, p)
         return pos, vel, state.normals_release
-    if state.phase == Phase.CONTACT and mode:
-        # u1 drives the arms; u2's references follow the measured pads.
-        return (np.asarray(pads).reshape(2, 3), np.zeros((2, 3)),
-                np.asarray(pad_normals).reshape(2, 3))
+    if state.phase == Phase.CONTACT:
+        if mode or math.isnan(state.t_exit):
+            # u1 drives the arms (or the exit is not latched yet): u2's
+            # references follow the measured pads.
+            return (np.asarray(pads).reshape(2, 3), np.zeros((2, 3)),
+                    np.asarray(pad_normals).reshape(2, 3))
+        return exit_references(state, t, p)
     plan_p, plan_v, normals = (np.asarray(a).reshape(2, 3) for a in planner)
     s, ds = closing_offset(state.t_close, t, p)
     return plan_p + s * normals, plan_v + ds * normals, normals
 
 
+def exit_references(state: SupervisorState, t: float, p: PhaseParams):
+    """(positions, velocities, normals) (2, 3) after a safe exit: the
+    latched pads brought to rest from `v_exit` (time constant
+    `regrasp_stop_s`), re-closing along their normals once `t_reclose` is
+    set."""
+    n = state.normals_exit
+    tau = p.regrasp_stop_s
+    decay = math.exp(-max(t - state.t_exit, 0.0) / tau)
+    pos = state.pads_exit + tau * (1.0 - decay) * state.v_exit
+    vel = np.tile(decay * state.v_exit, (2, 1))
+    if math.isnan(state.t_reclose):
+        return pos, vel, n
+    s, ds, _ = min_jerk((t - state.t_reclose) / p.regrasp_close_s)
+    move = state.reclose_depth[:, None] * n
+    return pos + s * move, vel + (ds / p.regrasp_close_s) * move, n
+
+
 def object_reference(state: SupervisorState, t: float, pads,
                      p: PhaseParams) -> np.ndarray:
     """[p, v, a] (9) of the desired object centre (eq. 26's x_d): before
-    the switch the pads' midpoint at rest, then the object timeline."""
-    if math.isnan(state.t_switch):
+    the switch and after a safe exit the pads' midpoint at rest, then the
+    object timeline, blended in from `p_reentry` after a re-entry."""
+    if math.isnan(state.t_switch) or not math.isnan(state.t_exit):
         mid = np.asarray(pads).reshape(2, 3).mean(0)
         return np.concatenate([mid, np.zeros(6)])
     pos, vel, acc = object_trajectory(p.object_timeline(state.p0),
                                       t - state.t_switch)
+    if not math.isnan(state.t_reentry):
+        T = p.regrasp_blend_s
+        s, ds, dds = min_jerk((t - state.t_reentry) / T)
+        ds, dds = ds / T, dds / T ** 2
+        d = pos - state.p_reentry
+        pos, vel, acc = (state.p_reentry + s * d, s * vel + ds * d,
+                         s * acc + 2.0 * ds * vel + dds * d)
     return np.concatenate([pos, vel, acc])
 
 

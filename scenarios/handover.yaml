@@ -67,6 +67,11 @@ montecarlo_rules:
   selector: threshold
 planner:
   standoff: 0.006
+  # The mocap filter rejects a box-centre sample more than 6 sigmas off its
+  # prediction (a wrong sample, Fig. 5; 3-D: chi2_3 > 108, ~1e-22 for a
+  # true 1 mm sample), and holds the box 50 ms into a dropout
+  # (filter_hold_s, the default) instead of extrapolating it.
+  filter_gate: 6.0
   gamma: exp
   gamma_gain: 12.0
   # As tuned for the reach job (scenarios/reach.yaml).

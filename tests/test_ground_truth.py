@@ -82,3 +82,43 @@ def test_touching_and_gaps():
     assert_allclose(gap[:, 1], 0.0)
     assert gt.first_time(np.array([0.0, 0.1, 0.2]), touch.all(axis=1)) is None
     assert gt.first_time(np.array([0.0, 0.1, 0.2]), touch[:, 0]) == 0.1
+
+
+def _transitions(*rows):
+    return [{"time_s": t, "from": 1 - to, "to": to} for t, to in rows]
+
+
+def test_false_entries_are_entries_with_a_pad_open():
+    t = np.arange(6) * 0.1
+    gap = np.array([[0.05, 0.05], [0.02, 0.0], [0.0, 0.0], [0.0, 0.0],
+                    [0.0, 0.012], [0.0, 0.0]])
+    tr = _transitions((0.15, 1), (0.25, 0), (0.3, 1), (0.4, 0), (0.45, 1))
+    false = gt.false_entries(t, tr, gap, 0.01)
+    # 0.15 s reads the sample at 0.1 s (a pad 2 cm open); 0.3 s: closed;
+    # 0.45 s reads 0.4 s (the right pad 12 mm open).  Exits never count.
+    assert [f["time_s"] for f in false] == [0.15, 0.45]
+    assert_allclose(false[1]["gap_m"], [0.0, 0.012])
+    assert gt.false_entries(t, tr, gap, 0.03) == []
+    assert gt.sample_index(t, -1.0) == 0 and gt.sample_index(t, 0.35) == 3
+
+
+def test_false_exits_are_exits_while_both_pads_touch_before_the_release():
+    t = np.arange(10) * 0.1
+    touch = np.ones((10, 2), bool)
+    touch[3, 1] = False                    # the right pad off at 0.3 s
+    touch[8:] = False                      # both off after the release
+    tr = _transitions((0.05, 1), (0.2, 0), (0.25, 1), (0.35, 0),
+                      (0.4, 1), (0.7, 0), (0.85, 1), (0.9, 0))
+    # Without a release every exit with both pads touching is false:
+    # 0.2 (touching), 0.35 (reads 0.3: one pad off -> not false), 0.7.
+    assert [f["time_s"] for f in gt.false_exits(t, tr, touch)] == \
+        [0.2, 0.7]
+    # The robots' release at 0.703 s: the exit at 0.7 s was answered by it
+    # within the slack (the release itself); at 0.9 s the pads are off.
+    out = gt.false_exits(t, tr, touch, t_release=0.703, slack=0.005)
+    assert [f["time_s"] for f in out] == [0.2]
+    # A release long after the exit does not excuse it.
+    out = gt.false_exits(t, tr, touch, t_release=0.8, slack=0.005)
+    assert [f["time_s"] for f in out] == [0.2, 0.7]
+    # Entries never count as exits.
+    assert gt.false_exits(t, _transitions((0.2, 1)), touch) == []

@@ -240,6 +240,63 @@ def test_supervisor_releases_at_once_if_contact_ends_after_the_lowering():
         STANDOFF_PADS + 0.001, atol=1e-4)
 
 
+def test_supervisor_holds_the_pads_after_an_exit_and_re_closes():
+    """The safe exit on the LeafSystem (phases' module doc): after the
+    selector leaves contact during the hold, the references stay at the
+    latched pads whatever the planner and the measured pads say; with the
+    box between the pads they re-close along the normals; on the re-entry
+    the object reference starts where the box is, at rest."""
+    sup, ctx, fix = _supervisor()
+    sim = Simulator(sup, ctx)
+    sim.AdvanceTo(0.1)
+    fix("mode", [1.0])
+    sim.AdvanceTo(0.12)
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == Phase.CONTACT
+    latched = STANDOFF_PADS + [0.0, 0.0, 0.001] * 2
+    fix("pad_positions", latched)
+    fix("grab_points", GRABS + 0.1)          # the box away from the pads
+    fix("mode", [0.0])
+    sim.AdvanceTo(0.13)
+    # The planner chases a box 30 cm away, the pads move: the references
+    # hold the latched pads (no opening, no chasing).
+    fix("planner_pad_positions", STANDOFF_PADS + [0.3, 0.0, 0.0] * 2)
+    fix("pad_positions", latched + 0.004)
+    sim.AdvanceTo(1.0 + PARAMS.release_delay_s)
+    out = sup.GetOutputPort("desired_pad_positions")
+    np.testing.assert_allclose(out.Eval(ctx), latched, atol=1e-12)
+    np.testing.assert_allclose(
+        sup.GetOutputPort("desired_pad_velocities").Eval(ctx), 0, atol=1e-12)
+    # No release without the contact, and the decision passes untouched.
+    assert sup.GetOutputPort("phase").Eval(ctx)[0] == Phase.CONTACT
+    assert sup.GetOutputPort("decision").Eval(ctx)[0] == 0.42
+    np.testing.assert_allclose(
+        sup.GetOutputPort("desired_object_state").Eval(ctx),
+        [*(latched + 0.004).reshape(2, 3).mean(0), 0, 0, 0, 0, 0, 0])
+    # The box is back between the pads (grab points on them): re-close.
+    fix("grab_points", latched)
+    t0 = sim.get_context().get_time()
+    sim.AdvanceTo(t0 + PARAMS.regrasp_close_s + 0.02)
+    depth = PARAMS.regrasp_squeeze
+    np.testing.assert_allclose(
+        out.Eval(ctx), latched + depth * NORMALS, atol=1e-12)
+    # Re-entry: the desired object state is the pads' midpoint, at rest.
+    here = latched + depth * NORMALS
+    fix("pad_positions", here)
+    fix("mode", [1.0])
+    sim.AdvanceTo(sim.get_context().get_time() + 0.002)
+    t_re = sup.reentry_time(ctx)
+    assert t_re == pytest.approx(sim.get_context().get_time(), abs=0.002)
+    x = phases_object(sup, ctx, t_re)
+    np.testing.assert_allclose(x, [*here.reshape(2, 3).mean(0), 0, 0, 0, 0,
+                                   0, 0], atol=1e-12)
+
+
+def phases_object(sup, ctx, t):
+    """The supervisor's object reference at time t from its own state."""
+    from drake_handover import phases
+    return phases.object_reference(sup.state(ctx), t, None, sup.params)
+
+
 # ---------------------------------------------------------------------------
 # The live controls, driven by a stand-in for the Meshcat buttons/slider.
 # ---------------------------------------------------------------------------

@@ -1,6 +1,7 @@
 """The hand-over supervisor's logic as pure functions (no Drake):
 drake_handover.phases and the shared timeline of drake_handover.trajectories."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -166,11 +167,14 @@ def test_in_contact_u2_follows_the_measured_pads():
     assert_allclose(pos, pads)
     assert_allclose(vel, 0.0)
     assert_allclose(nrm, NORMALS)
-    # The selector left contact during the carry: the planner's again.
-    pos, _, nrm = phases.pad_references(s, 0.5, False, planner, pads,
-                                        NORMALS, P)
-    assert_allclose(pos, PADS + 1.0)
-    assert_allclose(nrm, -NORMALS)
+    # The selector left contact during the carry: NOT the planner's (which
+    # follow the box at the standoff and would open the pads); the measured
+    # pads until the exit is latched (tests below).
+    pos, vel, nrm = phases.pad_references(s, 0.5, False, planner, pads,
+                                          NORMALS, P)
+    assert_allclose(pos, pads)
+    assert_allclose(vel, 0.0)
+    assert_allclose(nrm, NORMALS)
 
 
 def test_an_exit_after_the_lowering_is_the_release():
@@ -230,3 +234,175 @@ def test_min_jerk_and_the_shared_timeline():
         assert_allclose(pos, column, atol=1e-15)
         assert_allclose(vel, 0.0, atol=1e-15)
     assert_allclose(samples[:, -1], [0.5, 0.2, 0.6])
+
+
+# ---------------------------------------------------------------------------
+# The safe exit: an exit from contact while the box is held.
+# ---------------------------------------------------------------------------
+
+TOUCHING = GRABS + 0.0005 * NORMALS          # pads on (just into) the faces
+PLANNER_AWAY = (GRABS - 0.005 * NORMALS + [0.3, 0.0, 0.0], np.ones((2, 3)),
+                NORMALS)                   # the planner chasing a far box
+
+
+def _held(t_switch=1.0):
+    return SupervisorState(phase=Phase.CONTACT, t_switch=t_switch,
+                           p0=TOUCHING.mean(axis=0))
+
+
+def _exit_inputs(t, pads=TOUCHING, grabs=GRABS, mode=False):
+    return dataclasses.replace(_inputs(t, mode=mode, pads=pads),
+                               grabs=np.asarray(grabs, float))
+
+
+def test_a_safe_exit_latches_the_pads_and_holds_them():
+    s = phases.step(_held(), _exit_inputs(1.2, grabs=GRABS + 0.1), P)
+    assert s.phase == Phase.CONTACT and s.t_exit == 1.2
+    assert_allclose(s.pads_exit, TOUCHING)
+    assert_allclose(s.normals_exit, NORMALS)
+    # (With the box between them at the exit, the re-closing starts on the
+    # exit's own tick.)
+    now = phases.step(_held(), _exit_inputs(1.2), P)
+    assert now.t_exit == now.t_reclose == 1.2
+    # The exit came mid-lift: the held references come to rest from the
+    # object reference's velocity then (the lift's, along +z).
+    v_exit = phases.object_reference(_held(), 1.2, TOUCHING, P)[3:6]
+    assert v_exit[2] > 0.1 and np.allclose(v_exit[:2], 0.0)
+    assert_allclose(s.v_exit, v_exit)
+    tau = P.regrasp_stop_s
+    # The box left the pads (grab points 17 cm away): no re-closing, and
+    # the references hold the latched pads whatever the planner and the
+    # measured pads do, past the timed release too (never opened).
+    for t in (1.2, 1.3, 2.0, 1.0 + P.release_delay_s + 0.5, 9.0):
+        s = phases.step(s, _exit_inputs(t, pads=TOUCHING + 0.01,
+                                        grabs=GRABS + 0.1), P)
+        assert s.phase == Phase.CONTACT and math.isnan(s.t_reclose)
+        pos, vel, nrm = phases.pad_references(
+            s, t, False, PLANNER_AWAY, TOUCHING + 0.01, -NORMALS, P)
+        decay = math.exp(-(t - 1.2) / tau)
+        assert_allclose(pos, TOUCHING + tau * (1 - decay) * v_exit,
+                        atol=1e-15)
+        assert_allclose(vel, [decay * v_exit] * 2, atol=1e-15)
+        assert_allclose(nrm, NORMALS)
+        # Along the normals: exactly the latched pads.
+        assert_allclose(np.sum((pos - TOUCHING) * NORMALS, axis=1), 0.0,
+                        atol=1e-15)
+        # The decision reaches the selector untouched (it may re-enter).
+        assert phases.decision_override(s.phase, 0.7, P) == 0.7
+    # Meanwhile the object reference is the pads' midpoint at rest (the
+    # contact controller re-latches on it every free tick).
+    assert_allclose(phases.object_reference(s, 2.0, TOUCHING + 0.01, P),
+                    [*(TOUCHING + 0.01).mean(0), 0, 0, 0, 0, 0, 0])
+
+
+def test_with_the_box_between_the_pads_they_re_close_along_the_normals():
+    # An exit during the hold before the lift (the object at rest).
+    s = phases.step(_held(), _exit_inputs(1.05, grabs=GRABS + 0.1), P)
+    assert_allclose(s.v_exit, 0.0)
+    assert math.isnan(s.t_reclose)
+    # Grab points 2 mm beyond the latched pads along the normals (a pad
+    # lifted off its face) and 5 mm tangentially: between the pads.
+    grabs = TOUCHING + 0.002 * NORMALS + [0.0, 0.0, -0.005]
+    assert phases.box_between(s.pads_exit, grabs, P)
+    assert not phases.box_between(s.pads_exit, grabs + [0, 0, -0.03], P)
+    assert not phases.box_between(s.pads_exit, np.full((2, 3), np.nan), P)
+    s = phases.step(s, _exit_inputs(1.205, grabs=grabs), P)
+    assert s.t_reclose == 1.205
+    assert_allclose(s.reclose_depth, [0.002 + P.regrasp_squeeze] * 2)
+    # The ramp: minimum-jerk along the latched normals, never outward.
+    depth = 0.002 + P.regrasp_squeeze
+    pos, vel, _ = phases.pad_references(s, 1.205 + 0.5 * P.regrasp_close_s,
+                                        False, PLANNER_AWAY, TOUCHING,
+                                        NORMALS, P)
+    assert_allclose(pos, TOUCHING + 0.5 * depth * NORMALS, atol=1e-15)
+    assert_allclose(vel, depth * 1.875 / P.regrasp_close_s * NORMALS)
+    pos, _, _ = phases.pad_references(s, 3.0, False, PLANNER_AWAY, TOUCHING,
+                                      NORMALS, P)
+    assert_allclose(pos, TOUCHING + depth * NORMALS, atol=1e-15)
+    # Once started the re-closing is kept, even if the box then leaves.
+    s2 = phases.step(s, _exit_inputs(1.3, grabs=GRABS + 0.1), P)
+    assert s2.t_reclose == 1.205
+    # The depth: the normal gap clipped to [0, standoff + close_tolerance].
+    far = TOUCHING + 0.5 * NORMALS
+    assert_allclose(phases.reclose_depth(TOUCHING, NORMALS, far, P),
+                    [P.standoff + P.close_tolerance + P.regrasp_squeeze] * 2)
+    assert_allclose(phases.reclose_depth(TOUCHING, NORMALS,
+                                         TOUCHING - 0.002 * NORMALS, P),
+                    [P.regrasp_squeeze] * 2)
+
+
+def test_a_re_entry_continues_the_timeline_from_where_the_box_is():
+    held = _held(t_switch=1.0)
+    tl = lambda t: phases.object_reference(held, t, TOUCHING, P)  # noqa
+    # Exit mid-carry (the carry runs 1.5 .. 2.0 s after a 1.0 s switch);
+    # the box sags 4 mm while u2 holds the pads; re-entry at 1.7 s.
+    s = phases.step(held, _exit_inputs(1.6), P)
+    sagged = TOUCHING + [0.0, 0.0, -0.004]
+    s = phases.step(s, _exit_inputs(1.7, pads=sagged, mode=True), P)
+    assert s.phase == Phase.CONTACT and s.t_reentry == 1.7
+    assert math.isnan(s.t_exit) and math.isnan(s.t_reclose)
+    mid = sagged.mean(0)
+    assert_allclose(s.p_reentry, mid)
+    x = lambda t: phases.object_reference(s, t, sagged, P)  # noqa: E731
+    # No jump: at the re-entry the box where it is, at rest.
+    assert_allclose(x(1.7), [*mid, 0, 0, 0, 0, 0, 0], atol=1e-15)
+    # p, v, a continuous and consistent (central differences).
+    h = 1e-6
+    for t in (1.7 + 1e-4, 1.8, 1.95, 2.15):
+        assert_allclose((x(t + h)[:3] - x(t - h)[:3]) / (2 * h), x(t)[3:6],
+                        atol=1e-6)
+        assert_allclose((x(t + h)[3:6] - x(t - h)[3:6]) / (2 * h),
+                        x(t)[6:], atol=1e-4)
+    # After the blend: the timeline itself, on its own clock.
+    assert_allclose(x(1.7 + P.regrasp_blend_s), tl(1.7 + P.regrasp_blend_s),
+                    atol=1e-15)
+    assert_allclose(x(2.4)[:3], [0.55, 0.12, 0.547], atol=1e-15)
+    # The timed release waits for the blend and the settle.
+    t_due = 1.0 + P.release_delay_s                           # 2.5
+    t_blended = 1.7 + P.regrasp_blend_s + P.settle_s           # 2.3
+    assert t_blended < t_due
+    r = phases.step(s, _exit_inputs(t_due, pads=sagged, mode=True), P)
+    assert r.phase == Phase.RETREAT
+    late = phases.step(phases.step(held, _exit_inputs(1.6), P),
+                       _exit_inputs(2.45, pads=sagged, mode=True), P)
+    assert late.t_reentry == 2.45
+    assert phases.step(late, _exit_inputs(t_due, pads=sagged, mode=True),
+                       P).phase == Phase.CONTACT
+    assert phases.step(late, _exit_inputs(2.45 + P.regrasp_blend_s
+                                          + P.settle_s, pads=sagged,
+                                          mode=True), P).phase == \
+        Phase.RETREAT
+    # A re-entry after the timed release is due: no release on that tick.
+    very_late = phases.step(phases.step(held, _exit_inputs(1.6), P),
+                            _exit_inputs(3.0, pads=sagged, mode=True), P)
+    assert very_late.phase == Phase.CONTACT and very_late.t_reentry == 3.0
+    # An exit after such a late re-entry is a release only once blended.
+    assert not phases.lowered(late, 2.6, P)
+    assert phases.lowered(late, 2.45 + P.regrasp_blend_s, P)
+
+
+def test_only_the_commanded_release_opens_the_pads():
+    """Over a contact phase with the selector flickering in and out until
+    2.2 s (then steadily in contact), no reference ever moves a pad outward
+    along its normal before the commanded release."""
+    rng = np.random.default_rng(3)
+    s, t = _held(t_switch=1.0), 1.0
+    grabs = TOUCHING + 0.001 * NORMALS
+    while s.phase == Phase.CONTACT and t < 6.0:
+        t = round(t + 0.005, 6)
+        mode = bool(rng.random() < 0.6) or t > 2.2
+        pads = TOUCHING + rng.normal(0.0, 0.0005, (2, 3))
+        s = phases.step(s, _exit_inputs(t, pads=pads, grabs=grabs,
+                                        mode=mode), P)
+        if s.phase != Phase.CONTACT:
+            break
+        pos, _, _ = phases.pad_references(s, t, mode, PLANNER_AWAY, pads,
+                                          NORMALS, P)
+        # Along the normal the references are never behind the pads'
+        # latched (or measured) positions by more than the measured noise.
+        outward = np.sum((pos - TOUCHING) * NORMALS, axis=1)
+        assert np.all(outward > -0.003), (t, outward)
+    assert s.phase == Phase.RETREAT
+    assert s.t_release == pytest.approx(max(
+        1.0 + P.release_delay_s, s.t_reentry + P.regrasp_blend_s
+        + P.settle_s), abs=0.006)

@@ -73,7 +73,12 @@ def phase_params(scenario: Scenario, z_rest: float) -> PhaseParams:
         retreat_opening=h.retreat_opening_m, retreat_lift=h.retreat_lift_m,
         retreat_duration_s=h.retreat_duration_s,
         release_value=release_value_for(scenario.rule.selector),
-        period=scenario.ik.period_s)
+        period=scenario.ik.period_s,
+        regrasp_tolerance=h.regrasp_tolerance_m,
+        regrasp_blend_s=h.regrasp_blend_s,
+        regrasp_squeeze=h.regrasp_squeeze_m,
+        regrasp_close_s=h.regrasp_close_s,
+        regrasp_stop_s=h.regrasp_stop_s)
 
 
 @dataclass
@@ -190,12 +195,6 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
     sel_ctx = parts.selector.GetMyContextFromRoot(context)
     transitions = parts.selector.transitions(sel_ctx)
     entries = [tr for tr in transitions if tr["to"] == 1]
-    false = []
-    for tr in entries:
-        k = max(0, int(np.searchsorted(t, tr["time_s"], side="right")) - 1)
-        if np.any(gap[k] > sc.metrics.false_gap_m):
-            false.append({"time_s": tr["time_s"],
-                          "gap_m": gap[k].tolist()})
     t_switch = entries[0]["time_s"] if entries else None
     delay = (t_switch - t_touch if (t_switch is not None and
                                     t_touch is not None) else None)
@@ -205,8 +204,16 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
     t_release_robot = parts.supervisor.release_time(sup_ctx)
     t_release = gt.first_time(t, data["released"][0] > 0.5)
     p = parts.supervisor.params
+    robot_release = None if math.isnan(t_release_robot) else t_release_robot
+    false_in = gt.false_entries(t, transitions, gap, sc.metrics.false_gap_m)
+    false_out = gt.false_exits(t, transitions, touch, robot_release,
+                               slack=p.period)
+    t_reentry = parts.supervisor.reentry_time(sup_ctx)
     t_place_end = (None if t_switch is None else t_switch + p.carry_delay_s
                    + p.carry_duration_s + p.lower_duration_s)
+    if t_place_end is not None and not math.isnan(t_reentry):
+        # A re-grasp blends back into the timeline (phases module doc).
+        t_place_end = max(t_place_end, t_reentry + p.regrasp_blend_s)
     # Slip (both pads), from just after the person lets go to the end of
     # the lowering; dropped: it exceeds the limit in that window.
     slip_m, dropped = None, False
@@ -231,7 +238,9 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
         "rule": sc.rule.name,
         "transition_count": len(entries),
         "exit_count": sum(1 for tr in transitions if tr["to"] == 0),
-        "false_transitions": len(false),
+        "false_entries": len(false_in),
+        "false_exits": len(false_out),
+        "false_transitions": len(false_in) + len(false_out),
         "detection_delay_s": delay,
         "slip_m": slip_m,
         "place_error_m": place_error,
@@ -242,11 +251,13 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
         "true_touch_time_s": t_touch,
         "close_start_time_s": None if math.isnan(t_close) else t_close,
         "person_release_time_s": t_release,
-        "robot_release_time_s": (None if math.isnan(t_release_robot)
-                                 else t_release_robot),
+        "robot_release_time_s": robot_release,
+        "last_reentry_time_s": (None if math.isnan(t_reentry)
+                                else t_reentry),
         "gap_at_switch_m": (None if t_switch is None else gap[max(0, int(
             np.searchsorted(t, t_switch, side="right")) - 1)].tolist()),
-        "false_transition_details": false,
+        "false_transition_details": false_in,
+        "false_exit_details": false_out,
         "box_final_xyz": final.tolist(),
         "qp_saturated_steps": int(qp[2]),
         "delta_m": float(sc.confidence.delta),

@@ -51,6 +51,8 @@ class PlannerConfig:
     filter_accel_decay_s: float = spec(0.3, gt=0)
     # Mocap filter: decay time of the predicted velocity in a long dropout, s (> 0).
     filter_velocity_decay_s: float = spec(1.0, gt=0)
+    # Mocap filter: after this long without a valid sample it holds the box (velocity, acceleration 0), s (> 0).
+    filter_hold_s: float = spec(0.05, gt=0)
     # Extra lateral opening of the pads while far from the object, metres (>= 0).
     opening: float = spec(0.08, ge=0)
     # Object-to-virtual-object distance at which the opening is full, metres (> 0).
@@ -229,6 +231,16 @@ class HandoverConfig:
     retreat_lift_m: float = spec(0.1, ge=0)
     # ... over this long, s (> 0).
     retreat_duration_s: float = spec(1.5, gt=0)
+    # After an exit from contact while holding, the box is between the held pads while both grab points are within this of them, m (> 0).
+    regrasp_tolerance_m: float = spec(0.02, gt=0)
+    # On the re-entry into contact the object reference blends into the timeline over this long, s (> 0).
+    regrasp_blend_s: float = spec(0.5, gt=0)
+    # ... and the held pads re-close this far inside the faces, m (in [0, 0.05]) ...
+    regrasp_squeeze_m: float = spec(0.01, ge=0, le=0.05)
+    # ... over this long, s (> 0).
+    regrasp_close_s: float = spec(0.05, gt=0)
+    # After such an exit the held pads come to rest from the carry's velocity with this time constant, s (> 0).
+    regrasp_stop_s: float = spec(0.1, gt=0)
     # Period of the logs behind the metrics and Fig. 5, s (> 0).
     log_period_s: float = spec(0.002, gt=0)
 

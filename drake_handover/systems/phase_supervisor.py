@@ -21,8 +21,10 @@ Outputs
   phase (1)                 `phases.Phase`: 0 approach, 1 closing,
                             2 contact, 3 retreat
 Discrete state (one group each, NaN until set): phase, t_near, t_slow,
-  t_close, t_switch, t_release (s), p0 (3, m), pads_release (6, m),
-  normals_release (6).
+  t_close, t_switch, t_release, t_exit, t_reclose, t_reentry (s), p0 (3, m),
+  p_reentry (3, m), v_exit (3, m/s), pads_release, normals_release, pads_exit, normals_exit
+  (6 each, m), reclose_depth (2, m) -- the fields of
+  `phases.SupervisorState` (the safe exit: its module doc).
 
 Layer: systems.  numpy, pydrake and `phases` only.
 """
@@ -37,8 +39,12 @@ from drake_handover import phases
 from drake_handover.phases import (Phase, PhaseParams,  # noqa: F401
                                    SupervisorInputs, SupervisorState)
 
-_TIMES = ("t_near", "t_slow", "t_close", "t_switch", "t_release")
-_RELEASE = ("pads_release", "normals_release")
+_TIMES = ("t_near", "t_slow", "t_close", "t_switch", "t_release", "t_exit",
+          "t_reclose", "t_reentry")
+# The vector fields of SupervisorState and their shapes.
+_VECTORS = {"p0": (3,), "p_reentry": (3,), "v_exit": (3,), "pads_release": (2, 3),
+            "normals_release": (2, 3), "pads_exit": (2, 3),
+            "normals_exit": (2, 3), "reclose_depth": (2,)}
 
 
 class PhaseSupervisor(LeafSystem):
@@ -61,9 +67,10 @@ class PhaseSupervisor(LeafSystem):
         self._phase = self.DeclareDiscreteState([float(Phase.APPROACH)])
         self._times = {name: self.DeclareDiscreteState([np.nan])
                        for name in _TIMES}
-        self._p0 = self.DeclareDiscreteState(np.full(3, np.nan))
-        self._release = {name: self.DeclareDiscreteState(np.full(6, np.nan))
-                         for name in _RELEASE}
+        self._vectors = {
+            name: self.DeclareDiscreteState(np.full(int(np.prod(shape)),
+                                                    np.nan))
+            for name, shape in _VECTORS.items()}
         self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0,
                                                 self._update)
         self.DeclareVectorOutputPort("desired_pad_positions", 6,
@@ -95,16 +102,14 @@ class PhaseSupervisor(LeafSystem):
         return SupervisorState(
             phase=Phase(int(v(self._phase)[0])),
             **{name: float(v(i)[0]) for name, i in self._times.items()},
-            p0=np.array(v(self._p0)),
-            **{name: np.array(v(i)).reshape(2, 3)
-               for name, i in self._release.items()})
+            **{name: np.array(v(i)).reshape(_VECTORS[name])
+               for name, i in self._vectors.items()})
 
     def _store(self, s: SupervisorState, discrete_state) -> None:
         discrete_state.set_value(self._phase, [float(s.phase)])
         for name, i in self._times.items():
             discrete_state.set_value(i, [getattr(s, name)])
-        discrete_state.set_value(self._p0, s.p0)
-        for name, i in self._release.items():
+        for name, i in self._vectors.items():
             discrete_state.set_value(i, getattr(s, name).reshape(-1))
 
     def _rows(self, port, context) -> np.ndarray:
@@ -157,3 +162,7 @@ class PhaseSupervisor(LeafSystem):
     def release_time(self, context) -> float:
         """The time of the commanded release (NaN if none)."""
         return float(self._value(context, self._times["t_release"])[0])
+
+    def reentry_time(self, context) -> float:
+        """The time of the last re-entry into contact (NaN if none)."""
+        return float(self._value(context, self._times["t_reentry"])[0])

@@ -275,7 +275,7 @@ def make_planner(arms, scenario) -> VirtualObjectPlanner:
     filter_kwargs = dict(jerk_std=cfg.filter_jerk_std,
                          accel_decay_s=cfg.filter_accel_decay_s,
                          velocity_decay_s=cfg.filter_velocity_decay_s,
-                         gate=cfg.filter_gate)
+                         gate=cfg.filter_gate, hold_s=cfg.filter_hold_s)
     return VirtualObjectPlanner(
         arms.plant, arms.pads, params, intercept,
         half_width=0.5 * scenario.world.box_size[1], standoff=cfg.standoff,
