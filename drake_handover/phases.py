@@ -30,29 +30,30 @@ hand-over are ours (the LeafSystem is `systems/phase_supervisor.py`):
 
 The safe exit (an exit of the selector from contact in CONTACT, before the
 lowering is done, or while still out of contact at the timed release): the
-pads never open.  At the exit (`t_exit`) u2's references latch the measured
+pads never open. At the exit (`t_exit`) u2's references latch the measured
 pads and their normals and hold them (they do not chase the planner, whose
-references follow the box at the standoff), brought to rest from the
-object reference's velocity at the exit, v_exit: p = p_exit + v_exit tau
-(1 - exp(-(t - t_exit) / tau)), tau = `regrasp_stop_s`, so that the pads
-do not stop dead under a box carried at speed.  While the mocap's grab points
-(held at their last sample when occluded) are within `regrasp_tolerance`
-(m) of both latched pads (checked from the exit's own tick on), the box
-is still between them: the references
-re-close from the latched pads along the latched normals by the normal gap
-then measured (clipped to [0, standoff + close_tolerance]) plus
-`regrasp_squeeze`, minimum-jerk over `regrasp_close_s` (`t_reclose`; once
-started it is kept): quicker and deeper than the first closing, because
-the person no longer holds the box and u2's joint impedance must squeeze
-its weight by friction.  A box that left the pads leaves them holding.  While out of
-contact the object reference is the pads' midpoint at rest, so the contact
-controller (which re-latches its references every free tick) is ready.
-When the selector re-enters contact (`t_reentry`, midpoint `p_reentry`),
-the object timeline continues on its clock, blended from the box where it
-is: x_d = p_re + s (x_tl(t) - p_re), s = min_jerk((t - t_reentry) /
-`regrasp_blend_s`), so p, v and a of x_d are continuous at the re-entry
-(`object_reference`).  The timed release waits for the contact: a box held
-by u2 after a lost contact is never let go.
+references follow the box at the standoff), brought to rest from the object
+reference's velocity at the exit, v_exit: p = p_exit + v_exit tau (1 -
+exp(-(t - t_exit) / tau)), tau = `regrasp_stop_s`, so that the pads do not
+stop dead under a box carried at speed. While the mocap's grab points (held
+at their last sample when occluded) are within `regrasp_tolerance` (m) of
+both latched pads along their normals and `regrasp_tangential` (m) across
+them (checked from the exit's own tick on), the box is still between them
+(`box_between`): the references re-close from the latched pads along the
+latched normals by the normal gap then measured (clipped to [0, standoff +
+close_tolerance]) plus `regrasp_squeeze`, minimum-jerk over
+`regrasp_close_s` (`t_reclose`; once started it is kept): quicker and
+deeper than the first closing, because the person no longer holds the box
+and u2's joint impedance must squeeze its weight by friction. A box that
+left the pads leaves them holding. While out of contact the object
+reference is the pads' midpoint at rest, so the contact controller (which
+re-latches its references every free tick) is ready. When the selector
+re-enters contact (`t_reentry`, midpoint `p_reentry`), the object timeline
+continues on its clock, blended from the box where it is: x_d = p_re + s
+(x_tl(t) - p_re), s = min_jerk((t - t_reentry) / `regrasp_blend_s`), so p,
+v and a of x_d are continuous at the re-entry (`object_reference`). The
+timed release waits for the contact: a box held by u2 after a lost contact
+is never let go.
 
 `step(state, inputs, params) -> state` is the transition at one tick.
 Times in s, positions in m, world frame; pads as (2, 3) rows (left, right).
@@ -115,9 +116,11 @@ class PhaseParams:
     release_value: float = 0.0
     period: float = 0.001
     # The safe exit: the box is between the latched pads while both grab
-    # points are within this of them, m; the re-entry's blend into the
+    # points are within `regrasp_tolerance` of them along their normals
+    # and `regrasp_tangential` across, m; the re-entry's blend into the
     # object timeline, s.
     regrasp_tolerance: float = 0.02
+    regrasp_tangential: float = 0.05
     regrasp_blend_s: float = 0.5
     # The re-closing: this far inside the faces (m; u2's joint impedance
     # must squeeze the box's weight by friction), minimum-jerk over this
@@ -226,11 +229,19 @@ def lowered(state: SupervisorState, t: float, p: PhaseParams) -> bool:
             or t >= state.t_reentry + p.regrasp_blend_s - 1e-9)
 
 
-def box_between(pads_exit, grabs, p: PhaseParams) -> bool:
-    """Both grab points (finite) within `regrasp_tolerance` of the pads."""
+def box_between(pads_exit, normals_exit, grabs, p: PhaseParams) -> bool:
+    """The box is still between the latched pads: for both pads, the grab
+    point (finite) is within `regrasp_tolerance` of the pad along its
+    normal and within `regrasp_tangential` across it (the pad is still on
+    its face, even if the box slid along it)."""
     g = np.asarray(grabs, float).reshape(2, 3)
-    return bool(np.all(np.isfinite(g)) and np.all(np.linalg.norm(
-        g - pads_exit, axis=1) <= p.regrasp_tolerance))
+    if not np.all(np.isfinite(g)):
+        return False
+    rel = g - pads_exit
+    normal = np.sum(rel * normals_exit, axis=1)
+    across = np.linalg.norm(rel - normal[:, None] * normals_exit, axis=1)
+    return bool(np.all(np.abs(normal) <= p.regrasp_tolerance)
+                and np.all(across <= p.regrasp_tangential))
 
 
 def reclose_depth(pads_exit, normals_exit, grabs, p: PhaseParams):
@@ -276,8 +287,8 @@ def _contact(state: SupervisorState, u: SupervisorInputs,
             v_exit=object_reference(state, t, u.pads, p)[3:6],
             pads_exit=np.array(u.pads, float).reshape(2, 3),
             normals_exit=np.array(u.pad_normals, float).reshape(2, 3))
-    if math.isnan(state.t_reclose) and box_between(state.pads_exit,
-                                                   u.grabs, p):
+    if math.isnan(state.t_reclose) and box_between(
+            state.pads_exit, state.normals_exit, u.grabs, p):
         return dataclasses.replace(
             state, t_reclose=t, reclose_depth=reclose_depth(
                 state.pads_exit, state.normals_exit, u.grabs, p))

@@ -303,9 +303,15 @@ def test_with_the_box_between_the_pads_they_re_close_along_the_normals():
     # Grab points 2 mm beyond the latched pads along the normals (a pad
     # lifted off its face) and 5 mm tangentially: between the pads.
     grabs = TOUCHING + 0.002 * NORMALS + [0.0, 0.0, -0.005]
-    assert phases.box_between(s.pads_exit, grabs, P)
-    assert not phases.box_between(s.pads_exit, grabs + [0, 0, -0.03], P)
-    assert not phases.box_between(s.pads_exit, np.full((2, 3), np.nan), P)
+    between = lambda g: phases.box_between(s.pads_exit,  # noqa: E731
+                                           s.normals_exit, g, P)
+    assert between(grabs)
+    # Slid 4 cm along the faces: still between; 6 cm, or 3 cm off a face
+    # along its normal, or no sample: not.
+    assert between(grabs + [0.0, 0.0, -0.035])
+    assert not between(grabs + [0.0, 0.0, -0.06])
+    assert not between(grabs + 0.03 * NORMALS)
+    assert not between(np.full((2, 3), np.nan))
     s = phases.step(s, _exit_inputs(1.205, grabs=grabs), P)
     assert s.t_reclose == 1.205
     assert_allclose(s.reclose_depth, [0.002 + P.regrasp_squeeze] * 2)

@@ -75,6 +75,7 @@ def phase_params(scenario: Scenario, z_rest: float) -> PhaseParams:
         release_value=release_value_for(scenario.rule.selector),
         period=scenario.ik.period_s,
         regrasp_tolerance=h.regrasp_tolerance_m,
+        regrasp_tangential=h.regrasp_tangential_m,
         regrasp_blend_s=h.regrasp_blend_s,
         regrasp_squeeze=h.regrasp_squeeze_m,
         regrasp_close_s=h.regrasp_close_s,

@@ -231,8 +231,10 @@ class HandoverConfig:
     retreat_lift_m: float = spec(0.1, ge=0)
     # ... over this long, s (> 0).
     retreat_duration_s: float = spec(1.5, gt=0)
-    # After an exit from contact while holding, the box is between the held pads while both grab points are within this of them, m (> 0).
+    # After an exit from contact while holding, the box is between the held pads while both grab points are within this of them along their normals, m (> 0) ...
     regrasp_tolerance_m: float = spec(0.02, gt=0)
+    # ... and within this across them (the pads still on the faces), m (> 0).
+    regrasp_tangential_m: float = spec(0.05, gt=0)
     # On the re-entry into contact the object reference blends into the timeline over this long, s (> 0).
     regrasp_blend_s: float = spec(0.5, gt=0)
     # ... and the held pads re-close this far inside the faces, m (in [0, 0.05]) ...
