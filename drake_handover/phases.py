@@ -32,10 +32,7 @@ The safe exit (an exit of the selector from contact in CONTACT, before the
 lowering is done, or while still out of contact at the timed release): the
 pads never open. At the exit (`t_exit`) u2's references latch the measured
 pads and their normals and hold them (they do not chase the planner, whose
-references follow the box at the standoff), brought to rest from the object
-reference's velocity at the exit, v_exit: p = p_exit + v_exit tau (1 -
-exp(-(t - t_exit) / tau)), tau = `regrasp_stop_s`, so that the pads do not
-stop dead under a box carried at speed. While the mocap's grab points (held
+references follow the box at the standoff). While the mocap's grab points (held
 at their last sample when occluded) are within `regrasp_tolerance` (m) of
 both latched pads along their normals and `regrasp_tangential` (m) across
 them (checked from the exit's own tick on), the box is still between them
@@ -127,9 +124,6 @@ class PhaseParams:
     # long (s; the box is falling).
     regrasp_squeeze: float = 0.01
     regrasp_close_s: float = 0.05
-    # The held references come to rest from the object reference's
-    # velocity at the exit with this time constant, s.
-    regrasp_stop_s: float = 0.1
 
     @property
     def release_delay_s(self) -> float:
@@ -175,8 +169,6 @@ class SupervisorState:
     # when they re-close and by how much along each normal (2,).
     t_exit: float = math.nan
     pads_exit: np.ndarray = _nan(2, 3)
-    # The object reference's velocity at the exit (3,).
-    v_exit: np.ndarray = _nan(3)
     normals_exit: np.ndarray = _nan(2, 3)
     t_reclose: float = math.nan
     reclose_depth: np.ndarray = _nan(2)
@@ -284,7 +276,6 @@ def _contact(state: SupervisorState, u: SupervisorInputs,
             return _release(state, u)
         state = dataclasses.replace(
             state, t_exit=t,
-            v_exit=object_reference(state, t, u.pads, p)[3:6],
             pads_exit=np.array(u.pads, float).reshape(2, 3),
             normals_exit=np.array(u.pad_normals, float).reshape(2, 3))
     if math.isnan(state.t_reclose) and box_between(
@@ -365,19 +356,14 @@ def pad_references(state: SupervisorState, t: float, mode: bool,
 
 def exit_references(state: SupervisorState, t: float, p: PhaseParams):
     """(positions, velocities, normals) (2, 3) after a safe exit: the
-    latched pads brought to rest from `v_exit` (time constant
-    `regrasp_stop_s`), re-closing along their normals once `t_reclose` is
+    latched pads, re-closing along their normals once `t_reclose` is
     set."""
     n = state.normals_exit
-    tau = p.regrasp_stop_s
-    decay = math.exp(-max(t - state.t_exit, 0.0) / tau)
-    pos = state.pads_exit + tau * (1.0 - decay) * state.v_exit
-    vel = np.tile(decay * state.v_exit, (2, 1))
     if math.isnan(state.t_reclose):
-        return pos, vel, n
+        return state.pads_exit.copy(), np.zeros((2, 3)), n
     s, ds, _ = min_jerk((t - state.t_reclose) / p.regrasp_close_s)
     move = state.reclose_depth[:, None] * n
-    return pos + s * move, vel + (ds / p.regrasp_close_s) * move, n
+    return (state.pads_exit + s * move, (ds / p.regrasp_close_s) * move, n)
 
 
 def object_reference(state: SupervisorState, t: float, pads,

@@ -264,29 +264,19 @@ def test_a_safe_exit_latches_the_pads_and_holds_them():
     # exit's own tick.)
     now = phases.step(_held(), _exit_inputs(1.2), P)
     assert now.t_exit == now.t_reclose == 1.2
-    # The exit came mid-lift: the held references come to rest from the
-    # object reference's velocity then (the lift's, along +z).
-    v_exit = phases.object_reference(_held(), 1.2, TOUCHING, P)[3:6]
-    assert v_exit[2] > 0.1 and np.allclose(v_exit[:2], 0.0)
-    assert_allclose(s.v_exit, v_exit)
-    tau = P.regrasp_stop_s
     # The box left the pads (grab points 17 cm away): no re-closing, and
     # the references hold the latched pads whatever the planner and the
-    # measured pads do, past the timed release too (never opened).
+    # measured pads do (the exit came mid-lift: they do not follow the
+    # lift either), past the timed release too (never opened).
     for t in (1.2, 1.3, 2.0, 1.0 + P.release_delay_s + 0.5, 9.0):
         s = phases.step(s, _exit_inputs(t, pads=TOUCHING + 0.01,
                                         grabs=GRABS + 0.1), P)
         assert s.phase == Phase.CONTACT and math.isnan(s.t_reclose)
         pos, vel, nrm = phases.pad_references(
             s, t, False, PLANNER_AWAY, TOUCHING + 0.01, -NORMALS, P)
-        decay = math.exp(-(t - 1.2) / tau)
-        assert_allclose(pos, TOUCHING + tau * (1 - decay) * v_exit,
-                        atol=1e-15)
-        assert_allclose(vel, [decay * v_exit] * 2, atol=1e-15)
+        assert_allclose(pos, TOUCHING)
+        assert_allclose(vel, 0.0)
         assert_allclose(nrm, NORMALS)
-        # Along the normals: exactly the latched pads.
-        assert_allclose(np.sum((pos - TOUCHING) * NORMALS, axis=1), 0.0,
-                        atol=1e-15)
         # The decision reaches the selector untouched (it may re-enter).
         assert phases.decision_override(s.phase, 0.7, P) == 0.7
     # Meanwhile the object reference is the pads' midpoint at rest (the
@@ -296,9 +286,7 @@ def test_a_safe_exit_latches_the_pads_and_holds_them():
 
 
 def test_with_the_box_between_the_pads_they_re_close_along_the_normals():
-    # An exit during the hold before the lift (the object at rest).
     s = phases.step(_held(), _exit_inputs(1.05, grabs=GRABS + 0.1), P)
-    assert_allclose(s.v_exit, 0.0)
     assert math.isnan(s.t_reclose)
     # Grab points 2 mm beyond the latched pads along the normals (a pad
     # lifted off its face) and 5 mm tangentially: between the pads.

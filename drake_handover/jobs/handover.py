@@ -78,8 +78,7 @@ def phase_params(scenario: Scenario, z_rest: float) -> PhaseParams:
         regrasp_tangential=h.regrasp_tangential_m,
         regrasp_blend_s=h.regrasp_blend_s,
         regrasp_squeeze=h.regrasp_squeeze_m,
-        regrasp_close_s=h.regrasp_close_s,
-        regrasp_stop_s=h.regrasp_stop_s)
+        regrasp_close_s=h.regrasp_close_s)
 
 
 @dataclass

@@ -241,8 +241,6 @@ class HandoverConfig:
     regrasp_squeeze_m: float = spec(0.01, ge=0, le=0.05)
     # ... over this long, s (> 0).
     regrasp_close_s: float = spec(0.05, gt=0)
-    # After such an exit the held pads come to rest from the carry's velocity with this time constant, s (> 0).
-    regrasp_stop_s: float = spec(0.1, gt=0)
     # Period of the logs behind the metrics and Fig. 5, s (> 0).
     log_period_s: float = spec(0.002, gt=0)
 

@@ -22,7 +22,7 @@ Outputs
                             2 contact, 3 retreat
 Discrete state (one group each, NaN until set): phase, t_near, t_slow,
   t_close, t_switch, t_release, t_exit, t_reclose, t_reentry (s), p0 (3, m),
-  p_reentry (3, m), v_exit (3, m/s), pads_release, normals_release, pads_exit, normals_exit
+  p_reentry (3, m), pads_release, normals_release, pads_exit, normals_exit
   (6 each, m), reclose_depth (2, m) -- the fields of
   `phases.SupervisorState` (the safe exit: its module doc).
 
@@ -42,7 +42,7 @@ from drake_handover.phases import (Phase, PhaseParams,  # noqa: F401
 _TIMES = ("t_near", "t_slow", "t_close", "t_switch", "t_release", "t_exit",
           "t_reclose", "t_reentry")
 # The vector fields of SupervisorState and their shapes.
-_VECTORS = {"p0": (3,), "p_reentry": (3,), "v_exit": (3,), "pads_release": (2, 3),
+_VECTORS = {"p0": (3,), "p_reentry": (3,), "pads_release": (2, 3),
             "normals_release": (2, 3), "pads_exit": (2, 3),
             "normals_exit": (2, 3), "reclose_depth": (2,)}
 
