@@ -57,3 +57,21 @@ def test_summary_statistics_are_those_of_the_runs():
     assert row["dropped"] == 1
     table = format_handover_table([row])
     assert "| r | 4 | 0.50 | 1.75 | 5 | 1 | 1 | 20.0 |" in table
+
+
+def test_summary_counts_false_entries_and_exits_apart():
+    runs = [dict(_run(True, 1, 0, 0.02, 0.003), exit_count=1,
+                 false_entries=0, false_exits=0),
+            dict(_run(False, 2, 1, 0.03, 0.004), exit_count=2,
+                 false_entries=0, false_exits=1),
+            dict(_run(False, 3, 3, 0.01, 0.005, dropped=True), exit_count=3,
+                 false_entries=1, false_exits=2)]
+    row = summarize_handover("r", runs)
+    assert row["runs_with_false_transition"] == 2
+    assert row["runs_with_false_entry"] == 1
+    assert row["runs_with_false_exit"] == 2
+    assert row["mean_exits"] == pytest.approx(2.0)
+    table = format_handover_table([row])
+    assert table.splitlines()[0].count("|") == table.splitlines()[1].count(
+        "|") == 15
+    assert table.splitlines()[2].endswith("| 2.00 | 1 | 2 | 1 |")
