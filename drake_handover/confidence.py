@@ -143,10 +143,9 @@ class ConfidenceParams:
                 isinstance(self.trend_window, (int, np.integer))
                 and self.trend_window >= 3):
             fail("trend_window", self.trend_window, "an integer >= 3")
-        if self.model == "trend" and (self.outlier_gate > 0
-                                      or self.max_gap > 0):
-            fail("outlier_gate/max_gap", (self.outlier_gate, self.max_gap),
-                 "0 with model trend (it has neither gate nor staleness)")
+        if self.model == "trend" and self.max_gap > 0:
+            fail("max_gap", self.max_gap,
+                 "0 with model trend (it has no staleness rule)")
 
 
 def relative_noise_std(sigma_system: float, sigma_agent: float) -> float:

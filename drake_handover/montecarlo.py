@@ -41,7 +41,7 @@ from drake_handover.rules import CONTACT, RuleParams, initial_state, step
 #: The keys of each entry of montecarlo.json's `rules`, in table order.
 TABLE_KEYS = ("rule", "seeds", "median_switches", "max_switches",
               "frac_one_switch", "frac_false_contact", "frac_no_switch",
-              "median_delay_s", "p95_delay_s")
+              "median_delay_s", "p95_delay_s", "entries_inside")
 
 
 def _transition_matrices(agent_velocity: float, period: float):
@@ -202,6 +202,8 @@ def _outliers(seeds, n_ticks: int, probability: float, magnitude: float
 def summarize(name: str, result: Sim1dResult) -> dict:
     """The issue's per-rule statistics over the seeds."""
     sc = result.switch_count
+    # Every run starts in FREE: its entries into contact are ceil(count/2).
+    entries = int(np.sum((sc + 1) // 2))
     delay = result.detection_delay_s
     delay = delay[np.isfinite(delay)]
     return {
@@ -217,6 +219,10 @@ def summarize(name: str, result: Sim1dResult) -> dict:
                            if delay.size else None),
         "p95_delay_s": (round(float(np.percentile(delay, 95)), 9)
                         if delay.size else None),
+        # Calibration: the fraction of all confident entries into contact
+        # that were truly within delta.
+        "entries_inside": (1.0 - float(np.sum(result.false_contacts))
+                           / entries if entries else None),
     }
 
 
@@ -224,17 +230,21 @@ def format_table(rows: list[dict]) -> str:
     """The Monte-Carlo table as fixed-width text (also valid Markdown)."""
     head = ("| rule | seeds | median switches | max switches | exactly one "
             "| any false contact | no switch | median delay (ms) "
-            "| p95 delay (ms) |")
-    lines = [head, "|" + "---|" * 9]
+            "| p95 delay (ms) | entries inside delta |")
+    lines = [head, "|" + "---|" * 10]
 
     def ms(v):
         return "-" if v is None else f"{1000 * v:.1f}"
+
+    def inside(v):
+        return "-" if v is None else f"{v:.4f}"
     for r in rows:
         lines.append(
             f"| {r['rule']} | {r['seeds']} | {r['median_switches']:g} "
             f"| {r['max_switches']} | {r['frac_one_switch']:.3f} "
             f"| {r['frac_false_contact']:.3f} | {r['frac_no_switch']:.3f} "
-            f"| {ms(r['median_delay_s'])} | {ms(r['p95_delay_s'])} |")
+            f"| {ms(r['median_delay_s'])} | {ms(r['p95_delay_s'])} "
+            f"| {inside(r['entries_inside'])} |")
     return "\n".join(lines)
 
 

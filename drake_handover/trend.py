@@ -28,8 +28,10 @@ window ``trend_window``), `TrendBank` is the vector path (the 1-D Monte
 Carlo) and `ScalarTrendWindow` (one window, the `windows.ScalarWindow`
 interface) is what the Drake `ConfidenceEstimator` runs; both keep one flat
 state (`trend_layout`).  A window that is not full holds P at its last
-full-window value (0 before the first), as the other models do; the median
-gate and the staleness rule are not implemented for this model.
+full-window value (0 before the first), as the other models do.  Its
+outlier gate is a prediction gate (the residual from the window's line,
+`TrendBank._gate`), not the median; the staleness rule is not implemented
+for this model.
 
 Everything is vectorised over n independent windows, with O(1) running sums
 (t, t^2, x, t x, |x|^2 about a per-window reference time, re-summed exactly
@@ -46,6 +48,7 @@ from typing import Optional
 import numpy as np
 from scipy import special
 
+from drake_handover.confidence import _Z_ZERO, _one_radius
 from drake_handover.errors import fail
 
 # Below this ratio sigma~ sqrt(v) / delta the probability is the exact step.
@@ -64,6 +67,10 @@ class TrendParams:
     #: sigma~, the per-axis std of the relative noise (>= 0); None estimates
     #: it from the fit's residuals.
     noise_std: Optional[float] = None
+    #: k of the prediction gate (>= 0; 0 disables it): a sample farther than
+    #: k sigma~ sqrt(1 + v) from the full window's line at its time is
+    #: rejected; ceil(T / 2) rejections in a row restart the window.
+    outlier_gate: float = 0.0
 
     def __post_init__(self):
         if not isinstance(self.window, (int, np.integer)) or self.window < 3:
@@ -75,6 +82,8 @@ class TrendParams:
         if self.noise_std is not None and not (
                 self.noise_std >= 0 and math.isfinite(self.noise_std)):
             fail("noise_std", self.noise_std, "a finite number >= 0")
+        if not (self.outlier_gate >= 0 and math.isfinite(self.outlier_gate)):
+            fail("outlier_gate", self.outlier_gate, "a finite number >= 0")
 
 
 def line_fit(count, s_t, s_tt, s_x, s_tx, s_xx, tau_eval):
@@ -105,22 +114,40 @@ def line_fit(count, s_t, s_tt, s_x, s_tx, s_xx, tau_eval):
 
 def trend_probability(params: TrendParams, count, a_hat, v, rss):
     """P(||a|| <= delta) and the distance estimate ||a_hat|| (n,) each;
-    P = 0 for a window that is not full."""
+    P = 0 for a window that is not full.  ncx2 is evaluated only where P is
+    neither 0 nor 1 in double precision: a_hat ~ N(a, s^2 I) with
+    s^2 = sigma~^2 v, so the posterior model's proven band of the estimate
+    (`confidence._one_radius`, `_Z_ZERO`, in units of s) holds unchanged."""
     T, d, delta = params.window, params.dim, params.delta
     count = np.asarray(count, dtype=float)
+    full = count >= T
     est2 = np.einsum("ij,ij->i", a_hat, a_hat)
+    estimate = np.sqrt(est2)
     if params.noise_std is not None:
-        sigma = np.full(count.shape, float(params.noise_std))
+        sigma = float(params.noise_std)
     else:
         sigma = np.sqrt(rss / (np.maximum(count - 2.0, 1.0) * d))
-    s2 = sigma * sigma * v
-    step = np.sqrt(s2) <= _STEP_RATIO * delta
-    s2 = np.where(step, 1.0, s2)
-    with np.errstate(over="ignore", invalid="ignore"):
-        p = special.chndtr(delta * delta / s2, d, est2 / s2)
-    estimate = np.sqrt(est2)
-    p = np.where(step, (estimate <= delta).astype(float), p)
-    p = np.where(count >= T, np.clip(np.nan_to_num(p, nan=0.0), 0.0, 1.0), 0.0)
+    s = sigma * np.sqrt(v)
+    step = s <= _STEP_RATIO * delta
+    s = np.where(step, 1.0, s)
+    p = (full & (estimate <= delta - _one_radius(d) * s)).astype(float)
+    band = full & ~step & (p == 0.0) & (estimate < delta + _Z_ZERO * s)
+    if band.any():
+        sb = s[band]
+        if d == 1:
+            # ncx2 with one degree of freedom is |N(a_hat, s^2)| squared:
+            # the same P in two normal CDFs (100x cheaper than chndtr).
+            eb = estimate[band]
+            value = special.ndtr((delta - eb) / sb) - special.ndtr(
+                (-delta - eb) / sb)
+        else:
+            s2 = sb * sb
+            with np.errstate(over="ignore", invalid="ignore"):
+                value = special.chndtr(delta * delta / s2, d,
+                                       est2[band] / s2)
+        p[band] = np.clip(np.nan_to_num(value, nan=0.0), 0.0, 1.0)
+    if step.any():
+        p = np.where(step & full, (estimate <= delta).astype(float), p)
     return p, np.where(count > 0, estimate, np.nan)
 
 
@@ -130,7 +157,8 @@ def trend_layout(window: int, dim: int) -> dict[str, slice]:
     for name, size in (("buf_t", window), ("buf_x", window * dim),
                        ("t_ref", 1), ("s_t", 1), ("s_tt", 1), ("sum_x", dim),
                        ("s_tx", dim), ("s_xx", 1), ("count", 1), ("head", 1),
-                       ("since_resum", 1), ("held", 1), ("last_distance", 1),
+                       ("since_resum", 1), ("rejected", 1), ("held", 1),
+                       ("last_distance", 1),
                        ("probability", 1), ("estimate", 1)):
         layout[name] = slice(offset, offset + size)
         offset += size
@@ -141,7 +169,8 @@ def trend_params(params) -> TrendParams:
     """The TrendParams of a `confidence.ConfidenceParams` with model trend."""
     return TrendParams(window=int(params.trend_window or params.window),
                        dim=params.dim, delta=params.delta,
-                       noise_std=params.noise_std)
+                       noise_std=params.noise_std,
+                       outlier_gate=params.outlier_gate)
 
 
 class TrendBank:
@@ -172,6 +201,7 @@ class TrendBank:
         self.count = np.zeros(n, dtype=np.int64)
         self.head = np.zeros(n, dtype=np.int64)
         self.since_resum = np.zeros(n, dtype=np.int64)
+        self.rejected = np.zeros(n, dtype=np.int64)
         self.probability = np.zeros(n)
         self.held = np.zeros(n)
         self.measured_distance = np.full(n, np.nan)
@@ -183,7 +213,7 @@ class TrendBank:
                ("s_t", "s_t"), ("s_tt", "s_tt"), ("sum_x", "s_x"),
                ("s_tx", "s_tx"), ("s_xx", "s_xx"), ("count", "count"),
                ("head", "head"), ("since_resum", "since_resum"),
-               ("held", "held"), ("last_distance", "measured_distance"),
+               ("rejected", "rejected"), ("held", "held"), ("last_distance", "measured_distance"),
                ("probability", "probability"),
                ("estimate", "estimated_distance"))
 
@@ -222,8 +252,12 @@ class TrendBank:
         ok = np.all(np.isfinite(rel), axis=1) & np.isfinite(t)
         if valid is not None:
             ok &= np.asarray(valid, dtype=bool).reshape(self.n)
+        if self.params.outlier_gate > 0 and ok.any():
+            ok = self._gate(t, rel, ok)
         idx = np.nonzero(ok)[0]
-        if idx.size:
+        if idx.size == self.n:
+            self._push_all(t, rel)
+        elif idx.size:
             self._push(idx, t[idx], rel[idx])
         t_eval = t if t_eval is None else np.broadcast_to(
             np.asarray(t_eval, dtype=float), (self.n,))
@@ -234,7 +268,83 @@ class TrendBank:
             self.params, self.count, a_hat, v, rss)
         # Not full: P held at its last full-window value.
         self.held = np.where(self.full, fresh, self.held)
-        self.probability = self.held.copy()
+        self.probability = self.held
+
+    def _gate(self, t, rel, ok) -> np.ndarray:
+        """The prediction gate (only on full windows): the residual of each
+        new sample from its window's line at the sample's time, against
+        k sigma~ sqrt(1 + v) (an inlier's residual has variance
+        sigma~^2 (1 + v): its own noise plus the fit's).  The window median
+        of the other models would lag by half a window while moving; the
+        line does not.  ceil(T / 2) rejections in a row: the world moved
+        (or the line is wrong), the window restarts from this sample."""
+        p = self.params
+        T, d = p.window, p.dim
+        check = np.nonzero(ok & (self.count >= T))[0]
+        if not check.size:
+            return ok
+        a_hat, v, rss = line_fit(self.count[check], self.s_t[check],
+                                 self.s_tt[check], self.s_x[check],
+                                 self.s_tx[check], self.s_xx[check],
+                                 t[check] - self.t_ref[check])
+        if p.noise_std is not None:
+            sigma = float(p.noise_std)
+        else:
+            sigma = np.sqrt(rss / ((T - 2.0) * d))
+        radius = p.outlier_gate * np.maximum(sigma * np.sqrt(1.0 + v), 1e-12)
+        resid = rel[check] - a_hat
+        bad = np.sqrt(np.einsum("ij,ij->i", resid, resid)) > radius
+        ok = ok.copy()
+        ok[check[bad]] = False
+        self.rejected[check[bad]] += 1
+        self.rejected[check[~bad]] = 0
+        restart = check[self.rejected[check] >= int(math.ceil(T / 2.0))]
+        if restart.size:
+            self._empty(restart)
+            ok[restart] = True
+        return ok
+
+    def _empty(self, idx) -> None:
+        """Empty windows idx (P stays held, measured_distance kept)."""
+        for arr in (self.buf_t, self.buf_x, self.t_ref, self.s_t, self.s_tt,
+                    self.s_x, self.s_tx, self.s_xx):
+            arr[idx] = 0.0
+        for arr in (self.count, self.head, self.since_resum, self.rejected):
+            arr[idx] = 0
+
+    def _push_all(self, t, x) -> None:
+        """`_push` into every window at once: whole arrays, no index lists
+        (the same arithmetic, so the same numbers)."""
+        T = self.params.window
+        self.measured_distance = np.sqrt(np.einsum("ij,ij->i", x, x))
+        empty = self.count == 0
+        if empty.any():
+            self.t_ref = np.where(empty, t, self.t_ref)
+        tau = t - self.t_ref
+        h = self.head
+        # Windows pushed in step share one head: a slice, not a gather.
+        if (h == h[0]).all():
+            at_t, at_x = (slice(None), int(h[0])), (slice(None), int(h[0]))
+        else:
+            rows = np.arange(self.n)
+            at_t, at_x = (rows, h), (rows, h)
+        full = self.count >= T
+        old_tau = np.where(full, self.buf_t[at_t] - self.t_ref, 0.0)
+        old_x = np.where(full[:, None], self.buf_x[at_x], 0.0)
+        self.buf_t[at_t] = t
+        self.buf_x[at_x] = x
+        self.s_t += tau - old_tau
+        self.s_tt += tau * tau - old_tau * old_tau
+        self.s_x += x - old_x
+        self.s_tx += tau[:, None] * x - old_tau[:, None] * old_x
+        self.s_xx += (np.einsum("ij,ij->i", x, x)
+                      - np.einsum("ij,ij->i", old_x, old_x))
+        self.head = (h + 1) % T
+        self.count = np.minimum(self.count + 1, T)
+        self.since_resum += 1
+        due = np.nonzero(self.since_resum >= T)[0]
+        if due.size:
+            self._resum(due, t[due])
 
     def _push(self, idx, t, x) -> None:
         T = self.params.window

@@ -94,3 +94,18 @@ montecarlo_rules:
     trend_window: 300
     entry_threshold: 0.99
     exit_threshold: 0.5
+  # The winner (issue 10's 1-D goal): the trend model with delta_p set
+  # from the false-contact budget.  An unbiased estimate of the distance
+  # *now* says "inside" at the tick the truth reaches delta with
+  # probability 1 - delta_p, and the ticks before add to it (a repeated
+  # test) as does the line's bias on a decelerating approach
+  # (e'' W^2 / 12 = 0.5 sigma at W = 250); 1 - delta_p = 1e-4 leaves a
+  # factor 10 for both under the 1e-3 goal.  W = 250 buys back the margin
+  # z = 3.72 sigma costs: sigma~ sqrt(4/W) = 1.25 mm, 3.72 x 1.25 mm at
+  # 0.12 m/s = 39 ms less the bias (docs/paper_reading.md).
+  - name: trend_250_p9999
+    selector: confidence
+    model: trend
+    trend_window: 250
+    entry_threshold: 0.9999
+    exit_threshold: 0.5

@@ -68,8 +68,20 @@ def test_run_command_writes_metrics_and_fig2(tmp_path):
 
 def test_montecarlo_command_writes_table_and_json(tmp_path, capsys):
     out = tmp_path / "mc"
+    # Seven of paper_1d.yaml's rules (its full table is slow for a test):
+    # the baselines, eq. (9) with hysteresis, and the two trend models.
+    rules = ("[{name: threshold, selector: threshold}, "
+             "{name: debounce, selector: debounce}, "
+             "{name: moving_average, selector: moving_average}, "
+             "{name: paper_normal, model: paper_normal, "
+             "exit_threshold: 0.99}, "
+             "{name: posterior_hysteresis}, "
+             "{name: trend_120_hysteresis, model: trend, trend_window: 120}, "
+             "{name: trend_250_p9999, model: trend, trend_window: 250, "
+             "entry_threshold: 0.9999}]")
     status = cli.main(["montecarlo", SCENARIO, "--seeds", "6", "--out",
-                       str(out), "--scenario_text", "{duration_s: 0.8}"])
+                       str(out), "--scenario_text",
+                       "{duration_s: 0.8, montecarlo_rules: " + rules + "}"])
     assert status == 0
     data = json.loads((out / "montecarlo.json").read_text())
     assert data["seeds"] == 6

@@ -174,12 +174,31 @@ def test_noisy_reproduction_over_200_seeds(scenario):
     assert np.mean(eq9.false_contacts > 0) <= 0.01
 
 
+def test_the_winner_meets_a_small_sample_version_of_the_goal(scenario):
+    # Issue 10's 1-D goal on 10^4 seeds (docs/paper_reading.md): exactly
+    # one switch in >= 99.9 %, a false contact in <= 0.1 %, median delay
+    # <= 40 ms.  On 300 seeds: one switch in all, no false contact, and the
+    # median within 45 ms.
+    r = simulate_1d(scenario, _rule(scenario, "trend_250_p9999"),
+                    seeds=range(300))
+    assert (r.switch_count == 1).all()
+    assert (r.false_contacts == 0).all()
+    assert np.median(r.detection_delay_s) <= 0.045
+
+
 def test_noiseless_vectorised_runs_switch_once_per_rule(scenario):
     short = dataclasses.replace(scenario, duration_s=1.5)
     for rule in short.montecarlo_rules:
         r = simulate_1d(short, rule, seeds=[0], noise_std=0.0)
         assert r.switch_count[0] == 1, rule.name
-        assert r.false_contacts[0] == 0, rule.name
+        if rule.model == "trend" and rule.selector == "confidence":
+            # Known bias, docs/paper_reading.md: on this decelerating
+            # approach (e'' = 0.12 m/s^2) the line's endpoint lies
+            # e'' W^2 / 12 (<= 0.9 mm at W = 300) below the truth, so the
+            # noiseless trend rules (W >= 200) enter a few ms early.
+            assert r.detection_delay_s[0] >= -0.005, rule.name
+        else:
+            assert r.false_contacts[0] == 0, rule.name
 
 
 def test_summary_statistics_are_those_of_the_per_seed_numbers(scenario):

@@ -114,3 +114,78 @@ def test_flat_times_fall_back_to_the_mean():
 def test_bad_parameters_name_the_field(kwargs, field):
     with pytest.raises(ScenarioError, match=field):
         TrendParams(**kwargs)
+
+
+def test_band_skip_equals_chndtr_everywhere():
+    # P outside the proven band is exactly 0 or 1, and d = 1's two normal
+    # CDFs equal ncx2 inside it (the fast path changes no number that
+    # matters).
+    from scipy import special
+    from drake_handover.confidence import _Z_ZERO, _one_radius
+    from drake_handover.trend import trend_probability
+    for d in (1, 3):
+        p = TrendParams(window=10, dim=d, delta=0.02, noise_std=0.0099)
+        est = np.linspace(0.0, 0.3, 6001)
+        a_hat = np.zeros((est.size, d))
+        a_hat[:, 0] = est
+        v = np.full(est.size, endpoint_variance_factor(10))
+        P, _ = trend_probability(p, np.full(est.size, 10), a_hat, v,
+                                 np.zeros(est.size))
+        s2 = 0.0099 ** 2 * v
+        ref = np.clip(np.nan_to_num(special.chndtr(0.02 ** 2 / s2, d,
+                                                   est ** 2 / s2)), 0, 1)
+        np.testing.assert_allclose(P, ref, atol=1e-13)
+        s = np.sqrt(s2)
+        assert (P[est >= 0.02 + _Z_ZERO * s] == 0.0).all()
+        assert (P[est <= 0.02 - _one_radius(d) * s] == 1.0).all()
+
+
+def test_prediction_gate_rejects_wrong_samples_on_a_moving_truth():
+    # A ramp at 0.12 m/s with 20 % wrong samples of +-50 mm: the gate
+    # (k = 3) measures residuals from the window's line, so inliers pass
+    # while moving and the fit equals the fit of the inliers alone.
+    rng = np.random.default_rng(1)
+    T, sigma, n_s = 100, 0.0099, 600
+    gated = TrendBank(TrendParams(window=T, dim=1, delta=0.02,
+                                  noise_std=sigma, outlier_gate=3.0), n=1)
+    clean = TrendBank(TrendParams(window=T, dim=1, delta=0.02,
+                                  noise_std=sigma), n=1)
+    rejected = wrong_passed = 0
+    for k in range(n_s):
+        t = 0.001 * k
+        truth = 0.1 - 0.12 * t
+        noise = rng.normal(0, sigma)
+        wrong = k >= T and rng.random() < 0.2
+        x = truth + noise + (0.05 * rng.choice([-1, 1]) if wrong else 0.0)
+        before = gated.count[0], gated.head[0]
+        gated.update(t, [[x]])
+        took = (gated.count[0], gated.head[0]) != before
+        rejected += not took
+        wrong_passed += wrong and took
+        if not wrong:
+            clean.update(t, [[x]])
+    wrong_total = 0.2 * (n_s - T)
+    assert wrong_passed < 0.1 * wrong_total
+    assert rejected < 1.1 * wrong_total
+    # Its estimate of the distance now is that of a clean fit (within its
+    # own std sigma sqrt(4 / T) = 2 mm).
+    assert abs(gated.estimated_distance[0] - (0.1 - 0.12 * 0.599)) < 0.006
+
+
+def test_prediction_gate_restarts_after_half_a_window_of_rejections():
+    T = 10
+    bank = TrendBank(TrendParams(window=T, dim=1, delta=0.02, noise_std=0.001,
+                                 outlier_gate=4.0), n=1)
+    for k in range(T):
+        bank.update(0.001 * k, [[0.0]])
+    assert bank.probability[0] == 1.0
+    # The world jumps 0.5 m: rejected 4 times, then the window restarts
+    # (P held meanwhile) and refills from the new samples.
+    for k in range(T, T + 4):
+        bank.update(0.001 * k, [[0.5]])
+        assert bank.rejected[0] == k - T + 1 and bank.count[0] == T
+    bank.update(0.001 * (T + 4), [[0.5]])
+    assert bank.count[0] == 1 and bank.probability[0] == 1.0
+    for k in range(T + 5, 2 * T + 4):
+        bank.update(0.001 * k, [[0.5]])
+    assert bank.count[0] == T and bank.probability[0] == 0.0

@@ -107,3 +107,10 @@ def test_montecarlo_runs_the_trend_rule_and_wrong_samples():
     rule.model = "posterior"
     res = simulate_1d(sc, rule, seeds=range(40))
     assert (res.false_contacts == 0).all() and (res.switch_count == 1).all()
+    # The trend model takes the gate too (its prediction gate).
+    sc.confidence.outlier_gate = 3.0
+    sc.example_1d.outlier_magnitude = 0.05
+    rule.model, rule.trend_window = "trend", 250
+    rule.entry_threshold = 0.9999
+    res = simulate_1d(sc, rule, seeds=range(40))
+    assert (res.false_contacts == 0).all() and (res.switch_count == 1).all()

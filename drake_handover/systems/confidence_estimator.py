@@ -19,6 +19,18 @@ from drake_handover.windows import make_window
 from drake_handover.errors import fail
 
 
+def declare_update_and_outputs(system: LeafSystem, groups, period: float,
+                               offset: float, update, ports) -> None:
+    """What both estimators declare: the periodic discrete update at the
+    sensor period and the vector output ports (name, size, calc), each
+    depending on the window state groups only."""
+    system.DeclarePeriodicDiscreteUpdateEvent(period, offset, update)
+    state_only = {system.discrete_state_ticket(g) for g in groups}
+    for name, size, calc in ports:
+        system.DeclareVectorOutputPort(name, size, calc,
+                                       prerequisites_of_calc=state_only)
+
+
 class ConfidenceEstimator(LeafSystem):
     """P(||x^ - x^e|| <= delta) over the last T_k valid samples, eq. (8).
 
@@ -50,15 +62,12 @@ class ConfidenceEstimator(LeafSystem):
         self._valid = self.DeclareVectorInputPort("valid", 1)
         self._window_state = self.DeclareDiscreteState(
             self._window.get_state())
-        self.DeclarePeriodicDiscreteUpdateEvent(period, offset, self._update)
-        state_only = {self.discrete_state_ticket(self._window_state)}
-        for name, size, calc in (
-                ("probability", 1, self._calc_probability),
-                ("estimated_distance", 1, self._calc_estimate),
-                ("mean_relative", d, self._calc_mean),
-                ("measured_distance", 1, self._calc_measured)):
-            self.DeclareVectorOutputPort(name, size, calc,
-                                         prerequisites_of_calc=state_only)
+        declare_update_and_outputs(
+            self, [self._window_state], period, offset, self._update,
+            (("probability", 1, self._calc_probability),
+             ("estimated_distance", 1, self._calc_estimate),
+             ("mean_relative", d, self._calc_mean),
+             ("measured_distance", 1, self._calc_measured)))
 
     @property
     def params(self) -> ConfidenceParams:

@@ -40,6 +40,8 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_handover.confidence import ConfidenceParams
 from drake_handover.errors import fail
+from drake_handover.systems.confidence_estimator import (
+    declare_update_and_outputs)
 from drake_handover.windows import make_window
 
 #: The dimension of one pad's relative vector.
@@ -67,16 +69,13 @@ class PadConfidenceEstimator(LeafSystem):
         self._valid = self.DeclareVectorInputPort("valid", pads)
         self._groups = [self.DeclareDiscreteState(w.get_state())
                         for w in self._windows]
-        self.DeclarePeriodicDiscreteUpdateEvent(period, offset, self._update)
-        state_only = {self.discrete_state_ticket(g) for g in self._groups}
-        for name, size, calc in (
-                ("probability", 1, self._calc_probability),
-                ("probabilities", pads, self._calc_probabilities),
-                ("estimated_distance", 1, self._calc_estimate),
-                ("mean_relative", n, self._calc_mean),
-                ("measured_distance", 1, self._calc_measured)):
-            self.DeclareVectorOutputPort(name, size, calc,
-                                         prerequisites_of_calc=state_only)
+        declare_update_and_outputs(
+            self, self._groups, period, offset, self._update,
+            (("probability", 1, self._calc_probability),
+             ("probabilities", pads, self._calc_probabilities),
+             ("estimated_distance", 1, self._calc_estimate),
+             ("mean_relative", n, self._calc_mean),
+             ("measured_distance", 1, self._calc_measured)))
 
     @property
     def params(self) -> ConfidenceParams:
