@@ -301,12 +301,13 @@ def captured_workers(monkeypatch):
 
 @pytest.mark.parametrize("force", [False, True])
 def test_workers_are_capped(capsys, tmp_path, captured_workers, force):
-    # paper_1d.yaml compares 7 rules: 3 seeds are 21 (seed, rule) jobs.
+    # 3 seeds of every rule paper_1d.yaml compares are 3 x rules jobs.
+    jobs = 3 * len(load_scenario(PAPER_1D).montecarlo_rules)
     argv = ["montecarlo", PAPER_1D, "--seeds", "3", "--workers", "100",
             "--out", str(tmp_path / "mc")] + (["--force_workers"] if force
                                                else [])
     assert cli.main(argv) == 0
-    expect = 21 if force else min(21, os.cpu_count() or 1)
+    expect = jobs if force else min(jobs, os.cpu_count() or 1)
     assert captured_workers == [expect]
     assert "--workers 100 capped at" in capsys.readouterr().err
 
