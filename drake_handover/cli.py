@@ -5,6 +5,7 @@
         [--scenario_text YAML]
     drake-handover montecarlo SCENARIO --seeds N [--workers K]
         [--force_workers] [--out DIR] [--scheduler local|tcp://HOST:PORT]
+        [--sweep FILE [--resume]]
 
 SCENARIO is a YAML file or the name of a packaged scenario (`handover`,
 `hold`, ...: `drake_handover.resources.scenario_names()`).
@@ -197,6 +198,11 @@ def _cmd_montecarlo(args) -> int:
     if not 1 <= args.seeds <= MAX_SEEDS:
         raise UsageError(f"--seeds {args.seeds} is out of range; allowed: "
                          f"[1, {MAX_SEEDS}] (the results are kept in memory)")
+    if args.resume and args.sweep is None:
+        raise UsageError("--resume needs --sweep FILE (a sweep's journal "
+                         "is what it resumes)")
+    if args.sweep is not None:
+        return _cmd_sweep(args, scenario)
     # A job is one (seed, rule) simulation.
     jobs = args.seeds * max(1, len(scenario.montecarlo_rules))
     workers = _worker_count(args.workers, jobs, args.force_workers)
@@ -204,6 +210,25 @@ def _cmd_montecarlo(args) -> int:
     try:
         _resolve(MONTECARLO[scenario.kind])(
             scenario, args.seeds, workers, out, scheduler=args.scheduler)
+    except SchedulerError as e:
+        raise UsageError(str(e)) from None
+    return 0
+
+
+def _cmd_sweep(args, scenario) -> int:
+    from drake_handover import sweep
+    if scenario.kind != "handover":
+        raise UsageError(f"--sweep is available for kind 'handover', not "
+                         f"{scenario.kind!r}")
+    plan = sweep.plan_sweep(scenario, sweep.load_sweep(args.sweep),
+                            args.seeds)
+    # A job is one (cell, rule, seed) hand-over; equal cells share theirs.
+    workers = _worker_count(args.workers, len(plan.tasks),
+                            args.force_workers)
+    out = _prepare_out(args.out, args.scenario, args.scenario_name)
+    try:
+        sweep.run_sweep(plan, workers, out, scheduler=args.scheduler,
+                        resume=args.resume)
     except SchedulerError as e:
         raise UsageError(str(e)) from None
     return 0
@@ -254,6 +279,13 @@ def _parser() -> argparse.ArgumentParser:
     m.add_argument("--scheduler", default=None,
                    help="run the tasks on Dask: 'local' (a LocalCluster) or "
                    "a scheduler address, e.g. tcp://HOST:8786")
+    m.add_argument("--sweep", default=None,
+                   help="a fault sweep file (e.g. sweeps/faults.yaml): "
+                   "every cell of its axes and grids, every rule, the same "
+                   "seeds; writes montecarlo.json, table.md, heatmap.png")
+    m.add_argument("--resume", action="store_true",
+                   help="with --sweep: keep the tasks already in --out's "
+                   "journal (montecarlo.runs.jsonl) and run the rest")
     m.set_defaults(func=_cmd_montecarlo)
     return p
 

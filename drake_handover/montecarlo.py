@@ -344,6 +344,7 @@ def montecarlo_1d(scenario, seeds: int, workers: int, out_dir,
 
 #: The per-run metrics kept in montecarlo.json's `runs`.
 HANDOVER_RUN_KEYS = ("success", "transition_count", "false_transitions",
+                     "false_entries", "false_exits",
                      "detection_delay_s", "slip_m", "place_error_m",
                      "dropped", "qp_failures", "switch_time_s",
                      "true_touch_time_s", "real_time_factor", "wall_time_s")

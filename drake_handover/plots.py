@@ -278,3 +278,43 @@ def plot_fig5(series: dict, path, entry_threshold: float | None = None,
     if title:
         axes[0].set_title(title)
     return _save(plt, fig, path)
+
+
+# ---------------------------------------------------------------------------
+# The fault sweep (issue 10, item 6): success rate over a grid of two axes.
+# ---------------------------------------------------------------------------
+
+def plot_success_heatmap(row_labels, col_labels, rates: dict, path, *,
+                         row_name: str = "", col_name: str = "",
+                         seeds: int | None = None) -> Path:
+    """One panel per rule: the success rate (0..1) of every cell of a grid,
+    rows x columns (`rates`: rule -> [row][column], NaN where not run),
+    each cell annotated with its value."""
+    plt = _pyplot()
+    n = max(1, len(rates))
+    fig, axes = plt.subplots(1, n, figsize=(0.9 * len(col_labels) * n + 1.6,
+                                            0.6 * len(row_labels) + 1.6),
+                             squeeze=False)
+    image = None
+    for ax, (rule, grid) in zip(axes[0], rates.items()):
+        values = np.asarray(grid, dtype=float).reshape(len(row_labels),
+                                                       len(col_labels))
+        image = ax.imshow(values, vmin=0.0, vmax=1.0, cmap="RdYlGn",
+                          origin="lower", aspect="auto")
+        for (i, j), v in np.ndenumerate(values):
+            ax.text(j, i, "-" if np.isnan(v) else f"{v:.2f}", ha="center",
+                    va="center", fontsize=8)
+        ax.set_xticks(range(len(col_labels)), [str(c) for c in col_labels])
+        ax.set_yticks(range(len(row_labels)), [str(r) for r in row_labels])
+        ax.set_xlabel(col_name)
+        ax.set_ylabel(row_name)
+        ax.set_title(rule, fontsize=9)
+    if image is not None:
+        fig.colorbar(image, ax=list(axes[0]), label="success rate",
+                     shrink=0.8)
+    if seeds is not None:
+        fig.suptitle(f"success rate, {seeds} seeds per cell", fontsize=10)
+    path = Path(path)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path

@@ -185,10 +185,11 @@ def _check_size(size: int, what: str) -> None:
                             f"{MAX_BYTES} ({_BYTES_WHY})")
 
 
-def read_scenario_file(filename) -> str:
-    """The text of a scenario file, or ScenarioError saying why not."""
+def read_scenario_file(filename, what: str = "scenario file") -> str:
+    """The text of a scenario (or other YAML: `what`) file, or
+    ScenarioError saying why not."""
     path = Path(filename)
-    name = f"scenario file {str(path)!r}"
+    name = f"{what} {str(path)!r}"
     if path.is_dir():
         raise ScenarioError(f"{name} is a directory; allowed: a YAML file")
     if not path.exists():
@@ -270,6 +271,12 @@ def load_scenario(filename: str | Path | None = None, *,
     if seed is not None:
         scenario.seed = seed
     return scenario.validate()
+
+
+def apply_scenario_text(scenario, text: str, where: str):
+    """A copy of `scenario` with the YAML `text` applied on top (as
+    --scenario_text), validated; ScenarioError (one line) otherwise."""
+    return _load_one(scenario, text, where).validate()
 
 
 def scenario_to_yaml(scenario) -> str:

@@ -19,6 +19,8 @@ READY_POSTURE = (0.0, 0.2, 0.0, -1.7, 0.0, -0.33, 0.0)
 READY_POSTURE_LEFT = (0.35,) + READY_POSTURE[1:]
 READY_POSTURE_RIGHT = (-0.35,) + READY_POSTURE[1:]
 
+PUSH_DIRECTIONS = ("fixed", "random")
+
 
 @dataclass
 class ArmMount:
@@ -95,6 +97,10 @@ class PushConfig:
     force: typing.List[float] = spec([10.0, 0.0, 0.0], length=3)
     # Duration of the (constant) push, seconds (> 0).
     duration_s: float = spec(0.2, gt=0)
+    # fixed: `force` as given; random: |force| newtons horizontally, at an
+    # azimuth drawn uniformly in [0, 2 pi) from the run's seed (the
+    # person's draws), so any horizontal direction, the pads' normals too.
+    direction: str = spec("fixed", choices=PUSH_DIRECTIONS)
 
 
 @dataclass

@@ -19,7 +19,8 @@ once the robots hold it; it does not model the person.  Our model:
   robots' mode is never an input.  Afterwards the hand withdraws and applies
   no force.
 * **Pushes** (Fig. 4 d-f): constant forces on the box at given times after
-  the release.
+  the release; a `direction: random` push takes its horizontal azimuth
+  from one more U(0, 1) draw of `path_draws` (same seed, same direction).
 
 Seeded variation: the path's U(0, 1) draws come from the random input port
 `path_draws` and are latched at initialization, so `SetRandomContext(context,
@@ -86,7 +87,10 @@ class Operator(LeafSystem):
         self._force = ExternallyAppliedSpatialForce()
         self._force.body_index = self._box_index
         self._force.p_BoBq_B = self._p_BoBcm
-        self._num_draws = num_draws(config.hesitation_count)
+        # The path's draws, then one azimuth per `direction: random` push.
+        self._path_draws = num_draws(config.hesitation_count)
+        self._num_draws = self._path_draws + sum(
+            p.direction == "random" for p in config.pushes)
         self._path_cache = {}
 
         self._poses_port = self.DeclareAbstractInputPort(
@@ -171,7 +175,7 @@ class Operator(LeafSystem):
         if path is None:
             c = self._config
             path = HandPath.from_draws(
-                draws, p0=p0, centre=c.handover_xyz,
+                draws[:self._path_draws], p0=p0, centre=c.handover_xyz,
                 half_extent=c.handover_half_extent,
                 start_delay_s=c.start_delay_s,
                 duration_s=c.approach_duration_s,
@@ -274,9 +278,12 @@ class Operator(LeafSystem):
         if rel[_RELEASED] < 0.5:
             return total
         since = context.get_time() - rel[_T_RELEASE]
+        draws = context.get_discrete_state(self._draws_state).get_value()
+        azimuths = iter(2.0 * math.pi * draws[self._path_draws:])
         for push in self._config.pushes:
+            azimuth = next(azimuths) if push.direction == "random" else None
             if push.time_s <= since < push.time_s + push.duration_s:
-                total += np.asarray(push.force, dtype=float)
+                total += push_force(push, azimuth)
         return total
 
     # --------------------------------------------------------------- events
@@ -347,6 +354,15 @@ class Operator(LeafSystem):
     def _calc_released(self, context, output):
         rel = context.get_discrete_state(self._release_state).get_value()
         output.SetFromVector([rel[_RELEASED]])
+
+
+def push_force(push, azimuth: float | None = None) -> np.ndarray:
+    """A push's force (3), N: `force`, or for `direction: random` its
+    magnitude |force| along the horizontal azimuth (radians)."""
+    if push.direction != "random":
+        return np.asarray(push.force, dtype=float)
+    magnitude = float(np.linalg.norm(push.force))
+    return magnitude * np.array([math.cos(azimuth), math.sin(azimuth), 0.0])
 
 
 def add_operator(builder, config: OperatorConfig, plant, box_body,
