@@ -351,12 +351,17 @@ def summarize_sweep_cell(rule: str, runs: list) -> dict:
     return row
 
 
+#: The columns of table.md.
+TABLE_COLUMNS = ("cell", "rule", "seeds", "success", "drops", "false entries",
+                 "false exits", "no switch", "median delay (ms)",
+                 "p95 delay (ms)", "median slip (mm)",
+                 "median place error (mm)")
+
+
 def format_sweep_table(cells: list) -> str:
     """One Markdown row per (cell, rule)."""
-    head = ("| cell | rule | seeds | success | drops | false entries "
-            "| false exits | no switch | median delay (ms) | p95 delay (ms) "
-            "| median slip (mm) | median place error (mm) |")
-    lines = [head, "|" + "---|" * 12]
+    lines = ["| " + " | ".join(TABLE_COLUMNS) + " |",
+             "|" + "---|" * len(TABLE_COLUMNS)]
 
     def mm(v):
         return "-" if v is None else f"{1000 * v:.1f}"
