@@ -287,6 +287,9 @@ def run_sweep(plan: Plan, workers: int, out_dir, *, scheduler=None,
                             **metrics})
 
     last = [-math.inf]
+    if progress:
+        sys.stderr.write(_progress_bar(0, len(keys), start)
+                         + f" ({resumed} resumed)\n")
     for n, (i, result) in enumerate(run_tasks(
             _handover_job, [plan.tasks[k] for k in keys], workers=workers,
             scheduler=scheduler, journal=journal, record=record), 1):
