@@ -294,9 +294,9 @@ def plot_success_heatmap(row_labels, col_labels, rates: dict, path, *,
     n = max(1, len(rates))
     fig, axes = plt.subplots(1, n, figsize=(0.9 * len(col_labels) * n + 1.6,
                                             0.6 * len(row_labels) + 1.6),
-                             squeeze=False)
+                             squeeze=False, constrained_layout=True)
     image = None
-    for ax, (rule, grid) in zip(axes[0], rates.items()):
+    for k, (ax, (rule, grid)) in enumerate(zip(axes[0], rates.items())):
         values = np.asarray(grid, dtype=float).reshape(len(row_labels),
                                                        len(col_labels))
         image = ax.imshow(values, vmin=0.0, vmax=1.0, cmap="RdYlGn",
@@ -305,9 +305,11 @@ def plot_success_heatmap(row_labels, col_labels, rates: dict, path, *,
             ax.text(j, i, "-" if np.isnan(v) else f"{v:.2f}", ha="center",
                     va="center", fontsize=8)
         ax.set_xticks(range(len(col_labels)), [str(c) for c in col_labels])
-        ax.set_yticks(range(len(row_labels)), [str(r) for r in row_labels])
+        ax.set_yticks(range(len(row_labels)),
+                      [str(r) for r in row_labels] if k == 0 else [])
         ax.set_xlabel(col_name)
-        ax.set_ylabel(row_name)
+        if k == 0:
+            ax.set_ylabel(row_name)
         ax.set_title(rule, fontsize=9)
     if image is not None:
         fig.colorbar(image, ax=list(axes[0]), label="success rate",
@@ -315,6 +317,6 @@ def plot_success_heatmap(row_labels, col_labels, rates: dict, path, *,
     if seeds is not None:
         fig.suptitle(f"success rate, {seeds} seeds per cell", fontsize=10)
     path = Path(path)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
+    fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
