@@ -29,19 +29,18 @@ from conftest import SCENARIOS
 ROOT = SCENARIOS.parent
 
 TWO_AXES = """
+grids: [{axes: [latency, wrong]}]
 axes:
-- name: latency
-  values:
+- values:
   - {label: 0 ms, override: "mocap: {latency_s: 0.0}"}
   - {label: 20 ms, override: "mocap: {latency_s: 0.02}"}
+  name: latency
 - name: wrong
   alone: false
   values:
   - {label: 0 %, override: ""}
   - {label: 5 %, override: "mocap: {outlier_probability: 0.05}"}
   - {label: 10 %, override: "mocap: {outlier_probability: 0.1}"}
-grids:
-- axes: [latency, wrong]
 """
 
 
