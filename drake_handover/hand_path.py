@@ -218,3 +218,102 @@ def withdrawal(p_release, direction, distance, duration_s, t_since):
     d = np.asarray(direction, dtype=float)
     return (np.asarray(p_release, dtype=float) + distance * shape * d,
             (distance * rate / duration_s) * d)
+
+
+# ---------------------------------------------------------------------------
+# The take-back (issue 13): the person reaches in, takes hold, lifts away.
+# ---------------------------------------------------------------------------
+
+#: U(0, 1) draws `TakePath.from_draws` consumes: start delay, reach speed,
+#: grip delay, lift speed, pull direction, hesitation?, its duration, its
+#: share.
+TAKE_DRAWS = 8
+
+
+@dataclass(frozen=True)
+class TakePath:
+    """The taking person's hand, relative to where it takes hold.
+
+    * reach: a minimum-jerk path from `p_start` to `p_grip` over
+      [reach_start_s, t_grip]; no force (the hand is not on the box yet);
+    * at t_grip the grip engages (the Drake wrapper latches the box's pose
+      there as the anchor); until lift_start_s the hand stays at the anchor
+      and carries `hold_share` of the weight (a hesitating person: a share
+      in [0, 0.3) for a while, never lifting);
+    * from lift_start_s a minimum-jerk displacement `lift` (3, up and away)
+      over lift_duration_s, while the carried share ramps from hold_share
+      to 1 over share_ramp_s (min-jerk).
+    """
+    p_start: np.ndarray
+    p_grip: np.ndarray
+    reach_start_s: float
+    t_grip: float
+    lift_start_s: float
+    lift_duration_s: float
+    lift: np.ndarray
+    hold_share: float
+    share_ramp_s: float
+    hesitating: bool
+
+    @staticmethod
+    def from_draws(draws, p_grip, reach_from, reach_start_s,
+                   reach_start_jitter_s, reach_duration_s, speed_variation,
+                   grip_delay_s, lift_m, pull_m, pull_yaw_deg,
+                   lift_speed, share_ramp_s, hesitation_probability,
+                   hesitation_duration_s, hesitation_share):
+        """Map TAKE_DRAWS U(0, 1) draws to a path: start delay
+        reach_start_s + U(0, jitter); reach duration scaled by
+        1 + speed_variation U(-1, 1); grip delay U(grip_delay_s); pull
+        direction at U(-pull_yaw_deg, pull_yaw_deg) about +z from +x; lift
+        speed U(lift_speed) (mean speed of the min-jerk lift); a
+        hesitation with hesitation_probability, lasting
+        U(hesitation_duration_s), carrying U(hesitation_share)."""
+        u = np.asarray(draws, dtype=float)
+        if len(u) != TAKE_DRAWS:
+            raise ValueError(f"draws has {len(u)} entries; allowed: "
+                             f"{TAKE_DRAWS}")
+        p_grip = np.asarray(p_grip, dtype=float)
+        start = reach_start_s + reach_start_jitter_s * u[0]
+        reach = reach_duration_s * (1.0 + speed_variation * (2 * u[1] - 1))
+        t_grip = start + reach
+        lo, hi = grip_delay_s
+        lift_start = t_grip + lo + (hi - lo) * u[2]
+        lo, hi = lift_speed
+        speed = lo + (hi - lo) * u[3]
+        yaw = math.radians(pull_yaw_deg) * (2 * u[4] - 1)
+        lift = np.array([pull_m * math.cos(yaw), pull_m * math.sin(yaw),
+                         lift_m])
+        hesitating = bool(u[5] < hesitation_probability)
+        share = 0.0
+        if hesitating:
+            lo, hi = hesitation_duration_s
+            lift_start += lo + (hi - lo) * u[6]
+            lo, hi = hesitation_share
+            share = lo + (hi - lo) * u[7]
+        return TakePath(
+            p_start=p_grip + np.asarray(reach_from, dtype=float),
+            p_grip=p_grip, reach_start_s=float(start), t_grip=float(t_grip),
+            lift_start_s=float(lift_start),
+            lift_duration_s=float(np.linalg.norm(lift) / speed),
+            lift=lift, hold_share=float(share),
+            share_ramp_s=float(share_ramp_s), hesitating=hesitating)
+
+    def reach(self, t: float) -> np.ndarray:
+        """The hand's position before the grip (min-jerk reach)."""
+        span = self.t_grip - self.reach_start_s
+        s = min_jerk((t - self.reach_start_s) / span)[0] if span > 0 else 1.0
+        return self.p_start + s * (self.p_grip - self.p_start)
+
+    def offset(self, t: float):
+        """(offset (3), velocity (3)) of the hand from its anchor after the
+        grip: zero until lift_start_s, then the min-jerk lift."""
+        s, ds = min_jerk((t - self.lift_start_s) / self.lift_duration_s)[:2]
+        return s * self.lift, (ds / self.lift_duration_s) * self.lift
+
+    def share(self, t: float) -> float:
+        """The fraction of the weight the person carries by feed-forward
+        (0 before the grip)."""
+        if t < self.t_grip:
+            return 0.0
+        s = min_jerk((t - self.lift_start_s) / self.share_ramp_s)[0]
+        return self.hold_share + (1.0 - self.hold_share) * s

@@ -278,3 +278,78 @@ def plot_fig5(series: dict, path, entry_threshold: float | None = None,
     if title:
         axes[0].set_title(title)
     return _save(plt, fig, path)
+
+
+def plot_takeback(series: dict, path, title: str = "") -> Path:
+    """Fig. 5 for the reverse direction (issue 13), one take-back: the box
+    centre and the pads (z, and y: the opening), the person's hand; the
+    robots' share of the weight estimated (fused; the observer's and the
+    mocap's) and true (from the plant's contact results) with the fraction
+    f; P(share <= f) of support.py eq. (2) with delta_p, and each pad's P of
+    eq. (8) with the exit threshold; the selector's mode, the phase and the
+    true contact (both pads).  series: from jobs/takeback.compute_metrics."""
+    plt = _pyplot()
+    t = np.asarray(series["t"])
+    fig, axes = plt.subplots(5, 1, figsize=(10, 11), sharex=True,
+                             gridspec_kw={"height_ratios": [2, 2, 2, 2, 1]})
+    box, pads = np.asarray(series["box_xyz"]), np.asarray(series["pads"])
+    hand = np.asarray(series["hand"])
+    for ax, a in ((axes[0], 2), (axes[1], 1)):
+        ax.plot(t, box[a], "k-", lw=1.2, label="box centre (true)")
+        ax.plot(t, hand[a], "-", color="tab:brown", lw=0.8, alpha=0.7,
+                label="person's hand target")
+        for i, (side, c) in enumerate((("left", "C0"), ("right", "C3"))):
+            ax.plot(t, pads[3 * i + a], "-", color=c, lw=1.2,
+                    label=f"pad {side}")
+        ax.set_ylabel(f"{'xyz'[a]} (m)")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, ncol=2, loc="best")
+    ax = axes[2]
+    ax.plot(t, series["share_observer"], "C0-", lw=0.6, alpha=0.5,
+            label="momentum observer")
+    ax.plot(t, series["share_mocap"], "C1.", ms=0.8, alpha=0.3,
+            label="mocap (box height vs eq. 26)")
+    ax.plot(t, series["share"], "C2-", lw=1.2, label="fused estimate")
+    ax.plot(t, series["robot_share_true"], "k--", lw=1.0,
+            label="true (contact results)")
+    ax.axhline(series["fraction"], color="m", ls=":", lw=1,
+               label=f"f = {series['fraction']:g}")
+    ax.set_ylim(-1.0, 1.6)
+    ax.set_ylabel("robots' share of the weight")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=3, loc="lower left")
+    ax = axes[3]
+    ax.plot(t, series["support_probability"], "C2-",
+            label="P(share <= f), eq. (2)")
+    pp = np.asarray(series["pad_probabilities"])
+    ax.plot(t, pp[0], "C0-", lw=0.9, label="P contact, left pad (eq. 8)")
+    ax.plot(t, pp[1], "C3-", lw=0.9, label="P contact, right pad")
+    ax.axhline(series["entry_threshold"], color="C2", ls=":", lw=1,
+               label=f"delta_p = {series['entry_threshold']:g}")
+    ax.axhline(series["exit_threshold"], color="C3", ls=":", lw=1,
+               label=f"exit = {series['exit_threshold']:g}")
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_ylabel("P")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2, loc="center left")
+    ax = axes[4]
+    ax.step(t, series["mode"], "C1-", where="post", label="mode (1 contact)")
+    ax.step(t, np.asarray(series["phase"]) / 3.0, "C4-", where="post",
+            lw=0.9, label="phase / 3 (hold, release, retreat)")
+    ax.step(t, 0.9 * np.asarray(series["touching"], float), "k--",
+            where="post", lw=1, label="true contact, both pads (x0.9)")
+    ax.set_ylim(-0.1, 1.1)
+    ax.set_ylabel("mode")
+    ax.set_xlabel("time (s)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
+    for name, colour in (("t_carry", "k"), ("t_release", "m"),
+                         ("t_lost", "C3"), ("t_exit", "C1")):
+        value = series.get(name)
+        if value is not None:
+            for ax in axes:
+                ax.axvline(value, color=colour, ls=":", lw=0.8)
+    if title:
+        axes[0].set_title(title + "  (dotted: person carries 70 %, release,"
+                          " pads lose contact, exit)")
+    return _save(plt, fig, path)

@@ -18,6 +18,7 @@ JOBS = {
     "reach": "drake_handover.jobs.reach",
     "hold": "drake_handover.jobs.hold",
     "handover": "drake_handover.jobs.handover",
+    "takeback": "drake_handover.jobs.takeback",
 }
 
 

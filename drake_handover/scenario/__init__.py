@@ -31,11 +31,13 @@ from drake_handover.scenario.fields import Check, check_tree, spec
 from drake_handover.scenario.sensing import (  # noqa: F401
     PROBABILITY_MODELS, SELECTOR_RULES, ConfidenceConfig, Example1dCase,
     Example1dConfig, MocapConfig, RuleConfig)
+from drake_handover.scenario.takeback import TakebackConfig  # noqa: F401
 from drake_handover.scenario.world import (  # noqa: F401
     READY_POSTURE, READY_POSTURE_LEFT, READY_POSTURE_RIGHT, ArmMount,
     OperatorConfig, PushConfig, WorldConfig)
 
-SCENARIO_KINDS = ("paper_1d", "world", "reach", "hold", "handover")
+SCENARIO_KINDS = ("paper_1d", "world", "reach", "hold", "handover",
+                  "takeback")
 
 #: The 1-D job's samples, duration_s / example_1d.sample_period_s: its Monte
 #: Carlo draws (250 seeds x samples x 2) noise values at once, 400 MB here.
@@ -60,7 +62,7 @@ _PLANT_FIELDS = {
 @dataclass
 class Scenario:
     """Everything one run needs.  See README.md for the format."""
-    # The job: paper_1d, world, reach, hold or handover.
+    # The job: paper_1d, world, reach, hold, handover or takeback.
     kind: str = spec("paper_1d", choices=SCENARIO_KINDS)
     # The seed of every random draw (in [0, 4294967295], 2^32 - 1); `--seed`
     # overrides it.
@@ -104,6 +106,8 @@ class Scenario:
     hold: HoldConfig = spec(factory=HoldConfig)
     # The hand-over job's phases (kind: handover).
     handover: HandoverConfig = spec(factory=HandoverConfig)
+    # The take-back job (kind: takeback).
+    takeback: TakebackConfig = spec(factory=TakebackConfig)
     # The ground truth's limits behind the metrics (reach, hold, hand-over).
     metrics: MetricsConfig = spec(factory=MetricsConfig)
     # Meshcat.

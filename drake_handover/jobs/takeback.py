@@ -1,0 +1,373 @@
+"""Kind `takeback` (issue 13): a person takes the box back and the robots
+feel it, without a force sensor.
+
+The diagram:
+  * the world (chains/world.py) with the mocap and the pads' FK; the
+    presenting person (`Operator`, as in the hold job: holds the box where
+    it starts, lets go when they feel the robots carry it) and the taking
+    person (`Taker`, a seeded `hand_path.TakePath`: reaches in, takes hold,
+    maybe hesitates, lifts and pulls away), their forces merged;
+  * u1 (chains/contact.py) from t0 = takeback.switch_time_s, tracking the
+    presentation pose (the start, lifted takeback.lift_m);
+  * `SupportEstimator` (support.py): the robots' share of the weight from
+    the momentum observer and the mocap, P(share <= f) of support.py
+    eq. (2);
+  * two `ConfidenceEstimator`s (eq. 8, d = 3): each pad against its grab
+    point from the mocap;
+  * `TakebackSupervisor` (takeback_phases.py): the release rule, the
+    squeeze ramp and the opening, the decision value to
+  * a `HybridSelector` (eq. 9 with hysteresis) between
+    u_contact = (1 - alpha) u1 + alpha u_o and u_free = u_o
+    (`ReleaseController`: the pads open along their normals, then
+    retreat, from their latched poses).
+
+Ground truth (takeback_truth.py): the plant's contact results.
+Layer: jobs.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from pydrake.multibody.plant import ExternallyAppliedSpatialForceMultiplexer
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import (Demultiplexer, Multiplexer,
+                                        TrajectorySource)
+from pydrake.trajectories import PiecewisePolynomial
+
+from drake_handover import ground_truth as gt
+from drake_handover import takeback_truth as tt
+from drake_handover.chains.contact import CONTROL_PERIOD, add_contact_chain
+from drake_handover.chains.ground_truth import add_ground_truth
+from drake_handover.chains.numerics import grasp_posture
+from drake_handover.chains.switching import mocap_relative_noise_std
+from drake_handover.chains.world import World, add_world, make_local_meshcat
+from drake_handover.confidence import ConfidenceParams, noise_std_for
+from drake_handover.hand_path import TAKE_DRAWS, TakePath
+from drake_handover.results import RunOptions, write_json
+from drake_handover.runner import measure_series, run_simulation
+from drake_handover.scenario import Scenario, ScenarioError
+from drake_handover.systems.confidence_estimator import ConfidenceEstimator
+from drake_handover.systems.operator import add_operator
+from drake_handover.systems.release_controller import ReleaseController
+from drake_handover.systems.selector import HybridSelector
+from drake_handover.systems.support_estimator import (SupportEstimator,
+                                                      SupportParams)
+from drake_handover.systems.takeback_supervisor import TakebackSupervisor
+from drake_handover.systems.taker import Taker
+from drake_handover.takeback_phases import TakebackPhaseParams
+from drake_handover.trajectories import min_jerk
+
+
+def take_path(scenario: Scenario, p_grip) -> TakePath:
+    """The taking person's path, drawn from the scenario's seed."""
+    tb = scenario.takeback
+    draws = np.random.default_rng([int(scenario.seed), 13]).uniform(
+        size=TAKE_DRAWS)
+    return TakePath.from_draws(
+        draws, p_grip=p_grip, reach_from=tb.reach_from,
+        reach_start_s=tb.reach_start_s,
+        reach_start_jitter_s=tb.reach_start_jitter_s,
+        reach_duration_s=tb.reach_duration_s,
+        speed_variation=tb.speed_variation, grip_delay_s=tb.grip_delay_s,
+        lift_m=tb.take_lift_m, pull_m=tb.pull_m,
+        pull_yaw_deg=tb.pull_yaw_deg, lift_speed=tb.lift_speed,
+        share_ramp_s=tb.share_ramp_s,
+        hesitation_probability=tb.hesitation_probability,
+        hesitation_duration_s=tb.hesitation_duration_s,
+        hesitation_share=tb.hesitation_share)
+
+
+def presentation_trajectory(scenario: Scenario, start_xyz):
+    """[p, v, a] (9) source data: hold at the start, then a min-jerk lift
+    of takeback.lift_m (the presentation pose)."""
+    tb = scenario.takeback
+    t_lift = tb.switch_time_s + tb.lift_delay_s
+    times = np.linspace(t_lift, t_lift + tb.lift_duration_s, 11)
+    breaks = np.concatenate([[0.0], times, [times[-1] + 1e3]])
+    z = [min_jerk((s - t_lift) / tb.lift_duration_s)[0] * tb.lift_m
+         for s in breaks]
+    samples = np.tile(np.asarray(start_xyz, float)[:, None], len(breaks))
+    samples[2] += z
+    return PiecewisePolynomial.CubicShapePreserving(breaks, samples, True)
+
+
+def phase_params(scenario: Scenario) -> TakebackPhaseParams:
+    tb = scenario.takeback
+    return TakebackPhaseParams(
+        switch_time_s=tb.switch_time_s, release_rule=tb.release_rule,
+        entry_threshold=tb.entry_threshold, exit_threshold=0.5,
+        fraction=tb.fraction, timer_s=tb.timer_s,
+        squeeze_ramp_s=tb.squeeze_ramp_s, open_m=tb.open_m,
+        open_duration_s=tb.open_duration_s, retreat_m=tb.retreat_m,
+        retreat_lift_m=tb.retreat_lift_m,
+        retreat_duration_s=tb.retreat_duration_s)
+
+
+def support_params(scenario: Scenario, weight: float) -> SupportParams:
+    tb, m = scenario.takeback, scenario.mocap
+    sigma_m = (tb.use_mocap and scenario.grasp.translational_stiffness
+               * m.noise_std / weight) or float("inf")
+    return SupportParams(
+        weight=weight, observer_gain=tb.observer_gain,
+        stiffness_z=scenario.grasp.translational_stiffness,
+        sigma_observer=tb.observer_noise_std,
+        sigma_mocap=sigma_m if sigma_m > 0 else float("inf"),
+        fraction=tb.fraction, window=int(tb.window),
+        window_sigma=tb.window_noise_std, period=CONTROL_PERIOD)
+
+
+@dataclass
+class TakebackParts:
+    diagram: object
+    world: World
+    taker: Taker
+    supervisor: TakebackSupervisor
+    selector: HybridSelector
+    support: SupportEstimator
+    logs: dict
+    scenario: Scenario
+    extra: dict = field(default_factory=dict)
+
+
+def _pad_estimator(builder, scenario, i, pads, grabs, valid, sigma):
+    c = scenario.confidence
+    est = builder.AddNamedSystem(f"pad_confidence_{'lr'[i]}",
+                                 ConfidenceEstimator(ConfidenceParams(
+                                     window=int(c.window), dim=3,
+                                     delta=float(c.delta), model="posterior",
+                                     noise_std=noise_std_for(c, sigma),
+                                     outlier_gate=float(c.outlier_gate)),
+                                     1.0 / scenario.mocap.rate_hz))
+    builder.Connect(pads.get_output_port(i), est.GetInputPort("system_state"))
+    builder.Connect(grabs.get_output_port(i), est.GetInputPort("agent_state"))
+    builder.Connect(valid.get_output_port(i), est.GetInputPort("valid"))
+    return est
+
+
+def build_takeback(scenario: Scenario, meshcat=None) -> TakebackParts:
+    """The take-back diagram (module doc)."""
+    tb = scenario.takeback
+    if not scenario.operator.enabled:
+        raise ScenarioError("operator.enabled = false: the take-back needs "
+                            "the person presenting the box; allowed: true")
+    box_xyz = np.asarray(scenario.world.box_xyz, float)
+    q_grasp = grasp_posture(scenario, box_xyz, scenario.planner.standoff)
+    sc = copy.deepcopy(scenario)
+    sc.world.left_arm.q0 = [float(v) for v in q_grasp[:7]]
+    sc.world.right_arm.q0 = [float(v) for v in q_grasp[7:]]
+    sc.operator.handover_xyz = [float(v) for v in box_xyz]
+    sc.operator.handover_half_extent = [0.0, 0.0, 0.0]
+    sc.operator.pushes = []
+
+    builder = DiagramBuilder()
+    world = add_world(builder, sc, meshcat=meshcat, add_operator=False)
+    plant, arms = world.plant, world.arms
+    presenter = add_operator(builder, sc.operator, plant, world.box_body,
+                             name="presenter", connect_force=False)
+    path = take_path(sc, box_xyz + [0.0, 0.0, tb.lift_m])
+    taker = builder.AddNamedSystem("taker", Taker(sc.operator, plant,
+                                                  world.box_body, path))
+    builder.Connect(plant.get_body_poses_output_port(),
+                    taker.GetInputPort("body_poses"))
+    builder.Connect(plant.get_body_spatial_velocities_output_port(),
+                    taker.GetInputPort("body_spatial_velocities"))
+    forces = builder.AddNamedSystem(
+        "person_forces", ExternallyAppliedSpatialForceMultiplexer(2))
+    builder.Connect(presenter.GetOutputPort("applied_force"),
+                    forces.get_input_port(0))
+    builder.Connect(taker.GetOutputPort("applied_force"),
+                    forces.get_input_port(1))
+    builder.Connect(forces.get_output_port(),
+                    plant.get_applied_spatial_force_input_port())
+
+    desired = builder.AddNamedSystem("presentation_pose", TrajectorySource(
+        presentation_trajectory(sc, box_xyz), 2))
+    contact = add_contact_chain(builder, world, sc, desired.get_output_port(),
+                                start_time=tb.switch_time_s)
+    release = builder.AddNamedSystem("release_controller", ReleaseController(
+        arms.plant, arms.pads))
+    builder.Connect(world.robot_state, release.GetInputPort("robot_state"))
+    builder.Connect(contact.actuation, release.GetInputPort("u_contact"))
+
+    mass = (sc.grasp.object_mass if sc.grasp.object_mass is not None
+            else sc.world.box_mass)
+    weight = float(mass) * float(np.linalg.norm(
+        plant.gravity_field().gravity_vector()))
+    support = builder.AddNamedSystem("support_estimator", SupportEstimator(
+        arms.plant, arms.pads, support_params(sc, weight)))
+    selector = builder.AddNamedSystem("selector", HybridSelector(
+        arms.plant.num_velocities(), CONTROL_PERIOD, entry_threshold=0.99,
+        exit_threshold=tb.exit_threshold))
+    builder.Connect(world.robot_state, support.GetInputPort("robot_state"))
+    builder.Connect(selector.GetOutputPort("control"),
+                    support.GetInputPort("actuation"))
+    builder.Connect(desired.get_output_port(),
+                    support.GetInputPort("desired_object_state"))
+    builder.Connect(world.ports["mocap_grab_points"],
+                    support.GetInputPort("mocap_grab_points"))
+    builder.Connect(world.ports["mocap_all_valid"],
+                    support.GetInputPort("mocap_valid"))
+
+    demux = {name: builder.AddNamedSystem(f"{name}_split", Demultiplexer(
+        sizes)) for name, sizes in (("pads", [3, 3]), ("grabs", [3, 3]),
+                                    ("valid", [1, 1]))}
+    builder.Connect(world.ports["pad_positions"], demux["pads"].get_input_port())
+    builder.Connect(world.ports["mocap_grab_points"],
+                    demux["grabs"].get_input_port())
+    builder.Connect(world.ports["mocap_valid"], demux["valid"].get_input_port())
+    sigma = mocap_relative_noise_std(sc)
+    pad_est = [_pad_estimator(builder, sc, i, demux["pads"], demux["grabs"],
+                              demux["valid"], sigma) for i in range(2)]
+    pad_p = builder.AddNamedSystem("pad_probabilities", Multiplexer([1, 1]))
+    for i, est in enumerate(pad_est):
+        builder.Connect(est.GetOutputPort("probability"),
+                        pad_p.get_input_port(i))
+
+    supervisor = builder.AddNamedSystem("takeback_supervisor",
+                                        TakebackSupervisor(phase_params(sc)))
+    for name, port in (("support_probability",
+                        support.GetOutputPort("probability")),
+                       ("support_share", support.GetOutputPort("share")),
+                       ("engaged", taker.GetOutputPort("engaged")),
+                       ("mode", selector.GetOutputPort("mode")),
+                       ("pad_probabilities", pad_p.get_output_port())):
+        builder.Connect(port, supervisor.GetInputPort(name))
+    builder.Connect(supervisor.GetOutputPort("blend"),
+                    release.GetInputPort("blend"))
+    builder.Connect(supervisor.GetOutputPort("opening"),
+                    release.GetInputPort("opening"))
+    builder.Connect(release.GetOutputPort("free_actuation"),
+                    selector.GetInputPort("u_free"))
+    builder.Connect(release.GetOutputPort("contact_actuation"),
+                    selector.GetInputPort("u_contact"))
+    builder.Connect(supervisor.GetOutputPort("decision"),
+                    selector.GetInputPort("probability"))
+    builder.Connect(selector.GetOutputPort("control"), world.robot_actuation)
+
+    truth = add_ground_truth(builder, world, tb.log_period_s, {
+        "pad_support": support.GetOutputPort("pad_support"),
+        "share": support.GetOutputPort("share"),
+        "share_observer": support.GetOutputPort("share_observer"),
+        "share_mocap": support.GetOutputPort("share_mocap"),
+        "support_probability": support.GetOutputPort("probability"),
+        "pad_probabilities": pad_p.get_output_port(),
+        "mode": selector.GetOutputPort("mode"),
+        "phase": supervisor.GetOutputPort("phase"),
+        "blend": supervisor.GetOutputPort("blend"),
+        "hand": taker.GetOutputPort("hand_position"),
+        "taker_force": taker.GetOutputPort("holding_force"),
+        "engaged": taker.GetOutputPort("engaged"),
+        "presenter_released": presenter.GetOutputPort("released"),
+        "pad_positions": world.ports["pad_positions"],
+    })
+    diagram = builder.Build()
+    diagram.set_name("takeback")
+    return TakebackParts(diagram=diagram, world=world, taker=taker,
+                         supervisor=supervisor, selector=selector,
+                         support=support, logs=truth.logs, scenario=sc)
+
+
+def compute_metrics(parts: TakebackParts, context, wall_s: float,
+                    sim_s: float):
+    """metrics (dict) and series (dict of arrays) of a (partial) run."""
+    sc, tb = parts.scenario, parts.scenario.takeback
+    d = {k: v.FindLog(context).data() for k, v in parts.logs.items()}
+    t = parts.logs["robot"].FindLog(context).sample_times()
+    weight = parts.support.params.weight
+    R = tt.pad_rotations(sc, d["robot"])
+    S_true = tt.robot_support(d["true_wrenches"], R)
+    robot_share = S_true / weight
+    person_share = 1.0 - robot_share
+    touch = gt.touching(d["true_wrenches"], sc.metrics.touch_force_n)
+    norms = tt.pad_force_norms(d["true_wrenches"])
+    sup_ctx = parts.supervisor.GetMyContextFromRoot(context)
+    path = parts.taker.path
+    rel, ext = (parts.supervisor.release_time(sup_ctx),
+                parts.supervisor.exit_time(sup_ctx))
+    t_release = None if np.isnan(rel) else rel
+    t_exit = None if np.isnan(ext) else ext
+    t_engaged = gt.first_time(t, d["engaged"][0] > 0.5)
+    box = d["box"][4:7]
+    dist = np.linalg.norm(box - d["hand"], axis=0)
+    m = tt.takeback_metrics(t, person_share, touch, norms, robot_share,
+                            t_engaged, t_release, t_exit, box[2], dist,
+                            drop_m=sc.metrics.drop_slip_m)
+    # The estimator against the truth while the robots hold: from 0.5 s
+    # after t0 until the release (or the end).
+    t0, t1 = tb.switch_time_s + 0.5, (t_release or t[-1])
+    m["estimator_error_N"] = tt.estimator_error(t, d["pad_support"][0],
+                                                S_true, t0, t1)
+    m["share_error"] = tt.estimator_error(t, d["share"][0], robot_share,
+                                          t0, t1)
+    m["observer_share_error"] = tt.estimator_error(
+        t, d["share_observer"][0], robot_share, t0, t1)
+    m["mocap_share_error"] = tt.estimator_error(
+        t, d["share_mocap"][0], robot_share, t0, t1)
+    m.update({
+        "release_rule": tb.release_rule, "hesitating": path.hesitating,
+        "release_time_s": t_release, "exit_time_s": t_exit,
+        "grip_time_s": t_engaged, "lift_start_s": path.lift_start_s,
+        "presenter_release_time_s": gt.first_time(
+            t, d["presenter_released"][0] > 0.5),
+        "transitions": parts.selector.transitions(
+            parts.selector.GetMyContextFromRoot(context)),
+        "sim_time_s": float(sim_s), "wall_time_s": float(wall_s),
+        "real_time_factor": sim_s / wall_s if wall_s > 0 else None})
+    series = {"t": t, "box_xyz": box, "pads": d["pad_positions"],
+              "hand": d["hand"], "share": d["share"][0],
+              "share_observer": d["share_observer"][0],
+              "share_mocap": d["share_mocap"][0],
+              "robot_share_true": robot_share,
+              "support_probability": d["support_probability"][0],
+              "pad_probabilities": d["pad_probabilities"],
+              "mode": d["mode"][0], "phase": d["phase"][0],
+              "touching": touch.all(axis=1), "t_release": t_release,
+              "t_exit": t_exit, "t_carry": m["person_carries_time_s"],
+              "t_lost": m["pads_lost_time_s"], "fraction": tb.fraction,
+              "entry_threshold": tb.entry_threshold,
+              "exit_threshold": tb.exit_threshold}
+    return m, series
+
+
+def simulate(scenario: Scenario, meshcat=None, progress: bool = False,
+             html: Path | None = None, live: bool = False):
+    """Build and run the take-back; returns (metrics, series, parts)."""
+    parts = build_takeback(scenario, meshcat=meshcat)
+    record = run_simulation(parts.diagram, scenario, meshcat=meshcat,
+                            live=live, progress=progress, html=html,
+                            label="takeback")
+    metrics, series = measure_series(record, lambda: compute_metrics(
+        parts, record.context, record.wall_s, record.sim_s))
+    return metrics, series, parts
+
+
+def run(scenario: Scenario, options: RunOptions) -> dict:
+    """Kind `takeback`: see the module doc.  Writes fig5_takeback.png and
+    series.json into options.out_dir and returns the metrics."""
+    from drake_handover.plots import plot_takeback
+
+    meshcat = options.meshcat
+    if meshcat is None and options.html is not None:
+        meshcat = make_local_meshcat()
+    metrics, series, _ = simulate(scenario, meshcat=meshcat,
+                                  progress=options.progress,
+                                  html=options.html,
+                                  live=options.meshcat is not None)
+    out = Path(options.out_dir)
+    if series:
+        fig = plot_takeback(series, out / "fig5_takeback.png",
+                            title=f"take-back, rule "
+                                  f"{scenario.takeback.release_rule}, seed "
+                                  f"{scenario.seed}")
+        write_json(out / "series.json", {
+            k: series[k] for k in ("t", "share", "robot_share_true",
+                                   "support_probability", "mode", "phase")})
+        metrics["fig5"] = str(fig)
+    if options.html is not None:
+        metrics["html"] = str(options.html)
+    return metrics

@@ -1,0 +1,171 @@
+"""`SupportEstimator`: how much of the box's weight the robots carry, without
+a force sensor (numerics and equations in drake_handover/support.py).
+
+Every `period` (1 kHz), on the arms' own model (never the simulated
+plant's contact results):
+  * the momentum observer, support.py eq. (1), on the commanded torque and
+    the encoders: the residual r (14), the least-squares pads' wrenches on
+    the box and their vertical sum S (`pad_support`), s_obs = S / W;
+  * the mocap's share s_m (support.py item 2: the box above the desired
+    height against the object impedance K_z), when the mocap is valid;
+  * the fused share s (inverse-variance mean), pushed into a window of
+    T_k samples (`windows.ScalarWindow`, d = 1: the window of eq. (8));
+  * P(s <= fraction) of support.py eq. (2).
+
+Ports
+  inputs   robot_state (28) [q, v]; actuation (14) the torque applied (the
+           selector's control); desired_object_state (9) [p_d, v_d, a_d];
+           mocap_grab_points (6); mocap_valid (1)
+  outputs  pad_support (1, N), share_observer (1), share_mocap (1, NaN
+           without a valid sample), share (1, fused), probability (1),
+           residual (14, N m)
+  discrete state (one group each): residual (14), integral (14), p0 (14),
+    started (1), window (the ScalarWindow's flat state), outputs (5:
+    pad_support, share_observer, share_mocap, share, probability)
+
+Layer: systems.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pydrake.multibody.tree import JacobianWrtVariable, JointIndex
+from pydrake.systems.framework import LeafSystem
+
+from drake_handover import support
+from drake_handover.confidence import ConfidenceParams
+from drake_handover.windows import ScalarWindow
+
+_OUT = ("pad_support", "share_observer", "share_mocap", "share",
+        "probability")
+
+
+@dataclass(frozen=True)
+class SupportParams:
+    """The estimator's numbers (scenario `takeback:` and `grasp:`)."""
+    #: The box's modelled weight W = m g, N.
+    weight: float
+    #: Observer bandwidth K of support.py eq. (1), 1/s.
+    observer_gain: float = 60.0
+    #: K_z of the object impedance (eq. 26), N/m.
+    stiffness_z: float = 1500.0
+    #: Per-sample std of s_obs and of s_m (inf: do not use the mocap).
+    sigma_observer: float = 0.02
+    sigma_mocap: float = 0.1
+    #: The fraction f of eq. (2) and the window T_k.
+    fraction: float = 0.3
+    window: int = 20
+    #: sigma_w of eq. (2): the calibrated std of the window mean.
+    window_sigma: float = 0.03
+    period: float = 0.001
+
+
+class SupportEstimator(LeafSystem):
+    """See the module doc.  `plant`: the arms-only plant (nq = nv = 14);
+    `pad_frames`: its (left, right) pad_contact frames."""
+
+    def __init__(self, plant, pad_frames, params: SupportParams):
+        super().__init__()
+        self._plant = plant
+        self._ctx = plant.CreateDefaultContext()
+        self._n = n = plant.num_velocities()
+        self._pads = tuple(pad_frames)
+        self._params = params
+        self._damping = np.zeros(n)
+        for j in range(plant.num_joints()):
+            joint = plant.get_joint(JointIndex(j))
+            if joint.num_velocities() == 1:
+                self._damping[joint.velocity_start()] = \
+                    joint.default_damping()
+        self._window = ScalarWindow(ConfidenceParams(
+            window=int(params.window), dim=1, delta=float(params.fraction),
+            noise_std=float(params.window_sigma)))
+        self._x_in = self.DeclareVectorInputPort("robot_state", 2 * n)
+        self._tau_in = self.DeclareVectorInputPort("actuation", n)
+        self._xd_in = self.DeclareVectorInputPort("desired_object_state", 9)
+        self._grabs_in = self.DeclareVectorInputPort("mocap_grab_points", 6)
+        self._valid_in = self.DeclareVectorInputPort("mocap_valid", 1)
+        self._r_state = self.DeclareDiscreteState(n)
+        self._int_state = self.DeclareDiscreteState(n)
+        self._p0_state = self.DeclareDiscreteState(n)
+        self._started_state = self.DeclareDiscreteState(1)
+        self._window_state = self.DeclareDiscreteState(
+            self._window.get_state())
+        out0 = np.array([np.nan, np.nan, np.nan, np.nan, 0.0])
+        self._out_state = self.DeclareDiscreteState(out0)
+        self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0,
+                                                self._update)
+        state = {self.discrete_state_ticket(self._out_state)}
+        for i, name in enumerate(_OUT):
+            self.DeclareVectorOutputPort(
+                name, 1, lambda c, o, i=i: o.SetFromVector(
+                    c.get_discrete_state(self._out_state).value()[i:i + 1]),
+                prerequisites_of_calc=state)
+        self.DeclareStateOutputPort("residual", self._r_state)
+
+    @property
+    def params(self) -> SupportParams:
+        return self._params
+
+    def _model(self, x):
+        """M, C v, gravity torque g, D v, blkdiag(J), C^T v at state x."""
+        plant, ctx, n = self._plant, self._ctx, self._n
+        q, v = x[:n], x[n:]
+        plant.SetPositionsAndVelocities(ctx, x)
+        M = plant.CalcMassMatrix(ctx)
+        bias = plant.CalcBiasTerm(ctx)
+        g = -plant.CalcGravityGeneralizedForces(ctx)
+        world = plant.world_frame()
+        J = np.vstack([plant.CalcJacobianSpatialVelocity(
+            ctx, JacobianWrtVariable.kV, f, np.zeros(3), world, world)
+            for f in self._pads])
+        speed = float(np.linalg.norm(v))
+        if speed > 1e-9:
+            eps = 1e-6 / speed
+            plant.SetPositions(ctx, q + eps * v)
+            ct = support.coriolis_transpose_term(
+                M, plant.CalcMassMatrix(ctx), eps, v, bias)
+        else:
+            ct = np.zeros(n)
+        return M, g, self._damping * v, J, ct
+
+    def _update(self, context, discrete_state):
+        p = self._params
+        x = self._x_in.Eval(context)
+        tau = self._tau_in.Eval(context)
+        n = self._n
+        M, g, dv, J, ct = self._model(x)
+        mom = M @ x[n:]
+        ds = context.get_discrete_state
+        if ds(self._started_state).value()[0] < 0.5:
+            p0, r, integral = mom, np.zeros(n), np.zeros(n)
+            discrete_state.set_value(self._p0_state, p0)
+            discrete_state.set_value(self._started_state, [1.0])
+        else:
+            p0 = ds(self._p0_state).value()
+            r, integral = support.observer_step(
+                ds(self._r_state).value(), ds(self._int_state).value(), mom,
+                p0, tau, dv, ct, g, p.observer_gain, p.period)
+        S = support.pad_support(J, r)
+        s_obs = S / p.weight
+        grabs = self._grabs_in.Eval(context)
+        valid = self._valid_in.Eval(context)[0] > 0.5
+        z_m = 0.5 * (grabs[2] + grabs[5])
+        s_m = (support.mocap_share(z_m, self._xd_in.Eval(context)[2],
+                                   p.stiffness_z, p.weight)
+               if valid and np.isfinite(z_m) else np.nan)
+        share = support.fuse_shares(s_obs, p.sigma_observer, s_m,
+                                    p.sigma_mocap)
+        w = self._window
+        w.set_state(ds(self._window_state).value())
+        w.update([share], True)
+        prob = float(support.share_probability(
+            w.mean_vector[0], w.full, p.fraction, p.window_sigma))
+        discrete_state.set_value(self._r_state, r)
+        discrete_state.set_value(self._int_state, integral)
+        discrete_state.set_value(self._window_state, w.get_state())
+        discrete_state.set_value(self._out_state,
+                                 [S, s_obs, s_m, share, prob])
