@@ -29,10 +29,15 @@ pads carry, and one probability (eq. (8) with a one-sided distance):
    appears in it directly.
 
 2. **Mocap** (the box rising): while u1 holds the box, the object
-   impedance of eq. (26) pushes it down with K_z (z - z_d) when it rises
-   above the desired height z_d, on top of the modelled weight W; so
-   quasi-statically the robots' share is s_m = 1 - K_z (z_m - z_d) / W,
-   with z_m the mocap's box height (mean of the two grab points).
+   impedance of eq. (26) pushes it down with K_z e when it rises by e
+   above where the robots hold it, on top of the modelled weight W; so
+   quasi-statically the robots' share is s_m = 1 - K_z (e_m - e_ref) / W,
+   with e_m = z_m - z_d the mocap's box height (mean of the two grab
+   points) above the controller's desired height.  e_ref is e_m while the
+   robots carry the box alone: a running mean of e_m over the samples where
+   the observer says s_obs >= 0.9 (at most the last `max_count`;
+   `update_reference`), which absorbs the box's sag in the grasp; s_m is
+   NaN until it has a few samples.
 
 The fused share is the inverse-variance mean of s_obs = S / W and s_m
 (`fuse_shares`), with the calibrated per-sample noise of each.
@@ -100,10 +105,21 @@ def pad_support(J_blk: np.ndarray, r: np.ndarray) -> float:
     return float(F[5] + F[11])
 
 
-def mocap_share(z_box: float, z_desired: float, stiffness_z: float,
+def update_reference(z_ref: float, count: int, z_box: float, s_obs: float,
+                     carry_share: float = 0.9, max_count: int = 200):
+    """(e_ref, count) after one mocap sample e_m = z_box (module doc, item
+    2; heights relative to the desired one):
+    a running mean while s_obs >= carry_share, else unchanged."""
+    if not (math.isfinite(z_box) and s_obs >= carry_share):
+        return z_ref, count
+    count = min(count + 1, max_count)
+    return z_ref + (z_box - z_ref) / count, count
+
+
+def mocap_share(z_box: float, z_ref: float, stiffness_z: float,
                 weight: float) -> float:
-    """s_m = 1 - K_z (z_m - z_d) / W (module doc, item 2)."""
-    return 1.0 - stiffness_z * (z_box - z_desired) / weight
+    """s_m = 1 - K_z (z_m - z_ref) / W (module doc, item 2)."""
+    return 1.0 - stiffness_z * (z_box - z_ref) / weight
 
 
 def fuse_shares(s_obs: float, sigma_obs: float, s_mocap: float,

@@ -4,8 +4,10 @@ Phases (`Phase`):
   WAIT     before t0 (switch_time_s): u2 holds the arms, the decision to
            the selector is 0;
   HOLD     from t0: the decision is 1 (u1 holds the box at the
-           presentation pose); each tick the release rule looks at the
-           evidence that the person carries the box;
+           presentation pose).  The release rule is armed once the robots
+           confidently carry the box themselves (P(share <= f) <= 1 -
+           delta_p: the presenting person has let go); then each tick it
+           looks at the evidence that the (taking) person carries it;
   RELEASE  the robots let go: the blend alpha of u1 into the opening law
            goes 0 -> 1 (min-jerk over squeeze_ramp_s: the internal force
            ramps down) while the pads open open_m along their normals
@@ -88,6 +90,7 @@ class TakebackState:
     t_exit: float = math.nan
     t_engaged: float = math.nan
     rule: rules.RuleState = None
+    armed: bool = False
 
 
 def initial_state(params: TakebackPhaseParams) -> TakebackState:
@@ -121,6 +124,10 @@ def step(params: TakebackPhaseParams, state: TakebackState, t: float, *,
             state = replace(state, phase=Phase.HOLD)
         return state
     if state.phase == Phase.HOLD:
+        if not state.armed:
+            if probability <= 1.0 - params.entry_threshold:
+                state = replace(state, armed=True)
+            return state
         release, rule = wants_release(params, state, t, probability, share)
         state = replace(state, rule=rule)
         if release:

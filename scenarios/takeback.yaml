@@ -35,7 +35,8 @@ grasp:
   cone: socp
 confidence:
   window: 15
-  delta: 0.005
+  # Per-pad contact tolerance: above the box's sag in the grasp (~4 mm).
+  delta: 0.008
 takeback:
   reach_start_s: 1.0
   hesitation_duration_s: [0.8, 1.5]

@@ -6,8 +6,9 @@ plant's contact results):
   * the momentum observer, support.py eq. (1), on the commanded torque and
     the encoders: the residual r (14), the least-squares pads' wrenches on
     the box and their vertical sum S (`pad_support`), s_obs = S / W;
-  * the mocap's share s_m (support.py item 2: the box above the desired
-    height against the object impedance K_z), when the mocap is valid;
+  * the mocap's share s_m (support.py item 2: the box above where the
+    robots held it, against the object impedance K_z), when the mocap is
+    valid and its reference z_ref has `MIN_REFERENCE` samples;
   * the fused share s (inverse-variance mean), pushed into a window of
     T_k samples (`windows.ScalarWindow`, d = 1: the window of eq. (8));
   * P(s <= fraction) of support.py eq. (2).
@@ -20,7 +21,7 @@ Ports
            without a valid sample), share (1, fused), probability (1),
            residual (14, N m)
   discrete state (one group each): residual (14), integral (14), p0 (14),
-    started (1), window (the ScalarWindow's flat state), outputs (5:
+    started (1), z_reference (2: e_ref, samples), window (the ScalarWindow's flat state), outputs (5:
     pad_support, share_observer, share_mocap, share, probability)
 
 Layer: systems.
@@ -39,6 +40,8 @@ from drake_handover import support
 from drake_handover.confidence import ConfidenceParams
 from drake_handover.windows import ScalarWindow
 
+#: Samples of z_ref before the mocap's share is used.
+MIN_REFERENCE = 20
 _OUT = ("pad_support", "share_observer", "share_mocap", "share",
         "probability")
 
@@ -92,6 +95,7 @@ class SupportEstimator(LeafSystem):
         self._int_state = self.DeclareDiscreteState(n)
         self._p0_state = self.DeclareDiscreteState(n)
         self._started_state = self.DeclareDiscreteState(1)
+        self._zref_state = self.DeclareDiscreteState(2)
         self._window_state = self.DeclareDiscreteState(
             self._window.get_state())
         out0 = np.array([np.nan, np.nan, np.nan, np.nan, 0.0])
@@ -153,10 +157,14 @@ class SupportEstimator(LeafSystem):
         s_obs = S / p.weight
         grabs = self._grabs_in.Eval(context)
         valid = self._valid_in.Eval(context)[0] > 0.5
-        z_m = 0.5 * (grabs[2] + grabs[5])
-        s_m = (support.mocap_share(z_m, self._xd_in.Eval(context)[2],
-                                   p.stiffness_z, p.weight)
-               if valid and np.isfinite(z_m) else np.nan)
+        z_m = (0.5 * (grabs[2] + grabs[5]) - self._xd_in.Eval(context)[2]
+               if valid else np.nan)
+        z_ref, count = ds(self._zref_state).value()
+        s_m = (support.mocap_share(z_m, z_ref, p.stiffness_z, p.weight)
+               if np.isfinite(z_m) and count >= MIN_REFERENCE else np.nan)
+        z_ref, count = support.update_reference(z_ref, int(count), z_m,
+                                                s_obs)
+        discrete_state.set_value(self._zref_state, [z_ref, float(count)])
         share = support.fuse_shares(s_obs, p.sigma_observer, s_m,
                                     p.sigma_mocap)
         w = self._window

@@ -12,7 +12,7 @@ Ports
            (2: out along the normals, lift; m), decision (1, for the
            selector), release_time (1, NaN before)
   discrete state: `progress`, a namedview TakebackProgress [phase,
-    t_release, t_exit, t_engaged, rule_mode, rule_since, rule_count]
+    t_release, t_exit, t_engaged, rule_mode, rule_since, rule_count, armed]
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from drake_handover import takeback_phases as tp
 
 TakebackProgress = namedview("TakebackProgress", [
     "phase", "t_release", "t_exit", "t_engaged", "rule_mode", "rule_since",
-    "rule_count"])
+    "rule_count", "armed"])
 
 
 class TakebackSupervisor(LeafSystem):
@@ -71,7 +71,7 @@ class TakebackSupervisor(LeafSystem):
     def _pack(s: tp.TakebackState) -> np.ndarray:
         return np.array([float(s.phase), s.t_release, s.t_exit, s.t_engaged,
                          float(s.rule.mode[0]), float(s.rule.since[0]),
-                         float(s.rule.count[0])])
+                         float(s.rule.count[0]), float(s.armed)])
 
     def state(self, context) -> tp.TakebackState:
         """This context's `takeback_phases.TakebackState`."""
@@ -83,7 +83,8 @@ class TakebackSupervisor(LeafSystem):
                        count=np.array([int(v.rule_count)], dtype=np.int64))
         return tp.TakebackState(phase=tp.Phase(int(v.phase)),
                                 t_release=v.t_release, t_exit=v.t_exit,
-                                t_engaged=v.t_engaged, rule=rule)
+                                t_engaged=v.t_engaged, rule=rule,
+                                armed=bool(v.armed > 0.5))
 
     def _value(self, context, name) -> float:
         return float(self._inputs[name].Eval(context)[0])
