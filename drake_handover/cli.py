@@ -34,6 +34,7 @@ RUNNERS = {kind: f"{module}:run" for kind, module in JOBS.items()}
 MONTECARLO = {
     "paper_1d": "drake_handover.montecarlo:montecarlo_1d",
     "handover": "drake_handover.montecarlo:montecarlo_handover",
+    "takeback": "drake_handover.montecarlo_takeback:montecarlo_takeback",
 }
 
 
