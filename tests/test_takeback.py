@@ -1,0 +1,43 @@
+"""The take-back end to end (issue 13), a few seconds of simulation: a
+person who lifts the box away is felt and released in time, and one who
+takes hold and hesitates is not released."""
+
+import pytest
+
+from drake_handover.jobs import takeback
+from drake_handover.scenario import load_scenario
+
+FAST = ("{duration_s: %s, takeback: {reach_start_s: 0.9, "
+        "reach_start_jitter_s: 0.0, speed_variation: 0.0, "
+        "grip_delay_s: [0.1, 0.1], lift_speed: [0.35, 0.35], "
+        "hesitation_probability: %s, hesitation_duration_s: [5.0, 5.0], "
+        "hesitation_share: [0.25, 0.25], montecarlo_release_rules: []}}")
+
+
+@pytest.fixture(scope="module")
+def lifted():
+    scenario = load_scenario("scenarios/takeback.yaml",
+                             scenario_text=FAST % (2.6, 0.0))
+    return takeback.simulate(scenario)
+
+
+def test_the_robots_release_when_the_person_carries_it(lifted):
+    m, series, _ = lifted
+    assert m["status"] == "completed"
+    assert m["success"], m
+    assert m["false_releases"] == 0 and not m["dropped"]
+    assert 0.0 <= m["release_delay_s"] <= 0.15
+    assert m["person_share_at_release"] >= 0.7
+    # The exit comes after both pads truly let go of the box.
+    assert m["exit_delay_s"] >= 0.0 and not m["exit_before_open"]
+    # The support estimate against the plant's contact results.
+    assert m["estimator_error_N"]["rms"] < 1.5
+    assert m["share_error"]["samples"] > 100
+
+
+def test_a_hesitating_person_is_not_released():
+    scenario = load_scenario("scenarios/takeback.yaml",
+                             scenario_text=FAST % (2.2, 1.0))
+    m, _, _ = takeback.simulate(scenario)
+    assert m["hesitating"] and m["grip_time_s"] is not None
+    assert m["release_time_s"] is None and m["false_releases"] == 0
