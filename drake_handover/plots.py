@@ -223,6 +223,19 @@ def plot_hold_internal_force(t, fz_pred, fz_true, events: dict, path) -> Path:
 # Fig. 5: the hand-over (jobs/handover.py).
 # ---------------------------------------------------------------------------
 
+def _mode_panel(ax, t, series: dict) -> None:
+    """The bottom panel of the Fig. 5 plots: the selector's mode and the
+    true contact of both pads (series["mode"], series["touching"])."""
+    ax.step(t, series["mode"], "C1-", where="post", label="mode (1 contact)")
+    ax.step(t, 0.9 * np.asarray(series["touching"], float), "k--",
+            where="post", lw=1, label="true contact, both pads (x0.9)")
+    ax.set_ylim(-0.1, 1.1)
+    ax.set_ylabel("mode")
+    ax.set_xlabel("time (s)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
+
+
 def plot_fig5(series: dict, path, entry_threshold: float | None = None,
               title: str = "") -> Path:
     """Fig. 5 of the paper for one hand-over: the object's (true box centre,
@@ -259,15 +272,7 @@ def plot_fig5(series: dict, path, entry_threshold: float | None = None,
     ax.set_ylabel("P")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper left")
-    ax = axes[4]
-    ax.step(t, series["mode"], "C1-", where="post", label="mode (1 contact)")
-    ax.step(t, 0.9 * np.asarray(series["touching"], float), "k--",
-            where="post", lw=1, label="true contact, both pads (x0.9)")
-    ax.set_ylim(-0.1, 1.1)
-    ax.set_ylabel("mode")
-    ax.set_xlabel("time (s)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="upper left")
+    _mode_panel(axes[4], t, series)
     for name, style in (("t_touch", "k:"), ("t_switch", "C1:"),
                         ("t_release", "m:")):
         value = series.get(name)
@@ -332,17 +337,9 @@ def plot_takeback(series: dict, path, title: str = "") -> Path:
     ax.set_ylabel("P")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncol=2, loc="center left")
-    ax = axes[4]
-    ax.step(t, series["mode"], "C1-", where="post", label="mode (1 contact)")
-    ax.step(t, np.asarray(series["phase"]) / 3.0, "C4-", where="post",
-            lw=0.9, label="phase / 3 (hold, release, retreat)")
-    ax.step(t, 0.9 * np.asarray(series["touching"], float), "k--",
-            where="post", lw=1, label="true contact, both pads (x0.9)")
-    ax.set_ylim(-0.1, 1.1)
-    ax.set_ylabel("mode")
-    ax.set_xlabel("time (s)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="upper left")
+    axes[4].step(t, np.asarray(series["phase"]) / 3.0, "C4-", where="post",
+                 lw=0.9, label="phase / 3 (hold, release, retreat)")
+    _mode_panel(axes[4], t, series)
     for name, colour in (("t_carry", "k"), ("t_release", "m"),
                          ("t_lost", "C3"), ("t_exit", "C1")):
         value = series.get(name)

@@ -4,6 +4,9 @@ scenario's models before a diagram runs.
   grasp_posture(scenario, box_xyz, standoff)  [q_l, q_r] (14) at a grasp
   handover_posture(ik, scenario, q0)          the IK's posture at standoff
   rest_height(world, scenario)                the box centre resting, m
+  held_at_start(scenario)                     the scenario with the arms at
+                                              the grasp and the person
+                                              holding the box where it starts
 
 Layer: chains (helpers of the sub-diagrams; no systems are added here).
 """
@@ -14,6 +17,8 @@ import numpy as np
 
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.solvers import Solve
+
+import copy
 
 from drake_handover.models import make_arms_plant
 from drake_handover.scenario import Scenario, ScenarioError
@@ -73,3 +78,18 @@ def rest_height(world, scenario: Scenario) -> float:
     context = world.plant.CreateDefaultContext()
     z_top = world.place_target.CalcPoseInWorld(context).translation()[2]
     return float(z_top + scenario.world.box_size[2] / 2)
+
+
+def held_at_start(scenario: Scenario):
+    """(a copy of `scenario` whose arms start at the grasp posture of the
+    box's start pose, at planner.standoff, and whose person holds the box
+    where it starts (no approach); that posture (14)).  The start of the
+    hold and take-back jobs."""
+    box_xyz = np.asarray(scenario.world.box_xyz, float)
+    q_grasp = grasp_posture(scenario, box_xyz, scenario.planner.standoff)
+    sc = copy.deepcopy(scenario)
+    sc.world.left_arm.q0 = [float(v) for v in q_grasp[:7]]
+    sc.world.right_arm.q0 = [float(v) for v in q_grasp[7:]]
+    sc.operator.handover_xyz = [float(v) for v in box_xyz]
+    sc.operator.handover_half_extent = [0.0, 0.0, 0.0]
+    return sc, q_grasp

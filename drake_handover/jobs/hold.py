@@ -44,7 +44,7 @@ from drake_handover import ground_truth as gt
 from drake_handover.chains.contact import (CONTROL_PERIOD, ContactChain,
                                            add_contact_chain)
 from drake_handover.chains.ground_truth import add_ground_truth
-from drake_handover.chains.numerics import grasp_posture, rest_height
+from drake_handover.chains.numerics import held_at_start, rest_height
 from drake_handover.chains.world import World, add_world, make_local_meshcat
 from drake_handover.results import RunOptions, write_json
 from drake_handover.runner import measure_series, run_simulation
@@ -98,13 +98,8 @@ def build_hold(scenario: Scenario, meshcat=None) -> HoldDiagram:
             f"hold.switch_time_s = {h.switch_time_s!r}; allowed: duration_s "
             f">= hold.switch_time_s")
     box_xyz = np.asarray(scenario.world.box_xyz, float)
-    q_grasp = grasp_posture(scenario, box_xyz, scenario.planner.standoff)
-    sc = copy.deepcopy(scenario)
-    sc.world.left_arm.q0 = [float(v) for v in q_grasp[:7]]
-    sc.world.right_arm.q0 = [float(v) for v in q_grasp[7:]]
     # The person holds the box where it starts (no approach).
-    sc.operator.handover_xyz = [float(v) for v in box_xyz]
-    sc.operator.handover_half_extent = [0.0, 0.0, 0.0]
+    sc, q_grasp = held_at_start(scenario)
 
     builder = DiagramBuilder()
     world = add_world(builder, sc, meshcat=meshcat, add_mocap=False)

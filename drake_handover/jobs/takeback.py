@@ -7,8 +7,9 @@ The diagram:
     it starts, lets go when they feel the robots carry it) and the taking
     person (`Taker`, a seeded `hand_path.TakePath`: reaches in, takes hold,
     maybe hesitates, lifts and pulls away), their forces merged;
-  * u1 (chains/contact.py) from t0 = takeback.switch_time_s, tracking the
-    presentation pose (the start, lifted takeback.lift_m);
+  * u1 (chains/contact.py) from t0 = hold.switch_time_s, tracking the
+    presentation pose (the start, lifted hold.lift_m after
+    hold.lift_delay_s over hold.lift_duration_s: the hold job's start);
   * `SupportEstimator` (support.py): the robots' share of the weight from
     the momentum observer and the mocap, P(share <= f) of support.py
     eq. (2);
@@ -27,7 +28,6 @@ Layer: jobs.
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -43,7 +43,7 @@ from drake_handover import ground_truth as gt
 from drake_handover import takeback_truth as tt
 from drake_handover.chains.contact import CONTROL_PERIOD, add_contact_chain
 from drake_handover.chains.ground_truth import add_ground_truth
-from drake_handover.chains.numerics import grasp_posture
+from drake_handover.chains.numerics import held_at_start
 from drake_handover.chains.switching import mocap_relative_noise_std
 from drake_handover.chains.world import World, add_world, make_local_meshcat
 from drake_handover.confidence import ConfidenceParams, noise_std_for
@@ -83,13 +83,14 @@ def take_path(scenario: Scenario, p_grip) -> TakePath:
 
 
 def presentation_trajectory(scenario: Scenario, start_xyz):
-    """[p, v, a] (9) source data: hold at the start, then a min-jerk lift
-    of takeback.lift_m (the presentation pose)."""
-    tb = scenario.takeback
-    t_lift = tb.switch_time_s + tb.lift_delay_s
-    times = np.linspace(t_lift, t_lift + tb.lift_duration_s, 11)
+    """[p, v, a] (9) source data: the hold job's start (hold.switch_time_s,
+    lift_delay_s, lift_duration_s, lift_m): hold at the start, then a
+    min-jerk lift of hold.lift_m, the presentation pose."""
+    h = scenario.hold
+    t_lift = h.switch_time_s + h.lift_delay_s
+    times = np.linspace(t_lift, t_lift + h.lift_duration_s, 11)
     breaks = np.concatenate([[0.0], times, [times[-1] + 1e3]])
-    z = [min_jerk((s - t_lift) / tb.lift_duration_s)[0] * tb.lift_m
+    z = [min_jerk((s - t_lift) / h.lift_duration_s)[0] * h.lift_m
          for s in breaks]
     samples = np.tile(np.asarray(start_xyz, float)[:, None], len(breaks))
     samples[2] += z
@@ -99,7 +100,8 @@ def presentation_trajectory(scenario: Scenario, start_xyz):
 def phase_params(scenario: Scenario) -> TakebackPhaseParams:
     tb = scenario.takeback
     return TakebackPhaseParams(
-        switch_time_s=tb.switch_time_s, release_rule=tb.release_rule,
+        switch_time_s=scenario.hold.switch_time_s,
+        release_rule=tb.release_rule,
         entry_threshold=tb.entry_threshold, exit_threshold=0.5,
         fraction=tb.fraction, timer_s=tb.timer_s,
         squeeze_ramp_s=tb.squeeze_ramp_s, open_m=tb.open_m,
@@ -156,12 +158,7 @@ def build_takeback(scenario: Scenario, meshcat=None) -> TakebackParts:
         raise ScenarioError("operator.enabled = false: the take-back needs "
                             "the person presenting the box; allowed: true")
     box_xyz = np.asarray(scenario.world.box_xyz, float)
-    q_grasp = grasp_posture(scenario, box_xyz, scenario.planner.standoff)
-    sc = copy.deepcopy(scenario)
-    sc.world.left_arm.q0 = [float(v) for v in q_grasp[:7]]
-    sc.world.right_arm.q0 = [float(v) for v in q_grasp[7:]]
-    sc.operator.handover_xyz = [float(v) for v in box_xyz]
-    sc.operator.handover_half_extent = [0.0, 0.0, 0.0]
+    sc, _ = held_at_start(scenario)
     sc.operator.pushes = []
 
     builder = DiagramBuilder()
@@ -169,7 +166,7 @@ def build_takeback(scenario: Scenario, meshcat=None) -> TakebackParts:
     plant, arms = world.plant, world.arms
     presenter = add_operator(builder, sc.operator, plant, world.box_body,
                              name="presenter", connect_force=False)
-    path = take_path(sc, box_xyz + [0.0, 0.0, tb.lift_m])
+    path = take_path(sc, box_xyz + [0.0, 0.0, sc.hold.lift_m])
     taker = builder.AddNamedSystem("taker", Taker(sc.operator, plant,
                                                   world.box_body, path))
     builder.Connect(plant.get_body_poses_output_port(),
@@ -188,7 +185,7 @@ def build_takeback(scenario: Scenario, meshcat=None) -> TakebackParts:
     desired = builder.AddNamedSystem("presentation_pose", TrajectorySource(
         presentation_trajectory(sc, box_xyz), 2))
     contact = add_contact_chain(builder, world, sc, desired.get_output_port(),
-                                start_time=tb.switch_time_s)
+                                start_time=sc.hold.switch_time_s)
     release = builder.AddNamedSystem("release_controller", ReleaseController(
         arms.plant, arms.pads))
     builder.Connect(world.robot_state, release.GetInputPort("robot_state"))
@@ -299,7 +296,7 @@ def compute_metrics(parts: TakebackParts, context, wall_s: float,
                             drop_m=sc.metrics.drop_slip_m)
     # The estimator against the truth while the robots hold: from 0.5 s
     # after t0 until the release (or the end).
-    t0, t1 = tb.switch_time_s + 0.5, (t_release or t[-1])
+    t0, t1 = sc.hold.switch_time_s + 0.5, (t_release or t[-1])
     m["estimator_error_N"] = tt.estimator_error(t, d["pad_support"][0],
                                                 S_true, t0, t1)
     m["share_error"] = tt.estimator_error(t, d["share"][0], robot_share,
@@ -351,13 +348,11 @@ def run(scenario: Scenario, options: RunOptions) -> dict:
     series.json into options.out_dir and returns the metrics."""
     from drake_handover.plots import plot_takeback
 
-    meshcat = options.meshcat
-    if meshcat is None and options.html is not None:
-        meshcat = make_local_meshcat()
-    metrics, series, _ = simulate(scenario, meshcat=meshcat,
-                                  progress=options.progress,
-                                  html=options.html,
-                                  live=options.meshcat is not None)
+    live = options.meshcat is not None
+    metrics, series, _ = simulate(
+        scenario, progress=options.progress, html=options.html, live=live,
+        meshcat=options.meshcat if live or options.html is None
+        else make_local_meshcat())
     out = Path(options.out_dir)
     if series:
         fig = plot_takeback(series, out / "fig5_takeback.png",

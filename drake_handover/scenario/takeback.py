@@ -1,5 +1,6 @@
 """The take-back job's section (kind: takeback, jobs/takeback.py): the
-presentation, the taking person's seeded path, the support estimator
+taking person's seeded path (the presentation is the hold job's start,
+`hold.switch_time_s`, `lift_*`), the support estimator
 (support.py), the release rule and the opening (takeback_phases.py).
 Each field's doc comment states what its `spec` allows.  Layer: bottom.
 """
@@ -15,14 +16,6 @@ RELEASE_RULES = ("confidence", "timer", "raw_threshold")
 @dataclass
 class TakebackConfig:
     """The take-back (issue 13)."""
-    # t0: the contact controller takes the box from the presenting person at this time, s (>= 0).
-    switch_time_s: float = spec(0.3, ge=0)
-    # The arms lift the box this much after t0 (the presentation pose), m (in [0, 0.2]).
-    lift_m: float = spec(0.02, ge=0, le=0.2)
-    # The lift starts this long after t0, s (>= 0) ...
-    lift_delay_s: float = spec(0.2, ge=0)
-    # ... and lasts this long, s (> 0).
-    lift_duration_s: float = spec(0.5, gt=0)
     # The taking person starts reaching at this time, s (>= 0) ...
     reach_start_s: float = spec(1.5, ge=0)
     # ... plus a seeded U(0, this), s (>= 0).
