@@ -167,6 +167,8 @@ def _float_leaves(schema, prefix=""):
             good = getattr(schema(), name) or [0.1] * chk.length
             yield (f"{path}[{len(good) - 1}]",
                    "[" + "".join(f"{v!r}, " for v in good[:-1]) + "X]")
+        elif typing.get_origin(tp) is list and args[0] in (int, bool, str):
+            continue
         elif typing.get_origin(tp) is list:
             for sub, value in _float_leaves(args[0]):
                 yield f"{path}[0].{sub}", value
