@@ -16,12 +16,12 @@ import logging
 import math
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
 
-from drake_handover.results import write_json
+from drake_handover.executors import run_tasks
+from drake_handover.results import to_jsonable, write_json
 
 #: The per-run metrics kept in montecarlo.json's `runs`.
 RUN_KEYS = ("success", "release_delay_s", "false_releases", "dropped",
@@ -111,9 +111,12 @@ def format_takeback_table(rows: list[dict]) -> str:
 
 
 def montecarlo_takeback(scenario, seeds: int, workers: int, out_dir,
-                        progress: bool = True, stream=None) -> dict:
+                        progress: bool = True, stream=None,
+                        scheduler: str | None = None) -> dict:
     """N seeds (scenario.seed .. + N - 1) of each release rule (module
-    doc); K worker processes.  Returns montecarlo.json's content."""
+    doc), on `executors.run_tasks` (K processes, or a Dask `scheduler`);
+    each finished run is appended to out_dir/montecarlo.runs.jsonl as it
+    arrives.  Returns montecarlo.json's content."""
     from drake_handover.scenario import scenario_to_yaml
     stream = sys.stdout if stream is None else stream
     out_dir = Path(out_dir)
@@ -124,23 +127,20 @@ def montecarlo_takeback(scenario, seeds: int, workers: int, out_dir,
             for i in range(seeds)]
     runs = {rule: [] for rule in rules}
     start = time.perf_counter()
+    journal = out_dir / "montecarlo.runs.jsonl"
+    journal.write_text("")
 
-    def done(k, rule, seed, m):
+    def record(i, result):
+        rule, seed, m = result
+        return to_jsonable({"rule": rule, "seed": seed, **m})
+
+    for k, (_, (rule, seed, m)) in enumerate(run_tasks(
+            _job, jobs, workers=workers, scheduler=scheduler,
+            journal=journal, record=record), 1):
         runs[rule].append(dict(seed=seed, **m))
         if progress:
             sys.stderr.write(f"montecarlo takeback: {k}/{len(jobs)} runs, "
                              f"{time.perf_counter() - start:.0f} s\n")
-        write_json(out_dir / "montecarlo.partial.json", {"runs": runs})
-
-    if workers > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = [pool.submit(_job, job) for job in jobs]
-            for k, fut in enumerate(as_completed(futures), 1):
-                done(k, *fut.result())
-    else:
-        for k, job in enumerate(jobs, 1):
-            done(k, *_job(job))
-    (out_dir / "montecarlo.partial.json").unlink(missing_ok=True)
     for rule in runs:
         runs[rule].sort(key=lambda m: m["seed"])
     rows = [summarize(rule, runs[rule]) for rule in rules]
