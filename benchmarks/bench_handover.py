@@ -1,21 +1,26 @@
-"""The hand-over's speed, headless (issue 6, section 6).
+"""The hand-over's speed, headless (issue 11).
 
     python benchmarks/bench_handover.py [--scenario scenarios/handover.yaml]
-        [--duration S] [--no-profile]
+        [--duration S] [--seed N] [--no-profile] [--scenario_text YAML]
 
 Prints, from one run on the same machine:
-  * the full hand-over's real-time factor, headless (no Meshcat), wall and
-    CPU time (`RTF cpu` divides by the process's CPU time, steadier on a
-    loaded machine);
+  * the load average (1 min) before and after, and the core count;
+  * the full hand-over's real-time factor, headless (no Meshcat), on the
+    wall clock and on the process CPU clock (`RTF cpu`: simulated s per
+    CPU s, steadier on a loaded machine);
   * the world with the arms held (`world` job: GravityHold, the same person,
-    mocap and contact model, SAP at 1 ms hydroelastic) over the same
-    simulated time, and the ratio of the two wall times;
-  * the per-block share of the step time, from a cProfile run of the
-    hand-over: the Python time of each block's module (own time of its
-    functions), and the time inside C++ (the plant's step and SAP,
-    SceneGraph, the framework, and also the pydrake calls the Python
-    systems make, e.g. mass matrices and Jacobians) as "Drake C++"
-    (cProfile slows Python down, so the Python shares are upper bounds).
+    mocap and contact model) over the same simulated time, and the
+    hand-over / world ratio of the two times (wall and CPU);
+  * a per-block cost table in microseconds per simulated millisecond, from
+    a cProfile run of the hand-over: each block's Python time plus the
+    pydrake calls it makes (a C++ function's time is charged to the block
+    whose Python called it, through any numerics in between, in proportion
+    to the calls), and the time inside C++ that no Python system asked for
+    (the plant's step and SAP, SceneGraph, the framework's event dispatch)
+    as "Drake C++".  cProfile slows Python down, so the table's total is
+    larger than the un-profiled CPU time printed above it; the shares are
+    upper bounds for the Python blocks.  The free-space chain (planner +
+    supervisor + IK + impedance) is summed on its own line.
 Nothing asserts these numbers.
 """
 
@@ -33,34 +38,38 @@ from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import Simulator
 
 from drake_handover.jobs import handover
-from drake_handover.scenario import load_scenario
 from drake_handover.jobs.world import build_world_job
+from drake_handover.scenario import load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 
-# Python modules -> block names of the diagram.
+# The diagram's Python systems (drake_handover/systems/<module>.py) -> block.
 BLOCKS = {
     "projected_inverse_dynamics.py": "contact controller u1 (eqs. 19-27)",
-    "grasp.py": "contact controller u1 (eqs. 19-27)",
-    "clarabel": "contact controller u1 (eqs. 19-27)",
     "virtual_object.py": "virtual object planner (eqs. 14-16)",
+    "phase_supervisor.py": "phase supervisor",
     "ik.py": "centralised IK",
     "impedance.py": "joint impedance (eq. 18)",
     "operator.py": "person",
-    "hand_path.py": "person",
     "mocap.py": "mocap",
     "pad_kinematics.py": "pad forward kinematics",
     "confidence_estimator.py": "confidence estimator (eq. 8)",
-    "confidence.py": "confidence estimator (eq. 8)",
     "selector.py": "selector (eq. 9)",
-    "phase_supervisor.py": "phase supervisor",
     "pad_wrench_sensor.py": "ground truth (contact results)",
+    "sensor.py": "sensor",
+    "gravity_hold.py": "gravity hold",
+    "overlays.py": "Meshcat overlays",
+    "meshcat_controls.py": "Meshcat controls",
 }
+FREE_SPACE = ("virtual object planner (eqs. 14-16)", "phase supervisor",
+              "centralised IK", "joint impedance (eq. 18)")
+CPP = ("Drake C++ (plant step/SAP, SceneGraph, framework; not asked for "
+       "by a Python system)")
+OUTSIDE = "outside the simulation loop (build, metrics)"
 
 
 def _cpu() -> float:
-    t = os.times()
-    return t.user + t.system
+    return time.process_time()
 
 
 def time_handover(scenario):
@@ -80,61 +89,114 @@ def time_world(scenario):
     return time.perf_counter() - t0, _cpu() - c0
 
 
-def block_shares(scenario):
-    profile = cProfile.Profile()
+def _owner_of_file(filename: str):
+    """The block of a function defined in `filename`, or None."""
+    parts = Path(filename).parts
+    if len(parts) >= 2 and parts[-2] == "systems" and \
+            "drake_handover" in parts:
+        return BLOCKS.get(parts[-1], f"other system ({parts[-1]})")
+    if "drake_handover" in parts and (
+            parts[-2] in ("jobs", "chains") or parts[-1] in (
+                "runner.py", "models.py", "ground_truth.py", "results.py")):
+        return OUTSIDE
+    return None
+
+
+def attribute(stats: pstats.Stats) -> dict:
+    """block -> seconds: each function's own time charged to the block of
+    its callers (recursively, in proportion to the own time per caller)."""
+    table = stats.stats
+    memo: dict = {}
+
+    def fractions(func, stack=frozenset()):
+        if func in memo:
+            return memo[func]
+        owner = _owner_of_file(func[0])
+        if owner is not None:
+            out = {owner: 1.0}
+        elif func[2] == "<built-in method pydrake.systems.analysis." \
+                "AdvanceTo>" or func in stack:
+            out = {CPP: 1.0}
+        else:
+            callers = table[func][4] if func in table else {}
+            weights = {c: e[2] + 1e-12 * e[3] for c, e in callers.items()}
+            total = sum(weights.values())
+            if not callers or total <= 0.0:
+                out = {CPP: 1.0}
+            else:
+                out = defaultdict(float)
+                for c, w in weights.items():
+                    for block, f in fractions(c, stack | {func}).items():
+                        out[block] += f * w / total
+                out = dict(out)
+        memo[func] = out
+        return out
+
+    seconds = defaultdict(float)
+    for func, (_, _, tottime, _, _) in table.items():
+        for block, f in fractions(func).items():
+            seconds[block] += f * tottime
+    return dict(seconds)
+
+
+def block_costs(scenario):
+    profile = cProfile.Profile(time.process_time)
     profile.enable()
     handover.simulate(scenario, meshcat=None)
     profile.disable()
-    stats = pstats.Stats(profile)
-    shares = defaultdict(float)
-    total = 0.0
-    for (filename, _, name), (_, _, tottime, _, _) in stats.stats.items():
-        total += tottime
-        base = os.path.basename(filename)
-        block = BLOCKS.get(base)
-        if block is None and "clarabel" in filename.lower():
-            block = BLOCKS["clarabel"]
-        if block is None and "Solve" in name:
-            block = "solvers called from Python (QPs)"
-        if block is None and (filename == "~" or "pydrake" in filename):
-            block = "Drake C++ (plant step/SAP, SceneGraph, framework, and the pydrake calls made by the Python systems)"
-        shares[block or "other Python (numpy, glue)"] += tottime
-    return {k: v / total for k, v in shares.items()}, total
+    return attribute(pstats.Stats(profile))
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--scenario", default=str(REPO / "scenarios" /
                                              "handover.yaml"))
+    p.add_argument("--scenario_text", default=None,
+                   help="YAML overriding the scenario's fields")
     p.add_argument("--duration", type=float, default=None)
+    p.add_argument("--seed", type=int, default=None)
     p.add_argument("--no-profile", action="store_true")
     args = p.parse_args()
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario(args.scenario, scenario_text=args.scenario_text)
     if args.duration is not None:
         scenario.duration_s = args.duration
+    if args.seed is not None:
+        scenario.seed = args.seed
     sim = scenario.duration_s
+    load0 = os.getloadavg()[0]
     wall_h, cpu_h, m = time_handover(scenario)
     wall_w, cpu_w = time_world(scenario)
-    print(f"load average (1 min) at the end: {os.getloadavg()[0]:.2f} "
-          f"on {os.cpu_count()} cores")
-    print(f"| run ({sim:g} s simulated) | wall (s) | RTF | RTF cpu |")
-    print("|---|---|---|---|")
-    print(f"| hand-over, headless | {wall_h:.1f} | {sim / wall_h:.2f} "
-          f"| {sim / cpu_h:.2f} |")
+    print(f"load average (1 min): {load0:.2f} before, "
+          f"{os.getloadavg()[0]:.2f} after, on {os.cpu_count()} cores")
+    print(f"| run ({sim:g} s simulated) | wall (s) | CPU (s) | RTF | RTF cpu |")
+    print("|---|---|---|---|---|")
+    print(f"| hand-over, headless | {wall_h:.1f} | {cpu_h:.1f} "
+          f"| {sim / wall_h:.2f} | {sim / cpu_h:.2f} |")
     print(f"| world, arms held (GravityHold), same person/mocap/contact "
-          f"| {wall_w:.1f} | {sim / wall_w:.2f} | {sim / cpu_w:.2f} |")
-    print(f"hand-over / world wall-time ratio: {wall_h / wall_w:.2f} "
-          f"(cpu {cpu_h / cpu_w:.2f})")
+          f"| {wall_w:.1f} | {cpu_w:.1f} | {sim / wall_w:.2f} "
+          f"| {sim / cpu_w:.2f} |")
+    print(f"hand-over / world ratio: {wall_h / wall_w:.2f} wall, "
+          f"{cpu_h / cpu_w:.2f} CPU")
     print(f"hand-over success={m['success']} transitions="
-          f"{m['transition_count']} switch at {m['switch_time_s']}")
-    if not args.no_profile:
-        shares, total = block_shares(scenario)
-        print(f"\nper-block share of the step time (cProfile, "
-              f"{total:.1f} s profiled):")
-        print("| block | share |")
-        print("|---|---|")
-        for block, share in sorted(shares.items(), key=lambda kv: -kv[1]):
-            print(f"| {block} | {100 * share:.1f} % |")
+          f"{m['transition_count']} switch at {m['switch_time_s']} "
+          f"slip={m['slip_m']} place_error={m['place_error_m']}")
+    if args.no_profile:
+        return
+    seconds = block_costs(scenario)
+    per_ms = 1e6 / (sim * 1e3)         # s of the whole run -> us per sim ms
+    loop = {k: v for k, v in seconds.items() if k != OUTSIDE}
+    total = sum(loop.values())
+    print(f"\nper-block cost, cProfile (the profiled loop: "
+          f"{total * per_ms:.0f} us per simulated ms; un-profiled CPU "
+          f"above: {cpu_h * per_ms:.0f}):")
+    print("| block | us per simulated ms | share |")
+    print("|---|---|---|")
+    for block, s in sorted(loop.items(), key=lambda kv: -kv[1]):
+        print(f"| {block} | {s * per_ms:.1f} | {100 * s / total:.1f} % |")
+    free = sum(loop.get(b, 0.0) for b in FREE_SPACE)
+    print(f"| free-space chain (planner + supervisor + IK + impedance) "
+          f"| {free * per_ms:.1f} | {100 * free / total:.1f} % |")
+    print(f"(outside the loop: {seconds.get(OUTSIDE, 0.0):.2f} s)")
 
 
 if __name__ == "__main__":

@@ -198,6 +198,13 @@ class GraspQP:
         self._last = np.zeros(self.n) if u1c is None else np.array(u1c)
         self.failures = 0
 
+    def hold(self, model: grasp.WrenchModel, R_WC: list) -> QpSolution:
+        """No solve: the last u1c and the pad-local wrenches the model
+        predicts at it (success: no new failure)."""
+        local = grasp.to_pad_frames(model(self._last), R_WC)
+        return QpSolution(u1c=self._last.copy(), success=True,
+                          wrenches_local=local, solve_time_s=0.0)
+
     def solve(self, P: np.ndarray, model: grasp.WrenchModel, R_WC: list,
               basis: np.ndarray | None = None) -> QpSolution:
         """One step: the cost from P, the constraints from the predicted

@@ -77,6 +77,11 @@ planner:
   coupling: 3.0
   opening: 0.08
   opening_distance: 0.15
+  # The planner reads the 240 Hz mocap and feeds the IK and the supervisor,
+  # which tick every ik.period_s: it updates at their period, one plant
+  # step before their ticks (the same 1 ms-old reference as at 1 kHz).
+  period_s: 0.005
+  offset_s: 0.004
 impedance:
   stiffness: [400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0]
   damping: [40.0, 40.0, 40.0, 40.0, 40.0, 40.0, 40.0]
@@ -90,6 +95,9 @@ grasp:
   max_normal_force: 150.0
   friction_margin: 0.3
   cone: socp
+  # The QP of eq. (27) every 5 ms, the law (25) every 1 ms (u1c held in
+  # between): hold.yaml keeps its fidelity (issue 11).
+  qp_period_s: 0.005
 handover:
   close_tolerance_m: 0.01
   close_dwell_s: 0.1

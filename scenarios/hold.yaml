@@ -42,6 +42,9 @@ grasp:
   torsion_coefficient: 0.01
   cop_limits: [0.02, 0.02]
   cone: socp
+  # The QP of eq. (27) every 5 ms, the law (25) every 1 ms (u1c held in
+  # between): slip and the predicted squeeze as with a 1 ms QP (issue 11).
+  qp_period_s: 0.005
 hold:
   switch_time_s: 0.3
   carry_start_s: 11.0

@@ -18,6 +18,7 @@ from typing import Optional
 
 from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
 
+from drake_handover.phases import Phase
 from drake_handover.scenario import Scenario
 from drake_handover.systems.projected_inverse_dynamics import (
     ProjectedInverseDynamics, controller_params)
@@ -48,15 +49,16 @@ def add_contact_chain(builder: DiagramBuilder, world, scenario: Scenario,
                       period: float = CONTROL_PERIOD) -> ContactChain:
     """Add the contact controller of `scenario.grasp` on `world`'s arms,
     `robot_state` and `desired_object_state` (9) connected.  `armed`: skip
-    the idle re-latching until the `armed` input says the closing started
-    (the hand-over)."""
+    the idle re-latching while the `armed` input (the supervisor's phase)
+    is neither closing nor contact (the hand-over)."""
     arms = world.arms
     params = controller_params(scenario.grasp, scenario.world, period=period,
                                start_time=start_time)
     controller = builder.AddNamedSystem(
         "projected_inverse_dynamics",
-        ProjectedInverseDynamics(arms.plant, arms.pads, params,
-                                 armed_input=armed))
+        ProjectedInverseDynamics(
+            arms.plant, arms.pads, params, armed_input=armed,
+            armed_values=(Phase.CLOSING, Phase.CONTACT) if armed else None))
     builder.Connect(world.robot_state,
                     controller.GetInputPort("robot_state"))
     builder.Connect(desired_object_state,

@@ -41,8 +41,10 @@ class PlannerConfig:
     coupling: float = spec(1.0, ge=0)
     # Clip on the virtual object's and the pads' reference accelerations, m/s^2 (> 0).
     max_accel: float = spec(20.0, gt=0)
-    # The planner's update period, seconds (> 0); the control rate is 1 kHz.
+    # The planner's update period, seconds (> 0); it reads the 240 Hz mocap, and its consumers (IK, supervisor) tick at ik.period_s.
     period_s: float = spec(0.001, gt=0)
+    # The time of the planner's first update, seconds (>= 0): period_s - plant.time_step puts each update one step before the IK's tick.
+    offset_s: float = spec(0.0, ge=0)
     # Mocap filter: process noise (jerk std), m/s^3 (> 0).
     filter_jerk_std: float = spec(50.0, gt=0)
     # Mocap filter: reject samples this many sigmas off the prediction (0 disables; >= 0).
@@ -89,6 +91,9 @@ class GraspConfig:
     cop_limits: typing.List[float] = spec([0.02, 0.02], length=2, ge=0, le=0.05)
     # Friction cone of the QP: socp (exact cone, Clarabel) or pyramid (8 facets, OSQP).
     cone: str = spec("socp", choices=("socp", "pyramid"))
+    # Period of the QP of eq. (27), seconds (> 0): between solves the last u1c is held
+    # and projected by each step's (I - P) of eq. (25); the law runs every 1 ms.
+    qp_period_s: float = spec(0.001, gt=0)
     # Weight w_m of an added cost w_m sum |m_i|^2 on the pads' predicted moments,
     # 1/(N m)^2 relative to the torque cost (>= 0; 0 is the paper's cost).
     moment_weight: float = spec(10.0, ge=0)

@@ -12,7 +12,10 @@ context, never the simulated plant's):
     that h_c leaves out of the self-motion space, and a posture spring and
     damping toward the posture at activation;
   * u1c, the QP of eq. (27) on the model-predicted pad wrenches (solved in
-    the 6 internal unknowns; Clarabel second-order cone by default);
+    the 6 internal unknowns; Clarabel second-order cone by default), every
+    `qp_period` (a multiple of the period; between solves the last u1c is
+    held, and (25) projects it with each step's I - P; the predicted
+    wrenches are the model's at that held u1c);
   * tau = P u1u + (I - P) u1c (25), plus an added damping of the pads'
     relative motion, blkdiag(J)^T W_d with the internal wrench
     W_d = -(I - G^+ G) D_int blkdiag(J) qd (translation and rotation
@@ -41,7 +44,9 @@ Activation, either by time or by mode:
     this output in the same tick); while the mode is contact it holds them,
     and counts QP failures and saturated steps;
   * `armed` input (only with armed_input=True; connect `contact_mode`
-    too): while neither armed (> 0.5) nor in contact nor active, the
+    too): while neither armed (> 0.5, or one of `armed_values` when
+    given, e.g. the supervisor's closing and contact phases) nor in
+    contact nor active, the
     update is skipped and the torque is zero (the idle QP of a long
     free-space approach costs most of a run's wall time); once armed it
     is the law above exactly.  A contact declared before the arming gets
@@ -64,7 +69,7 @@ Ports
   discrete state (one group each): actuation (14), predicted_wrenches (12),
     qp_status (4, a namedview QpStatus), object_pose_error (6); latched at
     activation: R_LO, R_RO (9 each, row-major, pad -> object), q_ref (14);
-    last_u1c (14, the last feasible QP torque)
+    last_u1c (14, the last feasible QP torque), last_qp_time (1, s)
 
 Layer: systems.  Imports numerics (grasp.py, grasp_qp.py, rotation.py)
 and pydrake only.
@@ -113,6 +118,8 @@ class ControllerParams:
     moment_weight: float = 0.0
     # Controller period, s.
     period: float = 0.001
+    # Period of the QP of eq. (27), s (>= period; u1c held in between).
+    qp_period: float = 0.001
     # Activation time, s.
     start_time: float = 0.0
 
@@ -130,11 +137,12 @@ class ProjectedInverseDynamics(LeafSystem):
       params: ControllerParams.
       effort_limits: 14 clip limits; None takes the actuators' limits.
       armed_input: declare the input `armed` (see the module doc).
+      armed_values: the `armed` values that arm it (None: any > 0.5).
     """
 
     def __init__(self, plant: MultibodyPlant, pad_frames: tuple,
                  params: ControllerParams, effort_limits=None,
-                 armed_input: bool = False):
+                 armed_input: bool = False, armed_values=None):
         super().__init__()
         if not plant.is_finalized():
             raise ValueError("ProjectedInverseDynamics: the plant must be "
@@ -175,6 +183,10 @@ class ProjectedInverseDynamics(LeafSystem):
         self._mode_in = self.DeclareVectorInputPort("contact_mode", 1)
         self._armed_in = (self.DeclareVectorInputPort("armed", 1)
                           if armed_input else None)
+        self._armed_values = (None if armed_values is None else
+                              np.asarray(armed_values, dtype=float))
+        # Solve the QP when at least this long (s) after the last solve.
+        self._qp_due = max(params.qp_period, params.period) - 1e-9
         # Discrete state groups.
         self._tau_state = self.DeclareDiscreteState(n)
         self._wrench_state = self.DeclareDiscreteState(12)
@@ -185,6 +197,8 @@ class ProjectedInverseDynamics(LeafSystem):
         self._R_RO_state = self.DeclareDiscreteState(9)
         self._q_ref_state = self.DeclareDiscreteState(n)
         self._last_u1c_state = self.DeclareDiscreteState(n)
+        self._last_qp_time_state = self.DeclareDiscreteState(
+            np.array([-1.0e9]))
         self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0,
                                                 self._update)
         self.DeclareStateOutputPort("actuation", self._tau_state)
@@ -222,10 +236,10 @@ class ProjectedInverseDynamics(LeafSystem):
         return self._kin
 
     def compute(self, x: np.ndarray, xd: np.ndarray, R_LO: np.ndarray,
-                R_RO: np.ndarray, q_ref: np.ndarray):
+                R_RO: np.ndarray, q_ref: np.ndarray, solve_qp: bool = True):
         """One step of the law on plain vectors (R_LO, R_RO: 9, row-major;
-        q_ref: n, latched at activation).  Returns (tau unclipped,
-        QpSolution, pose error (6))."""
+        q_ref: n, latched at activation).  `solve_qp` False holds the QP's
+        last u1c.  Returns (tau unclipped, QpSolution, pose error (6))."""
         n, p = self._n, self._params
         q, v = x[:n], x[n:]
         M, H, J_blk, Jdot_v, poses = self._kinematics(x)
@@ -266,7 +280,8 @@ class ProjectedInverseDynamics(LeafSystem):
         # (J_c itself is not needed: proj carries (J_c^T)^+.)
         model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, None, G,
                                              imp.u1u, obj, proj, imp.MinvP)
-        sol = self._qp.solve(P, model, R_WC, proj.constrained_basis)
+        sol = (self._qp.solve(P, model, R_WC, proj.constrained_basis)
+               if solve_qp else self._qp.hold(model, R_WC))
         # The damping of the pads' relative motion, added after the QP:
         # W_d = -(I - G^+ G) D_int blkdiag(J) v.
         y = self._d_int * (J_blk @ v)
@@ -290,7 +305,9 @@ class ProjectedInverseDynamics(LeafSystem):
         """With the `armed` input: neither armed nor in contact nor active."""
         if self._armed_in is None:
             return False
-        armed = self._armed_in.Eval(context)[0] > 0.5
+        value = self._armed_in.Eval(context)[0]
+        armed = (value > 0.5 if self._armed_values is None
+                 else bool(np.any(value == self._armed_values)))
         contact = self._mode_in.Eval(context)[0] > 0.5
         status = context.get_discrete_state(self._status_state)
         return not (armed or contact or status.GetAtIndex(3) > 0.5)
@@ -320,12 +337,20 @@ class ProjectedInverseDynamics(LeafSystem):
                 self._R_LO_state, self._R_RO_state, self._q_ref_state))
         self._qp.reset(self._value(context, self._last_u1c_state))
         self._qp.failures = int(status.failures)
-        tau, sol, x_err = self.compute(x, xd, R_LO, R_RO, q_ref)
+        t = context.get_time()
+        last_qp = context.get_discrete_state(
+            self._last_qp_time_state).GetAtIndex(0)
+        # A new solve when due, and on the first active tick.
+        solve_qp = (t - last_qp >= self._qp_due
+                    or (active and status.active < 0.5))
+        tau, sol, x_err = self.compute(x, xd, R_LO, R_RO, q_ref, solve_qp)
         u = tau if self._B_is_identity else self._B_T @ tau
         if not np.isfinite(u).all():
             u = self._value(context, self._tau_state)
         clipped = np.minimum(np.maximum(u, self._neg_limits), self._limits)
-        status.ok = 1.0 if sol.success else 0.0
+        if solve_qp:
+            status.ok = 1.0 if sol.success else 0.0
+            discrete_state.set_value(self._last_qp_time_state, [t])
         if active:
             status.failures = float(self._qp.failures)
             status.saturated_steps += (
@@ -368,5 +393,5 @@ def controller_params(grasp_config, world_config, period: float = 0.001,
         moment_weight=g.moment_weight,
         internal_translational_damping=g.internal_translational_damping,
         internal_rotational_damping=g.internal_rotational_damping,
-        period=period,
+        period=period, qp_period=g.qp_period_s,
         start_time=start_time)

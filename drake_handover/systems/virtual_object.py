@@ -2,7 +2,7 @@
 
 A thin wrapper over `drake_handover.virtual_object` (its docstring has our
 reading of the circular eqs. 15/16) and `drake_handover.object_filter`.
-Each period (1 ms) it
+Each period (`planner.period_s`, from `planner.offset_s`) it
 
 1. filters the mocap: a new valid sample of the grab points (the held mocap
    output changed) updates the `ObjectFilter` of the box centre x^e (both
@@ -86,14 +86,16 @@ class VirtualObjectPlanner(LeafSystem):
       standoff: the pads' standoff (m).  noise_std: mocap sigma (m).
       opening, opening_distance: extra lateral clearance (m) while the
         virtual object is farther than opening_distance from the object.
-      filter_kwargs: ObjectFilter keyword arguments.  period: (s).
+      filter_kwargs: ObjectFilter keyword arguments.  period: (s); the
+        filter and eq. (14) are stepped by it.  offset: the first update's
+        time (s).
     """
 
     def __init__(self, plant, pad_frames, params: VirtualObjectParams,
                  intercept, half_width: float, standoff: float,
                  noise_std: float, opening: float = 0.0,
                  opening_distance: float = 0.15, filter_kwargs=None,
-                 period: float = 0.001):
+                 period: float = 0.001, offset: float = 0.0):
         super().__init__()
         self._plant = plant
         self._pads = list(pad_frames)
@@ -116,7 +118,8 @@ class VirtualObjectPlanner(LeafSystem):
         self._groups = {name: self.DeclareDiscreteState(size)
                         for name, size in _GROUPS}
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._update)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._dt, float(offset),
+                                                self._update)
         for name in _OUTPUTS:
             self.DeclareStateOutputPort(name, self._groups[name])
         self.DeclareVectorOutputPort(
@@ -281,4 +284,4 @@ def make_planner(arms, scenario) -> VirtualObjectPlanner:
         half_width=0.5 * scenario.world.box_size[1], standoff=cfg.standoff,
         noise_std=scenario.mocap.noise_std, opening=cfg.opening,
         opening_distance=cfg.opening_distance, filter_kwargs=filter_kwargs,
-        period=cfg.period_s)
+        period=cfg.period_s, offset=cfg.offset_s)
