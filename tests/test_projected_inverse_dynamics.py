@@ -140,3 +140,68 @@ def test_contact_mode_input_overrides_start_time(setup):
     _, on = _step(sc, arms, q, t=0.2, start_time=0.5, mode=1.0)
     assert on["qp_status"][3] == 1.0
     assert_allclose(on["actuation"], free["actuation"], atol=1e-9)
+
+
+def _ticking(sc, arms, q, qp_period, **kwargs):
+    """A contact-mode controller whose state carries over between ticks."""
+    params = controller_params(sc.grasp, sc.world)
+    params.qp_period = qp_period
+    ctrl = ProjectedInverseDynamics(arms.plant, arms.pads, params, **kwargs)
+    context = ctrl.CreateDefaultContext()
+    plant_context = arms.plant.CreateDefaultContext()
+    arms.plant.SetPositions(plant_context, q)
+    p_mid = np.mean([f.CalcPoseInWorld(plant_context).translation()
+                     for f in arms.pads], axis=0)
+    ctrl.GetInputPort("desired_object_state").FixValue(
+        context, np.concatenate([p_mid, np.zeros(6)]))
+    ctrl.GetInputPort("contact_mode").FixValue(context, [1.0])
+    x_port = ctrl.GetInputPort("robot_state")
+
+    def tick(t, v):
+        context.SetTime(t)
+        x_port.FixValue(context, np.concatenate([q, v]))
+        context.SetDiscreteState(
+            ctrl.EvalUniquePeriodicDiscreteUpdate(context))
+        return (context.get_discrete_state(ctrl._last_u1c_state)
+                .CopyToVector(),
+                ctrl.GetOutputPort("actuation").Eval(context).copy())
+
+    return ctrl, context, tick
+
+
+def test_qp_period_holds_u1c_between_solves(setup):
+    """With a 3 ms QP period, u1c is solved on the first active tick and
+    3 ms later, and held in between, while the law (25) runs every tick."""
+    sc, arms, q = setup
+    rng = np.random.default_rng(0)
+    v1 = 0.05 * rng.standard_normal(N)
+    _, _, tick = _ticking(sc, arms, q, qp_period=0.003)
+    u_0, _ = tick(1.000, np.zeros(N))
+    u_1, tau_1 = tick(1.001, v1)
+    assert_allclose(u_1, u_0, atol=0.0)
+    # The 1 ms QP solves again at the new velocity: a different u1c.
+    _, _, tick_every = _ticking(sc, arms, q, qp_period=0.001)
+    tick_every(1.000, np.zeros(N))
+    u_every, _ = tick_every(1.001, v1)
+    assert np.max(np.abs(u_every - u_0)) > 1e-6
+    # The torque of the held tick is the law's at that velocity (the
+    # damping responds at once).
+    _, tau_0 = tick(1.002, np.zeros(N))
+    assert np.max(np.abs(tau_1 - tau_0)) > 1e-3
+    u_3, _ = tick(1.003, v1)
+    assert_allclose(u_3, u_every, atol=1e-6)
+
+
+def test_armed_values_gate_the_idle_work(setup):
+    """With armed_values, only those `armed` values arm the controller."""
+    sc, arms, q = setup
+    ctrl, context, tick = _ticking(sc, arms, q, qp_period=0.001,
+                                   armed_input=True, armed_values=(1, 2))
+    ctrl.GetInputPort("contact_mode").FixValue(context, [0.0])
+    armed = ctrl.GetInputPort("armed")
+    armed.FixValue(context, [3.0])
+    _, tau = tick(1.0, np.zeros(N))
+    assert_allclose(tau, 0.0)
+    armed.FixValue(context, [2.0])
+    _, tau = tick(1.001, np.zeros(N))
+    assert np.any(tau != 0.0)

@@ -77,6 +77,12 @@ class _QuietStdout:
         return False
 
 
+def _cross(a, b) -> np.ndarray:
+    """a x b of two 3-vectors (np.cross costs ~20 us a call)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
 def _clip(vec, limit):
     n = float(np.linalg.norm(vec))
     return vec if n <= limit else vec * (limit / n)
@@ -186,10 +192,11 @@ class CentralizedIk(LeafSystem):
         self._p_in = self.DeclareVectorInputPort("desired_pad_positions", 6)
         self._v_in = self.DeclareVectorInputPort("desired_pad_velocities", 6)
         self._n_in = self.DeclareVectorInputPort("desired_pad_normals", 6)
-        # State: q_d (n), v (n), a (n), pads at q_d (6), clearance (1),
-        # the time t_k of the last solve (1).
+        # State: q_d (n), v (n), a (n), pads at q_d (6), the time t_k of
+        # the last solve (1).  (The clearance at q_d is an output computed
+        # when read: the QP's own collision constraint does not expose it.)
         x0 = np.concatenate([self._q_nominal, np.zeros(2 * n),
-                             np.zeros(6), [params.influence_distance, 0.0]])
+                             np.zeros(6), [0.0]])
         self._state = self.DeclareDiscreteState(x0)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._update)
@@ -208,7 +215,7 @@ class CentralizedIk(LeafSystem):
             prerequisites_of_calc=dep)
         self.DeclareVectorOutputPort(
             "clearance", 1,
-            lambda c, o: o.SetAtIndex(0, self._x(c)[-2]),
+            lambda c, o: o.SetAtIndex(0, self._clearance(self._x(c)[:n])),
             prerequisites_of_calc=dep)
 
     # -- helpers -------------------------------------------------------
@@ -245,18 +252,20 @@ class CentralizedIk(LeafSystem):
         d = clearance.distances()
         return float(d.min()) if d.size else self._params.influence_distance
 
-    def solve(self, q_d, p_d, v_ff, n_d) -> np.ndarray:
-        """The QP's commanded velocity at q_d for the desired pad motion."""
+    def solve(self, q_d, p_d, v_ff, n_d, kinematics=None) -> np.ndarray:
+        """The QP's commanded velocity at q_d for the desired pad motion
+        (`kinematics`: `_pad_kinematics(q_d)` if already computed)."""
         P = self._params
-        pads, z = self._pad_kinematics(q_d)
+        pads, z = (self._pad_kinematics(q_d) if kinematics is None
+                   else kinematics)
         bus = self._bus
         for i, name in enumerate(self._pad_names):
             v = v_ff[3 * i:3 * i + 3] + P.position_gain * (
                 p_d[3 * i:3 * i + 3] - pads[i])
             nd = n_d[3 * i:3 * i + 3]
             nn = np.linalg.norm(nd)
-            w = np.zeros(3) if nn < 1e-9 else P.rotation_gain * np.cross(
-                z[i], nd / nn)
+            w = np.zeros(3) if nn < 1e-9 else (P.rotation_gain / nn) * \
+                _cross(z[i], nd)
             bus.Set(name, AbstractValue.Make(SpatialVelocity(
                 _clip(w, P.max_angular_speed), _clip(v, P.max_speed))))
         self._fixed_bus.GetMutableData().set_value(bus)
@@ -292,7 +301,7 @@ class CentralizedIk(LeafSystem):
         pads, _ = self._pad_kinematics(q)
         discrete_state.get_mutable_vector(self._state).SetFromVector(
             np.concatenate([q, np.zeros(2 * n), pads.reshape(-1),
-                            [self._clearance(q), context.get_time()]]))
+                            [context.get_time()]]))
 
     def _update(self, context, discrete_state):
         """Solve at the current reference q_d(t) = q_k + (t - t_k) v_k; store
@@ -302,12 +311,12 @@ class CentralizedIk(LeafSystem):
         tau = min(max(context.get_time() - x[-1], 0.0), self._dt)
         v_prev = x[n:2 * n]
         q = np.clip(x[:n] + tau * v_prev, self._q_lo, self._q_hi)
+        kinematics = self._pad_kinematics(q)
         v = self.solve(q, np.asarray(self._p_in.Eval(context)),
                        np.asarray(self._v_in.Eval(context)),
-                       np.asarray(self._n_in.Eval(context)))
+                       np.asarray(self._n_in.Eval(context)), kinematics)
         a = (v - v_prev) / self._dt if self._params.acceleration_feedforward \
             else np.zeros(n)
-        pads, _ = self._pad_kinematics(q)
         discrete_state.get_mutable_vector(self._state).SetFromVector(
-            np.concatenate([q, v, a, pads.reshape(-1),
-                            [self._clearance(q), context.get_time()]]))
+            np.concatenate([q, v, a, kinematics[0].reshape(-1),
+                            [context.get_time()]]))

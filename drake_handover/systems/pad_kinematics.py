@@ -12,7 +12,8 @@ its pad frames; it does not import the world.
 import numpy as np
 
 from pydrake.common import RandomDistribution
-from pydrake.systems.framework import LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem, ValueProducer
 from pydrake.systems.primitives import RandomSource
 
 
@@ -47,9 +48,24 @@ class PadForwardKinematics(LeafSystem):
             self._noise_port = self.DeclareVectorInputPort(
                 "noise", self._nq, RandomDistribution.kGaussian)
         n = 3 * len(self._frames)
-        self.DeclareVectorOutputPort("pad_positions", n,
-                                     self._calc_positions)
-        self.DeclareVectorOutputPort("pad_normals", n, self._calc_normals)
+        # One forward kinematics per input change, for both outputs (not
+        # per output, nor per event time: the outputs depend on the inputs
+        # only).
+        inputs = {self.input_port_ticket(self._state_port.get_index())}
+        if self._noise_port is not None:
+            inputs.add(self.input_port_ticket(self._noise_port.get_index()))
+        self._fk_cache = self.DeclareCacheEntry(
+            description="pad positions and normals",
+            value_producer=ValueProducer(
+                allocate=lambda: AbstractValue.Make(np.zeros(2 * n)),
+                calc=self._calc_fk),
+            prerequisites_of_calc=inputs)
+        self.DeclareVectorOutputPort(
+            "pad_positions", n, self._calc_positions,
+            prerequisites_of_calc={self._fk_cache.ticket()})
+        self.DeclareVectorOutputPort(
+            "pad_normals", n, self._calc_normals,
+            prerequisites_of_calc={self._fk_cache.ticket()})
 
     def has_noise_port(self) -> bool:
         return self._noise_port is not None
@@ -61,13 +77,19 @@ class PadForwardKinematics(LeafSystem):
         self._plant.SetPositions(self._plant_context, q)
         return [f.CalcPoseInWorld(self._plant_context) for f in self._frames]
 
+    def _calc_fk(self, context, abstract):
+        poses = self._poses(context)
+        abstract.set_value(np.concatenate(
+            [X.translation() for X in poses]
+            + [X.rotation().matrix()[:, 2] for X in poses]))
+
     def _calc_positions(self, context, output):
-        output.SetFromVector(np.concatenate(
-            [X.translation() for X in self._poses(context)]))
+        fk = self._fk_cache.Eval(context)
+        output.SetFromVector(fk[:fk.size // 2])
 
     def _calc_normals(self, context, output):
-        output.SetFromVector(np.concatenate(
-            [X.rotation().matrix()[:, 2] for X in self._poses(context)]))
+        fk = self._fk_cache.Eval(context)
+        output.SetFromVector(fk[fk.size // 2:])
 
 
 def add_pad_forward_kinematics(builder, plant, pad_frames,
