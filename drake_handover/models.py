@@ -303,10 +303,13 @@ def _pad_properties(scenario: Scenario) -> ProximityProperties:
                        point_stiffness=float(w.point_stiffness),
                        friction=CoulombFriction(w.pad_friction, w.pad_friction),
                        properties=props)
-    AddCompliantHydroelasticProperties(
-        resolution_hint=0.01,
-        hydroelastic_modulus=float(w.pad_hydroelastic_modulus),
-        properties=props)
+    if w.pad_hydroelastic == "rigid":
+        AddRigidHydroelasticProperties(resolution_hint=0.01, properties=props)
+    else:
+        AddCompliantHydroelasticProperties(
+            resolution_hint=0.01,
+            hydroelastic_modulus=float(w.pad_hydroelastic_modulus),
+            properties=props)
     if w.relaxation_time is not None:
         props.AddProperty("material", "relaxation_time",
                           float(w.relaxation_time))
@@ -330,17 +333,18 @@ def _rigid_properties(scenario: Scenario) -> ProximityProperties:
 def assign_contact_properties(plant: MultibodyPlant, scene_graph: SceneGraph,
                                scenario: Scenario, arms, scenery) -> None:
     """Replace the parsed proximity properties with the scenario's: the pads
-    (compliant hydroelastic, world.pad_*), the arm links and the scenery
-    (rigid hydroelastic, world.friction)."""
+    (world.pad_hydroelastic: compliant or rigid hydroelastic, world.pad_*),
+    the arm links and the scenery (rigid hydroelastic, world.friction)."""
     inspector = scene_graph.model_inspector()
     source = plant.get_source_id()
     pad_props = _pad_properties(scenario)
+    link_props = _rigid_properties(scenario)
     for instance in arms:
         for body_index in plant.GetBodyIndices(instance):
             body = plant.get_body(body_index)
             for gid in plant.GetCollisionGeometriesForBody(body):
                 is_pad = inspector.GetName(gid).split("::")[-1] == "pad"
-                props = pad_props if is_pad else _rigid_properties(scenario)
+                props = pad_props if is_pad else link_props
                 scene_graph.AssignRole(source, gid, props, RoleAssign.kReplace)
     for instance in scenery:
         for body_index in plant.GetBodyIndices(instance):

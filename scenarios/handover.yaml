@@ -17,6 +17,11 @@ world:
   box_size: [0.3, 0.4, 0.3]
   box_mass: 1.5
   box_xyz: [1.6, 0.0, 1.0]
+  # Rigid pads against the compliant box: a rigid-compliant contact
+  # surface instead of two compliant volumes intersected each step (issue
+  # 11: the step in contact -23 % instructions; hold.yaml keeps its
+  # fidelity).
+  pad_hydroelastic: rigid
   place_target_xy: [0.55, 0.12]
 operator:
   enabled: true

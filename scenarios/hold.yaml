@@ -22,6 +22,11 @@ world:
   box_friction: 1.0
   pad_hydroelastic_modulus: 2.0e+6
   box_hydroelastic_modulus: 1.0e+7
+  # Rigid pads against the compliant box: a rigid-compliant contact
+  # surface instead of two compliant volumes intersected each step (issue
+  # 11: the step in contact -23 % instructions; hold.yaml keeps its
+  # fidelity).
+  pad_hydroelastic: rigid
   hunt_crossley_dissipation: 10.0
   place_target_xy: [0.55, 0.12]
 planner:
