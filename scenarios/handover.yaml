@@ -83,10 +83,8 @@ planner:
   opening: 0.08
   opening_distance: 0.15
   # The planner reads the 240 Hz mocap and feeds the IK and the supervisor,
-  # which tick every ik.period_s: it updates at their period, one plant
-  # step before their ticks (the same 1 ms-old reference as at 1 kHz).
+  # which tick every ik.period_s: it updates at their period (issue 11).
   period_s: 0.005
-  offset_s: 0.004
 impedance:
   stiffness: [400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0]
   damping: [40.0, 40.0, 40.0, 40.0, 40.0, 40.0, 40.0]

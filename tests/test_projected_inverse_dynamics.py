@@ -30,6 +30,17 @@ def setup():
     return sc, arms, q
 
 
+def _desire_pads_midpoint(ctrl, context, arms, q):
+    """The desired object position: the pads' midpoint at q, at rest (the
+    IK's 0.1 mm tolerance would otherwise be a 0.15 N spring force)."""
+    plant_context = arms.plant.CreateDefaultContext()
+    arms.plant.SetPositions(plant_context, q)
+    p_mid = np.mean([f.CalcPoseInWorld(plant_context).translation()
+                     for f in arms.pads], axis=0)
+    ctrl.GetInputPort("desired_object_state").FixValue(
+        context, np.concatenate([p_mid, np.zeros(6)]))
+
+
 def _step(sc, arms, q, t=1.0, start_time=0.5, mass=None, mu=None,
           effort_limits=None, v=None, mode=None):
     g = copy.deepcopy(sc.grasp)
@@ -45,14 +56,7 @@ def _step(sc, arms, q, t=1.0, start_time=0.5, mass=None, mu=None,
     context.SetTime(t)
     x = np.concatenate([q, np.zeros(N) if v is None else v])
     ctrl.GetInputPort("robot_state").FixValue(context, x)
-    # The desired object position: the pads' midpoint (the IK's 0.1 mm
-    # tolerance would otherwise be a 0.15 N spring force).
-    plant_context = arms.plant.CreateDefaultContext()
-    arms.plant.SetPositions(plant_context, q)
-    p_mid = np.mean([f.CalcPoseInWorld(plant_context).translation()
-                     for f in arms.pads], axis=0)
-    ctrl.GetInputPort("desired_object_state").FixValue(
-        context, np.concatenate([p_mid, np.zeros(6)]))
+    _desire_pads_midpoint(ctrl, context, arms, q)
     if mode is not None:
         ctrl.GetInputPort("contact_mode").FixValue(context, [mode])
     state = ctrl.EvalUniquePeriodicDiscreteUpdate(context)
@@ -148,12 +152,7 @@ def _ticking(sc, arms, q, qp_period, **kwargs):
     params.qp_period = qp_period
     ctrl = ProjectedInverseDynamics(arms.plant, arms.pads, params, **kwargs)
     context = ctrl.CreateDefaultContext()
-    plant_context = arms.plant.CreateDefaultContext()
-    arms.plant.SetPositions(plant_context, q)
-    p_mid = np.mean([f.CalcPoseInWorld(plant_context).translation()
-                     for f in arms.pads], axis=0)
-    ctrl.GetInputPort("desired_object_state").FixValue(
-        context, np.concatenate([p_mid, np.zeros(6)]))
+    _desire_pads_midpoint(ctrl, context, arms, q)
     ctrl.GetInputPort("contact_mode").FixValue(context, [1.0])
     x_port = ctrl.GetInputPort("robot_state")
 
