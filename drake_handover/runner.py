@@ -13,7 +13,7 @@
   * advances to scenario.duration_s in chunks of `chunk_s` (t_k =
     min(D, k D / ceil(D / chunk_s))), calling on_chunk(t, context) after
     each and updating the progress line (the achieved real-time rate;
-    live runs also show the target);
+    live runs also show the rate over the last second and the target);
   * live, with `controls` (LiveControls): polls the Meshcat buttons and
     slider once per chunk: "Push box" applies the push for its duration,
     the delta_p slider sets the entry threshold, "Stop" ends the run;
@@ -183,6 +183,7 @@ def run_simulation(diagram, scenario, *, meshcat=None, live: bool = False,
     times = chunk_times(duration, chunk_s or (LIVE_CHUNK_S if live
                                               else CHUNK_S))
     wall0 = time.perf_counter()
+    t_prev, wall_prev, recent = 0.0, wall0, 0.0
     with _Signals():
         try:
             simulator.Initialize()
@@ -197,7 +198,13 @@ def run_simulation(diagram, scenario, *, meshcat=None, live: bool = False,
                     on_chunk(t, context)
                 extra = status_text(context) if status_text else ""
                 if live:
-                    extra = (f"{extra} target "
+                    # The rate over the last second or so too: the average
+                    # since the start hides a run that falls behind late.
+                    now = time.perf_counter()
+                    if now - wall_prev >= 1.0:
+                        recent = (t - t_prev) / (now - wall_prev)
+                        t_prev, wall_prev = t, now
+                    extra = (f"{extra} last {recent:.2f}x, target "
                              f"{cfg.target_realtime_rate:g}x").strip()
                 update(t, extra)
                 if controls is None:

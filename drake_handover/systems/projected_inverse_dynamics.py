@@ -13,7 +13,7 @@ context, never the simulated plant's):
     damping toward the posture at activation;
   * u1c, the QP of eq. (27) on the model-predicted pad wrenches (solved in
     the 6 internal unknowns; Clarabel second-order cone by default), every
-    `qp_period` (a multiple of the period; between solves the last u1c is
+    `qp_period` (rounded up to whole periods; between solves the last u1c is
     held, and (25) projects it with each step's I - P; the predicted
     wrenches are the model's at that held u1c);
   * tau = P u1u + (I - P) u1c (25), plus an added damping of the pads'
