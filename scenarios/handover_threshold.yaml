@@ -14,6 +14,11 @@ world:
   box_size: [0.3, 0.4, 0.3]
   box_mass: 1.5
   box_xyz: [1.6, 0.0, 1.0]
+  # Rigid pads against the compliant box: a rigid-compliant contact
+  # surface instead of two compliant volumes intersected each step (issue
+  # 11: the step in contact -23 % instructions; hold.yaml keeps its
+  # fidelity).
+  pad_hydroelastic: rigid
   place_target_xy: [0.55, 0.12]
 operator:
   enabled: true
@@ -71,6 +76,9 @@ planner:
   coupling: 3.0
   opening: 0.08
   opening_distance: 0.15
+  # The planner reads the 240 Hz mocap and feeds the IK and the supervisor,
+  # which tick every ik.period_s: it updates at their period (issue 11).
+  period_s: 0.005
 impedance:
   stiffness: [400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0]
   damping: [40.0, 40.0, 40.0, 40.0, 40.0, 40.0, 40.0]
@@ -84,6 +92,9 @@ grasp:
   max_normal_force: 150.0
   friction_margin: 0.3
   cone: socp
+  # The QP of eq. (27) every 5 ms, the law (25) every 1 ms (u1c held in
+  # between): hold.yaml keeps its fidelity (issue 11).
+  qp_period_s: 0.005
 handover:
   close_tolerance_m: 0.01
   close_dwell_s: 0.1
