@@ -43,7 +43,7 @@ class PlannerConfig:
     max_accel: float = spec(20.0, gt=0)
     # The planner's update period, seconds (> 0); it reads the 240 Hz mocap, and its consumers (IK, supervisor) tick at ik.period_s.
     period_s: float = spec(0.001, gt=0)
-    # The time of the planner's first update, seconds (>= 0): period_s - plant.time_step puts each update one step before the IK's tick.
+    # The time of the planner's first update, seconds (>= 0); then every period_s.
     offset_s: float = spec(0.0, ge=0)
     # Mocap filter: process noise (jerk std), m/s^3 (> 0).
     filter_jerk_std: float = spec(50.0, gt=0)
