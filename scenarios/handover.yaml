@@ -82,9 +82,6 @@ planner:
   coupling: 3.0
   opening: 0.08
   opening_distance: 0.15
-  # The planner reads the 240 Hz mocap and feeds the IK and the supervisor,
-  # which tick every ik.period_s: it updates at their period (issue 11).
-  period_s: 0.005
 impedance:
   stiffness: [400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0]
   damping: [40.0, 40.0, 40.0, 40.0, 40.0, 40.0, 40.0]
