@@ -17,6 +17,11 @@ world:
   box_size: [0.3, 0.4, 0.3]
   box_mass: 1.5
   box_xyz: [1.6, 0.0, 1.0]
+  # Rigid pads against the compliant box: a rigid-compliant contact
+  # surface instead of two compliant volumes intersected each step (issue
+  # 11: the step in contact -23 % instructions; hold.yaml keeps its
+  # fidelity).
+  pad_hydroelastic: rigid
   place_target_xy: [0.55, 0.12]
 operator:
   enabled: true
@@ -110,6 +115,9 @@ grasp:
   max_normal_force: 150.0
   friction_margin: 0.3
   cone: socp
+  # The QP of eq. (27) every 5 ms, the law (25) every 1 ms (u1c held in
+  # between): hold.yaml keeps its fidelity (issue 11).
+  qp_period_s: 0.005
 handover:
   close_tolerance_m: 0.01
   close_dwell_s: 0.1

@@ -22,6 +22,11 @@ world:
   box_friction: 1.0
   pad_hydroelastic_modulus: 2.0e+6
   box_hydroelastic_modulus: 1.0e+7
+  # Rigid pads against the compliant box: a rigid-compliant contact
+  # surface instead of two compliant volumes intersected each step (issue
+  # 11: the step in contact -23 % instructions; hold.yaml keeps its
+  # fidelity).
+  pad_hydroelastic: rigid
   hunt_crossley_dissipation: 10.0
   place_target_xy: [0.55, 0.12]
 planner:
@@ -42,6 +47,9 @@ grasp:
   torsion_coefficient: 0.01
   cop_limits: [0.02, 0.02]
   cone: socp
+  # The QP of eq. (27) every 5 ms, the law (25) every 1 ms (u1c held in
+  # between): slip and the predicted squeeze as with a 1 ms QP (issue 11).
+  qp_period_s: 0.005
 hold:
   switch_time_s: 0.3
   carry_start_s: 11.0
