@@ -7,7 +7,9 @@ hand-over are ours (the LeafSystem is `systems/phase_supervisor.py`):
   APPROACH  u2 tracks the planner's pad references (`standoff` outside the
             grab faces);
   CLOSING   once both pads are within `standoff + close_tolerance` (m) of
-            their grab points, the box is slower than `close_max_speed`
+            their grab points on the estimator's gated window means
+            (`mean_relative`, NaN until a window is full; never a raw
+            sample: `near_evidence`), the box is slower than `close_max_speed`
             (m/s), and both pads' offsets from their grab points across the
             pad normals are below `align_tolerance` (m) -- or have been near
             and slow for `align_timeout_s` -- for `close_dwell_s`: the
@@ -186,7 +188,8 @@ class SupervisorInputs:
     pad_normals: np.ndarray       # measured pad +z
     grabs: np.ndarray             # the mocap's grab points
     object_velocity: np.ndarray   # the planner's filtered box velocity (3,)
-    mean_relative: np.ndarray     # the estimator's window-mean pads - grabs
+    mean_relative: np.ndarray     # the estimator's gated window-mean pads -
+    #                               grabs (NaN rows: window not full)
     planner_normals: np.ndarray   # the planner's desired pad +z
 
 
@@ -194,6 +197,16 @@ def tangential_offsets(mean_relative, normals) -> np.ndarray:
     """(2, 3): the window-mean pad - grab point offsets across the normals."""
     m, n = np.asarray(mean_relative), np.asarray(normals)
     return m - np.sum(m * n, axis=1, keepdims=True) * n
+
+
+def near_evidence(mean_relative, p: PhaseParams) -> bool:
+    """Both pads are near their grab points on the estimator's gated window
+    means (NaN, i.e. a window not full, is not near): never on one raw
+    mocap sample, which a single wrong sample would make far (or near)."""
+    m = np.asarray(mean_relative, float).reshape(2, 3)
+    with np.errstate(invalid="ignore"):
+        return bool(np.all(np.linalg.norm(m, axis=1)
+                           <= p.standoff + p.close_tolerance))
 
 
 def step(state: SupervisorState, u: SupervisorInputs,
@@ -291,9 +304,7 @@ def _approach(state: SupervisorState, u: SupervisorInputs,
     """The closing gate: near, slow, aligned (or timed out), for the dwell."""
     t = u.t
     speed = np.linalg.norm(u.object_velocity)
-    near = bool(np.all(np.linalg.norm(np.asarray(u.pads) - u.grabs, axis=1)
-                       <= p.standoff + p.close_tolerance))
-    near = near and speed <= p.close_max_speed
+    near = near_evidence(u.mean_relative, p) and speed <= p.close_max_speed
     t_slow = state.t_slow
     if not near:
         t_slow = math.nan

@@ -73,6 +73,31 @@ def test_closing_needs_near_slow_aligned_for_the_dwell():
     assert s.phase == Phase.CLOSING
 
 
+def test_the_closing_gate_reads_the_gated_window_not_a_raw_sample():
+    # Every 7th raw grab-point sample is wrong by 30 mm (the pads then look
+    # 35 mm off), but the estimator's gated window mean stays at the
+    # standoff: the dwell is never reset and the closing starts on time.
+    s = SupervisorState()
+    for k in range(51):
+        u = _inputs(k * DT)
+        if k % 7 == 3:
+            u = dataclasses.replace(u, grabs=GRABS + [0.03, 0.0, 0.0])
+        s = phases.step(s, u, P)
+    assert s.phase == Phase.CLOSING and s.t_close == pytest.approx(0.05)
+    # A window that is not full yet (NaN mean) is no evidence of near ...
+    nan = dataclasses.replace(_inputs(0.0), mean_relative=np.full((2, 3),
+                                                                  np.nan))
+    assert not phases.near_evidence(nan.mean_relative, P)
+    s = phases.step(SupervisorState(), nan, P)
+    assert s.phase == Phase.APPROACH and math.isnan(s.t_near)
+    # ... and a window mean 2 cm beyond the standoff is far, whatever the
+    # raw sample says.
+    far = dataclasses.replace(_inputs(0.0), mean_relative=(
+        PADS - 0.02 * NORMALS) - GRABS)
+    assert not phases.near_evidence(far.mean_relative, P)
+    assert phases.near_evidence(_inputs(0.0).mean_relative, P)
+
+
 def test_unaligned_pads_close_after_the_alignment_timeout_and_dwell():
     s, _ = _run(SupervisorState(), 0.0, 0.5, tangential=0.003)
     assert s.phase == Phase.APPROACH and s.t_slow == 0.0

@@ -16,8 +16,11 @@ the mocap's per-marker flags), two things are added:
   confidence.latency_s, or the mocap's configured latency when null), so
   that each mocap sample is compared with the pads at its own time;
 * the criterion (confidence.criterion): ``per_pad`` (default) is a
-  `PadConfidenceEstimator`, d = 3 per pad, each with its own window,
-  validity and P_i, deciding on P = min_i P_i; ``joint_6d`` is the
+  `PadConfidenceEstimator`, one window, validity and P_i per pad on the
+  contact distance confidence.distance (``point``: pad - grab point,
+  d = 3; ``normal_gap``: the signed gap along the pad's normal, d = 1,
+  with `pad_normals` time-aligned by a second PadHistory), deciding on
+  P = min_i P_i; ``joint_6d`` is the
   paper's stacked d = 6 `ConfidenceEstimator` on `valid` (both tracked).  The selector decides on the
 estimator's output named like its decision input (`probability` for the
 confidence rule, `measured_distance` for the distance baselines); with
@@ -41,10 +44,10 @@ from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
 
 from drake_handover.confidence import (ConfidenceParams, noise_std_for,
                                        relative_noise_std)
-from drake_handover.scenario import Scenario
+from drake_handover.scenario import Scenario, ScenarioError
 from drake_handover.systems.confidence_estimator import ConfidenceEstimator
 from drake_handover.systems.pad_confidence_estimator import (
-    PAD_DIM, PadConfidenceEstimator)
+    DISTANCES, PAD_DIM, PadConfidenceEstimator)
 from drake_handover.systems.pad_history import PadHistory
 from drake_handover.systems.selector import make_selector
 
@@ -114,6 +117,7 @@ def add_switching(builder: DiagramBuilder, scenario: Scenario, rule, *,
                   period: float, u_free: OutputPort, u_contact: OutputPort,
                   connect_decision: bool = True,
                   pads_valid: Optional[OutputPort] = None,
+                  pad_normals: Optional[OutputPort] = None,
                   log_capacity: Optional[int] = None,
                   names=("confidence_estimator", "selector")) -> Switching:
     """Add the estimator and the selector of `rule` (module doc), both
@@ -121,11 +125,16 @@ def add_switching(builder: DiagramBuilder, scenario: Scenario, rule, *,
     c = scenario.confidence
     history = None
     per_pad = pads_valid is not None and c.criterion == "per_pad"
-    dim = PAD_DIM if per_pad else system_state.size()
+    gap = per_pad and c.distance == "normal_gap"
+    if gap and pad_normals is None:
+        raise ScenarioError("confidence.distance: normal_gap needs the "
+                            "pads' normals; allowed: point")
+    dim = (DISTANCES[c.distance] if per_pad else system_state.size())
     params = confidence_params(scenario, rule, dim, derived_noise_std, period)
     if per_pad:
         estimator = PadConfidenceEstimator(
-            params, period, pads=system_state.size() // PAD_DIM)
+            params, period, pads=system_state.size() // PAD_DIM,
+            distance=c.distance)
     else:
         estimator = ConfidenceEstimator(params, period)
     builder.AddNamedSystem(names[0], estimator)
@@ -134,6 +143,13 @@ def add_switching(builder: DiagramBuilder, scenario: Scenario, rule, *,
             system_state.size(), period, assumed_latency_s(scenario)))
         builder.Connect(system_state, history.get_input_port())
         system_state = history.get_output_port()
+    if gap:
+        # The normals are time-aligned like the positions.
+        normals = builder.AddNamedSystem("pad_normal_history", PadHistory(
+            pad_normals.size(), period, assumed_latency_s(scenario)))
+        builder.Connect(pad_normals, normals.get_input_port())
+        builder.Connect(normals.get_output_port(),
+                        estimator.GetInputPort("pad_normals"))
     builder.Connect(system_state, estimator.GetInputPort("system_state"))
     builder.Connect(agent_state, estimator.GetInputPort("agent_state"))
     builder.Connect(pads_valid if per_pad else valid,

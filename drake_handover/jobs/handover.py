@@ -130,6 +130,7 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
         agent_state=world.ports["mocap_grab_points"],
         valid=world.ports["mocap_all_valid"],
         pads_valid=world.ports["mocap_valid"],
+        pad_normals=world.ports["pad_normals"],
         derived_noise_std=mocap_relative_noise_std(scenario),
         period=1.0 / scenario.mocap.rate_hz, u_free=free.actuation,
         u_contact=contact.actuation, connect_decision=False)

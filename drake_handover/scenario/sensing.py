@@ -12,6 +12,7 @@ from drake_handover.scenario.fields import spec
 
 PROBABILITY_MODELS = ("paper_normal", "paper_chi", "posterior", "trend")
 CRITERIA = ("per_pad", "joint_6d")
+DISTANCES = ("point", "normal_gap")
 SELECTOR_RULES = ("confidence", "threshold", "debounce", "moving_average")
 
 # The estimators keep a window of samples per seed (250 seeds per Monte
@@ -43,6 +44,9 @@ class ConfidenceConfig:
     # The hand-over's criterion: per_pad (d = 3 per pad, P = min of the
     # pads' P) or joint_6d (both pads stacked, d = 6).
     criterion: str = spec("per_pad", choices=CRITERIA)
+    # The per_pad criterion's contact distance: point (pad - grab point,
+    # d = 3) or normal_gap (the signed gap along the pad's normal, d = 1).
+    distance: str = spec("point", choices=DISTANCES)
     # The mocap latency the hand-over's estimator assumes, in seconds
     # (>= 0): the pads' FK are compared with each mocap sample at that
     # sample's time; None = the mocap's configured latency (calibrated).

@@ -2,10 +2,21 @@
 
 The 6-D criterion (both pads stacked against both grab points) cannot tell
 which pad is still open: its P can pass delta_p while one pad is in contact
-and the other 5 mm off.  Here each pad i has its own criterion: d = 3, its
-own window (a `windows.ScalarWindow`, or the trend model's window), its own
-validity (the mocap's per-marker ``valid``) and its own P_i.  The value the
-selector decides on is
+and the other 5 mm off.  Here each pad i has its own criterion: its own
+window (a `windows.ScalarWindow`, or the trend model's window), its own
+validity (the mocap's per-marker ``valid``) and its own P_i, on one of two
+contact distances (`distance`):
+
+* ``point`` (d = 3): the relative vector r_i = pad_i - grab_i;
+* ``normal_gap`` (d = 1): the signed gap along the pad's normal,
+  g_i = n_i . (pad_i - grab_i), n_i the pad's +z (unit, into the box; the
+  FK on the encoders, time-aligned like the positions), so g_i = -standoff
+  at the standoff and ~0 on the face.  A box sliding along the faces is no
+  evidence of lost contact; only the pad leaving its face is.  |g_i| is a
+  strictly monotonic distance in the sense of the paper's Section V
+  (docs/paper_reading.md).
+
+The value the selector decides on is
 
     P = min_i P_i,
 
@@ -19,19 +30,25 @@ Input ports:
   system_state (3 k): the pads' positions [pad_0 xyz, ..., pad_{k-1} xyz].
   agent_state (3 k): the grab points, in the same order.
   valid (k): > 0.5 where that pad's grab point may be used.
+  pad_normals (3 k): the pads' unit normals (``normal_gap`` only).
 Output ports (slices of the state only):
   probability (1): min_i P_i, the value the selector decides on.
   probabilities (k): P_i.
   estimated_distance (1): max_i of the pads' distance estimates.
-  mean_relative (3 k): the window-mean relative vectors, stacked.
-  measured_distance (1): max_i ||x_i - x^e_i|| of each pad's latest valid
-    sample (NaN before any), the input of the eq. (2) baselines: contact iff
-    both pads are within delta.
-State: one group per pad, ``pad_i``, in that window's layout.
+  mean_relative (3 k): the gated window-mean relative vectors r_i, stacked;
+    NaN for a pad whose 3-D window is not full (with ``normal_gap`` a
+    second, 3-D window per pad with the same gate keeps them: the closing
+    gate's evidence, `phases.near_evidence`).
+  measured_distance (1): max_i of each pad's latest valid distance
+    (||r_i|| or |g_i|; NaN before any), the input of the eq. (2) baselines:
+    contact iff both pads are within delta.
+State: one group per pad, ``pad_i``, in that window's layout; with
+``normal_gap`` also ``point_i``, the 3-D windows of mean_relative.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -44,31 +61,64 @@ from drake_handover.windows import make_window
 
 #: The dimension of one pad's relative vector.
 PAD_DIM = 3
+#: The contact distances (`distance`) and their d.
+DISTANCES = {"point": PAD_DIM, "normal_gap": 1}
+
+
+def normal_gaps(pads, grabs, normals) -> np.ndarray:
+    """(k,): g_i = n_i . (pad_i - grab_i), with n_i normalised (a pad with
+    a zero or non-finite normal gives NaN: no evidence)."""
+    r = (np.asarray(pads, float) - np.asarray(grabs, float)).reshape(-1, 3)
+    n = np.asarray(normals, float).reshape(-1, 3)
+    norm = np.linalg.norm(n, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        g = np.sum(r * n, axis=1) / norm
+    return np.where(norm > 1e-9, g, np.nan)
 
 
 class PadConfidenceEstimator(LeafSystem):
     """P_i of eq. (8) for each of k pads (d = 3) and their minimum."""
 
     def __init__(self, params: ConfidenceParams, period: float,
-                 pads: int = 2, offset: float = 0.0):
+                 pads: int = 2, offset: float = 0.0,
+                 distance: str = "point"):
         super().__init__()
-        if params.dim != PAD_DIM:
-            fail("dim (d)", params.dim, f"{PAD_DIM} (one pad)")
+        if distance not in DISTANCES:
+            fail("distance", distance, " or ".join(DISTANCES))
+        if params.dim != DISTANCES[distance]:
+            fail("dim (d)", params.dim,
+                 f"{DISTANCES[distance]} (one pad, distance {distance})")
         if not (isinstance(pads, int) and pads >= 1):
             fail("pads", pads, "an integer >= 1")
         if not period > 0:
             fail("period", period, "> 0")
         self._params, self._pads = params, pads
+        self._gap = distance == "normal_gap"
         self._windows = [make_window(params)[0] for _ in range(pads)]
         self._layout = make_window(params)[1]
+        # The 3-D windows behind mean_relative: the criterion's own with
+        # `point`, a second set (same window and gate) with `normal_gap`.
+        # (The second set only serves the mean: the posterior's window.)
+        point = (dataclasses.replace(params, dim=PAD_DIM, model="posterior")
+                 if self._gap else params)
+        self._points = ([make_window(point)[0] for _ in range(pads)]
+                        if self._gap else self._windows)
+        self._point_layout = make_window(point)[1]
+        self._point_full = _window_length(point)
         n = PAD_DIM * pads
         self._system_state = self.DeclareVectorInputPort("system_state", n)
         self._agent_state = self.DeclareVectorInputPort("agent_state", n)
         self._valid = self.DeclareVectorInputPort("valid", pads)
+        self._normals = (self.DeclareVectorInputPort("pad_normals", n)
+                         if self._gap else None)
         self._groups = [self.DeclareDiscreteState(w.get_state())
                         for w in self._windows]
+        self._point_groups = ([self.DeclareDiscreteState(w.get_state())
+                               for w in self._points]
+                              if self._gap else self._groups)
         self.DeclarePeriodicDiscreteUpdateEvent(period, offset, self._update)
-        state_only = {self.discrete_state_ticket(g) for g in self._groups}
+        state_only = {self.discrete_state_ticket(g)
+                      for g in set(self._groups) | set(self._point_groups)}
         for name, size, calc in (
                 ("probability", 1, self._calc_probability),
                 ("probabilities", pads, self._calc_probabilities),
@@ -83,14 +133,23 @@ class PadConfidenceEstimator(LeafSystem):
         return self._params
 
     def _update(self, context, discrete_state):
-        rel = self._system_state.Eval(context) - self._agent_state.Eval(
-            context)
+        pads = self._system_state.Eval(context)
+        grabs = self._agent_state.Eval(context)
+        rel = pads - grabs
         valid = self._valid.Eval(context)
         t = context.get_time()
-        for i, (w, g) in enumerate(zip(self._windows, self._groups)):
-            w.set_state(context.get_discrete_state(g).value())
-            w.update(rel[PAD_DIM * i:PAD_DIM * (i + 1)], valid[i] > 0.5, t)
-            discrete_state.get_mutable_vector(g).SetFromVector(w.get_state())
+        samples = (normal_gaps(pads, grabs, self._normals.Eval(context))
+                   [:, None] if self._gap else rel.reshape(-1, PAD_DIM))
+        windows = [(self._windows, self._groups, samples)]
+        if self._gap:
+            windows.append((self._points, self._point_groups,
+                            rel.reshape(-1, PAD_DIM)))
+        for ws, groups, x in windows:
+            for i, (w, g) in enumerate(zip(ws, groups)):
+                w.set_state(context.get_discrete_state(g).value())
+                w.update(x[i], valid[i] > 0.5, t)
+                discrete_state.get_mutable_vector(g).SetFromVector(
+                    w.get_state())
 
     def _values(self, context, name):
         return [context.get_discrete_state(g).value()[self._layout[name]]
@@ -109,13 +168,26 @@ class PadConfidenceEstimator(LeafSystem):
             context, "estimate")))
 
     def _calc_mean(self, context, output: BasicVector):
-        means = [s / max(c[0], 1.0) for s, c in zip(
-            self._values(context, "sum_x"), self._values(context, "count"))]
+        T, lay = self._point_full, self._point_layout
+        means = []
+        for g in self._point_groups:
+            v = context.get_discrete_state(g).value()
+            count = v[lay["count"]][0]
+            means.append(v[lay["sum_x"]] / count if count >= T
+                         else np.full(PAD_DIM, np.nan))
         output.SetFromVector(np.concatenate(means))
 
     def _calc_measured(self, context, output: BasicVector):
         output.SetAtIndex(0, _max_or_nan(v[0] for v in self._values(
             context, "last_distance")))
+
+
+def _window_length(params: ConfidenceParams) -> int:
+    """The samples a full window holds (the trend model's own window)."""
+    if params.model == "trend":
+        from drake_handover.trend import trend_params
+        return int(trend_params(params).window)
+    return int(params.window)
 
 
 def _max_or_nan(values) -> float:
