@@ -90,3 +90,102 @@ def test_enter_on_both_leave_only_on_a_confident_open_pad():
         modes.append(int(state.mode[0]))
     assert modes == [rules.FREE, rules.CONTACT, rules.CONTACT, rules.CONTACT,
                      rules.FREE]
+
+
+# ---------------------------------------------------------------------------
+# The normal-gap distance (confidence.distance: normal_gap, d = 1).
+# ---------------------------------------------------------------------------
+
+from drake_handover.systems.pad_confidence_estimator import (  # noqa: E402
+    face_normals, normal_gaps)
+
+# Two grab points 0.4 m apart along y; pads' +z into the box.
+GRABS = np.array([0.6, 0.2, 0.7, 0.6, -0.2, 0.7])
+NORMALS = np.array([0.0, -1.0, 0.0, 0.0, 1.0, 0.0])
+
+
+def test_the_normal_gap_ignores_sliding_along_the_faces():
+    # At the standoff both gaps are -6 mm; a box slid 25 mm down along
+    # the faces (the pads still on them) has gap 0, not 25 mm.
+    standoff = GRABS - 0.006 * NORMALS
+    npt.assert_allclose(normal_gaps(standoff, GRABS, NORMALS),
+                        [-0.006, -0.006], atol=1e-15)
+    slid = GRABS + np.tile([0.0, 0.0, 0.025], 2)
+    npt.assert_allclose(normal_gaps(slid, GRABS, NORMALS), [0, 0],
+                        atol=1e-15)
+    # A pad pressed 1 mm into its face: +1 mm; a non-unit normal is
+    # normalised; a zero normal is no evidence.
+    pressed = GRABS + 0.001 * NORMALS
+    npt.assert_allclose(normal_gaps(pressed, GRABS, 3.0 * NORMALS),
+                        [0.001, 0.001], atol=1e-15)
+    assert np.isnan(normal_gaps(pressed, GRABS, np.zeros(6))).all()
+
+
+def test_face_normals_follow_the_measured_grab_axis():
+    # The box rolled by 0.1 rad about x: the faces' normals turn with it
+    # (signed like the pads'), so a pad 25 mm down a tilted face is still
+    # at gap 0, where the pad's own normal would read a 2.5 mm gap.
+    c, s = math.cos(0.1), math.sin(0.1)
+    half = 0.2 * np.array([0.0, c, s])
+    centre = np.array([0.6, 0.0, 0.7])
+    grabs = np.r_[centre + half, centre - half]
+    n = face_normals(grabs, NORMALS)
+    npt.assert_allclose(n, [[0, -c, -s], [0, c, s]], atol=1e-15)
+    down = 0.025 * np.array([0.0, -s, c])     # along the tilted face
+    pads = grabs + np.tile(down, 2)
+    npt.assert_allclose(normal_gaps(pads, grabs, n), [0, 0], atol=1e-15)
+    assert abs(normal_gaps(pads, grabs, NORMALS)[0]) > 0.002
+    # One grab point not finite: the pads' normals.
+    grabs[0] = np.nan
+    npt.assert_array_equal(face_normals(grabs, NORMALS),
+                           NORMALS.reshape(2, 3))
+
+
+def _gap_estimator(window=5):
+    p = _params(window=window, dim=1, delta=0.002)
+    return PadConfidenceEstimator(p, PERIOD, distance="normal_gap"), p
+
+
+def test_normal_gap_estimator_ports_and_checks():
+    s, _ = _gap_estimator()
+    assert s.GetInputPort("pad_normals").size() == 6
+    assert s.GetOutputPort("mean_relative").size() == 6
+    with pytest.raises(ValueError, match="dim"):
+        PadConfidenceEstimator(_params(), PERIOD, distance="normal_gap")
+    with pytest.raises(ValueError, match="distance"):
+        PadConfidenceEstimator(_params(), PERIOD, distance="manhattan")
+
+
+def test_normal_gap_estimator_in_drake():
+    s, p = _gap_estimator()
+    c = s.CreateDefaultContext()
+    s.GetInputPort("pad_normals").FixValue(c, NORMALS)
+    ref = [ScalarWindow(p), ScalarWindow(p)]
+    rng = np.random.default_rng(3)
+    for k in range(30):
+        # Left pad on its face, sliding down 1 mm per sample; right pad
+        # closing from the 6 mm standoff at 0.4 mm per sample.
+        gap_r = min(-0.006 + 0.0004 * k, 0.0)
+        noise = rng.normal(0, 0.001, 6)
+        pads = GRABS + np.r_[0, 0, -0.001 * k, 0, 0, 0] \
+            - np.r_[0, 0, 0, 0, gap_r, 0] + noise
+        _step(s, c, pads, GRABS)
+        gaps = normal_gaps(pads, GRABS, face_normals(GRABS, NORMALS))
+        for i, w in enumerate(ref):
+            w.update([gaps[i]], True)
+        probs = s.GetOutputPort("probabilities").Eval(c)
+        npt.assert_array_equal(probs, [w.probability for w in ref])
+        if k == 12:
+            # The slide (12 mm) is no evidence; the right pad is 1.2 mm
+            # off its face and not yet confident.
+            assert probs[0] > 0.99 and probs[1] < 0.99
+    assert s.GetOutputPort("probability").Eval(c)[0] > 0.99
+    assert s.GetOutputPort("measured_distance").Eval(c)[0] == max(
+        ref[0].measured_distance, ref[1].measured_distance)
+    # mean_relative: the gated 3-D window means (the closing gate's
+    # evidence), NaN until a window is full.
+    fresh = s.CreateDefaultContext()
+    s.GetInputPort("pad_normals").FixValue(fresh, NORMALS)
+    _step(s, fresh, GRABS, GRABS)
+    assert np.isnan(s.GetOutputPort("mean_relative").Eval(fresh)).all()
+    assert np.isfinite(s.GetOutputPort("mean_relative").Eval(c)).all()

@@ -65,6 +65,24 @@ PAD_DIM = 3
 DISTANCES = {"point": PAD_DIM, "normal_gap": 1}
 
 
+def face_normals(grabs, pad_normals) -> np.ndarray:
+    """(k, 3) unit normals of the grab faces, into the box: for two pads
+    the measured grab axis, n_0 = (grab_1 - grab_0) / |.|, n_1 = -n_0 (the
+    box's measured orientation: the gap to the face PLANE, whatever the
+    pad's offset along the face), signed like the pads' normals; the pads'
+    own normals where the axis is not finite (or k != 2)."""
+    g = np.asarray(grabs, float).reshape(-1, 3)
+    n = np.asarray(pad_normals, float).reshape(-1, 3).copy()
+    if len(g) == 2 and np.all(np.isfinite(g)):
+        axis = g[1] - g[0]
+        norm = np.linalg.norm(axis)
+        if norm > 1e-9:
+            axis = axis / norm
+            for i, a in enumerate((axis, -axis)):
+                n[i] = a if np.dot(a, n[i]) >= 0 else -a
+    return n
+
+
 def normal_gaps(pads, grabs, normals) -> np.ndarray:
     """(k,): g_i = n_i . (pad_i - grab_i), with n_i normalised (a pad with
     a zero or non-finite normal gives NaN: no evidence)."""
@@ -138,8 +156,11 @@ class PadConfidenceEstimator(LeafSystem):
         rel = pads - grabs
         valid = self._valid.Eval(context)
         t = context.get_time()
-        samples = (normal_gaps(pads, grabs, self._normals.Eval(context))
-                   [:, None] if self._gap else rel.reshape(-1, PAD_DIM))
+        if self._gap:
+            normals = face_normals(grabs, self._normals.Eval(context))
+            samples = normal_gaps(pads, grabs, normals)[:, None]
+        else:
+            samples = rel.reshape(-1, PAD_DIM)
         windows = [(self._windows, self._groups, samples)]
         if self._gap:
             windows.append((self._points, self._point_groups,
