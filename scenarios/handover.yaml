@@ -55,16 +55,18 @@ mocap:
 # window without a valid sample for 0.1 s is emptied and refills while its
 # P is held (no evidence either way).
 # Contact distance (confidence.distance: normal_gap): each pad's signed gap
-# to its grab face's plane along the face normal (the mocap's grab axis), d = 1:
-# a box sliding along the faces is no evidence of lost contact.  delta =
-# 2 mm: at the 6 mm standoff P ~ 1e-50 (sigma~ = 1 mm, T_k = 15: the window
-# mean's std is 0.26 mm); the entry needs a window mean within 1.4 mm,
-# which the mean (lagging the closing pad by half a window) reaches only
-# after the touch (seed 0: +8 ms; 2.5 mm: -9 ms; 3.5 mm: -16 ms); with
-# 3 mm noise P can still reach 0.990 (2 Phi(2 / 0.77) - 1).
+# to its grab face's plane, d = 1, along the face normal from the mocap's
+# grab axis, the pad taken as a 5 cm disc (a pad tilted against the face
+# touches it with its rim): a box sliding along the faces is no evidence
+# of lost contact.  delta = 1.8 mm: at the 6 mm standoff P ~ 1e-50
+# (sigma~ = 1 mm, T_k = 15: the window mean's std is 0.26 mm); the entry
+# needs a window mean within 1.2 mm, which the mean (lagging the closing
+# pad by half a window) reaches only after the touch (seed 0: +8 ms;
+# 2.0 mm: -7 ms).  The cost: with 3 mm marker noise the largest P is
+# 2 Phi(1.8 / 0.77) - 1 = 0.98 < delta_p: no switch.
 confidence:
   window: 15
-  delta: 0.002
+  delta: 0.0018
   criterion: per_pad
   distance: normal_gap
   latency_s: null

@@ -54,6 +54,9 @@ from drake_handover.systems.selector import make_selector
 # The largest distance of an arm's pad from its base (iiwa14 + pad, ~1.0 m):
 # encoder noise (rad) times this bounds the pad position noise (m).
 ARM_REACH_M = 1.0
+# The pads' half-size (models/iiwa14: a 0.1 x 0.1 m pad): the radius of
+# the disc the normal-gap distance takes a pad for.
+PAD_RADIUS_M = 0.05
 
 
 def mocap_relative_noise_std(scenario: Scenario) -> float:
@@ -134,7 +137,7 @@ def add_switching(builder: DiagramBuilder, scenario: Scenario, rule, *,
     if per_pad:
         estimator = PadConfidenceEstimator(
             params, period, pads=system_state.size() // PAD_DIM,
-            distance=c.distance)
+            distance=c.distance, pad_radius=PAD_RADIUS_M)
     else:
         estimator = ConfidenceEstimator(params, period)
     builder.AddNamedSystem(names[0], estimator)

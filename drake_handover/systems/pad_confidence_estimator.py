@@ -8,13 +8,16 @@ validity (the mocap's per-marker ``valid``) and its own P_i, on one of two
 contact distances (`distance`):
 
 * ``point`` (d = 3): the relative vector r_i = pad_i - grab_i;
-* ``normal_gap`` (d = 1): the signed gap along the pad's normal,
-  g_i = n_i . (pad_i - grab_i), n_i the pad's +z (unit, into the box; the
-  FK on the encoders, time-aligned like the positions), so g_i = -standoff
-  at the standoff and ~0 on the face.  A box sliding along the faces is no
-  evidence of lost contact; only the pad leaving its face is.  |g_i| is a
-  strictly monotonic distance in the sense of the paper's Section V
-  (docs/paper_reading.md).
+* ``normal_gap`` (d = 1): the signed gap of the pad's surface to its
+  grab face's plane, g_i = n_i . (pad_i - grab_i) + a sqrt(1 - (n_i .
+  z_i)^2) (`normal_gaps`): n_i the face normal into the box from the
+  mocap's grab axis (`face_normals`; the pads' FK normals z_i, time-aligned
+  like the positions, sign it and stand in when a grab point is missing),
+  a = `pad_radius` (the pad as a disc: a pad tilted against the face
+  touches it with its rim), so g_i = -standoff at the standoff and ~0 on
+  the face.  A box sliding along the faces is no evidence of lost contact;
+  only the pad leaving its face is.  |g_i| is a strictly monotonic distance
+  in the sense of the paper's Section V (docs/paper_reading.md).
 
 The value the selector decides on is
 
@@ -35,15 +38,17 @@ Output ports (slices of the state only):
   probability (1): min_i P_i, the value the selector decides on.
   probabilities (k): P_i.
   estimated_distance (1): max_i of the pads' distance estimates.
-  mean_relative (3 k): the gated window-mean relative vectors r_i, stacked;
-    NaN for a pad whose 3-D window is not full (with ``normal_gap`` a
-    second, 3-D window per pad with the same gate keeps them: the closing
-    gate's evidence, `phases.near_evidence`).
+  mean_relative (3 k): the gated window-mean relative vectors r_i, stacked,
+    of each pad's last FULL 3-D window (held, like P, while a window
+    refills: dropouts are no evidence; NaN before the first); with
+    ``normal_gap`` a second 3-D window per pad with the same gate keeps
+    them.  The closing gate's evidence (`phases.near_evidence`).
   measured_distance (1): max_i of each pad's latest valid distance
     (||r_i|| or |g_i|; NaN before any), the input of the eq. (2) baselines:
     contact iff both pads are within delta.
-State: one group per pad, ``pad_i``, in that window's layout; with
-``normal_gap`` also ``point_i``, the 3-D windows of mean_relative.
+State: one group per pad, in that window's layout; with ``normal_gap``
+also one per pad for the 3-D windows of mean_relative; ``held_mean``
+(3 k).
 """
 
 from __future__ import annotations
@@ -83,14 +88,25 @@ def face_normals(grabs, pad_normals) -> np.ndarray:
     return n
 
 
-def normal_gaps(pads, grabs, normals) -> np.ndarray:
-    """(k,): g_i = n_i . (pad_i - grab_i), with n_i normalised (a pad with
-    a zero or non-finite normal gives NaN: no evidence)."""
+def normal_gaps(pads, grabs, normals, pad_normals=None,
+                radius: float = 0.0) -> np.ndarray:
+    """(k,): the signed gap of each pad's surface to its face's plane,
+    g_i = n_i . (pad_i - grab_i) + radius * sqrt(1 - (n_i . z_i)^2):
+    the pad's centre's gap along the (normalised) face normal n_i, plus,
+    for a pad tilted against the face (its own normal z_i, `pad_normals`),
+    how much nearer its rim is (the pad as a disc of `radius`, m).
+    Negative: open.  A zero or non-finite normal gives NaN (no evidence)."""
     r = (np.asarray(pads, float) - np.asarray(grabs, float)).reshape(-1, 3)
     n = np.asarray(normals, float).reshape(-1, 3)
     norm = np.linalg.norm(n, axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
-        g = np.sum(r * n, axis=1) / norm
+        n = n / norm[:, None]
+        g = np.sum(r * n, axis=1)
+        if pad_normals is not None and radius > 0:
+            z = np.asarray(pad_normals, float).reshape(-1, 3)
+            z = z / np.linalg.norm(z, axis=1)[:, None]
+            cos = np.clip(np.abs(np.sum(n * z, axis=1)), 0.0, 1.0)
+            g = g + radius * np.sqrt(1.0 - cos * cos)
     return np.where(norm > 1e-9, g, np.nan)
 
 
@@ -99,7 +115,7 @@ class PadConfidenceEstimator(LeafSystem):
 
     def __init__(self, params: ConfidenceParams, period: float,
                  pads: int = 2, offset: float = 0.0,
-                 distance: str = "point"):
+                 distance: str = "point", pad_radius: float = 0.0):
         super().__init__()
         if distance not in DISTANCES:
             fail("distance", distance, " or ".join(DISTANCES))
@@ -111,7 +127,9 @@ class PadConfidenceEstimator(LeafSystem):
         if not period > 0:
             fail("period", period, "> 0")
         self._params, self._pads = params, pads
-        self._gap = distance == "normal_gap"
+        if not (pad_radius >= 0 and math.isfinite(pad_radius)):
+            fail("pad_radius", pad_radius, "a finite number >= 0")
+        self._gap, self._radius = distance == "normal_gap", float(pad_radius)
         self._windows = [make_window(params)[0] for _ in range(pads)]
         self._layout = make_window(params)[1]
         # The 3-D windows behind mean_relative: the criterion's own with
@@ -121,8 +139,6 @@ class PadConfidenceEstimator(LeafSystem):
                  if self._gap else params)
         self._points = ([make_window(point)[0] for _ in range(pads)]
                         if self._gap else self._windows)
-        self._point_layout = make_window(point)[1]
-        self._point_full = _window_length(point)
         n = PAD_DIM * pads
         self._system_state = self.DeclareVectorInputPort("system_state", n)
         self._agent_state = self.DeclareVectorInputPort("agent_state", n)
@@ -134,9 +150,12 @@ class PadConfidenceEstimator(LeafSystem):
         self._point_groups = ([self.DeclareDiscreteState(w.get_state())
                                for w in self._points]
                               if self._gap else self._groups)
+        # The last full 3-D window's means (NaN before the first).
+        self._held_mean = self.DeclareDiscreteState(np.full(n, np.nan))
         self.DeclarePeriodicDiscreteUpdateEvent(period, offset, self._update)
         state_only = {self.discrete_state_ticket(g)
-                      for g in set(self._groups) | set(self._point_groups)}
+                      for g in set(self._groups) | set(self._point_groups)
+                      | {self._held_mean}}
         for name, size, calc in (
                 ("probability", 1, self._calc_probability),
                 ("probabilities", pads, self._calc_probabilities),
@@ -157,8 +176,9 @@ class PadConfidenceEstimator(LeafSystem):
         valid = self._valid.Eval(context)
         t = context.get_time()
         if self._gap:
-            normals = face_normals(grabs, self._normals.Eval(context))
-            samples = normal_gaps(pads, grabs, normals)[:, None]
+            z = self._normals.Eval(context)
+            samples = normal_gaps(pads, grabs, face_normals(grabs, z), z,
+                                  self._radius)[:, None]
         else:
             samples = rel.reshape(-1, PAD_DIM)
         windows = [(self._windows, self._groups, samples)]
@@ -171,6 +191,11 @@ class PadConfidenceEstimator(LeafSystem):
                 w.update(x[i], valid[i] > 0.5, t)
                 discrete_state.get_mutable_vector(g).SetFromVector(
                     w.get_state())
+        held = np.array(context.get_discrete_state(self._held_mean).value())
+        for i, w in enumerate(self._points):
+            if w.full:
+                held[PAD_DIM * i:PAD_DIM * (i + 1)] = w.mean_vector
+        discrete_state.get_mutable_vector(self._held_mean).SetFromVector(held)
 
     def _values(self, context, name):
         return [context.get_discrete_state(g).value()[self._layout[name]]
@@ -189,26 +214,12 @@ class PadConfidenceEstimator(LeafSystem):
             context, "estimate")))
 
     def _calc_mean(self, context, output: BasicVector):
-        T, lay = self._point_full, self._point_layout
-        means = []
-        for g in self._point_groups:
-            v = context.get_discrete_state(g).value()
-            count = v[lay["count"]][0]
-            means.append(v[lay["sum_x"]] / count if count >= T
-                         else np.full(PAD_DIM, np.nan))
-        output.SetFromVector(np.concatenate(means))
+        output.SetFromVector(
+            context.get_discrete_state(self._held_mean).value())
 
     def _calc_measured(self, context, output: BasicVector):
         output.SetAtIndex(0, _max_or_nan(v[0] for v in self._values(
             context, "last_distance")))
-
-
-def _window_length(params: ConfidenceParams) -> int:
-    """The samples a full window holds (the trend model's own window)."""
-    if params.model == "trend":
-        from drake_handover.trend import trend_params
-        return int(trend_params(params).window)
-    return int(params.window)
 
 
 def _max_or_nan(values) -> float:
