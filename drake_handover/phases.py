@@ -8,8 +8,9 @@ hand-over are ours (the LeafSystem is `systems/phase_supervisor.py`):
             grab faces);
   CLOSING   once both pads are within `standoff + close_tolerance` (m) of
             their grab points on the estimator's gated window means
-            (`mean_relative`, NaN until a window is full; never a raw
-            sample: `near_evidence`), the box is slower than `close_max_speed`
+            (`mean_relative`: each pad's last full window, NaN before the
+            first; never a raw sample: `near_evidence`), the box is
+            slower than `close_max_speed`
             (m/s), and both pads' offsets from their grab points across the
             pad normals are below `align_tolerance` (m) -- or have been near
             and slow for `align_timeout_s` -- for `close_dwell_s`: the
@@ -40,7 +41,9 @@ both latched pads along their normals and `regrasp_tangential` (m) across
 them (checked from the exit's own tick on), the box is still between them
 (`box_between`): the references re-close from the latched pads along the
 latched normals by the normal gap then measured (clipped to [0, standoff +
-close_tolerance]) plus `regrasp_squeeze`, minimum-jerk over
+close_tolerance]) plus `regrasp_squeeze`, and by `regrasp_offsets` (where
+u2's joint impedance exerts the holding force: its compliance times the
+squeeze and half the box's weight), minimum-jerk over
 `regrasp_close_s` (`t_reclose`; once started it is kept): quicker and
 deeper than the first closing, because the person no longer holds the box
 and u2's joint impedance must squeeze its weight by friction. A box that
@@ -126,6 +129,11 @@ class PhaseParams:
     # long (s; the box is falling).
     regrasp_squeeze: float = 0.01
     regrasp_close_s: float = 0.05
+    # Each pad's reference offset (world, m) that makes u2's joint
+    # impedance exert the re-grasp's holding force: C_i f_i, C_i its
+    # compliance at the pad, f_i the squeeze along the normal plus half
+    # the box's weight (`chains.free_space.regrasp_offsets`); 0: none.
+    regrasp_offsets: tuple = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 
     @property
     def release_delay_s(self) -> float:
@@ -189,7 +197,7 @@ class SupervisorInputs:
     grabs: np.ndarray             # the mocap's grab points
     object_velocity: np.ndarray   # the planner's filtered box velocity (3,)
     mean_relative: np.ndarray     # the estimator's gated window-mean pads -
-    #                               grabs (NaN rows: window not full)
+    #                               grabs (NaN rows: no full window yet)
     planner_normals: np.ndarray   # the planner's desired pad +z
 
 
@@ -201,8 +209,8 @@ def tangential_offsets(mean_relative, normals) -> np.ndarray:
 
 def near_evidence(mean_relative, p: PhaseParams) -> bool:
     """Both pads are near their grab points on the estimator's gated window
-    means (NaN, i.e. a window not full, is not near): never on one raw
-    mocap sample, which a single wrong sample would make far (or near)."""
+    means (NaN, no full window yet, is not near): never on one raw mocap
+    sample, which a single wrong sample would make far (or near)."""
     m = np.asarray(mean_relative, float).reshape(2, 3)
     with np.errstate(invalid="ignore"):
         return bool(np.all(np.linalg.norm(m, axis=1)
@@ -373,7 +381,8 @@ def exit_references(state: SupervisorState, t: float, p: PhaseParams):
     if math.isnan(state.t_reclose):
         return state.pads_exit.copy(), np.zeros((2, 3)), n
     s, ds, _ = min_jerk((t - state.t_reclose) / p.regrasp_close_s)
-    move = state.reclose_depth[:, None] * n
+    move = state.reclose_depth[:, None] * n + np.asarray(
+        p.regrasp_offsets, float).reshape(2, 3)
     return (state.pads_exit + s * move, (ds / p.regrasp_close_s) * move, n)
 
 

@@ -189,3 +189,43 @@ def test_normal_gap_estimator_in_drake():
     _step(s, fresh, GRABS, GRABS)
     assert np.isnan(s.GetOutputPort("mean_relative").Eval(fresh)).all()
     assert np.isfinite(s.GetOutputPort("mean_relative").Eval(c)).all()
+
+
+def test_a_pad_tilted_against_its_face_touches_with_its_rim():
+    # A 5 cm pad yawed 6 deg against the face, its centre 3 mm off the
+    # plane: its rim is 5.2 mm nearer, i.e. 2.2 mm inside (pressing).
+    a = math.radians(6.0)
+    z = np.array([[math.sin(a), -math.cos(a), 0.0], [0.0, 1.0, 0.0]])
+    pads = GRABS - 0.003 * NORMALS
+    gaps = normal_gaps(pads, GRABS, NORMALS, z, radius=0.05)
+    npt.assert_allclose(gaps, [-0.003 + 0.05 * math.sin(a), -0.003],
+                        atol=1e-15)
+    # Without a radius (a point pad) the tilt does not enter.
+    npt.assert_allclose(normal_gaps(pads, GRABS, NORMALS, z), [-0.003] * 2,
+                        atol=1e-15)
+    with pytest.raises(ValueError, match="pad_radius"):
+        PadConfidenceEstimator(_params(dim=1), PERIOD,
+                               distance="normal_gap", pad_radius=-1.0)
+
+
+def test_mean_relative_is_held_while_a_window_refills():
+    p = _params(window=5, dim=1, delta=0.002, max_gap=3)
+    s = PadConfidenceEstimator(p, PERIOD, distance="normal_gap")
+    c = s.CreateDefaultContext()
+    s.GetInputPort("pad_normals").FixValue(c, NORMALS)
+    near = GRABS - 0.006 * NORMALS
+    for _ in range(5):
+        _step(s, c, near, GRABS)
+    held = s.GetOutputPort("mean_relative").Eval(c).copy()
+    npt.assert_allclose(held, near - GRABS, atol=1e-15)
+    # Both markers drop out long enough to empty the windows (stale), then
+    # two fresh samples 2 cm off: no full window yet, the mean is held.
+    for _ in range(3):
+        _step(s, c, near, GRABS, valid=(0.0, 0.0))
+    for _ in range(2):
+        _step(s, c, near - 0.02 * NORMALS, GRABS)
+    npt.assert_array_equal(s.GetOutputPort("mean_relative").Eval(c), held)
+    for _ in range(3):
+        _step(s, c, near - 0.02 * NORMALS, GRABS)
+    npt.assert_allclose(s.GetOutputPort("mean_relative").Eval(c),
+                        near - 0.02 * NORMALS - GRABS, atol=1e-15)

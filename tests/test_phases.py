@@ -425,3 +425,21 @@ def test_only_the_commanded_release_opens_the_pads():
     assert s.t_release == pytest.approx(max(
         1.0 + P.release_delay_s, s.t_reentry + P.regrasp_blend_s
         + P.settle_s), abs=0.006)
+
+
+def test_the_re_closing_adds_the_holding_offsets():
+    # With regrasp_offsets the re-closed references sit, on top of the
+    # normal re-close, where u2's joint impedance exerts the holding force.
+    offsets = ((0.0, -0.007, 0.015), (0.0, 0.009, 0.019))
+    q = dataclasses.replace(P, regrasp_offsets=offsets)
+    s = phases.step(_held(), _exit_inputs(1.05), q)
+    assert s.t_reclose == 1.05
+    pos, vel, n = phases.exit_references(s, 1.05 + q.regrasp_close_s, q)
+    base, _, _ = phases.exit_references(s, 1.05 + P.regrasp_close_s, P)
+    assert_allclose(pos - base, offsets, atol=1e-15)
+    assert_allclose(vel, 0.0, atol=1e-12)
+    # Half-way through the minimum-jerk ramp: half of the move.
+    half, _, _ = phases.exit_references(s, 1.05 + q.regrasp_close_s / 2, q)
+    base_half, _, _ = phases.exit_references(s, 1.05 + P.regrasp_close_s / 2,
+                                             P)
+    assert_allclose(half - base_half, 0.5 * np.asarray(offsets), atol=1e-12)

@@ -21,8 +21,13 @@ Layer: chains.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Optional
+
+import numpy as np
+
+from pydrake.multibody.tree import JacobianWrtVariable
 
 from pydrake.systems.framework import DiagramBuilder, OutputPort
 
@@ -58,14 +63,54 @@ def add_centralized_ik(builder: DiagramBuilder, world, scenario: Scenario,
     """Add the centralised IK of both arms on the world's robot model,
     centred as `scenario.ik.centering_posture` says, its `robot_state`
     connected; the caller connects the pad references."""
+    return _add_ik(builder, world, scenario, name)[0]
+
+
+def _add_ik(builder, world, scenario, name="centralized_ik"):
+    """add_centralized_ik's IK and its centering posture (14)."""
     robot, instances = make_robot_diagram(scenario)
     q0 = world.arms.q0
     ik = builder.AddNamedSystem(name, CentralizedIk(
         robot, instances, PAD_FRAMES, q0, scenario.ik))
+    q_nominal = np.asarray(q0, float)
     if scenario.ik.centering_posture == "handover":
-        ik.set_nominal_posture(handover_posture(ik, scenario, q0))
+        q_nominal = handover_posture(ik, scenario, q0)
+        ik.set_nominal_posture(q_nominal)
     builder.Connect(world.robot_state, ik.GetInputPort("robot_state"))
-    return ik
+    return ik, q_nominal
+
+
+def regrasp_offsets(arms, q, scenario: Scenario) -> tuple:
+    """Each pad's reference offset (world, m) at which the joint impedance
+    (eq. 18, tau = M K_d (q_d - q) + ...) holds the box after a safe exit:
+    C_i f_i, with C_i = J_i (M K_d)^-1 J_i^T the translational compliance
+    at pad i in posture q (both arms, 14), and f_i the force pad i must
+    exert on the box: N n_i (n_i its +z, into the box) plus half the
+    box's weight upward, N = handover.regrasp_force_safety * m g / (2 mu)
+    (the least squeeze that holds the weight by friction at both pads).
+    mu: grasp.friction, else Drake's 2ab/(a+b) of the pad's and box's."""
+    plant = arms.plant
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, np.asarray(q, float))
+    stiffness = np.tile(np.asarray(scenario.impedance.stiffness, float), 2)
+    joint_stiffness = plant.CalcMassMatrix(context) * stiffness[None, :]
+    w = scenario.world
+    mu = scenario.grasp.friction or (2.0 * w.pad_friction * w.box_friction
+                                     / (w.pad_friction + w.box_friction))
+    mass = scenario.grasp.object_mass or w.box_mass
+    weight = mass * 9.81
+    squeeze = scenario.handover.regrasp_force_safety * weight / (2.0 * mu)
+    offsets = []
+    for frame in (arms.left_pad, arms.right_pad):
+        J = plant.CalcJacobianTranslationalVelocity(
+            context, JacobianWrtVariable.kV, frame, np.zeros(3),
+            plant.world_frame(), plant.world_frame())
+        compliance = J @ np.linalg.solve(joint_stiffness, J.T)
+        normal = plant.CalcRelativeTransform(
+            context, plant.world_frame(), frame).rotation().matrix()[:, 2]
+        force = squeeze * normal + np.array([0.0, 0.0, 0.5 * weight])
+        offsets.append(tuple(float(v) for v in compliance @ force))
+    return tuple(offsets)
 
 
 def add_free_space_chain(builder: DiagramBuilder, world, scenario: Scenario,
@@ -86,7 +131,12 @@ def add_free_space_chain(builder: DiagramBuilder, world, scenario: Scenario,
     builder.Connect(world.robot_state, planner.GetInputPort("robot_state"))
     references = planner
     supervisor = None
+    ik, q_nominal = _add_ik(builder, world, scenario)
     if phase_params is not None:
+        if scenario.handover.regrasp_force_safety > 0:
+            phase_params = dataclasses.replace(
+                phase_params, regrasp_offsets=regrasp_offsets(
+                    arms, q_nominal, scenario))
         supervisor = builder.AddNamedSystem(
             "phase_supervisor", PhaseSupervisor(phase_params))
         for name in ("positions", "velocities", "normals"):
@@ -101,7 +151,6 @@ def add_free_space_chain(builder: DiagramBuilder, world, scenario: Scenario,
         builder.Connect(planner.GetOutputPort("object_estimate"),
                         supervisor.GetInputPort("object_estimate"))
         references = supervisor
-    ik = add_centralized_ik(builder, world, scenario)
     for name in _REFERENCES:
         builder.Connect(references.GetOutputPort(name), ik.GetInputPort(name))
     impedance = builder.AddNamedSystem(

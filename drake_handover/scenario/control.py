@@ -241,6 +241,8 @@ class HandoverConfig:
     regrasp_squeeze_m: float = spec(0.01, ge=0, le=0.05)
     # ... over this long, s (> 0).
     regrasp_close_s: float = spec(0.05, gt=0)
+    # ... and each pad's reference is offset by its joint-impedance compliance times the force that holds the box (this times the least squeeze that holds its weight by friction, plus half the weight; >= 0; 0: no offset).
+    regrasp_force_safety: float = spec(0.0, ge=0)
     # Period of the logs behind the metrics and Fig. 5, s (> 0).
     log_period_s: float = spec(0.002, gt=0)
 
