@@ -133,3 +133,8 @@ handover:
   lower_duration_s: 1.0
   settle_s: 0.2
   retreat_duration_s: 0.8
+  # After a false exit u2's re-closing references are offset by the joint
+  # impedance's compliance times the force that holds the box: twice the
+  # least friction squeeze, m g / (2 mu), plus half the weight (1.5 kg:
+  # 15-19 mm up, 7-9 mm in; without it u2 sags 17 mm under the box).
+  regrasp_force_safety: 2.0

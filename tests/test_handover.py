@@ -336,3 +336,33 @@ def test_live_controls_push_the_box_set_delta_p_and_stop():
     # The slider set delta_p on the selector during the run.
     sel_ctx = parts.selector.GetMyContextFromRoot(parts.extra["context"])
     assert parts.selector.entry_threshold(sel_ctx) == pytest.approx(0.95)
+
+
+def test_a_forced_false_exit_mid_carry_re_grasps_and_places_the_box():
+    # A test double of a lost criterion: at 5.6 s (carrying) the pads'
+    # windows are emptied with P := 0, so the selector exits while both
+    # pads touch.  u2 holds and re-closes with the holding offsets, the
+    # criterion re-enters, u1 carries on and places the box.
+    import dataclasses
+    from drake_handover.jobs import handover
+    from drake_handover.runner import run_simulation
+    from drake_handover.windows import make_window
+    sc = load_scenario(HANDOVER)
+    diagram, parts = handover.build_handover_diagram(sc)
+    est = parts.estimator
+    point = dataclasses.replace(est.params, dim=3, model="posterior")
+
+    def force_exit(t, context):
+        if abs(t - 5.6) < 1e-9:
+            c = est.GetMyMutableContextFromRoot(context)
+            for g, p in enumerate((est.params,) * 2 + (point,) * 2):
+                c.SetDiscreteState(g, make_window(p)[0].get_state())
+
+    rec = run_simulation(diagram, sc, on_chunk=force_exit, chunk_s=0.05)
+    m, _ = handover.compute_metrics(parts, rec.context, rec.wall_s,
+                                    rec.sim_s)
+    assert m["false_exits"] == 1 and m["false_entries"] == 0
+    assert m["transition_count"] == 2
+    assert m["last_reentry_time_s"] < 5.9
+    assert m["dropped"] is False and m["slip_m"] < 0.015
+    assert m["success"] is True, m
