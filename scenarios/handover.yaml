@@ -43,15 +43,15 @@ mocap:
 # the standoff's sqrt(2) * 6 mm = 8.5 mm.  With sigma~ = 1 mm and T_k = 15,
 # the posterior P crosses delta_p = 0.99 at a window-mean 6-D distance of
 # 4.4 mm; at the standoff P ~ 1e-42.
-# Per pad (confidence.criterion: per_pad): eq. (8) with d = 3 for each pad
-# against its grab point, its own window, validity and P_i; the selector
-# decides on min_i P_i (enter when both pads are confident, leave only
-# when one is confidently open: exit_threshold 0.01).  delta = 3.5 mm per
-# pad is the 6-D tolerance split evenly, 5 mm / sqrt(2).
+# Per pad (confidence.criterion: per_pad): eq. (8) for each pad against
+# its grab face, its own window, validity and P_i; the selector decides on
+# min_i P_i (enter when both pads are confident, leave only when one is
+# confidently open: exit_threshold 0.01).
 # Time alignment: the pads' FK are delayed by the mocap's latency
 # (latency_s: null = the mocap's configured one).  Wrong samples: the
-# median gate at k = 6 sigma~ (an inlier in d = 3 fails it with
-# probability 1e-7; a 30 mm wrong sample never passes).  Dropouts: a pad
+# median gate at k = 6 sigma~ (an inlier fails it with probability 2e-9
+# in d = 1, 1e-7 in the closing gate's 3-D windows; a 30 mm wrong sample
+# never passes).  Dropouts: a pad
 # window without a valid sample for 0.1 s is emptied and refills while its
 # P is held (no evidence either way).
 # Contact distance (confidence.distance: normal_gap): each pad's signed gap
