@@ -5,12 +5,12 @@ docs/make_diagram.py):
 
   the world (chains/world.py: MultibodyPlant + SceneGraph, two arms, box,
   table, the person, the mocap at 240 Hz, the pads' FK on the encoders);
-  the switching (chains/switching.py): ConfidenceEstimator, eq. (8), d = 6:
-  the two pad positions (FK) against the two grab points the mocap
-  reports, T_k = confidence.window, delta = confidence.delta (a CONTACT
-  tolerance: docs/paper_reading.md), and the selector of `rule` (eq. 9
-  with hysteresis, or a baseline, eq. 2 ...) switching the arms' torque
-  between
+  the switching (chains/switching.py): the criterion of eq. (8) per pad
+  (confidence.criterion, confidence.distance: the pads' FK, time-aligned,
+  against the grab points the mocap reports), T_k = confidence.window,
+  delta = confidence.delta (a CONTACT tolerance: docs/paper_reading.md),
+  and the selector of `rule` (eq. 9 with hysteresis, or a baseline,
+  eq. 2 ...) switching the arms' torque between
     u2, free space (chains/free_space.py): VirtualObjectPlanner (eqs.
         14-16) -> PhaseSupervisor (standoff, then closing INTO the faces)
         -> CentralizedIk -> JointImpedanceController (eq. 18), and
