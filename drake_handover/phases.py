@@ -7,7 +7,10 @@ hand-over are ours (the LeafSystem is `systems/phase_supervisor.py`):
   APPROACH  u2 tracks the planner's pad references (`standoff` outside the
             grab faces);
   CLOSING   once both pads are within `standoff + close_tolerance` (m) of
-            their grab points, the box is slower than `close_max_speed`
+            their grab points on the estimator's gated window means
+            (`mean_relative`: each pad's last full window, NaN before the
+            first; never a raw sample: `near_evidence`), the box is
+            slower than `close_max_speed`
             (m/s), and both pads' offsets from their grab points across the
             pad normals are below `align_tolerance` (m) -- or have been near
             and slow for `align_timeout_s` -- for `close_dwell_s`: the
@@ -38,7 +41,9 @@ both latched pads along their normals and `regrasp_tangential` (m) across
 them (checked from the exit's own tick on), the box is still between them
 (`box_between`): the references re-close from the latched pads along the
 latched normals by the normal gap then measured (clipped to [0, standoff +
-close_tolerance]) plus `regrasp_squeeze`, minimum-jerk over
+close_tolerance]) plus `regrasp_squeeze`, and by `regrasp_offsets` (where
+u2's joint impedance exerts the holding force: its compliance times the
+squeeze and half the box's weight), minimum-jerk over
 `regrasp_close_s` (`t_reclose`; once started it is kept): quicker and
 deeper than the first closing, because the person no longer holds the box
 and u2's joint impedance must squeeze its weight by friction. A box that
@@ -124,6 +129,11 @@ class PhaseParams:
     # long (s; the box is falling).
     regrasp_squeeze: float = 0.01
     regrasp_close_s: float = 0.05
+    # Each pad's reference offset (world, m) that makes u2's joint
+    # impedance exert the re-grasp's holding force: C_i f_i, C_i its
+    # compliance at the pad, f_i the squeeze along the normal plus half
+    # the box's weight (`chains.free_space.regrasp_offsets`); 0: none.
+    regrasp_offsets: tuple = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 
     @property
     def release_delay_s(self) -> float:
@@ -186,7 +196,8 @@ class SupervisorInputs:
     pad_normals: np.ndarray       # measured pad +z
     grabs: np.ndarray             # the mocap's grab points
     object_velocity: np.ndarray   # the planner's filtered box velocity (3,)
-    mean_relative: np.ndarray     # the estimator's window-mean pads - grabs
+    mean_relative: np.ndarray     # the estimator's gated window-mean pads -
+    #                               grabs (NaN rows: no full window yet)
     planner_normals: np.ndarray   # the planner's desired pad +z
 
 
@@ -194,6 +205,16 @@ def tangential_offsets(mean_relative, normals) -> np.ndarray:
     """(2, 3): the window-mean pad - grab point offsets across the normals."""
     m, n = np.asarray(mean_relative), np.asarray(normals)
     return m - np.sum(m * n, axis=1, keepdims=True) * n
+
+
+def near_evidence(mean_relative, p: PhaseParams) -> bool:
+    """Both pads are near their grab points on the estimator's gated window
+    means (NaN, no full window yet, is not near): never on one raw mocap
+    sample, which a single wrong sample would make far (or near)."""
+    m = np.asarray(mean_relative, float).reshape(2, 3)
+    with np.errstate(invalid="ignore"):
+        return bool(np.all(np.linalg.norm(m, axis=1)
+                           <= p.standoff + p.close_tolerance))
 
 
 def step(state: SupervisorState, u: SupervisorInputs,
@@ -291,9 +312,7 @@ def _approach(state: SupervisorState, u: SupervisorInputs,
     """The closing gate: near, slow, aligned (or timed out), for the dwell."""
     t = u.t
     speed = np.linalg.norm(u.object_velocity)
-    near = bool(np.all(np.linalg.norm(np.asarray(u.pads) - u.grabs, axis=1)
-                       <= p.standoff + p.close_tolerance))
-    near = near and speed <= p.close_max_speed
+    near = near_evidence(u.mean_relative, p) and speed <= p.close_max_speed
     t_slow = state.t_slow
     if not near:
         t_slow = math.nan
@@ -362,7 +381,8 @@ def exit_references(state: SupervisorState, t: float, p: PhaseParams):
     if math.isnan(state.t_reclose):
         return state.pads_exit.copy(), np.zeros((2, 3)), n
     s, ds, _ = min_jerk((t - state.t_reclose) / p.regrasp_close_s)
-    move = state.reclose_depth[:, None] * n
+    move = state.reclose_depth[:, None] * n + np.asarray(
+        p.regrasp_offsets, float).reshape(2, 3)
     return (state.pads_exit + s * move, (ds / p.regrasp_close_s) * move, n)
 
 

@@ -48,21 +48,32 @@ mocap:
 # the standoff's sqrt(2) * 6 mm = 8.5 mm.  With sigma~ = 1 mm and T_k = 15,
 # the posterior P crosses delta_p = 0.99 at a window-mean 6-D distance of
 # 4.4 mm; at the standoff P ~ 1e-42.
-# Per pad (confidence.criterion: per_pad): eq. (8) with d = 3 for each pad
-# against its grab point, its own window, validity and P_i; the selector
-# decides on min_i P_i (enter when both pads are confident, leave only
-# when one is confidently open: exit_threshold 0.01).  delta = 3.5 mm per
-# pad is the 6-D tolerance split evenly, 5 mm / sqrt(2).
+# Per pad (confidence.criterion: per_pad): eq. (8) for each pad against
+# its grab face, its own window, validity and P_i; the selector decides on
+# min_i P_i (enter when both pads are confident, leave only when one is
+# confidently open: exit_threshold 0.01).
 # Time alignment: the pads' FK are delayed by the mocap's latency
 # (latency_s: null = the mocap's configured one).  Wrong samples: the
-# median gate at k = 6 sigma~ (an inlier in d = 3 fails it with
-# probability 1e-7; a 30 mm wrong sample never passes).  Dropouts: a pad
+# median gate at k = 6 sigma~ (an inlier fails it with probability 2e-9
+# in d = 1, 1e-7 in the closing gate's 3-D windows; a 30 mm wrong sample
+# never passes).  Dropouts: a pad
 # window without a valid sample for 0.1 s is emptied and refills while its
 # P is held (no evidence either way).
+# Contact distance (confidence.distance: normal_gap): each pad's signed gap
+# to its grab face's plane, d = 1, along the face normal from the mocap's
+# grab axis, the pad taken as a 5 cm disc (a pad tilted against the face
+# touches it with its rim): a box sliding along the faces is no evidence
+# of lost contact.  delta = 1.8 mm: at the 6 mm standoff P ~ 1e-50
+# (sigma~ = 1 mm, T_k = 15: the window mean's std is 0.26 mm); the entry
+# needs a window mean within 1.2 mm, which the mean (lagging the closing
+# pad by half a window) reaches only after the touch (seed 0: +8 ms;
+# 2.0 mm: -7 ms).  The cost: with 3 mm marker noise the largest P is
+# 2 Phi(1.8 / 0.77) - 1 = 0.98 < delta_p: no switch.
 confidence:
   window: 15
-  delta: 0.0035
+  delta: 0.0018
   criterion: per_pad
+  distance: normal_gap
   latency_s: null
   outlier_gate: 6.0
   max_age_s: 0.1
@@ -130,3 +141,8 @@ handover:
   lower_duration_s: 1.0
   settle_s: 0.2
   retreat_duration_s: 0.8
+  # After a false exit u2's re-closing references are offset by the joint
+  # impedance's compliance times the force that holds the box: twice the
+  # least friction squeeze, m g / (2 mu), plus half the weight (1.5 kg:
+  # 15-19 mm up, 7-9 mm in; without it u2 sags 17 mm under the box).
+  regrasp_force_safety: 2.0

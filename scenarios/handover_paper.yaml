@@ -65,7 +65,7 @@ montecarlo_rules:
   selector: confidence
   model: posterior
   entry_threshold: 0.99
-  exit_threshold: 0.5
+  exit_threshold: 0.01
 - name: paper_normal
   selector: confidence
   model: paper_normal
@@ -118,3 +118,5 @@ handover:
   lower_duration_s: 1.0
   settle_s: 0.2
   retreat_duration_s: 0.8
+  # As in handover.yaml: the re-closing after a false exit holds the box.
+  regrasp_force_safety: 2.0

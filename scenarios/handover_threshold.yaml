@@ -58,8 +58,11 @@ mocap:
 # P is held (no evidence either way).
 confidence:
   window: 15
-  delta: 0.0035
+  # The same evidence as handover.yaml (per pad, the normal gap, delta):
+  # only the rule differs.
+  delta: 0.0018
   criterion: per_pad
+  distance: normal_gap
   latency_s: null
   outlier_gate: 6.0
   max_age_s: 0.1
@@ -124,3 +127,5 @@ handover:
   lower_duration_s: 1.0
   settle_s: 0.2
   retreat_duration_s: 0.8
+  # As in handover.yaml: the re-closing after a false exit holds the box.
+  regrasp_force_safety: 2.0

@@ -73,6 +73,31 @@ def test_closing_needs_near_slow_aligned_for_the_dwell():
     assert s.phase == Phase.CLOSING
 
 
+def test_the_closing_gate_reads_the_gated_window_not_a_raw_sample():
+    # Every 7th raw grab-point sample is wrong by 30 mm (the pads then look
+    # 35 mm off), but the estimator's gated window mean stays at the
+    # standoff: the dwell is never reset and the closing starts on time.
+    s = SupervisorState()
+    for k in range(51):
+        u = _inputs(k * DT)
+        if k % 7 == 3:
+            u = dataclasses.replace(u, grabs=GRABS + [0.03, 0.0, 0.0])
+        s = phases.step(s, u, P)
+    assert s.phase == Phase.CLOSING and s.t_close == pytest.approx(0.05)
+    # A window that is not full yet (NaN mean) is no evidence of near ...
+    nan = dataclasses.replace(_inputs(0.0), mean_relative=np.full((2, 3),
+                                                                  np.nan))
+    assert not phases.near_evidence(nan.mean_relative, P)
+    s = phases.step(SupervisorState(), nan, P)
+    assert s.phase == Phase.APPROACH and math.isnan(s.t_near)
+    # ... and a window mean 2 cm beyond the standoff is far, whatever the
+    # raw sample says.
+    far = dataclasses.replace(_inputs(0.0), mean_relative=(
+        PADS - 0.02 * NORMALS) - GRABS)
+    assert not phases.near_evidence(far.mean_relative, P)
+    assert phases.near_evidence(_inputs(0.0).mean_relative, P)
+
+
 def test_unaligned_pads_close_after_the_alignment_timeout_and_dwell():
     s, _ = _run(SupervisorState(), 0.0, 0.5, tangential=0.003)
     assert s.phase == Phase.APPROACH and s.t_slow == 0.0
@@ -400,3 +425,21 @@ def test_only_the_commanded_release_opens_the_pads():
     assert s.t_release == pytest.approx(max(
         1.0 + P.release_delay_s, s.t_reentry + P.regrasp_blend_s
         + P.settle_s), abs=0.006)
+
+
+def test_the_re_closing_adds_the_holding_offsets():
+    # With regrasp_offsets the re-closed references sit, on top of the
+    # normal re-close, where u2's joint impedance exerts the holding force.
+    offsets = ((0.0, -0.007, 0.015), (0.0, 0.009, 0.019))
+    q = dataclasses.replace(P, regrasp_offsets=offsets)
+    s = phases.step(_held(), _exit_inputs(1.05), q)
+    assert s.t_reclose == 1.05
+    pos, vel, n = phases.exit_references(s, 1.05 + q.regrasp_close_s, q)
+    base, _, _ = phases.exit_references(s, 1.05 + P.regrasp_close_s, P)
+    assert_allclose(pos - base, offsets, atol=1e-15)
+    assert_allclose(vel, 0.0, atol=1e-12)
+    # Half-way through the minimum-jerk ramp: half of the move.
+    half, _, _ = phases.exit_references(s, 1.05 + q.regrasp_close_s / 2, q)
+    base_half, _, _ = phases.exit_references(s, 1.05 + P.regrasp_close_s / 2,
+                                             P)
+    assert_allclose(half - base_half, 0.5 * np.asarray(offsets), atol=1e-12)

@@ -2,10 +2,24 @@
 
 The 6-D criterion (both pads stacked against both grab points) cannot tell
 which pad is still open: its P can pass delta_p while one pad is in contact
-and the other 5 mm off.  Here each pad i has its own criterion: d = 3, its
-own window (a `windows.ScalarWindow`, or the trend model's window), its own
-validity (the mocap's per-marker ``valid``) and its own P_i.  The value the
-selector decides on is
+and the other 5 mm off.  Here each pad i has its own criterion: its own
+window (a `windows.ScalarWindow`, or the trend model's window), its own
+validity (the mocap's per-marker ``valid``) and its own P_i, on one of two
+contact distances (`distance`):
+
+* ``point`` (d = 3): the relative vector r_i = pad_i - grab_i;
+* ``normal_gap`` (d = 1): the signed gap of the pad's surface to its
+  grab face's plane, g_i = n_i . (pad_i - grab_i) + a sqrt(1 - (n_i .
+  z_i)^2) (`normal_gaps`): n_i the face normal into the box from the
+  mocap's grab axis (`face_normals`; the pads' FK normals z_i, time-aligned
+  like the positions, sign it and stand in when a grab point is missing),
+  a = `pad_radius` (the pad as a disc: a pad tilted against the face
+  touches it with its rim), so g_i = -standoff at the standoff and ~0 on
+  the face.  A box sliding along the faces is no evidence of lost contact;
+  only the pad leaving its face is.  |g_i| is a strictly monotonic distance
+  in the sense of the paper's Section V (docs/paper_reading.md).
+
+The value the selector decides on is
 
     P = min_i P_i,
 
@@ -19,19 +33,27 @@ Input ports:
   system_state (3 k): the pads' positions [pad_0 xyz, ..., pad_{k-1} xyz].
   agent_state (3 k): the grab points, in the same order.
   valid (k): > 0.5 where that pad's grab point may be used.
+  pad_normals (3 k): the pads' unit normals (``normal_gap`` only).
 Output ports (slices of the state only):
   probability (1): min_i P_i, the value the selector decides on.
   probabilities (k): P_i.
   estimated_distance (1): max_i of the pads' distance estimates.
-  mean_relative (3 k): the window-mean relative vectors, stacked.
-  measured_distance (1): max_i ||x_i - x^e_i|| of each pad's latest valid
-    sample (NaN before any), the input of the eq. (2) baselines: contact iff
-    both pads are within delta.
-State: one group per pad, ``pad_i``, in that window's layout.
+  mean_relative (3 k): the gated window-mean relative vectors r_i, stacked,
+    of each pad's last FULL 3-D window (held, like P, while a window
+    refills: dropouts are no evidence; NaN before the first); with
+    ``normal_gap`` a second 3-D window per pad with the same gate keeps
+    them.  The closing gate's evidence (`phases.near_evidence`).
+  measured_distance (1): max_i of each pad's latest valid distance
+    (||r_i|| or |g_i|; NaN before any), the input of the eq. (2) baselines:
+    contact iff both pads are within delta.
+State: one group per pad, in that window's layout; with ``normal_gap``
+also one per pad for the 3-D windows of mean_relative; ``held_mean``
+(3 k).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -46,31 +68,95 @@ from drake_handover.windows import make_window
 
 #: The dimension of one pad's relative vector.
 PAD_DIM = 3
+#: The contact distances (`distance`) and their d.
+DISTANCES = {"point": PAD_DIM, "normal_gap": 1}
+
+
+def face_normals(grabs, pad_normals) -> np.ndarray:
+    """(k, 3) unit normals of the grab faces, into the box: for two pads
+    the measured grab axis, n_0 = (grab_1 - grab_0) / |.|, n_1 = -n_0 (the
+    box's measured orientation: the gap to the face PLANE, whatever the
+    pad's offset along the face), signed like the pads' normals; the pads'
+    own normals where the axis is not finite (or k != 2)."""
+    g = np.asarray(grabs, float).reshape(-1, 3)
+    n = np.asarray(pad_normals, float).reshape(-1, 3).copy()
+    if len(g) == 2 and np.all(np.isfinite(g)):
+        axis = g[1] - g[0]
+        norm = np.linalg.norm(axis)
+        if norm > 1e-9:
+            axis = axis / norm
+            for i, a in enumerate((axis, -axis)):
+                n[i] = a if np.dot(a, n[i]) >= 0 else -a
+    return n
+
+
+def normal_gaps(pads, grabs, normals, pad_normals=None,
+                radius: float = 0.0) -> np.ndarray:
+    """(k,): the signed gap of each pad's surface to its face's plane,
+    g_i = n_i . (pad_i - grab_i) + radius * sqrt(1 - (n_i . z_i)^2):
+    the pad's centre's gap along the (normalised) face normal n_i, plus,
+    for a pad tilted against the face (its own normal z_i, `pad_normals`),
+    how much nearer its rim is (the pad as a disc of `radius`, m).
+    Negative: open.  A zero or non-finite normal gives NaN (no evidence)."""
+    r = (np.asarray(pads, float) - np.asarray(grabs, float)).reshape(-1, 3)
+    n = np.asarray(normals, float).reshape(-1, 3)
+    norm = np.linalg.norm(n, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        n = n / norm[:, None]
+        g = np.sum(r * n, axis=1)
+        if pad_normals is not None and radius > 0:
+            z = np.asarray(pad_normals, float).reshape(-1, 3)
+            z = z / np.linalg.norm(z, axis=1)[:, None]
+            cos = np.clip(np.abs(np.sum(n * z, axis=1)), 0.0, 1.0)
+            g = g + radius * np.sqrt(1.0 - cos * cos)
+    return np.where(norm > 1e-9, g, np.nan)
 
 
 class PadConfidenceEstimator(LeafSystem):
     """P_i of eq. (8) for each of k pads (d = 3) and their minimum."""
 
     def __init__(self, params: ConfidenceParams, period: float,
-                 pads: int = 2, offset: float = 0.0):
+                 pads: int = 2, offset: float = 0.0,
+                 distance: str = "point", pad_radius: float = 0.0):
         super().__init__()
-        if params.dim != PAD_DIM:
-            fail("dim (d)", params.dim, f"{PAD_DIM} (one pad)")
+        if distance not in DISTANCES:
+            fail("distance", distance, " or ".join(DISTANCES))
+        if params.dim != DISTANCES[distance]:
+            fail("dim (d)", params.dim,
+                 f"{DISTANCES[distance]} (one pad, distance {distance})")
         if not (isinstance(pads, int) and pads >= 1):
             fail("pads", pads, "an integer >= 1")
         if not period > 0:
             fail("period", period, "> 0")
         self._params, self._pads = params, pads
+        if not (pad_radius >= 0 and math.isfinite(pad_radius)):
+            fail("pad_radius", pad_radius, "a finite number >= 0")
+        self._gap, self._radius = distance == "normal_gap", float(pad_radius)
         self._windows = [make_window(params)[0] for _ in range(pads)]
         self._layout = make_window(params)[1]
+        # The 3-D windows behind mean_relative: the criterion's own with
+        # `point`, a second set (same window and gate) with `normal_gap`.
+        # (The second set only serves the mean: the posterior's window.)
+        point = (dataclasses.replace(params, dim=PAD_DIM, model="posterior")
+                 if self._gap else params)
+        self._points = ([make_window(point)[0] for _ in range(pads)]
+                        if self._gap else self._windows)
         n = PAD_DIM * pads
         self._system_state = self.DeclareVectorInputPort("system_state", n)
         self._agent_state = self.DeclareVectorInputPort("agent_state", n)
         self._valid = self.DeclareVectorInputPort("valid", pads)
+        self._normals = (self.DeclareVectorInputPort("pad_normals", n)
+                         if self._gap else None)
         self._groups = [self.DeclareDiscreteState(w.get_state())
                         for w in self._windows]
+        self._point_groups = ([self.DeclareDiscreteState(w.get_state())
+                               for w in self._points]
+                              if self._gap else self._groups)
+        # The last full 3-D window's means (NaN before the first).
+        self._held_mean = self.DeclareDiscreteState(np.full(n, np.nan))
         declare_update_and_outputs(
-            self, self._groups, period, offset, self._update,
+            self, set(self._groups) | set(self._point_groups)
+            | {self._held_mean}, period, offset, self._update,
             (("probability", 1, self._calc_probability),
              ("probabilities", pads, self._calc_probabilities),
              ("estimated_distance", 1, self._calc_estimate),
@@ -82,14 +168,32 @@ class PadConfidenceEstimator(LeafSystem):
         return self._params
 
     def _update(self, context, discrete_state):
-        rel = self._system_state.Eval(context) - self._agent_state.Eval(
-            context)
+        pads = self._system_state.Eval(context)
+        grabs = self._agent_state.Eval(context)
+        rel = pads - grabs
         valid = self._valid.Eval(context)
         t = context.get_time()
-        for i, (w, g) in enumerate(zip(self._windows, self._groups)):
-            w.set_state(context.get_discrete_state(g).value())
-            w.update(rel[PAD_DIM * i:PAD_DIM * (i + 1)], valid[i] > 0.5, t)
-            discrete_state.get_mutable_vector(g).SetFromVector(w.get_state())
+        if self._gap:
+            z = self._normals.Eval(context)
+            samples = normal_gaps(pads, grabs, face_normals(grabs, z), z,
+                                  self._radius)[:, None]
+        else:
+            samples = rel.reshape(-1, PAD_DIM)
+        windows = [(self._windows, self._groups, samples)]
+        if self._gap:
+            windows.append((self._points, self._point_groups,
+                            rel.reshape(-1, PAD_DIM)))
+        for ws, groups, x in windows:
+            for i, (w, g) in enumerate(zip(ws, groups)):
+                w.set_state(context.get_discrete_state(g).value())
+                w.update(x[i], valid[i] > 0.5, t)
+                discrete_state.get_mutable_vector(g).SetFromVector(
+                    w.get_state())
+        held = np.array(context.get_discrete_state(self._held_mean).value())
+        for i, w in enumerate(self._points):
+            if w.full:
+                held[PAD_DIM * i:PAD_DIM * (i + 1)] = w.mean_vector
+        discrete_state.get_mutable_vector(self._held_mean).SetFromVector(held)
 
     def _values(self, context, name):
         return [context.get_discrete_state(g).value()[self._layout[name]]
@@ -108,9 +212,8 @@ class PadConfidenceEstimator(LeafSystem):
             context, "estimate")))
 
     def _calc_mean(self, context, output: BasicVector):
-        means = [s / max(c[0], 1.0) for s, c in zip(
-            self._values(context, "sum_x"), self._values(context, "count"))]
-        output.SetFromVector(np.concatenate(means))
+        output.SetFromVector(
+            context.get_discrete_state(self._held_mean).value())
 
     def _calc_measured(self, context, output: BasicVector):
         output.SetAtIndex(0, _max_or_nan(v[0] for v in self._values(
