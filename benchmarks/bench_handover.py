@@ -97,7 +97,7 @@ def _owner_of_file(filename: str):
         return BLOCKS.get(parts[-1], f"other system ({parts[-1]})")
     if "drake_handover" in parts and (
             parts[-2] in ("jobs", "chains") or parts[-1] in (
-                "runner.py", "models.py", "ground_truth.py", "results.py")):
+                "runner.py", "scene.py", "ground_truth.py", "results.py")):
         return OUTSIDE
     return None
 

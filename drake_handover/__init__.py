@@ -4,7 +4,7 @@ hand-over, as one Drake systems diagram.
 Layers (each uses only those below it):
   scenario/, results.py, plots.py, resources.py    config, output, data
   confidence.py, virtual_object.py, grasp.py,
-  models.py, ground_truth.py                        numerics, models, truth
+  scene.py, ground_truth.py                         numerics, plant, truth
   systems/                                          one LeafSystem per block
   chains/                                           sub-diagrams (add_*)
   jobs/ (paper_1d, world, reach, hold, handover)    one diagram per kind

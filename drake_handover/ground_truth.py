@@ -30,7 +30,7 @@ From logged states (robot (28, T) = [q_l, q_r, v_l, v_r], box (13, T) =
 Live, on a plant context during a run: `ReachProbe` (pads against their
 standoff points, arm-arm distance, joint-limit violation).  Units SI.
 
-Layer: numerics.  Imports models and the bottom layer.
+Layer: numerics.  Imports scene and the bottom layer.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_handover.models import JOINT_NAMES, make_arms_plant
+from drake_handover.scene import JOINT_NAMES, make_arms_plant
 from drake_handover.rotation import quaternion_to_rotation
 
 

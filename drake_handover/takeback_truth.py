@@ -27,7 +27,7 @@ import math
 import numpy as np
 
 from drake_handover import ground_truth as gt
-from drake_handover.models import make_arms_plant
+from drake_handover.scene import make_arms_plant
 
 
 def pad_rotations(scenario, robot: np.ndarray) -> np.ndarray:

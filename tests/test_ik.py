@@ -16,7 +16,7 @@ NORMALS = np.array([0.0, -1.0, 0.0, 0.0, 1.0, 0.0])
 
 
 def make_ik(config=None):
-    from drake_handover.models import make_robot_diagram
+    from drake_handover.scene import make_robot_diagram
     scenario = Scenario(kind="reach")
     robot, instances = make_robot_diagram(scenario)
     q0 = np.concatenate([scenario.world.left_arm.q0,

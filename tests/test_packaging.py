@@ -88,6 +88,17 @@ def test_pyproject_lists_every_package_and_maps_the_data():
     assert "*.urdf" in data["drake_handover.models.iiwa14"]
 
 
+def test_no_module_shadows_a_data_package():
+    # In a wheel, drake_handover/models/ (the data) and a module
+    # drake_handover/models.py would be one import name: the package wins
+    # and the module's names vanish (a wheel once failed that way).
+    mapped = PYPROJECT["tool"]["setuptools"]["package-dir"]
+    for package in mapped:
+        parent, _, leaf = package.rpartition(".")
+        module = REPO.joinpath(*parent.split("."), f"{leaf}.py")
+        assert not module.exists(), f"{module} shadows package {package}"
+
+
 def _setuptools_builds_this() -> str | None:
     """None when the installed build backend satisfies build-system.requires
     (so the wheel builds without downloading anything); else why not."""

@@ -13,7 +13,7 @@ from drake_handover.chains.numerics import grasp_posture
 from drake_handover.scenario import load_scenario
 from drake_handover.systems.projected_inverse_dynamics import (
     ProjectedInverseDynamics, controller_params)
-from drake_handover.models import make_arms_plant
+from drake_handover.scene import make_arms_plant
 
 N = 14
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"

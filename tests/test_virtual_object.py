@@ -257,7 +257,7 @@ def test_object_filter_smooths_noise_and_holds_through_dropouts():
 def _planner_and_context():
     from drake_handover.scenario import Scenario
     from drake_handover.systems.virtual_object import make_planner
-    from drake_handover.models import make_arms_plant
+    from drake_handover.scene import make_arms_plant
     scenario = Scenario(kind="reach")
     scenario.planner.gamma_gain = 4.0
     arms = make_arms_plant(scenario)

@@ -32,7 +32,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import DiagramBuilder, OutputPort
 
 from drake_handover.chains.numerics import handover_posture
-from drake_handover.models import PAD_FRAMES, make_robot_diagram
+from drake_handover.scene import PAD_FRAMES, make_robot_diagram
 from drake_handover.scenario import Scenario, ScenarioError
 from drake_handover.systems.ik import CentralizedIk
 from drake_handover.systems.impedance import make_impedance_controller

@@ -20,7 +20,7 @@ from pydrake.solvers import Solve
 
 import copy
 
-from drake_handover.models import make_arms_plant
+from drake_handover.scene import make_arms_plant
 from drake_handover.scenario import Scenario, ScenarioError
 
 

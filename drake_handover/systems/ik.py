@@ -37,7 +37,7 @@ constraint is active (the message ignores OSQP's verbose flag, and the
 DifferentialInverseKinematicsSystem's solver options are fixed), so each
 solve runs with file descriptor 1 pointed at /dev/null.
 
-Layer: systems.  The robot diagram is built by the caller (models.make_robot_diagram, via chains/free_space.py).
+Layer: systems.  The robot diagram is built by the caller (scene.make_robot_diagram, via chains/free_space.py).
 """
 
 from __future__ import annotations

@@ -20,7 +20,7 @@ pads' contact properties are replaced in SceneGraph after parsing
   make_robot_diagram(scenario)  the arms + scenery RobotDiagram (the IK's)
   add_scene(plant, scenario)    arms, scenery, box, place target into a plant
 
-Layer: numerics (models).  Imports the bottom layer only.
+Layer: numerics (the plant and its models).  Imports the bottom layer only.
 """
 
 from __future__ import annotations
