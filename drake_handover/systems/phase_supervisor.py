@@ -33,7 +33,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from drake_handover import phases
 from drake_handover.phases import (Phase, PhaseParams,  # noqa: F401
@@ -73,6 +74,12 @@ class PhaseSupervisor(LeafSystem):
             for name, shape in _VECTORS.items()}
         self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0,
                                                 self._update)
+        # The three pad references come from one phases.pad_references
+        # call per context change, shared by the three outputs.
+        self._refs = self.DeclareCacheEntry(
+            "pad references", ValueProducer(
+                allocate=AbstractValue.Make(np.zeros((3, 6))).Clone,
+                calc=self._calc_references))
         self.DeclareVectorOutputPort("desired_pad_positions", 6,
                                      lambda c, o: self._calc_pads(c, o, 0))
         self.DeclareVectorOutputPort("desired_pad_velocities", 6,
@@ -132,14 +139,17 @@ class PhaseSupervisor(LeafSystem):
                     discrete_state)
 
     # -- outputs ----------------------------------------------------------
-    def _calc_pads(self, context, output: BasicVector, which: int) -> None:
+    def _calc_references(self, context, value) -> None:
         planner = tuple(self._rows(port, context) for port in
                         (self._plan_p, self._plan_v, self._plan_n))
         refs = phases.pad_references(
             self.state(context), context.get_time(), self._mode_on(context),
             planner, self._rows(self._pads, context),
             self._rows(self._normals, context), self._p)
-        output.SetFromVector(refs[which].reshape(-1))
+        value.set_value(np.array([r.reshape(-1) for r in refs]))
+
+    def _calc_pads(self, context, output: BasicVector, which: int) -> None:
+        output.SetFromVector(self._refs.Eval(context)[which])
 
     def _calc_object(self, context, output: BasicVector) -> None:
         output.SetFromVector(phases.object_reference(
