@@ -291,10 +291,11 @@ def plot_fig5(series: dict, path, entry_threshold: float | None = None,
 
 def plot_success_heatmap(row_labels, col_labels, rates: dict, path, *,
                          row_name: str = "", col_name: str = "",
-                         seeds: int | None = None) -> Path:
+                         seeds: int | dict | None = None) -> Path:
     """One panel per rule: the success rate (0..1) of every cell of a grid,
     rows x columns (`rates`: rule -> [row][column], NaN where not run),
-    each cell annotated with its value."""
+    each cell annotated with its value; `seeds` per cell, one number or
+    rule -> number (then in each panel's title)."""
     plt = _pyplot()
     n = max(1, len(rates))
     fig, axes = plt.subplots(1, n, figsize=(0.9 * len(col_labels) * n + 1.6,
@@ -315,11 +316,12 @@ def plot_success_heatmap(row_labels, col_labels, rates: dict, path, *,
         ax.set_xlabel(col_name)
         if k == 0:
             ax.set_ylabel(row_name)
-        ax.set_title(rule, fontsize=9)
+        ax.set_title(f"{rule} ({seeds[rule]} seeds)" if isinstance(seeds, dict)
+                     and rule in seeds else rule, fontsize=9)
     if image is not None:
         fig.colorbar(image, ax=list(axes[0]), label="success rate",
                      shrink=0.8)
-    if seeds is not None:
+    if isinstance(seeds, int):
         fig.suptitle(f"success rate, {seeds} seeds per cell", fontsize=10)
     path = Path(path)
     fig.savefig(path, dpi=110)

@@ -15,13 +15,17 @@ A sweep file (typed YAML, read by the scenarios' strict loader):
       values: ...
     grids:
     - axes: [latency, wrong_samples]
+      rules: [posterior_hysteresis, threshold_eq2]   # optional
+      seeds: 5                                       # optional
 
 Each value's `override` is YAML applied on top of the scenario exactly as
 --scenario_text is.  The cells: every value of every axis alone (`alone:
 false` leaves an axis to its grids), then every grid's cartesian product of
-two axes (both overrides, in the grid's order).  Every cell runs every rule
-on the same N seeds (scenario.seed .. + N - 1).  Cells whose scenarios are
-identical (a grid row at the other axis' nominal value, say) share their
+two axes (both overrides, in the grid's order).  Every cell runs the
+sweep's rules on the same N seeds (scenario.seed .. + N - 1); a grid may
+name its own rules and run them on at most the first `seeds` of those
+seeds (the baselines of a heat map on fewer seeds, say).  Cells whose
+scenarios are identical (a grid row at the other axis' nominal value, say) share their
 runs.  A task is one (cell, rule, seed) hand-over (`montecarlo._handover_job`)
 run by `executors.run_tasks` (processes or Dask); each finished task is
 appended to out/montecarlo.runs.jsonl under a key of its scenario's text,
@@ -97,6 +101,10 @@ class SweepGrid:
     """The cartesian product of two axes."""
     # The two axes' names (rows, then columns of the heat map).
     axes: typing.List[str] = spec(["", ""], length=2)
+    # The rules run in this grid's cells: names from the scenario's montecarlo_rules (empty: the sweep's rules; at most 64).
+    rules: typing.List[str] = spec([], max_length=64, why=_VALUES_WHY)
+    # At most this many of the command's seeds in this grid's cells, the first ones (>= 0; 0: all of them).
+    seeds: int = spec(0, ge=0)
 
 
 @dataclass
@@ -124,8 +132,11 @@ class Sweep:
             if grid.axes[0] == grid.axes[1]:
                 fail(f"{path}.grids[{i}].axes", grid.axes,
                      "two different axes")
-        if len(set(self.rules)) != len(self.rules):
-            raise ScenarioError(f"{path}.rules has duplicates: {self.rules}")
+        for where, rules in [(f"{path}.rules", self.rules)] + [
+                (f"{path}.grids[{i}].rules", g.rules)
+                for i, g in enumerate(self.grids)]:
+            if len(set(rules)) != len(rules):
+                raise ScenarioError(f"{where} has duplicates: {rules}")
 
 
 def parse_sweep(text: str, where: str = "sweep") -> Sweep:
@@ -162,31 +173,34 @@ class Cell:
     overrides: list
     text: str                   # the cell's scenario as YAML
     key: str                    # a hash of `text`: the journal's cell key
+    rules: list = dataclasses.field(default_factory=list)  # rule names
+    seeds: list = dataclasses.field(default_factory=list)  # its seeds
 
 
 @dataclass
 class Plan:
     """What a sweep runs: cells x rules x seeds, and the unique tasks."""
     sweep: Sweep
-    rules: list                 # rule names, in table order
-    seeds: list
+    rules: list                 # every rule name run, in table order
+    seeds: list                 # every seed run
     cells: list
     # (cell key, rule name, seed) -> the task (text, rule index, seed).
     tasks: dict = dataclasses.field(default_factory=dict)
 
 
 def _cell_points(sweep: Sweep):
-    """(name, [(axis index, value index), ...]) for every cell, in order."""
+    """([(axis index, value index), ...], grid or None) for every cell, in
+    order."""
     index = {a.name: i for i, a in enumerate(sweep.axes)}
     for i, axis in enumerate(sweep.axes):
         if axis.alone:
             for j in range(len(axis.values)):
-                yield [(i, j)]
+                yield [(i, j)], None
     for grid in sweep.grids:
         a, b = (index[n] for n in grid.axes)
         for j, k in itertools.product(range(len(sweep.axes[a].values)),
                                       range(len(sweep.axes[b].values))):
-            yield [(a, j), (b, k)]
+            yield [(a, j), (b, k)], grid
 
 
 def plan_sweep(scenario, sweep: Sweep, seeds: int) -> Plan:
@@ -194,19 +208,31 @@ def plan_sweep(scenario, sweep: Sweep, seeds: int) -> Plan:
     seeds everywhere, each override checked (ScenarioError names its
     field and the scenario field it broke)."""
     names = [r.name for r in _rules_for(scenario)]
+    allowed = ("the scenario's montecarlo_rules: "
+               + ", ".join(repr(n) for n in names))
     for i, name in enumerate(sweep.rules):
         if name not in names:
-            fail(f"sweep.rules[{i}]", name,
-                 "the scenario's montecarlo_rules: "
-                 + ", ".join(repr(n) for n in names))
+            fail(f"sweep.rules[{i}]", name, allowed)
     rules = list(sweep.rules) or names
     seed_list = [scenario.seed + i for i in range(seeds)]
+    grid_rules, grid_seeds = {}, {}
+    for g, grid in enumerate(sweep.grids):
+        for i, name in enumerate(grid.rules):
+            if name not in names:
+                fail(f"sweep.grids[{g}].rules[{i}]", name, allowed)
+        grid_rules[id(grid)] = list(grid.rules) or rules
+        grid_seeds[id(grid)] = seed_list[:grid.seeds or seeds]
+    every_rule = rules + [r for g in grid_rules.values() for r in g
+                          if r not in rules]
+    every_rule = [n for n in names if n in every_rule]
     points = list(_cell_points(sweep))
     if len(points) > MAX_CELLS:
         raise ScenarioError(f"sweep has {len(points)} cells; allowed: at "
                             f"most {MAX_CELLS} ({_VALUES_WHY})")
-    plan = Plan(sweep=sweep, rules=rules, seeds=seed_list, cells=[])
-    for point in points:
+    plan = Plan(sweep=sweep, rules=every_rule, seeds=seed_list, cells=[])
+    for point, grid in points:
+        cell_rules_run = rules if grid is None else grid_rules[id(grid)]
+        cell_seeds = seed_list if grid is None else grid_seeds[id(grid)]
         cell_scenario, labels, fields = scenario, {}, []
         for a, v in point:
             axis = sweep.axes[a]
@@ -225,16 +251,19 @@ def plan_sweep(scenario, sweep: Sweep, seeds: int) -> Plan:
                 fail(fields[-1], field, "overrides of any field but kind "
                      "and seed (every cell runs the same job and seeds)")
         cell_rules = [r.name for r in _rules_for(cell_scenario)]
-        for name in rules:
+        for name in cell_rules_run:
             if name not in cell_rules:
                 fail(fields[-1], f"montecarlo_rules without {name!r}",
                      "overrides that keep the sweep's rules")
         text = scenario_to_yaml(cell_scenario)
         key = hashlib.sha256(text.encode()).hexdigest()[:16]
         name = ", ".join(f"{k}={v}" for k, v in labels.items())
-        plan.cells.append(Cell(name, labels, fields, text, key))
-        for rule in rules:
-            for seed in seed_list:
+        plan.cells.append(Cell(name, labels, fields, text, key,
+                               rules=[r for r in every_rule
+                                      if r in cell_rules_run],
+                               seeds=cell_seeds))
+        for rule in plan.cells[-1].rules:
+            for seed in cell_seeds:
                 plan.tasks.setdefault((key, rule, seed),
                                       (text, cell_rules.index(rule), seed))
     return plan
@@ -304,12 +333,12 @@ def run_sweep(plan: Plan, workers: int, out_dir, *, scheduler=None,
     wall = time.perf_counter() - start
     cells = []
     for cell in plan.cells:
-        runs = {rule: [done[(cell.key, rule, s)] for s in plan.seeds]
-                for rule in plan.rules}
+        runs = {rule: [done[(cell.key, rule, s)] for s in cell.seeds]
+                for rule in cell.rules}
         cells.append({"name": cell.name, "labels": cell.labels,
                       "key": cell.key,
                       "rows": [summarize_sweep_cell(rule, runs[rule])
-                               for rule in plan.rules],
+                               for rule in cell.rules],
                       "runs": runs})
     result = {"seeds": len(plan.seeds), "first_seed": plan.seeds[0],
               "rules": plan.rules, "workers": workers,
@@ -328,7 +357,7 @@ def run_sweep(plan: Plan, workers: int, out_dir, *, scheduler=None,
         for path in write_heatmaps(result, out_dir):
             print(f"heat map -> {path}", file=stream)
     print(table, file=stream)
-    print(f"{len(plan.cells)} cells x {len(plan.rules)} rules x "
+    print(f"{len(plan.cells)} cells, {len(plan.rules)} rules, up to "
           f"{len(plan.seeds)} seeds: {len(keys)} runs in {wall:.1f} s on "
           f"{workers} workers ({resumed} resumed) -> "
           f"{out_dir / 'montecarlo.json'}", file=stream)
@@ -384,18 +413,24 @@ def format_sweep_table(cells: list) -> str:
 
 
 def grid_success(result: dict, grid) -> tuple:
-    """(row labels, column labels, {rule: success rates [row][column]})
-    of a grid [axis a, axis b] of a montecarlo.json `result`."""
+    """(row labels, column labels, {rule: success rates [row][column]},
+    {rule: seeds per cell}) of a grid [axis a, axis b] of a montecarlo.json
+    `result` (NaN where a cell did not run a rule)."""
     a, b = grid
     rows, cols = result["axes"][a], result["axes"][b]
-    cells = {(c["labels"].get(a), c["labels"].get(b)): c
+    cells = {(c["labels"].get(a), c["labels"].get(b)):
+             {row["rule"]: row for row in c["rows"]}
              for c in result["cells"] if set(c["labels"]) == {a, b}}
-    rates = {}
-    for k, rule in enumerate(result["rules"]):
-        rates[rule] = [[cells[(r, c)]["rows"][k]["success_rate"]
-                        if (r, c) in cells else float("nan")
+    rates, seeds = {}, {}
+    for rule in result["rules"]:
+        ran = [cell[rule] for cell in cells.values() if rule in cell]
+        if not ran:
+            continue
+        seeds[rule] = max(row["seeds"] for row in ran)
+        rates[rule] = [[cells[(r, c)][rule]["success_rate"]
+                        if rule in cells.get((r, c), {}) else float("nan")
                         for c in cols] for r in rows]
-    return rows, cols, rates
+    return rows, cols, rates, seeds
 
 
 def write_heatmaps(result: dict, out_dir) -> list:
@@ -404,10 +439,10 @@ def write_heatmaps(result: dict, out_dir) -> list:
     from drake_handover.plots import plot_success_heatmap
     paths = []
     for i, grid in enumerate(result["grids"]):
-        rows, cols, rates = grid_success(result, grid)
+        rows, cols, rates, seeds = grid_success(result, grid)
         name = "heatmap.png" if i == 0 else \
             f"heatmap_{grid[0]}_x_{grid[1]}.png"
         paths.append(plot_success_heatmap(
             rows, cols, rates, Path(out_dir) / name, row_name=grid[0],
-            col_name=grid[1], seeds=result["seeds"]))
+            col_name=grid[1], seeds=seeds))
     return paths

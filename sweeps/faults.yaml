@@ -1,11 +1,14 @@
 # The fault sweep of issue 10, item 6: one fault at a time on the scenario
-# (each axis alone), plus the latency x wrong-samples grid, every rule of
-# the scenario's montecarlo_rules on the same seeds in every cell.
+# (each axis alone), plus the latency x wrong-samples grid, on the same
+# seeds in every cell: the confidence rule everywhere, and in the grid also
+# the two baselines (eq. 2 and the paper's literal model) on the first 5
+# seeds (both fail the nominal hand-over on all 50 seeds: README).
 #   drake-handover montecarlo scenarios/handover.yaml --seeds 20 \
 #       --sweep sweeps/faults.yaml --workers 2 --out results/faults
 # Each `override` is YAML applied on top of the scenario as --scenario_text.
 # Cells with identical scenarios (the grid's 0 ms row and 0 % column, the
 # nominal values) share their runs.
+rules: [posterior_hysteresis]
 axes:
 - name: latency
   values:
@@ -57,3 +60,5 @@ axes:
   - {label: "1.0", override: "world: {pad_friction: 1.0, box_friction: 1.0}"}
 grids:
 - axes: [latency, wrong_samples]
+  rules: [posterior_hysteresis, paper_normal, threshold_eq2]
+  seeds: 5

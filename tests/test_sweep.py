@@ -65,7 +65,14 @@ def test_the_shipped_sweep_is_the_issues_grid(handover):
         "latency=0 ms", "noise=1 mm", "box_mass=1.5 kg", "friction=1.0",
         "latency=0 ms, wrong_samples=0 %")}
     assert len(nominal) == 1
-    assert len(plan.tasks) == len({c.key for c in plan.cells}) * 3 * 2
+    # The confidence rule in every cell on both seeds; the baselines only
+    # in the grid's cells (on at most the first 5 seeds: here both).
+    grid_keys = {c.key for c in plan.cells if len(c.labels) == 2}
+    assert len(plan.tasks) == (len({c.key for c in plan.cells})
+                               + 2 * len(grid_keys)) * 2
+    assert all(c.rules == ["posterior_hysteresis"] for c in plan.cells
+               if len(c.labels) == 1)
+    assert all(len(c.rules) == 3 for c in plan.cells if len(c.labels) == 2)
     push = load_scenario(scenario_text=next(
         c.text for c in plan.cells if c.name == "push=50 N"))
     assert push.operator.pushes[0].direction == "random"
@@ -91,6 +98,26 @@ def test_cells_are_the_axes_alone_then_the_grid_on_the_same_seeds(handover):
     assert len(keys) == 6
     assert set(plan.tasks) == {(k, r, s) for k in keys for r in plan.rules
                                for s in (0, 1, 2)}
+    # A grid's own rules on its first seeds; the axes alone keep the
+    # sweep's.
+    own = plan_sweep(handover, parse_sweep(TWO_AXES.replace(
+        "{axes: [latency, wrong]}",
+        "{axes: [latency, wrong], rules: [threshold_eq2], seeds: 2}")), 3)
+    assert own.rules == plan.rules
+    by_name = {c.name: c for c in own.cells}
+    assert by_name["latency=20 ms"].rules == plan.rules
+    assert by_name["latency=20 ms"].seeds == [0, 1, 2]
+    assert by_name["latency=20 ms, wrong=5 %"].rules == ["threshold_eq2"]
+    assert by_name["latency=20 ms, wrong=5 %"].seeds == [0, 1]
+    assert ((by_name["latency=20 ms, wrong=5 %"].key, "threshold_eq2", 2)
+            not in own.tasks)
+    more = plan_sweep(handover, parse_sweep(TWO_AXES.replace(
+        "{axes: [latency, wrong]}", "{axes: [latency, wrong], seeds: 4}")), 3)
+    assert all(c.seeds == [0, 1, 2] for c in more.cells)
+    with pytest.raises(ScenarioError, match=r"sweep.grids\[0\].rules\[0\]"):
+        plan_sweep(handover, parse_sweep(TWO_AXES.replace(
+            "{axes: [latency, wrong]}",
+            "{axes: [latency, wrong], rules: [nosuch]}")), 3)
     sub = plan_sweep(handover, parse_sweep(
         "rules: [threshold_eq2]\n" + TWO_AXES), 1)
     assert sub.rules == ["threshold_eq2"]
@@ -228,7 +255,7 @@ def _synthetic_result():
         for j, b in enumerate(wrong):
             cells.append({"name": f"latency={a}, wrong={b}",
                           "labels": {"latency": a, "wrong": b},
-                          "rows": [{"rule": r, "success_rate":
+                          "rows": [{"rule": r, "seeds": 20, "success_rate":
                                     1.0 - 0.1 * (i + j) * (k + 1)}
                                    for k, r in enumerate(rules)]})
     cells.append({"name": "latency=0 ms", "labels": {"latency": "0 ms"},
@@ -240,7 +267,8 @@ def _synthetic_result():
 def test_heat_map_is_written_from_results(tmp_path):
     from drake_handover.sweep import grid_success
     result = _synthetic_result()
-    rows, cols, rates = grid_success(result, ["latency", "wrong"])
+    rows, cols, rates, seeds = grid_success(result, ["latency", "wrong"])
+    assert seeds == {"posterior_hysteresis": 20, "paper_normal": 20}
     assert rows == ["0 ms", "10 ms"] and cols == ["0 %", "5 %", "20 %"]
     # Only the grid's cells (not the axis alone), per rule, [row][column].
     npt.assert_allclose(rates["paper_normal"],
