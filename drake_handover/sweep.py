@@ -25,8 +25,8 @@ two axes (both overrides, in the grid's order).  Every cell runs the
 sweep's rules on the same N seeds (scenario.seed .. + N - 1); a grid may
 name its own rules and run them on at most the first `seeds` of those
 seeds (the baselines of a heat map on fewer seeds, say).  Cells whose
-scenarios are identical (a grid row at the other axis' nominal value, say) share their
-runs.  A task is one (cell, rule, seed) hand-over (`montecarlo._handover_job`)
+scenarios are identical (a grid row at the other axis' nominal value,
+say) share their runs.  A task is one (cell, rule, seed) hand-over (`montecarlo._handover_job`)
 run by `executors.run_tasks` (processes or Dask); each finished task is
 appended to out/montecarlo.runs.jsonl under a key of its scenario's text,
 rule and seed, and `resume` skips the tasks whose keys it already holds.
