@@ -2,6 +2,7 @@
 
     python benchmarks/bench_handover.py [--scenario scenarios/handover.yaml]
         [--duration S] [--seed N] [--no-profile] [--scenario_text YAML]
+        [--save-profile PATH]
 
 Prints, from one run on the same machine:
   * the load average (1 min) before and after, and the core count;
@@ -139,11 +140,13 @@ def attribute(stats: pstats.Stats) -> dict:
     return dict(seconds)
 
 
-def block_costs(scenario):
+def block_costs(scenario, save=None):
     profile = cProfile.Profile(time.process_time)
     profile.enable()
     handover.simulate(scenario, meshcat=None)
     profile.disable()
+    if save:
+        profile.dump_stats(save)
     return attribute(pstats.Stats(profile))
 
 
@@ -156,6 +159,8 @@ def main():
     p.add_argument("--duration", type=float, default=None)
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--no-profile", action="store_true")
+    p.add_argument("--save-profile", default=None, metavar="PATH",
+                   help="also write the cProfile stats (pstats) to PATH")
     args = p.parse_args()
     scenario = load_scenario(args.scenario, scenario_text=args.scenario_text)
     if args.duration is not None:
@@ -182,7 +187,7 @@ def main():
           f"slip={m['slip_m']} place_error={m['place_error_m']}")
     if args.no_profile:
         return
-    seconds = block_costs(scenario)
+    seconds = block_costs(scenario, args.save_profile)
     per_ms = 1e6 / (sim * 1e3)         # s of the whole run -> us per sim ms
     loop = {k: v for k, v in seconds.items() if k != OUTSIDE}
     total = sum(loop.values())

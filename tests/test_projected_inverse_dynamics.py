@@ -86,13 +86,11 @@ def test_static_hold_torque_produces_the_predicted_wrenches(setup):
     tau = out["actuation"]
     assert np.all(np.isfinite(tau))
     x = np.concatenate([q, np.zeros(N)])
-    M, H, J_blk, _, poses = ctrl._kinematics(x)
+    M, H, J_blk, _, R, p = ctrl._kinematics(x)
     F = np.linalg.lstsq(J_blk.T, tau - H, rcond=None)[0]
     assert_allclose(J_blk.T @ F, tau - H, atol=1e-6)
-    R = [X.rotation().matrix() for X in poses]
     local = grasp.to_pad_frames(F, R)
     assert_allclose(local, out["predicted_wrenches"], atol=1e-6)
-    p = np.array([X.translation() for X in poses])
     G = grasp.grasp_matrix(p, p.mean(axis=0))
     W = G @ F
     assert_allclose(W[3:], [0, 0, sc.world.box_mass * 9.81], atol=1e-6)

@@ -41,9 +41,11 @@ class PadWrenchSensor(LeafSystem):
         super().__init__()
         self._pads = []
         for frame, gids in zip(pad_frames, pad_geometries):
-            self._pads.append((frame.body().index(),
-                               frame.GetFixedPoseInBodyFrame(),
-                               set(gids)))
+            self._pads.append((int(frame.body().index()),
+                               frame.GetFixedPoseInBodyFrame()))
+        # geometry -> pad index, and the box's geometries.
+        self._pad_index = {gid: i for i, gids in enumerate(pad_geometries)
+                           for gid in gids}
         self._box = box_body.index()
         self._box_geometries = set(box_geometries)
         self._results = self.DeclareAbstractInputPort(
@@ -53,50 +55,70 @@ class PadWrenchSensor(LeafSystem):
         self.DeclareVectorOutputPort("true_wrenches", 12, self._calc)
 
     def _pad_of(self, gid) -> int:
-        for i, (_, _, gids) in enumerate(self._pads):
-            if gid in gids:
-                return i
-        return -1
+        return self._pad_index.get(gid, -1)
 
     def _calc(self, context, output: BasicVector) -> None:
+        """Per pad, on plain floats (it runs at every log sample): the sum
+        of the forces f_k the pad exerts on the box and of their moments
+        about the world origin, m_k + c_k x f_k; shifted once to the pad's
+        origin p_P at the end (sum (m_k + (c_k - p_P) x f_k) = that sum -
+        p_P x sum f_k)."""
         results: ContactResults = self._results.Eval(context)
-        poses = self._poses.Eval(context)
-        X_WP = [poses[int(b)].multiply(X_BF) for b, X_BF, _ in self._pads]
-        totals = [np.zeros(6) for _ in self._pads]
+        pad_of, box = self._pad_index.get, self._box_geometries
+        # [m_x, m_y, m_z, f_x, f_y, f_z] about the world origin, per pad.
+        totals = [[0.0] * 6 for _ in self._pads]
 
-        def add(i, f_W, p_WC):
-            # f_W: force the pad exerts on the box at p_WC; m_W its moment.
-            f, m, p = f_W
-            p_P = X_WP[i].translation()
-            totals[i][:3] += m + np.cross(p_WC - p_P, f)
-            totals[i][3:] += f
+        def add(total, sign, f, m, c):
+            fx, fy, fz = f
+            cx, cy, cz = c
+            fx, fy, fz = sign * fx, sign * fy, sign * fz
+            total[0] += sign * m[0] + cy * fz - cz * fy
+            total[1] += sign * m[1] + cz * fx - cx * fz
+            total[2] += sign * m[2] + cx * fy - cy * fx
+            total[3] += fx
+            total[4] += fy
+            total[5] += fz
 
         for k in range(results.num_hydroelastic_contacts()):
             info = results.hydroelastic_contact_info(k)
             surface = info.contact_surface()
-            F = info.F_Ac_W()            # on body A (of id_M) at the centroid
-            i_m, i_n = self._pad_of(surface.id_M()), self._pad_of(surface.id_N())
-            c = surface.centroid()
-            if surface.id_M() not in self._box_geometries and \
-                    surface.id_N() not in self._box_geometries:
+            id_m, id_n = surface.id_M(), surface.id_N()
+            if id_m not in box and id_n not in box:
                 continue
-            if i_m >= 0:    # A is the pad: the box gets -F
-                add(i_m, (-F.translational(), -F.rotational(), None), c)
-            elif i_n >= 0:  # B is the pad, A the box: the box gets F
-                add(i_n, (F.translational(), F.rotational(), None), c)
+            i_m, i_n = pad_of(id_m, -1), pad_of(id_n, -1)
+            if i_m < 0 and i_n < 0:
+                continue
+            # F: on body A (of id_M) at the centroid.  A the pad: the box
+            # gets -F; B the pad (A the box): the box gets F.
+            F = info.F_Ac_W()
+            sign, i = (-1.0, i_m) if i_m >= 0 else (1.0, i_n)
+            add(totals[i], sign, F.translational().tolist(),
+                F.rotational().tolist(), surface.centroid().tolist())
         for k in range(results.num_point_pair_contacts()):
             info = results.point_pair_contact_info(k)
             pair = info.point_pair()
-            f_B = info.contact_force()   # on body B at the contact point
-            p = info.contact_point()
-            i_a, i_b = self._pad_of(pair.id_A), self._pad_of(pair.id_B)
-            if i_a >= 0 and pair.id_B in self._box_geometries:
-                add(i_a, (f_B, np.zeros(3), None), p)
-            elif i_b >= 0 and pair.id_A in self._box_geometries:
-                add(i_b, (-f_B, np.zeros(3), None), p)
-        out = np.zeros(12)
-        for i, X in enumerate(X_WP):
-            R = X.rotation().matrix()
-            out[6 * i:6 * i + 3] = R.T @ totals[i][:3]
-            out[6 * i + 3:6 * i + 6] = R.T @ totals[i][3:]
+            id_a, id_b = pair.id_A, pair.id_B
+            i_a, i_b = pad_of(id_a, -1), pad_of(id_b, -1)
+            if i_a >= 0 and id_b in box:
+                sign, i = 1.0, i_a       # f_B: on body B (the box)
+            elif i_b >= 0 and id_a in box:
+                sign, i = -1.0, i_b
+            else:
+                continue
+            add(totals[i], sign, info.contact_force().tolist(), _ZERO3,
+                info.contact_point().tolist())
+        poses = self._poses.Eval(context)
+        out = np.empty(12)
+        for i, (b, X_BF) in enumerate(self._pads):
+            X = poses[b].multiply(X_BF)
+            mx, my, mz, fx, fy, fz = totals[i]
+            px, py, pz = X.translation().tolist()
+            m = np.array([mx - (py * fz - pz * fy), my - (pz * fx - px * fz),
+                          mz - (px * fy - py * fx)])
+            Rt = X.rotation().matrix().T
+            out[6 * i:6 * i + 3] = Rt @ m
+            out[6 * i + 3:6 * i + 6] = Rt @ np.array([fx, fy, fz])
         output.SetFromVector(out)
+
+
+_ZERO3 = (0.0, 0.0, 0.0)

@@ -208,9 +208,10 @@ class ProjectedInverseDynamics(LeafSystem):
 
     # -- the law, on plain vectors ---------------------------------------
     def _kinematics(self, x: np.ndarray):
-        """M, H, blkdiag(J), the pads' Jdot v and poses at state x.  Memoised
-        on x (the re-latch and the law of one tick share it); callers must
-        not modify the returned arrays."""
+        """M, H, blkdiag(J), the pads' Jdot v, rotations R_WC (2, 3 x 3)
+        and positions (2 x 3) at state x.  Memoised on x (the re-latch and
+        the law of one tick share it); callers must not modify the
+        returned arrays."""
         key = np.asarray(x, dtype=float).tobytes()
         if key == self._kin_x:
             return self._kin
@@ -221,7 +222,8 @@ class ProjectedInverseDynamics(LeafSystem):
         world = self._world
         J_blk = np.empty((12, n))                      # blkdiag(J1, J2)
         bias = np.empty(12)
-        poses = []
+        R_WC = np.empty((2, 3, 3))
+        p_pads = np.empty((2, 3))
         for i, frame in enumerate(self._pads):
             J_blk[6 * i:6 * i + 6] = plant.CalcJacobianSpatialVelocity(
                 ctx, JacobianWrtVariable.kV, frame, self._zero3, world,
@@ -230,9 +232,11 @@ class ProjectedInverseDynamics(LeafSystem):
                 ctx, JacobianWrtVariable.kV, frame, self._zero3, world, world)
             bias[6 * i:6 * i + 3] = a.rotational()
             bias[6 * i + 3:6 * i + 6] = a.translational()
-            poses.append(plant.CalcRelativeTransform(ctx, world, frame))
+            X = frame.CalcPoseInWorld(ctx)
+            R_WC[i] = X.rotation().matrix()
+            p_pads[i] = X.translation()
         self._kin_x = key
-        self._kin = (M, H, J_blk, bias, poses)
+        self._kin = (M, H, J_blk, bias, R_WC, p_pads)
         return self._kin
 
     def compute(self, x: np.ndarray, xd: np.ndarray, R_LO: np.ndarray,
@@ -242,9 +246,7 @@ class ProjectedInverseDynamics(LeafSystem):
         last u1c.  Returns (tau unclipped, QpSolution, pose error (6))."""
         n, p = self._n, self._params
         q, v = x[:n], x[n:]
-        M, H, J_blk, Jdot_v, poses = self._kinematics(x)
-        R_WC = [X.rotation().matrix() for X in poses]
-        p_pads = np.array([X.translation() for X in poses])
+        M, H, J_blk, Jdot_v, R_WC, p_pads = self._kinematics(x)
         p_o = 0.5 * (p_pads[0] + p_pads[1])
         G = grasp.grasp_matrix(p_pads, p_o)
         proj = grasp.grasp_projection(G, J_blk)
@@ -293,9 +295,8 @@ class ProjectedInverseDynamics(LeafSystem):
     def _activate(self, x: np.ndarray):
         """(R_LO, R_RO, q_ref) such that the object frame is world-aligned
         now and the posture reference is the current one."""
-        _, _, _, _, poses = self._kinematics(x)
-        return (poses[0].rotation().matrix().T.reshape(-1),
-                poses[1].rotation().matrix().T.reshape(-1),
+        R_WC = self._kinematics(x)[4]
+        return (R_WC[0].T.reshape(-1), R_WC[1].T.reshape(-1),
                 np.array(x[:self._n]))
 
     def _value(self, context, index) -> np.ndarray:
@@ -326,45 +327,50 @@ class ProjectedInverseDynamics(LeafSystem):
             active = True
         x = self._x_in.Eval(context)
         xd = self._xd_in.Eval(context)
-        status = QpStatus(self._value(context, self._status_state))
-        if not active or status.active < 0.5:
+        # `discrete_state` starts as a copy of the current state: only the
+        # groups that change are written.  The context's values are read
+        # as views (compute and the QP copy what they keep).
+        state = context.get_discrete_state
+        ok, failures, saturated, was_active = state(
+            self._status_state).get_value().tolist()
+        relatch = not active or was_active < 0.5
+        if relatch:
             # (Re)latch the references at the current pose: on the first
             # active tick, and on every tick while `contact_mode` says free
             # (so the law is ready on the tick contact is declared).
             R_LO, R_RO, q_ref = self._activate(x)
         else:
-            R_LO, R_RO, q_ref = (self._value(context, i) for i in (
+            R_LO, R_RO, q_ref = (state(i).get_value() for i in (
                 self._R_LO_state, self._R_RO_state, self._q_ref_state))
-        self._qp.reset(self._value(context, self._last_u1c_state))
-        self._qp.failures = int(status.failures)
+        self._qp.reset(state(self._last_u1c_state).get_value())
+        self._qp.failures = int(failures)
         t = context.get_time()
-        last_qp = context.get_discrete_state(
-            self._last_qp_time_state).GetAtIndex(0)
+        last_qp = state(self._last_qp_time_state).GetAtIndex(0)
         # A new solve when due, and on the first active tick.
         solve_qp = (t - last_qp >= self._qp_due
-                    or (active and status.active < 0.5))
+                    or (active and was_active < 0.5))
         tau, sol, x_err = self.compute(x, xd, R_LO, R_RO, q_ref, solve_qp)
         u = tau if self._B_is_identity else self._B_T @ tau
         if not np.isfinite(u).all():
             u = self._value(context, self._tau_state)
         clipped = np.minimum(np.maximum(u, self._neg_limits), self._limits)
         if solve_qp:
-            status.ok = 1.0 if sol.success else 0.0
+            ok = 1.0 if sol.success else 0.0
             discrete_state.set_value(self._last_qp_time_state, [t])
+            discrete_state.set_value(self._last_u1c_state, sol.u1c)
         if active:
-            status.failures = float(self._qp.failures)
-            status.saturated_steps += (
-                1.0 if (np.abs(u) > self._limits).any() else 0.0)
-        status.active = 1.0 if active else 0.0
-        for index, value in ((self._tau_state, clipped),
-                             (self._wrench_state, sol.wrenches_local),
-                             (self._status_state, status[:]),
-                             (self._error_state, x_err),
-                             (self._R_LO_state, R_LO),
-                             (self._R_RO_state, R_RO),
-                             (self._q_ref_state, q_ref),
-                             (self._last_u1c_state, sol.u1c)):
-            discrete_state.set_value(index, value)
+            failures = float(self._qp.failures)
+            if (np.abs(u) > self._limits).any():
+                saturated += 1.0
+        discrete_state.set_value(self._status_state, np.array(
+            [ok, failures, saturated, 1.0 if active else 0.0]))
+        discrete_state.set_value(self._tau_state, clipped)
+        discrete_state.set_value(self._wrench_state, sol.wrenches_local)
+        discrete_state.set_value(self._error_state, x_err)
+        if relatch:
+            discrete_state.set_value(self._R_LO_state, R_LO)
+            discrete_state.set_value(self._R_RO_state, R_RO)
+            discrete_state.set_value(self._q_ref_state, q_ref)
 
 
 def controller_params(grasp_config, world_config, period: float = 0.001,
