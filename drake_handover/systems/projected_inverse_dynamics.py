@@ -228,13 +228,13 @@ class ProjectedInverseDynamics(LeafSystem):
             J_blk[6 * i:6 * i + 6] = plant.CalcJacobianSpatialVelocity(
                 ctx, JacobianWrtVariable.kV, frame, self._zero3, world,
                 world)
-            a = plant.CalcBiasSpatialAcceleration(
-                ctx, JacobianWrtVariable.kV, frame, self._zero3, world, world)
-            bias[6 * i:6 * i + 3] = a.rotational()
-            bias[6 * i + 3:6 * i + 6] = a.translational()
-            X = frame.CalcPoseInWorld(ctx)
-            R_WC[i] = X.rotation().matrix()
-            p_pads[i] = X.translation()
+            # [alpha; a] and [R | p]: one conversion each.
+            bias[6 * i:6 * i + 6] = plant.CalcBiasSpatialAcceleration(
+                ctx, JacobianWrtVariable.kV, frame, self._zero3, world,
+                world).get_coeffs()
+            X = frame.CalcPoseInWorld(ctx).GetAsMatrix34()
+            R_WC[i] = X[:, :3]
+            p_pads[i] = X[:, 3]
         self._kin_x = key
         self._kin = (M, H, J_blk, bias, R_WC, p_pads)
         return self._kin
