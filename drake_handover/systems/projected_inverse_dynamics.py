@@ -184,7 +184,7 @@ class ProjectedInverseDynamics(LeafSystem):
         self._armed_in = (self.DeclareVectorInputPort("armed", 1)
                           if armed_input else None)
         self._armed_values = (None if armed_values is None else
-                              np.asarray(armed_values, dtype=float))
+                              tuple(float(a) for a in np.ravel(armed_values)))
         # Solve the QP when at least this long (s) after the last solve.
         self._qp_due = max(params.qp_period, params.period) - 1e-9
         # Discrete state groups.
@@ -306,17 +306,19 @@ class ProjectedInverseDynamics(LeafSystem):
         """With the `armed` input: neither armed nor in contact nor active."""
         if self._armed_in is None:
             return False
-        value = self._armed_in.Eval(context)[0]
+        # Plain floats: this runs every period of a long approach.
+        value = float(self._armed_in.Eval(context)[0])
         armed = (value > 0.5 if self._armed_values is None
-                 else bool(np.any(value == self._armed_values)))
-        contact = self._mode_in.Eval(context)[0] > 0.5
-        status = context.get_discrete_state(self._status_state)
-        return not (armed or contact or status.GetAtIndex(3) > 0.5)
+                 else value in self._armed_values)
+        if armed or float(self._mode_in.Eval(context)[0]) > 0.5:
+            return False
+        return not context.get_discrete_state(
+            self._status_state).GetAtIndex(3) > 0.5
 
     def _update(self, context, discrete_state) -> None:
         if self._idle(context):
-            if np.any(context.get_discrete_state(
-                    self._tau_state).get_value() != 0.0):
+            if context.get_discrete_state(
+                    self._tau_state).get_value().any():
                 discrete_state.set_value(self._tau_state, np.zeros(self._n))
             return
         if self._mode_in.HasValue(context):
