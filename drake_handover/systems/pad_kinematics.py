@@ -71,17 +71,19 @@ class PadForwardKinematics(LeafSystem):
         return self._noise_port is not None
 
     def _poses(self, context):
+        """Each frame's [R | p] (3 x 4) in the world."""
         q = np.array(self._state_port.Eval(context)[:self._nq])
         if self._noise_port is not None:
             q += self._noise_std * np.asarray(self._noise_port.Eval(context))
         self._plant.SetPositions(self._plant_context, q)
-        return [f.CalcPoseInWorld(self._plant_context) for f in self._frames]
+        return [f.CalcPoseInWorld(self._plant_context).GetAsMatrix34()
+                for f in self._frames]
 
     def _calc_fk(self, context, abstract):
-        poses = self._poses(context)
-        abstract.set_value(np.concatenate(
-            [X.translation() for X in poses]
-            + [X.rotation().matrix()[:, 2] for X in poses]))
+        # [positions (3 n); normals (3 n)]: columns 3 and 2 of each [R | p].
+        X = np.array(self._poses(context))                # n x 3 x 4
+        abstract.set_value(np.concatenate([X[:, :, 3].ravel(),
+                                           X[:, :, 2].ravel()]))
 
     def _calc_positions(self, context, output):
         fk = self._fk_cache.Eval(context)
