@@ -91,6 +91,14 @@ class Operator(LeafSystem):
         self._path_draws = num_draws(config.hesitation_count)
         self._num_draws = self._path_draws + sum(
             p.direction == "random" for p in config.pushes)
+        # Each push with the index of its azimuth draw (None: fixed force).
+        self._push_slots, slot = [], self._path_draws
+        for push in config.pushes:
+            if push.direction == "random":
+                self._push_slots.append((push, slot))
+                slot += 1
+            else:
+                self._push_slots.append((push, None))
         self._path_cache = {}
 
         self._poses_port = self.DeclareAbstractInputPort(
@@ -278,11 +286,13 @@ class Operator(LeafSystem):
         if rel[_RELEASED] < 0.5:
             return total
         since = context.get_time() - rel[_T_RELEASE]
-        draws = context.get_discrete_state(self._draws_state).get_value()
-        azimuths = iter(2.0 * math.pi * draws[self._path_draws:])
-        for push in self._config.pushes:
-            azimuth = next(azimuths) if push.direction == "random" else None
+        # Only the pushes acting now (this runs at every step after the
+        # release); a random one reads its azimuth draw.
+        for push, slot in self._push_slots:
             if push.time_s <= since < push.time_s + push.duration_s:
+                azimuth = None if slot is None else 2.0 * math.pi * (
+                    context.get_discrete_state(self._draws_state)
+                    .get_value()[slot])
                 total += push_force(push, azimuth)
         return total
 
