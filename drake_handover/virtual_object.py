@@ -53,7 +53,7 @@ gamma_ddot x^e: the first three terms of (14) are exactly ydd.
   with ``exp`` and ``rational`` it does not (docs/paper_reading.md says why
   that matters).
 
-Integration is semi-implicit Euler at the control period (1 ms).
+Integration is semi-implicit Euler at the planner's step (1 ms).
 """
 
 from __future__ import annotations
@@ -130,7 +130,9 @@ class GammaFunction:
 
 
 def _floats3(v):
-    """A 3-vector as three Python floats."""
+    """A 3-vector as three Python floats (a list of 3 floats: itself)."""
+    if type(v) is list and len(v) == 3 and type(v[0]) is float:
+        return v
     if isinstance(v, np.ndarray):
         return v.astype(float, copy=False).reshape(3).tolist()
     return [float(c) for c in v]
@@ -157,6 +159,11 @@ def _tanh_gamma(r, rd, rdd, k):
         g1 = (S * u - T) / (u * u)
         g2 = -2.0 * S * T / u - 2.0 * (S * u - T) / u**3
     return g, g1 * u_d, g2 * u_d * u_d + g1 * u_dd
+
+
+def _rows(a) -> list:
+    """(n, 3) as a list of 3-lists of Python floats."""
+    return np.asarray(a, float).reshape(-1, 3).tolist()
 
 
 def _diag3(name, value) -> np.ndarray:
@@ -203,14 +210,39 @@ class VirtualObject:
         self.params = params
         self.intercept = np.asarray(intercept, float).reshape(3)
         self.n_arms = n_arms
-        self._a1 = np.asarray(params.a1)
-        self._a2 = np.asarray(params.a2)
         self._a1r = np.asarray(params.a1r)
         self._a2r = np.asarray(params.a2r)
-        self.x = np.zeros(3)   # x^v relative to x_IC
-        self.v = np.zeros(3)
-        self.a = np.zeros(3)
+        self._ic = self.intercept.tolist()
+        self._a1l, self._a2l = list(params.a1), list(params.a2)
+        self._a1rl, self._a2rl = list(params.a1r), list(params.a2r)
+        # x^v relative to x_IC, xd^v, xdd^v: lists of 3 Python floats
+        # (`x`, `v`, `a` give and take them as arrays).
+        self.xl, self.vl, self.al = [0.0] * 3, [0.0] * 3, [0.0] * 3
         self.gamma = 0.0
+
+    @property
+    def x(self) -> np.ndarray:
+        return np.array(self.xl)
+
+    @x.setter
+    def x(self, value) -> None:
+        self.xl = _floats3(value)
+
+    @property
+    def v(self) -> np.ndarray:
+        return np.array(self.vl)
+
+    @v.setter
+    def v(self, value) -> None:
+        self.vl = _floats3(value)
+
+    @property
+    def a(self) -> np.ndarray:
+        return np.array(self.al)
+
+    @a.setter
+    def a(self, value) -> None:
+        self.al = _floats3(value)
 
     # -- state -----------------------------------------------------------
     def reset(self, position_world, velocity=None):
@@ -228,18 +260,9 @@ class VirtualObject:
     @property
     def position(self) -> np.ndarray:
         """x^v in the world frame."""
-        return self.x + self.intercept
+        return np.array(self.xl) + self.intercept
 
     # -- dynamics --------------------------------------------------------
-    def target(self, xe_world, xe_dot, xe_ddot):
-        """(y, yd, ydd): gamma x^e and its derivatives (origin x_IC)."""
-        r = np.asarray(xe_world, float) - self.intercept
-        rd = np.asarray(xe_dot, float)
-        rdd = np.asarray(xe_ddot, float)
-        g, gd, gdd = self.params.gamma(r, rd, rdd)
-        self.gamma = g
-        return g * r, gd * r + g * rd, g * rdd + 2.0 * gd * rd + gdd * r
-
     def acceleration(self, xe_world, xe_dot, xe_ddot, offsets, pads, pad_vels,
                      active=None) -> np.ndarray:
         """xdd^v of eq. (14) with U_i of our reading of (15).
@@ -247,32 +270,72 @@ class VirtualObject:
         offsets, pads, pad_vels: (n_arms, 3) grab offsets o_i, measured pad
         positions (world) and velocities.  active: (n_arms,) bools, an arm
         whose pad state is unknown contributes no coupling."""
-        y, yd, ydd = self.target(xe_world, xe_dot, xe_ddot)
-        acc = ydd - self._a2 * (self.v - yd) - self._a1 * (self.x - y)
-        acc = acc + self.params.coupling * self.coupling_sum(
-            offsets, pads, pad_vels, active)
-        return acc
+        return np.array(self._acceleration(
+            _floats3(xe_world), _floats3(xe_dot), _floats3(xe_ddot),
+            _rows(offsets), _rows(pads), _rows(pad_vels), active))
 
     def coupling_sum(self, offsets, pads, pad_vels, active=None) -> np.ndarray:
         """sum_i [A2R (xd_i^v - xd_i) + A1R (x_i^v - x_i)] (A's Hurwitz)."""
-        total = np.zeros(3)
+        return np.array(self._coupling(
+            self.xl, self.vl, _rows(offsets), _rows(pads), _rows(pad_vels),
+            active))
+
+    # The arithmetic of eqs. (14)-(15) on Python floats, component by
+    # component (a planner step is a few dozen operations on 3-vectors, for
+    # which numpy's per-call cost dominates); lists of 3 floats in and out.
+    def _acceleration(self, xe, xd, xa, offsets, pads, pad_vels, active):
+        ic = self._ic
+        r = [xe[0] - ic[0], xe[1] - ic[1], xe[2] - ic[2]]
+        g, gd, gdd = self.params.gamma(r, xd, xa)
+        self.gamma = g
+        x, v = self.xl, self.vl
+        total = self._coupling(x, v, offsets, pads, pad_vels, active)
+        a1, a2, c = self._a1l, self._a2l, self.params.coupling
+        acc = []
+        for k in range(3):
+            # y = gamma x^e and its derivatives (origin x_IC).
+            y = g * r[k]
+            yd = gd * r[k] + g * xd[k]
+            ydd = g * xa[k] + 2.0 * gd * xd[k] + gdd * r[k]
+            acc.append(ydd - a2[k] * (v[k] - yd) - a1[k] * (x[k] - y)
+                       + c * total[k])
+        return acc
+
+    def _coupling(self, x, v, offsets, pads, pad_vels, active):
+        ic, a1r, a2r = self._ic, self._a1rl, self._a2rl
+        total = [0.0, 0.0, 0.0]
         for i in range(self.n_arms):
             if active is not None and not active[i]:
                 continue
-            e = self.grab_point(offsets[i]) - np.asarray(pads[i], float)
-            ed = self.v - np.asarray(pad_vels[i], float)
-            total -= self._a2r * ed + self._a1r * e
+            o, p, pv = offsets[i], pads[i], pad_vels[i]
+            for k in range(3):
+                e = x[k] + ic[k] + o[k] - p[k]      # x_i^v - x_i
+                ed = v[k] - pv[k]
+                total[k] = total[k] - (a2r[k] * ed + a1r[k] * e)
         return total
 
     def step(self, dt, xe_world, xe_dot, xe_ddot, offsets, pads, pad_vels,
              active=None) -> None:
         """Advance x^v by dt (semi-implicit Euler)."""
-        acc = self.acceleration(xe_world, xe_dot, xe_ddot, offsets, pads,
-                                pad_vels, active)
-        acc = _clip_norm(acc, self.params.max_accel)
-        self.a = acc
-        self.v = self.v + dt * acc
-        self.x = self.x + dt * self.v
+        self.step_floats(dt, _floats3(xe_world), _floats3(xe_dot),
+                         _floats3(xe_ddot), _rows(offsets), _rows(pads),
+                         _rows(pad_vels), active)
+
+    def step_floats(self, dt, xe, xd, xa, offsets, pads, pad_vels,
+                    active=None) -> None:
+        """`step` with x^e, its derivatives (lists of 3 floats) and the
+        arms' rows (lists of 3-lists) already as Python floats."""
+        a0, a1, a2 = self._acceleration(xe, xd, xa, offsets, pads, pad_vels,
+                                        active)
+        n = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+        limit = self.params.max_accel
+        if n > limit:
+            a0, a1, a2 = a0 * (limit / n), a1 * (limit / n), a2 * (limit / n)
+        x, v = self.xl, self.vl
+        v = [v[0] + dt * a0, v[1] + dt * a1, v[2] + dt * a2]
+        self.al = [a0, a1, a2]
+        self.vl = v
+        self.xl = [x[0] + dt * v[0], x[1] + dt * v[1], x[2] + dt * v[2]]
 
     # -- the arms' references -------------------------------------------
     def grab_point(self, offset) -> np.ndarray:

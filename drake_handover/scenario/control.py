@@ -45,6 +45,9 @@ class PlannerConfig:
     period_s: float = spec(0.001, gt=0)
     # The time of the planner's first update, seconds (>= 0); then every period_s.
     offset_s: float = spec(0.0, ge=0)
+    # Steps of the mocap filter and of eq. (14) in each update, of period_s / substeps each (>= 1; at most 1000).
+    substeps: int = spec(1, ge=1, cap=1000,
+                         why="each substep costs the same Python work")
     # Mocap filter: process noise (jerk std), m/s^3 (> 0).
     filter_jerk_std: float = spec(50.0, gt=0)
     # Mocap filter: reject samples this many sigmas off the prediction (0 disables; >= 0).

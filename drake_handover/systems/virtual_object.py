@@ -23,12 +23,14 @@ Each period (`planner.period_s`, from `planner.offset_s`) it
 Before the first mocap sample the outputs hold the pads where they are.
 All outputs come from the discrete state (no direct feedthrough).
 
-Discrete state (one group each): filter_mean (9: rows p, v, a),
-filter_covariance (9), filter_since_sample (1, s), filter_rejections (1),
-filter_initialised (1), virtual_object (3, world, m),
+Discrete state: one internal vector (read and written once a tick) of
+filter_mean (9: rows p, v, a), filter_covariance (9), filter_since_sample
+(1, s), filter_rejections (1), filter_initialised (1),
 virtual_object_velocity (3), virtual_object_acceleration (3), last_sample
-(6), grab_axis (3), started (1), and the outputs desired_pad_positions,
-desired_pad_velocities, desired_pad_normals (6 each), gamma (1).
+(6), grab_axis (3), started (1); and one group per state output:
+desired_pad_positions, desired_pad_velocities, desired_pad_normals (6
+each), gamma (1), virtual_object (3, world, m).  Before the filter has a
+sample only the internal vector is written, and the FK is skipped.
 
 Layer: systems.
 """
@@ -45,17 +47,29 @@ from pydrake.systems.framework import LeafSystem
 from drake_handover.object_filter import ObjectFilter
 from drake_handover.virtual_object import VirtualObject, VirtualObjectParams
 
-# Named discrete-state groups: (name, size).
-_GROUPS = (("filter_mean", 9), ("filter_covariance", 9),
-           ("filter_since_sample", 1), ("filter_rejections", 1),
-           ("filter_initialised", 1), ("virtual_object", 3),
-           ("virtual_object_velocity", 3),
-           ("virtual_object_acceleration", 3), ("last_sample", 6),
-           ("grab_axis", 3), ("started", 1), ("desired_pad_positions", 6),
-           ("desired_pad_velocities", 6), ("desired_pad_normals", 6),
-           ("gamma", 1))
-_OUTPUTS = ("desired_pad_positions", "desired_pad_velocities",
-            "desired_pad_normals", "gamma", "virtual_object")
+# The internal discrete state, one vector (one read and one write a tick):
+# name -> (start, size).
+_INTERNAL = {}
+for _name, _size in (("filter_mean", 9), ("filter_covariance", 9),
+                     ("filter_since_sample", 1), ("filter_rejections", 1),
+                     ("filter_initialised", 1),
+                     ("virtual_object_velocity", 3),
+                     ("virtual_object_acceleration", 3), ("last_sample", 6),
+                     ("grab_axis", 3), ("started", 1)):
+    _INTERNAL[_name] = (sum(n for _, n in _INTERNAL.values()), _size)
+_INTERNAL_SIZE = sum(n for _, n in _INTERNAL.values())
+_SLICES = {name: slice(a, a + n) for name, (a, n) in _INTERNAL.items()}
+# The state-output groups: (name, size).
+_OUTPUTS = (("desired_pad_positions", 6), ("desired_pad_velocities", 6),
+            ("desired_pad_normals", 6), ("gamma", 1), ("virtual_object", 3))
+_S_MEAN, _S_COV = _SLICES["filter_mean"], _SLICES["filter_covariance"]
+_I_SINCE = _INTERNAL["filter_since_sample"][0]
+_I_REJ = _INTERNAL["filter_rejections"][0]
+_I_INIT = _INTERNAL["filter_initialised"][0]
+_S_VEL = _SLICES["virtual_object_velocity"]
+_S_ACC = _SLICES["virtual_object_acceleration"]
+_S_LAST, _S_AXIS = _SLICES["last_sample"], _SLICES["grab_axis"]
+_I_STARTED = _INTERNAL["started"][0]
 
 
 def _smoothstep(s: float) -> float:
@@ -95,7 +109,8 @@ class VirtualObjectPlanner(LeafSystem):
                  intercept, half_width: float, standoff: float,
                  noise_std: float, opening: float = 0.0,
                  opening_distance: float = 0.15, filter_kwargs=None,
-                 period: float = 0.001, offset: float = 0.0):
+                 period: float = 0.001, offset: float = 0.0,
+                 substeps: int = 1):
         super().__init__()
         self._plant = plant
         self._pads = list(pad_frames)
@@ -110,157 +125,187 @@ class VirtualObjectPlanner(LeafSystem):
         self._opening = float(opening)
         self._opening_distance = float(opening_distance)
         self._dt = float(period)
+        if int(substeps) != substeps or substeps < 1:
+            raise ValueError(f"substeps = {substeps}; allowed: an integer "
+                             ">= 1")
+        self._substeps = int(substeps)
+        self._h = self._dt / self._substeps
+        self._ic = self._vo.intercept.tolist()
 
         self._grab_in = self.DeclareVectorInputPort("grab_points", 6)
         self._valid_in = self.DeclareVectorInputPort("valid", 2)
         self._state_in = self.DeclareVectorInputPort(
             "robot_state", plant.num_multibody_states())
+        self._internal = self.DeclareDiscreteState(_INTERNAL_SIZE)
         self._groups = {name: self.DeclareDiscreteState(size)
-                        for name, size in _GROUPS}
+                        for name, size in _OUTPUTS}
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(self._dt, float(offset),
                                                 self._update)
-        for name in _OUTPUTS:
+        for name, _ in _OUTPUTS:
             self.DeclareStateOutputPort(name, self._groups[name])
         self.DeclareVectorOutputPort(
             "object_estimate", 6, self._calc_object_estimate,
             prerequisites_of_calc={self.discrete_state_ticket(
-                self._groups["filter_mean"])})
+                self._internal)})
 
     # -- helpers -------------------------------------------------------
-    def _get(self, context, name) -> np.ndarray:
-        return context.get_discrete_state(self._groups[name]).value()
-
     def _calc_object_estimate(self, context, output) -> None:
-        s = self._get(context, "filter_mean").reshape(3, 3)
-        output.SetFromVector(np.concatenate([s[0], s[1]]))
+        x = context.get_discrete_state(self._internal).get_value()
+        output.SetFromVector(x[0:6])          # filter rows p, v
 
     def pad_states(self, robot_state):
         """(positions (2, 3), velocities (2, 3), +z normals (2, 3))."""
         x = np.asarray(robot_state)
-        self._plant.SetPositionsAndVelocities(self._pctx, x)
-        pos, vel, z = [], [], []
-        W = self._world
+        plant, ctx, W = self._plant, self._pctx, self._world
+        plant.SetPositionsAndVelocities(ctx, x)
+        pos, vel, z = np.empty((2, 3)), np.empty((2, 3)), np.empty((2, 3))
         v = x[self._nq:]
-        for frame in self._pads:
-            X = frame.CalcPoseInWorld(self._pctx)
-            J = self._plant.CalcJacobianTranslationalVelocity(
-                self._pctx, JacobianWrtVariable.kV, frame, self._zero3, W, W)
-            pos.append(X.translation())
-            vel.append(J @ v)
-            z.append(X.rotation().matrix()[:, 2])
-        return np.array(pos), np.array(vel), np.array(z)
+        for i, frame in enumerate(self._pads):
+            X = frame.CalcPoseInWorld(ctx)
+            J = plant.CalcJacobianTranslationalVelocity(
+                ctx, JacobianWrtVariable.kV, frame, self._zero3, W, W)
+            pos[i] = X.translation()
+            vel[i] = J @ v
+            z[i] = X.rotation().matrix()[:, 2]
+        return pos, vel, z
 
-    def _load(self, context):
-        """The filter and the virtual object from the state."""
-        get = lambda name: self._get(context, name)  # noqa: E731
+    def _load(self, x):
+        """The filter and the virtual object's velocity and acceleration
+        from the internal state vector x (the position: the caller)."""
         f = self._filter
-        f.s = get("filter_mean").reshape(3, 3).copy()
-        f.P = get("filter_covariance").reshape(3, 3).copy()
-        f.since_sample = get("filter_since_sample")[0]
-        f.rejections = int(get("filter_rejections")[0])
-        f.initialised = bool(get("filter_initialised")[0] > 0.5)
-        self._vo.x = get("virtual_object") - self._vo.intercept
-        self._vo.v = get("virtual_object_velocity").copy()
-        self._vo.a = get("virtual_object_acceleration").copy()
+        f.s = x[_S_MEAN].reshape(3, 3)        # replaced, never written into
+        f.P = x[_S_COV].reshape(3, 3)
+        f.since_sample = x[_I_SINCE]
+        f.rejections = int(x[_I_REJ])
+        f.initialised = bool(x[_I_INIT] > 0.5)
+        self._vo.v = x[_S_VEL]
+        self._vo.a = x[_S_ACC]
 
-    def _store(self, discrete_state, **values):
-        """The filter, the virtual object and the given groups."""
+    def _pack(self, last, axis, started) -> np.ndarray:
+        """The internal state vector of the filter and the virtual object."""
         f, vo = self._filter, self._vo
-        values.update(
-            filter_mean=f.s.reshape(-1), filter_covariance=f.P.reshape(-1),
-            filter_since_sample=[f.since_sample],
-            filter_rejections=[f.rejections],
-            filter_initialised=[1.0 if f.initialised else 0.0],
-            virtual_object=vo.position, virtual_object_velocity=vo.v,
-            virtual_object_acceleration=vo.a)
-        for name, value in values.items():
-            discrete_state.set_value(self._groups[name], value)
+        x = np.empty(_INTERNAL_SIZE)
+        x[_S_MEAN] = f.s.reshape(-1)
+        x[_S_COV] = f.P.reshape(-1)
+        x[_I_SINCE] = f.since_sample
+        x[_I_REJ] = f.rejections
+        x[_I_INIT] = 1.0 if f.initialised else 0.0
+        x[_S_VEL] = vo.vl
+        x[_S_ACC] = vo.al
+        x[_S_LAST] = last
+        x[_S_AXIS] = axis
+        x[_I_STARTED] = started
+        return x
 
     # -- events --------------------------------------------------------
     def _initialize(self, context, discrete_state):
         pads, _, z = self.pad_states(self._state_in.Eval(context))
         self._filter.reset()
         self._vo.reset(pads.mean(axis=0))
-        zeros = {name: np.zeros(size) for name, size in _GROUPS}
-        zeros.update(grab_axis=[0.0, 1.0, 0.0],
-                     last_sample=np.full(6, np.nan),
-                     desired_pad_positions=pads.reshape(-1),
-                     desired_pad_normals=z.reshape(-1))
-        self._store(discrete_state, **zeros)
+        groups = self._groups
+        discrete_state.set_value(self._internal, self._pack(
+            np.full(6, np.nan), np.array([0.0, 1.0, 0.0]), 0.0))
+        discrete_state.set_value(groups["desired_pad_positions"],
+                                 pads.reshape(-1))
+        discrete_state.set_value(groups["desired_pad_velocities"],
+                                 np.zeros(6))
+        discrete_state.set_value(groups["desired_pad_normals"],
+                                 z.reshape(-1))
+        discrete_state.set_value(groups["gamma"], [0.0])
+        discrete_state.set_value(groups["virtual_object"],
+                                 self._vo.position)
 
     def _update(self, context, discrete_state):
-        self._load(context)
-        g = np.asarray(self._grab_in.Eval(context), float)
-        valid = np.asarray(self._valid_in.Eval(context)) > 0.5
-        pads, pad_vels, z = self.pad_states(self._state_in.Eval(context))
+        x = context.get_discrete_state(self._internal).get_value()
+        self._load(x)
+        g = self._grab_in.Eval(context)
+        valid = self._valid_in.Eval(context)
         f, vo = self._filter, self._vo
-        axis = np.array(self._get(context, "grab_axis"))
-        last = self._get(context, "last_sample")
+        axis = x[_S_AXIS]
+        last = x[_S_LAST]
+        h = self._h
 
-        # 1. The mocap filter.
-        f.predict(self._dt)
-        new = np.any(valid) and not np.array_equal(g, last)
-        if new:
+        # 1. The mocap filter (a new sample: at the first substep).
+        f.predict(h)
+        valid_l, valid_r = valid[0] > 0.5, valid[1] > 0.5
+        # (A NaN in the held sample: never equal, a new sample.)
+        if (valid_l or valid_r) and not bool(np.all(g == last)):
             last = g
             gl, gr = g[:3], g[3:]
-            if valid[0] and valid[1]:
+            if valid_l and valid_r:
                 meas_axis = gl - gr
-                n = np.linalg.norm(meas_axis)
+                n = math.sqrt(float(meas_axis @ meas_axis))
                 if n > 1e-6:
                     axis = 0.8 * axis + 0.2 * meas_axis / n
-                    axis = axis / np.linalg.norm(axis)
+                    axis = axis / math.sqrt(float(axis @ axis))
                 centre = 0.5 * (gl + gr)
-            elif valid[0]:
+            elif valid_l:
                 centre = gl - self._half * axis
             else:
                 centre = gr + self._half * axis
             f.update(centre)
 
         if not f.initialised:
-            # Nothing else has changed (the discrete update starts from the
-            # current state).
-            discrete_state.set_value(self._groups["grab_axis"], axis)
-            discrete_state.set_value(self._groups["last_sample"], last)
+            # Only the sample bookkeeping has changed (the discrete update
+            # starts from the current state; later substeps would only
+            # predict an uninitialised filter, which does nothing).
+            discrete_state.set_value(self._internal,
+                                     self._pack(last, axis, 0.0))
             return
-        if self._get(context, "started")[0] < 0.5:
+        pads, pad_vels, _ = self.pad_states(self._state_in.Eval(context))
+        if x[_I_STARTED] < 0.5:
             vo.reset(pads.mean(axis=0))
-
-        # 2.-3. The virtual object.
-        # The opening and its rate, analytically: d extra / dt =
-        # opening smoothstep'(s) d gap/dt / D, with d gap/dt from the
-        # filtered object velocity and the virtual object's (a finite
-        # difference would differentiate each mocap sample's step).
-        d = f.s[0] - vo.position
-        gap = math.sqrt(float(d @ d))
-        s_open = gap / self._opening_distance
-        extra = self._opening * _smoothstep(s_open)
-        if 0.0 < s_open < 1.0:
-            gap_rate = float(d @ (f.s[1] - vo.v)) / gap
-            extra_rate = self._opening * 6.0 * s_open * (1.0 - s_open) * \
-                gap_rate / self._opening_distance
         else:
-            extra_rate = 0.0
-        # grab_offsets(...) of the points +-axis, without re-normalising.
-        reach = self._half + extra + self._standoff
-        offsets = np.array([reach * axis, -reach * axis])
-        vo.step(self._dt, f.position, f.velocity, f.acceleration, offsets,
-                pads, pad_vels)
+            vo.x = context.get_discrete_state(self._groups[
+                "virtual_object"]).get_value() - vo.intercept
 
-        # 4. The arms' references (eq. 16).
-        positions, velocities = np.zeros(6), np.zeros(6)
-        for i in range(2):
-            p, v, _ = vo.arm_reference(offsets[i], pads[i], pad_vels[i])
-            # The opening moves the grab point along the grab axis: feed
-            # its rate forward too (left: +axis, right: -axis).
-            v = v + (1.0 if i == 0 else -1.0) * extra_rate * axis
-            positions[3 * i:3 * i + 3] = p
-            velocities[3 * i:3 * i + 3] = v
-        self._store(discrete_state, grab_axis=axis, last_sample=last,
-                    started=[1.0], desired_pad_positions=positions,
-                    desired_pad_velocities=velocities,
-                    desired_pad_normals=np.concatenate([-axis, axis]),
-                    gamma=[vo.gamma])
+        # 2.-3. The virtual object, eq. (14), `substeps` steps of h; within
+        # the update the pads move on along their measured velocities.
+        ax = axis.tolist()
+        P, V = pads.tolist(), pad_vels.tolist()
+        for j in range(self._substeps):
+            if j:
+                f.predict(h)
+                P = [[p + h * w for p, w in zip(row, vrow)]
+                     for row, vrow in zip(P, V)]
+            (xe, xd, xa), xv, vv = f.s.tolist(), vo.xl, vo.vl
+            # The opening and its rate, analytically: d extra / dt =
+            # opening smoothstep'(s) d gap/dt / D, with d gap/dt from the
+            # filtered object velocity and the virtual object's (a finite
+            # difference would differentiate each mocap sample's step).
+            d = [xe[k] - (xv[k] + self._ic[k]) for k in range(3)]
+            gap = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+            s_open = gap / self._opening_distance
+            extra = self._opening * _smoothstep(s_open)
+            if 0.0 < s_open < 1.0:
+                gap_rate = (d[0] * (xd[0] - vv[0]) + d[1] * (xd[1] - vv[1])
+                            + d[2] * (xd[2] - vv[2])) / gap
+                extra_rate = self._opening * 6.0 * s_open * (1.0 - s_open) \
+                    * gap_rate / self._opening_distance
+            else:
+                extra_rate = 0.0
+            # grab_offsets(...) of the points +-axis, without
+            # re-normalising.
+            reach = self._half + extra + self._standoff
+            offsets = [[reach * a for a in ax], [-reach * a for a in ax]]
+            vo.step_floats(h, xe, xd, xa, offsets, P, V)
+
+        # 4. The arms' references (eq. 16): the grab points x^v + o_i and
+        # their velocity xd^v; the opening moves each along the grab axis,
+        # so its rate is fed forward too (left: +axis, right: -axis).
+        position = vo.position
+        groups = self._groups
+        discrete_state.set_value(self._internal, self._pack(last, axis, 1.0))
+        discrete_state.set_value(groups["desired_pad_positions"],
+                                 (position + np.array(offsets)).reshape(-1))
+        discrete_state.set_value(groups["desired_pad_velocities"],
+                                 np.concatenate([vo.v + extra_rate * axis,
+                                                 vo.v + -extra_rate * axis]))
+        discrete_state.set_value(groups["desired_pad_normals"],
+                                 np.concatenate([-axis, axis]))
+        discrete_state.set_value(groups["gamma"], [vo.gamma])
+        discrete_state.set_value(groups["virtual_object"], position)
 
 
 def make_planner(arms, scenario) -> VirtualObjectPlanner:
@@ -284,4 +329,4 @@ def make_planner(arms, scenario) -> VirtualObjectPlanner:
         half_width=0.5 * scenario.world.box_size[1], standoff=cfg.standoff,
         noise_std=scenario.mocap.noise_std, opening=cfg.opening,
         opening_distance=cfg.opening_distance, filter_kwargs=filter_kwargs,
-        period=cfg.period_s, offset=cfg.offset_s)
+        period=cfg.period_s, offset=cfg.offset_s, substeps=cfg.substeps)
