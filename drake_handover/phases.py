@@ -387,15 +387,17 @@ def exit_references(state: SupervisorState, t: float, p: PhaseParams):
 
 
 def object_reference(state: SupervisorState, t: float, pads,
-                     p: PhaseParams) -> np.ndarray:
+                     p: PhaseParams, timeline=None) -> np.ndarray:
     """[p, v, a] (9) of the desired object centre (eq. 26's x_d): before
     the switch and after a safe exit the pads' midpoint at rest, then the
-    object timeline, blended in from `p_reentry` after a re-entry."""
+    object timeline, blended in from `p_reentry` after a re-entry.
+    `timeline`: `p.object_timeline(state.p0)` if the caller has it."""
     if math.isnan(state.t_switch) or not math.isnan(state.t_exit):
         mid = np.asarray(pads).reshape(2, 3).mean(0)
         return np.concatenate([mid, np.zeros(6)])
-    pos, vel, acc = object_trajectory(p.object_timeline(state.p0),
-                                      t - state.t_switch)
+    if timeline is None:
+        timeline = p.object_timeline(state.p0)
+    pos, vel, acc = object_trajectory(timeline, t - state.t_switch)
     if not math.isnan(state.t_reentry):
         T = p.regrasp_blend_s
         s, ds, dds = min_jerk((t - state.t_reentry) / T)

@@ -1,7 +1,8 @@
 """`PhaseSupervisor`: the hand-over's phases (`drake_handover.phases`) as a
 LeafSystem.  The phase machine, the closing references for u2, the object
 trajectory for u1 and the release override are the pure functions of
-`phases`; this wrapper keeps their state and evaluates them at 1 kHz.
+`phases`; this wrapper keeps their state and ticks them every `params.period`
+(the IK's period).
 
 Inputs
   planner_pad_positions (6), planner_pad_velocities (6),
@@ -20,11 +21,19 @@ Outputs
   decision (1)              -> selector (`phases.decision_override`)
   phase (1)                 `phases.Phase`: 0 approach, 1 closing,
                             2 contact, 3 retreat
-Discrete state (one group each, NaN until set): phase, t_near, t_slow,
+Discrete state: one vector (NaN until set) of phase, t_near, t_slow,
   t_close, t_switch, t_release, t_exit, t_reclose, t_reentry (s), p0 (3, m),
   p_reentry (3, m), pads_release, normals_release, pads_exit, normals_exit
   (6 each, m), reclose_depth (2, m) -- the fields of
-  `phases.SupervisorState` (the safe exit: its module doc).
+  `phases.SupervisorState` (the safe exit: its module doc).  It is unpacked
+  into a SupervisorState once per change (a cache entry shared by the
+  outputs), a tick evaluates only the inputs its phase reads
+  (`phases.step`), and a tick that changes nothing writes nothing.  Each
+  output declares what it depends on, so that it is recomputed only when
+  that changes: the phase on the state; the decision on the state and the
+  decision input; the object reference also on the time and the measured
+  pads; the pad references (read by the IK every 5 ms) on those, the mode
+  and the planner's references.
 
 Layer: systems.  numpy, pydrake and `phases` only.
 """
@@ -46,6 +55,51 @@ _TIMES = ("t_near", "t_slow", "t_close", "t_switch", "t_release", "t_exit",
 _VECTORS = {"p0": (3,), "p_reentry": (3,), "pads_release": (2, 3),
             "normals_release": (2, 3), "pads_exit": (2, 3),
             "normals_exit": (2, 3), "reclose_depth": (2,)}
+# Their places in the state vector: phase, the times, the vectors.
+_SLICES = {}
+_start = 1 + len(_TIMES)
+for _name, _shape in _VECTORS.items():
+    _size = int(np.prod(_shape))
+    _SLICES[_name] = (slice(_start, _start + _size), _shape)
+    _start += _size
+_SIZE = _start
+
+
+def _pack(s: SupervisorState) -> np.ndarray:
+    x = np.empty(_SIZE)
+    x[0] = float(s.phase)
+    x[1:1 + len(_TIMES)] = [getattr(s, name) for name in _TIMES]
+    for name, (where, _) in _SLICES.items():
+        x[where] = np.asarray(getattr(s, name), float).reshape(-1)
+    return x
+
+
+def _unpack(x) -> SupervisorState:
+    times = x[1:1 + len(_TIMES)].tolist()
+    return SupervisorState(
+        phase=Phase(int(x[0])), **dict(zip(_TIMES, times)),
+        **{name: np.array(x[where]).reshape(shape)
+           for name, (where, shape) in _SLICES.items()})
+
+
+class _LazyInputs:
+    """One tick's `SupervisorInputs`, each port evaluated when first read
+    (a tick in CONTACT reads the mode and the time, rarely the pads)."""
+
+    def __init__(self, sup: "PhaseSupervisor", context):
+        self._sup, self._context = sup, context
+        self.t = context.get_time()
+
+    def __getattr__(self, name):
+        sup, c = self._sup, self._context
+        if name == "mode":
+            value = sup._mode_on(c)
+        elif name == "object_velocity":
+            value = np.asarray(sup._object.Eval(c))[3:]
+        else:
+            value = sup._rows(sup._row_inputs[name], c)
+        setattr(self, name, value)
+        return value
 
 
 class PhaseSupervisor(LeafSystem):
@@ -65,59 +119,70 @@ class PhaseSupervisor(LeafSystem):
         self._mean_rel = v6("mean_relative")
         self._mode = self.DeclareVectorInputPort("mode", 1)
         self._decision = self.DeclareVectorInputPort("decision", 1)
-        self._phase = self.DeclareDiscreteState([float(Phase.APPROACH)])
-        self._times = {name: self.DeclareDiscreteState([np.nan])
-                       for name in _TIMES}
-        self._vectors = {
-            name: self.DeclareDiscreteState(np.full(int(np.prod(shape)),
-                                                    np.nan))
-            for name, shape in _VECTORS.items()}
+        # SupervisorInputs' (2, 3) fields -> their ports.
+        self._row_inputs = {
+            "pads": self._pads, "pad_normals": self._normals,
+            "grabs": self._grabs, "mean_relative": self._mean_rel,
+            "planner_normals": self._plan_n}
+        self._state = self.DeclareDiscreteState(_pack(SupervisorState()))
         self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0,
                                                 self._update)
+        state = self.discrete_state_ticket(self._state)
+        ticket = lambda port: port.ticket()  # noqa: E731
+        # The state as a SupervisorState (and the object timeline of its
+        # p0), unpacked once per change.
+        self._unpacked = self.DeclareCacheEntry(
+            "supervisor state", ValueProducer(
+                allocate=AbstractValue.Make((SupervisorState(), None)).Clone,
+                calc=self._calc_unpacked), {state})
         # The three pad references come from one phases.pad_references
-        # call per context change, shared by the three outputs.
+        # call per change of what they read, shared by the three outputs.
         self._refs = self.DeclareCacheEntry(
             "pad references", ValueProducer(
                 allocate=AbstractValue.Make(np.zeros((3, 6))).Clone,
-                calc=self._calc_references))
+                calc=self._calc_references),
+            {state, self.time_ticket()} | {ticket(port) for port in (
+                self._mode, self._plan_p, self._plan_v, self._plan_n,
+                self._pads, self._normals)})
+        refs = {self._refs.ticket()}
         self.DeclareVectorOutputPort("desired_pad_positions", 6,
-                                     lambda c, o: self._calc_pads(c, o, 0))
+                                     lambda c, o: self._calc_pads(c, o, 0),
+                                     prerequisites_of_calc=refs)
         self.DeclareVectorOutputPort("desired_pad_velocities", 6,
-                                     lambda c, o: self._calc_pads(c, o, 1))
+                                     lambda c, o: self._calc_pads(c, o, 1),
+                                     prerequisites_of_calc=refs)
         self.DeclareVectorOutputPort("desired_pad_normals", 6,
-                                     lambda c, o: self._calc_pads(c, o, 2))
-        self.DeclareVectorOutputPort("desired_object_state", 9,
-                                     self._calc_object)
-        self.DeclareVectorOutputPort("decision", 1, self._calc_decision)
+                                     lambda c, o: self._calc_pads(c, o, 2),
+                                     prerequisites_of_calc=refs)
+        self.DeclareVectorOutputPort(
+            "desired_object_state", 9, self._calc_object,
+            prerequisites_of_calc={state, self.time_ticket(),
+                                   ticket(self._pads)})
+        self.DeclareVectorOutputPort(
+            "decision", 1, self._calc_decision,
+            prerequisites_of_calc={state, ticket(self._decision)})
         self.DeclareVectorOutputPort(
             "phase", 1,
-            lambda c, o: o.SetAtIndex(0, self._value(c, self._phase)[0]),
-            prerequisites_of_calc={self.discrete_state_ticket(self._phase)})
+            lambda c, o: o.SetAtIndex(0, self._value(c)[0]),
+            prerequisites_of_calc={state})
 
     @property
     def params(self) -> PhaseParams:
         return self._p
 
     # -- state <-> phases.SupervisorState ---------------------------------
-    @staticmethod
-    def _value(context, index) -> np.ndarray:
-        return context.get_discrete_state(index).get_value()
+    def _value(self, context) -> np.ndarray:
+        return context.get_discrete_state(self._state).get_value()
+
+    def _calc_unpacked(self, context, value) -> None:
+        s = _unpack(self._value(context))
+        timeline = (None if np.isnan(s.p0[0])
+                    else self._p.object_timeline(s.p0))
+        value.set_value((s, timeline))
 
     def state(self, context) -> SupervisorState:
         """The supervisor's state in `context`."""
-        v = lambda index: self._value(context, index)  # noqa: E731
-        return SupervisorState(
-            phase=Phase(int(v(self._phase)[0])),
-            **{name: float(v(i)[0]) for name, i in self._times.items()},
-            **{name: np.array(v(i)).reshape(_VECTORS[name])
-               for name, i in self._vectors.items()})
-
-    def _store(self, s: SupervisorState, discrete_state) -> None:
-        discrete_state.set_value(self._phase, [float(s.phase)])
-        for name, i in self._times.items():
-            discrete_state.set_value(i, [getattr(s, name)])
-        for name, i in self._vectors.items():
-            discrete_state.set_value(i, getattr(s, name).reshape(-1))
+        return self._unpacked.Eval(context)[0]
 
     def _rows(self, port, context) -> np.ndarray:
         return np.asarray(port.Eval(context)).reshape(2, 3)
@@ -125,18 +190,12 @@ class PhaseSupervisor(LeafSystem):
     def _mode_on(self, context) -> bool:
         return self._mode.Eval(context)[0] > 0.5
 
-    # -- the phase machine (1 kHz) --------------------------------------
+    # -- the phase machine ------------------------------------------------
     def _update(self, context, discrete_state) -> None:
-        inputs = SupervisorInputs(
-            t=context.get_time(), mode=self._mode_on(context),
-            pads=self._rows(self._pads, context),
-            pad_normals=self._rows(self._normals, context),
-            grabs=self._rows(self._grabs, context),
-            object_velocity=np.asarray(self._object.Eval(context))[3:],
-            mean_relative=self._rows(self._mean_rel, context),
-            planner_normals=self._rows(self._plan_n, context))
-        self._store(phases.step(self.state(context), inputs, self._p),
-                    discrete_state)
+        state = self.state(context)
+        new = phases.step(state, _LazyInputs(self, context), self._p)
+        if new is not state:
+            discrete_state.set_value(self._state, _pack(new))
 
     # -- outputs ----------------------------------------------------------
     def _calc_references(self, context, value) -> None:
@@ -152,27 +211,31 @@ class PhaseSupervisor(LeafSystem):
         output.SetFromVector(self._refs.Eval(context)[which])
 
     def _calc_object(self, context, output: BasicVector) -> None:
+        state, timeline = self._unpacked.Eval(context)
         output.SetFromVector(phases.object_reference(
-            self.state(context), context.get_time(),
-            self._rows(self._pads, context), self._p))
+            state, context.get_time(), self._rows(self._pads, context),
+            self._p, timeline=timeline))
 
     def _calc_decision(self, context, output: BasicVector) -> None:
-        phase = Phase(int(self._value(context, self._phase)[0]))
+        phase = Phase(int(self._value(context)[0]))
         output.SetAtIndex(0, phases.decision_override(
             phase, self._decision.Eval(context)[0], self._p))
 
     # -- read-outs ---------------------------------------------------------
+    def _time(self, context, name) -> float:
+        return float(self._value(context)[1 + _TIMES.index(name)])
+
     def switch_time(self, context) -> float:
         """The time of the first switch to contact (NaN if none)."""
-        return float(self._value(context, self._times["t_switch"])[0])
+        return self._time(context, "t_switch")
 
     def close_time(self, context) -> float:
-        return float(self._value(context, self._times["t_close"])[0])
+        return self._time(context, "t_close")
 
     def release_time(self, context) -> float:
         """The time of the commanded release (NaN if none)."""
-        return float(self._value(context, self._times["t_release"])[0])
+        return self._time(context, "t_release")
 
     def reentry_time(self, context) -> float:
         """The time of the last re-entry into contact (NaN if none)."""
-        return float(self._value(context, self._times["t_reentry"])[0])
+        return self._time(context, "t_reentry")
