@@ -198,6 +198,7 @@ class CentralizedIk(LeafSystem):
         x0 = np.concatenate([self._q_nominal, np.zeros(2 * n),
                              np.zeros(6), [0.0]])
         self._state = self.DeclareDiscreteState(x0)
+        self._desired = np.empty(2 * n)     # desired_state's scratch
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._update)
         dep = {self.discrete_state_ticket(self._state)}
@@ -234,8 +235,15 @@ class CentralizedIk(LeafSystem):
         n = self._n
         x = self._x(context)
         tau = min(max(context.get_time() - x[-1], 0.0), self._dt)
-        q = np.clip(x[:n] + tau * x[n:2 * n], self._q_lo, self._q_hi)
-        output.SetFromVector(np.concatenate([q, x[n:2 * n]]))
+        out = self._desired
+        # q_k + tau v_k, clipped to the position limits (np.clip's per-call
+        # cost is several times that of the two ufuncs).
+        np.multiply(x[n:2 * n], tau, out=out[:n])
+        out[:n] += x[:n]
+        np.maximum(out[:n], self._q_lo, out=out[:n])
+        np.minimum(out[:n], self._q_hi, out=out[:n])
+        out[n:] = x[n:2 * n]
+        output.SetFromVector(out)
 
     def _pad_kinematics(self, q):
         self._plant.SetPositions(self._plant_context, q)

@@ -101,6 +101,10 @@ class JointImpedanceController(LeafSystem):
         # B maps actuation to generalized forces; the controller outputs
         # u = B^T tau (exact for a fully actuated plant with B a permutation).
         self._B_T = plant.MakeActuationMatrix().T
+        # B = I (the usual fully actuated case): u = tau, no product.
+        self._B_identity = bool(self._B_T.shape == (n, n) and np.array_equal(
+            self._B_T, np.eye(n)))
+        self._neg_limits = -self._limits
         self._context = plant.CreateDefaultContext()
         if plant_context is not None:
             self._context.SetTimeStateAndParametersFrom(plant_context)
@@ -146,7 +150,7 @@ class JointImpedanceController(LeafSystem):
             tau = self.compute_torque(self._x_in.Eval(context),
                                       self._xd_in.Eval(context),
                                       self._a_in.Eval(context))
-            abstract.set_value(self._B_T @ tau)
+            abstract.set_value(tau if self._B_identity else self._B_T @ tau)
 
         return ValueProducer(
             allocate=lambda: AbstractValue.Make(np.zeros(self._nu)),
@@ -157,7 +161,10 @@ class JointImpedanceController(LeafSystem):
 
     def _calc_actuation(self, context, output: BasicVector) -> None:
         u = self._torques(context)
-        output.SetFromVector(np.clip(u, -self._limits, self._limits))
+        # clip(u, -limit, limit) as two ufuncs (np.clip costs several times
+        # more per call).
+        output.SetFromVector(np.minimum(np.maximum(u, self._neg_limits),
+                                        self._limits))
 
     def _calc_saturated(self, context, output: BasicVector) -> None:
         u = self._torques(context)
