@@ -57,7 +57,8 @@ v and a of x_d are continuous at the re-entry (`object_reference`). The
 timed release waits for the contact: a box held by u2 after a lost contact
 is never let go.
 
-`step(state, inputs, params) -> state` is the transition at one tick.
+`step(state, inputs, params) -> state` is the transition at one tick; it
+returns `state` itself when nothing changed.
 Times in s, positions in m, world frame; pads as (2, 3) rows (left, right).
 """
 
@@ -330,7 +331,14 @@ def _approach(state: SupervisorState, u: SupervisorInputs,
     if near and t - t_near >= p.close_dwell_s - 1e-9:
         return dataclasses.replace(state, phase=Phase.CLOSING, t_close=t,
                                    t_near=t_near, t_slow=t_slow)
+    if _same(t_near, state.t_near) and _same(t_slow, state.t_slow):
+        return state                  # unchanged (the caller need not copy)
     return dataclasses.replace(state, t_near=t_near, t_slow=t_slow)
+
+
+def _same(a: float, b: float) -> bool:
+    """a == b, NaN equal to NaN (both: not yet)."""
+    return a == b or (math.isnan(a) and math.isnan(b))
 
 
 def closing_offset(t_close: float, t: float,
@@ -393,8 +401,10 @@ def object_reference(state: SupervisorState, t: float, pads,
     object timeline, blended in from `p_reentry` after a re-entry.
     `timeline`: `p.object_timeline(state.p0)` if the caller has it."""
     if math.isnan(state.t_switch) or not math.isnan(state.t_exit):
-        mid = np.asarray(pads).reshape(2, 3).mean(0)
-        return np.concatenate([mid, np.zeros(6)])
+        pads = np.asarray(pads).reshape(2, 3)
+        out = np.zeros(9)
+        out[:3] = (pads[0] + pads[1]) * 0.5      # the midpoint
+        return out
     if timeline is None:
         timeline = p.object_timeline(state.p0)
     pos, vel, acc = object_trajectory(timeline, t - state.t_switch)

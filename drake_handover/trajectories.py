@@ -18,6 +18,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -71,6 +72,12 @@ class ObjectTimeline:
                 (self.carry_start_s, self.carry_duration_s, lifted, above),
                 (self.lower_start_s, self.lower_duration_s, above, placed))
 
+    @cached_property
+    def _moves(self):
+        """segments() with each move's displacement, built once (the
+        timeline is frozen; object_trajectory runs every control step)."""
+        return tuple((t0, T, a, b - a) for t0, T, a, b in self.segments())
+
     def knots(self, t_end: float):
         """(breaks (7), samples (3 x 7)): the waypoints at the moves' ends,
         held from 0 and until t_end."""
@@ -88,11 +95,11 @@ def object_trajectory(timeline: ObjectTimeline, t: float):
     moves as minimum-jerk segments."""
     pos, vel, acc = (np.array(timeline.start, float), np.zeros(3),
                      np.zeros(3))
-    for start, duration, a, b in timeline.segments():
+    for start, duration, a, move in timeline._moves:
         if t < start:
             break
         s, ds, dds = min_jerk((t - start) / duration)
-        pos = a + s * (b - a)
-        vel = ds / duration * (b - a)
-        acc = dds / duration ** 2 * (b - a)
+        pos = a + s * move
+        vel = ds / duration * move
+        acc = dds / duration ** 2 * move
     return pos, vel, acc

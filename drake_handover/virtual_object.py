@@ -100,9 +100,11 @@ class GammaFunction:
             rdd = np.zeros(3) if rdd is None else np.asarray(rdd, float)
             return _tanh_gamma(r, rd, rdd, self.gain)
         # Plain floats: this runs at every 1 kHz planner step.
-        x, y, z = _floats3(r)
-        xd, yd, zd = (0.0, 0.0, 0.0) if rd is None else _floats3(rd)
-        xa, ya, za = (0.0, 0.0, 0.0) if rdd is None else _floats3(rdd)
+        x, y, z = r if type(r) is list else _floats3(r)
+        xd, yd, zd = (0.0, 0.0, 0.0) if rd is None else (
+            rd if type(rd) is list else _floats3(rd))
+        xa, ya, za = (0.0, 0.0, 0.0) if rdd is None else (
+            rdd if type(rdd) is list else _floats3(rdd))
         rho = x * x + y * y + z * z              # ||r||^2
         rho_d = 2.0 * (x * xd + y * yd + z * zd)
         rho_dd = 2.0 * (xd * xd + yd * yd + zd * zd + x * xa + y * ya

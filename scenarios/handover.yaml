@@ -113,6 +113,12 @@ planner:
   coupling: 3.0
   opening: 0.08
   opening_distance: 0.15
+  # Updated every 2.5 ms (issue 11): every 240 Hz mocap sample is seen
+  # (5 ms would skip one in six), twice per 5 ms IK tick, and eq. (14) is
+  # stepped twice per update (1.25 ms steps, the pads moving on along their
+  # measured velocities) instead of once per 1 ms tick.
+  period_s: 0.0025
+  substeps: 2
 impedance:
   stiffness: [400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0]
   damping: [40.0, 40.0, 40.0, 40.0, 40.0, 40.0, 40.0]

@@ -43,11 +43,12 @@ Layer: systems.  The robot diagram is built by the caller (scene.make_robot_diag
 from __future__ import annotations
 
 import ctypes
+import math
 import os
 
 import numpy as np
 
-from pydrake.common.value import AbstractValue
+from pydrake.common.value import Value
 from pydrake.multibody.inverse_kinematics import (
     DifferentialInverseKinematicsSystem as DiffIk)
 from pydrake.multibody.math import SpatialVelocity
@@ -57,6 +58,8 @@ from pydrake.systems.framework import BasicVector, BusValue, LeafSystem
 from drake_handover.scenario import IkConfig
 
 _LIBC = ctypes.CDLL(None)
+# The bus entries' value type (AbstractValue.Make looks it up per call).
+_SPATIAL_VELOCITY_VALUE = Value[SpatialVelocity]
 
 
 class _QuietStdout:
@@ -84,7 +87,7 @@ def _cross(a, b) -> np.ndarray:
 
 
 def _clip(vec, limit):
-    n = float(np.linalg.norm(vec))
+    n = math.sqrt(float(vec @ vec))         # = np.linalg.norm, cheaper
     return vec if n <= limit else vec * (limit / n)
 
 
@@ -178,6 +181,7 @@ class CentralizedIk(LeafSystem):
         self._ik = DiffIk(recipe, "world", self._checker, DofMask(n, True),
                           horizon, 1.0, v_limit)
         self._ik_context = self._ik.CreateDefaultContext()
+        self._commanded = self._ik.get_output_port_commanded_velocity()
         self._fixed_q = self._ik.get_input_port_position().FixValue(
             self._ik_context, self._q_nominal)
         self._ik.get_input_port_nominal_posture().FixValue(
@@ -271,16 +275,15 @@ class CentralizedIk(LeafSystem):
             v = v_ff[3 * i:3 * i + 3] + P.position_gain * (
                 p_d[3 * i:3 * i + 3] - pads[i])
             nd = n_d[3 * i:3 * i + 3]
-            nn = np.linalg.norm(nd)
+            nn = math.sqrt(float(nd @ nd))
             w = np.zeros(3) if nn < 1e-9 else (P.rotation_gain / nn) * \
                 _cross(z[i], nd)
-            bus.Set(name, AbstractValue.Make(SpatialVelocity(
+            bus.Set(name, _SPATIAL_VELOCITY_VALUE(SpatialVelocity(
                 _clip(w, P.max_angular_speed), _clip(v, P.max_speed))))
         self._fixed_bus.GetMutableData().set_value(bus)
         self._fixed_q.GetMutableData().get_mutable_value().SetFromVector(q_d)
         with self._quiet:
-            v = np.array(self._ik.get_output_port_commanded_velocity().Eval(
-                self._ik_context))
+            v = np.array(self._commanded.Eval(self._ik_context))
         return v
 
     def set_nominal_posture(self, q) -> None:

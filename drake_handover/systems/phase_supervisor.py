@@ -40,6 +40,8 @@ Layer: systems.  numpy, pydrake and `phases` only.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from pydrake.common.value import AbstractValue
@@ -212,9 +214,12 @@ class PhaseSupervisor(LeafSystem):
 
     def _calc_object(self, context, output: BasicVector) -> None:
         state, timeline = self._unpacked.Eval(context)
+        # The measured pads only where the reference is their midpoint.
+        pads = (self._pads.Eval(context)
+                if math.isnan(state.t_switch) or not math.isnan(state.t_exit)
+                else None)
         output.SetFromVector(phases.object_reference(
-            state, context.get_time(), self._rows(self._pads, context),
-            self._p, timeline=timeline))
+            state, context.get_time(), pads, self._p, timeline=timeline))
 
     def _calc_decision(self, context, output: BasicVector) -> None:
         phase = Phase(int(self._value(context)[0]))

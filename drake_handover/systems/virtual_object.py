@@ -179,8 +179,8 @@ class VirtualObjectPlanner(LeafSystem):
         f.since_sample = x[_I_SINCE]
         f.rejections = int(x[_I_REJ])
         f.initialised = bool(x[_I_INIT] > 0.5)
-        self._vo.v = x[_S_VEL]
-        self._vo.a = x[_S_ACC]
+        self._vo.vl = x[_S_VEL].tolist()
+        self._vo.al = x[_S_ACC].tolist()
 
     def _pack(self, last, axis, started) -> np.ndarray:
         """The internal state vector of the filter and the virtual object."""
@@ -257,8 +257,8 @@ class VirtualObjectPlanner(LeafSystem):
         if x[_I_STARTED] < 0.5:
             vo.reset(pads.mean(axis=0))
         else:
-            vo.x = context.get_discrete_state(self._groups[
-                "virtual_object"]).get_value() - vo.intercept
+            vo.xl = (context.get_discrete_state(self._groups[
+                "virtual_object"]).get_value() - vo.intercept).tolist()
 
         # 2.-3. The virtual object, eq. (14), `substeps` steps of h; within
         # the update the pads move on along their measured velocities.
