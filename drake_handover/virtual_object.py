@@ -202,6 +202,20 @@ class VirtualObjectParams:
             fail("max_accel", self.max_accel, "> 0")
 
 
+class _Floats3Attribute:
+    """An attribute `name` kept as a list of 3 floats in `namel`, given
+    and taken as an array."""
+
+    def __set_name__(self, owner, name):
+        self._list = name + "l"
+
+    def __get__(self, obj, owner=None):
+        return self if obj is None else np.array(getattr(obj, self._list))
+
+    def __set__(self, obj, value):
+        setattr(obj, self._list, _floats3(value))
+
+
 class VirtualObject:
     """The virtual object of eq. (14) (reading above), with n_arms grab points.
 
@@ -222,29 +236,9 @@ class VirtualObject:
         self.xl, self.vl, self.al = [0.0] * 3, [0.0] * 3, [0.0] * 3
         self.gamma = 0.0
 
-    @property
-    def x(self) -> np.ndarray:
-        return np.array(self.xl)
-
-    @x.setter
-    def x(self, value) -> None:
-        self.xl = _floats3(value)
-
-    @property
-    def v(self) -> np.ndarray:
-        return np.array(self.vl)
-
-    @v.setter
-    def v(self, value) -> None:
-        self.vl = _floats3(value)
-
-    @property
-    def a(self) -> np.ndarray:
-        return np.array(self.al)
-
-    @a.setter
-    def a(self, value) -> None:
-        self.al = _floats3(value)
+    x = _Floats3Attribute()
+    v = _Floats3Attribute()
+    a = _Floats3Attribute()
 
     # -- state -----------------------------------------------------------
     def reset(self, position_world, velocity=None):

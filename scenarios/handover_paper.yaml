@@ -90,6 +90,9 @@ planner:
   coupling: 3.0
   opening: 0.08
   opening_distance: 0.15
+  # As handover.yaml: updated every 2.5 ms, eq. (14) in 2 substeps.
+  period_s: 0.0025
+  substeps: 2
 impedance:
   stiffness: [400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0]
   damping: [40.0, 40.0, 40.0, 40.0, 40.0, 40.0, 40.0]

@@ -12,7 +12,12 @@ Each period (`planner.period_s`, from `planner.offset_s`) it
 2. measures both pads (position and velocity) from `robot_state` by forward
    kinematics on its own context of the arms plant;
 3. steps the virtual object x^v (eq. 14 with the coupling U_i of eq. 15)
-   with gamma(x^e - x_IC) and the pads' errors;
+   with gamma(x^e - x_IC) and the pads' errors: `planner.substeps` steps
+   of period_s / substeps, each after a filter prediction, the pads moving
+   on along their measured velocities (the hand-over: 2 steps of 1.25 ms
+   every 2.5 ms, which still sees every 240 Hz sample; substeps keep
+   eq. (14)'s step near the 1 ms it was tuned at, since one 5 ms step of
+   the stiff arm coupling dropped the box on 1 seed in 50);
 4. outputs each arm's desired pad state: position x_i^v (the grab point
    pushed out along the grab axis by half the width, the standoff and an
    opening that closes, smoothstep over `opening_distance`, as the virtual
@@ -154,12 +159,14 @@ class VirtualObjectPlanner(LeafSystem):
         x = context.get_discrete_state(self._internal).get_value()
         output.SetFromVector(x[0:6])          # filter rows p, v
 
-    def pad_states(self, robot_state):
-        """(positions (2, 3), velocities (2, 3), +z normals (2, 3))."""
+    def pad_states(self, robot_state, with_normals: bool = True):
+        """(positions (2, 3), velocities (2, 3), +z normals (2, 3); None
+        unless with_normals)."""
         x = np.asarray(robot_state)
         plant, ctx, W = self._plant, self._pctx, self._world
         plant.SetPositionsAndVelocities(ctx, x)
-        pos, vel, z = np.empty((2, 3)), np.empty((2, 3)), np.empty((2, 3))
+        pos, vel = np.empty((2, 3)), np.empty((2, 3))
+        z = np.empty((2, 3)) if with_normals else None
         v = x[self._nq:]
         for i, frame in enumerate(self._pads):
             X = frame.CalcPoseInWorld(ctx)
@@ -167,7 +174,8 @@ class VirtualObjectPlanner(LeafSystem):
                 ctx, JacobianWrtVariable.kV, frame, self._zero3, W, W)
             pos[i] = X.translation()
             vel[i] = J @ v
-            z[i] = X.rotation().matrix()[:, 2]
+            if with_normals:
+                z[i] = X.rotation().matrix()[:, 2]
         return pos, vel, z
 
     def _load(self, x):
@@ -230,7 +238,7 @@ class VirtualObjectPlanner(LeafSystem):
         f.predict(h)
         valid_l, valid_r = valid[0] > 0.5, valid[1] > 0.5
         # (A NaN in the held sample: never equal, a new sample.)
-        if (valid_l or valid_r) and not bool(np.all(g == last)):
+        if (valid_l or valid_r) and not (g == last).all():
             last = g
             gl, gr = g[:3], g[3:]
             if valid_l and valid_r:
@@ -253,7 +261,8 @@ class VirtualObjectPlanner(LeafSystem):
             discrete_state.set_value(self._internal,
                                      self._pack(last, axis, 0.0))
             return
-        pads, pad_vels, _ = self.pad_states(self._state_in.Eval(context))
+        pads, pad_vels, _ = self.pad_states(self._state_in.Eval(context),
+                                            with_normals=False)
         if x[_I_STARTED] < 0.5:
             vo.reset(pads.mean(axis=0))
         else:
@@ -274,7 +283,9 @@ class VirtualObjectPlanner(LeafSystem):
             # opening smoothstep'(s) d gap/dt / D, with d gap/dt from the
             # filtered object velocity and the virtual object's (a finite
             # difference would differentiate each mocap sample's step).
-            d = [xe[k] - (xv[k] + self._ic[k]) for k in range(3)]
+            ic = self._ic
+            d = (xe[0] - (xv[0] + ic[0]), xe[1] - (xv[1] + ic[1]),
+                 xe[2] - (xv[2] + ic[2]))
             gap = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
             s_open = gap / self._opening_distance
             extra = self._opening * _smoothstep(s_open)
@@ -288,7 +299,8 @@ class VirtualObjectPlanner(LeafSystem):
             # grab_offsets(...) of the points +-axis, without
             # re-normalising.
             reach = self._half + extra + self._standoff
-            offsets = [[reach * a for a in ax], [-reach * a for a in ax]]
+            offsets = [[reach * ax[0], reach * ax[1], reach * ax[2]],
+                       [-reach * ax[0], -reach * ax[1], -reach * ax[2]]]
             vo.step_floats(h, xe, xd, xa, offsets, P, V)
 
         # 4. The arms' references (eq. 16): the grab points x^v + o_i and
