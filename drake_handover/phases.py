@@ -312,17 +312,17 @@ def _approach(state: SupervisorState, u: SupervisorInputs,
               p: PhaseParams) -> SupervisorState:
     """The closing gate: near, slow, aligned (or timed out), for the dwell."""
     t = u.t
-    speed = np.linalg.norm(u.object_velocity)
-    near = near_evidence(u.mean_relative, p) and speed <= p.close_max_speed
+    # (Each input read only where it decides: `u` may evaluate lazily.)
+    near = near_evidence(u.mean_relative, p) and bool(
+        np.linalg.norm(u.object_velocity) <= p.close_max_speed)
     t_slow = state.t_slow
     if not near:
         t_slow = math.nan
     elif math.isnan(t_slow):
         t_slow = t
-    aligned = bool(np.all(np.linalg.norm(
+    near = near and (bool(np.all(np.linalg.norm(
         tangential_offsets(u.mean_relative, u.planner_normals), axis=1)
-        <= p.align_tolerance))
-    near = near and (aligned or t - t_slow >= p.align_timeout_s - 1e-9)
+        <= p.align_tolerance)) or t - t_slow >= p.align_timeout_s - 1e-9)
     t_near = state.t_near
     if not near:
         t_near = math.nan

@@ -93,13 +93,13 @@ class ObjectTimeline:
 def object_trajectory(timeline: ObjectTimeline, t: float):
     """(p, v, a) of the desired object centre at time t: the timeline's
     moves as minimum-jerk segments."""
-    pos, vel, acc = (np.array(timeline.start, float), np.zeros(3),
-                     np.zeros(3))
-    for start, duration, a, move in timeline._moves:
-        if t < start:
+    current = None                    # the last move that has started
+    for move in timeline._moves:
+        if t < move[0]:
             break
-        s, ds, dds = min_jerk((t - start) / duration)
-        pos = a + s * move
-        vel = ds / duration * move
-        acc = dds / duration ** 2 * move
-    return pos, vel, acc
+        current = move
+    if current is None:
+        return np.array(timeline.start, float), np.zeros(3), np.zeros(3)
+    start, duration, a, move = current
+    s, ds, dds = min_jerk((t - start) / duration)
+    return a + s * move, ds / duration * move, dds / duration ** 2 * move

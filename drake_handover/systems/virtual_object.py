@@ -306,16 +306,18 @@ class VirtualObjectPlanner(LeafSystem):
         # 4. The arms' references (eq. 16): the grab points x^v + o_i and
         # their velocity xd^v; the opening moves each along the grab axis,
         # so its rate is fed forward too (left: +axis, right: -axis).
-        position = vo.position
+        # (On Python floats, like the steps.)
+        x, v, ic, r = vo.xl, vo.vl, self._ic, extra_rate
+        position = [x[0] + ic[0], x[1] + ic[1], x[2] + ic[2]]
         groups = self._groups
         discrete_state.set_value(self._internal, self._pack(last, axis, 1.0))
-        discrete_state.set_value(groups["desired_pad_positions"],
-                                 (position + np.array(offsets)).reshape(-1))
-        discrete_state.set_value(groups["desired_pad_velocities"],
-                                 np.concatenate([vo.v + extra_rate * axis,
-                                                 vo.v + -extra_rate * axis]))
-        discrete_state.set_value(groups["desired_pad_normals"],
-                                 np.concatenate([-axis, axis]))
+        discrete_state.set_value(groups["desired_pad_positions"], [
+            position[k] + o[k] for o in offsets for k in range(3)])
+        discrete_state.set_value(groups["desired_pad_velocities"], [
+            v[0] + r * ax[0], v[1] + r * ax[1], v[2] + r * ax[2],
+            v[0] + -r * ax[0], v[1] + -r * ax[1], v[2] + -r * ax[2]])
+        discrete_state.set_value(groups["desired_pad_normals"], [
+            -ax[0], -ax[1], -ax[2], ax[0], ax[1], ax[2]])
         discrete_state.set_value(groups["gamma"], [vo.gamma])
         discrete_state.set_value(groups["virtual_object"], position)
 
