@@ -127,6 +127,7 @@ class PhaseSupervisor(LeafSystem):
             "grabs": self._grabs, "mean_relative": self._mean_rel,
             "planner_normals": self._plan_n}
         self._state = self.DeclareDiscreteState(_pack(SupervisorState()))
+        self._memo = None             # (state bytes, _calc_unpacked's value)
         self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0,
                                                 self._update)
         state = self.discrete_state_ticket(self._state)
@@ -177,10 +178,17 @@ class PhaseSupervisor(LeafSystem):
         return context.get_discrete_state(self._state).get_value()
 
     def _calc_unpacked(self, context, value) -> None:
-        s = _unpack(self._value(context))
-        timeline = (None if np.isnan(s.p0[0])
-                    else self._p.object_timeline(s.p0))
-        value.set_value((s, timeline))
+        # Every tick marks the state changed, but it seldom is: the last
+        # unpacking is reused when the vector is the same (a pure function
+        # of it, so the memo is right for any context).
+        x = self._value(context)
+        key = x.tobytes()
+        if self._memo is None or self._memo[0] != key:
+            s = _unpack(x)
+            timeline = (None if np.isnan(s.p0[0])
+                        else self._p.object_timeline(s.p0))
+            self._memo = (key, (s, timeline))
+        value.set_value(self._memo[1])
 
     def state(self, context) -> SupervisorState:
         """The supervisor's state in `context`."""
