@@ -235,17 +235,23 @@ class CentralizedIk(LeafSystem):
     def _x(self, context) -> np.ndarray:
         return context.get_discrete_state(self._state).value()
 
+    def _q_at(self, x, t: float, out: np.ndarray) -> np.ndarray:
+        """The reference q_d(t) = q_k + tau v_k, tau = t - t_k in [0, h],
+        clipped to the position limits, written into out (n) (np.clip's
+        per-call cost is several times that of the two ufuncs)."""
+        n = self._n
+        tau = min(max(t - x[-1], 0.0), self._dt)
+        np.multiply(x[n:2 * n], tau, out=out)
+        out += x[:n]
+        np.maximum(out, self._q_lo, out=out)
+        np.minimum(out, self._q_hi, out=out)
+        return out
+
     def _calc_desired_state(self, context, output: BasicVector) -> None:
         n = self._n
         x = self._x(context)
-        tau = min(max(context.get_time() - x[-1], 0.0), self._dt)
         out = self._desired
-        # q_k + tau v_k, clipped to the position limits (np.clip's per-call
-        # cost is several times that of the two ufuncs).
-        np.multiply(x[n:2 * n], tau, out=out[:n])
-        out[:n] += x[:n]
-        np.maximum(out[:n], self._q_lo, out=out[:n])
-        np.minimum(out[:n], self._q_hi, out=out[:n])
+        self._q_at(x, context.get_time(), out[:n])
         out[n:] = x[n:2 * n]
         output.SetFromVector(out)
 
@@ -319,9 +325,8 @@ class CentralizedIk(LeafSystem):
         (q_d(t), v_new, t): the reference's next segment."""
         n = self._n
         x = self._x(context)
-        tau = min(max(context.get_time() - x[-1], 0.0), self._dt)
         v_prev = x[n:2 * n]
-        q = np.clip(x[:n] + tau * v_prev, self._q_lo, self._q_hi)
+        q = self._q_at(x, context.get_time(), np.empty(n))
         kinematics = self._pad_kinematics(q)
         v = self.solve(q, np.asarray(self._p_in.Eval(context)),
                        np.asarray(self._v_in.Eval(context)),
