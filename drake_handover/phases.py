@@ -57,7 +57,8 @@ v and a of x_d are continuous at the re-entry (`object_reference`). The
 timed release waits for the contact: a box held by u2 after a lost contact
 is never let go.
 
-`step(state, inputs, params) -> state` is the transition at one tick.
+`step(state, inputs, params) -> state` is the transition at one tick; it
+returns `state` itself when nothing changed.
 Times in s, positions in m, world frame; pads as (2, 3) rows (left, right).
 """
 
@@ -311,17 +312,17 @@ def _approach(state: SupervisorState, u: SupervisorInputs,
               p: PhaseParams) -> SupervisorState:
     """The closing gate: near, slow, aligned (or timed out), for the dwell."""
     t = u.t
-    speed = np.linalg.norm(u.object_velocity)
-    near = near_evidence(u.mean_relative, p) and speed <= p.close_max_speed
+    # (Each input read only where it decides: `u` may evaluate lazily.)
+    near = near_evidence(u.mean_relative, p) and bool(
+        np.linalg.norm(u.object_velocity) <= p.close_max_speed)
     t_slow = state.t_slow
     if not near:
         t_slow = math.nan
     elif math.isnan(t_slow):
         t_slow = t
-    aligned = bool(np.all(np.linalg.norm(
+    near = near and (bool(np.all(np.linalg.norm(
         tangential_offsets(u.mean_relative, u.planner_normals), axis=1)
-        <= p.align_tolerance))
-    near = near and (aligned or t - t_slow >= p.align_timeout_s - 1e-9)
+        <= p.align_tolerance)) or t - t_slow >= p.align_timeout_s - 1e-9)
     t_near = state.t_near
     if not near:
         t_near = math.nan
@@ -330,7 +331,14 @@ def _approach(state: SupervisorState, u: SupervisorInputs,
     if near and t - t_near >= p.close_dwell_s - 1e-9:
         return dataclasses.replace(state, phase=Phase.CLOSING, t_close=t,
                                    t_near=t_near, t_slow=t_slow)
+    if _same(t_near, state.t_near) and _same(t_slow, state.t_slow):
+        return state                  # unchanged (the caller need not copy)
     return dataclasses.replace(state, t_near=t_near, t_slow=t_slow)
+
+
+def _same(a: float, b: float) -> bool:
+    """a == b, NaN equal to NaN (both: not yet)."""
+    return a == b or (math.isnan(a) and math.isnan(b))
 
 
 def closing_offset(t_close: float, t: float,
@@ -387,15 +395,19 @@ def exit_references(state: SupervisorState, t: float, p: PhaseParams):
 
 
 def object_reference(state: SupervisorState, t: float, pads,
-                     p: PhaseParams) -> np.ndarray:
+                     p: PhaseParams, timeline=None) -> np.ndarray:
     """[p, v, a] (9) of the desired object centre (eq. 26's x_d): before
     the switch and after a safe exit the pads' midpoint at rest, then the
-    object timeline, blended in from `p_reentry` after a re-entry."""
+    object timeline, blended in from `p_reentry` after a re-entry.
+    `timeline`: `p.object_timeline(state.p0)` if the caller has it."""
     if math.isnan(state.t_switch) or not math.isnan(state.t_exit):
-        mid = np.asarray(pads).reshape(2, 3).mean(0)
-        return np.concatenate([mid, np.zeros(6)])
-    pos, vel, acc = object_trajectory(p.object_timeline(state.p0),
-                                      t - state.t_switch)
+        pads = np.asarray(pads).reshape(2, 3)
+        out = np.zeros(9)
+        out[:3] = (pads[0] + pads[1]) * 0.5      # the midpoint
+        return out
+    if timeline is None:
+        timeline = p.object_timeline(state.p0)
+    pos, vel, acc = object_trajectory(timeline, t - state.t_switch)
     if not math.isnan(state.t_reentry):
         T = p.regrasp_blend_s
         s, ds, dds = min_jerk((t - state.t_reentry) / T)

@@ -18,6 +18,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -71,6 +72,12 @@ class ObjectTimeline:
                 (self.carry_start_s, self.carry_duration_s, lifted, above),
                 (self.lower_start_s, self.lower_duration_s, above, placed))
 
+    @cached_property
+    def _moves(self):
+        """segments() with each move's displacement, built once (the
+        timeline is frozen; object_trajectory runs every control step)."""
+        return tuple((t0, T, a, b - a) for t0, T, a, b in self.segments())
+
     def knots(self, t_end: float):
         """(breaks (7), samples (3 x 7)): the waypoints at the moves' ends,
         held from 0 and until t_end."""
@@ -86,13 +93,13 @@ class ObjectTimeline:
 def object_trajectory(timeline: ObjectTimeline, t: float):
     """(p, v, a) of the desired object centre at time t: the timeline's
     moves as minimum-jerk segments."""
-    pos, vel, acc = (np.array(timeline.start, float), np.zeros(3),
-                     np.zeros(3))
-    for start, duration, a, b in timeline.segments():
-        if t < start:
+    current = None                    # the last move that has started
+    for move in timeline._moves:
+        if t < move[0]:
             break
-        s, ds, dds = min_jerk((t - start) / duration)
-        pos = a + s * (b - a)
-        vel = ds / duration * (b - a)
-        acc = dds / duration ** 2 * (b - a)
-    return pos, vel, acc
+        current = move
+    if current is None:
+        return np.array(timeline.start, float), np.zeros(3), np.zeros(3)
+    start, duration, a, move = current
+    s, ds, dds = min_jerk((t - start) / duration)
+    return a + s * move, ds / duration * move, dds / duration ** 2 * move

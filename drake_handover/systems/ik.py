@@ -43,11 +43,12 @@ Layer: systems.  The robot diagram is built by the caller (scene.make_robot_diag
 from __future__ import annotations
 
 import ctypes
+import math
 import os
 
 import numpy as np
 
-from pydrake.common.value import AbstractValue
+from pydrake.common.value import Value
 from pydrake.multibody.inverse_kinematics import (
     DifferentialInverseKinematicsSystem as DiffIk)
 from pydrake.multibody.math import SpatialVelocity
@@ -57,6 +58,8 @@ from pydrake.systems.framework import BasicVector, BusValue, LeafSystem
 from drake_handover.scenario import IkConfig
 
 _LIBC = ctypes.CDLL(None)
+# The bus entries' value type (AbstractValue.Make looks it up per call).
+_SPATIAL_VELOCITY_VALUE = Value[SpatialVelocity]
 
 
 class _QuietStdout:
@@ -84,7 +87,7 @@ def _cross(a, b) -> np.ndarray:
 
 
 def _clip(vec, limit):
-    n = float(np.linalg.norm(vec))
+    n = math.sqrt(float(vec @ vec))         # = np.linalg.norm, cheaper
     return vec if n <= limit else vec * (limit / n)
 
 
@@ -178,6 +181,7 @@ class CentralizedIk(LeafSystem):
         self._ik = DiffIk(recipe, "world", self._checker, DofMask(n, True),
                           horizon, 1.0, v_limit)
         self._ik_context = self._ik.CreateDefaultContext()
+        self._commanded = self._ik.get_output_port_commanded_velocity()
         self._fixed_q = self._ik.get_input_port_position().FixValue(
             self._ik_context, self._q_nominal)
         self._ik.get_input_port_nominal_posture().FixValue(
@@ -198,6 +202,7 @@ class CentralizedIk(LeafSystem):
         x0 = np.concatenate([self._q_nominal, np.zeros(2 * n),
                              np.zeros(6), [0.0]])
         self._state = self.DeclareDiscreteState(x0)
+        self._desired = np.empty(2 * n)     # desired_state's scratch
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._update)
         dep = {self.discrete_state_ticket(self._state)}
@@ -230,12 +235,25 @@ class CentralizedIk(LeafSystem):
     def _x(self, context) -> np.ndarray:
         return context.get_discrete_state(self._state).value()
 
+    def _q_at(self, x, t: float, out: np.ndarray) -> np.ndarray:
+        """The reference q_d(t) = q_k + tau v_k, tau = t - t_k in [0, h],
+        clipped to the position limits, written into out (n) (np.clip's
+        per-call cost is several times that of the two ufuncs)."""
+        n = self._n
+        tau = min(max(t - x[-1], 0.0), self._dt)
+        np.multiply(x[n:2 * n], tau, out=out)
+        out += x[:n]
+        np.maximum(out, self._q_lo, out=out)
+        np.minimum(out, self._q_hi, out=out)
+        return out
+
     def _calc_desired_state(self, context, output: BasicVector) -> None:
         n = self._n
         x = self._x(context)
-        tau = min(max(context.get_time() - x[-1], 0.0), self._dt)
-        q = np.clip(x[:n] + tau * x[n:2 * n], self._q_lo, self._q_hi)
-        output.SetFromVector(np.concatenate([q, x[n:2 * n]]))
+        out = self._desired
+        self._q_at(x, context.get_time(), out[:n])
+        out[n:] = x[n:2 * n]
+        output.SetFromVector(out)
 
     def _pad_kinematics(self, q):
         self._plant.SetPositions(self._plant_context, q)
@@ -263,16 +281,15 @@ class CentralizedIk(LeafSystem):
             v = v_ff[3 * i:3 * i + 3] + P.position_gain * (
                 p_d[3 * i:3 * i + 3] - pads[i])
             nd = n_d[3 * i:3 * i + 3]
-            nn = np.linalg.norm(nd)
+            nn = math.sqrt(float(nd @ nd))
             w = np.zeros(3) if nn < 1e-9 else (P.rotation_gain / nn) * \
                 _cross(z[i], nd)
-            bus.Set(name, AbstractValue.Make(SpatialVelocity(
+            bus.Set(name, _SPATIAL_VELOCITY_VALUE(SpatialVelocity(
                 _clip(w, P.max_angular_speed), _clip(v, P.max_speed))))
         self._fixed_bus.GetMutableData().set_value(bus)
         self._fixed_q.GetMutableData().get_mutable_value().SetFromVector(q_d)
         with self._quiet:
-            v = np.array(self._ik.get_output_port_commanded_velocity().Eval(
-                self._ik_context))
+            v = np.array(self._commanded.Eval(self._ik_context))
         return v
 
     def set_nominal_posture(self, q) -> None:
@@ -308,9 +325,8 @@ class CentralizedIk(LeafSystem):
         (q_d(t), v_new, t): the reference's next segment."""
         n = self._n
         x = self._x(context)
-        tau = min(max(context.get_time() - x[-1], 0.0), self._dt)
         v_prev = x[n:2 * n]
-        q = np.clip(x[:n] + tau * v_prev, self._q_lo, self._q_hi)
+        q = self._q_at(x, context.get_time(), np.empty(n))
         kinematics = self._pad_kinematics(q)
         v = self.solve(q, np.asarray(self._p_in.Eval(context)),
                        np.asarray(self._v_in.Eval(context)),
