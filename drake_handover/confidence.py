@@ -119,6 +119,9 @@ class ConfidenceParams:
     max_gap: int = 0
     #: model "trend" only: its own window length (>= 3); None = window.
     trend_window: Optional[int] = None
+    #: q, the variance (m^2) the true distance gains per update without a
+    #: valid sample (a random walk, `inflated_variance`); 0: none.
+    drift_var: float = 0.0
 
     def __post_init__(self):
         if not isinstance(self.window, (int, np.integer)) or self.window < 2:
@@ -146,6 +149,39 @@ class ConfidenceParams:
         if self.model == "trend" and self.max_gap > 0:
             fail("max_gap", self.max_gap,
                  "0 with model trend (it has no staleness rule)")
+        if not (self.drift_var >= 0 and math.isfinite(self.drift_var)):
+            fail("drift_var", self.drift_var, "a finite number >= 0")
+        if self.model == "trend" and self.drift_var > 0:
+            fail("drift_var", self.drift_var,
+                 "0 with model trend (it has no staleness rule)")
+
+
+def evidence_window(window: int, ratio: float, sigma: float | None,
+                    delta: float) -> int:
+    """T_k sized by the evidence it needs: the least T >= `window` whose
+    window mean's std s = sigma~ / sqrt(T) is at most delta / ratio,
+    T = max(window, ceil((ratio sigma~ / delta)^2)); `window` when ratio
+    is 0 or sigma~ is estimated (None).  With d = 1 and a distance that
+    is 0, P of eq. (8) is 2 Phi(ratio) - 1, and P > delta_p needs the
+    window mean within delta (1 - z / ratio) of 0 (z the delta_p
+    quantile), at every sigma~: the same operating point in metres."""
+    if ratio <= 0 or sigma is None:
+        return int(window)
+    need = (ratio * float(sigma) / float(delta)) ** 2
+    return max(int(window), int(math.ceil(need - 1e-9)))
+
+
+def inflated_variance(base_var, gap, drift_var: float):
+    """The staleness law: the distance estimate's variance after `gap`
+    updates without a valid sample, base_var + gap q.  The window's
+    evidence is about the time of its newest sample; the true distance
+    then walks as a random walk of variance q per update, so
+    Delta_now | data ~ N(m, s^2 + gap q).  P of a window in contact thus
+    decays toward 0 only as the walk's spread passes delta
+    (2 Phi(delta / s) - 1 <= 0.01 needs s >= 80 delta), and can never
+    rise above delta_p without a fresh sample (P <= 2 Phi(delta / s) - 1,
+    decreasing in s)."""
+    return base_var + gap * drift_var
 
 
 def relative_noise_std(sigma_system: float, sigma_agent: float) -> float:
@@ -176,13 +212,17 @@ def chi_mean(d: int) -> float:
 
 
 def probability_from_sums(params: ConfidenceParams, count, sum_x, sum_x2,
-                          sum_r, sum_r2) -> tuple[np.ndarray, np.ndarray]:
+                          sum_r, sum_r2, gap=None
+                          ) -> tuple[np.ndarray, np.ndarray]:
     """P of eq. (8) and the distance estimate, from a window's sums.
 
     count (n,), sum_x (n, d) = sum of relative vectors, sum_x2 (n,) = sum of
     ||x||^2, sum_r (n,) = sum of ||x||, sum_r2 (n,) = sum of ||x||^2 (same as
     sum_x2; kept apart for clarity of the two families).  Returns
     (probability (n,), estimated_distance (n,)); P = 0 where count < T_k.
+    gap (n,): updates since each window's newest valid sample; with
+    params.drift_var > 0 the estimate's variance is inflated by the
+    staleness law (`inflated_variance`).
     """
     T, d, delta = params.window, params.dim, params.delta
     count = np.asarray(count, dtype=float)
@@ -190,12 +230,18 @@ def probability_from_sums(params: ConfidenceParams, count, sum_x, sum_x2,
     n_safe = np.maximum(count, 1.0)
     mean = sum_x / n_safe[:, None]
     mean_sq = np.einsum("ij,ij->i", mean, mean)
+    extra = (None if gap is None or params.drift_var <= 0
+             or not np.any(gap) else
+             inflated_variance(0.0, np.asarray(gap, float), params.drift_var))
     if params.model == "posterior":
-        p, estimate = _posterior(params, full, mean_sq, n_safe, sum_x2)
+        p, estimate = _posterior(params, full, mean_sq, n_safe, sum_x2,
+                                 extra)
         return p, np.where(count > 0, estimate, np.nan)
     mu = sum_r / n_safe
     var = np.maximum(sum_r2 - n_safe * mu * mu, 0.0) / np.maximum(
         n_safe - 1.0, 1.0)
+    if extra is not None:
+        var = var + extra
     std = np.sqrt(var)
     estimate = mu
     step = std <= _STEP_RATIO * delta
@@ -214,31 +260,50 @@ def probability_from_sums(params: ConfidenceParams, count, sum_x, sum_x2,
     return p, estimate
 
 
-def _posterior(params: ConfidenceParams, full, mean_sq, n_safe, sum_x2):
+def _posterior(params: ConfidenceParams, full, mean_sq, n_safe, sum_x2,
+               extra=None):
     """The posterior model's (P, ||m||); ncx2 only inside the band of ||m||
-    where P is neither 0 nor 1 (bounds above `_one_radius`)."""
+    where P is neither 0 nor 1 (bounds above `_one_radius`); `extra` (n,)
+    the staleness law's added variance (None: none)."""
     T, d, delta = params.window, params.dim, params.delta
     estimate = np.sqrt(mean_sq)
-    if params.noise_std is not None:
+    if params.noise_std is not None and extra is None:
         # One sigma~ for every window: scalar arithmetic, same values.
         sigma = float(params.noise_std)
         if sigma <= _STEP_RATIO * delta:
             return (full & (estimate <= delta)).astype(float), estimate
         s2 = sigma * sigma / T
         step = np.False_
+    elif params.noise_std is not None:
+        sigma = float(params.noise_std)
+        s2 = inflated_variance(sigma * sigma / T, extra, 1.0)
+        step = s2 <= (_STEP_RATIO * delta) ** 2
+        s2 = np.where(step, 1.0, s2)
     else:
         resid = np.maximum(sum_x2 - n_safe * mean_sq, 0.0)
         sigma = np.sqrt(resid / (np.maximum(n_safe - 1.0, 1.0) * d))
-        step = sigma <= _STEP_RATIO * delta
-        s2 = np.where(step, 1.0, sigma * sigma) / T
+        if extra is None:
+            step = sigma <= _STEP_RATIO * delta
+            s2 = np.where(step, 1.0, sigma * sigma) / T
+        else:
+            s2 = sigma * sigma / T + extra
+            step = s2 <= (_STEP_RATIO * delta) ** 2
+            s2 = np.where(step, 1.0, s2)
     s = np.sqrt(s2)
     p = (full & (estimate <= delta - _one_radius(d) * s)).astype(float)
     band = full & ~step & (p == 0.0) & (estimate < delta + _Z_ZERO * s)
     if band.any():
         s2_band = s2 if np.ndim(s2) == 0 else s2[band]
-        with np.errstate(over="ignore", invalid="ignore"):
-            value = special.chndtr(delta * delta / s2_band, d,
-                                   mean_sq[band] / s2_band)
+        if d == 1:
+            # ncx2 with one degree of freedom: |N(m, s^2)| within delta,
+            # two normal CDFs (what the scalar path computes too).
+            sb, eb = np.sqrt(s2_band), estimate[band]
+            value = special.ndtr((delta - eb) / sb) - special.ndtr(
+                (-delta - eb) / sb)
+        else:
+            with np.errstate(over="ignore", invalid="ignore"):
+                value = special.chndtr(delta * delta / s2_band, d,
+                                       mean_sq[band] / s2_band)
         p[band] = np.clip(np.nan_to_num(value, nan=0.0), 0.0, 1.0)
     if np.ndim(step):
         p = np.where(step & full, (estimate <= delta).astype(float), p)

@@ -203,6 +203,22 @@ def dwell_allows(since, t: float, min_dwell_s: float):
 
 # ---- one tick ---------------------------------------------------------------
 
+def step_confidence_scalar(mode: int, since: float, t: float, value: float,
+                           entry: float, exit: float, min_dwell_s: float
+                           ) -> int:
+    """`step` of the ``confidence`` rule for one run, in plain Python
+    floats (the Drake selector's per-tick path): the mode after the tick
+    (a switch iff it differs from `mode`).  Same semantics, NaN included:
+    a NaN P wants FREE from FREE and CONTACT from CONTACT."""
+    if mode == FREE:
+        want = CONTACT if value > entry else FREE
+    else:
+        want = FREE if value <= exit else CONTACT
+    if want != mode and t - since >= min_dwell_s - DWELL_EPS:
+        return want
+    return mode
+
+
 def step(params: RuleParams, state: RuleState, t: float, value
          ) -> tuple[RuleState, np.ndarray]:
     """One tick at time t with decision values `value` (n,): the new state

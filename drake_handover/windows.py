@@ -26,8 +26,10 @@ import math
 import numpy as np
 from scipy import special
 
-from drake_handover.confidence import (_STEP_RATIO, ConfidenceParams,
-                                       chi_mean, probability_from_sums)
+from drake_handover.confidence import (_STEP_RATIO, _Z_ZERO,
+                                       ConfidenceParams, _one_radius,
+                                       chi_mean, inflated_variance,
+                                       probability_from_sums)
 from drake_handover.errors import fail
 
 
@@ -166,12 +168,16 @@ class WindowBank:
         if valid is not None:
             ok &= np.asarray(valid, dtype=bool).reshape(self.n)
         if p.max_gap > 0:
-            self.gap = np.where(ok, 0, self.gap + 1)
-            stale = np.nonzero((self.gap >= p.max_gap) & (self.count > 0))[0]
+            stale = np.nonzero((np.where(ok, 0, self.gap + 1) >= p.max_gap)
+                               & (self.count > 0))[0]
             if stale.size:
                 self._empty(stale)
         if p.outlier_gate > 0 and ok.any():
             ok = self._gate(rel, ok)
+        if p.max_gap > 0 or p.drift_var > 0:
+            # Updates since the newest sample that entered the window (a
+            # sample the gate rejects is no evidence of the window's).
+            self.gap = np.where(ok, 0, self.gap + 1)
         idx = np.nonzero(ok)[0]
         if idx.size == self.n:
             self._push_all(rel)
@@ -180,7 +186,8 @@ class WindowBank:
         if not self.with_probability:
             return
         fresh, self.estimated_distance = probability_from_sums(
-            p, self.count, self.sum_x, self.sum_x2, self.sum_r, self.sum_r2)
+            p, self.count, self.sum_x, self.sum_x2, self.sum_r, self.sum_r2,
+            self.gap)
         # Not full: P held at its last full-window value.
         self.held = np.where(self.count >= p.window, fresh, self.held)
         self.probability = self.held
@@ -307,14 +314,36 @@ def make_bank(params: ConfidenceParams, n: int, with_probability=True):
     return WindowBank(params, n, with_probability=with_probability)
 
 
+def _median(values) -> float:
+    """np.median of a short sequence of floats, in plain Python (the same
+    value: the middle one, or the mean of the two middle ones)."""
+    v = sorted(values)
+    m = len(v) // 2
+    return v[m] if len(v) % 2 else (v[m - 1] + v[m]) / 2.0
+
+
+def _ndtr(x: float) -> float:
+    """Phi(x) in plain floats (scipy's ndtr is erfc-based the same way)."""
+    return 0.5 * math.erfc(-x * _SQRT1_2)
+
+
+_SQRT1_2 = math.sqrt(0.5)
+
+
 def _probability_scalar(params: ConfidenceParams, count: int, sum_x,
-                        sum_x2: float, sum_r: float) -> tuple[float, float]:
+                        sum_x2: float, sum_r: float,
+                        gap: int = 0) -> tuple[float, float]:
     """`probability_from_sums` for one window, in plain Python floats (the
     scalar path: the same formulas without numpy's per-call overhead)."""
     T, d, delta = params.window, params.dim, params.delta
     if count == 0:
         return 0.0, math.nan
-    mean_sq = sum(s * s for s in sum_x) / (count * count)
+    extra = (inflated_variance(0.0, gap, params.drift_var)
+             if gap and params.drift_var > 0 else 0.0)
+    mean_sq = 0
+    for s in sum_x:
+        mean_sq += s * s
+    mean_sq = mean_sq / (count * count)
     if params.model == "posterior":
         estimate = math.sqrt(mean_sq)
         if params.noise_std is not None:
@@ -322,14 +351,25 @@ def _probability_scalar(params: ConfidenceParams, count: int, sum_x,
         else:
             resid = max(sum_x2 - count * mean_sq, 0.0)
             sigma = math.sqrt(resid / (max(count - 1, 1) * d))
-        if sigma <= _STEP_RATIO * delta:
+        s2 = sigma * sigma / T + extra
+        if (sigma <= _STEP_RATIO * delta if extra == 0.0
+                else s2 <= (_STEP_RATIO * delta) ** 2):
             p = 1.0 if estimate <= delta else 0.0
         else:
-            s2 = sigma * sigma / T
-            p = float(special.chndtr(delta * delta / s2, d, mean_sq / s2))
+            s = math.sqrt(s2)
+            if count < T or estimate >= delta + _Z_ZERO * s:
+                p = 0.0      # the band's bound (confidence._Z_ZERO)
+            elif estimate <= delta - _one_radius(d) * s:
+                p = 1.0
+            elif d == 1:
+                p = (_ndtr((delta - estimate) / s)
+                     - _ndtr((-delta - estimate) / s))
+            else:
+                p = float(special.chndtr(delta * delta / s2, d,
+                                         mean_sq / s2))
     else:
         mu = sum_r / count
-        var = max(sum_x2 - count * mu * mu, 0.0) / max(count - 1, 1)
+        var = max(sum_x2 - count * mu * mu, 0.0) / max(count - 1, 1) + extra
         std = math.sqrt(var)
         estimate = mu
         if std <= _STEP_RATIO * delta:
@@ -355,8 +395,12 @@ class ScalarWindow:
     runs at every sensor sample.
     """
 
-    def __init__(self, params: ConfidenceParams):
+    def __init__(self, params: ConfidenceParams,
+                 with_probability: bool = True):
         self.params = params
+        # False: `update` keeps the window (its mean) and the measured
+        # distance only, as `WindowBank`'s flag.
+        self.with_probability = bool(with_probability)
         self._size = state_layout(params)["estimate"].stop
         self._gate_streak = int(math.ceil(params.window / 2.0))
         self.reset()
@@ -421,35 +465,51 @@ class ScalarWindow:
         sample time, is for the trend model's interface only)."""
         if isinstance(rel, np.ndarray):
             x = rel.ravel().tolist()
+        elif isinstance(rel, list) and all(type(v) is float for v in rel):
+            x = list(rel)
         else:
             x = [float(v) for v in np.ravel(rel)]
         if len(x) != self.params.dim:
             raise ValueError(f"rel has {len(x)} entries; allowed: "
                              f"{self.params.dim}")
-        ok = bool(valid) and all(math.isfinite(v) for v in x)
+        ok = bool(valid)
+        if ok:
+            for v in x:
+                if not math.isfinite(v):
+                    ok = False
+                    break
         max_gap = self.params.max_gap
-        if max_gap > 0:
-            self.gap = 0 if ok else self.gap + 1
-            if self.gap >= max_gap and self.count > 0:
-                self.reset_window()
+        if max_gap > 0 and not ok and self.gap + 1 >= max_gap \
+                and self.count > 0:
+            self.reset_window()
         if ok and self.params.outlier_gate > 0:
             ok = self._gate(x)
+        if max_gap > 0 or self.params.drift_var > 0:
+            # Updates since the newest sample that entered the window.
+            self.gap = 0 if ok else self.gap + 1
         if ok:
             self._push(x)
+        if not self.with_probability:
+            return
         fresh, self.estimated_distance = _probability_scalar(
-            self.params, self.count, self.sum_x, self.sum_x2, self.sum_r)
+            self.params, self.count, self.sum_x, self.sum_x2, self.sum_r,
+            self.gap)
         if self.count >= self.params.window:
             self.held = fresh
         self.probability = self.held
 
     def _push(self, x) -> None:
         T = self.params.window
-        r2 = sum(v * v for v in x)
+        r2 = 0
+        for v in x:
+            r2 += v * v
         r = math.sqrt(r2)
         self.measured_distance = r
         if self.count >= T:
             old = self.buf[self.head]
-            o2 = sum(v * v for v in old)
+            o2 = 0
+            for v in old:
+                o2 += v * v
             self.sum_x = [s + a - b for s, a, b in zip(self.sum_x, x, old)]
             self.sum_x2 += r2 - o2
             self.sum_r += r - math.sqrt(o2)
@@ -474,7 +534,7 @@ class ScalarWindow:
         T, d = p.window, p.dim
         if self.count < T:
             return True
-        med = np.median(np.asarray(self.buf), axis=0)
+        med = [_median(col) for col in zip(*self.buf)]
         if p.noise_std is not None:
             sigma = float(p.noise_std)
         else:

@@ -56,27 +56,38 @@ mocap:
 # (latency_s: null = the mocap's configured one).  Wrong samples: the
 # median gate at k = 6 sigma~ (an inlier fails it with probability 2e-9
 # in d = 1, 1e-7 in the closing gate's 3-D windows; a 30 mm wrong sample
-# never passes).  Dropouts: a pad
-# window without a valid sample for 0.1 s is emptied and refills while its
-# P is held (no evidence either way).
+# never passes).  Dropouts (the staleness law, drift_std): no window is
+# emptied; a pad's evidence is about the time of its newest valid sample
+# and the true gap then walks as a random walk of 1 mm/sqrt(s), so the
+# posterior variance grows by drift_std^2 x the sample's age: at the face
+# P falls below delta_p 0.23 s after the last sample (no entry on old
+# evidence) and reaches the exit threshold only after ~3.5 h without any
+# (no exit on missing evidence: P <= 0.01 needs s >= 80 delta).  Emptying after 0.1 s (max_age_s) starved
+# the windows under occlusion 0.9 (~24 valid samples/s per marker: 15
+# samples take 0.6 s, a 0.1 s gap comes every ~0.5 s).
 # Contact distance (confidence.distance: normal_gap): each pad's signed gap
 # to its grab face's plane, d = 1, along the face normal from the mocap's
 # grab axis, the pad taken as a 5 cm disc (a pad tilted against the face
 # touches it with its rim): a box sliding along the faces is no evidence
-# of lost contact.  delta = 1.8 mm: at the 6 mm standoff P ~ 1e-50
-# (sigma~ = 1 mm, T_k = 15: the window mean's std is 0.26 mm); the entry
-# needs a window mean within 1.2 mm, which the mean (lagging the closing
-# pad by half a window) reaches only after the touch (seed 0: +8 ms;
-# 2.0 mm: -7 ms).  The cost: with 3 mm marker noise the largest P is
-# 2 Phi(1.8 / 0.77) - 1 = 0.98 < delta_p: no switch.
+# of lost contact.  delta = 1.4 mm and T_k sized by the evidence
+# (evidence_ratio r = 5.4: T_k = max(15, ceil((r sigma~ / delta)^2)), so
+# the window mean's std is delta / 5.4 = 0.26 mm at every marker noise:
+# 15 samples at 1 mm, 60 at 2 mm, 134 at 3 mm).  The entry needs the
+# window mean within delta (1 - 2.33 / r) = 0.8 mm of the face, which the
+# mean (lagging the closing pad by half a window) reaches after the touch;
+# at the 6 mm standoff P ~ 1e-80.  (delta 1.8 mm at T_k = 15: entry at
+# 1.2 mm, median delay -1.9 ms on 50 seeds; with 3 mm noise its P never
+# passed 2 Phi(1.8 / 0.77) - 1 = 0.98.)
 confidence:
   window: 15
-  delta: 0.0018
+  delta: 0.0014
+  evidence_ratio: 5.4
   criterion: per_pad
   distance: normal_gap
   latency_s: null
   outlier_gate: 6.0
-  max_age_s: 0.1
+  max_age_s: 0.0
+  drift_std: 0.001
 rule:
   name: posterior_hysteresis
   selector: confidence

@@ -50,10 +50,12 @@ mocap:
 confidence:
   window: 15
   delta: 0.005
+  evidence_ratio: 5.4
   criterion: joint_6d
   latency_s: null
   outlier_gate: 6.0
-  max_age_s: 0.1
+  max_age_s: 0.0
+  drift_std: 0.001
 rule:
   name: paper_normal
   selector: confidence

@@ -60,12 +60,14 @@ confidence:
   window: 15
   # The same evidence as handover.yaml (per pad, the normal gap, delta):
   # only the rule differs.
-  delta: 0.0018
+  delta: 0.0014
+  evidence_ratio: 5.4
   criterion: per_pad
   distance: normal_gap
   latency_s: null
   outlier_gate: 6.0
-  max_age_s: 0.1
+  max_age_s: 0.0
+  drift_std: 0.001
 rule:
   name: threshold_eq2
   selector: threshold

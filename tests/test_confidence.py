@@ -267,3 +267,38 @@ def test_banded_posterior_equals_chndtr_everywhere(noise_std):
     npt.assert_array_equal(got[want == 1.0], 1.0)
     assert 0 < np.mean((got > 0) & (got < 1)) < 1
     assert np.any(got == 0.0) and np.any(got == 1.0)
+
+
+def test_evidence_window_sizes_t_k_by_the_noise():
+    # T_k = max(window, ceil((r sigma / delta)^2)): the window mean's std is
+    # at most delta / r, so a window at distance 0 reaches
+    # P = 2 Phi(r) - 1 whatever sigma (d = 1), and a window one sample
+    # shorter could not.
+    from drake_handover.confidence import evidence_window
+    from drake_handover.windows import ScalarWindow
+    delta, r = 0.0014, 5.4
+    assert evidence_window(15, 0.0, 0.003, delta) == 15
+    assert evidence_window(15, r, None, delta) == 15
+    assert evidence_window(15, r, 0.001, delta) == 15
+    for sigma, T in ((0.002, 60), (0.003, 134)):
+        assert evidence_window(15, r, sigma, delta) == T
+        for n, ok in ((T, True), (T - 1, False)):
+            w = ScalarWindow(ConfidenceParams(window=n, dim=1, delta=delta,
+                                              noise_std=sigma))
+            for _ in range(n):
+                w.update([0.0])
+            target = 2 * stats.norm.cdf(r) - 1
+            assert (w.probability >= target - 1e-12) == ok
+
+
+def test_the_switching_sizes_the_window_and_caps_it():
+    from drake_handover.chains.switching import confidence_params
+    from drake_handover.scenario import ScenarioError, load_scenario
+    sc = load_scenario("scenarios/handover.yaml")
+    sc.mocap.noise_std = 0.003
+    p = confidence_params(sc, sc.rule, 1, 0.003, 1 / 240)
+    assert p.window == 134
+    assert p.drift_var == pytest.approx(sc.confidence.drift_std ** 2 / 240)
+    sc.confidence.evidence_ratio = 400.0
+    with pytest.raises(ScenarioError, match="evidence_ratio"):
+        confidence_params(sc, sc.rule, 1, 0.003, 1 / 240)

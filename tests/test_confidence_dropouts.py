@@ -145,3 +145,90 @@ def test_bad_max_gap():
     with pytest.raises(ValueError, match="max_gap"):
         _params(model="trend")
     assert math.isnan(ScalarWindow(_params()).measured_distance)
+
+
+# ---- the staleness law (drift_var): P decays, the window is never emptied --
+
+def _drift(**kw):
+    base = dict(window=10, dim=1, delta=0.0014, noise_std=0.001,
+                outlier_gate=6.0, drift_var=4e-9)
+    base.update(kw)
+    return ConfidenceParams(**base)
+
+
+def test_drift_law_decays_p_in_an_occlusion_but_never_exits():
+    # In contact, the marker drops out for 400 samples: nothing is emptied,
+    # P decays as the variance grows by gap * q (never to the exit
+    # threshold 0.01: that needs s >= 80 delta), and the first fresh sample
+    # gives the window's own P back.
+    p = _drift()
+    x = _contact(600)[:, :1] * 0.5
+    valid = np.ones(600, bool)
+    valid[100:500] = False
+    out = _run(p, x, valid)
+    assert out[20:100].min() > 0.99
+    assert np.all(np.diff(out[100:500]) <= 1e-15)       # monotone decay
+    assert out[499] < 0.9 and out[100:500].min() > 0.01
+    assert out[500] > 0.99                               # fresh evidence
+    s = ScalarWindow(p)
+    for k in range(300):
+        s.update(x[k], valid[k])
+    assert s.count == 10 and s.gap == 200
+
+
+def test_drift_law_never_enters_on_old_evidence():
+    # P <= 2 Phi(delta / s) - 1 with s^2 = sigma^2 / T + gap q, which
+    # decreases with the gap: an open pad's window (6 mm off) never rises
+    # past delta_p without a fresh sample, however long the dropout.
+    p = _drift()
+    x = np.full((3000, 1), -0.006) + _contact(3000)[:, :1]
+    valid = np.ones(3000, bool)
+    valid[50:] = False
+    out = _run(p, x, valid)
+    assert out.max() < 0.5
+    s2 = p.noise_std ** 2 / p.window + np.arange(1, 2951) * p.drift_var
+    bound = 2 * 0.5 * (1 + np.vectorize(math.erf)(
+        p.delta / np.sqrt(2 * s2))) - 1
+    assert np.all(out[50:] <= bound + 1e-12)
+
+
+def test_drift_law_then_a_real_move_after_the_occlusion():
+    # The pad opened 20 mm during the occlusion: the first fresh samples
+    # fail the median gate, ceil(T/2) of them restart the window, and P
+    # falls to 0 once it is full of the new evidence; it never claims
+    # contact on the mixed window.
+    p = _drift()
+    x = _contact(300)[:, :1] * 0.5
+    x[150:] -= 0.02
+    valid = np.ones(300, bool)
+    valid[100:150] = False
+    out = _run(p, x, valid)
+    assert out[150:].max() < 0.99
+    assert out[150 + 5 + 10:].max() < 1e-6
+
+
+def test_drift_law_is_calibrated_when_the_truth_walks_in_a_dropout():
+    # The law's model: the distance constant over the window, then a
+    # random walk of q per update through a dropout.  P (binned) matches
+    # the frequency of |truth now| <= delta; holding the window's P
+    # instead (q = 0, what emptying-and-holding reports) is far off.
+    def error(q):
+        rng = np.random.default_rng(5)
+        n, T, steps = 8000, 15, 600
+        bank = WindowBank(_drift(window=T, drift_var=q, outlier_gate=0.0), n)
+        truth = rng.uniform(-0.003, 0.003, n)
+        for _ in range(T):
+            bank.update((truth + rng.normal(0, 0.001, n))[:, None])
+        for _ in range(steps):
+            truth = truth + rng.normal(0, math.sqrt(1e-9), n)
+            bank.update(np.full((n, 1), np.nan))
+        prob = bank.probability
+        inside = np.abs(truth) <= 0.0014
+        worst = 0.0
+        for lo, hi in ((0.0, 0.2), (0.2, 0.5), (0.5, 0.8), (0.8, 1.0)):
+            sel = (prob >= lo) & (prob <= hi)
+            assert sel.sum() > 100
+            worst = max(worst, abs(inside[sel].mean() - prob[sel].mean()))
+        return worst
+    assert error(1e-9) < 0.03
+    assert error(0.0) > 0.15

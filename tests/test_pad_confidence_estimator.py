@@ -229,3 +229,24 @@ def test_mean_relative_is_held_while_a_window_refills():
         _step(s, c, near - 0.02 * NORMALS, GRABS)
     npt.assert_allclose(s.GetOutputPort("mean_relative").Eval(c),
                         near - 0.02 * NORMALS - GRABS, atol=1e-15)
+
+
+def test_the_scalar_gaps_equal_the_numpy_ones():
+    # The estimator's per-sample path (`_gaps_scalar`, plain floats)
+    # against face_normals + normal_gaps: random poses, tilted pads, a
+    # grab point missing, a zero normal.
+    from drake_handover.systems.pad_confidence_estimator import _gaps_scalar
+    rng = np.random.default_rng(4)
+    for k in range(300):
+        grabs = np.r_[0.6, 0.2, 0.7, 0.6, -0.2, 0.7] + rng.normal(0, 0.01, 6)
+        pads = grabs + rng.normal(0, 0.005, 6)
+        z = NORMALS + rng.normal(0, 0.1, 6)
+        if k % 50 == 7:
+            grabs[1] = np.nan
+        if k % 50 == 9:
+            z[3:] = 0.0
+        for radius in (0.0, 0.05):
+            ref = normal_gaps(pads, grabs, face_normals(grabs, z), z, radius)
+            got = _gaps_scalar(pads.tolist(), grabs.tolist(), z.tolist(),
+                               radius)
+            npt.assert_allclose(got, ref, rtol=0, atol=1e-15)

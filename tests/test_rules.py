@@ -160,3 +160,26 @@ def test_rule_params_from_a_rule_config_and_bad_values():
                           "min_dwell_s")]:
         with pytest.raises(ScenarioError, match=name):
             RuleParams(**kwargs)
+
+
+@pytest.mark.parametrize("dwell", [0.0, 0.004])
+def test_scalar_confidence_step_equals_step(dwell):
+    # The Drake selector's per-tick path (plain floats) against `step`,
+    # on a noisy P around both thresholds with NaN samples.
+    rng = np.random.default_rng(2)
+    params = RuleParams("confidence", entry_threshold=0.99,
+                        exit_threshold=0.01, min_dwell_s=dwell)
+    values = rng.choice([0.0, 0.005, 0.01, 0.5, 0.99, 0.995, 1.0, np.nan],
+                        size=3000)
+    state = rules.initial_state(params, 1)
+    mode, since, switches = FREE, -math.inf, 0
+    for k, v in enumerate(values):
+        t = k * PERIOD
+        state, switched = rules.step(params, state, t, np.array([v]))
+        new = rules.step_confidence_scalar(mode, since, t, float(v), 0.99,
+                                           0.01, dwell)
+        if new != mode:
+            mode, since, switches = new, t, switches + 1
+        assert (mode, since, switches) == (
+            int(state.mode[0]), float(state.since[0]), int(state.count[0]))
+    assert switches > 20

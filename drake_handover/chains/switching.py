@@ -42,8 +42,8 @@ from typing import Optional
 
 from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
 
-from drake_handover.confidence import (ConfidenceParams, noise_std_for,
-                                       relative_noise_std)
+from drake_handover.confidence import (ConfidenceParams, evidence_window,
+                                       noise_std_for, relative_noise_std)
 from drake_handover.scenario import Scenario, ScenarioError
 from drake_handover.systems.confidence_estimator import ConfidenceEstimator
 from drake_handover.systems.pad_confidence_estimator import (
@@ -57,6 +57,8 @@ ARM_REACH_M = 1.0
 # The pads' half-size (models/iiwa14: a 0.1 x 0.1 m pad): the radius of
 # the disc the normal-gap distance takes a pad for.
 PAD_RADIUS_M = 0.05
+# The most samples a window may hold (confidence.window's cap).
+WINDOW_CAP = 10_000
 
 
 def mocap_relative_noise_std(scenario: Scenario) -> float:
@@ -83,19 +85,32 @@ def assumed_latency_s(scenario: Scenario) -> float:
 def confidence_params(scenario: Scenario, rule, dim: int,
                       derived_noise_std: float,
                       period: float | None = None) -> ConfidenceParams:
-    """The estimator's parameters: scenario.confidence's window, delta and
-    gate, `rule`'s model (and trend window), d = dim, sigma~ by the noise
-    rule; max_gap = ceil(max_age_s / period) updates (0: never stale)."""
+    """The estimator's parameters: scenario.confidence's delta and gate,
+    `rule`'s model (and trend window), d = dim, sigma~ by the noise rule;
+    T_k = confidence.window, or more when confidence.evidence_ratio asks
+    for it at this sigma~ (`confidence.evidence_window`); max_gap =
+    ceil(max_age_s / period) updates (0: never stale); the staleness
+    law's q = drift_std^2 period per update without a sample."""
     c = scenario.confidence
     max_gap = 0
     if c.max_age_s > 0 and period:
         max_gap = max(1, math.ceil(c.max_age_s / period - 1e-9))
-    return ConfidenceParams(window=int(c.window), dim=dim,
+    sigma = noise_std_for(c, derived_noise_std)
+    window = evidence_window(int(c.window), float(c.evidence_ratio), sigma,
+                             float(c.delta))
+    if window > WINDOW_CAP:
+        raise ScenarioError(
+            f"confidence.evidence_ratio: {c.evidence_ratio:g} needs a "
+            f"window of {window} samples at sigma~ = {sigma:g} m, delta = "
+            f"{c.delta:g} m; allowed: at most {WINDOW_CAP}")
+    drift_var = float(c.drift_std) ** 2 * period if period else 0.0
+    return ConfidenceParams(window=window, dim=dim,
                             delta=float(c.delta), model=rule.model,
-                            noise_std=noise_std_for(c, derived_noise_std),
+                            noise_std=sigma,
                             outlier_gate=float(c.outlier_gate),
                             max_gap=max_gap,
-                            trend_window=getattr(rule, "trend_window", None))
+                            trend_window=getattr(rule, "trend_window", None),
+                            drift_var=drift_var)
 
 
 @dataclass

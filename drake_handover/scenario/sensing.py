@@ -41,6 +41,10 @@ class ConfidenceConfig:
     # A window that has had no valid sample for this long, in seconds, is
     # stale: it is emptied and refills while P is held (>= 0; 0 never).
     max_age_s: float = spec(0.0, ge=0)
+    # Size T_k by the evidence: at least ceil((r sigma~ / delta)^2) samples, delta = r window-mean stds (>= 0; 0 off).
+    evidence_ratio: float = spec(0.0, ge=0)
+    # The staleness law: the distance walks this much per sqrt(s) without a valid sample, m/sqrt(s) (>= 0; 0 off).
+    drift_std: float = spec(0.0, ge=0)
     # The hand-over's criterion: per_pad (d = 3 per pad, P = min of the
     # pads' P) or joint_6d (both pads stacked, d = 6).
     criterion: str = spec("per_pad", choices=CRITERIA)

@@ -64,7 +64,7 @@ from drake_handover.confidence import ConfidenceParams
 from drake_handover.errors import fail
 from drake_handover.systems.confidence_estimator import (
     declare_update_and_outputs)
-from drake_handover.windows import make_window
+from drake_handover.windows import ScalarWindow, make_window
 
 #: The dimension of one pad's relative vector.
 PAD_DIM = 3
@@ -112,6 +112,49 @@ def normal_gaps(pads, grabs, normals, pad_normals=None,
     return np.where(norm > 1e-9, g, np.nan)
 
 
+def _gaps_scalar(pads, grabs, pad_normals, radius: float) -> list:
+    """`normal_gaps(pads, grabs, face_normals(grabs, z), z, radius)` in
+    plain Python floats (the estimator's per-sample path: the same
+    formulas, written out for 3-vectors, without numpy's per-call
+    overhead)."""
+    k = len(pads) // PAD_DIM
+    normals = [pad_normals[3 * i:3 * i + 3] for i in range(k)]
+    faces = list(normals)
+    if k == 2 and all(math.isfinite(v) for v in grabs):
+        ax, ay, az = grabs[3] - grabs[0], grabs[4] - grabs[1], \
+            grabs[5] - grabs[2]
+        norm = math.sqrt(ax * ax + ay * ay + az * az)
+        if norm > 1e-9:
+            ax, ay, az = ax / norm, ay / norm, az / norm
+            for i, sign in ((0, 1.0), (1, -1.0)):
+                zx, zy, zz = normals[i]
+                a = (sign * ax, sign * ay, sign * az)
+                faces[i] = (a if a[0] * zx + a[1] * zy + a[2] * zz >= 0
+                            else (-a[0], -a[1], -a[2]))
+    out = []
+    for i in range(k):
+        nx, ny, nz = faces[i]
+        nn = math.sqrt(nx * nx + ny * ny + nz * nz)
+        if not nn > 1e-9:
+            out.append(math.nan)
+            continue
+        nx, ny, nz = nx / nn, ny / nn, nz / nn
+        j = 3 * i
+        gap = ((pads[j] - grabs[j]) * nx + (pads[j + 1] - grabs[j + 1]) * ny
+               + (pads[j + 2] - grabs[j + 2]) * nz)
+        if radius > 0:
+            zx, zy, zz = normals[i]
+            zn = math.sqrt(zx * zx + zy * zy + zz * zz)
+            if not zn > 0:
+                out.append(math.nan)
+                continue
+            cos = min(max(abs(nx * (zx / zn) + ny * (zy / zn)
+                              + nz * (zz / zn)), 0.0), 1.0)
+            gap = gap + radius * math.sqrt(1.0 - cos * cos)
+        out.append(gap)
+    return out
+
+
 class PadConfidenceEstimator(LeafSystem):
     """P_i of eq. (8) for each of k pads (d = 3) and their minimum."""
 
@@ -139,7 +182,9 @@ class PadConfidenceEstimator(LeafSystem):
         # (The second set only serves the mean: the posterior's window.)
         point = (dataclasses.replace(params, dim=PAD_DIM, model="posterior")
                  if self._gap else params)
-        self._points = ([make_window(point)[0] for _ in range(pads)]
+        # Their P is never read: not computed (`with_probability`).
+        self._points = ([ScalarWindow(point, with_probability=False)
+                         for _ in range(pads)]
                         if self._gap else self._windows)
         n = PAD_DIM * pads
         self._system_state = self.DeclareVectorInputPort("system_state", n)
@@ -154,6 +199,8 @@ class PadConfidenceEstimator(LeafSystem):
                               if self._gap else self._groups)
         # The last full 3-D window's means (NaN before the first).
         self._held_mean = self.DeclareDiscreteState(np.full(n, np.nan))
+        # group -> the state vector its scratch window last wrote.
+        self._written = {}
         declare_update_and_outputs(
             self, set(self._groups) | set(self._point_groups)
             | {self._held_mean}, period, offset, self._update,
@@ -168,31 +215,39 @@ class PadConfidenceEstimator(LeafSystem):
         return self._params
 
     def _update(self, context, discrete_state):
-        pads = self._system_state.Eval(context)
-        grabs = self._agent_state.Eval(context)
-        rel = pads - grabs
-        valid = self._valid.Eval(context)
+        pads = self._system_state.Eval(context).tolist()
+        grabs = self._agent_state.Eval(context).tolist()
+        rel = [a - b for a, b in zip(pads, grabs)]
+        rel = [rel[PAD_DIM * i:PAD_DIM * (i + 1)] for i in range(self._pads)]
+        valid = self._valid.Eval(context).tolist()
         t = context.get_time()
         if self._gap:
-            z = self._normals.Eval(context)
-            samples = normal_gaps(pads, grabs, face_normals(grabs, z), z,
-                                  self._radius)[:, None]
+            z = self._normals.Eval(context).tolist()
+            samples = [[g] for g in _gaps_scalar(pads, grabs, z,
+                                                 self._radius)]
         else:
-            samples = rel.reshape(-1, PAD_DIM)
+            samples = rel
         windows = [(self._windows, self._groups, samples)]
         if self._gap:
-            windows.append((self._points, self._point_groups,
-                            rel.reshape(-1, PAD_DIM)))
+            windows.append((self._points, self._point_groups, rel))
         for ws, groups, x in windows:
             for i, (w, g) in enumerate(zip(ws, groups)):
-                w.set_state(context.get_discrete_state(g).value())
+                state = context.get_discrete_state(g).value()
+                # The scratch window already holds this state when it
+                # wrote it last (one context simulated): skip the load.
+                if not np.array_equal(state, self._written.get(g),
+                                      equal_nan=True):
+                    w.set_state(state)
                 w.update(x[i], valid[i] > 0.5, t)
-                discrete_state.get_mutable_vector(g).SetFromVector(
-                    w.get_state())
-        held = np.array(context.get_discrete_state(self._held_mean).value())
+                new = w.get_state()
+                self._written[g] = new
+                discrete_state.get_mutable_vector(g).SetFromVector(new)
+        held = context.get_discrete_state(self._held_mean).value().tolist()
         for i, w in enumerate(self._points):
             if w.full:
-                held[PAD_DIM * i:PAD_DIM * (i + 1)] = w.mean_vector
+                held[PAD_DIM * i:PAD_DIM * (i + 1)] = (
+                    [v / w.count for v in w.sum_x]
+                    if isinstance(w, ScalarWindow) else w.mean_vector)
         discrete_state.get_mutable_vector(self._held_mean).SetFromVector(held)
 
     def _values(self, context, name):

@@ -139,6 +139,9 @@ class _SelectorBase(LeafSystem):
         params = context.get_numeric_parameter(self._param).get_value()
         value = float(self._decision.Eval(context)[0])
         t = context.get_time()
+        if self._rule.kind == "confidence":
+            self._update_confidence(context, discrete_state, params, value, t)
+            return
         state = self._state(context)
         new, switched = rules.step(self._rule_params(params), state, t,
                                    np.array([value]))
@@ -152,6 +155,28 @@ class _SelectorBase(LeafSystem):
         for name in self._fields:
             discrete_state.get_mutable_vector(self._groups[name]).SetFromVector(
                 np.asarray(getattr(new, name), dtype=float).ravel())
+
+    def _update_confidence(self, context, discrete_state, params, value,
+                           t) -> None:
+        """The confidence rule's tick in plain floats
+        (`rules.step_confidence_scalar`, tested equal to `rules.step`):
+        the state groups are written only on a switch (Drake starts the
+        update from the current state)."""
+        mode = int(self._group(context, "mode")[0])
+        since = float(self._group(context, "since")[0])
+        new = rules.step_confidence_scalar(mode, since, t, value,
+                                           float(params[0]), float(params[1]),
+                                           float(params[2]))
+        if new == mode:
+            return
+        count = int(self._group(context, "count")[0])
+        if count < self._capacity:
+            log = discrete_state.get_mutable_vector(self._log)
+            for j, entry in enumerate((t, mode, new, value)):
+                log.SetAtIndex(_ROW * count + j, entry)
+        for name, v in (("mode", new), ("since", t), ("count", count + 1)):
+            discrete_state.get_mutable_vector(self._groups[name]).SetAtIndex(
+                0, float(v))
 
     # ---- public accessors -----------------------------------------------
     def decision_input(self):
