@@ -314,14 +314,6 @@ def make_bank(params: ConfidenceParams, n: int, with_probability=True):
     return WindowBank(params, n, with_probability=with_probability)
 
 
-def _median(values) -> float:
-    """np.median of a short sequence of floats, in plain Python (the same
-    value: the middle one, or the mean of the two middle ones)."""
-    v = sorted(values)
-    m = len(v) // 2
-    return v[m] if len(v) % 2 else (v[m - 1] + v[m]) / 2.0
-
-
 def _ndtr(x: float) -> float:
     """Phi(x) in plain floats (scipy's ndtr is erfc-based the same way)."""
     return 0.5 * math.erfc(-x * _SQRT1_2)
@@ -534,13 +526,20 @@ class ScalarWindow:
         T, d = p.window, p.dim
         if self.count < T:
             return True
-        med = [_median(col) for col in zip(*self.buf)]
         if p.noise_std is not None:
             sigma = float(p.noise_std)
         else:
             m2 = sum(s * s for s in self.sum_x) / (T * T)
             sigma = math.sqrt(max(self.sum_x2 - T * m2, 0.0) / ((T - 1) * d))
-        dist = math.sqrt(sum((a - b) ** 2 for a, b in zip(x, med)))
+        # |x - the component-wise median| (np.median's value: the middle
+        # one, or the mean of the two middle ones), in plain floats.
+        mid, odd = T // 2, T % 2
+        dist2 = 0.0
+        for j in range(d):
+            col = sorted([row[j] for row in self.buf])
+            med = col[mid] if odd else (col[mid - 1] + col[mid]) / 2.0
+            dist2 += (x[j] - med) ** 2
+        dist = math.sqrt(dist2)
         if dist <= p.outlier_gate * max(sigma, 1e-12):
             self.rejected = 0
             return True

@@ -250,3 +250,32 @@ def test_the_scalar_gaps_equal_the_numpy_ones():
             got = _gaps_scalar(pads.tolist(), grabs.tolist(), z.tolist(),
                                radius)
             npt.assert_allclose(got, ref, rtol=0, atol=1e-15)
+
+
+def test_two_contexts_interleaved_equal_each_alone():
+    # The scratch windows skip loading a state they wrote themselves; two
+    # contexts stepped in turn must still each see their own windows.
+    p = _params(window=5, dim=1, delta=0.002, outlier_gate=6.0)
+    s = PadConfidenceEstimator(p, PERIOD, distance="normal_gap")
+    rng = np.random.default_rng(7)
+    streams = [[(GRABS + np.tile([0.0, -off, 0.0], 2)
+                 * np.r_[1, 1, 1, 1, -1, 1]
+                 + rng.normal(0, 0.001, 6)) for _ in range(30)]
+               for off in (0.0, 0.004)]
+
+    def step(c, pads):
+        s.GetInputPort("pad_normals").FixValue(c, NORMALS)
+        _step(s, c, pads, GRABS)
+        return [c.get_discrete_state(i).value().copy()
+                for i in range(c.num_discrete_state_groups())]
+
+    alone = []
+    for stream in streams:
+        c = s.CreateDefaultContext()
+        alone.append([step(c, x) for x in stream])
+    cs = [s.CreateDefaultContext() for _ in streams]
+    for k in range(30):
+        for j, c in enumerate(cs):
+            got = step(c, streams[j][k])
+            for a, b in zip(got, alone[j][k]):
+                npt.assert_array_equal(a, b)

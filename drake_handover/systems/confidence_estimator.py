@@ -31,6 +31,21 @@ def declare_update_and_outputs(system: LeafSystem, groups, period: float,
                                        prerequisites_of_calc=state_only)
 
 
+def step_window(window, context, discrete_state, group: int, written: dict,
+                x, valid: bool, t: float) -> None:
+    """One update of the scratch `window` kept in discrete state `group`:
+    load the context's state (skipped when the window itself wrote exactly
+    these bytes last: one context simulated), push the sample, write the
+    new state.  `written` maps group -> the bytes last written."""
+    state = context.get_discrete_state(group).value()
+    if state.tobytes() != written.get(group):
+        window.set_state(state)
+    window.update(x, valid, t)
+    new = window.get_state()
+    written[group] = new.tobytes()
+    discrete_state.get_mutable_vector(group).SetFromVector(new)
+
+
 class ConfidenceEstimator(LeafSystem):
     """P(||x^ - x^e|| <= delta) over the last T_k valid samples, eq. (8).
 
@@ -62,6 +77,7 @@ class ConfidenceEstimator(LeafSystem):
         self._valid = self.DeclareVectorInputPort("valid", 1)
         self._window_state = self.DeclareDiscreteState(
             self._window.get_state())
+        self._written = {}
         declare_update_and_outputs(
             self, [self._window_state], period, offset, self._update,
             (("probability", 1, self._calc_probability),
@@ -77,11 +93,9 @@ class ConfidenceEstimator(LeafSystem):
         x = self._system_state.Eval(context)
         xe = self._agent_state.Eval(context)
         valid = self._valid.Eval(context)[0] > 0.5
-        w = self._window
-        w.set_state(context.get_discrete_state(self._window_state).value())
-        w.update(x - xe, valid, context.get_time())
-        discrete_state.get_mutable_vector(self._window_state).SetFromVector(
-            w.get_state())
+        step_window(self._window, context, discrete_state,
+                    self._window_state, self._written, x - xe, valid,
+                    context.get_time())
 
     def _slice(self, context, name):
         return context.get_discrete_state(self._window_state).value()[

@@ -63,7 +63,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from drake_handover.confidence import ConfidenceParams
 from drake_handover.errors import fail
 from drake_handover.systems.confidence_estimator import (
-    declare_update_and_outputs)
+    declare_update_and_outputs, step_window)
 from drake_handover.windows import ScalarWindow, make_window
 
 #: The dimension of one pad's relative vector.
@@ -232,16 +232,8 @@ class PadConfidenceEstimator(LeafSystem):
             windows.append((self._points, self._point_groups, rel))
         for ws, groups, x in windows:
             for i, (w, g) in enumerate(zip(ws, groups)):
-                state = context.get_discrete_state(g).value()
-                # The scratch window already holds this state when it
-                # wrote it last (one context simulated): skip the load.
-                if not np.array_equal(state, self._written.get(g),
-                                      equal_nan=True):
-                    w.set_state(state)
-                w.update(x[i], valid[i] > 0.5, t)
-                new = w.get_state()
-                self._written[g] = new
-                discrete_state.get_mutable_vector(g).SetFromVector(new)
+                step_window(w, context, discrete_state, g, self._written,
+                            x[i], valid[i] > 0.5, t)
         held = context.get_discrete_state(self._held_mean).value().tolist()
         for i, w in enumerate(self._points):
             if w.full:
