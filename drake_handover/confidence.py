@@ -33,11 +33,16 @@ Reading of the paper (docs/paper_reading.md):
   at its last full-window value (0 before the first), so that neither a
   dropout nor a restarted window counts as evidence either way.  With
   ``max_gap`` > 0, a window whose newest sample is ``max_gap`` updates old
-  is stale: it is emptied (P still held) and refills from fresh samples.  An optional
+  is stale: it is emptied (P still held) and refills from fresh samples.
+  With ``drift_var`` > 0 (the staleness law, `inflated_variance`) nothing
+  is emptied: the estimate's variance grows with the age of the newest
+  accepted sample.  An optional
   gate rejects a sample whose relative vector lies more than k sigma~ from the
   window's component-wise median (Fig. 5: occlusion also gives *wrong*
   samples).  If ceil(T_k / 2) samples in a row are rejected, the world has
-  moved rather than the sensor lied: the window restarts from the new samples.
+  moved rather than the sensor lied: the window restarts from those
+  rejected samples (kept in the state, `windows.state_layout` "streak").
+* T_k itself may be sized by the evidence it needs (`evidence_window`).
 * sigma~ = 0 is allowed: P becomes the step 1[distance <= delta], computed
   without any division by zero.
 

@@ -11,10 +11,14 @@ their running sums, from which `confidence.probability_from_sums` gives P.
 The window holds the last T_k *valid* samples: a NaN or invalid sample is
 skipped, never zero-filled.  Dropouts are no evidence either way: a window
 that is not full reports P held at its last full-window value (`held`; 0
-before the first), and with ``max_gap`` > 0 a window that has seen no valid
-sample for ``max_gap`` updates is emptied (stale) and refills, P held.  The optional median gate, its restart after
-ceil(T_k / 2) rejections in a row and the O(1) running sums (re-summed from
-the buffer every T_k pushes) are described in `drake_handover.confidence`.
+before the first); with ``max_gap`` > 0 a window that has seen no valid
+sample for ``max_gap`` updates is emptied (stale) and refills, P held; with
+``drift_var`` > 0 it is kept and its P decays by the staleness law
+(`confidence.inflated_variance`, `gap` = updates since the newest accepted
+sample).  The optional median gate, its restart after ceil(T_k / 2)
+rejections in a row (from those rejected samples, the "streak") and the
+O(1) running sums (re-summed from the buffer every T_k pushes) are
+described in `drake_handover.confidence`.
 
 Layer: numerics (numpy/scipy; no Drake).
 """
@@ -35,13 +39,15 @@ from drake_handover.errors import fail
 
 def state_layout(params: ConfidenceParams) -> dict[str, slice]:
     """The named slices of one window's flat state (the ConfidenceEstimator's
-    discrete state): buf (T_k * d, the ring), sum_x (d), sum_x2, sum_r,
+    discrete state): buf (T_k * d, the ring), streak ((ceil(T_k / 2) - 1)
+    * d, the gate's rejected samples in a row), sum_x (d), sum_x2, sum_r,
     sum_r2, count, head, since_resum, rejected, gap (updates since the last
     valid sample), held (the last full-window P), last_distance (the
     measured distance), probability, estimate."""
     T, d = params.window, params.dim
     layout, offset = {}, 0
-    for name, size in (("buf", T * d), ("sum_x", d), ("sum_x2", 1),
+    for name, size in (("buf", T * d), ("streak", (_streak(T) - 1) * d),
+                       ("sum_x", d), ("sum_x2", 1),
                        ("sum_r", 1), ("sum_r2", 1), ("count", 1),
                        ("head", 1), ("since_resum", 1), ("rejected", 1),
                        ("gap", 1), ("held", 1), ("last_distance", 1), ("probability", 1),
@@ -49,6 +55,13 @@ def state_layout(params: ConfidenceParams) -> dict[str, slice]:
         layout[name] = slice(offset, offset + size)
         offset += size
     return layout
+
+
+def _streak(window: int) -> int:
+    """ceil(T_k / 2): the median gate's rejections in a row that restart a
+    window (from those rejected samples: the evidence that the world
+    moved)."""
+    return int(math.ceil(window / 2.0))
 
 
 class WindowBank:
@@ -72,7 +85,7 @@ class WindowBank:
         T = params.window
         self._layout = state_layout(params)
         self._size = self._layout["estimate"].stop
-        self._gate_streak = int(math.ceil(T / 2.0))
+        self._gate_streak = _streak(T)
         self._rows = np.arange(self.n)
         self.reset()
 
@@ -80,6 +93,7 @@ class WindowBank:
     def reset(self) -> None:
         T, d, n = self.params.window, self.params.dim, self.n
         self.buf = np.zeros((n, T, d))
+        self.streak = np.zeros((n, _streak(T) - 1, d))
         self.sum_x = np.zeros((n, d))
         self.sum_x2 = np.zeros(n)
         self.sum_r = np.zeros(n)
@@ -103,6 +117,7 @@ class WindowBank:
         v = np.empty(self._size)
         L = self._layout
         v[L["buf"]] = self.buf[i].ravel()
+        v[L["streak"]] = self.streak[i].ravel()
         v[L["sum_x"]] = self.sum_x[i]
         v[L["sum_x2"]] = self.sum_x2[i]
         v[L["sum_r"]] = self.sum_r[i]
@@ -127,6 +142,7 @@ class WindowBank:
         L = self._layout
         T, d = self.params.window, self.params.dim
         self.buf[i] = v[L["buf"]].reshape(T, d)
+        self.streak[i] = v[L["streak"]].reshape(-1, d)
         self.sum_x[i] = v[L["sum_x"]]
         self.sum_x2[i] = v[L["sum_x2"]][0]
         self.sum_r[i] = v[L["sum_r"]][0]
@@ -274,10 +290,18 @@ class WindowBank:
         ok[check[bad]] = False
         self.rejected[check[bad]] += 1
         self.rejected[check[~bad]] = 0
-        restart = check[self.rejected[check] >= self._gate_streak]
+        S = self._gate_streak
+        keep = check[bad & (self.rejected[check] < S)]
+        if keep.size:
+            self.streak[keep, self.rejected[keep] - 1] = rel[keep]
+        restart = check[self.rejected[check] >= S]
         if restart.size:
-            # The world moved: start a new window from this sample on.
+            # The world moved: a new window from the rejected streak on
+            # (this sample is pushed by the caller).
+            streak = self.streak[restart].copy()
             self._empty(restart)
+            for j in range(S - 1):
+                self._push(restart, streak[:, j])
             ok[restart] = True
         return ok
 
@@ -292,6 +316,7 @@ class WindowBank:
         self.sum_r2[idx] = 0.0
         self.since_resum[idx] = 0
         self.rejected[idx] = 0
+        self.streak[idx] = 0.0
 
 
 def make_window(params: ConfidenceParams):
@@ -394,12 +419,13 @@ class ScalarWindow:
         # distance only, as `WindowBank`'s flag.
         self.with_probability = bool(with_probability)
         self._size = state_layout(params)["estimate"].stop
-        self._gate_streak = int(math.ceil(params.window / 2.0))
+        self._gate_streak = _streak(params.window)
         self.reset()
 
     def reset(self) -> None:
         T, d = self.params.window, self.params.dim
         self.buf = [[0.0] * d for _ in range(T)]
+        self.streak = [[0.0] * d for _ in range(_streak(T) - 1)]
         self.sum_x = [0.0] * d
         self.sum_x2 = 0.0
         self.sum_r = 0.0
@@ -419,6 +445,7 @@ class ScalarWindow:
     def get_state(self) -> np.ndarray:
         """The flat state, in `WindowBank`'s layout."""
         flat = [v for row in self.buf for v in row]
+        flat += [v for row in self.streak for v in row]
         flat += self.sum_x
         flat += [self.sum_x2, self.sum_r, self.sum_x2, float(self.count),
                  float(self.head), float(self.since_resum),
@@ -436,6 +463,9 @@ class ScalarWindow:
                              f"{self._size}")
         self.buf = [v[k * d:(k + 1) * d] for k in range(T)]
         o = T * d
+        S1 = self._gate_streak - 1
+        self.streak = [v[o + k * d:o + (k + 1) * d] for k in range(S1)]
+        o += S1 * d
         self.sum_x = v[o:o + d]
         (self.sum_x2, self.sum_r, _, count, head, since, rejected, gap,
          self.held, self.measured_distance, self.probability,
@@ -544,10 +574,16 @@ class ScalarWindow:
             self.rejected = 0
             return True
         self.rejected += 1
-        if self.rejected >= self._gate_streak:
-            self.reset_window()
-            return True
-        return False
+        if self.rejected < self._gate_streak:
+            self.streak[self.rejected - 1] = x
+            return False
+        # The world moved: a new window from the rejected streak on (x is
+        # pushed by the caller).
+        streak = self.streak
+        self.reset_window()
+        for row in streak:
+            self._push(list(row))
+        return True
 
     def reset_window(self) -> None:
         """Empty the window (keeps the last measured distance, the held P

@@ -66,9 +66,12 @@ def test_a_real_move_restarts_the_window_and_holds_p_meanwhile():
     x[100:] += [0.02, 0.0, 0.0]          # the pad really left
     p = _run(_params(), x)
     assert p[99] > 0.99
-    # ceil(T/2) = 5 rejections, then T samples to refill, P held meanwhile.
-    assert p[100:113].min() > 0.99
-    assert p[113:].max() < 1e-6
+    # ceil(T/2) = 5 rejections restart the window from those 5 (the
+    # evidence of the move), 5 more fill it: P held meanwhile, and 0 from
+    # the T-th sample after the move (it took 5 + T = 15 when the new
+    # window began at the 5th alone).
+    assert p[100:109].min() > 0.99
+    assert p[109:].max() < 1e-6
 
 
 def test_window_refilled_after_an_occlusion_keeps_p_held():
@@ -204,7 +207,7 @@ def test_drift_law_then_a_real_move_after_the_occlusion():
     valid[100:150] = False
     out = _run(p, x, valid)
     assert out[150:].max() < 0.99
-    assert out[150 + 5 + 10:].max() < 1e-6
+    assert out[150 + 10 - 1:].max() < 1e-6
 
 
 def test_drift_law_is_calibrated_when_the_truth_walks_in_a_dropout():
