@@ -127,6 +127,10 @@ class ConfidenceParams:
     #: q, the variance (m^2) the true distance gains per update without a
     #: valid sample (a random walk, `inflated_variance`); 0: none.
     drift_var: float = 0.0
+    #: model "posterior", d = 1 only: P(x >= -delta) for a signed relative
+    #: x (a pad pressing into its face, x > 0, is in contact) instead of
+    #: P(|x| <= delta).  The paper models read norms and ignore it.
+    one_sided: bool = False
 
     def __post_init__(self):
         if not isinstance(self.window, (int, np.integer)) or self.window < 2:
@@ -154,6 +158,10 @@ class ConfidenceParams:
         if self.model == "trend" and self.max_gap > 0:
             fail("max_gap", self.max_gap,
                  "0 with model trend (it has no staleness rule)")
+        if self.one_sided and self.dim != 1:
+            fail("one_sided", self.one_sided, "False when dim != 1")
+        if self.one_sided and self.model == "trend":
+            fail("one_sided", self.one_sided, "False with model trend")
         if not (self.drift_var >= 0 and math.isfinite(self.drift_var)):
             fail("drift_var", self.drift_var, "a finite number >= 0")
         if self.model == "trend" and self.drift_var > 0:
@@ -240,7 +248,7 @@ def probability_from_sums(params: ConfidenceParams, count, sum_x, sum_x2,
              inflated_variance(0.0, np.asarray(gap, float), params.drift_var))
     if params.model == "posterior":
         p, estimate = _posterior(params, full, mean_sq, n_safe, sum_x2,
-                                 extra)
+                                 extra, mean[:, 0])
         return p, np.where(count > 0, estimate, np.nan)
     mu = sum_r / n_safe
     var = np.maximum(sum_r2 - n_safe * mu * mu, 0.0) / np.maximum(
@@ -265,13 +273,36 @@ def probability_from_sums(params: ConfidenceParams, count, sum_x, sum_x2,
     return p, estimate
 
 
+def _one_sided(params: ConfidenceParams, full, mean_sq, n_safe, sum_x2,
+               extra, signed):
+    """P(Delta >= -delta) = Phi((m + delta) / s), Delta | data ~ N(m, s^2)
+    with s^2 = sigma~^2 / T_k (+ the staleness law's `extra`), d = 1."""
+    T, delta = params.window, params.delta
+    if params.noise_std is not None:
+        s2 = float(params.noise_std) ** 2 / T
+    else:
+        resid = np.maximum(sum_x2 - n_safe * mean_sq, 0.0)
+        s2 = resid / np.maximum(n_safe - 1.0, 1.0) / T
+    if extra is not None:
+        s2 = s2 + extra
+    s = np.sqrt(s2)
+    step = s <= _STEP_RATIO * delta
+    with np.errstate(divide="ignore", invalid="ignore"):
+        p = special.ndtr((signed + delta) / np.where(step, 1.0, s))
+    p = np.where(step, (signed >= -delta).astype(float), p)
+    return np.where(full, np.clip(np.nan_to_num(p, nan=0.0), 0.0, 1.0), 0.0)
+
+
 def _posterior(params: ConfidenceParams, full, mean_sq, n_safe, sum_x2,
-               extra=None):
+               extra=None, signed=None):
     """The posterior model's (P, ||m||); ncx2 only inside the band of ||m||
     where P is neither 0 nor 1 (bounds above `_one_radius`); `extra` (n,)
     the staleness law's added variance (None: none)."""
     T, d, delta = params.window, params.dim, params.delta
     estimate = np.sqrt(mean_sq)
+    if params.one_sided:
+        return _one_sided(params, full, mean_sq, n_safe, sum_x2, extra,
+                          signed), estimate
     if params.noise_std is not None and extra is None:
         # One sigma~ for every window: scalar arithmetic, same values.
         sigma = float(params.noise_std)

@@ -361,7 +361,21 @@ def _probability_scalar(params: ConfidenceParams, count: int, sum_x,
     for s in sum_x:
         mean_sq += s * s
     mean_sq = mean_sq / (count * count)
-    if params.model == "posterior":
+    if params.model == "posterior" and params.one_sided:
+        # P(Delta >= -delta) = Phi((m + delta) / s) (`confidence._one_sided`).
+        estimate = math.sqrt(mean_sq)
+        m = sum_x[0] / count
+        if params.noise_std is not None:
+            s2 = float(params.noise_std) ** 2 / T + extra
+        else:
+            resid = max(sum_x2 - count * mean_sq, 0.0)
+            s2 = resid / max(count - 1, 1) / T + extra
+        s = math.sqrt(s2)
+        if s <= _STEP_RATIO * delta:
+            p = 1.0 if m >= -delta else 0.0
+        else:
+            p = _ndtr((m + delta) / s)
+    elif params.model == "posterior":
         estimate = math.sqrt(mean_sq)
         if params.noise_std is not None:
             sigma = float(params.noise_std)

@@ -56,6 +56,7 @@ confidence:
   outlier_gate: 6.0
   max_age_s: 0.0
   drift_std: 0.001
+  one_sided: true
 rule:
   name: paper_normal
   selector: confidence

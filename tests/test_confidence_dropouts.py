@@ -235,3 +235,41 @@ def test_drift_law_is_calibrated_when_the_truth_walks_in_a_dropout():
         return worst
     assert error(1e-9) < 0.03
     assert error(0.0) > 0.15
+
+
+# ---- the one-sided normal gap: pressing into the face is contact ----------
+
+def test_one_sided_p_keeps_a_pressing_pad_in_contact():
+    # A pad 2.5 mm into its (compliant) face, with wrong samples and
+    # dropouts: |gap| <= delta says "open" (P -> 0, an exit), the
+    # one-sided P(gap >= -delta) says contact; scalar == vector path.
+    x = 0.0025 + _contact(300)[:, :1]
+    x[::5] += 0.004                      # gated or not, never "open"
+    valid = np.ones(300, bool)
+    valid[100:180] = False
+    both = _run(_drift(), x, valid)
+    one = _run(_drift(one_sided=True), x, valid)
+    assert both[20:100].max() < 0.01 and both[180:].max() < 0.01
+    assert one[20:100].min() > 0.99 and one[180:].min() > 0.99
+    # Aged evidence tends to 1/2 (uninformative), never to an exit.
+    assert one[179] < one[100] and one[100:180].min() > 0.5
+
+
+def test_one_sided_p_is_calibrated():
+    rng = np.random.default_rng(8)
+    n, T = 40000, 15
+    p = _drift(window=T, one_sided=True, drift_var=0.0, outlier_gate=0.0)
+    truth = rng.uniform(-0.005, 0.002, n)
+    bank = WindowBank(p, n)
+    for _ in range(T):
+        bank.update((truth + rng.normal(0, 0.001, n))[:, None])
+    prob, inside = bank.probability, truth >= -p.delta
+    for lo, hi in ((0.0, 0.1), (0.1, 0.9), (0.9, 1.0)):
+        sel = (prob >= lo) & (prob <= hi)
+        assert sel.sum() > 200
+        assert abs(inside[sel].mean() - prob[sel].mean()) < 0.03
+
+
+def test_one_sided_needs_d_1():
+    with pytest.raises(ValueError, match="one_sided"):
+        _params(one_sided=True)

@@ -90,7 +90,8 @@ def confidence_params(scenario: Scenario, rule, dim: int,
     T_k = confidence.window, or more when confidence.evidence_ratio asks
     for it at this sigma~ (`confidence.evidence_window`); max_gap =
     ceil(max_age_s / period) updates (0: never stale); the staleness
-    law's q = drift_std^2 period per update without a sample."""
+    law's q = drift_std^2 period per update without a sample; one_sided
+    for the posterior on a signed d = 1 distance (the normal gap)."""
     c = scenario.confidence
     max_gap = 0
     if c.max_age_s > 0 and period:
@@ -110,7 +111,11 @@ def confidence_params(scenario: Scenario, rule, dim: int,
                             outlier_gate=float(c.outlier_gate),
                             max_gap=max_gap,
                             trend_window=getattr(rule, "trend_window", None),
-                            drift_var=drift_var)
+                            drift_var=drift_var,
+                            # The signed distances (d = 1) only; the
+                            # paper models read norms (ConfidenceParams).
+                            one_sided=bool(c.one_sided) and dim == 1
+                            and rule.model == "posterior")
 
 
 @dataclass
