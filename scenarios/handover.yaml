@@ -77,7 +77,11 @@ mocap:
 # mean (lagging the closing pad by half a window) reaches after the touch;
 # at the 6 mm standoff P ~ 1e-80.  (delta 1.8 mm at T_k = 15: entry at
 # 1.2 mm, median delay -1.9 ms on 50 seeds; with 3 mm noise its P never
-# passed 2 Phi(1.8 / 0.77) - 1 = 0.98.)
+# passed 2 Phi(1.8 / 0.77) - 1 = 0.98.)  one_sided: P(gap >= -delta),
+# Phi((m + delta) / s): a pad pressing into the compliant face (gap > 0)
+# is contact; |gap| <= delta read a 2 mm squeeze as "open" (20 % wrong
+# samples: false exits right after the squeeze); exit only on a window
+# mean confidently 2.0 mm open.
 confidence:
   window: 15
   delta: 0.0014

@@ -279,3 +279,16 @@ def test_two_contexts_interleaved_equal_each_alone():
             got = step(c, streams[j][k])
             for a, b in zip(got, alone[j][k]):
                 npt.assert_array_equal(a, b)
+
+
+def test_one_sided_normal_gap_estimator_builds_and_presses():
+    # The one-sided P (d = 1) with the closing gate's 3-D windows beside it
+    # (those are norms: two-sided); a pad 2.5 mm into its face is contact.
+    p = _params(window=5, dim=1, delta=0.0014, one_sided=True)
+    s = PadConfidenceEstimator(p, PERIOD, distance="normal_gap")
+    c = s.CreateDefaultContext()
+    s.GetInputPort("pad_normals").FixValue(c, NORMALS)
+    pressed = GRABS + 0.0025 * NORMALS       # along the normal: into it
+    for _ in range(6):
+        _step(s, c, pressed, GRABS)
+    assert s.GetOutputPort("probability").Eval(c)[0] > 0.99

@@ -180,7 +180,8 @@ class PadConfidenceEstimator(LeafSystem):
         # The 3-D windows behind mean_relative: the criterion's own with
         # `point`, a second set (same window and gate) with `normal_gap`.
         # (The second set only serves the mean: the posterior's window.)
-        point = (dataclasses.replace(params, dim=PAD_DIM, model="posterior")
+        point = (dataclasses.replace(params, dim=PAD_DIM, model="posterior",
+                                     one_sided=False)
                  if self._gap else params)
         # Their P is never read: not computed (`with_probability`).
         self._points = ([ScalarWindow(point, with_probability=False)
