@@ -127,10 +127,11 @@ class ConfidenceParams:
     #: q, the variance (m^2) the true distance gains per update without a
     #: valid sample (a random walk, `inflated_variance`); 0: none.
     drift_var: float = 0.0
-    #: model "posterior", d = 1 only: P(x >= -delta) for a signed relative
-    #: x (a pad pressing into its face, x > 0, is in contact) instead of
-    #: P(|x| <= delta).  The paper models read norms and ignore it.
-    one_sided: bool = False
+    #: model "posterior", d = 1 only: > 0 makes the contact set of a signed
+    #: relative x the interval [-delta, delta_in] (a pad pressing into its
+    #: face by up to delta_in is in contact) instead of |x| <= delta; 0:
+    #: symmetric.  The paper models read norms and ignore it.
+    delta_in: float = 0.0
 
     def __post_init__(self):
         if not isinstance(self.window, (int, np.integer)) or self.window < 2:
@@ -158,10 +159,12 @@ class ConfidenceParams:
         if self.model == "trend" and self.max_gap > 0:
             fail("max_gap", self.max_gap,
                  "0 with model trend (it has no staleness rule)")
-        if self.one_sided and self.dim != 1:
-            fail("one_sided", self.one_sided, "False when dim != 1")
-        if self.one_sided and self.model == "trend":
-            fail("one_sided", self.one_sided, "False with model trend")
+        if not (self.delta_in >= 0 and math.isfinite(self.delta_in)):
+            fail("delta_in", self.delta_in, "a finite number >= 0")
+        if self.delta_in > 0 and self.dim != 1:
+            fail("delta_in", self.delta_in, "0 when dim != 1")
+        if self.delta_in > 0 and self.model == "trend":
+            fail("delta_in", self.delta_in, "0 with model trend")
         if not (self.drift_var >= 0 and math.isfinite(self.drift_var)):
             fail("drift_var", self.drift_var, "a finite number >= 0")
         if self.model == "trend" and self.drift_var > 0:
@@ -273,11 +276,12 @@ def probability_from_sums(params: ConfidenceParams, count, sum_x, sum_x2,
     return p, estimate
 
 
-def _one_sided(params: ConfidenceParams, full, mean_sq, n_safe, sum_x2,
-               extra, signed):
-    """P(Delta >= -delta) = Phi((m + delta) / s), Delta | data ~ N(m, s^2)
-    with s^2 = sigma~^2 / T_k (+ the staleness law's `extra`), d = 1."""
-    T, delta = params.window, params.delta
+def _interval(params: ConfidenceParams, full, mean_sq, n_safe, sum_x2,
+              extra, signed):
+    """P(-delta <= Delta <= delta_in) = Phi((delta_in - m) / s)
+    - Phi((-delta - m) / s), Delta | data ~ N(m, s^2) with s^2 =
+    sigma~^2 / T_k (+ the staleness law's `extra`), d = 1."""
+    T, delta, delta_in = params.window, params.delta, params.delta_in
     if params.noise_std is not None:
         s2 = float(params.noise_std) ** 2 / T
     else:
@@ -287,9 +291,11 @@ def _one_sided(params: ConfidenceParams, full, mean_sq, n_safe, sum_x2,
         s2 = s2 + extra
     s = np.sqrt(s2)
     step = s <= _STEP_RATIO * delta
-    with np.errstate(divide="ignore", invalid="ignore"):
-        p = special.ndtr((signed + delta) / np.where(step, 1.0, s))
-    p = np.where(step, (signed >= -delta).astype(float), p)
+    s_safe = np.where(step, 1.0, s)
+    p = (special.ndtr((delta_in - signed) / s_safe)
+         - special.ndtr((-delta - signed) / s_safe))
+    p = np.where(step, ((signed >= -delta) & (signed <= delta_in)).astype(
+        float), p)
     return np.where(full, np.clip(np.nan_to_num(p, nan=0.0), 0.0, 1.0), 0.0)
 
 
@@ -300,9 +306,9 @@ def _posterior(params: ConfidenceParams, full, mean_sq, n_safe, sum_x2,
     the staleness law's added variance (None: none)."""
     T, d, delta = params.window, params.dim, params.delta
     estimate = np.sqrt(mean_sq)
-    if params.one_sided:
-        return _one_sided(params, full, mean_sq, n_safe, sum_x2, extra,
-                          signed), estimate
+    if params.delta_in > 0:
+        return _interval(params, full, mean_sq, n_safe, sum_x2, extra,
+                         signed), estimate
     if params.noise_std is not None and extra is None:
         # One sigma~ for every window: scalar arithmetic, same values.
         sigma = float(params.noise_std)

@@ -361,8 +361,8 @@ def _probability_scalar(params: ConfidenceParams, count: int, sum_x,
     for s in sum_x:
         mean_sq += s * s
     mean_sq = mean_sq / (count * count)
-    if params.model == "posterior" and params.one_sided:
-        # P(Delta >= -delta) = Phi((m + delta) / s) (`confidence._one_sided`).
+    if params.model == "posterior" and params.delta_in > 0:
+        # P(-delta <= Delta <= delta_in) (`confidence._interval`).
         estimate = math.sqrt(mean_sq)
         m = sum_x[0] / count
         if params.noise_std is not None:
@@ -372,9 +372,10 @@ def _probability_scalar(params: ConfidenceParams, count: int, sum_x,
             s2 = resid / max(count - 1, 1) / T + extra
         s = math.sqrt(s2)
         if s <= _STEP_RATIO * delta:
-            p = 1.0 if m >= -delta else 0.0
+            p = 1.0 if -delta <= m <= params.delta_in else 0.0
         else:
-            p = _ndtr((m + delta) / s)
+            p = (_ndtr((params.delta_in - m) / s)
+                 - _ndtr((-delta - m) / s))
     elif params.model == "posterior":
         estimate = math.sqrt(mean_sq)
         if params.noise_std is not None:

@@ -77,11 +77,12 @@ mocap:
 # mean (lagging the closing pad by half a window) reaches after the touch;
 # at the 6 mm standoff P ~ 1e-80.  (delta 1.8 mm at T_k = 15: entry at
 # 1.2 mm, median delay -1.9 ms on 50 seeds; with 3 mm noise its P never
-# passed 2 Phi(1.8 / 0.77) - 1 = 0.98.)  one_sided: P(gap >= -delta),
-# Phi((m + delta) / s): a pad pressing into the compliant face (gap > 0)
-# is contact; |gap| <= delta read a 2 mm squeeze as "open" (20 % wrong
-# samples: false exits right after the squeeze); exit only on a window
-# mean confidently 2.0 mm open.
+# passed 2 Phi(1.8 / 0.77) - 1 = 0.98.)  press_delta: the contact set is
+# -delta <= gap <= 5 mm: a pad pressing into the compliant face is
+# contact (|gap| <= delta read a 2 mm squeeze as "open": with 20 % wrong
+# samples, false exits right after the squeeze); the exit needs a window
+# mean confidently 2.0 mm open.  Bounded: the gap is to the face's PLANE,
+# and at home both pads are "past" their planes (gap ~ +0.35 m).
 confidence:
   window: 15
   delta: 0.0014
@@ -92,7 +93,7 @@ confidence:
   outlier_gate: 6.0
   max_age_s: 0.0
   drift_std: 0.001
-  one_sided: true
+  press_delta: 0.005
 rule:
   name: posterior_hysteresis
   selector: confidence

@@ -237,39 +237,47 @@ def test_drift_law_is_calibrated_when_the_truth_walks_in_a_dropout():
     assert error(0.0) > 0.15
 
 
-# ---- the one-sided normal gap: pressing into the face is contact ----------
+# ---- the contact interval [-delta, delta_in]: pressing into a face ---------
 
-def test_one_sided_p_keeps_a_pressing_pad_in_contact():
+def test_interval_p_keeps_a_pressing_pad_in_contact():
     # A pad 2.5 mm into its (compliant) face, with wrong samples and
-    # dropouts: |gap| <= delta says "open" (P -> 0, an exit), the
-    # one-sided P(gap >= -delta) says contact; scalar == vector path.
+    # dropouts: |gap| <= delta says "open" (P -> 0, an exit), the interval
+    # P(-delta <= gap <= delta_in) says contact; scalar == vector path.
     x = 0.0025 + _contact(300)[:, :1]
     x[::5] += 0.004                      # gated or not, never "open"
     valid = np.ones(300, bool)
     valid[100:180] = False
     both = _run(_drift(), x, valid)
-    one = _run(_drift(one_sided=True), x, valid)
+    one = _run(_drift(delta_in=0.005), x, valid)
     assert both[20:100].max() < 0.01 and both[180:].max() < 0.01
     assert one[20:100].min() > 0.99 and one[180:].min() > 0.99
-    # Aged evidence tends to 1/2 (uninformative), never to an exit.
+    # Aged evidence decays, but not to an exit within the dropout.
     assert one[179] < one[100] and one[100:180].min() > 0.5
 
 
-def test_one_sided_p_is_calibrated():
+def test_interval_p_is_zero_past_the_plane():
+    # The gap is to the face's plane: a pad far "past" it (at home, both
+    # pads are between the planes, gap ~ +0.35 m) is no contact.
+    x = 0.35 + _contact(50)[:, :1]
+    assert _run(_drift(delta_in=0.005), x).max() == 0.0
+
+
+def test_interval_p_is_calibrated():
     rng = np.random.default_rng(8)
     n, T = 40000, 15
-    p = _drift(window=T, one_sided=True, drift_var=0.0, outlier_gate=0.0)
+    p = _drift(window=T, delta_in=0.001, drift_var=0.0, outlier_gate=0.0)
     truth = rng.uniform(-0.005, 0.002, n)
     bank = WindowBank(p, n)
     for _ in range(T):
         bank.update((truth + rng.normal(0, 0.001, n))[:, None])
-    prob, inside = bank.probability, truth >= -p.delta
+    prob = bank.probability
+    inside = (truth >= -p.delta) & (truth <= p.delta_in)
     for lo, hi in ((0.0, 0.1), (0.1, 0.9), (0.9, 1.0)):
         sel = (prob >= lo) & (prob <= hi)
         assert sel.sum() > 200
         assert abs(inside[sel].mean() - prob[sel].mean()) < 0.03
 
 
-def test_one_sided_needs_d_1():
-    with pytest.raises(ValueError, match="one_sided"):
-        _params(one_sided=True)
+def test_interval_needs_d_1():
+    with pytest.raises(ValueError, match="delta_in"):
+        _params(delta_in=0.005)

@@ -281,10 +281,10 @@ def test_two_contexts_interleaved_equal_each_alone():
                 npt.assert_array_equal(a, b)
 
 
-def test_one_sided_normal_gap_estimator_builds_and_presses():
-    # The one-sided P (d = 1) with the closing gate's 3-D windows beside it
+def test_interval_normal_gap_estimator_builds_and_presses():
+    # The interval P (d = 1) with the closing gate's 3-D windows beside it
     # (those are norms: two-sided); a pad 2.5 mm into its face is contact.
-    p = _params(window=5, dim=1, delta=0.0014, one_sided=True)
+    p = _params(window=5, dim=1, delta=0.0014, delta_in=0.005)
     s = PadConfidenceEstimator(p, PERIOD, distance="normal_gap")
     c = s.CreateDefaultContext()
     s.GetInputPort("pad_normals").FixValue(c, NORMALS)

@@ -90,8 +90,9 @@ def confidence_params(scenario: Scenario, rule, dim: int,
     T_k = confidence.window, or more when confidence.evidence_ratio asks
     for it at this sigma~ (`confidence.evidence_window`); max_gap =
     ceil(max_age_s / period) updates (0: never stale); the staleness
-    law's q = drift_std^2 period per update without a sample; one_sided
-    for the posterior on a signed d = 1 distance (the normal gap)."""
+    law's q = drift_std^2 period per update without a sample; delta_in =
+    press_delta for the posterior on a signed d = 1 distance (the normal
+    gap)."""
     c = scenario.confidence
     max_gap = 0
     if c.max_age_s > 0 and period:
@@ -114,8 +115,9 @@ def confidence_params(scenario: Scenario, rule, dim: int,
                             drift_var=drift_var,
                             # The signed distances (d = 1) only; the
                             # paper models read norms (ConfidenceParams).
-                            one_sided=bool(c.one_sided) and dim == 1
-                            and rule.model == "posterior")
+                            delta_in=(float(c.press_delta)
+                                      if dim == 1 and rule.model
+                                      == "posterior" else 0.0))
 
 
 @dataclass

@@ -45,8 +45,8 @@ class ConfidenceConfig:
     evidence_ratio: float = spec(0.0, ge=0)
     # The staleness law: the distance walks this much per sqrt(s) without a valid sample, m/sqrt(s) (>= 0; 0 off).
     drift_std: float = spec(0.0, ge=0)
-    # The normal gap's P one-sided, P(gap >= -delta): a pad pressing into its face is in contact (posterior, d = 1 only).
-    one_sided: bool = False
+    # The normal gap's contact set [-delta, press_delta]: a pad pressing into its face up to this is in contact, metres (>= 0; 0: |gap| <= delta).
+    press_delta: float = spec(0.0, ge=0)
     # The hand-over's criterion: per_pad (d = 3 per pad, P = min of the
     # pads' P) or joint_6d (both pads stacked, d = 6).
     criterion: str = spec("per_pad", choices=CRITERIA)

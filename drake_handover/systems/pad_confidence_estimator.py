@@ -181,7 +181,7 @@ class PadConfidenceEstimator(LeafSystem):
         # `point`, a second set (same window and gate) with `normal_gap`.
         # (The second set only serves the mean: the posterior's window.)
         point = (dataclasses.replace(params, dim=PAD_DIM, model="posterior",
-                                     one_sided=False)
+                                     delta_in=0.0)
                  if self._gap else params)
         # Their P is never read: not computed (`with_probability`).
         self._points = ([ScalarWindow(point, with_probability=False)
