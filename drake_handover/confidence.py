@@ -193,10 +193,10 @@ def inflated_variance(base_var, gap, drift_var: float):
     evidence is about the time of its newest sample; the true distance
     then walks as a random walk of variance q per update, so
     Delta_now | data ~ N(m, s^2 + gap q).  P of a window in contact thus
-    decays toward 0 only as the walk's spread passes delta
-    (2 Phi(delta / s) - 1 <= 0.01 needs s >= 80 delta), and can never
-    rise above delta_p without a fresh sample (P <= 2 Phi(delta / s) - 1,
-    decreasing in s)."""
+    decays toward 0 only as the walk's spread passes the contact set's
+    width w (2 delta, or delta + delta_in: 2 Phi(w / 2s) - 1 <= 0.01 needs
+    s >= 40 w), and can never rise above delta_p without a fresh sample
+    (P <= 2 Phi(w / 2s) - 1, decreasing in s)."""
     return base_var + gap * drift_var
 
 

@@ -56,14 +56,15 @@ mocap:
 # (latency_s: null = the mocap's configured one).  Wrong samples: the
 # median gate at k = 6 sigma~ (an inlier fails it with probability 2e-9
 # in d = 1, 1e-7 in the closing gate's 3-D windows; a 30 mm wrong sample
-# never passes).  Dropouts (the staleness law, drift_std): no window is
+# in a random direction moves the normal gap by U(-30, 30) mm: 80 % fail
+# the gate, the rest shift it by at most 6 mm).  Dropouts (the staleness law, drift_std): no window is
 # emptied; a pad's evidence is about the time of its newest valid sample
 # and the true gap then walks as a random walk of 1 mm/sqrt(s), so the
 # posterior variance grows by drift_std^2 x the sample's age: at the face
 # P falls below delta_p 0.23 s after the last sample (no entry on old
-# evidence) and reaches the exit threshold only after ~3.5 h without any
-# (no exit on missing evidence: P <= 0.01 needs s >= 80 delta).  Emptying after 0.1 s (max_age_s) starved
-# the windows under occlusion 0.9 (~24 valid samples/s per marker: 15
+# evidence) and reaches the exit threshold only after > 3.5 h without any
+# (no exit on missing evidence: P <= 0.01 needs s >= 40 x the contact
+# set's width).  Emptying after 0.1 s (max_age_s) starved the windows under occlusion 0.9 (~24 valid samples/s per marker: 15
 # samples take 0.6 s, a 0.1 s gap comes every ~0.5 s).
 # Contact distance (confidence.distance: normal_gap): each pad's signed gap
 # to its grab face's plane, d = 1, along the face normal from the mocap's

@@ -53,9 +53,9 @@ mocap:
 # Time alignment: the pads' FK are delayed by the mocap's latency
 # (latency_s: null = the mocap's configured one).  Wrong samples: the
 # median gate at k = 6 sigma~ (an inlier in d = 3 fails it with
-# probability 1e-7; a 30 mm wrong sample never passes).  Dropouts: a pad
-# window without a valid sample for 0.1 s is emptied and refills while its
-# P is held (no evidence either way).
+# probability 1e-7; a 30 mm wrong sample never passes).  Dropouts: no
+# window is emptied; its P decays by the staleness law (drift_std, as in
+# handover.yaml).
 confidence:
   window: 15
   # The same evidence as handover.yaml (per pad, the normal gap, delta):
