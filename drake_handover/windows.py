@@ -11,10 +11,14 @@ their running sums, from which `confidence.probability_from_sums` gives P.
 The window holds the last T_k *valid* samples: a NaN or invalid sample is
 skipped, never zero-filled.  Dropouts are no evidence either way: a window
 that is not full reports P held at its last full-window value (`held`; 0
-before the first), and with ``max_gap`` > 0 a window that has seen no valid
-sample for ``max_gap`` updates is emptied (stale) and refills, P held.  The optional median gate, its restart after
-ceil(T_k / 2) rejections in a row and the O(1) running sums (re-summed from
-the buffer every T_k pushes) are described in `drake_handover.confidence`.
+before the first); with ``max_gap`` > 0 a window that has seen no valid
+sample for ``max_gap`` updates is emptied (stale) and refills, P held; with
+``drift_var`` > 0 it is kept and its P decays by the staleness law
+(`confidence.inflated_variance`, `gap` = updates since the newest accepted
+sample).  The optional median gate, its restart after ceil(T_k / 2)
+rejections in a row (from those rejected samples, the "streak") and the
+O(1) running sums (re-summed from the buffer every T_k pushes) are
+described in `drake_handover.confidence`.
 
 Layer: numerics (numpy/scipy; no Drake).
 """
@@ -26,20 +30,24 @@ import math
 import numpy as np
 from scipy import special
 
-from drake_handover.confidence import (_STEP_RATIO, ConfidenceParams,
-                                       chi_mean, probability_from_sums)
+from drake_handover.confidence import (_STEP_RATIO, _Z_ZERO,
+                                       ConfidenceParams, _one_radius,
+                                       chi_mean, inflated_variance,
+                                       probability_from_sums)
 from drake_handover.errors import fail
 
 
 def state_layout(params: ConfidenceParams) -> dict[str, slice]:
     """The named slices of one window's flat state (the ConfidenceEstimator's
-    discrete state): buf (T_k * d, the ring), sum_x (d), sum_x2, sum_r,
+    discrete state): buf (T_k * d, the ring), streak ((ceil(T_k / 2) - 1)
+    * d, the gate's rejected samples in a row), sum_x (d), sum_x2, sum_r,
     sum_r2, count, head, since_resum, rejected, gap (updates since the last
     valid sample), held (the last full-window P), last_distance (the
     measured distance), probability, estimate."""
     T, d = params.window, params.dim
     layout, offset = {}, 0
-    for name, size in (("buf", T * d), ("sum_x", d), ("sum_x2", 1),
+    for name, size in (("buf", T * d), ("streak", (_streak(T) - 1) * d),
+                       ("sum_x", d), ("sum_x2", 1),
                        ("sum_r", 1), ("sum_r2", 1), ("count", 1),
                        ("head", 1), ("since_resum", 1), ("rejected", 1),
                        ("gap", 1), ("held", 1), ("last_distance", 1), ("probability", 1),
@@ -47,6 +55,13 @@ def state_layout(params: ConfidenceParams) -> dict[str, slice]:
         layout[name] = slice(offset, offset + size)
         offset += size
     return layout
+
+
+def _streak(window: int) -> int:
+    """ceil(T_k / 2): the median gate's rejections in a row that restart a
+    window (from those rejected samples: the evidence that the world
+    moved)."""
+    return int(math.ceil(window / 2.0))
 
 
 class WindowBank:
@@ -70,7 +85,7 @@ class WindowBank:
         T = params.window
         self._layout = state_layout(params)
         self._size = self._layout["estimate"].stop
-        self._gate_streak = int(math.ceil(T / 2.0))
+        self._gate_streak = _streak(T)
         self._rows = np.arange(self.n)
         self.reset()
 
@@ -78,6 +93,7 @@ class WindowBank:
     def reset(self) -> None:
         T, d, n = self.params.window, self.params.dim, self.n
         self.buf = np.zeros((n, T, d))
+        self.streak = np.zeros((n, _streak(T) - 1, d))
         self.sum_x = np.zeros((n, d))
         self.sum_x2 = np.zeros(n)
         self.sum_r = np.zeros(n)
@@ -101,6 +117,7 @@ class WindowBank:
         v = np.empty(self._size)
         L = self._layout
         v[L["buf"]] = self.buf[i].ravel()
+        v[L["streak"]] = self.streak[i].ravel()
         v[L["sum_x"]] = self.sum_x[i]
         v[L["sum_x2"]] = self.sum_x2[i]
         v[L["sum_r"]] = self.sum_r[i]
@@ -125,6 +142,7 @@ class WindowBank:
         L = self._layout
         T, d = self.params.window, self.params.dim
         self.buf[i] = v[L["buf"]].reshape(T, d)
+        self.streak[i] = v[L["streak"]].reshape(-1, d)
         self.sum_x[i] = v[L["sum_x"]]
         self.sum_x2[i] = v[L["sum_x2"]][0]
         self.sum_r[i] = v[L["sum_r"]][0]
@@ -166,12 +184,16 @@ class WindowBank:
         if valid is not None:
             ok &= np.asarray(valid, dtype=bool).reshape(self.n)
         if p.max_gap > 0:
-            self.gap = np.where(ok, 0, self.gap + 1)
-            stale = np.nonzero((self.gap >= p.max_gap) & (self.count > 0))[0]
+            stale = np.nonzero((np.where(ok, 0, self.gap + 1) >= p.max_gap)
+                               & (self.count > 0))[0]
             if stale.size:
                 self._empty(stale)
         if p.outlier_gate > 0 and ok.any():
             ok = self._gate(rel, ok)
+        if p.max_gap > 0 or p.drift_var > 0:
+            # Updates since the newest sample that entered the window (a
+            # sample the gate rejects is no evidence of the window's).
+            self.gap = np.where(ok, 0, self.gap + 1)
         idx = np.nonzero(ok)[0]
         if idx.size == self.n:
             self._push_all(rel)
@@ -180,7 +202,8 @@ class WindowBank:
         if not self.with_probability:
             return
         fresh, self.estimated_distance = probability_from_sums(
-            p, self.count, self.sum_x, self.sum_x2, self.sum_r, self.sum_r2)
+            p, self.count, self.sum_x, self.sum_x2, self.sum_r, self.sum_r2,
+            self.gap)
         # Not full: P held at its last full-window value.
         self.held = np.where(self.count >= p.window, fresh, self.held)
         self.probability = self.held
@@ -267,10 +290,18 @@ class WindowBank:
         ok[check[bad]] = False
         self.rejected[check[bad]] += 1
         self.rejected[check[~bad]] = 0
-        restart = check[self.rejected[check] >= self._gate_streak]
+        S = self._gate_streak
+        keep = check[bad & (self.rejected[check] < S)]
+        if keep.size:
+            self.streak[keep, self.rejected[keep] - 1] = rel[keep]
+        restart = check[self.rejected[check] >= S]
         if restart.size:
-            # The world moved: start a new window from this sample on.
+            # The world moved: a new window from the rejected streak on
+            # (this sample is pushed by the caller).
+            streak = self.streak[restart].copy()
             self._empty(restart)
+            for j in range(S - 1):
+                self._push(restart, streak[:, j])
             ok[restart] = True
         return ok
 
@@ -285,6 +316,7 @@ class WindowBank:
         self.sum_r2[idx] = 0.0
         self.since_resum[idx] = 0
         self.rejected[idx] = 0
+        self.streak[idx] = 0.0
 
 
 def make_window(params: ConfidenceParams):
@@ -307,29 +339,69 @@ def make_bank(params: ConfidenceParams, n: int, with_probability=True):
     return WindowBank(params, n, with_probability=with_probability)
 
 
+def _ndtr(x: float) -> float:
+    """Phi(x) in plain floats (scipy's ndtr is erfc-based the same way)."""
+    return 0.5 * math.erfc(-x * _SQRT1_2)
+
+
+_SQRT1_2 = math.sqrt(0.5)
+
+
 def _probability_scalar(params: ConfidenceParams, count: int, sum_x,
-                        sum_x2: float, sum_r: float) -> tuple[float, float]:
+                        sum_x2: float, sum_r: float,
+                        gap: int = 0) -> tuple[float, float]:
     """`probability_from_sums` for one window, in plain Python floats (the
     scalar path: the same formulas without numpy's per-call overhead)."""
     T, d, delta = params.window, params.dim, params.delta
     if count == 0:
         return 0.0, math.nan
-    mean_sq = sum(s * s for s in sum_x) / (count * count)
-    if params.model == "posterior":
+    extra = (inflated_variance(0.0, gap, params.drift_var)
+             if gap and params.drift_var > 0 else 0.0)
+    mean_sq = 0
+    for s in sum_x:
+        mean_sq += s * s
+    mean_sq = mean_sq / (count * count)
+    if params.model == "posterior" and params.delta_in > 0:
+        # P(-delta <= Delta <= delta_in) (`confidence._interval`).
+        estimate = math.sqrt(mean_sq)
+        m = sum_x[0] / count
+        if params.noise_std is not None:
+            s2 = float(params.noise_std) ** 2 / T + extra
+        else:
+            resid = max(sum_x2 - count * mean_sq, 0.0)
+            s2 = resid / max(count - 1, 1) / T + extra
+        s = math.sqrt(s2)
+        if s <= _STEP_RATIO * delta:
+            p = 1.0 if -delta <= m <= params.delta_in else 0.0
+        else:
+            p = (_ndtr((params.delta_in - m) / s)
+                 - _ndtr((-delta - m) / s))
+    elif params.model == "posterior":
         estimate = math.sqrt(mean_sq)
         if params.noise_std is not None:
             sigma = float(params.noise_std)
         else:
             resid = max(sum_x2 - count * mean_sq, 0.0)
             sigma = math.sqrt(resid / (max(count - 1, 1) * d))
-        if sigma <= _STEP_RATIO * delta:
+        s2 = sigma * sigma / T + extra
+        if (sigma <= _STEP_RATIO * delta if extra == 0.0
+                else s2 <= (_STEP_RATIO * delta) ** 2):
             p = 1.0 if estimate <= delta else 0.0
         else:
-            s2 = sigma * sigma / T
-            p = float(special.chndtr(delta * delta / s2, d, mean_sq / s2))
+            s = math.sqrt(s2)
+            if count < T or estimate >= delta + _Z_ZERO * s:
+                p = 0.0      # the band's bound (confidence._Z_ZERO)
+            elif estimate <= delta - _one_radius(d) * s:
+                p = 1.0
+            elif d == 1:
+                p = (_ndtr((delta - estimate) / s)
+                     - _ndtr((-delta - estimate) / s))
+            else:
+                p = float(special.chndtr(delta * delta / s2, d,
+                                         mean_sq / s2))
     else:
         mu = sum_r / count
-        var = max(sum_x2 - count * mu * mu, 0.0) / max(count - 1, 1)
+        var = max(sum_x2 - count * mu * mu, 0.0) / max(count - 1, 1) + extra
         std = math.sqrt(var)
         estimate = mu
         if std <= _STEP_RATIO * delta:
@@ -355,15 +427,20 @@ class ScalarWindow:
     runs at every sensor sample.
     """
 
-    def __init__(self, params: ConfidenceParams):
+    def __init__(self, params: ConfidenceParams,
+                 with_probability: bool = True):
         self.params = params
+        # False: `update` keeps the window (its mean) and the measured
+        # distance only, as `WindowBank`'s flag.
+        self.with_probability = bool(with_probability)
         self._size = state_layout(params)["estimate"].stop
-        self._gate_streak = int(math.ceil(params.window / 2.0))
+        self._gate_streak = _streak(params.window)
         self.reset()
 
     def reset(self) -> None:
         T, d = self.params.window, self.params.dim
         self.buf = [[0.0] * d for _ in range(T)]
+        self.streak = [[0.0] * d for _ in range(_streak(T) - 1)]
         self.sum_x = [0.0] * d
         self.sum_x2 = 0.0
         self.sum_r = 0.0
@@ -383,6 +460,7 @@ class ScalarWindow:
     def get_state(self) -> np.ndarray:
         """The flat state, in `WindowBank`'s layout."""
         flat = [v for row in self.buf for v in row]
+        flat += [v for row in self.streak for v in row]
         flat += self.sum_x
         flat += [self.sum_x2, self.sum_r, self.sum_x2, float(self.count),
                  float(self.head), float(self.since_resum),
@@ -400,6 +478,9 @@ class ScalarWindow:
                              f"{self._size}")
         self.buf = [v[k * d:(k + 1) * d] for k in range(T)]
         o = T * d
+        S1 = self._gate_streak - 1
+        self.streak = [v[o + k * d:o + (k + 1) * d] for k in range(S1)]
+        o += S1 * d
         self.sum_x = v[o:o + d]
         (self.sum_x2, self.sum_r, _, count, head, since, rejected, gap,
          self.held, self.measured_distance, self.probability,
@@ -421,35 +502,51 @@ class ScalarWindow:
         sample time, is for the trend model's interface only)."""
         if isinstance(rel, np.ndarray):
             x = rel.ravel().tolist()
+        elif isinstance(rel, list) and all(type(v) is float for v in rel):
+            x = list(rel)
         else:
             x = [float(v) for v in np.ravel(rel)]
         if len(x) != self.params.dim:
             raise ValueError(f"rel has {len(x)} entries; allowed: "
                              f"{self.params.dim}")
-        ok = bool(valid) and all(math.isfinite(v) for v in x)
+        ok = bool(valid)
+        if ok:
+            for v in x:
+                if not math.isfinite(v):
+                    ok = False
+                    break
         max_gap = self.params.max_gap
-        if max_gap > 0:
-            self.gap = 0 if ok else self.gap + 1
-            if self.gap >= max_gap and self.count > 0:
-                self.reset_window()
+        if max_gap > 0 and not ok and self.gap + 1 >= max_gap \
+                and self.count > 0:
+            self.reset_window()
         if ok and self.params.outlier_gate > 0:
             ok = self._gate(x)
+        if max_gap > 0 or self.params.drift_var > 0:
+            # Updates since the newest sample that entered the window.
+            self.gap = 0 if ok else self.gap + 1
         if ok:
             self._push(x)
+        if not self.with_probability:
+            return
         fresh, self.estimated_distance = _probability_scalar(
-            self.params, self.count, self.sum_x, self.sum_x2, self.sum_r)
+            self.params, self.count, self.sum_x, self.sum_x2, self.sum_r,
+            self.gap)
         if self.count >= self.params.window:
             self.held = fresh
         self.probability = self.held
 
     def _push(self, x) -> None:
         T = self.params.window
-        r2 = sum(v * v for v in x)
+        r2 = 0
+        for v in x:
+            r2 += v * v
         r = math.sqrt(r2)
         self.measured_distance = r
         if self.count >= T:
             old = self.buf[self.head]
-            o2 = sum(v * v for v in old)
+            o2 = 0
+            for v in old:
+                o2 += v * v
             self.sum_x = [s + a - b for s, a, b in zip(self.sum_x, x, old)]
             self.sum_x2 += r2 - o2
             self.sum_r += r - math.sqrt(o2)
@@ -474,21 +571,34 @@ class ScalarWindow:
         T, d = p.window, p.dim
         if self.count < T:
             return True
-        med = np.median(np.asarray(self.buf), axis=0)
         if p.noise_std is not None:
             sigma = float(p.noise_std)
         else:
             m2 = sum(s * s for s in self.sum_x) / (T * T)
             sigma = math.sqrt(max(self.sum_x2 - T * m2, 0.0) / ((T - 1) * d))
-        dist = math.sqrt(sum((a - b) ** 2 for a, b in zip(x, med)))
+        # |x - the component-wise median| (np.median's value: the middle
+        # one, or the mean of the two middle ones), in plain floats.
+        mid, odd = T // 2, T % 2
+        dist2 = 0.0
+        for j in range(d):
+            col = sorted([row[j] for row in self.buf])
+            med = col[mid] if odd else (col[mid - 1] + col[mid]) / 2.0
+            dist2 += (x[j] - med) ** 2
+        dist = math.sqrt(dist2)
         if dist <= p.outlier_gate * max(sigma, 1e-12):
             self.rejected = 0
             return True
         self.rejected += 1
-        if self.rejected >= self._gate_streak:
-            self.reset_window()
-            return True
-        return False
+        if self.rejected < self._gate_streak:
+            self.streak[self.rejected - 1] = x
+            return False
+        # The world moved: a new window from the rejected streak on (x is
+        # pushed by the caller).
+        streak = self.streak
+        self.reset_window()
+        for row in streak:
+            self._push(list(row))
+        return True
 
     def reset_window(self) -> None:
         """Empty the window (keeps the last measured distance, the held P

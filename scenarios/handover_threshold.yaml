@@ -53,19 +53,22 @@ mocap:
 # Time alignment: the pads' FK are delayed by the mocap's latency
 # (latency_s: null = the mocap's configured one).  Wrong samples: the
 # median gate at k = 6 sigma~ (an inlier in d = 3 fails it with
-# probability 1e-7; a 30 mm wrong sample never passes).  Dropouts: a pad
-# window without a valid sample for 0.1 s is emptied and refills while its
-# P is held (no evidence either way).
+# probability 1e-7; a 30 mm wrong sample never passes).  Dropouts: no
+# window is emptied; its P decays by the staleness law (drift_std, as in
+# handover.yaml).
 confidence:
   window: 15
   # The same evidence as handover.yaml (per pad, the normal gap, delta):
   # only the rule differs.
-  delta: 0.0018
+  delta: 0.0014
+  evidence_ratio: 5.4
   criterion: per_pad
   distance: normal_gap
   latency_s: null
   outlier_gate: 6.0
-  max_age_s: 0.1
+  max_age_s: 0.0
+  drift_std: 0.001
+  press_delta: 0.005
 rule:
   name: threshold_eq2
   selector: threshold

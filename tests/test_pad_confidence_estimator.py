@@ -229,3 +229,66 @@ def test_mean_relative_is_held_while_a_window_refills():
         _step(s, c, near - 0.02 * NORMALS, GRABS)
     npt.assert_allclose(s.GetOutputPort("mean_relative").Eval(c),
                         near - 0.02 * NORMALS - GRABS, atol=1e-15)
+
+
+def test_the_scalar_gaps_equal_the_numpy_ones():
+    # The estimator's per-sample path (`_gaps_scalar`, plain floats)
+    # against face_normals + normal_gaps: random poses, tilted pads, a
+    # grab point missing, a zero normal.
+    from drake_handover.systems.pad_confidence_estimator import _gaps_scalar
+    rng = np.random.default_rng(4)
+    for k in range(300):
+        grabs = np.r_[0.6, 0.2, 0.7, 0.6, -0.2, 0.7] + rng.normal(0, 0.01, 6)
+        pads = grabs + rng.normal(0, 0.005, 6)
+        z = NORMALS + rng.normal(0, 0.1, 6)
+        if k % 50 == 7:
+            grabs[1] = np.nan
+        if k % 50 == 9:
+            z[3:] = 0.0
+        for radius in (0.0, 0.05):
+            ref = normal_gaps(pads, grabs, face_normals(grabs, z), z, radius)
+            got = _gaps_scalar(pads.tolist(), grabs.tolist(), z.tolist(),
+                               radius)
+            npt.assert_allclose(got, ref, rtol=0, atol=1e-15)
+
+
+def test_two_contexts_interleaved_equal_each_alone():
+    # The scratch windows skip loading a state they wrote themselves; two
+    # contexts stepped in turn must still each see their own windows.
+    p = _params(window=5, dim=1, delta=0.002, outlier_gate=6.0)
+    s = PadConfidenceEstimator(p, PERIOD, distance="normal_gap")
+    rng = np.random.default_rng(7)
+    streams = [[(GRABS + np.tile([0.0, -off, 0.0], 2)
+                 * np.r_[1, 1, 1, 1, -1, 1]
+                 + rng.normal(0, 0.001, 6)) for _ in range(30)]
+               for off in (0.0, 0.004)]
+
+    def step(c, pads):
+        s.GetInputPort("pad_normals").FixValue(c, NORMALS)
+        _step(s, c, pads, GRABS)
+        return [c.get_discrete_state(i).value().copy()
+                for i in range(c.num_discrete_state_groups())]
+
+    alone = []
+    for stream in streams:
+        c = s.CreateDefaultContext()
+        alone.append([step(c, x) for x in stream])
+    cs = [s.CreateDefaultContext() for _ in streams]
+    for k in range(30):
+        for j, c in enumerate(cs):
+            got = step(c, streams[j][k])
+            for a, b in zip(got, alone[j][k]):
+                npt.assert_array_equal(a, b)
+
+
+def test_interval_normal_gap_estimator_builds_and_presses():
+    # The interval P (d = 1) with the closing gate's 3-D windows beside it
+    # (those are norms: two-sided); a pad 2.5 mm into its face is contact.
+    p = _params(window=5, dim=1, delta=0.0014, delta_in=0.005)
+    s = PadConfidenceEstimator(p, PERIOD, distance="normal_gap")
+    c = s.CreateDefaultContext()
+    s.GetInputPort("pad_normals").FixValue(c, NORMALS)
+    pressed = GRABS + 0.0025 * NORMALS       # along the normal: into it
+    for _ in range(6):
+        _step(s, c, pressed, GRABS)
+    assert s.GetOutputPort("probability").Eval(c)[0] > 0.99
