@@ -154,12 +154,14 @@ def run_simulation(diagram, scenario, *, meshcat=None, live: bool = False,
                    seed: Optional[int] = None, chunk_s: Optional[float] = None,
                    config: Optional[SimulatorConfig] = None,
                    label: Optional[str] = None,
-                   status_text: Optional[Callable] = None) -> RunRecord:
+                   status_text: Optional[Callable] = None,
+                   finished: Optional[Callable] = None) -> RunRecord:
     """Run `diagram` for scenario.duration_s (module doc).  `progress`: a
     bool (our ProgressLine) or a callable(t, extra) of the caller's;
     status_text(context) -> str is shown on the progress line;
     on_start(context) runs after Initialize, on_chunk(t, context) after
-    every chunk."""
+    every chunk; finished(context) -> True after a chunk ends the run
+    there, completed (the job is done before its time limit)."""
     simulator = Simulator(diagram)
     cfg = copy.copy(config if config is not None else scenario.simulator)
     cfg.target_realtime_rate = (float(scenario.visualization.realtime_rate)
@@ -223,6 +225,8 @@ def run_simulation(diagram, scenario, *, meshcat=None, live: bool = False,
                     extra = (f"{extra} last {recent:.2f}x, target "
                              f"{cfg.target_realtime_rate:g}x").strip()
                 update(t, extra)
+                if finished is not None and finished(context):
+                    break
                 if controls is None:
                     continue
                 new_pushes, stop, value = controls.source.poll()

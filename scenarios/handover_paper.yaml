@@ -5,7 +5,11 @@
 #   drake-handover run scenarios/handover_paper.yaml
 kind: handover
 seed: 0
-duration_s: 9.5
+# The time limit: the run ends 0.5 s after the retreat is done
+# (handover.end_after_retreat_s), about 9 s into a nominal run; a slow
+# switch (90 % occlusion near the pads: 0.5-0.9 s after the touch, seeds
+# 0-4) still has time to place the box.
+duration_s: 15.0
 plant:
   time_step: 0.001
   discrete_contact_approximation: sap

@@ -22,7 +22,7 @@ PAPER = str(SCENARIOS / "handover_paper.yaml")
 
 # The same hand-over as handover.yaml (same approach, same detection),
 # with a quicker carry, lowering and retreat, to keep the test short.
-QUICK = ("{duration_s: 8.0, handover: {carry_delay_s: 1.4, "
+QUICK = ("{duration_s: 10.0, handover: {carry_delay_s: 1.4, "
          "carry_duration_s: 1.2, lower_duration_s: 0.9, settle_s: 0.2, "
          "retreat_duration_s: 0.5}}")
 
@@ -57,6 +57,11 @@ def test_full_handover_switches_once_at_the_touch_and_places_the_box(
     assert m["switch_time_s"] < m["person_release_time_s"] \
         < m["robot_release_time_s"]
     assert m["real_time_factor"] > 0
+    # The run ends once the retreat is done and the box has rested
+    # end_after_retreat_s (0.5 s; checked every 0.1 s chunk), before its
+    # 10 s limit.
+    done = m["robot_release_time_s"] + 0.5 + 0.5
+    assert done - 1e-9 <= m["sim_time_s"] <= done + 0.1 + 1e-9 < 10.0
 
 
 def test_full_handover_writes_fig5_and_the_replay(full_run):

@@ -67,6 +67,24 @@ def test_a_run_completes_and_reports_each_chunk():
     assert record.fields() == {"status": "completed"}
 
 
+def test_a_finished_job_ends_the_run_early_completed():
+    diagram, counter = _diagram()
+
+    def finished(context):
+        return _count_at(counter, context) >= 20
+    record = run_simulation(diagram, Scenario(duration_s=0.5),
+                            finished=finished)
+    # Checked after each 0.1 s chunk: the first chunk end with 20 ticks.
+    assert record.status == "completed" and record.ok
+    assert record.sim_s == pytest.approx(0.2)
+    assert _count(record, diagram) == 20
+
+
+def _count_at(counter, context):
+    return counter.GetMyContextFromRoot(context).get_discrete_state(
+        counter.count).GetAtIndex(0)
+
+
 def test_an_exception_inside_a_system_fails_the_run_with_one_line():
     diagram, _ = _diagram(fail_at=0.2)
     record = run_simulation(diagram, Scenario(duration_s=0.5))

@@ -336,9 +336,19 @@ def simulate(scenario: Scenario, meshcat=None, live: bool = False,
         mode = selector.mode(selector.GetMyContextFromRoot(context))
         return f"mode={'contact' if mode else 'free'}"
 
+    h = scenario.handover
+
+    def finished(context) -> bool:
+        # The retreat done and the box left resting for end_after_retreat_s.
+        t_release = parts.supervisor.release_time(
+            parts.supervisor.GetMyContextFromRoot(context))
+        return context.get_time() >= (t_release + h.retreat_duration_s
+                                      + h.end_after_retreat_s - 1e-9)
+
     record = run_simulation(
         diagram, scenario, meshcat=meshcat, live=live, progress=progress,
         html=html, label="handover", status_text=mode_text,
+        finished=finished,
         controls=(_live_controls(parts, scenario, meshcat, controls)
                   if live else None))
     metrics, series = measure_series(record, lambda: compute_metrics(

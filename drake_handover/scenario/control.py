@@ -239,6 +239,8 @@ class HandoverConfig:
     retreat_lift_m: float = spec(0.1, ge=0)
     # ... over this long, s (> 0).
     retreat_duration_s: float = spec(1.5, gt=0)
+    # The run ends this long after the retreat is done (s, >= 0), or at duration_s if that comes first: duration_s is the time limit, not the length.
+    end_after_retreat_s: float = spec(0.5, ge=0)
     # After an exit from contact while holding, the box is between the held pads while both grab points are within this of them along their normals, m (> 0) ...
     regrasp_tolerance_m: float = spec(0.02, gt=0)
     # ... and within this across them (the pads still on the faces), m (> 0).
