@@ -19,7 +19,10 @@ pad's predicted wrench inside its contact constraints:
   y half-size with m_x (the same for a square pad).  mu here is the
   controller's model of friction times a safety margin (GraspConfig).
   The friction cone is either the exact second-order cone (Clarabel) or an
-  8-facet inscribed pyramid (OSQP).  The program is built once;
+  8-facet inscribed pyramid (OSQP).
+  Added: an optional LOAD CASE (grip_load.py eq. (2)): the same constraints,
+  with their own limits (`load_limits`), on F + offset, the wrenches with
+  an observed unmodelled load; u1c must hold both cases.  The program is built once;
   `GraspQP.solve` updates its coefficients every step.
 
 The predicted wrenches F = B u1c + c are `grasp.WrenchModel`'s (world
@@ -115,11 +118,14 @@ class GraspQP:
         pads).  Only (I - P) u1c enters tau (25) and the wrenches, and
         u1c^T (I - P) u1c = |z|^2, so it is the same QP in 6 instead of 14
         unknowns (no eps needed).
+      load_limits: one PadLimits per pad for the load case (None: none);
+        `solve`'s `load_offset` then gives its wrenches' offset.
     """
 
     def __init__(self, n: int, limits: list, cone: str = "socp",
                  regularization: float = 1e-6, pyramid_facets: int = 8,
-                 moment_weight: float = 0.0, reduced: int = 0):
+                 moment_weight: float = 0.0, reduced: int = 0,
+                 load_limits: list | None = None):
         if cone not in CONE_TYPES:
             raise ValueError(f"cone = {cone!r}; allowed: {CONE_TYPES}")
         self.n = n
@@ -193,6 +199,8 @@ class GraspQP:
         self._T_blocks = np.lib.stride_tricks.as_strided(
             self._T, shape=(2 * npad, 3, 3),
             strides=(3 * (st[0] + st[1]), st[0], st[1]), writeable=True)
+        self._load = (None if load_limits is None else
+                      _LoadCase(self, list(load_limits), pyramid_facets))
 
     def reset(self, u1c: np.ndarray | None = None) -> None:
         self._last = np.zeros(self.n) if u1c is None else np.array(u1c)
@@ -206,10 +214,12 @@ class GraspQP:
                           wrenches_local=local, solve_time_s=0.0)
 
     def solve(self, P: np.ndarray, model: grasp.WrenchModel, R_WC: list,
-              basis: np.ndarray | None = None) -> QpSolution:
+              basis: np.ndarray | None = None,
+              load_offset: np.ndarray | None = None) -> QpSolution:
         """One step: the cost from P, the constraints from the predicted
         wrench model F = B u1c + c and the pads' orientations R_WC
-        (`basis`: range(I - P), n x reduced, when reduced)."""
+        (`basis`: range(I - P), n x reduced, when reduced; `load_offset`:
+        the load case's F + offset (12, world), None: offset 0)."""
         n = self.n
         k = self._num_vars
         # The cost is 0.5 u^T Q2 u + lin2^T u with Q2 = 2 (I - P + eps I)
@@ -253,6 +263,8 @@ class GraspQP:
             r = m + 3 * i
             lorentz.evaluator().UpdateCoefficients(S[r:r + 3, :k],
                                                    S[r:r + 3, k])
+        if self._load is not None:
+            self._load.update(BC_loc, load_offset)
         start = time.perf_counter()
         try:
             self.solver.Solve(self.prog, None, self._options, self._result)
@@ -273,3 +285,56 @@ class GraspQP:
             local = T @ model(self._last)
         return QpSolution(u1c=self._last.copy(), success=ok,
                           wrenches_local=local, solve_time_s=elapsed)
+
+
+class _LoadCase:
+    """The load case of `GraspQP` (its constraints on F + offset with its
+    own limits): rows S_L [B_loc, c_loc + T offset]; without an offset
+    (None or not finite) the offset is zero: the model's wrenches at the
+    load limits (implied by the first case's when they are looser)."""
+
+    def __init__(self, qp: GraspQP, limits: list, facets: int):
+        k, npad = qp._num_vars, len(limits)
+        rows = [_pad_rows(lim, qp._pyramid, facets) for lim in limits]
+        self._m = m = sum(r.shape[0] for r in rows)
+        sel = np.zeros((m, 6 * npad))
+        self._ub_offset = np.zeros(m)
+        r0 = 0
+        for i, (r, lim) in enumerate(zip(rows, limits)):
+            sel[r0:r0 + r.shape[0], 6 * i:6 * i + 6] = r
+            self._ub_offset[r0] = -lim.f_min
+            self._ub_offset[r0 + 1] = (lim.f_max if math.isfinite(lim.f_max)
+                                       else 1e9)
+            r0 += r.shape[0]
+        cones = []
+        if not qp._pyramid:
+            for i, lim in enumerate(limits):
+                L = np.zeros((3, 6 * npad))
+                L[0, 6 * i + 5] = lim.mu
+                L[1, 6 * i + 3] = 1.0
+                L[2, 6 * i + 4] = 1.0
+                cones.append(L)
+        self._sel = np.vstack([sel, *cones])
+        self._T = qp._T
+        self._lb = np.full(m, -np.inf)
+        self._lin = qp.prog.AddLinearConstraint(
+            np.zeros((m, k)), self._lb, np.full(m, 1e9), qp._u)
+        self._lorentz = [qp.prog.AddLorentzConeConstraint(
+            np.zeros((3, k)), np.array([1.0, 0.0, 0.0]), qp._u)
+            for _ in cones]
+        self._k = k
+        self._BC = np.zeros((6 * npad, k + 1))
+
+    def update(self, BC_loc: np.ndarray, offset) -> None:
+        k, m = self._k, self._m
+        BC = self._BC
+        BC[:] = BC_loc
+        if offset is not None and np.all(np.isfinite(offset)):
+            BC[:, k] += self._T @ np.asarray(offset, dtype=float)
+        S = self._sel @ BC
+        self._lin.evaluator().UpdateCoefficients(
+            S[:m, :k], self._lb, self._ub_offset - S[:m, k])
+        for i, lorentz in enumerate(self._lorentz):
+            r = m + 3 * i
+            lorentz.evaluator().UpdateCoefficients(S[r:r + 3, :k],
+                                                   S[r:r + 3, k])

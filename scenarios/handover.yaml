@@ -129,6 +129,16 @@ grasp:
   # The QP of eq. (27) every 5 ms, the law (25) every 1 ms (u1c held in
   # between): hold.yaml keeps its fidelity (issue 11).
   qp_period_s: 0.005
+  # Grip-load coupling (drake_handover/grip_load.py): the momentum
+  # observer's pad wrenches (encoders and commanded torque, no force
+  # sensor) minus the model's make a second load case of the QP, held at
+  # load_friction_margin, so the squeeze follows a push and ramps down over
+  # load_ramp_down_s after it.  Without it a 50 N push tilts the pads on
+  # the faces and moves the box 3-4 cm in the grip (drops it).
+  grip_load_coupling: true
+  load_observer_gain: 100.0
+  load_friction_margin: 0.6
+  load_ramp_down_s: 0.5
 handover:
   close_tolerance_m: 0.01
   close_dwell_s: 0.1

@@ -20,6 +20,9 @@ operator: {pushes: [{time_s: 0.4, force: [-20.0, 0.0, 0.0], duration_s: 0.3}]}
 hold: {carry_start_s: 2.2, carry_duration_s: 1.3, lower_duration_s: 0.9}
 """
 
+# SHORT with a 50 N push along the faces (+x): ~26 N of shear per pad.
+PUSH_50 = SHORT.replace("force: [-20.0, 0.0, 0.0]", "force: [50.0, 0.0, 0.0]")
+
 # Only the grasp and the hold, no push, no carry.
 HOLD_ONLY = """
 duration_s: 1.2
@@ -51,6 +54,34 @@ def test_hold_push_carry_place(seed):
     # The QP's model predicts the true (contact-results) squeeze.
     assert m["max_predicted_vs_true_normal_force_error_N"] < 8.0
     assert np.all(np.isfinite(series["fz_pred"]))
+
+
+def test_grip_follows_a_50N_push():
+    """Grip-load coupling (hold.yaml: grasp.grip_load_coupling): the
+    momentum observer's pad wrenches make a second load case of the QP, so
+    the squeeze rises with the push and the box stays put in the grip.
+    Without it (the model's squeeze alone) the pads tilt on the faces and
+    the box moves ~2 cm in the grip."""
+    m, series = _run(PUSH_50)
+    assert not m["dropped"] and m["held_after_push"] is True
+    assert m["slip_m"] < 0.003
+    assert m["qp_failures"] == 0
+    assert m["place_error_m"] < 0.02
+    t, fz = series["t"], series["fz_true"]
+    t_push = series["t_release"] + 0.4
+    during = (t > t_push + 0.05) & (t < t_push + 0.3)
+    before = (t > t_push - 0.2) & (t < t_push)
+    # The squeeze follows the load: up during the push ...
+    assert fz[:, during].min() > 1.5 * fz[:, before].mean()
+    # ... and most of the way back down 0.6 s after it (the ramp-down,
+    # grasp.load_ramp_down_s 0.5 s), before the carry at 2.2 s.
+    after = (t > t_push + 0.9) & (t < 2.2)
+    rise = fz[:, during].mean() - fz[:, before].mean()
+    assert fz[:, after].mean() < fz[:, before].mean() + 0.5 * rise
+    # The prediction still follows the plant's squeeze outside the push.
+    quiet = before | after
+    assert np.abs(series["fz_pred"] - fz)[:, quiet].max() < 0.1 * fz[
+        :, quiet].mean()
 
 
 def test_seeds_differ_but_repeat():
@@ -97,6 +128,8 @@ def test_cli_run_writes_metrics_and_plots(tmp_path, capsys):
     ("grasp: {friction_margin: 1.5}", "grasp.friction_margin"),
     ("grasp: {cone: cube}", "grasp.cone"),
     ("hold: {carry_start_s: 0.1}", "hold.carry_start_s"),
+    ("grasp: {load_observer_gain: 1000}", "grasp.load_observer_gain"),
+    ("grasp: {load_friction_margin: 0}", "grasp.load_friction_margin"),
 ])
 def test_bad_grasp_fields_name_the_field(tmp_path, capsys, text, field):
     from drake_handover.cli import main

@@ -5,6 +5,10 @@ robots' state, tracking a desired object state.
                                 desired_object_state=port, armed=True)
     builder.Connect(contact.actuation, ...)
 
+With `grasp.grip_load_coupling`, a PadWrenchObserver (the momentum
+observer on u1's torque and the encoders) feeds the controller's
+`observed_pad_wrenches` (grip_load.py).
+
 The controller's `contact_mode` input (and, armed, its `armed` input: the
 supervisor's phase) are left for the caller to connect.
 
@@ -20,6 +24,7 @@ from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
 
 from drake_handover.phases import Phase
 from drake_handover.scenario import Scenario
+from drake_handover.systems.pad_wrench_observer import PadWrenchObserver
 from drake_handover.systems.projected_inverse_dynamics import (
     ProjectedInverseDynamics, controller_params)
 
@@ -41,6 +46,8 @@ class ContactChain:
     contact_mode: InputPort
     # Input: the phase gating the idle work (1), when armed (else None).
     armed: Optional[InputPort] = None
+    # The grip-load coupling's observer, when on (else None).
+    observer: Optional[PadWrenchObserver] = None
 
 
 def add_contact_chain(builder: DiagramBuilder, world, scenario: Scenario,
@@ -63,10 +70,24 @@ def add_contact_chain(builder: DiagramBuilder, world, scenario: Scenario,
                     controller.GetInputPort("robot_state"))
     builder.Connect(desired_object_state,
                     controller.GetInputPort("desired_object_state"))
+    observer = None
+    if scenario.grasp.grip_load_coupling:
+        observer = builder.AddNamedSystem("pad_wrench_observer",
+                                          PadWrenchObserver(
+            arms.plant, arms.pads, scenario.grasp.load_observer_gain, period))
+        builder.Connect(world.robot_state,
+                        observer.GetInputPort("robot_state"))
+        builder.Connect(controller.GetOutputPort("actuation"),
+                        observer.GetInputPort("actuation"))
+        builder.Connect(controller.GetOutputPort("qp_status"),
+                        observer.GetInputPort("controller_status"))
+        builder.Connect(observer.GetOutputPort("pad_wrenches"),
+                        controller.GetInputPort("observed_pad_wrenches"))
     return ContactChain(
         controller=controller,
         actuation=controller.GetOutputPort("actuation"),
         qp_status=controller.GetOutputPort("qp_status"),
         predicted_wrenches=controller.GetOutputPort("predicted_wrenches"),
         contact_mode=controller.GetInputPort("contact_mode"),
-        armed=controller.GetInputPort("armed") if armed else None)
+        armed=controller.GetInputPort("armed") if armed else None,
+        observer=observer)

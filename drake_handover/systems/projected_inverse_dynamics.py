@@ -16,6 +16,13 @@ context, never the simulated plant's):
     `qp_period` (rounded up to whole periods; between solves the last u1c is
     held, and (25) projects it with each step's I - P; the predicted
     wrenches are the model's at that held u1c);
+  * with `load_limits` (grip-load coupling, grip_load.py): the unmodelled
+    pad wrenches d = F_obs - F_f of grip_load eq. (2), the observed ones
+    (input `observed_pad_wrenches`, the momentum observer's) minus the
+    model's at the applied u1c through the observer's filter (its eq.
+    (1)), through the peak hold with ramp-down of its eq. (4), make a
+    second load case of the QP (F + d_hat inside the cones at the load
+    limits, its eq. (3));
   * tau = P u1u + (I - P) u1c (25), plus an added damping of the pads'
     relative motion, blkdiag(J)^T W_d with the internal wrench
     W_d = -(I - G^+ G) D_int blkdiag(J) qd (translation and rotation
@@ -58,6 +65,9 @@ Ports
     desired_object_state    (9)  [p_d, v_d, a_d] of the object's centre, world
     contact_mode            (1)  optional, see Activation
     armed                   (1)  only with armed_input=True, see Activation
+    observed_pad_wrenches   (12) only with load_limits: the pads' wrenches
+                                 on the box, world [m; f] per pad (NaN:
+                                 none), e.g. PadWrenchObserver's
   outputs
     actuation               (14) [tau_l, tau_r], clipped at the effort limits
     predicted_wrenches      (12) per pad, the wrench the pad exerts on the
@@ -69,14 +79,17 @@ Ports
   discrete state (one group each): actuation (14), predicted_wrenches (12),
     qp_status (4, a namedview QpStatus), object_pose_error (6); latched at
     activation: R_LO, R_RO (9 each, row-major, pad -> object), q_ref (14);
-    last_u1c (14, the last feasible QP torque), last_qp_time (1, s)
+    last_u1c (14, the last feasible QP torque), last_qp_time (1, s);
+    with load_limits: load_filter (12, F_f of grip_load eq. (1)),
+    load_envelope (12, d_hat of its eq. (4))
 
-Layer: systems.  Imports numerics (grasp.py, grasp_qp.py, rotation.py)
-and pydrake only.
+Layer: systems.  Imports numerics (grasp.py, grasp_qp.py, grip_load.py,
+rotation.py) and pydrake only.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -87,7 +100,7 @@ from pydrake.multibody.tree import Frame, JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
 from drake_handover.rotation import exp_rotation, rotation_log
-from drake_handover import grasp, grasp_qp
+from drake_handover import grasp, grasp_qp, grip_load
 from drake_handover.systems.impedance import plant_effort_limits
 
 
@@ -122,6 +135,12 @@ class ControllerParams:
     qp_period: float = 0.001
     # Activation time, s.
     start_time: float = 0.0
+    # Grip-load coupling (grip_load.py): the load case's PadLimits per pad
+    # (None: no coupling), the observer bandwidth K of its eq. (1), 1/s,
+    # and the ramp-down time of its eq. (4), s.
+    load_limits: list | None = None
+    load_observer_gain: float = 100.0
+    load_ramp_down_s: float = 0.5
 
 
 QpStatus = namedview("QpStatus",
@@ -174,7 +193,7 @@ class ProjectedInverseDynamics(LeafSystem):
         self._d_int = np.concatenate([d, d])
         self._qp = grasp_qp.GraspQP(n, params.pad_limits, params.cone,
                                  moment_weight=params.moment_weight,
-                                 reduced=6)
+                                 reduced=6, load_limits=params.load_limits)
         self._x_in = self.DeclareVectorInputPort("robot_state", 2 * n)
         self._xd_in = self.DeclareVectorInputPort("desired_object_state", 9)
         # Optional: when connected, the controller runs every period and is
@@ -183,6 +202,9 @@ class ProjectedInverseDynamics(LeafSystem):
         self._mode_in = self.DeclareVectorInputPort("contact_mode", 1)
         self._armed_in = (self.DeclareVectorInputPort("armed", 1)
                           if armed_input else None)
+        self._load_in = (None if params.load_limits is None else
+                         self.DeclareVectorInputPort("observed_pad_wrenches",
+                                                     12))
         self._armed_values = (None if armed_values is None else
                               np.asarray(armed_values, dtype=float))
         # Solve the QP when at least this long (s) after the last solve.
@@ -199,6 +221,9 @@ class ProjectedInverseDynamics(LeafSystem):
         self._last_u1c_state = self.DeclareDiscreteState(n)
         self._last_qp_time_state = self.DeclareDiscreteState(
             np.array([-1.0e9]))
+        self._load_states = (() if self._load_in is None else
+                             (self.DeclareDiscreteState(12),
+                              self.DeclareDiscreteState(12)))
         self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0,
                                                 self._update)
         self.DeclareStateOutputPort("actuation", self._tau_state)
@@ -236,10 +261,13 @@ class ProjectedInverseDynamics(LeafSystem):
         return self._kin
 
     def compute(self, x: np.ndarray, xd: np.ndarray, R_LO: np.ndarray,
-                R_RO: np.ndarray, q_ref: np.ndarray, solve_qp: bool = True):
+                R_RO: np.ndarray, q_ref: np.ndarray, solve_qp: bool = True,
+                load=None):
         """One step of the law on plain vectors (R_LO, R_RO: 9, row-major;
         q_ref: n, latched at activation).  `solve_qp` False holds the QP's
-        last u1c.  Returns (tau unclipped, QpSolution, pose error (6))."""
+        last u1c.  `load` (with load_limits): (F_observed, F_f, d_hat), 12
+        each, F_f and d_hat updated in place (grip_load eqs. (1), (4)).
+        Returns (tau unclipped, QpSolution, pose error (6))."""
         n, p = self._n, self._params
         q, v = x[:n], x[n:]
         M, H, J_blk, Jdot_v, poses = self._kinematics(x)
@@ -280,8 +308,19 @@ class ProjectedInverseDynamics(LeafSystem):
         # (J_c itself is not needed: proj carries (J_c^T)^+.)
         model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, None, G,
                                              imp.u1u, obj, proj, imp.MinvP)
-        sol = (self._qp.solve(P, model, R_WC, proj.constrained_basis)
+        if load is not None:
+            F_obs, F_f, d_hat = load
+            if not np.all(np.isfinite(F_obs)):
+                F_f[:] = 0.0
+            d_hat[:] = grip_load.envelope_step(
+                d_hat, grip_load.unmodelled_wrenches(F_obs, F_f), p.period,
+                p.load_ramp_down_s)
+        sol = (self._qp.solve(P, model, R_WC, proj.constrained_basis,
+                              load_offset=None if load is None else d_hat)
                if solve_qp else self._qp.hold(model, R_WC))
+        if load is not None and np.all(np.isfinite(F_obs)):
+            F_f[:] = grip_load.prediction_filter_step(
+                F_f, model(sol.u1c), p.load_observer_gain, p.period)
         # The damping of the pads' relative motion, added after the QP:
         # W_d = -(I - G^+ G) D_int blkdiag(J) v.
         y = self._d_int * (J_blk @ v)
@@ -343,7 +382,12 @@ class ProjectedInverseDynamics(LeafSystem):
         # A new solve when due, and on the first active tick.
         solve_qp = (t - last_qp >= self._qp_due
                     or (active and status.active < 0.5))
-        tau, sol, x_err = self.compute(x, xd, R_LO, R_RO, q_ref, solve_qp)
+        load = None
+        if self._load_in is not None:
+            load = (self._load_in.Eval(context),
+                    *(self._value(context, i) for i in self._load_states))
+        tau, sol, x_err = self.compute(x, xd, R_LO, R_RO, q_ref, solve_qp,
+                                       load)
         u = tau if self._B_is_identity else self._B_T @ tau
         if not np.isfinite(u).all():
             u = self._value(context, self._tau_state)
@@ -365,6 +409,8 @@ class ProjectedInverseDynamics(LeafSystem):
                              (self._q_ref_state, q_ref),
                              (self._last_u1c_state, sol.u1c)):
             discrete_state.set_value(index, value)
+        for index, value in zip(self._load_states, (load or ())[1:]):
+            discrete_state.set_value(index, value)
 
 
 def controller_params(grasp_config, world_config, period: float = 0.001,
@@ -379,6 +425,8 @@ def controller_params(grasp_config, world_config, period: float = 0.001,
                           gamma=g.torsion_coefficient,
                           dx=g.cop_limits[0], dy=g.cop_limits[1],
                           f_min=g.min_normal_force, f_max=g.max_normal_force)
+    load = (None if not g.grip_load_coupling else
+            [dataclasses.replace(lim, mu=g.load_friction_margin * mu)] * 2)
     mass = (world_config.box_mass if g.object_mass is None
             else g.object_mass)
     return ControllerParams(
@@ -394,4 +442,6 @@ def controller_params(grasp_config, world_config, period: float = 0.001,
         internal_translational_damping=g.internal_translational_damping,
         internal_rotational_damping=g.internal_rotational_damping,
         period=period, qp_period=g.qp_period_s,
-        start_time=start_time)
+        start_time=start_time, load_limits=load,
+        load_observer_gain=g.load_observer_gain,
+        load_ramp_down_s=g.load_ramp_down_s)

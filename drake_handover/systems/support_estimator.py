@@ -77,12 +77,7 @@ class SupportEstimator(LeafSystem):
         self._n = n = plant.num_velocities()
         self._pads = tuple(pad_frames)
         self._params = params
-        self._damping = np.zeros(n)
-        for j in range(plant.num_joints()):
-            joint = plant.get_joint(JointIndex(j))
-            if joint.num_velocities() == 1:
-                self._damping[joint.velocity_start()] = \
-                    joint.default_damping()
+        self._damping = joint_damping(plant)
         self._window = ScalarWindow(ConfidenceParams(
             window=int(params.window), dim=1, delta=float(params.fraction),
             noise_std=float(params.window_sigma)))
@@ -116,25 +111,8 @@ class SupportEstimator(LeafSystem):
 
     def _model(self, x):
         """M, C v, gravity torque g, D v, blkdiag(J), C^T v at state x."""
-        plant, ctx, n = self._plant, self._ctx, self._n
-        q, v = x[:n], x[n:]
-        plant.SetPositionsAndVelocities(ctx, x)
-        M = plant.CalcMassMatrix(ctx)
-        bias = plant.CalcBiasTerm(ctx)
-        g = -plant.CalcGravityGeneralizedForces(ctx)
-        world = plant.world_frame()
-        J = np.vstack([plant.CalcJacobianSpatialVelocity(
-            ctx, JacobianWrtVariable.kV, f, np.zeros(3), world, world)
-            for f in self._pads])
-        speed = float(np.linalg.norm(v))
-        if speed > 1e-9:
-            eps = 1e-6 / speed
-            plant.SetPositions(ctx, q + eps * v)
-            ct = support.coriolis_transpose_term(
-                M, plant.CalcMassMatrix(ctx), eps, v, bias)
-        else:
-            ct = np.zeros(n)
-        return M, g, self._damping * v, J, ct
+        return observer_model(self._plant, self._ctx, self._pads,
+                              self._damping, x)
 
     def _update(self, context, discrete_state):
         p = self._params
@@ -177,3 +155,38 @@ class SupportEstimator(LeafSystem):
         discrete_state.set_value(self._window_state, w.get_state())
         discrete_state.set_value(self._out_state,
                                  [S, s_obs, s_m, share, prob])
+
+
+def joint_damping(plant) -> np.ndarray:
+    """D (n): each one-velocity joint's default damping, N m s/rad."""
+    damping = np.zeros(plant.num_velocities())
+    for j in range(plant.num_joints()):
+        joint = plant.get_joint(JointIndex(j))
+        if joint.num_velocities() == 1:
+            damping[joint.velocity_start()] = joint.default_damping()
+    return damping
+
+
+def observer_model(plant, ctx, pads, damping, x):
+    """The terms of the momentum observer (support.py eq. (1)) at state x
+    on `plant` (nq = nv) in `ctx`: (M, g, D v, blkdiag(J) of the `pads`
+    frames, C^T v)."""
+    n = plant.num_velocities()
+    q, v = x[:n], x[n:]
+    plant.SetPositionsAndVelocities(ctx, x)
+    M = plant.CalcMassMatrix(ctx)
+    bias = plant.CalcBiasTerm(ctx)
+    g = -plant.CalcGravityGeneralizedForces(ctx)
+    world = plant.world_frame()
+    J = np.vstack([plant.CalcJacobianSpatialVelocity(
+        ctx, JacobianWrtVariable.kV, f, np.zeros(3), world, world)
+        for f in pads])
+    speed = float(np.linalg.norm(v))
+    if speed > 1e-9:
+        eps = 1e-6 / speed
+        plant.SetPositions(ctx, q + eps * v)
+        ct = support.coriolis_transpose_term(
+            M, plant.CalcMassMatrix(ctx), eps, v, bias)
+    else:
+        ct = np.zeros(n)
+    return M, g, damping * v, J, ct

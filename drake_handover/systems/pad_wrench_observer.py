@@ -1,0 +1,88 @@
+"""`PadWrenchObserver`: the pads' wrenches on the held box, without a force
+sensor, for the grip-load coupling of the contact controller (grip_load.py).
+
+Every `period` (1 kHz), on the arms' own model (never the simulated plant's
+contact results), while the contact controller is active: the momentum
+observer of support.py eq. (1) on the torque u1 commands and the encoders,
+its residual r (14), and the least-squares pads' wrenches on the box that
+explain it, F_obs = `support.pad_wrenches` (12, [m; f] per pad, world,
+at each pad_contact origin).  The observer (re)starts (r = 0, p0 = M v) on
+the first active tick, so a load is seen from ~1/K after the switch on; it
+outputs NaN while inactive.  It assumes the torque applied is u1 while u1
+is active (the selectors pass u_contact through in contact mode).
+
+Ports
+  inputs   robot_state (28) [q, v]; actuation (14) u1's torque;
+           controller_status (4) the controller's qp_status (index 3:
+           active)
+  outputs  pad_wrenches (12, N and N m; NaN while inactive)
+  discrete state (one group each): residual (14), integral (14), p0 (14),
+    started (1), pad_wrenches (12)
+
+Layer: systems.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pydrake.systems.framework import LeafSystem
+
+from drake_handover import support
+from drake_handover.systems.support_estimator import (joint_damping,
+                                                      observer_model)
+
+
+class PadWrenchObserver(LeafSystem):
+    """See the module doc.  `plant`: the arms-only plant (nq = nv = 14);
+    `pad_frames`: its (left, right) pad_contact frames; `gain`: the
+    observer bandwidth K, 1/s (K period < 1)."""
+
+    def __init__(self, plant, pad_frames, gain: float,
+                 period: float = 0.001):
+        super().__init__()
+        if not 0.0 < gain * period < 1.0:
+            raise ValueError(f"PadWrenchObserver: gain * period = "
+                             f"{gain * period}; allowed: in (0, 1)")
+        self._plant = plant
+        self._ctx = plant.CreateDefaultContext()
+        self._n = n = plant.num_velocities()
+        self._pads = tuple(pad_frames)
+        self._gain, self._period = float(gain), float(period)
+        self._damping = joint_damping(plant)
+        self._x_in = self.DeclareVectorInputPort("robot_state", 2 * n)
+        self._tau_in = self.DeclareVectorInputPort("actuation", n)
+        self._status_in = self.DeclareVectorInputPort("controller_status", 4)
+        self._r_state = self.DeclareDiscreteState(n)
+        self._int_state = self.DeclareDiscreteState(n)
+        self._p0_state = self.DeclareDiscreteState(n)
+        self._started_state = self.DeclareDiscreteState(1)
+        self._F_state = self.DeclareDiscreteState(np.full(12, np.nan))
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        self.DeclareStateOutputPort("pad_wrenches", self._F_state)
+
+    def _update(self, context, discrete_state):
+        ds = context.get_discrete_state
+        started = ds(self._started_state).value()[0] > 0.5
+        if self._status_in.Eval(context)[3] < 0.5:
+            if started:
+                discrete_state.set_value(self._started_state, [0.0])
+                discrete_state.set_value(self._F_state, np.full(12, np.nan))
+            return
+        n = self._n
+        x = self._x_in.Eval(context)
+        M, g, dv, J, ct = observer_model(self._plant, self._ctx, self._pads,
+                                         self._damping, x)
+        mom = M @ x[n:]
+        if not started:
+            discrete_state.set_value(self._p0_state, mom)
+            discrete_state.set_value(self._started_state, [1.0])
+            r, integral = np.zeros(n), np.zeros(n)
+        else:
+            r, integral = support.observer_step(
+                ds(self._r_state).value(), ds(self._int_state).value(), mom,
+                ds(self._p0_state).value(), self._tau_in.Eval(context), dv,
+                ct, g, self._gain, self._period)
+        discrete_state.set_value(self._r_state, r)
+        discrete_state.set_value(self._int_state, integral)
+        discrete_state.set_value(self._F_state, support.pad_wrenches(J, r))

@@ -1,0 +1,105 @@
+"""Grip-load coupling (grip_load.py) and the QP's load case (grasp_qp.py)
+on the analytic two-pad grasp of test_grasp.py (no MultibodyPlant)."""
+
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from drake_handover import grasp, grasp_qp, grip_load
+from tests.test_grasp import N, R_PADS, _limits, _obj, _random_case
+
+
+def _held_box(mass=1.5):
+    rng, J_blk, M, H, G, J_c, P = _random_case(7)
+    obj = _obj(G, J_blk, mass)
+    M_aug, H_aug = M + obj.M_add, H + obj.H_add
+    M_c = grasp.constrained_inertia(P, M_aug)
+    model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, J_c, G, H_aug,
+                                         obj)
+    return G, P, model, grasp.grasp_projection(G, J_blk)
+
+
+def test_envelope_takes_a_rising_load_and_ramps_down():
+    h, tau = 0.001, 0.5
+    held = np.zeros(12)
+    push = np.r_[0, 0, 0, -25.0, 0, 0, 0, 0, 0, -25.0, 0, 0]
+    held = grip_load.envelope_step(held, push, h, tau)
+    assert_allclose(held, push)                     # at once
+    for _ in range(500):                            # the push is gone
+        held = grip_load.envelope_step(held, np.zeros(12), h, tau)
+    assert_allclose(held, push * math.exp(-1.0), rtol=1e-9)
+    # No estimate (NaN): ramps down toward zero too.
+    nan = grip_load.envelope_step(push, np.full(12, np.nan), h, tau)
+    assert_allclose(nan, push * math.exp(-h / tau))
+
+
+def test_filtered_prediction_matches_the_observer_without_a_push():
+    """The observer is a first-order low-pass of the true wrenches (r_dot =
+    K (tau_ext - r)); eq. (1) filters the model's prediction the same way,
+    so a squeeze that the model predicts right leaves d = 0 however fast it
+    changes, and a push shows as its own low-passed wrench."""
+    G, P, model, proj = _held_box()
+    K, h = 100.0, 0.001
+    rng = np.random.default_rng(0)
+    F_f, F_obs = np.zeros(12), np.zeros(12)
+    push = np.zeros(12)
+    for k in range(300):
+        u1c = 20.0 * rng.normal(size=N)          # a squeeze that jumps
+        if k == 100:
+            push = np.r_[0, 0, 0, 25.0, 0, 0, 0, 0, 0, 25.0, 0, 0]
+        d = grip_load.unmodelled_wrenches(F_obs, F_f)
+        if k < 100:
+            assert_allclose(d, 0.0, atol=1e-9)
+        truth = model(u1c) + push
+        F_obs = F_obs + K * h * (truth - F_obs)  # the observer
+        F_f = grip_load.prediction_filter_step(F_f, model(u1c), K, h)
+    assert_allclose(d, push * (1 - (1 - K * h) ** 199), atol=1e-9)
+
+
+@pytest.mark.parametrize("cone", grasp_qp.CONE_TYPES)
+def test_load_case_raises_the_squeeze_to_hold_an_observed_push(cone):
+    G, P, model, proj = _held_box()
+    mu, mu_load = 0.3, 0.6
+    load_limits = _limits(mu=mu_load, f_min=0.5)
+    qp = grasp_qp.GraspQP(N, _limits(mu=mu, f_min=0.5), cone, reduced=6,
+                          load_limits=load_limits)
+    basis = proj.constrained_basis
+    base = qp.solve(P, model, R_PADS, basis)
+    # No load case now: the model's squeeze, the weight's at mu.
+    plain = grasp_qp.GraspQP(N, _limits(mu=mu, f_min=0.5), cone,
+                             reduced=6).solve(P, model, R_PADS, basis)
+    assert_allclose(base.wrenches_local, plain.wrenches_local, atol=1e-3)
+    scale = 1.0 if cone == "socp" else 1.0 / math.cos(math.pi / 8)
+    assert_allclose(base.wrenches_local[[5, 11]],
+                    scale * 1.5 * 9.81 / 2 / mu, rtol=2e-3)
+    # A 50 N horizontal push along the faces: 25 N of shear per pad on top
+    # of half the weight; the load case needs |shear| / mu_load.
+    offset = proj.G_pinv @ [0, 0, 0, 50.0, 0, 0]
+    pushed = qp.solve(P, model, R_PADS, basis, load_offset=offset)
+    assert pushed.success
+    # (The inscribed pyramid needs up to 1/cos(pi/8) more, by direction.)
+    need = math.hypot(25.0, 1.5 * 9.81 / 2) / mu_load
+    squeeze = pushed.wrenches_local[[5, 11]]
+    assert np.all(squeeze > 0.99 * need)
+    assert np.all(squeeze < 1.01 * scale * need)
+    F_load = model(pushed.u1c) + offset
+    local = grasp.to_pad_frames(F_load, R_PADS)
+    for i, lim in enumerate(load_limits):
+        assert grasp_qp.cone_violation(local[6 * i:6 * i + 6], lim) < 1e-3
+    # A push along the pads' normal unloads one pad: the squeeze rises by
+    # about the push, so that pad keeps f_min (the loaded one then carries
+    # the weight), both inside the load cones.
+    normal = proj.G_pinv @ [0, 0, 0, 0, 50.0, 0]
+    along = qp.solve(P, model, R_PADS, basis, load_offset=normal)
+    local = grasp.to_pad_frames(model(along.u1c) + normal, R_PADS)
+    assert along.success
+    for i, lim in enumerate(load_limits):
+        assert grasp_qp.cone_violation(local[6 * i:6 * i + 6], lim) < 1e-3
+    assert max(local[5], local[11]) > 50.0
+    # A load the model over-estimates (a person still holding the box)
+    # never lowers the squeeze below the model's.
+    lift = proj.G_pinv @ [0, 0, 0, 0, 0, 10.0]
+    lighter = qp.solve(P, model, R_PADS, basis, load_offset=lift)
+    assert_allclose(lighter.wrenches_local, base.wrenches_local, atol=1e-3)
