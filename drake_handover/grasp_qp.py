@@ -19,11 +19,15 @@ pad's predicted wrench inside its contact constraints:
   y half-size with m_x (the same for a square pad).  mu here is the
   controller's model of friction times a safety margin (GraspConfig).
   The friction cone is either the exact second-order cone (Clarabel) or an
-  8-facet inscribed pyramid (OSQP).
-  Added: an optional LOAD CASE (grip_load.py eq. (2)): the same constraints,
-  with their own limits (`load_limits`), on F + offset, the wrenches with
-  an observed unmodelled load; u1c must hold both cases.  The program is built once;
+  8-facet inscribed pyramid (OSQP).  The program is built once;
   `GraspQP.solve` updates its coefficients every step.
+  Added: an optional LOAD CASE (grip_load.py eq. (3)): the same constraints,
+  with their own limits (`load_limits`), on F + offset, the wrenches with
+  an observed unmodelled load; u1c holds both cases.  The load case is
+  soft: its rows and cones are relaxed by one slack s >= 0 (N) at the
+  exact-penalty cost LOAD_SLACK_COST s, so an observed load beyond the
+  first case's hard limits (f_max) gets the most squeeze they allow
+  instead of a failed solve that would hold the old u1c.
 
 The predicted wrenches F = B u1c + c are `grasp.WrenchModel`'s (world
 frame, [m; f] per pad); each pad's wrench is constrained in its pad frame.
@@ -46,6 +50,9 @@ from pydrake.solvers import (ClarabelSolver, MathematicalProgram,
 from drake_handover import grasp
 
 CONE_TYPES = ("socp", "pyramid")
+#: Cost per newton of the load case's slack (exact penalty: far above the
+#: multipliers of the torque cost, so s = 0 whenever the case is feasible).
+LOAD_SLACK_COST = 1.0e4
 
 
 @dataclass
@@ -273,8 +280,9 @@ class GraspQP:
             ok = False
         elapsed = time.perf_counter() - start
         if ok:
-            # _u are the program's only decision variables, in order.
-            z = self._result.get_x_val()
+            # _u are the program's first decision variables, in order
+            # (the load case's slack, if any, comes after them).
+            z = self._result.get_x_val()[:k]
             u = basis @ z if self._reduced > 0 else z
             ok = bool(np.isfinite(u).all())
         if ok:
@@ -289,7 +297,8 @@ class GraspQP:
 
 class _LoadCase:
     """The load case of `GraspQP` (its constraints on F + offset with its
-    own limits): rows S_L [B_loc, c_loc + T offset]; without an offset
+    own limits, relaxed by the slack): rows S_L [B_loc, c_loc + T offset]
+    and -s; without an offset
     (None or not finite) the offset is zero: the model's wrenches at the
     load limits (implied by the first case's when they are looser)."""
 
@@ -317,11 +326,19 @@ class _LoadCase:
         self._sel = np.vstack([sel, *cones])
         self._T = qp._T
         self._lb = np.full(m, -np.inf)
+        slack = qp.prog.NewContinuousVariables(1, "load_slack")
+        qp.prog.AddBoundingBoxConstraint(0.0, np.inf, slack)
+        qp.prog.AddLinearCost([LOAD_SLACK_COST], 0.0, slack)
+        xs = np.concatenate([qp._u, slack])
+        # Each row relaxed by s: A u - s <= ub; each cone's mu f_z + s.
+        self._A = np.zeros((m, k + 1))
+        self._A[:, k] = -1.0
+        self._AL = np.zeros((3, k + 1))
+        self._AL[0, k] = 1.0
         self._lin = qp.prog.AddLinearConstraint(
-            np.zeros((m, k)), self._lb, np.full(m, 1e9), qp._u)
+            self._A, self._lb, np.full(m, 1e9), xs)
         self._lorentz = [qp.prog.AddLorentzConeConstraint(
-            np.zeros((3, k)), np.array([1.0, 0.0, 0.0]), qp._u)
-            for _ in cones]
+            self._AL, np.array([1.0, 0.0, 0.0]), xs) for _ in cones]
         self._k = k
         self._BC = np.zeros((6 * npad, k + 1))
 
@@ -332,9 +349,11 @@ class _LoadCase:
         if offset is not None and np.all(np.isfinite(offset)):
             BC[:, k] += self._T @ np.asarray(offset, dtype=float)
         S = self._sel @ BC
+        A, AL = self._A, self._AL
+        A[:, :k] = S[:m, :k]
         self._lin.evaluator().UpdateCoefficients(
-            S[:m, :k], self._lb, self._ub_offset - S[:m, k])
+            A, self._lb, self._ub_offset - S[:m, k])
         for i, lorentz in enumerate(self._lorentz):
             r = m + 3 * i
-            lorentz.evaluator().UpdateCoefficients(S[r:r + 3, :k],
-                                                   S[r:r + 3, k])
+            AL[:, :k] = S[r:r + 3, :k]
+            lorentz.evaluator().UpdateCoefficients(AL, S[r:r + 3, k])

@@ -195,7 +195,8 @@ def test_qp_solution_inside_every_cone(cone, seed):
     assert_allclose(F_true[5] + F_true[11], 1.5 * (a_o[5] + 9.81), atol=1e-6)
 
 
-def _squeeze(mass, mu, cone="socp"):
+def held_box_model(mass=1.5):
+    """(G, J_blk, P, model) of case 7 holding a box of `mass` still."""
     rng, J_blk, M, H, G, J_c, P = _random_case(7)
     obj = _obj(G, J_blk, mass)
     M_aug, H_aug = M + obj.M_add, H + obj.H_add
@@ -203,6 +204,11 @@ def _squeeze(mass, mu, cone="socp"):
     # u1u holding the arms and the box still: P u1u = P H_aug.
     model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, J_c, G, H_aug,
                                          obj)
+    return G, J_blk, P, model
+
+
+def _squeeze(mass, mu, cone="socp"):
+    _, _, P, model = held_box_model(mass)
     sol = grasp_qp.GraspQP(N, _limits(mu=mu, f_min=0.5), cone).solve(
         P, model, R_PADS)
     assert sol.success

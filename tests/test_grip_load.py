@@ -8,16 +8,11 @@ import pytest
 from numpy.testing import assert_allclose
 
 from drake_handover import grasp, grasp_qp, grip_load
-from tests.test_grasp import N, R_PADS, _limits, _obj, _random_case
+from tests.test_grasp import N, R_PADS, _limits, held_box_model
 
 
 def _held_box(mass=1.5):
-    rng, J_blk, M, H, G, J_c, P = _random_case(7)
-    obj = _obj(G, J_blk, mass)
-    M_aug, H_aug = M + obj.M_add, H + obj.H_add
-    M_c = grasp.constrained_inertia(P, M_aug)
-    model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, J_c, G, H_aug,
-                                         obj)
+    G, J_blk, P, model = held_box_model(mass)
     return G, P, model, grasp.grasp_projection(G, J_blk)
 
 
@@ -103,3 +98,51 @@ def test_load_case_raises_the_squeeze_to_hold_an_observed_push(cone):
     lift = proj.G_pinv @ [0, 0, 0, 0, 0, 10.0]
     lighter = qp.solve(P, model, R_PADS, basis, load_offset=lift)
     assert_allclose(lighter.wrenches_local, base.wrenches_local, atol=1e-3)
+
+
+def test_a_load_beyond_the_limits_gets_the_most_squeeze_not_a_failure():
+    G, P, model, proj = _held_box()
+    limits = _limits(mu=0.3, f_min=0.5, f_max=60.0)
+    qp = grasp_qp.GraspQP(N, limits, "socp", reduced=6,
+                          load_limits=_limits(mu=0.6, f_min=0.5, f_max=60.0))
+    basis = proj.constrained_basis
+    # 100 N along the faces: 50 N of shear per pad needs 85 N > f_max.
+    offset = proj.G_pinv @ [0, 0, 0, 100.0, 0, 0]
+    sol = qp.solve(P, model, R_PADS, basis, load_offset=offset)
+    assert sol.success and qp.failures == 0
+    assert_allclose(sol.wrenches_local[[5, 11]], 60.0, rtol=1e-3)
+    local = sol.wrenches_local
+    for i, lim in enumerate(limits):       # the model's case still holds
+        assert grasp_qp.cone_violation(local[6 * i:6 * i + 6], lim) < 1e-3
+
+
+def test_pad_wrench_observer_sees_a_static_load_only_while_active():
+    """PadWrenchObserver on the arms' model held still (FixValue) by the
+    torque that balances known pad wrenches: it reports them (all 12,
+    moments too) after a few 1/K, and NaN while the controller is
+    inactive."""
+    from pydrake.systems.analysis import Simulator
+    from drake_handover.systems.pad_wrench_observer import PadWrenchObserver
+    from tests.test_support_estimator import _torque_holding
+    from drake_handover.scene import make_arms_plant
+    from drake_handover.scenario import load_scenario
+
+    arms = make_arms_plant(load_scenario("scenarios/hold.yaml"))
+    with pytest.raises(ValueError, match="gain"):
+        PadWrenchObserver(arms.plant, arms.pads, gain=1000.0)
+    F = np.r_[0.1, 0.0, 0.3, 25.0, -30.0, 7.0, -0.1, 0.0, -0.3, 25.0, 30.0,
+              7.0]
+    x, tau = _torque_holding(arms, F)
+    obs = PadWrenchObserver(arms.plant, arms.pads, gain=100.0)
+    ctx = obs.CreateDefaultContext()
+    obs.GetInputPort("robot_state").FixValue(ctx, x)
+    obs.GetInputPort("actuation").FixValue(ctx, tau)
+    status = obs.GetInputPort("controller_status")
+    status.FixValue(ctx, [1.0, 0.0, 0.0, 0.0])
+    sim = Simulator(obs, ctx)
+    sim.AdvanceTo(0.01)
+    assert np.all(np.isnan(obs.GetOutputPort("pad_wrenches").Eval(ctx)))
+    status.FixValue(ctx, [1.0, 0.0, 0.0, 1.0])
+    sim.AdvanceTo(0.11)          # 10 / K
+    assert_allclose(obs.GetOutputPort("pad_wrenches").Eval(ctx), F,
+                    atol=1e-3 * np.abs(F).max())

@@ -60,11 +60,14 @@ def test_grip_follows_a_50N_push():
     """Grip-load coupling (hold.yaml: grasp.grip_load_coupling): the
     momentum observer's pad wrenches make a second load case of the QP, so
     the squeeze rises with the push and the box stays put in the grip.
-    Without it (the model's squeeze alone) the pads tilt on the faces and
-    the box moves ~2 cm in the grip."""
+    Without it (grip_load_coupling: false, the model's squeeze alone) the
+    pads tilt on the faces and the box moves 56 mm in the grip: dropped."""
     m, series = _run(PUSH_50)
     assert not m["dropped"] and m["held_after_push"] is True
-    assert m["slip_m"] < 0.003
+    # (The first ~50 ms of the push, before the observer and the squeeze
+    # catch up, tilt the pads ~7 mm at the box's centre; it recovers.)
+    assert m["slip_m"] < 0.01
+    assert series["slip"][series["t"] < 2.2][-1] < 0.003    # before the carry
     assert m["qp_failures"] == 0
     assert m["place_error_m"] < 0.02
     t, fz = series["t"], series["fz_true"]

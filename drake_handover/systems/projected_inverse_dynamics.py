@@ -65,9 +65,10 @@ Ports
     desired_object_state    (9)  [p_d, v_d, a_d] of the object's centre, world
     contact_mode            (1)  optional, see Activation
     armed                   (1)  only with armed_input=True, see Activation
-    observed_pad_wrenches   (12) only with load_limits: the pads' wrenches
-                                 on the box, world [m; f] per pad (NaN:
-                                 none), e.g. PadWrenchObserver's
+    observed_pad_wrenches   (12) only with load_limits, optional: the pads'
+                                 wrenches on the box, world [m; f] per pad
+                                 (NaN or unconnected: none), e.g.
+                                 PadWrenchObserver's
   outputs
     actuation               (14) [tau_l, tau_r], clipped at the effort limits
     predicted_wrenches      (12) per pad, the wrench the pad exerts on the
@@ -142,6 +143,9 @@ class ControllerParams:
     load_observer_gain: float = 100.0
     load_ramp_down_s: float = 0.5
 
+
+#: `observed_pad_wrenches` unconnected: no observation (the model's case).
+_NO_LOAD = np.full(12, np.nan)
 
 QpStatus = namedview("QpStatus",
                      ["ok", "failures", "saturated_steps", "active"])
@@ -384,7 +388,9 @@ class ProjectedInverseDynamics(LeafSystem):
                     or (active and status.active < 0.5))
         load = None
         if self._load_in is not None:
-            load = (self._load_in.Eval(context),
+            F_obs = (self._load_in.Eval(context)
+                     if self._load_in.HasValue(context) else _NO_LOAD)
+            load = (F_obs,
                     *(self._value(context, i) for i in self._load_states))
         tau, sol, x_err = self.compute(x, xd, R_LO, R_RO, q_ref, solve_qp,
                                        load)
