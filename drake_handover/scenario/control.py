@@ -124,11 +124,12 @@ class GraspConfig:
     # make a second load case of the QP of eq. (27), so the squeeze follows a push.
     grip_load_coupling: bool = False
     # Bandwidth K of that momentum observer (support.py eq. (1)), 1/s (in (0, 1000): K times the 1 ms period below 1).
+    # 100 lags a step push ~10 ms; 300 made the hold job's squeeze collapse and drop the box.
     load_observer_gain: float = spec(100.0, gt=0, lt=1000)
     # Safety factor on mu in the load case, in (0, 1]: the observed load is known, so
     # it needs less margin than friction_margin's cover for unmodelled loads.
     load_friction_margin: float = spec(0.6, gt=0, le=1)
-    # Ramp-down time of the load case after the load goes away (grip_load eq. (3)), s (> 0).
+    # Ramp-down time of the load case after the load goes away (grip_load eq. (4)), s (> 0).
     load_ramp_down_s: float = spec(0.5, gt=0)
 
 
