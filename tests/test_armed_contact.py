@@ -59,7 +59,9 @@ def test_only_the_armed_variant_has_the_port(at_rest):
     assert armed.GetInputPort("armed").size() == 1
     assert [armed.get_input_port(i).get_name()
             for i in range(armed.num_input_ports())] == [
-        "robot_state", "desired_object_state", "contact_mode", "armed"]
+        "robot_state", "desired_object_state", "contact_mode", "armed",
+        # hold.yaml's grasp.grip_load_coupling (grip_load.py):
+        "observed_pad_wrenches"]
 
 
 def test_idle_while_not_armed_and_free(at_rest):
