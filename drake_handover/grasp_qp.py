@@ -24,10 +24,10 @@ pad's predicted wrench inside its contact constraints:
   Added: an optional LOAD CASE (grip_load.py eq. (3)): the same constraints,
   with their own limits (`load_limits`), on F + offset, the wrenches with
   an observed unmodelled load; u1c holds both cases.  The load case is
-  soft: its rows and cones are relaxed by one slack s >= 0 (N) at the
-  exact-penalty cost LOAD_SLACK_COST s, so an observed load beyond the
-  first case's hard limits (f_max) gets the most squeeze they allow
-  instead of a failed solve that would hold the old u1c.
+  soft: its rows and cones, but f_max, are relaxed by one slack s >= 0 (N)
+  at the exact-penalty cost LOAD_SLACK_COST s, so an observed load beyond
+  the limits gets the most squeeze f_max allows (in both cases) instead of
+  a failed solve that would hold the old u1c.
 
 The predicted wrenches F = B u1c + c are `grasp.WrenchModel`'s (world
 frame, [m; f] per pad); each pad's wrench is constrained in its pad frame.
@@ -330,9 +330,15 @@ class _LoadCase:
         qp.prog.AddBoundingBoxConstraint(0.0, np.inf, slack)
         qp.prog.AddLinearCost([LOAD_SLACK_COST], 0.0, slack)
         xs = np.concatenate([qp._u, slack])
-        # Each row relaxed by s: A u - s <= ub; each cone's mu f_z + s.
+        # Each row relaxed by s: A u - s <= ub; each cone's mu f_z + s;
+        # except f_z <= f_max (the load case's f_z is the observed squeeze:
+        # the box's limit holds for it, not only for the model's).
         self._A = np.zeros((m, k + 1))
         self._A[:, k] = -1.0
+        r0 = 0
+        for r in rows:
+            self._A[r0 + 1, k] = 0.0
+            r0 += r.shape[0]
         self._AL = np.zeros((3, k + 1))
         self._AL[0, k] = 1.0
         self._lin = qp.prog.AddLinearConstraint(
