@@ -21,6 +21,13 @@ pad's predicted wrench inside its contact constraints:
   The friction cone is either the exact second-order cone (Clarabel) or an
   8-facet inscribed pyramid (OSQP).  The program is built once;
   `GraspQP.solve` updates its coefficients every step.
+  Added: an optional LOAD CASE (grip_load.py eq. (3)): the same constraints,
+  with their own limits (`load_limits`), on F + offset, the wrenches with
+  an observed unmodelled load; u1c holds both cases.  The load case is
+  soft: its rows and cones, but f_max, are relaxed by one slack s >= 0 (N)
+  at the exact-penalty cost LOAD_SLACK_COST s, so an observed load beyond
+  the limits gets the most squeeze f_max allows (in both cases) instead of
+  a failed solve that would hold the old u1c.
 
 The predicted wrenches F = B u1c + c are `grasp.WrenchModel`'s (world
 frame, [m; f] per pad); each pad's wrench is constrained in its pad frame.
@@ -43,6 +50,9 @@ from pydrake.solvers import (ClarabelSolver, MathematicalProgram,
 from drake_handover import grasp
 
 CONE_TYPES = ("socp", "pyramid")
+#: Cost per newton of the load case's slack (exact penalty: far above the
+#: multipliers of the torque cost, so s = 0 whenever the case is feasible).
+LOAD_SLACK_COST = 1.0e4
 
 
 @dataclass
@@ -115,11 +125,14 @@ class GraspQP:
         pads).  Only (I - P) u1c enters tau (25) and the wrenches, and
         u1c^T (I - P) u1c = |z|^2, so it is the same QP in 6 instead of 14
         unknowns (no eps needed).
+      load_limits: one PadLimits per pad for the load case (None: none);
+        `solve`'s `load_offset` then gives its wrenches' offset.
     """
 
     def __init__(self, n: int, limits: list, cone: str = "socp",
                  regularization: float = 1e-6, pyramid_facets: int = 8,
-                 moment_weight: float = 0.0, reduced: int = 0):
+                 moment_weight: float = 0.0, reduced: int = 0,
+                 load_limits: list | None = None):
         if cone not in CONE_TYPES:
             raise ValueError(f"cone = {cone!r}; allowed: {CONE_TYPES}")
         self.n = n
@@ -193,6 +206,8 @@ class GraspQP:
         self._T_blocks = np.lib.stride_tricks.as_strided(
             self._T, shape=(2 * npad, 3, 3),
             strides=(3 * (st[0] + st[1]), st[0], st[1]), writeable=True)
+        self._load = (None if load_limits is None else
+                      _LoadCase(self, list(load_limits), pyramid_facets))
 
     def reset(self, u1c: np.ndarray | None = None) -> None:
         self._last = np.zeros(self.n) if u1c is None else np.array(u1c)
@@ -206,10 +221,12 @@ class GraspQP:
                           wrenches_local=local, solve_time_s=0.0)
 
     def solve(self, P: np.ndarray, model: grasp.WrenchModel, R_WC: list,
-              basis: np.ndarray | None = None) -> QpSolution:
+              basis: np.ndarray | None = None,
+              load_offset: np.ndarray | None = None) -> QpSolution:
         """One step: the cost from P, the constraints from the predicted
         wrench model F = B u1c + c and the pads' orientations R_WC
-        (`basis`: range(I - P), n x reduced, when reduced)."""
+        (`basis`: range(I - P), n x reduced, when reduced; `load_offset`:
+        the load case's F + offset (12, world), None: offset 0)."""
         n = self.n
         k = self._num_vars
         # The cost is 0.5 u^T Q2 u + lin2^T u with Q2 = 2 (I - P + eps I)
@@ -253,6 +270,8 @@ class GraspQP:
             r = m + 3 * i
             lorentz.evaluator().UpdateCoefficients(S[r:r + 3, :k],
                                                    S[r:r + 3, k])
+        if self._load is not None:
+            self._load.update(BC_loc, load_offset)
         start = time.perf_counter()
         try:
             self.solver.Solve(self.prog, None, self._options, self._result)
@@ -261,8 +280,9 @@ class GraspQP:
             ok = False
         elapsed = time.perf_counter() - start
         if ok:
-            # _u are the program's only decision variables, in order.
-            z = self._result.get_x_val()
+            # _u are the program's first decision variables, in order
+            # (the load case's slack, if any, comes after them).
+            z = self._result.get_x_val()[:k]
             u = basis @ z if self._reduced > 0 else z
             ok = bool(np.isfinite(u).all())
         if ok:
@@ -273,3 +293,73 @@ class GraspQP:
             local = T @ model(self._last)
         return QpSolution(u1c=self._last.copy(), success=ok,
                           wrenches_local=local, solve_time_s=elapsed)
+
+
+class _LoadCase:
+    """The load case of `GraspQP` (its constraints on F + offset with its
+    own limits, relaxed by the slack): rows S_L [B_loc, c_loc + T offset]
+    and -s; without an offset
+    (None or not finite) the offset is zero: the model's wrenches at the
+    load limits (implied by the first case's when they are looser)."""
+
+    def __init__(self, qp: GraspQP, limits: list, facets: int):
+        k, npad = qp._num_vars, len(limits)
+        rows = [_pad_rows(lim, qp._pyramid, facets) for lim in limits]
+        self._m = m = sum(r.shape[0] for r in rows)
+        sel = np.zeros((m, 6 * npad))
+        self._ub_offset = np.zeros(m)
+        r0 = 0
+        for i, (r, lim) in enumerate(zip(rows, limits)):
+            sel[r0:r0 + r.shape[0], 6 * i:6 * i + 6] = r
+            self._ub_offset[r0] = -lim.f_min
+            self._ub_offset[r0 + 1] = (lim.f_max if math.isfinite(lim.f_max)
+                                       else 1e9)
+            r0 += r.shape[0]
+        cones = []
+        if not qp._pyramid:
+            for i, lim in enumerate(limits):
+                L = np.zeros((3, 6 * npad))
+                L[0, 6 * i + 5] = lim.mu
+                L[1, 6 * i + 3] = 1.0
+                L[2, 6 * i + 4] = 1.0
+                cones.append(L)
+        self._sel = np.vstack([sel, *cones])
+        self._T = qp._T
+        self._lb = np.full(m, -np.inf)
+        slack = qp.prog.NewContinuousVariables(1, "load_slack")
+        qp.prog.AddBoundingBoxConstraint(0.0, np.inf, slack)
+        qp.prog.AddLinearCost([LOAD_SLACK_COST], 0.0, slack)
+        xs = np.concatenate([qp._u, slack])
+        # Each row relaxed by s: A u - s <= ub; each cone's mu f_z + s;
+        # except f_z <= f_max (the load case's f_z is the observed squeeze:
+        # the box's limit holds for it, not only for the model's).
+        self._A = np.zeros((m, k + 1))
+        self._A[:, k] = -1.0
+        r0 = 0
+        for r in rows:
+            self._A[r0 + 1, k] = 0.0
+            r0 += r.shape[0]
+        self._AL = np.zeros((3, k + 1))
+        self._AL[0, k] = 1.0
+        self._lin = qp.prog.AddLinearConstraint(
+            self._A, self._lb, np.full(m, 1e9), xs)
+        self._lorentz = [qp.prog.AddLorentzConeConstraint(
+            self._AL, np.array([1.0, 0.0, 0.0]), xs) for _ in cones]
+        self._k = k
+        self._BC = np.zeros((6 * npad, k + 1))
+
+    def update(self, BC_loc: np.ndarray, offset) -> None:
+        k, m = self._k, self._m
+        BC = self._BC
+        BC[:] = BC_loc
+        if offset is not None and np.all(np.isfinite(offset)):
+            BC[:, k] += self._T @ np.asarray(offset, dtype=float)
+        S = self._sel @ BC
+        A, AL = self._A, self._AL
+        A[:, :k] = S[:m, :k]
+        self._lin.evaluator().UpdateCoefficients(
+            A, self._lb, self._ub_offset - S[:m, k])
+        for i, lorentz in enumerate(self._lorentz):
+            r = m + 3 * i
+            AL[:, :k] = S[r:r + 3, :k]
+            lorentz.evaluator().UpdateCoefficients(AL, S[r:r + 3, k])
