@@ -365,7 +365,8 @@ def test_a_forced_false_exit_mid_carry_re_grasps_and_places_the_box():
     sc = load_scenario(HANDOVER)
     diagram, parts = handover.build_handover_diagram(sc)
     est = parts.estimator
-    point = dataclasses.replace(est.params, dim=3, model="posterior")
+    point = dataclasses.replace(est.params, dim=3, model="posterior",
+                                delta_in=0.0)
 
     def force_exit(t, context):
         if abs(t - 5.6) < 1e-9:
