@@ -266,6 +266,12 @@ def plan_sweep(scenario, sweep: Sweep, seeds: int) -> Plan:
             for seed in cell_seeds:
                 plan.tasks.setdefault((key, rule, seed),
                                       (text, cell_rules.index(rule), seed))
+    # Seed-major: every cell's first seed, then every cell's second, ...,
+    # so the runs of a sweep stopped part way (and resumed later, or
+    # summarised with fewer --seeds) cover every cell alike.
+    order = {s: i for i, s in enumerate(seed_list)}
+    plan.tasks = dict(sorted(plan.tasks.items(),
+                             key=lambda kv: order[kv[0][2]]))
     return plan
 
 

@@ -98,6 +98,9 @@ def test_cells_are_the_axes_alone_then_the_grid_on_the_same_seeds(handover):
     assert len(keys) == 6
     assert set(plan.tasks) == {(k, r, s) for k in keys for r in plan.rules
                                for s in (0, 1, 2)}
+    # Seed-major, so a sweep stopped part way covers every cell alike.
+    assert [s for _, _, s in plan.tasks] == sorted(
+        s for _, _, s in plan.tasks)
     # A grid's own rules on its first seeds; the axes alone keep the
     # sweep's.
     own = plan_sweep(handover, parse_sweep(TWO_AXES.replace(
