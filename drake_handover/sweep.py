@@ -15,16 +15,16 @@ A sweep file (typed YAML, read by the scenarios' strict loader):
       values: ...
     grids:
     - axes: [latency, wrong_samples]
-      rules: [posterior_hysteresis, threshold_eq2]   # optional
-      seeds: 5                                       # optional
+      rules: [threshold_eq2]    # optional: more rules in this grid ...
+      seeds: 5                  # ... on at most its first 5 seeds
 
 Each value's `override` is YAML applied on top of the scenario exactly as
 --scenario_text is.  The cells: every value of every axis alone (`alone:
 false` leaves an axis to its grids), then every grid's cartesian product of
 two axes (both overrides, in the grid's order).  Every cell runs the
 sweep's rules on the same N seeds (scenario.seed .. + N - 1); a grid may
-name its own rules and run them on at most the first `seeds` of those
-seeds (the baselines of a heat map on fewer seeds, say).  Cells whose
+add rules of its own, run in its cells on at most the first `seeds` of
+those seeds (the baselines of a heat map on fewer seeds, say).  Cells whose
 scenarios are identical (a grid row at the other axis' nominal value,
 say) share their runs.  A task is one (cell, rule, seed) hand-over (`montecarlo._handover_job`)
 run by `executors.run_tasks` (processes or Dask); each finished task is
@@ -101,9 +101,9 @@ class SweepGrid:
     """The cartesian product of two axes."""
     # The two axes' names (rows, then columns of the heat map).
     axes: typing.List[str] = spec(["", ""], length=2)
-    # The rules run in this grid's cells: names from the scenario's montecarlo_rules (empty: the sweep's rules; at most 64).
+    # More rules run in this grid's cells (besides the sweep's, on all seeds): names from the scenario's montecarlo_rules (at most 64).
     rules: typing.List[str] = spec([], max_length=64, why=_VALUES_WHY)
-    # At most this many of the command's seeds in this grid's cells, the first ones (>= 0; 0: all of them).
+    # The grid's own rules run on at most this many of the command's seeds, the first ones (>= 0; 0: all of them).
     seeds: int = spec(0, ge=0)
 
 
@@ -174,7 +174,7 @@ class Cell:
     text: str                   # the cell's scenario as YAML
     key: str                    # a hash of `text`: the journal's cell key
     rules: list = dataclasses.field(default_factory=list)  # rule names
-    seeds: list = dataclasses.field(default_factory=list)  # its seeds
+    seeds: dict = dataclasses.field(default_factory=dict)  # rule -> seeds
 
 
 @dataclass
@@ -220,7 +220,7 @@ def plan_sweep(scenario, sweep: Sweep, seeds: int) -> Plan:
         for i, name in enumerate(grid.rules):
             if name not in names:
                 fail(f"sweep.grids[{g}].rules[{i}]", name, allowed)
-        grid_rules[id(grid)] = list(grid.rules) or rules
+        grid_rules[id(grid)] = [r for r in grid.rules if r not in rules]
         grid_seeds[id(grid)] = seed_list[:grid.seeds or seeds]
     every_rule = rules + [r for g in grid_rules.values() for r in g
                           if r not in rules]
@@ -231,8 +231,13 @@ def plan_sweep(scenario, sweep: Sweep, seeds: int) -> Plan:
                             f"most {MAX_CELLS} ({_VALUES_WHY})")
     plan = Plan(sweep=sweep, rules=every_rule, seeds=seed_list, cells=[])
     for point, grid in points:
-        cell_rules_run = rules if grid is None else grid_rules[id(grid)]
-        cell_seeds = seed_list if grid is None else grid_seeds[id(grid)]
+        # rule -> its seeds in this cell: the sweep's rules on every seed,
+        # a grid's own on its first `seeds`.
+        cell_seeds = {r: seed_list for r in rules}
+        if grid is not None:
+            cell_seeds.update({r: grid_seeds[id(grid)]
+                               for r in grid_rules[id(grid)]})
+        cell_rules_run = list(cell_seeds)
         cell_scenario, labels, fields = scenario, {}, []
         for a, v in point:
             axis = sweep.axes[a]
@@ -263,7 +268,7 @@ def plan_sweep(scenario, sweep: Sweep, seeds: int) -> Plan:
                                       if r in cell_rules_run],
                                seeds=cell_seeds))
         for rule in plan.cells[-1].rules:
-            for seed in cell_seeds:
+            for seed in cell_seeds[rule]:
                 plan.tasks.setdefault((key, rule, seed),
                                       (text, cell_rules.index(rule), seed))
     # Seed-major: every cell's first seed, then every cell's second, ...,
@@ -339,7 +344,7 @@ def run_sweep(plan: Plan, workers: int, out_dir, *, scheduler=None,
     wall = time.perf_counter() - start
     cells = []
     for cell in plan.cells:
-        runs = {rule: [done[(cell.key, rule, s)] for s in cell.seeds]
+        runs = {rule: [done[(cell.key, rule, s)] for s in cell.seeds[rule]]
                 for rule in cell.rules}
         cells.append({"name": cell.name, "labels": cell.labels,
                       "key": cell.key,

@@ -1,7 +1,7 @@
 # The fault sweep of issue 10, item 6: one fault at a time on the scenario
 # (each axis alone), plus the latency x wrong-samples grid, on the same
 # seeds in every cell: the confidence rule everywhere, and in the grid also
-# the two baselines (eq. 2 and the paper's literal model) on the first 5
+# the two baselines (eq. 2 and the paper's literal model) on the first 2
 # seeds (both fail the nominal hand-over on all 50 seeds: README).
 #   drake-handover montecarlo scenarios/handover.yaml --seeds 20 \
 #       --sweep sweeps/faults.yaml --workers 2 --out results/faults
@@ -60,5 +60,5 @@ axes:
   - {label: "1.0", override: "world: {pad_friction: 1.0, box_friction: 1.0}"}
 grids:
 - axes: [latency, wrong_samples]
-  rules: [posterior_hysteresis, paper_normal, threshold_eq2]
-  seeds: 5
+  rules: [paper_normal, threshold_eq2]
+  seeds: 2

@@ -66,7 +66,7 @@ def test_the_shipped_sweep_is_the_issues_grid(handover):
         "latency=0 ms, wrong_samples=0 %")}
     assert len(nominal) == 1
     # The confidence rule in every cell on both seeds; the baselines only
-    # in the grid's cells (on at most the first 5 seeds: here both).
+    # in the grid's cells (on at most the first 2 seeds: here both).
     grid_keys = {c.key for c in plan.cells if len(c.labels) == 2}
     assert len(plan.tasks) == (len({c.key for c in plan.cells})
                                + 2 * len(grid_keys)) * 2
@@ -109,14 +109,26 @@ def test_cells_are_the_axes_alone_then_the_grid_on_the_same_seeds(handover):
     assert own.rules == plan.rules
     by_name = {c.name: c for c in own.cells}
     assert by_name["latency=20 ms"].rules == plan.rules
-    assert by_name["latency=20 ms"].seeds == [0, 1, 2]
-    assert by_name["latency=20 ms, wrong=5 %"].rules == ["threshold_eq2"]
-    assert by_name["latency=20 ms, wrong=5 %"].seeds == [0, 1]
-    assert ((by_name["latency=20 ms, wrong=5 %"].key, "threshold_eq2", 2)
-            not in own.tasks)
+    assert by_name["latency=20 ms"].seeds == {r: [0, 1, 2]
+                                              for r in plan.rules}
+    # (threshold_eq2 is already the sweep's here: on every seed.)
+    assert by_name["latency=20 ms, wrong=5 %"].seeds["threshold_eq2"] == [
+        0, 1, 2]
+    extra = plan_sweep(handover, parse_sweep(
+        "rules: [posterior_hysteresis]\n" + TWO_AXES.replace(
+            "{axes: [latency, wrong]}",
+            "{axes: [latency, wrong], rules: [threshold_eq2], seeds: 2}")), 3)
+    cells = {c.name: c for c in extra.cells}
+    assert extra.rules == ["posterior_hysteresis", "threshold_eq2"]
+    assert cells["latency=20 ms"].seeds == {"posterior_hysteresis": [0, 1, 2]}
+    assert cells["latency=20 ms, wrong=5 %"].seeds == {
+        "posterior_hysteresis": [0, 1, 2], "threshold_eq2": [0, 1]}
+    assert ((cells["latency=20 ms, wrong=5 %"].key, "threshold_eq2", 2)
+            not in extra.tasks)
     more = plan_sweep(handover, parse_sweep(TWO_AXES.replace(
         "{axes: [latency, wrong]}", "{axes: [latency, wrong], seeds: 4}")), 3)
-    assert all(c.seeds == [0, 1, 2] for c in more.cells)
+    assert all(seeds == [0, 1, 2] for c in more.cells
+               for seeds in c.seeds.values())
     with pytest.raises(ScenarioError, match=r"sweep.grids\[0\].rules\[0\]"):
         plan_sweep(handover, parse_sweep(TWO_AXES.replace(
             "{axes: [latency, wrong]}",
