@@ -28,6 +28,7 @@ Nothing asserts these numbers.
 from __future__ import annotations
 
 import argparse
+import copy
 import cProfile
 import os
 import pstats
@@ -167,10 +168,14 @@ def main():
         scenario.duration_s = args.duration
     if args.seed is not None:
         scenario.seed = args.seed
-    sim = scenario.duration_s
     load0 = os.getloadavg()[0]
     wall_h, cpu_h, m = time_handover(scenario)
-    wall_w, cpu_w = time_world(scenario)
+    # The hand-over ends when its retreat is done (duration_s is its time
+    # limit): the world runs for the simulated time the hand-over took.
+    sim = float(m["sim_time_s"])
+    world = copy.deepcopy(scenario)
+    world.duration_s = sim
+    wall_w, cpu_w = time_world(world)
     print(f"load average (1 min): {load0:.2f} before, "
           f"{os.getloadavg()[0]:.2f} after, on {os.cpu_count()} cores")
     print(f"| run ({sim:g} s simulated) | wall (s) | CPU (s) | RTF | RTF cpu |")
