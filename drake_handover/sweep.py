@@ -222,9 +222,8 @@ def plan_sweep(scenario, sweep: Sweep, seeds: int) -> Plan:
                 fail(f"sweep.grids[{g}].rules[{i}]", name, allowed)
         grid_rules[id(grid)] = [r for r in grid.rules if r not in rules]
         grid_seeds[id(grid)] = seed_list[:grid.seeds or seeds]
-    every_rule = rules + [r for g in grid_rules.values() for r in g
-                          if r not in rules]
-    every_rule = [n for n in names if n in every_rule]
+    ran = set(rules).union(*grid_rules.values())
+    every_rule = [n for n in names if n in ran]
     points = list(_cell_points(sweep))
     if len(points) > MAX_CELLS:
         raise ScenarioError(f"sweep has {len(points)} cells; allowed: at "
