@@ -409,13 +409,21 @@ class ScalarTrendWindow:
     def get_state(self) -> np.ndarray:
         return self._bank.get_state(0)
 
+    def state_list(self) -> list:
+        """`get_state` as a list of floats."""
+        return self._bank.get_state(0).tolist()
+
     def set_state(self, v) -> None:
-        self._bank.set_state(v, 0)
+        self._bank.set_state(np.asarray(v, dtype=float), 0)
 
     def update(self, rel, valid: bool = True, t: float = 0.0) -> None:
         """Push one sample (d,) taken at time t; skipped when invalid."""
         self._bank.update(t, np.reshape(np.asarray(rel, dtype=float),
                                         (1, -1)), [bool(valid)])
+
+    def update_floats(self, x: list, ok: bool, t: float = 0.0) -> None:
+        """`update` of a list of d floats (`windows.ScalarWindow`'s)."""
+        self.update(x, ok, t)
 
     @property
     def probability(self) -> float:

@@ -424,7 +424,9 @@ class ScalarWindow:
     The same semantics as `WindowBank(params, n=1)` and the same flat state
     layout (`get_state` / `set_state` are interchangeable), at a fraction of
     numpy's per-call overhead: this is what the Drake `ConfidenceEstimator`
-    runs at every sensor sample.
+    runs at every sensor sample.  The ring (`buf`, T_k * d) and the gate's
+    streak are flat lists in that layout (row k of the ring is
+    buf[k d:(k + 1) d]), so that `state_list` is a concatenation.
     """
 
     def __init__(self, params: ConfidenceParams,
@@ -435,12 +437,15 @@ class ScalarWindow:
         self.with_probability = bool(with_probability)
         self._size = state_layout(params)["estimate"].stop
         self._gate_streak = _streak(params.window)
+        self._T, self._d = params.window, params.dim
+        # The updates since the newest accepted sample are counted.
+        self._track_gap = params.max_gap > 0 or params.drift_var > 0
         self.reset()
 
     def reset(self) -> None:
-        T, d = self.params.window, self.params.dim
-        self.buf = [[0.0] * d for _ in range(T)]
-        self.streak = [[0.0] * d for _ in range(_streak(T) - 1)]
+        T, d = self._T, self._d
+        self.buf = [0.0] * (T * d)
+        self.streak = [0.0] * ((self._gate_streak - 1) * d)
         self.sum_x = [0.0] * d
         self.sum_x2 = 0.0
         self.sum_r = 0.0
@@ -457,41 +462,42 @@ class ScalarWindow:
     def state_size(self) -> int:
         return self._size
 
+    def state_list(self) -> list:
+        """The flat state as a list of floats, in `WindowBank`'s layout."""
+        return (self.buf + self.streak + self.sum_x
+                + [self.sum_x2, self.sum_r, self.sum_x2, float(self.count),
+                   float(self.head), float(self.since_resum),
+                   float(self.rejected), float(self.gap), self.held,
+                   self.measured_distance,
+                   self.probability, self.estimated_distance])
+
     def get_state(self) -> np.ndarray:
         """The flat state, in `WindowBank`'s layout."""
-        flat = [v for row in self.buf for v in row]
-        flat += [v for row in self.streak for v in row]
-        flat += self.sum_x
-        flat += [self.sum_x2, self.sum_r, self.sum_x2, float(self.count),
-                 float(self.head), float(self.since_resum),
-                 float(self.rejected), float(self.gap), self.held,
-                 self.measured_distance,
-                 self.probability, self.estimated_distance]
-        return np.array(flat)
+        return np.array(self.state_list())
 
     def set_state(self, v) -> None:
-        """Load a flat state made by `get_state` (or `WindowBank`)."""
-        T, d = self.params.window, self.params.dim
+        """Load a flat state made by `get_state` (or `WindowBank`): an
+        array or a list of floats."""
         v = v.tolist() if isinstance(v, np.ndarray) else list(v)
         if len(v) != self._size:
             raise ValueError(f"state has {len(v)} entries; allowed: "
                              f"{self._size}")
-        self.buf = [v[k * d:(k + 1) * d] for k in range(T)]
-        o = T * d
-        S1 = self._gate_streak - 1
-        self.streak = [v[o + k * d:o + (k + 1) * d] for k in range(S1)]
-        o += S1 * d
-        self.sum_x = v[o:o + d]
+        d = self._d
+        o = self._T * d
+        self.buf = v[:o]
+        s = o + (self._gate_streak - 1) * d
+        self.streak = v[o:s]
+        self.sum_x = v[s:s + d]
         (self.sum_x2, self.sum_r, _, count, head, since, rejected, gap,
          self.held, self.measured_distance, self.probability,
-         self.estimated_distance) = v[o + d:]
+         self.estimated_distance) = v[s + d:]
         self.count, self.head = int(count), int(head)
         self.since_resum, self.rejected = int(since), int(rejected)
         self.gap = int(gap)
 
     @property
     def full(self) -> bool:
-        return self.count >= self.params.window
+        return self.count >= self._T
 
     @property
     def mean_vector(self) -> np.ndarray:
@@ -503,25 +509,30 @@ class ScalarWindow:
         if isinstance(rel, np.ndarray):
             x = rel.ravel().tolist()
         elif isinstance(rel, list) and all(type(v) is float for v in rel):
-            x = list(rel)
+            x = rel
         else:
             x = [float(v) for v in np.ravel(rel)]
-        if len(x) != self.params.dim:
+        if len(x) != self._d:
             raise ValueError(f"rel has {len(x)} entries; allowed: "
-                             f"{self.params.dim}")
-        ok = bool(valid)
+                             f"{self._d}")
+        self.update_floats(x, bool(valid))
+
+    def update_floats(self, x: list, ok: bool, t: float = 0.0) -> None:
+        """`update` of a list of d Python floats (not kept: copied into
+        the ring), `ok` the validity (t as in `update`)."""
         if ok:
             for v in x:
                 if not math.isfinite(v):
                     ok = False
                     break
-        max_gap = self.params.max_gap
+        p = self.params
+        max_gap = p.max_gap
         if max_gap > 0 and not ok and self.gap + 1 >= max_gap \
                 and self.count > 0:
             self.reset_window()
-        if ok and self.params.outlier_gate > 0:
+        if ok and p.outlier_gate > 0:
             ok = self._gate(x)
-        if max_gap > 0 or self.params.drift_var > 0:
+        if self._track_gap:
             # Updates since the newest sample that entered the window.
             self.gap = 0 if ok else self.gap + 1
         if ok:
@@ -529,46 +540,74 @@ class ScalarWindow:
         if not self.with_probability:
             return
         fresh, self.estimated_distance = _probability_scalar(
-            self.params, self.count, self.sum_x, self.sum_x2, self.sum_r,
-            self.gap)
-        if self.count >= self.params.window:
+            p, self.count, self.sum_x, self.sum_x2, self.sum_r, self.gap)
+        if self.count >= self._T:
             self.held = fresh
         self.probability = self.held
 
     def _push(self, x) -> None:
-        T = self.params.window
-        r2 = 0
-        for v in x:
-            r2 += v * v
-        r = math.sqrt(r2)
-        self.measured_distance = r
-        if self.count >= T:
-            old = self.buf[self.head]
-            o2 = 0
-            for v in old:
-                o2 += v * v
-            self.sum_x = [s + a - b for s, a, b in zip(self.sum_x, x, old)]
-            self.sum_x2 += r2 - o2
-            self.sum_r += r - math.sqrt(o2)
+        T, d = self._T, self._d
+        buf = self.buf
+        o = self.head * d
+        if d == 1:
+            # The same arithmetic as below, without the loops (0 + v v is
+            # v v exactly).
+            v = x[0]
+            r2 = v * v
+            r = math.sqrt(r2)
+            if self.count >= T:
+                old = buf[o]
+                o2 = old * old
+                self.sum_x = [self.sum_x[0] + v - old]
+                self.sum_x2 += r2 - o2
+                self.sum_r += r - math.sqrt(o2)
+            else:
+                self.sum_x = [self.sum_x[0] + v]
+                self.sum_x2 += r2
+                self.sum_r += r
+                self.count += 1
+            buf[o] = v
         else:
-            self.sum_x = [s + a for s, a in zip(self.sum_x, x)]
-            self.sum_x2 += r2
-            self.sum_r += r
-            self.count += 1
-        self.buf[self.head] = x
+            r2 = 0
+            for v in x:
+                r2 += v * v
+            r = math.sqrt(r2)
+            if self.count >= T:
+                old = buf[o:o + d]
+                o2 = 0
+                for v in old:
+                    o2 += v * v
+                self.sum_x = [s + a - b
+                              for s, a, b in zip(self.sum_x, x, old)]
+                self.sum_x2 += r2 - o2
+                self.sum_r += r - math.sqrt(o2)
+            else:
+                self.sum_x = [s + a for s, a in zip(self.sum_x, x)]
+                self.sum_x2 += r2
+                self.sum_r += r
+                self.count += 1
+            buf[o:o + d] = x
+        self.measured_distance = r
         self.head = (self.head + 1) % T
         self.since_resum += 1
         if self.since_resum >= T:
-            rows = self.buf[:self.count]
-            self.sum_x = [sum(col) for col in zip(*rows)]
-            norms2 = [sum(v * v for v in row) for row in rows]
-            self.sum_x2 = sum(norms2)
-            self.sum_r = sum(math.sqrt(v) for v in norms2)
-            self.since_resum = 0
+            self._resum()
+
+    def _resum(self) -> None:
+        """Exact sums from the ring (keeps the running sums from
+        drifting), in the order of `WindowBank._resum`."""
+        d, buf = self._d, self.buf
+        n = self.count * d
+        self.sum_x = [sum(buf[j:n:d]) for j in range(d)]
+        norms2 = ([v * v for v in buf[:n]] if d == 1 else
+                  [sum(v * v for v in buf[k:k + d]) for k in range(0, n, d)])
+        self.sum_x2 = sum(norms2)
+        self.sum_r = sum(math.sqrt(v) for v in norms2)
+        self.since_resum = 0
 
     def _gate(self, x) -> bool:
         p = self.params
-        T, d = p.window, p.dim
+        T, d = self._T, self._d
         if self.count < T:
             return True
         if p.noise_std is not None:
@@ -580,8 +619,9 @@ class ScalarWindow:
         # one, or the mean of the two middle ones), in plain floats.
         mid, odd = T // 2, T % 2
         dist2 = 0.0
+        buf = self.buf
         for j in range(d):
-            col = sorted([row[j] for row in self.buf])
+            col = sorted(buf[j::d] if d > 1 else buf)
             med = col[mid] if odd else (col[mid - 1] + col[mid]) / 2.0
             dist2 += (x[j] - med) ** 2
         dist = math.sqrt(dist2)
@@ -590,14 +630,15 @@ class ScalarWindow:
             return True
         self.rejected += 1
         if self.rejected < self._gate_streak:
-            self.streak[self.rejected - 1] = x
+            o = (self.rejected - 1) * d
+            self.streak[o:o + d] = x
             return False
         # The world moved: a new window from the rejected streak on (x is
         # pushed by the caller).
         streak = self.streak
         self.reset_window()
-        for row in streak:
-            self._push(list(row))
+        for o in range(0, len(streak), d):
+            self._push(streak[o:o + d])
         return True
 
     def reset_window(self) -> None:
