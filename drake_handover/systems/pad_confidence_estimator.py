@@ -176,7 +176,6 @@ class PadConfidenceEstimator(LeafSystem):
             fail("pad_radius", pad_radius, "a finite number >= 0")
         self._gap, self._radius = distance == "normal_gap", float(pad_radius)
         self._windows = [make_window(params)[0] for _ in range(pads)]
-        self._layout = make_window(params)[1]
         # The 3-D windows behind mean_relative: the criterion's own with
         # `point`, a second set (same window and gate) with `normal_gap`.
         # (The second set only serves the mean: the posterior's window.)
@@ -193,79 +192,97 @@ class PadConfidenceEstimator(LeafSystem):
         self._valid = self.DeclareVectorInputPort("valid", pads)
         self._normals = (self.DeclareVectorInputPort("pad_normals", n)
                          if self._gap else None)
-        self._groups = [self.DeclareDiscreteState(w.get_state())
-                        for w in self._windows]
-        self._point_groups = ([self.DeclareDiscreteState(w.get_state())
-                               for w in self._points]
-                              if self._gap else self._groups)
-        # The last full 3-D window's means (NaN before the first).
-        self._held_mean = self.DeclareDiscreteState(np.full(n, np.nan))
-        # group -> the state vector its scratch window last wrote.
-        self._written = {}
+        # One state group: every window's flat state, then the outputs.
+        self._all = self._windows + (self._points if self._gap else [])
+        initial = [w.state_list() for w in self._all]
+        self._spans, offset_ = [], 0
+        for flat in initial:
+            self._spans.append((offset_, offset_ + len(flat)))
+            offset_ += len(flat)
+        # The outputs: probability (1), probabilities (k), estimated and
+        # measured distance (1 + 1), mean_relative (3 k, NaN before the
+        # first full window).
+        self._out = offset_
+        outputs = ([0.0] + [w.probability for w in self._windows]
+                   + [_max_or_nan(w.estimated_distance
+                                  for w in self._windows),
+                      _max_or_nan(w.measured_distance
+                                  for w in self._windows)]
+                   + [math.nan] * n)
+        self._group = self.DeclareDiscreteState(
+            np.array(sum(initial, []) + outputs))
+        # The bytes of the state the scratch windows last wrote (loaded
+        # from the context otherwise: any other context or a state set).
+        self._written = None
+        o, k = self._out, pads
+        slices = {"probability": (o, o + 1),
+                  "probabilities": (o + 1, o + 1 + k),
+                  "estimated_distance": (o + 1 + k, o + 2 + k),
+                  "measured_distance": (o + 2 + k, o + 3 + k),
+                  "mean_relative": (o + 3 + k, o + 3 + k + n)}
+        self._mean_at = o + 3 + k
         declare_update_and_outputs(
-            self, set(self._groups) | set(self._point_groups)
-            | {self._held_mean}, period, offset, self._update,
-            (("probability", 1, self._calc_probability),
-             ("probabilities", pads, self._calc_probabilities),
-             ("estimated_distance", 1, self._calc_estimate),
-             ("mean_relative", n, self._calc_mean),
-             ("measured_distance", 1, self._calc_measured)))
+            self, [self._group], period, offset, self._update,
+            [(name, b - a, self._slice_calc(a, b))
+             for name, (a, b) in slices.items()])
 
     @property
     def params(self) -> ConfidenceParams:
         return self._params
 
+    def _slice_calc(self, a: int, b: int):
+        group = self._group
+
+        def calc(context, output: BasicVector):
+            output.SetFromVector(context.get_discrete_state(group).value()[a:b])
+        return calc
+
     def _update(self, context, discrete_state):
+        state = context.get_discrete_state(self._group).value()
+        if state.tobytes() != self._written:
+            values = state.tolist()
+            for w, (a, b) in zip(self._all, self._spans):
+                w.set_state(values[a:b])
+            mean = values[self._mean_at:]
+        else:
+            mean = self._mean
         pads = self._system_state.Eval(context).tolist()
         grabs = self._agent_state.Eval(context).tolist()
-        rel = [a - b for a, b in zip(pads, grabs)]
-        rel = [rel[PAD_DIM * i:PAD_DIM * (i + 1)] for i in range(self._pads)]
         valid = self._valid.Eval(context).tolist()
         t = context.get_time()
+        k, windows, points = self._pads, self._windows, self._points
+        rel = [a - b for a, b in zip(pads, grabs)]
+        rel = [rel[PAD_DIM * i:PAD_DIM * (i + 1)] for i in range(k)]
+        ok = [v > 0.5 for v in valid]
         if self._gap:
             z = self._normals.Eval(context).tolist()
-            samples = [[g] for g in _gaps_scalar(pads, grabs, z,
-                                                 self._radius)]
+            gaps = _gaps_scalar(pads, grabs, z, self._radius)
+            for i in range(k):
+                windows[i].update_floats([gaps[i]], ok[i], t)
+                points[i].update_floats(rel[i], ok[i], t)
         else:
-            samples = rel
-        windows = [(self._windows, self._groups, samples)]
-        if self._gap:
-            windows.append((self._points, self._point_groups, rel))
-        for ws, groups, x in windows:
-            for i, (w, g) in enumerate(zip(ws, groups)):
-                step_window(w, context, discrete_state, g, self._written,
-                            x[i], valid[i] > 0.5, t)
-        held = context.get_discrete_state(self._held_mean).value().tolist()
-        for i, w in enumerate(self._points):
+            for i in range(k):
+                windows[i].update_floats(rel[i], ok[i], t)
+        # mean_relative: the last full 3-D window's means, held.
+        mean = list(mean)
+        for i, w in enumerate(points):
             if w.full:
-                held[PAD_DIM * i:PAD_DIM * (i + 1)] = (
+                mean[PAD_DIM * i:PAD_DIM * (i + 1)] = (
                     [v / w.count for v in w.sum_x]
                     if isinstance(w, ScalarWindow) else w.mean_vector)
-        discrete_state.get_mutable_vector(self._held_mean).SetFromVector(held)
-
-    def _values(self, context, name):
-        return [context.get_discrete_state(g).value()[self._layout[name]]
-                for g in self._groups]
-
-    def _calc_probability(self, context, output: BasicVector):
-        output.SetAtIndex(0, min(v[0] for v in self._values(
-            context, "probability")))
-
-    def _calc_probabilities(self, context, output: BasicVector):
-        output.SetFromVector(np.concatenate(self._values(context,
-                                                         "probability")))
-
-    def _calc_estimate(self, context, output: BasicVector):
-        output.SetAtIndex(0, _max_or_nan(v[0] for v in self._values(
-            context, "estimate")))
-
-    def _calc_mean(self, context, output: BasicVector):
-        output.SetFromVector(
-            context.get_discrete_state(self._held_mean).value())
-
-    def _calc_measured(self, context, output: BasicVector):
-        output.SetAtIndex(0, _max_or_nan(v[0] for v in self._values(
-            context, "last_distance")))
+        self._mean = mean
+        probs = [w.probability for w in windows]
+        flat = []
+        for w in self._all:
+            flat += w.state_list()
+        flat += [min(probs)] + probs
+        flat += [_max_or_nan(w.estimated_distance for w in windows),
+                 _max_or_nan(w.measured_distance for w in windows)]
+        flat += mean
+        # (fromiter: a third of np.array's time on a list of floats.)
+        new = np.fromiter(flat, float, len(flat))
+        self._written = new.tobytes()
+        discrete_state.get_mutable_vector(self._group).SetFromVector(new)
 
 
 def _max_or_nan(values) -> float:
