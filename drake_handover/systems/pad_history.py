@@ -9,11 +9,13 @@ at 0.2 m/s and 20 ms, against delta = 5 mm).  This system keeps a short
 history of its input and outputs it delayed:
 
 * one periodic update every `period` (the mocap's period, same offset)
-  shifts the input into a ring of S = floor(delay / period) + 2 samples;
+  writes the input into a ring of S = floor(delay / period) + 2 samples,
+  over the oldest one (the ring's head moves; nothing is shifted);
 * the output ``delayed`` is, from the state only, the newest sample delayed
   by `delay` seconds: with lambda = delay / period, i = floor(lambda) and
-  f = lambda - i, delayed = (1 - f) ring[i] + f ring[i + 1] (linear
-  interpolation between ticks; exact for a whole number of periods).
+  f = lambda - i, delayed = (1 - f) s[i] + f s[i + 1], s[j] the sample j
+  ticks before the newest (linear interpolation between ticks; exact for a
+  whole number of periods).
 
 Ticking with the mocap, its output at a tick is the input of the previous
 tick delayed by `delay`, as the mocap's output is its previous tick's
@@ -21,8 +23,13 @@ sample delayed by its latency: with delay = the mocap's latency the two
 are aligned exactly, whatever the pipeline.  An initialization event fills
 the ring with the input at t = 0 (no false history before the start).
 
+`make_pad_history` is what the switching chain adds: at a zero delay the
+history is a zero-order hold, Drake's C++ `ZeroOrderHold` (the same
+samples: it too samples its input at initialization and at every tick);
+otherwise a `PadHistory`.
+
 Ports: input ``positions`` (n), output ``delayed`` (n).  State: one group,
-``history`` (S * n, newest first).
+``history`` (S * n ring slots, then the head: the slot of the newest).
 """
 
 from __future__ import annotations
@@ -32,8 +39,27 @@ import math
 import numpy as np
 
 from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.primitives import ZeroOrderHold
 
 from drake_handover.errors import fail
+
+
+def _check(size, period, delay) -> None:
+    if not (isinstance(size, int) and size >= 1):
+        fail("size", size, "an integer >= 1")
+    if not period > 0:
+        fail("period", period, "> 0")
+    if not (delay >= 0 and math.isfinite(delay)):
+        fail("delay", delay, "a finite number >= 0")
+
+
+def _whole_and_fraction(period: float, delay: float) -> tuple[int, float]:
+    """(i, f): delay / period = i + f; whole periods within 1e-9 of an
+    integer are exact (f = 0: no blend)."""
+    lam = delay / period
+    i = int(math.floor(lam + 1e-9))
+    f = lam - i
+    return i, (f if f > 1e-9 else 0.0)
 
 
 class PadHistory(LeafSystem):
@@ -42,21 +68,13 @@ class PadHistory(LeafSystem):
     def __init__(self, size: int, period: float, delay: float,
                  offset: float = 0.0):
         super().__init__()
-        if not (isinstance(size, int) and size >= 1):
-            fail("size", size, "an integer >= 1")
-        if not period > 0:
-            fail("period", period, "> 0")
-        if not (delay >= 0 and math.isfinite(delay)):
-            fail("delay", delay, "a finite number >= 0")
+        _check(size, period, delay)
         self._size = size
-        lam = delay / period
-        # Whole periods within 1e-9 of an integer are exact (no blend).
-        i = int(math.floor(lam + 1e-9))
-        f = lam - i
-        self._i, self._f = i, (f if f > 1e-9 else 0.0)
-        self._slots = i + 2
+        self._i, self._f = _whole_and_fraction(period, delay)
+        self._slots = self._i + 2
         self._input = self.DeclareVectorInputPort("positions", size)
-        self._history = self.DeclareDiscreteState(self._slots * size)
+        # The ring's slots and its head (the slot of the newest sample).
+        self._history = self.DeclareDiscreteState(self._slots * size + 1)
         self.DeclarePeriodicDiscreteUpdateEvent(period, offset, self._shift)
         self.DeclareInitializationDiscreteUpdateEvent(self._fill)
         self.DeclareVectorOutputPort(
@@ -72,20 +90,35 @@ class PadHistory(LeafSystem):
     def _fill(self, context, discrete_state):
         u = self._input.Eval(context)
         discrete_state.get_mutable_vector(self._history).SetFromVector(
-            np.tile(u, self._slots))
+            np.r_[np.tile(u, self._slots), 0.0])
 
     def _shift(self, context, discrete_state):
-        n = self._size
-        old = context.get_discrete_state(self._history).value()
-        new = np.empty_like(old)
-        new[n:] = old[:-n]
-        new[:n] = self._input.Eval(context)
-        discrete_state.get_mutable_vector(self._history).SetFromVector(new)
+        # Drake starts the update from the current state: only the oldest
+        # slot (the new head) and the head are written.
+        n, S = self._size, self._slots
+        state = discrete_state.get_mutable_vector(self._history)
+        ring = state.get_mutable_value()
+        head = (int(ring[-1]) - 1) % S
+        ring[head * n:(head + 1) * n] = self._input.Eval(context)
+        ring[-1] = head
 
     def _calc_delayed(self, context, output: BasicVector):
         ring = context.get_discrete_state(self._history).value()
-        n, i, f = self._size, self._i, self._f
-        value = ring[i * n:(i + 1) * n]
+        n, i, f, S = self._size, self._i, self._f, self._slots
+        j = (int(ring[-1]) + i) % S
+        value = ring[j * n:(j + 1) * n]
         if f:
-            value = (1.0 - f) * value + f * ring[(i + 1) * n:(i + 2) * n]
+            j = (j + 1) % S
+            value = (1.0 - f) * value + f * ring[j * n:(j + 1) * n]
         output.SetFromVector(value)
+
+
+def make_pad_history(size: int, period: float, delay: float,
+                     offset: float = 0.0):
+    """The input delayed by `delay`, sampled every `period` (module doc):
+    a C++ `ZeroOrderHold` at a zero delay, else a `PadHistory`; either has
+    one input port and one output port."""
+    _check(size, period, delay)
+    if _whole_and_fraction(period, delay) == (0, 0.0):
+        return ZeroOrderHold(period, size, offset)
+    return PadHistory(size, period, delay, offset)
