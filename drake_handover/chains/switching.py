@@ -19,13 +19,15 @@ the mocap's per-marker flags), two things are added:
   `PadConfidenceEstimator`, one window, validity and P_i per pad on the
   contact distance confidence.distance (``point``: pad - grab point,
   d = 3; ``normal_gap``: the signed gap along the pad's normal, d = 1,
-  with `pad_normals` time-aligned by a second PadHistory), deciding on
+  with `pad_normals` time-aligned in the same PadHistory), deciding on
   P = min_i P_i; ``joint_6d`` is the
   paper's stacked d = 6 `ConfidenceEstimator` on `valid` (both tracked).  The selector decides on the
 estimator's output named like its decision input (`probability` for the
 confidence rule, `measured_distance` for the distance baselines); with
 `connect_decision=False` the caller routes it (the hand-over passes it
-through the PhaseSupervisor's release override).
+through the PhaseSupervisor's release override).  `control` is the
+selector's choice of u_free / u_contact through a C++ `PortSwitch`
+(`selector.add_control_switch`).
 
 The noise rule (one, everywhere): confidence.noise_std when set; else
 None (estimated from the window) when confidence.estimate_noise; else the
@@ -41,6 +43,7 @@ from dataclasses import dataclass
 from typing import Optional
 
 from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
+from pydrake.systems.primitives import Demultiplexer, Multiplexer
 
 from drake_handover.confidence import (ConfidenceParams, evidence_window,
                                        noise_std_for, relative_noise_std)
@@ -49,7 +52,7 @@ from drake_handover.systems.confidence_estimator import ConfidenceEstimator
 from drake_handover.systems.pad_confidence_estimator import (
     DISTANCES, PAD_DIM, PadConfidenceEstimator)
 from drake_handover.systems.pad_history import PadHistory
-from drake_handover.systems.selector import make_selector
+from drake_handover.systems.selector import add_control_switch, make_selector
 
 # The largest distance of an arm's pad from its base (iiwa14 + pad, ~1.0 m):
 # encoder noise (rad) times this bounds the pad position noise (m).
@@ -125,7 +128,8 @@ class Switching:
     """What `add_switching` added."""
     estimator: object
     selector: object
-    # The pads' FK history (time alignment); None without pads_valid.
+    # The pads' FK history (time alignment: the positions, then with
+    # normal_gap the normals); None without pads_valid.
     history: Optional[PadHistory]
     # The estimator's value the rule decides on (probability or distance).
     decision: OutputPort
@@ -164,17 +168,29 @@ def add_switching(builder: DiagramBuilder, scenario: Scenario, rule, *,
         estimator = ConfidenceEstimator(params, period)
     builder.AddNamedSystem(names[0], estimator)
     if pads_valid is not None:
+        # One history of the pads' FK: the positions, and with
+        # `normal_gap` the normals (time-aligned like the positions), one
+        # vector through C++ (de)multiplexers.
+        fk = [system_state] + ([pad_normals] if gap else [])
+        sizes = [port.size() for port in fk]
         history = builder.AddNamedSystem("pad_history", PadHistory(
-            system_state.size(), period, assumed_latency_s(scenario)))
-        builder.Connect(system_state, history.get_input_port())
-        system_state = history.get_output_port()
-    if gap:
-        # The normals are time-aligned like the positions.
-        normals = builder.AddNamedSystem("pad_normal_history", PadHistory(
-            pad_normals.size(), period, assumed_latency_s(scenario)))
-        builder.Connect(pad_normals, normals.get_input_port())
-        builder.Connect(normals.get_output_port(),
-                        estimator.GetInputPort("pad_normals"))
+            sum(sizes), period, assumed_latency_s(scenario)))
+        delayed = [history.get_output_port()]
+        if gap:
+            mux = builder.AddNamedSystem("pad_fk_mux", Multiplexer(sizes))
+            demux = builder.AddNamedSystem("pad_fk_demux",
+                                           Demultiplexer(sizes))
+            for i, port in enumerate(fk):
+                builder.Connect(port, mux.get_input_port(i))
+            builder.Connect(mux.get_output_port(0), history.get_input_port())
+            builder.Connect(history.get_output_port(),
+                            demux.get_input_port(0))
+            delayed = [demux.get_output_port(i) for i in range(len(fk))]
+        else:
+            builder.Connect(system_state, history.get_input_port())
+        system_state = delayed[0]
+        if gap:
+            builder.Connect(delayed[1], estimator.GetInputPort("pad_normals"))
     builder.Connect(system_state, estimator.GetInputPort("system_state"))
     builder.Connect(agent_state, estimator.GetInputPort("agent_state"))
     builder.Connect(pads_valid if per_pad else valid,
@@ -191,4 +207,5 @@ def add_switching(builder: DiagramBuilder, scenario: Scenario, rule, *,
                      decision=decision,
                      decision_input=selector.decision_input(),
                      mode=selector.GetOutputPort("mode"),
-                     control=selector.GetOutputPort("control"))
+                     control=add_control_switch(builder, selector, u_free,
+                                                u_contact))

@@ -23,11 +23,6 @@ sample delayed by its latency: with delay = the mocap's latency the two
 are aligned exactly, whatever the pipeline.  An initialization event fills
 the ring with the input at t = 0 (no false history before the start).
 
-`make_pad_history` is what the switching chain adds: at a zero delay the
-history is a zero-order hold, Drake's C++ `ZeroOrderHold` (the same
-samples: it too samples its input at initialization and at every tick);
-otherwise a `PadHistory`.
-
 Ports: input ``positions`` (n), output ``delayed`` (n).  State: one group,
 ``history`` (S * n ring slots, then the head: the slot of the newest).
 """
@@ -39,27 +34,8 @@ import math
 import numpy as np
 
 from pydrake.systems.framework import BasicVector, LeafSystem
-from pydrake.systems.primitives import ZeroOrderHold
 
 from drake_handover.errors import fail
-
-
-def _check(size, period, delay) -> None:
-    if not (isinstance(size, int) and size >= 1):
-        fail("size", size, "an integer >= 1")
-    if not period > 0:
-        fail("period", period, "> 0")
-    if not (delay >= 0 and math.isfinite(delay)):
-        fail("delay", delay, "a finite number >= 0")
-
-
-def _whole_and_fraction(period: float, delay: float) -> tuple[int, float]:
-    """(i, f): delay / period = i + f; whole periods within 1e-9 of an
-    integer are exact (f = 0: no blend)."""
-    lam = delay / period
-    i = int(math.floor(lam + 1e-9))
-    f = lam - i
-    return i, (f if f > 1e-9 else 0.0)
 
 
 class PadHistory(LeafSystem):
@@ -68,9 +44,18 @@ class PadHistory(LeafSystem):
     def __init__(self, size: int, period: float, delay: float,
                  offset: float = 0.0):
         super().__init__()
-        _check(size, period, delay)
+        if not (isinstance(size, int) and size >= 1):
+            fail("size", size, "an integer >= 1")
+        if not period > 0:
+            fail("period", period, "> 0")
+        if not (delay >= 0 and math.isfinite(delay)):
+            fail("delay", delay, "a finite number >= 0")
         self._size = size
-        self._i, self._f = _whole_and_fraction(period, delay)
+        lam = delay / period
+        # Whole periods within 1e-9 of an integer are exact (no blend).
+        i = int(math.floor(lam + 1e-9))
+        f = lam - i
+        self._i, self._f = i, (f if f > 1e-9 else 0.0)
         self._slots = self._i + 2
         self._input = self.DeclareVectorInputPort("positions", size)
         # The ring's slots and its head (the slot of the newest sample).
@@ -111,14 +96,3 @@ class PadHistory(LeafSystem):
             j = (j + 1) % S
             value = (1.0 - f) * value + f * ring[j * n:(j + 1) * n]
         output.SetFromVector(value)
-
-
-def make_pad_history(size: int, period: float, delay: float,
-                     offset: float = 0.0):
-    """The input delayed by `delay`, sampled every `period` (module doc):
-    a C++ `ZeroOrderHold` at a zero delay, else a `PadHistory`; either has
-    one input port and one output port."""
-    _check(size, period, delay)
-    if _whole_and_fraction(period, delay) == (0, 0.0):
-        return ZeroOrderHold(period, size, offset)
-    return PadHistory(size, period, delay, offset)

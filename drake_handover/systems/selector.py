@@ -10,8 +10,10 @@ without rewiring the diagram:
   decision input (``probability`` for `HybridSelector`, ``measured_distance``
   for the baselines), both outputs of `ConfidenceEstimator`;
 - outputs ``control`` (u_contact in contact mode, else u_free; direct
-  feedthrough of the two u inputs only) and ``mode`` (`rules.FREE` = 0,
-  `rules.CONTACT` = 1);
+  feedthrough of the two u inputs only), ``mode`` (`rules.FREE` = 0,
+  `rules.CONTACT` = 1) and ``port_selector`` (the mode as the input of a
+  Drake `PortSwitch`: `add_control_switch` makes ``control`` in C++, so
+  that the plant's every step reads it without a Python call);
 - a periodic discrete update that calls `rules.step`, and a transition log
   kept IN THE STATE (time, from, to, decision value), read back with
   `transitions(context)`.
@@ -40,7 +42,10 @@ import math
 
 import numpy as np
 
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import (BasicVector, DiagramBuilder,
+                                       InputPortIndex, LeafSystem, OutputPort)
+from pydrake.systems.primitives import PortSwitch
 
 from drake_handover import rules
 from drake_handover.errors import fail
@@ -56,6 +61,9 @@ _MEMORY = {"confidence": (), "threshold": (),
            "debounce": ("inside", "outside"),
            "moving_average": ("ring", "slot", "filled")}
 _INT_FIELDS = ("mode", "count", "inside", "outside", "slot", "filled")
+# The `PortSwitch` inputs of `add_control_switch` (its input 0 is the
+# port selector), by mode: FREE -> u_free, CONTACT -> u_contact.
+_SWITCH_INPUTS = (InputPortIndex(1), InputPortIndex(2))
 
 
 def _check(name: str, value, ok: bool, allowed: str) -> None:
@@ -103,6 +111,9 @@ class _SelectorBase(LeafSystem):
                 self.input_port_ticket(self._u_contact.get_index())})
         self.DeclareVectorOutputPort("mode", 1, self._calc_mode,
                                      prerequisites_of_calc={mode_ticket})
+        self.DeclareAbstractOutputPort(
+            "port_selector", lambda: AbstractValue.Make(_SWITCH_INPUTS[0]),
+            self._calc_port_selector, prerequisites_of_calc={mode_ticket})
         self.DeclarePeriodicDiscreteUpdateEvent(period, offset, self._update)
 
     # ---- subclass hook --------------------------------------------------
@@ -134,6 +145,10 @@ class _SelectorBase(LeafSystem):
 
     def _calc_mode(self, context, output):
         output.SetAtIndex(0, self._group(context, "mode")[0])
+
+    def _calc_port_selector(self, context, output):
+        output.set_value(_SWITCH_INPUTS[
+            int(self._group(context, "mode")[0] > 0.5)])
 
     def _update(self, context, discrete_state):
         params = context.get_numeric_parameter(self._param).get_value()
@@ -316,6 +331,24 @@ class MovingAverageSelector(_DistanceSelector):
                  log_capacity: int = DEFAULT_LOG_CAPACITY):
         super().__init__(size, period, "moving_average", delta, samples,
                          min_dwell_s, offset, log_capacity)
+
+
+def add_control_switch(builder: DiagramBuilder, selector: _SelectorBase,
+                       u_free: OutputPort, u_contact: OutputPort,
+                       name: str = "control_switch") -> OutputPort:
+    """The selector's ``control`` as a Drake `PortSwitch` (C++) driven by
+    its ``port_selector``: u_contact in contact mode, else u_free, the
+    same vector, evaluating only the selected input.  Returns the
+    switch's output."""
+    switch = builder.AddNamedSystem(name, PortSwitch(u_free.size()))
+    ports = (switch.DeclareInputPort("u_free"),
+             switch.DeclareInputPort("u_contact"))
+    assert tuple(p.get_index() for p in ports) == _SWITCH_INPUTS
+    builder.Connect(selector.GetOutputPort("port_selector"),
+                    switch.get_port_selector_input_port())
+    builder.Connect(u_free, ports[0])
+    builder.Connect(u_contact, ports[1])
+    return switch.get_output_port()
 
 
 def make_selector(rule, size: int, period: float, delta: float,
