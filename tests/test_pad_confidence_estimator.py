@@ -292,3 +292,64 @@ def test_interval_normal_gap_estimator_builds_and_presses():
     for _ in range(6):
         _step(s, c, pressed, GRABS)
     assert s.GetOutputPort("probability").Eval(c)[0] > 0.99
+
+
+def test_every_output_is_its_reference_windows_at_every_sample():
+    # The normal-gap estimator with the hand-over's features (gate,
+    # staleness law, interval P) against reference windows fed the numpy
+    # gaps: wrong samples (the gate and its restart), dropouts (held P,
+    # the staleness law), a pad opening; every output, every sample.
+    from drake_handover.systems.pad_confidence_estimator import (
+        face_normals, normal_gaps)
+    p = _params(window=7, dim=1, delta=0.0014, outlier_gate=6.0,
+                drift_var=1e-9, delta_in=0.005)
+    point = ScalarWindow(_params(window=7, dim=3, delta=0.0014,
+                                 outlier_gate=6.0, drift_var=1e-9),
+                         with_probability=False)
+    s = PadConfidenceEstimator(p, PERIOD, distance="normal_gap",
+                               pad_radius=0.05)
+    c = s.CreateDefaultContext()
+    gaps_ref = [ScalarWindow(p) for _ in range(2)]
+    points_ref = [point, ScalarWindow(point.params, with_probability=False)]
+    held = np.full(6, np.nan)
+    seen = {"contact": False, "rejected": False}
+    rng = np.random.default_rng(3)
+    inward = NORMALS.reshape(2, 3)
+    for k in range(160):
+        # Both pads close from 6 mm; the right one opens after k = 100.
+        off = np.array([max(0.006 - 0.0002 * k, 0.0),
+                        max(0.006 - 0.0002 * k, 0.0) if k < 100 else 0.004])
+        pads = (GRABS - (inward * off[:, None]).ravel()
+                + rng.normal(0, 0.001, 6))
+        grabs = GRABS.copy()
+        if k % 9 == 4:
+            grabs[:3] += 0.03 * rng.standard_normal(3)     # a wrong sample
+        valid = (float(k % 13 not in (5, 6)), float(k % 17 != 8))
+        z = NORMALS + rng.normal(0, 0.01, 6)
+        s.GetInputPort("pad_normals").FixValue(c, z)
+        _step(s, c, pads, grabs, valid)
+        g = normal_gaps(pads, grabs, face_normals(grabs, z), z, 0.05)
+        rel = (pads - grabs).reshape(2, 3)
+        for i in range(2):
+            gaps_ref[i].update([g[i]], valid[i] > 0.5)
+            points_ref[i].update(rel[i], valid[i] > 0.5)
+            if points_ref[i].full:
+                held[3 * i:3 * i + 3] = points_ref[i].mean_vector
+        probs = [w.probability for w in gaps_ref]
+        out = {n: s.GetOutputPort(n).Eval(c) for n in (
+            "probability", "probabilities", "estimated_distance",
+            "measured_distance", "mean_relative")}
+        npt.assert_allclose(out["probabilities"], probs, rtol=0, atol=1e-12)
+        npt.assert_allclose(out["probability"], [min(probs)], rtol=0,
+                            atol=1e-12)
+        for name, attr in (("estimated_distance", "estimated_distance"),
+                           ("measured_distance", "measured_distance")):
+            values = [getattr(w, attr) for w in gaps_ref]
+            ref = math.nan if any(map(math.isnan, values)) else max(values)
+            npt.assert_allclose(out[name], [ref], rtol=0, atol=1e-15)
+        npt.assert_allclose(out["mean_relative"], held, rtol=0, atol=1e-15)
+        seen["contact"] |= out["probability"][0] > 0.99
+        seen["rejected"] |= any(w.rejected for w in gaps_ref + points_ref)
+    # The run saw contact, rejections and ends with a confident open pad.
+    assert seen == {"contact": True, "rejected": True}
+    assert out["probability"][0] < 0.01

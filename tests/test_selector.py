@@ -9,12 +9,13 @@ import pytest
 
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
+from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
 from drake_handover.scenario import RuleConfig
 from drake_handover.systems.selector import (DebounceSelector, HybridSelector,
                                              MovingAverageSelector,
-                                             ThresholdSelector, make_selector)
+                                             ThresholdSelector,
+                                             add_control_switch, make_selector)
 
 PERIOD = 0.001
 U_FREE = [1.0, -2.0]
@@ -223,3 +224,43 @@ def test_in_a_simulator_the_mode_changes_at_the_first_tick():
         {"time_s": 0.0, "from": 0, "to": 1, "probability": 0.995}]
     npt.assert_array_equal(selector.GetOutputPort("control").Eval(context),
                            [-1.0])
+
+
+
+def test_control_switch_is_the_selectors_control_at_every_step():
+    # add_control_switch (a C++ PortSwitch on port_selector) gives the
+    # selector's own control, u_contact in contact and u_free else, at
+    # every step, through a switch into contact and back (P 0.995 over
+    # [0.004, 0.007), 0.1 else).
+    from pydrake.systems.primitives import Sine, TrajectorySource
+    from pydrake.trajectories import PiecewisePolynomial
+    builder = DiagramBuilder()
+    selector = builder.AddSystem(HybridSelector(2, PERIOD, 0.99, 0.5))
+    p = builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(
+        [0.0, 0.004, 0.007, 1.0], [[0.1, 0.995, 0.1, 0.1]])))
+    builder.Connect(p.get_output_port(), selector.decision_input())
+    u = []
+    for name, phase in (("u_free", 0.0), ("u_contact", 1.0)):
+        u.append(builder.AddSystem(Sine([1.0, 2.0], [300.0, 500.0],
+                                        [phase, phase + 0.5], 2)))
+        builder.Connect(u[-1].get_output_port(0), selector.GetInputPort(name))
+    control = add_control_switch(builder, selector, u[0].get_output_port(0),
+                                 u[1].get_output_port(0))
+    ports = [control, selector.GetOutputPort("control"),
+             selector.GetOutputPort("mode"), u[0].get_output_port(0),
+             u[1].get_output_port(0)]
+    logs = [builder.AddSystem(VectorLogSink(port.size(), 0.0005))
+            for port in ports]
+    for port, log in zip(ports, logs):
+        builder.Connect(port, log.get_input_port())
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(0.012)
+    context = simulator.get_context()
+    got, ref, mode, free, contact = (log.FindLog(context).data()
+                                     for log in logs)
+    npt.assert_array_equal(got, ref)
+    npt.assert_array_equal(got, (free * (mode == 0)) + contact * (mode == 1))
+    assert set(mode[0]) == {0.0, 1.0}
+    sub = selector.GetMyContextFromRoot(context)
+    assert [(r["from"], r["to"]) for r in selector.transitions(sub)] == [
+        (0, 1), (1, 0)]
