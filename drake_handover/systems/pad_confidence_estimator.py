@@ -46,9 +46,14 @@ Output ports (slices of the state only):
   measured_distance (1): max_i of each pad's latest valid distance
     (||r_i|| or |g_i|; NaN before any), the input of the eq. (2) baselines:
     contact iff both pads are within delta.
-State: one group per pad, in that window's layout; with ``normal_gap``
-also one per pad for the 3-D windows of mean_relative; ``held_mean``
-(3 k).
+State: one group, written once per sample: each pad's window in that
+window's layout (`windows.state_layout`), with ``normal_gap`` then each
+pad's 3-D window of mean_relative, then the outputs above (probability,
+probabilities, estimated_distance, measured_distance, mean_relative):
+every output is a slice of it.  The windows themselves are plain-float
+scratch objects (`windows.ScalarWindow`), loaded from the context only
+when its state is not the one they last wrote (another context, or a
+state set from outside).
 """
 
 from __future__ import annotations
@@ -63,7 +68,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from drake_handover.confidence import ConfidenceParams
 from drake_handover.errors import fail
 from drake_handover.systems.confidence_estimator import (
-    declare_update_and_outputs, step_window)
+    declare_update_and_outputs)
 from drake_handover.windows import ScalarWindow, make_window
 
 #: The dimension of one pad's relative vector.
@@ -120,7 +125,7 @@ def _gaps_scalar(pads, grabs, pad_normals, radius: float) -> list:
     k = len(pads) // PAD_DIM
     normals = [pad_normals[3 * i:3 * i + 3] for i in range(k)]
     faces = list(normals)
-    if k == 2 and all(math.isfinite(v) for v in grabs):
+    if k == 2 and all(map(math.isfinite, grabs)):
         ax, ay, az = grabs[3] - grabs[0], grabs[4] - grabs[1], \
             grabs[5] - grabs[2]
         norm = math.sqrt(ax * ax + ay * ay + az * az)
@@ -276,8 +281,8 @@ class PadConfidenceEstimator(LeafSystem):
         for w in self._all:
             flat += w.state_list()
         flat += [min(probs)] + probs
-        flat += [_max_or_nan(w.estimated_distance for w in windows),
-                 _max_or_nan(w.measured_distance for w in windows)]
+        flat += [_max_or_nan([w.estimated_distance for w in windows]),
+                 _max_or_nan([w.measured_distance for w in windows])]
         flat += mean
         # (fromiter: a third of np.array's time on a list of floats.)
         new = np.fromiter(flat, float, len(flat))
@@ -288,4 +293,7 @@ class PadConfidenceEstimator(LeafSystem):
 def _max_or_nan(values) -> float:
     """max of the values; NaN if any is NaN (a pad not yet seen)."""
     values = list(values)
-    return math.nan if any(math.isnan(v) for v in values) else max(values)
+    for v in values:
+        if v != v:
+            return math.nan
+    return max(values)
