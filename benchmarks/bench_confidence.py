@@ -4,12 +4,17 @@ Prints a table:
   * the scalar path (`ScalarWindow`, what the Drake system runs) and the
     vectorised path (`WindowBank`, what Monte Carlo runs), in samples/s;
   * the `ConfidenceEstimator`'s overhead per step inside a `Simulator`:
-    the same diagram with and without it, per simulated sample.
+    the same diagram with and without it, per simulated sample;
+  * the hand-over's `PadConfidenceEstimator` (scenarios/handover.yaml's
+    criterion: per pad, normal gap, gate, staleness law) per mocap sample,
+    in CPU us: its periodic update on its own context, on inputs of pads
+    closing onto their faces with 20 % wrong samples and 30 % dropouts.
 
 Usage: python benchmarks/bench_confidence.py [--quick]
 """
 
 import argparse
+import math
 import platform
 import time
 
@@ -19,7 +24,12 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, ZeroOrderHold
 
+from drake_handover.chains.switching import (PAD_RADIUS_M, confidence_params,
+                                             mocap_relative_noise_std)
 from drake_handover.confidence import ConfidenceParams
+from drake_handover.scenario import load_scenario
+from drake_handover.systems.pad_confidence_estimator import (
+    PadConfidenceEstimator)
 from drake_handover.windows import ScalarWindow, WindowBank
 from drake_handover.systems.confidence_estimator import ConfidenceEstimator
 
@@ -81,6 +91,47 @@ def bench_system(T, d, period, duration):
     return times[0] / steps * 1e6, times[1] / steps * 1e6
 
 
+def bench_pad_estimator(samples: int) -> float:
+    """CPU us per update of the hand-over's per-pad estimator (module
+    doc), the best of 3 passes over the same inputs."""
+    from pathlib import Path
+    sc = load_scenario(str(Path(__file__).resolve().parents[1] / "scenarios"
+                           / "handover.yaml"))
+    period = 1.0 / sc.mocap.rate_hz
+    params = confidence_params(sc, sc.rule, 1, mocap_relative_noise_std(sc),
+                               period)
+    est = PadConfidenceEstimator(params, period, distance="normal_gap",
+                                 pad_radius=PAD_RADIUS_M)
+    rng = np.random.default_rng(0)
+    grabs = np.array([0.6, 0.2, 0.7, 0.6, -0.2, 0.7])
+    normals = np.array([0.0, -1.0, 0.0, 0.0, 1.0, 0.0])
+    inputs = []
+    for k in range(samples):
+        off = max(0.006 * (1.0 - k / (0.5 * samples)), 0.0)
+        pads = grabs - off * normals + rng.normal(0.0, 0.001, 6)
+        g = grabs + rng.normal(0.0, 0.001, 6)
+        wrong = rng.random(2) < 0.2
+        g += np.repeat(wrong, 3) * rng.normal(0.0, 0.03, 6)
+        valid = (rng.random(2) > 0.3).astype(float)
+        inputs.append((pads, g, valid, normals))
+    ports = [est.GetInputPort(n) for n in ("system_state", "agent_state",
+                                           "valid", "pad_normals")]
+    best = math.inf
+    for _ in range(3):
+        context = est.CreateDefaultContext()
+        cpu = 0.0
+        for k, values in enumerate(inputs):
+            context.SetTime(k * period)
+            for port, v in zip(ports, values):
+                port.FixValue(context, v)
+            c0 = time.process_time()
+            context.SetDiscreteState(
+                est.EvalUniquePeriodicDiscreteUpdate(context))
+            cpu += time.process_time() - c0
+        best = min(best, cpu)
+    return best / samples * 1e6
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer samples")
@@ -104,6 +155,9 @@ def main():
         a, b = bench_system(T, d, period, duration)
         print(f"{T:>4} {d:>2} {period:>8.5f} {a:>9.1f} {b:>9.1f} "
               f"{b - a:>9.1f}")
+    n = 500 if args.quick else 3000
+    print(f"\nPadConfidenceEstimator (scenarios/handover.yaml), CPU us per "
+          f"update over {n} samples: {bench_pad_estimator(n):.1f}")
 
 
 if __name__ == "__main__":
