@@ -64,8 +64,8 @@ from scipy import special
 from drake_handover.errors import fail
 from drake_handover.rules import check_thresholds  # noqa: F401 (re-export)
 
-# The models of the windows here (windows.py); plus the motion-compensated
-# one of trend.py, every model `ConfidenceParams` accepts.
+# The models of the windows here (drake_handover.windows); plus the
+# motion-compensated one of trend.py, every model `ConfidenceParams` accepts.
 PROBABILITY_MODELS = ("paper_normal", "paper_chi", "posterior")
 MODELS = PROBABILITY_MODELS + ("trend",)
 
