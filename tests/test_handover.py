@@ -367,12 +367,12 @@ def test_a_forced_false_exit_mid_carry_re_grasps_and_places_the_box():
     est = parts.estimator
     point = dataclasses.replace(est.params, dim=3, model="posterior",
                                 delta_in=0.0)
+    assert est.windows == [est.params] * 2 + [point] * 2
 
     def force_exit(t, context):
         if abs(t - 5.6) < 1e-9:
             c = est.GetMyMutableContextFromRoot(context)
-            for g, p in enumerate((est.params,) * 2 + (point,) * 2):
-                c.SetDiscreteState(g, make_window(p)[0].get_state())
+            est.set_windows(c, [make_window(p)[0] for p in est.windows])
 
     rec = run_simulation(diagram, sc, on_chunk=force_exit, chunk_s=0.05)
     m, _ = handover.compute_metrics(parts, rec.context, rec.wall_s,

@@ -353,3 +353,27 @@ def test_every_output_is_its_reference_windows_at_every_sample():
     # The run saw contact, rejections and ends with a confident open pad.
     assert seen == {"contact": True, "rejected": True}
     assert out["probability"][0] < 0.01
+
+
+def test_set_windows_writes_the_windows_and_their_outputs():
+    # Emptying every window from outside (a lost criterion): P_i := 0,
+    # the distances NaN, mean_relative held; then the windows refill.
+    from drake_handover.windows import make_window
+    p = _params()
+    s = PadConfidenceEstimator(p, PERIOD)
+    c = s.CreateDefaultContext()
+    for _ in range(6):
+        _step(s, c, np.full(6, 0.0005), np.zeros(6))
+    assert s.GetOutputPort("probability").Eval(c)[0] > 0.99
+    mean = s.GetOutputPort("mean_relative").Eval(c).copy()
+    assert s.windows == [p, p]
+    s.set_windows(c, [make_window(q)[0] for q in s.windows])
+    npt.assert_array_equal(s.GetOutputPort("probabilities").Eval(c), [0, 0])
+    assert math.isnan(s.GetOutputPort("measured_distance").Eval(c)[0])
+    npt.assert_array_equal(s.GetOutputPort("mean_relative").Eval(c), mean)
+    for k in range(5):
+        _step(s, c, np.full(6, 0.0005), np.zeros(6))
+        assert s.GetOutputPort("probability").Eval(c)[0] == (
+            0.0 if k < 4 else pytest.approx(1.0))
+    with pytest.raises(ValueError, match="windows"):
+        s.set_windows(c, [make_window(p)[0]])

@@ -242,6 +242,24 @@ class PadConfidenceEstimator(LeafSystem):
             output.SetFromVector(context.get_discrete_state(group).value()[a:b])
         return calc
 
+    @property
+    def windows(self) -> list:
+        """How many windows and of which params the state holds, in its
+        order: each pad's criterion window, then (``normal_gap``) each
+        pad's 3-D window of mean_relative (`set_windows`)."""
+        return [w.params for w in self._all]
+
+    def set_windows(self, context, windows) -> None:
+        """Write `windows` (window objects of `windows.make_window`, in the
+        order of `windows`) into this system's `context`; the outputs
+        follow from them, mean_relative is kept."""
+        if [w.params for w in windows] != self.windows:
+            raise ValueError("windows: allowed: one per entry of "
+                             "`windows`, with those params")
+        mean = context.get_discrete_state(self._group).value()[
+            self._mean_at:].tolist()
+        context.SetDiscreteState(self._group, self._flat(windows, mean))
+
     def _update(self, context, discrete_state):
         state = context.get_discrete_state(self._group).value()
         if state.tobytes() != self._written:
@@ -276,18 +294,24 @@ class PadConfidenceEstimator(LeafSystem):
                     [v / w.count for v in w.sum_x]
                     if isinstance(w, ScalarWindow) else w.mean_vector)
         self._mean = mean
-        probs = [w.probability for w in windows]
-        flat = []
-        for w in self._all:
-            flat += w.state_list()
-        flat += [min(probs)] + probs
-        flat += [_max_or_nan([w.estimated_distance for w in windows]),
-                 _max_or_nan([w.measured_distance for w in windows])]
-        flat += mean
-        # (fromiter: a third of np.array's time on a list of floats.)
-        new = np.fromiter(flat, float, len(flat))
+        new = self._flat(self._all, mean)
         self._written = new.tobytes()
         discrete_state.get_mutable_vector(self._group).SetFromVector(new)
+
+    def _flat(self, windows, mean) -> np.ndarray:
+        """The state vector of `windows` (as `self._all`) and the held
+        `mean`: the windows' states, then the outputs."""
+        criteria = windows[:self._pads]
+        probs = [w.probability for w in criteria]
+        flat = []
+        for w in windows:
+            flat += w.state_list()
+        flat += [min(probs)] + probs
+        flat += [_max_or_nan([w.estimated_distance for w in criteria]),
+                 _max_or_nan([w.measured_distance for w in criteria])]
+        flat += mean
+        # (fromiter: a third of np.array's time on a list of floats.)
+        return np.fromiter(flat, float, len(flat))
 
 
 def _max_or_nan(values) -> float:
