@@ -274,9 +274,12 @@ class PadConfidenceEstimator(LeafSystem):
         valid = self._valid.Eval(context).tolist()
         t = context.get_time()
         k, windows, points = self._pads, self._windows, self._points
-        rel = [a - b for a, b in zip(pads, grabs)]
-        rel = [rel[PAD_DIM * i:PAD_DIM * (i + 1)] for i in range(k)]
-        ok = [v > 0.5 for v in valid]
+        rel, ok = [], []
+        for i in range(k):
+            j = PAD_DIM * i
+            rel.append([pads[j] - grabs[j], pads[j + 1] - grabs[j + 1],
+                        pads[j + 2] - grabs[j + 2]])
+            ok.append(valid[i] > 0.5)
         if self._gap:
             z = self._normals.Eval(context).tolist()
             gaps = _gaps_scalar(pads, grabs, z, self._radius)
@@ -290,9 +293,13 @@ class PadConfidenceEstimator(LeafSystem):
         mean = list(mean)
         for i, w in enumerate(points):
             if w.full:
-                mean[PAD_DIM * i:PAD_DIM * (i + 1)] = (
-                    [v / w.count for v in w.sum_x]
-                    if isinstance(w, ScalarWindow) else w.mean_vector)
+                if isinstance(w, ScalarWindow):
+                    n = w.count
+                    sx, sy, sz = w.sum_x
+                    mean[PAD_DIM * i:PAD_DIM * (i + 1)] = (sx / n, sy / n,
+                                                           sz / n)
+                else:
+                    mean[PAD_DIM * i:PAD_DIM * (i + 1)] = w.mean_vector
         self._mean = mean
         new = self._flat(self._all, mean)
         self._written = new.tobytes()
@@ -301,14 +308,19 @@ class PadConfidenceEstimator(LeafSystem):
     def _flat(self, windows, mean) -> np.ndarray:
         """The state vector of `windows` (as `self._all`) and the held
         `mean`: the windows' states, then the outputs."""
-        criteria = windows[:self._pads]
-        probs = [w.probability for w in criteria]
         flat = []
         for w in windows:
             flat += w.state_list()
-        flat += [min(probs)] + probs
-        flat += [_max_or_nan([w.estimated_distance for w in criteria]),
-                 _max_or_nan([w.measured_distance for w in criteria])]
+        # The outputs, from the criterion's windows.
+        probs, estimates, measured = [], [], []
+        for w in windows[:self._pads]:
+            probs.append(w.probability)
+            estimates.append(w.estimated_distance)
+            measured.append(w.measured_distance)
+        flat.append(min(probs))
+        flat += probs
+        flat.append(_max_or_nan(estimates))
+        flat.append(_max_or_nan(measured))
         flat += mean
         # (fromiter: a third of np.array's time on a list of floats.)
         return np.fromiter(flat, float, len(flat))

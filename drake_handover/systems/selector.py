@@ -102,7 +102,8 @@ class _SelectorBase(LeafSystem):
             for name in self._fields}
         self._log = self.DeclareDiscreteState(
             np.full(_ROW * log_capacity, np.nan))
-        mode_ticket = self.discrete_state_ticket(self._groups["mode"])
+        self._mode_group = self._groups["mode"]
+        mode_ticket = self.discrete_state_ticket(self._mode_group)
         self.DeclareVectorOutputPort(
             "control", size, self._calc_control,
             prerequisites_of_calc={
@@ -144,11 +145,12 @@ class _SelectorBase(LeafSystem):
             output.SetFromVector(self._u_free.Eval(context))
 
     def _calc_mode(self, context, output):
-        output.SetAtIndex(0, self._group(context, "mode")[0])
+        output.SetAtIndex(0, context.get_discrete_state(
+            self._mode_group).GetAtIndex(0))
 
     def _calc_port_selector(self, context, output):
-        output.set_value(_SWITCH_INPUTS[
-            int(self._group(context, "mode")[0] > 0.5)])
+        output.set_value(_SWITCH_INPUTS[int(context.get_discrete_state(
+            self._mode_group).GetAtIndex(0) > 0.5)])
 
     def _update(self, context, discrete_state):
         params = context.get_numeric_parameter(self._param).get_value()
@@ -177,8 +179,10 @@ class _SelectorBase(LeafSystem):
         (`rules.step_confidence_scalar`, tested equal to `rules.step`):
         the state groups are written only on a switch (Drake starts the
         update from the current state)."""
-        mode = int(self._group(context, "mode")[0])
-        since = float(self._group(context, "since")[0])
+        mode = int(context.get_discrete_state(
+            self._mode_group).GetAtIndex(0))
+        since = context.get_discrete_state(
+            self._groups["since"]).GetAtIndex(0)
         new = rules.step_confidence_scalar(mode, since, t, value,
                                            float(params[0]), float(params[1]),
                                            float(params[2]))
