@@ -161,6 +161,13 @@ class GraspQP:
         else:
             self.solver = OsqpSolver()
         self._options = SolverOptions()
+        if not self._pyramid:
+            # Clarabel: no iterative refinement of the KKT solves.  On the
+            # hand-over's and hold's problems (6-7 unknowns, 33 rows, 4
+            # cones) it costs ~30 % of the solve and moves u1c by < 5e-4
+            # N m (same iterations, no failure on a hold run's 640 solves).
+            self._options.SetOption(self.solver.solver_id(),
+                                    "iterative_refinement_enable", 0)
         if self._pyramid:
             for key, value in (("eps_abs", 1e-6), ("eps_rel", 1e-6),
                                ("polishing", 1), ("verbose", 0)):
@@ -226,7 +233,8 @@ class GraspQP:
         """One step: the cost from P, the constraints from the predicted
         wrench model F = B u1c + c and the pads' orientations R_WC
         (`basis`: range(I - P), n x reduced, when reduced; `load_offset`:
-        the load case's F + offset (12, world), None: offset 0)."""
+        the load case's F + offset (12, world), None: offset 0).  A
+        model's `B_reduced` (B basis), when given, must be for `basis`."""
         n = self.n
         k = self._num_vars
         # The cost is 0.5 u^T Q2 u + lin2^T u with Q2 = 2 (I - P + eps I)
@@ -236,7 +244,8 @@ class GraspQP:
             if basis is None or basis.shape != (n, self._reduced):
                 raise ValueError("GraspQP(reduced): pass the basis of "
                                  f"range(I - P), {n} x {self._reduced}")
-            B_model = model.B @ basis
+            B_model = (model.B @ basis if model.B_reduced is None
+                       else model.B_reduced)
             Q2 = self._two_eye_k
         else:
             B_model = model.B

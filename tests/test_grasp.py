@@ -91,6 +91,66 @@ def test_fast_projection_equals_the_pseudo_inverse_forms(seed):
     assert_allclose((np.eye(N) - P) @ Q, Q, atol=1e-10)
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_two_pad_matrices_closed_form(seed):
+    rng = np.random.default_rng(seed)
+    p = rng.normal(size=(2, 3)) * 0.3
+    X = grasp.two_pad_matrices(0.5 * (p[0] - p[1]))
+    G = grasp.grasp_matrix(p, p.mean(axis=0))
+    assert_allclose(X[:, :6].T, G, atol=1e-15)
+    assert_allclose(X[:, 6:12], np.linalg.pinv(G), atol=1e-12)
+    Z = X[:, 12:]
+    assert_allclose(G @ Z, 0.0, atol=1e-15)
+    assert np.linalg.matrix_rank(Z) == 6
+
+
+def _composed_law(M, H, J_blk, Jdot_v, p_pads, inertia_W, mass, v, posture,
+                  v_d, a_d, x_err, K, D, d_int):
+    """The per-step law from the equation-by-equation functions."""
+    G = grasp.grasp_matrix(p_pads, p_pads.mean(axis=0))
+    proj = grasp.grasp_projection(G, J_blk)
+    Jdot_o = proj.G_pinv.T @ Jdot_v
+    obj = grasp.object_model(G, J_blk, mass, inertia_W, Jdot_o, proj.G_pinv)
+    M_aug, H_aug = M + obj.M_add, H + obj.H_add
+    M_c = grasp.constrained_inertia(proj.P, M_aug)
+    xd_err = obj.J @ v - np.r_[np.zeros(3), v_d]
+    imp = grasp.cartesian_impedance(obj.J, M_c, proj.P, H_aug, Jdot_o,
+                                    np.r_[np.zeros(3), a_d], xd_err, x_err,
+                                    K, D, tau_0=H_aug - posture)
+    model = grasp.predicted_wrench_model(M_aug, H_aug, proj.P, M_c, None, G,
+                                         imp.u1u, obj, proj)
+    y = d_int * (J_blk @ v)
+    W_d = proj.G_pinv @ (G @ y) - y
+    return proj, imp, model, J_blk.T @ W_d
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_fused_contact_law_equals_the_composed_equations(seed):
+    rng, J_blk, M, H, *_ = _random_case(seed)
+    p_pads = P_PADS + rng.normal(size=(2, 3)) * 0.05
+    args = dict(Jdot_v=rng.normal(size=12), inertia_W=grasp.box_inertia(
+        1.5, [0.3, 0.4, 0.3]), mass=1.5, v=rng.normal(size=N),
+        posture=rng.normal(size=N), v_d=rng.normal(size=3),
+        a_d=rng.normal(size=3), x_err=0.01 * rng.normal(size=6),
+        K=np.diag(rng.uniform(10, 1000, 6)), D=np.diag(rng.uniform(1, 50, 6)),
+        d_int=rng.uniform(0.1, 400, 12))
+    proj, imp, model, tau_damp = _composed_law(M, H, J_blk, p_pads=p_pads,
+                                               **args)
+    d_int = args.pop("d_int")
+    law = grasp.contact_law(M, H, J_blk, r=0.5 * (p_pads[0] - p_pads[1]),
+                            internal_damping=d_int, **args)
+    assert_allclose(law.P, proj.P, atol=1e-12)
+    Q = law.basis
+    assert_allclose(Q @ Q.T, np.eye(N) - proj.P, atol=1e-12)
+    scale = np.abs(imp.u1u).max()
+    assert_allclose(law.u1u, imp.u1u, atol=1e-10 * scale)
+    assert_allclose(law.model.B, model.B, atol=1e-10)
+    assert_allclose(law.model.c, model.c, atol=1e-9 * np.abs(model.c).max())
+    assert_allclose(law.model.B_reduced, model.B @ Q, atol=1e-10)
+    assert_allclose(law.tau_damp, tau_damp, atol=1e-10 * np.abs(
+        tau_damp).max())
+
+
 @pytest.mark.parametrize("cone", grasp_qp.CONE_TYPES)
 def test_reduced_qp_equals_full_qp(cone):
     rng, J_blk, M, H, G, J_c, P = _random_case(9)

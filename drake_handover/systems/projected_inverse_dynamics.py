@@ -91,6 +91,7 @@ rotation.py) and pydrake only.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -146,6 +147,12 @@ class ControllerParams:
 
 #: `observed_pad_wrenches` unconnected: no observation (the model's case).
 _NO_LOAD = np.full(12, np.nan)
+
+
+def _finite(a: np.ndarray) -> bool:
+    """All entries finite (a NaN or inf makes the sum non-finite; a plain
+    float check, cheaper than np.isfinite(a).all())."""
+    return math.isfinite(float(a.sum()))
 
 QpStatus = namedview("QpStatus",
                      ["ok", "failures", "saturated_steps", "active"])
@@ -279,59 +286,44 @@ class ProjectedInverseDynamics(LeafSystem):
         n, p = self._n, self._params
         q, v = x[:n], x[n:]
         M, H, J_blk, Jdot_v, R_WC, p_pads = self._kinematics(x)
-        p_o = 0.5 * (p_pads[0] + p_pads[1])
-        G = grasp.grasp_matrix(p_pads, p_o)
-        proj = grasp.grasp_projection(G, J_blk)
-        P = proj.P
-        p_d, v_d, a_d = xd[:3], xd[3:6], xd[6:9]
+        r = 0.5 * (p_pads[0] - p_pads[1])
         # The object orientation: the mean of the two pads' (each times its
         # offset latched at activation), consistent with J's mean rotation.
         R_a = R_WC[0] @ R_LO.reshape(3, 3)
         R_b = R_WC[1] @ R_RO.reshape(3, 3)
         half = 0.5 * rotation_log(R_a.T @ R_b)
         R_WO = R_a @ exp_rotation(half)
-        Jdot_v_o = proj.G_pinv.T @ Jdot_v
-        obj = grasp.object_model(G, J_blk, p.object_mass,
-                                 R_WO @ p.object_inertia @ R_WO.T, Jdot_v_o,
-                                 proj.G_pinv)
-        J = obj.J
-        M_aug, H_aug = M + obj.M_add, H + obj.H_add
-        M_c = grasp.constrained_inertia(P, M_aug)
         x_err = np.empty(6)
         x_err[:3] = rotation_log(R_WO)
-        x_err[3:] = p_o - p_d
-        xd_err = J @ v
-        xd_err[3:] -= v_d
-        xdd_d = np.zeros(6)
-        xdd_d[3:] = a_d
+        x_err[3:] = 0.5 * (p_pads[0] + p_pads[1]) - xd[:3]   # p_o - p_d
         # The null-space torque carries the gravity/bias H_aug too: h_c of
         # eq. (26) compensates only the task part of P H (J^T h_c = H -
-        # N^T H), and without N^T H the two elbows would sag.
-        tau_0 = H_aug - p.null_stiffness * (q - q_ref) - p.null_damping * v
-        imp = grasp.cartesian_impedance(J, M_c, P, H_aug, Jdot_v_o, xdd_d,
-                                        xd_err, x_err, self._K, self._D,
-                                        tau_0=tau_0)
-        # (J_c itself is not needed: proj carries (J_c^T)^+.)
-        model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, None, G,
-                                             imp.u1u, obj, proj, imp.MinvP)
+        # N^T H), and without N^T H the two elbows would sag:
+        # tau_0 = H_aug - (k (q - q_ref) + d v).
+        posture = p.null_stiffness * (q - q_ref) + p.null_damping * v
+        law = grasp.contact_law(
+            M, H, J_blk, Jdot_v, r, R_WO @ p.object_inertia @ R_WO.T,
+            p.object_mass, v, posture, xd[3:6], xd[6:9], x_err, self._K,
+            self._D, self._d_int)
+        model = law.model
+        finite_obs = False
         if load is not None:
             F_obs, F_f, d_hat = load
-            if not np.all(np.isfinite(F_obs)):
+            finite_obs = _finite(F_obs)
+            if not finite_obs:
                 F_f[:] = 0.0
             d_hat[:] = grip_load.envelope_step(
                 d_hat, grip_load.unmodelled_wrenches(F_obs, F_f), p.period,
                 p.load_ramp_down_s)
-        sol = (self._qp.solve(P, model, R_WC, proj.constrained_basis,
+        sol = (self._qp.solve(law.P, model, R_WC, law.basis,
                               load_offset=None if load is None else d_hat)
                if solve_qp else self._qp.hold(model, R_WC))
-        if load is not None and np.all(np.isfinite(F_obs)):
+        if finite_obs:
             F_f[:] = grip_load.prediction_filter_step(
                 F_f, model(sol.u1c), p.load_observer_gain, p.period)
-        # The damping of the pads' relative motion, added after the QP:
-        # W_d = -(I - G^+ G) D_int blkdiag(J) v.
-        y = self._d_int * (J_blk @ v)
-        W_d = proj.G_pinv @ (G @ y) - y
-        tau = grasp.split_torque(P, imp.u1u, sol.u1c) + J_blk.T @ W_d
+        # The damping of the pads' relative motion (law.tau_damp), added
+        # after the QP.
+        tau = grasp.split_torque(law.P, law.u1u, sol.u1c) + law.tau_damp
         return tau, sol, x_err
 
     # -- events -----------------------------------------------------------
