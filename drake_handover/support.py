@@ -63,6 +63,10 @@ import math
 
 import numpy as np
 from scipy import special
+from scipy.linalg import lapack as _lapack
+
+_EYE12 = np.eye(12)
+_EYE12.setflags(write=False)
 
 
 def observer_step(r: np.ndarray, integral: np.ndarray, p: np.ndarray,
@@ -94,8 +98,14 @@ def pad_wrenches(J_blk: np.ndarray, r: np.ndarray,
     """The pads' wrenches on the box F (12, [m, f] per pad, world) that
     explain the external torque r = -J_blk^T F in least squares (ridge
     regularised: the 14 x 12 J_blk^T may be near rank deficient)."""
-    A = J_blk @ J_blk.T + ridge * np.eye(J_blk.shape[0])
-    return -np.linalg.solve(A, J_blk @ r)
+    k = J_blk.shape[0]
+    eye = _EYE12 if k == 12 else np.eye(k)
+    # LAPACK gesv directly (numpy.linalg.solve's algorithm, without its
+    # ~5 us of wrapper on a 12 x 12 system; this runs every tick).
+    _, _, F, info = _lapack.dgesv(J_blk @ J_blk.T + ridge * eye, J_blk @ r)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"singular matrix (gesv info {info})")
+    return -F
 
 
 def pad_support(J_blk: np.ndarray, r: np.ndarray) -> float:

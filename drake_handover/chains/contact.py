@@ -72,9 +72,12 @@ def add_contact_chain(builder: DiagramBuilder, world, scenario: Scenario,
                     controller.GetInputPort("desired_object_state"))
     observer = None
     if scenario.grasp.grip_load_coupling:
+        # The observer shares the controller's ArmModel: the same M, C v,
+        # g and J at the same state, computed once per tick.
         observer = builder.AddNamedSystem("pad_wrench_observer",
                                           PadWrenchObserver(
-            arms.plant, arms.pads, scenario.grasp.load_observer_gain, period))
+            arms.plant, arms.pads, scenario.grasp.load_observer_gain, period,
+            arm_model=controller.arm_model))
         builder.Connect(world.robot_state,
                         observer.GetInputPort("robot_state"))
         builder.Connect(controller.GetOutputPort("actuation"),

@@ -1,8 +1,10 @@
 """`PadWrenchObserver`: the pads' wrenches on the held box, without a force
 sensor, for the grip-load coupling of the contact controller (grip_load.py).
 
-Every `period` (1 kHz), on the arms' own model (never the simulated plant's
-contact results), while the contact controller is active: the momentum
+Every `period` (1 kHz), on the arms' own model (an ArmModel, never the
+simulated plant's contact results; the contact chain shares the
+controller's, so M, C v, g and J are computed once per tick for both),
+while the contact controller is active: the momentum
 observer of support.py eq. (1) on the torque u1 commands and the encoders,
 its residual r (14), and the least-squares pads' wrenches on the box that
 explain it, F_obs = `support.pad_wrenches` (12, [m; f] per pad, world,
@@ -29,25 +31,31 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from drake_handover import support
-from drake_handover.systems.support_estimator import (joint_damping,
-                                                      observer_model)
+from drake_handover.systems.arm_model import ArmModel
+from drake_handover.systems.support_estimator import joint_damping
 
 
 class PadWrenchObserver(LeafSystem):
     """See the module doc.  `plant`: the arms-only plant (nq = nv = 14);
     `pad_frames`: its (left, right) pad_contact frames; `gain`: the
-    observer bandwidth K, 1/s (K period < 1)."""
+    observer bandwidth K, 1/s (K period < 1); `arm_model`: an ArmModel of
+    `plant` and these frames to share (e.g. the contact controller's, which
+    evaluates the same terms at the same state each tick), None: its own."""
 
     def __init__(self, plant, pad_frames, gain: float,
-                 period: float = 0.001):
+                 period: float = 0.001, arm_model: ArmModel | None = None):
         super().__init__()
         if not 0.0 < gain * period < 1.0:
             raise ValueError(f"PadWrenchObserver: gain * period = "
                              f"{gain * period}; allowed: in (0, 1)")
-        self._plant = plant
-        self._ctx = plant.CreateDefaultContext()
+        pad_frames = tuple(pad_frames)
+        if arm_model is None:
+            arm_model = ArmModel(plant, pad_frames)
+        elif arm_model.plant is not plant or arm_model.pads != pad_frames:
+            raise ValueError("PadWrenchObserver: arm_model is of another "
+                             "plant or other pad frames")
+        self._model = arm_model
         self._n = n = plant.num_velocities()
-        self._pads = tuple(pad_frames)
         self._gain, self._period = float(gain), float(period)
         self._damping = joint_damping(plant)
         self._x_in = self.DeclareVectorInputPort("robot_state", 2 * n)
@@ -71,18 +79,20 @@ class PadWrenchObserver(LeafSystem):
             return
         n = self._n
         x = self._x_in.Eval(context)
-        M, g, dv, J, ct = observer_model(self._plant, self._ctx, self._pads,
-                                         self._damping, x)
-        mom = M @ x[n:]
+        terms = self._model.terms(x)
+        mom = terms.M @ x[n:]
         if not started:
             discrete_state.set_value(self._p0_state, mom)
             discrete_state.set_value(self._started_state, [1.0])
             r, integral = np.zeros(n), np.zeros(n)
         else:
+            # g of support.py eq. (1) is -tau_g (Drake's sign).
             r, integral = support.observer_step(
                 ds(self._r_state).value(), ds(self._int_state).value(), mom,
-                ds(self._p0_state).value(), self._tau_in.Eval(context), dv,
-                ct, g, self._gain, self._period)
+                ds(self._p0_state).value(), self._tau_in.Eval(context),
+                self._damping * x[n:], self._model.coriolis_transpose(x),
+                -terms.gravity, self._gain, self._period)
         discrete_state.set_value(self._r_state, r)
         discrete_state.set_value(self._int_state, integral)
-        discrete_state.set_value(self._F_state, support.pad_wrenches(J, r))
+        discrete_state.set_value(self._F_state,
+                                 support.pad_wrenches(terms.J_blk, r))

@@ -85,7 +85,7 @@ Ports
     load_envelope (12, d_hat of its eq. (4))
 
 Layer: systems.  Imports numerics (grasp.py, grasp_qp.py, grip_load.py,
-rotation.py) and pydrake only.
+rotation.py), arm_model.py (its M, H, J, poses) and pydrake only.
 """
 
 from __future__ import annotations
@@ -98,12 +98,13 @@ import numpy as np
 
 from pydrake.common.containers import namedview
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import Frame, JacobianWrtVariable
+from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import LeafSystem
 
 from drake_handover.rotation import exp_rotation, rotation_log
 from drake_handover import grasp, grasp_qp, grip_load
 from drake_handover.systems.impedance import plant_effort_limits
+from drake_handover.systems.arm_model import ArmModel
 
 
 @dataclass
@@ -188,13 +189,7 @@ class ProjectedInverseDynamics(LeafSystem):
         self._neg_limits = -self._limits
         self._B_T = plant.MakeActuationMatrix().T
         self._B_is_identity = bool(np.array_equal(self._B_T, np.eye(n)))
-        self._context = plant.CreateDefaultContext()
-        # The last kinematics (_kinematics is memoised on the state).
-        self._kin_x = None
-        self._kin = None
-        # Constants of the per-step law.
-        self._zero3 = np.zeros(3)
-        self._world = plant.world_frame()
+        self._arm_model = ArmModel(plant, self._pads)
         self._K, self._D = (
             np.diag(g) if np.ndim(g) == 1 else np.asarray(g, dtype=float)
             for g in (np.asarray(params.stiffness, dtype=float),
@@ -243,37 +238,20 @@ class ProjectedInverseDynamics(LeafSystem):
         self.DeclareStateOutputPort("object_pose_error", self._error_state)
 
     # -- the law, on plain vectors ---------------------------------------
+    @property
+    def arm_model(self) -> ArmModel:
+        """The ArmModel this controller evaluates its arms on (share it with
+        blocks that need the same terms at the same state, e.g. the
+        PadWrenchObserver)."""
+        return self._arm_model
+
     def _kinematics(self, x: np.ndarray):
         """M, H, blkdiag(J), the pads' Jdot v, rotations R_WC (2, 3 x 3)
-        and positions (2 x 3) at state x.  Memoised on x (the re-latch and
-        the law of one tick share it); callers must not modify the
-        returned arrays."""
-        key = np.asarray(x, dtype=float).tobytes()
-        if key == self._kin_x:
-            return self._kin
-        plant, ctx, n = self._plant, self._context, self._n
-        plant.SetPositionsAndVelocities(ctx, x)
-        M = plant.CalcMassMatrix(ctx)
-        H = plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)
-        world = self._world
-        J_blk = np.empty((12, n))                      # blkdiag(J1, J2)
-        bias = np.empty(12)
-        R_WC = np.empty((2, 3, 3))
-        p_pads = np.empty((2, 3))
-        for i, frame in enumerate(self._pads):
-            J_blk[6 * i:6 * i + 6] = plant.CalcJacobianSpatialVelocity(
-                ctx, JacobianWrtVariable.kV, frame, self._zero3, world,
-                world)
-            # [alpha; a] and [R | p]: one conversion each.
-            bias[6 * i:6 * i + 6] = plant.CalcBiasSpatialAcceleration(
-                ctx, JacobianWrtVariable.kV, frame, self._zero3, world,
-                world).get_coeffs()
-            X = frame.CalcPoseInWorld(ctx).GetAsMatrix34()
-            R_WC[i] = X[:, :3]
-            p_pads[i] = X[:, 3]
-        self._kin_x = key
-        self._kin = (M, H, J_blk, bias, R_WC, p_pads)
-        return self._kin
+        and positions (2 x 3) at state x (ArmModel's, memoised on x: the
+        re-latch and the law of one tick share it, and so do the blocks
+        sharing the model); callers must not modify the returned arrays."""
+        t = self._arm_model.terms(x)
+        return t.M, t.H, t.J_blk, t.Jdot_v, t.R_WC, t.p_pads
 
     def compute(self, x: np.ndarray, xd: np.ndarray, R_LO: np.ndarray,
                 R_RO: np.ndarray, q_ref: np.ndarray, solve_qp: bool = True,

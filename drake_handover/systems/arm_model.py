@@ -1,0 +1,114 @@
+"""`ArmModel`: the arms-only plant's dynamics and pad kinematics at a state
+x, computed once per state for every block that reads them.
+
+The contact controller (`ProjectedInverseDynamics`) and the grip-load
+observer (`PadWrenchObserver`) both evaluate, every 1 kHz tick, the arms'
+M(q), Drake's bias term C(q, v) v, the gravity torque and the pads'
+Jacobians at the same robot state (each on its own model of the arms, never
+the simulated plant).  One `ArmModel` shared by both computes them on its
+own context of the plant and returns the stored arrays while x is
+unchanged (the key is x's bytes, so either block may ask first and a
+changed state is never served stale).  Callers must not modify the
+returned arrays.
+
+  terms(x)               ArmTerms: M, bias = C v, gravity = tau_g (Drake's
+                         sign: the torque gravity exerts), H = C v - tau_g,
+                         J_blk = blkdiag(J_1, J_2) (12 x n, the pads'
+                         pad_contact frames, world), Jdot_v (12, their bias
+                         spatial accelerations [alpha; a]), R_WC (2 x 3 x
+                         3) and p_pads (2 x 3) the pads' poses
+  coriolis_transpose(x)  C(q, v)^T v by support.coriolis_transpose_term
+                         (M one step eps = 1e-6 / |v| along v ahead, on a
+                         second context; 0 at rest)
+
+Not a LeafSystem: a numerics cache the systems hold (no ports, no state).
+
+Layer: systems.  Imports support.py (numerics) and pydrake only.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from drake_handover import support
+
+
+class ArmTerms:
+    """The arms' terms at one state (see the module doc)."""
+    __slots__ = ("M", "bias", "gravity", "H", "J_blk", "Jdot_v", "R_WC",
+                 "p_pads")
+
+    def __init__(self, M, bias, gravity, J_blk, Jdot_v, R_WC, p_pads):
+        self.M, self.bias, self.gravity = M, bias, gravity
+        self.H = bias - gravity
+        self.J_blk, self.Jdot_v = J_blk, Jdot_v
+        self.R_WC, self.p_pads = R_WC, p_pads
+
+
+class ArmModel:
+    """See the module doc.  `plant`: the arms-only plant (nq == nv,
+    finalized); `pad_frames`: its two pad_contact frames."""
+
+    def __init__(self, plant: MultibodyPlant, pad_frames):
+        self.plant = plant
+        self.pads = tuple(pad_frames)
+        self.n = plant.num_velocities()
+        self._ctx = plant.CreateDefaultContext()
+        self._ahead = plant.CreateDefaultContext()
+        self._world = plant.world_frame()
+        self._zero3 = np.zeros(3)
+        self._key = None
+        self._terms = None
+        self._ct_key = None
+        self._ct = None
+
+    def terms(self, x: np.ndarray) -> ArmTerms:
+        key = np.asarray(x, dtype=float).tobytes()
+        if key == self._key:
+            return self._terms
+        plant, ctx, n = self.plant, self._ctx, self.n
+        plant.SetPositionsAndVelocities(ctx, x)
+        world, zero3 = self._world, self._zero3
+        J_blk = np.empty((12, n))
+        Jdot_v = np.empty(12)
+        R_WC = np.empty((2, 3, 3))
+        p_pads = np.empty((2, 3))
+        for i, frame in enumerate(self.pads):
+            J_blk[6 * i:6 * i + 6] = plant.CalcJacobianSpatialVelocity(
+                ctx, JacobianWrtVariable.kV, frame, zero3, world, world)
+            # [alpha; a] and [R | p]: one conversion each.
+            Jdot_v[6 * i:6 * i + 6] = plant.CalcBiasSpatialAcceleration(
+                ctx, JacobianWrtVariable.kV, frame, zero3, world,
+                world).get_coeffs()
+            X = frame.CalcPoseInWorld(ctx).GetAsMatrix34()
+            R_WC[i] = X[:, :3]
+            p_pads[i] = X[:, 3]
+        terms = ArmTerms(plant.CalcMassMatrix(ctx), plant.CalcBiasTerm(ctx),
+                         plant.CalcGravityGeneralizedForces(ctx), J_blk,
+                         Jdot_v, R_WC, p_pads)
+        self._key, self._terms = key, terms
+        return terms
+
+    def coriolis_transpose(self, x: np.ndarray) -> np.ndarray:
+        key = np.asarray(x, dtype=float).tobytes()
+        if key == self._ct_key:
+            return self._ct
+        n = self.n
+        terms = self.terms(x)
+        v = x[n:]
+        speed = math.sqrt(float(v @ v))
+        if speed > 1e-9:
+            eps = 1e-6 / speed
+            self.plant.SetPositions(self._ahead, x[:n] + eps * v)
+            ct = support.coriolis_transpose_term(
+                terms.M, self.plant.CalcMassMatrix(self._ahead), eps, v,
+                terms.bias)
+        else:
+            ct = np.zeros(n)
+        self._ct_key, self._ct = key, ct
+        return ct
