@@ -525,8 +525,6 @@ def contact_law(M: np.ndarray, H: np.ndarray, J_blk: np.ndarray,
     # (22), (26): M_c = P M + I - P; Lambda_c = (J M_c^-1 P J^T)^-1.
     MinvP = _solve(P @ M_aug + QQt, P)
     JMinvP = J @ MinvP
-    L_inv = JMinvP @ JT
-    Lambda_c = _inv6(0.5 * (L_inv + L_inv.T))
     Jbv = J_blk @ v
     xd_err = GpT @ Jbv
     xd_err[3:] -= v_d
@@ -535,7 +533,13 @@ def contact_law(M: np.ndarray, H: np.ndarray, J_blk: np.ndarray,
     # (J M_c^-1 P H_aug - Jdot_o v), and H_aug - tau_0 = posture.
     inner = JMinvP @ posture - Jdot_o
     inner[3:] += a_d
-    u1u = JT @ (Lambda_c @ inner - D @ xd_err - K @ x_err) + (H_aug - posture)
+    # Lambda_c inner = (J M_c^-1 P J^T)^-1 inner: one Cholesky solve (the
+    # SPD 6 x 6 read from its upper triangle, i.e. symmetrised).
+    _, L_inner, info = _lapack.dposv(JMinvP @ JT, inner)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"Lambda_c^-1 not positive definite "
+                                    f"(posv info {info})")
+    u1u = JT @ (L_inner - D @ xd_err - K @ x_err) + (H_aug - posture)
     # Predicted wrenches: qdd = M_c^-1 P (u1u - H_aug), F = G^+ (M_o a_o -
     # w_g) - B (M_aug qdd + H_aug), a_o = J qdd + Jdot_o v.
     qdd = MinvP @ (u1u - H_aug)

@@ -147,8 +147,12 @@ class GraspQP:
         k = self._reduced if self._reduced > 0 else n
         self.prog = MathematicalProgram()
         self._u = self.prog.NewContinuousVariables(k, "u1c")
+        # Reduced without the moment cost, the cost |z|^2 = 0.5 z^T (2 I) z
+        # is constant: set here, never updated.
+        self._constant_cost = self._reduced > 0 and self._w_m <= 0
         self._cost = self.prog.AddQuadraticCost(
-            np.eye(k), np.zeros(k), 0.0, self._u, is_convex=True)
+            2.0 * np.eye(k) if self._constant_cost else np.eye(k),
+            np.zeros(k), 0.0, self._u, is_convex=True)
         m = sum(r.shape[0] for r in self._rows)
         self._lin = self.prog.AddLinearConstraint(
             np.zeros((m, k)), np.full(m, -np.inf), np.zeros(m), self._u)
@@ -210,6 +214,7 @@ class GraspQP:
         self._BC = np.zeros((6 * npad, k + 1))
         # The 3 x 3 diagonal blocks of T (2 per pad), as one strided view.
         st = self._T.strides
+        self._pad_of_block = np.repeat(np.arange(npad), 2)
         self._T_blocks = np.lib.stride_tricks.as_strided(
             self._T, shape=(2 * npad, 3, 3),
             strides=(3 * (st[0] + st[1]), st[0], st[1]), writeable=True)
@@ -253,7 +258,9 @@ class GraspQP:
         # Local (pad-frame) wrenches: w = T F = (T B) u + T c, as one
         # product T [B, c].
         T = self._T
-        self._T_blocks[:] = [R.T for R in R_WC for _ in (0, 1)]
+        # Each pad's R^T twice (moment and force blocks).
+        self._T_blocks[:] = np.asarray(R_WC, dtype=float)[
+            self._pad_of_block].transpose(0, 2, 1)
         BC = self._BC
         BC[:, :k] = B_model
         BC[:, k] = model.c
@@ -270,8 +277,9 @@ class GraspQP:
             lin2 = Bm2 @ Sm[:, k]
         else:
             lin2 = self._zeros_k
-        self._cost.evaluator().UpdateCoefficients(Q2, lin2, 0.0,
-                                                  is_convex=True)
+        if not self._constant_cost:
+            self._cost.evaluator().UpdateCoefficients(Q2, lin2, 0.0,
+                                                      is_convex=True)
         self._lin.evaluator().UpdateCoefficients(
             S[:m, :k], self._lb, self._ub_offset - S[:m, k])
         for i, lorentz in enumerate(self._lorentz):
@@ -293,7 +301,7 @@ class GraspQP:
             # (the load case's slack, if any, comes after them).
             z = self._result.get_x_val()[:k]
             u = basis @ z if self._reduced > 0 else z
-            ok = bool(np.isfinite(u).all())
+            ok = math.isfinite(float(u.sum()))          # no NaN or inf
         if ok:
             self._last = u
             local = B_loc @ z + c_loc
@@ -361,7 +369,7 @@ class _LoadCase:
         k, m = self._k, self._m
         BC = self._BC
         BC[:] = BC_loc
-        if offset is not None and np.all(np.isfinite(offset)):
+        if offset is not None and math.isfinite(float(np.sum(offset))):
             BC[:, k] += self._T @ np.asarray(offset, dtype=float)
         S = self._sel @ BC
         A, AL = self._A, self._AL

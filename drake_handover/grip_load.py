@@ -63,9 +63,6 @@ import math
 import numpy as np
 
 
-_FORCES = np.r_[3:6, 9:12]
-
-
 def prediction_filter_step(F_f: np.ndarray, F_pred: np.ndarray,
                            gain: float, h: float) -> np.ndarray:
     """F_f after one period h, eq. (1) (F_pred: the model's pad wrenches
@@ -79,14 +76,21 @@ def unmodelled_wrenches(F_observed: np.ndarray,
     return np.asarray(F_observed, dtype=float) - F_filtered
 
 
+def _force_norm2(w: np.ndarray) -> float:
+    """|.|_f^2 of eq. (4): the squared norm of the pads' forces (12)."""
+    f1, f2 = w[3:6], w[9:12]
+    return float(f1 @ f1 + f2 @ f2)
+
+
 def envelope_step(held: np.ndarray, d: np.ndarray, h: float,
                   ramp_down_s: float) -> np.ndarray:
     """d_hat after one period h, eq. (4).  A non-finite d (no estimate)
-    ramps d_hat down toward zero."""
+    ramps d_hat down toward zero.  (Plain float checks: this runs every
+    tick of the contact controller.)"""
     d = np.asarray(d, dtype=float)
     held = np.asarray(held, dtype=float)
-    if not np.all(np.isfinite(d)):
-        d = np.zeros_like(held)
-    if np.linalg.norm(d[_FORCES]) >= np.linalg.norm(held[_FORCES]):
+    if not math.isfinite(float(d.sum())):       # a NaN or inf in d
+        return held * math.exp(-h / ramp_down_s)
+    if _force_norm2(d) >= _force_norm2(held):
         return d.copy()
     return d + (held - d) * math.exp(-h / ramp_down_s)

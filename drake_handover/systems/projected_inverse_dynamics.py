@@ -264,7 +264,8 @@ class ProjectedInverseDynamics(LeafSystem):
         n, p = self._n, self._params
         q, v = x[:n], x[n:]
         M, H, J_blk, Jdot_v, R_WC, p_pads = self._kinematics(x)
-        r = 0.5 * (p_pads[0] - p_pads[1])
+        p_o = 0.5 * (p_pads[0] + p_pads[1])
+        r = p_pads[0] - p_o                           # (p_1 - p_2) / 2
         # The object orientation: the mean of the two pads' (each times its
         # offset latched at activation), consistent with J's mean rotation.
         R_a = R_WC[0] @ R_LO.reshape(3, 3)
@@ -273,7 +274,7 @@ class ProjectedInverseDynamics(LeafSystem):
         R_WO = R_a @ exp_rotation(half)
         x_err = np.empty(6)
         x_err[:3] = rotation_log(R_WO)
-        x_err[3:] = 0.5 * (p_pads[0] + p_pads[1]) - xd[:3]   # p_o - p_d
+        x_err[3:] = p_o - xd[:3]
         # The null-space torque carries the gravity/bias H_aug too: h_c of
         # eq. (26) compensates only the task part of P H (J^T h_c = H -
         # N^T H), and without N^T H the two elbows would sag:
@@ -374,7 +375,7 @@ class ProjectedInverseDynamics(LeafSystem):
         tau, sol, x_err = self.compute(x, xd, R_LO, R_RO, q_ref, solve_qp,
                                        load)
         u = tau if self._B_is_identity else self._B_T @ tau
-        if not np.isfinite(u).all():
+        if not _finite(u):
             u = self._value(context, self._tau_state)
         clipped = np.minimum(np.maximum(u, self._neg_limits), self._limits)
         if solve_qp:
@@ -383,7 +384,7 @@ class ProjectedInverseDynamics(LeafSystem):
             discrete_state.set_value(self._last_u1c_state, sol.u1c)
         if active:
             failures = float(self._qp.failures)
-            if (np.abs(u) > self._limits).any():
+            if (clipped != u).any():                  # |u| > limits
                 saturated += 1.0
         discrete_state.set_value(self._status_state, np.array(
             [ok, failures, saturated, 1.0 if active else 0.0]))
