@@ -164,6 +164,10 @@ class GraspQP:
             self.solver = ClarabelSolver()
         else:
             self.solver = OsqpSolver()
+        # The bindings' evaluators, fetched once (one pybind call each).
+        self._cost_eval = self._cost.evaluator()
+        self._lin_eval = self._lin.evaluator()
+        self._lorentz_evals = [c.evaluator() for c in self._lorentz]
         self._options = SolverOptions()
         if not self._pyramid:
             # Clarabel: no iterative refinement of the KKT solves.  On the
@@ -278,15 +282,14 @@ class GraspQP:
         else:
             lin2 = self._zeros_k
         if not self._constant_cost:
-            self._cost.evaluator().UpdateCoefficients(Q2, lin2, 0.0,
+            self._cost_eval.UpdateCoefficients(Q2, lin2, 0.0,
                                                       is_convex=True)
-        self._lin.evaluator().UpdateCoefficients(
+        self._lin_eval.UpdateCoefficients(
             S[:m, :k], self._lb, self._ub_offset - S[:m, k])
-        for i, lorentz in enumerate(self._lorentz):
+        for i, lorentz in enumerate(self._lorentz_evals):
             # z = [mu f_z, f_x, f_y] in the Lorentz cone.
             r = m + 3 * i
-            lorentz.evaluator().UpdateCoefficients(S[r:r + 3, :k],
-                                                   S[r:r + 3, k])
+            lorentz.UpdateCoefficients(S[r:r + 3, :k], S[r:r + 3, k])
         if self._load is not None:
             self._load.update(BC_loc, load_offset)
         start = time.perf_counter()
@@ -362,6 +365,8 @@ class _LoadCase:
             self._A, self._lb, np.full(m, 1e9), xs)
         self._lorentz = [qp.prog.AddLorentzConeConstraint(
             self._AL, np.array([1.0, 0.0, 0.0]), xs) for _ in cones]
+        self._lin_eval = self._lin.evaluator()
+        self._lorentz_evals = [c.evaluator() for c in self._lorentz]
         self._k = k
         self._BC = np.zeros((6 * npad, k + 1))
 
@@ -374,9 +379,9 @@ class _LoadCase:
         S = self._sel @ BC
         A, AL = self._A, self._AL
         A[:, :k] = S[:m, :k]
-        self._lin.evaluator().UpdateCoefficients(
+        self._lin_eval.UpdateCoefficients(
             A, self._lb, self._ub_offset - S[:m, k])
-        for i, lorentz in enumerate(self._lorentz):
+        for i, lorentz in enumerate(self._lorentz_evals):
             r = m + 3 * i
             AL[:, :k] = S[r:r + 3, :k]
-            lorentz.evaluator().UpdateCoefficients(AL, S[r:r + 3, k])
+            lorentz.UpdateCoefficients(AL, S[r:r + 3, k])
