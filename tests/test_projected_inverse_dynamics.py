@@ -159,8 +159,7 @@ def _ticking(sc, arms, q, qp_period, **kwargs):
         x_port.FixValue(context, np.concatenate([q, v]))
         context.SetDiscreteState(
             ctrl.EvalUniquePeriodicDiscreteUpdate(context))
-        return (context.get_discrete_state(ctrl._last_u1c_state)
-                .CopyToVector(),
+        return (ctrl.last_u1c(context),
                 ctrl.GetOutputPort("actuation").Eval(context).copy())
 
     return ctrl, context, tick

@@ -78,11 +78,12 @@ Ports
                                  saturated steps so far, active (0/1)]
     object_pose_error       (6)  [rotation vector; position] x - x_d
   discrete state (one group each): actuation (14), predicted_wrenches (12),
-    qp_status (4, a namedview QpStatus), object_pose_error (6); latched at
-    activation: R_LO, R_RO (9 each, row-major, pad -> object), q_ref (14);
-    last_u1c (14, the last feasible QP torque), last_qp_time (1, s);
-    with load_limits: load_filter (12, F_f of grip_load eq. (1)),
-    load_envelope (12, d_hat of its eq. (4))
+    qp_status (4, a namedview QpStatus), object_pose_error (6); and the
+    memory, one group read and written once per tick: latched at
+    activation R_LO, R_RO (9 each, row-major, pad -> object), q_ref (14);
+    last_u1c (14, the last feasible QP torque, `last_u1c()`),
+    last_qp_time (1, s); with load_limits load_filter (12, F_f of
+    grip_load eq. (1)), load_envelope (12, d_hat of its eq. (4))
 
 Layer: systems.  Imports numerics (grasp.py, grasp_qp.py, grip_load.py,
 rotation.py), arm_model.py (its M, H, J, poses) and pydrake only.
@@ -220,16 +221,21 @@ class ProjectedInverseDynamics(LeafSystem):
         self._wrench_state = self.DeclareDiscreteState(12)
         self._status_state = self.DeclareDiscreteState(4)
         self._error_state = self.DeclareDiscreteState(6)
-        # Latched at activation.
-        self._R_LO_state = self.DeclareDiscreteState(9)
-        self._R_RO_state = self.DeclareDiscreteState(9)
-        self._q_ref_state = self.DeclareDiscreteState(n)
-        self._last_u1c_state = self.DeclareDiscreteState(n)
-        self._last_qp_time_state = self.DeclareDiscreteState(
-            np.array([-1.0e9]))
-        self._load_states = (() if self._load_in is None else
-                             (self.DeclareDiscreteState(12),
-                              self.DeclareDiscreteState(12)))
+        # The controller's memory, one group (read and written once per
+        # tick): latched at activation R_LO, R_RO, q_ref; the last QP's u1c
+        # and time; with load_limits F_f and d_hat (grip_load.py).
+        sizes = [("R_LO", 9), ("R_RO", 9), ("q_ref", n), ("last_u1c", n),
+                 ("last_qp_time", 1)]
+        if self._load_in is not None:
+            sizes += [("load_filter", 12), ("load_envelope", 12)]
+        self._mem = {}
+        start = 0
+        for name, size in sizes:
+            self._mem[name] = slice(start, start + size)
+            start += size
+        memory = np.zeros(start)
+        memory[self._mem["last_qp_time"]] = -1.0e9
+        self._memory_state = self.DeclareDiscreteState(memory)
         self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0,
                                                 self._update)
         self.DeclareStateOutputPort("actuation", self._tau_state)
@@ -349,6 +355,10 @@ class ProjectedInverseDynamics(LeafSystem):
         state = context.get_discrete_state
         ok, failures, saturated, was_active = state(
             self._status_state).get_value().tolist()
+        # The memory group, as a view (compute and the QP copy what they
+        # keep; the load filter and envelope are copied, compute updates
+        # them in place).
+        mem, at = state(self._memory_state).get_value(), self._mem
         relatch = not active or was_active < 0.5
         if relatch:
             # (Re)latch the references at the current pose: on the first
@@ -356,12 +366,12 @@ class ProjectedInverseDynamics(LeafSystem):
             # (so the law is ready on the tick contact is declared).
             R_LO, R_RO, q_ref = self._activate(x)
         else:
-            R_LO, R_RO, q_ref = (state(i).get_value() for i in (
-                self._R_LO_state, self._R_RO_state, self._q_ref_state))
-        self._qp.reset(state(self._last_u1c_state).get_value())
+            R_LO, R_RO, q_ref = (mem[at["R_LO"]], mem[at["R_RO"]],
+                                 mem[at["q_ref"]])
+        self._qp.reset(mem[at["last_u1c"]])
         self._qp.failures = int(failures)
         t = context.get_time()
-        last_qp = state(self._last_qp_time_state).GetAtIndex(0)
+        last_qp = float(mem[at["last_qp_time"].start])
         # A new solve when due, and on the first active tick.
         solve_qp = (t - last_qp >= self._qp_due
                     or (active and was_active < 0.5))
@@ -369,19 +379,19 @@ class ProjectedInverseDynamics(LeafSystem):
         if self._load_in is not None:
             F_obs = (self._load_in.Eval(context)
                      if self._load_in.HasValue(context) else _NO_LOAD)
-            # Copies: compute updates F_f and d_hat in place.
-            load = (F_obs, *(self._value(context, i)
-                             for i in self._load_states))
+            load = (F_obs, mem[at["load_filter"]].copy(),
+                    mem[at["load_envelope"]].copy())
         tau, sol, x_err = self.compute(x, xd, R_LO, R_RO, q_ref, solve_qp,
                                        load)
         u = tau if self._B_is_identity else self._B_T @ tau
         if not _finite(u):
             u = self._value(context, self._tau_state)
         clipped = np.minimum(np.maximum(u, self._neg_limits), self._limits)
+        new_mem = mem.copy()
         if solve_qp:
             ok = 1.0 if sol.success else 0.0
-            discrete_state.set_value(self._last_qp_time_state, [t])
-            discrete_state.set_value(self._last_u1c_state, sol.u1c)
+            new_mem[at["last_qp_time"]] = t
+            new_mem[at["last_u1c"]] = sol.u1c
         if active:
             failures = float(self._qp.failures)
             if (clipped != u).any():                  # |u| > limits
@@ -392,11 +402,18 @@ class ProjectedInverseDynamics(LeafSystem):
         discrete_state.set_value(self._wrench_state, sol.wrenches_local)
         discrete_state.set_value(self._error_state, x_err)
         if relatch:
-            discrete_state.set_value(self._R_LO_state, R_LO)
-            discrete_state.set_value(self._R_RO_state, R_RO)
-            discrete_state.set_value(self._q_ref_state, q_ref)
-        for index, value in zip(self._load_states, (load or ())[1:]):
-            discrete_state.set_value(index, value)
+            new_mem[at["R_LO"]] = R_LO
+            new_mem[at["R_RO"]] = R_RO
+            new_mem[at["q_ref"]] = q_ref
+        if load is not None:
+            new_mem[at["load_filter"]] = load[1]
+            new_mem[at["load_envelope"]] = load[2]
+        discrete_state.set_value(self._memory_state, new_mem)
+
+    def last_u1c(self, context) -> np.ndarray:
+        """The last feasible QP torque u1c in `context` (a copy)."""
+        return context.get_discrete_state(self._memory_state).get_value()[
+            self._mem["last_u1c"]].copy()
 
 
 def controller_params(grasp_config, world_config, period: float = 0.001,
