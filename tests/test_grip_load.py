@@ -28,6 +28,15 @@ def test_envelope_takes_a_rising_load_and_ramps_down():
     # No estimate (NaN): ramps down toward zero too.
     nan = grip_load.envelope_step(push, np.full(12, np.nan), h, tau)
     assert_allclose(nan, push * math.exp(-h / tau))
+    one_inf = np.zeros(12)
+    one_inf[7] = np.inf
+    assert_allclose(grip_load.envelope_step(push, one_inf, h, tau),
+                    push * math.exp(-h / tau))
+    # The comparison is on the pads' forces only: a larger moment with a
+    # smaller force ramps down.
+    moment = np.r_[5.0, 0, 0, -20.0, 0, 0, 0, 0, 0, -20.0, 0, 0]
+    held = grip_load.envelope_step(push, moment, h, tau)
+    assert_allclose(held, moment + (push - moment) * math.exp(-h / tau))
 
 
 def test_filtered_prediction_matches_the_observer_without_a_push():
