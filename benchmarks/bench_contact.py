@@ -4,7 +4,8 @@
 
 Prints one table:
   * the contact controller (projected inverse dynamics, eqs. 19-27): median
-    and p99 microseconds of one whole 1 kHz step, and of the QP solve alone,
+    and p99 microseconds of one whole 1 kHz step, of the QP solve alone and
+    (CPU) of the grip-load observer's step (PadWrenchObserver),
     for the exact second-order cone (Clarabel) and the 8-facet pyramid
     (OSQP); measured on the controller's own context at robot states logged
     from a hold simulation (grasp, release, push);
@@ -51,23 +52,31 @@ class ContactBench:
 
 
 def _controller_samples(b: ContactBench, cone: str):
-    """(wall s, QP solve wall s, CPU s) of the last n controller steps of a
-    hold run.  The CPU time (time.process_time around the whole periodic
-    update) is steadier than the wall clock on a loaded, shared machine."""
+    """(wall s, QP solve wall s, CPU s, observer CPU s) of the last n
+    controller steps of a hold run (and of the grip-load observer's steps).
+    The CPU time (time.process_time around the whole periodic update) is
+    steadier than the wall clock on a loaded, shared machine."""
+    from drake_handover.systems.pad_wrench_observer import PadWrenchObserver
     from drake_handover.systems.projected_inverse_dynamics import (
         ProjectedInverseDynamics)
     from pydrake.systems.analysis import Simulator
     from pydrake.common import RandomGenerator
     from drake_handover.jobs import hold
 
-    cpu, steps, solves = [], [], []
+    cpu, steps, solves, observer = [], [], [], []
     update = ProjectedInverseDynamics._update
+    observer_update = PadWrenchObserver._update
 
     def timed_update(self, context, discrete_state):
         t0, c0 = time.perf_counter(), time.process_time()
         update(self, context, discrete_state)
         cpu.append(time.process_time() - c0)
         steps.append(time.perf_counter() - t0)
+
+    def timed_observer(self, context, discrete_state):
+        c0 = time.process_time()
+        observer_update(self, context, discrete_state)
+        observer.append(time.process_time() - c0)
 
     sc = copy.deepcopy(b.scenario)
     sc.grasp.cone = cone
@@ -76,10 +85,12 @@ def _controller_samples(b: ContactBench, cone: str):
     # The periodic event binds self._update at construction: patch the
     # class while building only.
     ProjectedInverseDynamics._update = timed_update
+    PadWrenchObserver._update = timed_observer
     try:
         hd = hold.build_hold(sc)
     finally:
         ProjectedInverseDynamics._update = update
+        PadWrenchObserver._update = observer_update
     qp = hd.controller._qp
     solve = qp.solve
 
@@ -94,13 +105,13 @@ def _controller_samples(b: ContactBench, cone: str):
     hd.diagram.SetRandomContext(ctx, RandomGenerator(sc.seed))
     sim.Initialize()
     sim.AdvanceTo(sc.duration_s)
-    return steps[-b.n:], solves[-b.n:], cpu[-b.n:]
+    return steps[-b.n:], solves[-b.n:], cpu[-b.n:], observer[-b.n:]
 
 
 def rows_contact_controller(b: ContactBench):
     rows = []
     for cone, solver in (("socp", "Clarabel"), ("pyramid", "OSQP")):
-        steps, solves, cpu = _controller_samples(b, cone)
+        steps, solves, cpu, observer = _controller_samples(b, cone)
         rows.append((f"contact controller step ({cone})", *_stats(steps),
                      f"whole eq. (19)-(27) step, {len(steps)} steps in a "
                      "hold run"))
@@ -108,6 +119,10 @@ def rows_contact_controller(b: ContactBench):
                      "process CPU time of the periodic update"))
         rows.append((f"  QP solve alone ({solver})", *_stats(solves),
                      "6 unknowns, 2 pads"))
+        if observer:
+            rows.append((f"  grip-load observer, CPU ({cone})",
+                         *_stats(observer), "PadWrenchObserver's update, "
+                         "the controller's ArmModel shared"))
     return rows
 
 

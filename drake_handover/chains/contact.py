@@ -7,7 +7,8 @@ robots' state, tracking a desired object state.
 
 With `grasp.grip_load_coupling`, a PadWrenchObserver (the momentum
 observer on u1's torque and the encoders) feeds the controller's
-`observed_pad_wrenches` (grip_load.py).
+`observed_pad_wrenches` (grip_load.py); it reads the controller's
+ArmModel (the arms' M, C v, g and J at the state, computed once a tick).
 
 The controller's `contact_mode` input (and, armed, its `armed` input: the
 supervisor's phase) are left for the caller to connect.

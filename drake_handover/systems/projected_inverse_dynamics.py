@@ -1,8 +1,10 @@
 """The contact-phase controller u1: projected inverse dynamics, eqs. (19)-(27).
 
 A thin LeafSystem over `drake_handover.grasp`.  Each control period (1 kHz)
-it evaluates, on its OWN model of the two arms (the arms-only plant's
-context, never the simulated plant's):
+it evaluates, on its OWN model of the two arms (an ArmModel on the
+arms-only plant, never the simulated plant's; `arm_model` shares it, e.g.
+with the PadWrenchObserver, so the terms are computed once per state), the
+per-step law fused in `grasp.contact_law`:
   * M(q), H(q, qd) = C(q, qd) qd - tau_g(q), the pads' Jacobians J_1, J_2
     and bias accelerations Jdot qd (pad_contact frames, world);
   * G, J_c (24), P (19)-(20), M_c (22) with the box as the arms' known
