@@ -233,7 +233,7 @@ def constrained_acceleration(M_c: np.ndarray, P: np.ndarray,
 def split_torque(P: np.ndarray, u1u: np.ndarray,
                  u1c: np.ndarray) -> np.ndarray:
     """tau = P u1u + (I - P) u1c, eq. (25)."""
-    return P @ (u1u - u1c) + u1c
+    return P.dot(u1u - u1c) + u1c
 
 
 def object_jacobian(G: np.ndarray, J_blk: np.ndarray,
@@ -353,7 +353,7 @@ class WrenchModel:
     B_reduced: np.ndarray | None = None
 
     def __call__(self, u1c: np.ndarray) -> np.ndarray:
-        return self.B @ u1c + self.c
+        return self.B.dot(u1c) + self.c
 
 
 def predicted_wrench_model(M: np.ndarray, H: np.ndarray, P: np.ndarray,
@@ -493,60 +493,64 @@ def contact_law(M: np.ndarray, H: np.ndarray, J_blk: np.ndarray,
     k (q - q_ref) + d v (tau_0 = H_aug - posture); v_d, a_d: the desired
     object velocity and acceleration (the desired angular ones zero);
     x_err (6) = x - x_d; K, D (6 x 6) of eq. (26); internal_damping (12):
-    D_int of W_d = -(I - G^+ G) D_int blkdiag(J) v."""
+    D_int of W_d = -(I - G^+ G) D_int blkdiag(J) v.
+
+    Products are ndarray.dot, not @: on these 3 x 3 .. 14 x 14 operands @
+    goes through numpy's matmul gufunc and iterator set-up, about twice
+    dot's per-call cost (same BLAS, same values)."""
     X = two_pad_matrices(r)
     G_pinv, Z = X[:, 6:12], X[:, 12:]
     GpT = G_pinv.T
-    J = GpT @ J_blk                                   # (G^T)^+ blkdiag(J)
+    J = GpT.dot(J_blk)                                # (G^T)^+ blkdiag(J)
     JT = J.T
-    Jdot_o = GpT @ Jdot_v
+    Jdot_o = GpT.dot(Jdot_v)
     # The object's load: M_aug = M + J^T M_o J, H_aug = H + J^T b_o,
     # b_o = M_o Jdot_o v - w_g.
     M_o = np.zeros((6, 6))
     M_o[:3, :3] = inertia_W
     M_o[3, 3] = M_o[4, 4] = M_o[5, 5] = mass
-    MoJ = M_o @ J
-    b_o = M_o @ Jdot_o
+    MoJ = M_o.dot(J)
+    b_o = M_o.dot(Jdot_o)
     b_o[3:] -= mass * GRAVITY
-    M_aug = M + JT @ MoJ
-    H_aug = H + JT @ b_o
+    M_aug = M + JT.dot(MoJ)
+    H_aug = H + JT.dot(b_o)
     # (19)-(20), (24): A = Z^T blkdiag(J), A^T = Q R (see grasp_projection).
-    qr, tau, _, info = _lapack.dgeqrf((Z.T @ J_blk).T)
+    qr, tau, _, info = _lapack.dgeqrf(Z.T.dot(J_blk).T)
     Q, _, info2 = _lapack.dorgqr(qr, tau)
     R_inv, info3 = _lapack.dtrtri(qr[:6])
     if info or info2 or info3:
         raise np.linalg.LinAlgError("A = Z^T blkdiag(J) is rank deficient "
                                     "(singular posture)")
     n = M.shape[0]
-    QQt = Q @ Q.T                                     # I - P
+    QQt = Q.dot(Q.T)                                  # I - P (syrk)
     P = _eye(n) - QQt
-    B_reduced = Z @ (R_inv * _UPPER6)                 # (J_c^T)^+ Q
-    B = B_reduced @ Q.T                               # (J_c^T)^+ (I - P)
+    B_reduced = Z.dot(R_inv * _UPPER6)                # (J_c^T)^+ Q
+    B = B_reduced.dot(Q.T)                              # (J_c^T)^+ (I - P)
     # (22), (26): M_c = P M + I - P; Lambda_c = (J M_c^-1 P J^T)^-1.
-    MinvP = _solve(P @ M_aug + QQt, P)
-    JMinvP = J @ MinvP
-    Jbv = J_blk @ v
-    xd_err = GpT @ Jbv
+    MinvP = _solve(P.dot(M_aug) + QQt, P)
+    JMinvP = J.dot(MinvP)
+    Jbv = J_blk.dot(v)
+    xd_err = GpT.dot(Jbv)
     xd_err[3:] -= v_d
     # u1u = J^T (F - Lambda_c J M_c^-1 P tau_0) + tau_0 with
     # F = h_c + Lambda_c xdd_d - D xd_err - K x_err, h_c = Lambda_c
     # (J M_c^-1 P H_aug - Jdot_o v), and H_aug - tau_0 = posture.
-    inner = JMinvP @ posture - Jdot_o
+    inner = JMinvP.dot(posture) - Jdot_o
     inner[3:] += a_d
     # Lambda_c inner = (J M_c^-1 P J^T)^-1 inner: one Cholesky solve (the
     # SPD 6 x 6 read from its upper triangle, i.e. symmetrised).
-    _, L_inner, info = _lapack.dposv(JMinvP @ JT, inner)
+    _, L_inner, info = _lapack.dposv(JMinvP.dot(JT), inner)
     if info != 0:
         raise np.linalg.LinAlgError(f"Lambda_c^-1 not positive definite "
                                     f"(posv info {info})")
-    u1u = JT @ (L_inner - D @ xd_err - K @ x_err) + (H_aug - posture)
+    u1u = JT.dot(L_inner - D.dot(xd_err) - K.dot(x_err)) + (H_aug - posture)
     # Predicted wrenches: qdd = M_c^-1 P (u1u - H_aug), F = G^+ (M_o a_o -
     # w_g) - B (M_aug qdd + H_aug), a_o = J qdd + Jdot_o v.
-    qdd = MinvP @ (u1u - H_aug)
-    c = G_pinv @ (MoJ @ qdd + b_o) - B @ (M_aug @ qdd + H_aug)
+    qdd = MinvP.dot(u1u - H_aug)
+    c = G_pinv.dot(MoJ.dot(qdd) + b_o) - B.dot(M_aug.dot(qdd) + H_aug)
     # W_d = G^+ G y - y, y = D_int blkdiag(J) v.
     y = internal_damping * Jbv
-    W_d = G_pinv @ (X[:, :6].T @ y) - y
+    W_d = G_pinv.dot(X[:, :6].T.dot(y)) - y
     return ContactLaw(u1u=u1u, P=P, basis=Q,
                       model=WrenchModel(B=B, c=c, B_reduced=B_reduced),
-                      tau_damp=J_blk.T @ W_d, J=J)
+                      tau_damp=J_blk.T.dot(W_d), J=J)

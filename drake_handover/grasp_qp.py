@@ -253,7 +253,7 @@ class GraspQP:
             if basis is None or basis.shape != (n, self._reduced):
                 raise ValueError("GraspQP(reduced): pass the basis of "
                                  f"range(I - P), {n} x {self._reduced}")
-            B_model = (model.B @ basis if model.B_reduced is None
+            B_model = (model.B.dot(basis) if model.B_reduced is None
                        else model.B_reduced)
             Q2 = self._two_eye_k
         else:
@@ -268,10 +268,10 @@ class GraspQP:
         BC = self._BC
         BC[:, :k] = B_model
         BC[:, k] = model.c
-        BC_loc = T @ BC
+        BC_loc = T.dot(BC)
         B_loc, c_loc = BC_loc[:, :k], BC_loc[:, k]
         # All constraint rows (and the moments) at once.
-        S = self._sel @ BC_loc
+        S = self._sel.dot(BC_loc)
         m = self._m
         if self._w_m > 0:
             # w_m sum |m_i|^2 with m = S_m (B_loc u + c_loc): centre the CoP.
@@ -303,14 +303,14 @@ class GraspQP:
             # _u are the program's first decision variables, in order
             # (the load case's slack, if any, comes after them).
             z = self._result.get_x_val()[:k]
-            u = basis @ z if self._reduced > 0 else z
+            u = basis.dot(z) if self._reduced > 0 else z
             ok = math.isfinite(float(u.sum()))          # no NaN or inf
         if ok:
             self._last = u
-            local = B_loc @ z + c_loc
+            local = B_loc.dot(z) + c_loc
         else:
             self.failures += 1
-            local = T @ model(self._last)
+            local = T.dot(model(self._last))
         return QpSolution(u1c=self._last.copy(), success=ok,
                           wrenches_local=local, solve_time_s=elapsed)
 
@@ -375,8 +375,8 @@ class _LoadCase:
         BC = self._BC
         BC[:] = BC_loc
         if offset is not None and math.isfinite(float(np.sum(offset))):
-            BC[:, k] += self._T @ np.asarray(offset, dtype=float)
-        S = self._sel @ BC
+            BC[:, k] += self._T.dot(np.asarray(offset, dtype=float))
+        S = self._sel.dot(BC)
         A, AL = self._A, self._AL
         A[:, :k] = S[:m, :k]
         self._lin_eval.UpdateCoefficients(

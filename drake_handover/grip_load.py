@@ -79,7 +79,7 @@ def unmodelled_wrenches(F_observed: np.ndarray,
 def _force_norm2(w: np.ndarray) -> float:
     """|.|_f^2 of eq. (4): the squared norm of the pads' forces (12)."""
     f1, f2 = w[3:6], w[9:12]
-    return float(f1 @ f1 + f2 @ f2)
+    return float(f1.dot(f1) + f2.dot(f2))
 
 
 def envelope_step(held: np.ndarray, d: np.ndarray, h: float,

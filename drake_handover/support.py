@@ -90,7 +90,7 @@ def coriolis_transpose_term(M: np.ndarray, M_ahead: np.ndarray,
                             bias: np.ndarray) -> np.ndarray:
     """C(q, v)^T v = M_dot v - C v, with M_dot ~ (M(q + eps v) - M(q)) / eps
     and bias = C(q, v) v (Drake's CalcBiasTerm)."""
-    return (M_ahead - M) @ v / eps - bias
+    return (M_ahead - M).dot(v) / eps - bias
 
 
 def pad_wrenches(J_blk: np.ndarray, r: np.ndarray,
@@ -102,7 +102,8 @@ def pad_wrenches(J_blk: np.ndarray, r: np.ndarray,
     eye = _EYE12 if k == 12 else np.eye(k)
     # LAPACK gesv directly (numpy.linalg.solve's algorithm, without its
     # ~5 us of wrapper on a 12 x 12 system; this runs every tick).
-    _, _, F, info = _lapack.dgesv(J_blk @ J_blk.T + ridge * eye, J_blk @ r)
+    _, _, F, info = _lapack.dgesv(J_blk.dot(J_blk.T) + ridge * eye,
+                                  J_blk.dot(r))
     if info != 0:
         raise np.linalg.LinAlgError(f"singular matrix (gesv info {info})")
     return -F

@@ -80,7 +80,7 @@ class PadWrenchObserver(LeafSystem):
         n = self._n
         x = self._x_in.Eval(context)
         terms = self._model.terms(x)
-        mom = terms.M @ x[n:]
+        mom = terms.M.dot(x[n:])
         if not started:
             discrete_state.set_value(self._p0_state, mom)
             discrete_state.set_value(self._started_state, [1.0])

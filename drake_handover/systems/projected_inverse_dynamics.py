@@ -276,10 +276,10 @@ class ProjectedInverseDynamics(LeafSystem):
         r = p_pads[0] - p_o                           # (p_1 - p_2) / 2
         # The object orientation: the mean of the two pads' (each times its
         # offset latched at activation), consistent with J's mean rotation.
-        R_a = R_WC[0] @ R_LO.reshape(3, 3)
-        R_b = R_WC[1] @ R_RO.reshape(3, 3)
-        half = 0.5 * rotation_log(R_a.T @ R_b)
-        R_WO = R_a @ exp_rotation(half)
+        R_a = R_WC[0].dot(R_LO.reshape(3, 3))
+        R_b = R_WC[1].dot(R_RO.reshape(3, 3))
+        half = 0.5 * rotation_log(R_a.T.dot(R_b))
+        R_WO = R_a.dot(exp_rotation(half))
         x_err = np.empty(6)
         x_err[:3] = rotation_log(R_WO)
         x_err[3:] = p_o - xd[:3]
@@ -289,7 +289,7 @@ class ProjectedInverseDynamics(LeafSystem):
         # tau_0 = H_aug - (k (q - q_ref) + d v).
         posture = p.null_stiffness * (q - q_ref) + p.null_damping * v
         law = grasp.contact_law(
-            M, H, J_blk, Jdot_v, r, R_WO @ p.object_inertia @ R_WO.T,
+            M, H, J_blk, Jdot_v, r, R_WO.dot(p.object_inertia).dot(R_WO.T),
             p.object_mass, v, posture, xd[3:6], xd[6:9], x_err, self._K,
             self._D, self._d_int)
         model = law.model
