@@ -54,6 +54,11 @@ and since P tau = P u1u does not depend on u1c, qdd does not either:
 with a_o = J qdd + Jdot_o qd the object's predicted acceleration.
 The QP of eq. (27) on these wrenches is `grasp_qp.GraspQP`.
 
+`contact_law` is the controller's per-step form of all of the above for two
+pads about their midpoint (closed-form G, G^+ and null(G) basis,
+`two_pad_matrices`), in as few numpy/LAPACK calls as it takes; the
+equation-by-equation functions are its reference (tests/test_grasp.py).
+
 Layer: numerics.  numpy and scipy's LAPACK only: no MultibodyPlant, no
 systems, no solvers.
 """
