@@ -147,8 +147,12 @@ class GraspQP:
         k = self._reduced if self._reduced > 0 else n
         self.prog = MathematicalProgram()
         self._u = self.prog.NewContinuousVariables(k, "u1c")
+        # Reduced without the moment cost, the cost |z|^2 = 0.5 z^T (2 I) z
+        # is constant: set here, never updated.
+        self._constant_cost = self._reduced > 0 and self._w_m <= 0
         self._cost = self.prog.AddQuadraticCost(
-            np.eye(k), np.zeros(k), 0.0, self._u, is_convex=True)
+            2.0 * np.eye(k) if self._constant_cost else np.eye(k),
+            np.zeros(k), 0.0, self._u, is_convex=True)
         m = sum(r.shape[0] for r in self._rows)
         self._lin = self.prog.AddLinearConstraint(
             np.zeros((m, k)), np.full(m, -np.inf), np.zeros(m), self._u)
@@ -160,7 +164,18 @@ class GraspQP:
             self.solver = ClarabelSolver()
         else:
             self.solver = OsqpSolver()
+        # The bindings' evaluators, fetched once (one pybind call each).
+        self._cost_eval = self._cost.evaluator()
+        self._lin_eval = self._lin.evaluator()
+        self._lorentz_evals = [c.evaluator() for c in self._lorentz]
         self._options = SolverOptions()
+        if not self._pyramid:
+            # Clarabel: no iterative refinement of the KKT solves.  On the
+            # hand-over's and hold's problems (6-7 unknowns, 33 rows, 4
+            # cones) it costs ~30 % of the solve and moves u1c by < 5e-4
+            # N m (same iterations, no failure on a hold run's 640 solves).
+            self._options.SetOption(self.solver.solver_id(),
+                                    "iterative_refinement_enable", 0)
         if self._pyramid:
             for key, value in (("eps_abs", 1e-6), ("eps_rel", 1e-6),
                                ("polishing", 1), ("verbose", 0)):
@@ -203,6 +218,7 @@ class GraspQP:
         self._BC = np.zeros((6 * npad, k + 1))
         # The 3 x 3 diagonal blocks of T (2 per pad), as one strided view.
         st = self._T.strides
+        self._pad_of_block = np.repeat(np.arange(npad), 2)
         self._T_blocks = np.lib.stride_tricks.as_strided(
             self._T, shape=(2 * npad, 3, 3),
             strides=(3 * (st[0] + st[1]), st[0], st[1]), writeable=True)
@@ -226,7 +242,8 @@ class GraspQP:
         """One step: the cost from P, the constraints from the predicted
         wrench model F = B u1c + c and the pads' orientations R_WC
         (`basis`: range(I - P), n x reduced, when reduced; `load_offset`:
-        the load case's F + offset (12, world), None: offset 0)."""
+        the load case's F + offset (12, world), None: offset 0).  A
+        model's `B_reduced` (B basis), when given, must be for `basis`."""
         n = self.n
         k = self._num_vars
         # The cost is 0.5 u^T Q2 u + lin2^T u with Q2 = 2 (I - P + eps I)
@@ -236,7 +253,8 @@ class GraspQP:
             if basis is None or basis.shape != (n, self._reduced):
                 raise ValueError("GraspQP(reduced): pass the basis of "
                                  f"range(I - P), {n} x {self._reduced}")
-            B_model = model.B @ basis
+            B_model = (model.B.dot(basis) if model.B_reduced is None
+                       else model.B_reduced)
             Q2 = self._two_eye_k
         else:
             B_model = model.B
@@ -244,14 +262,16 @@ class GraspQP:
         # Local (pad-frame) wrenches: w = T F = (T B) u + T c, as one
         # product T [B, c].
         T = self._T
-        self._T_blocks[:] = [R.T for R in R_WC for _ in (0, 1)]
+        # Each pad's R^T twice (moment and force blocks).
+        self._T_blocks[:] = np.asarray(R_WC, dtype=float)[
+            self._pad_of_block].transpose(0, 2, 1)
         BC = self._BC
         BC[:, :k] = B_model
         BC[:, k] = model.c
-        BC_loc = T @ BC
+        BC_loc = T.dot(BC)
         B_loc, c_loc = BC_loc[:, :k], BC_loc[:, k]
         # All constraint rows (and the moments) at once.
-        S = self._sel @ BC_loc
+        S = self._sel.dot(BC_loc)
         m = self._m
         if self._w_m > 0:
             # w_m sum |m_i|^2 with m = S_m (B_loc u + c_loc): centre the CoP.
@@ -261,15 +281,15 @@ class GraspQP:
             lin2 = Bm2 @ Sm[:, k]
         else:
             lin2 = self._zeros_k
-        self._cost.evaluator().UpdateCoefficients(Q2, lin2, 0.0,
-                                                  is_convex=True)
-        self._lin.evaluator().UpdateCoefficients(
+        if not self._constant_cost:
+            self._cost_eval.UpdateCoefficients(Q2, lin2, 0.0,
+                                                      is_convex=True)
+        self._lin_eval.UpdateCoefficients(
             S[:m, :k], self._lb, self._ub_offset - S[:m, k])
-        for i, lorentz in enumerate(self._lorentz):
+        for i, lorentz in enumerate(self._lorentz_evals):
             # z = [mu f_z, f_x, f_y] in the Lorentz cone.
             r = m + 3 * i
-            lorentz.evaluator().UpdateCoefficients(S[r:r + 3, :k],
-                                                   S[r:r + 3, k])
+            lorentz.UpdateCoefficients(S[r:r + 3, :k], S[r:r + 3, k])
         if self._load is not None:
             self._load.update(BC_loc, load_offset)
         start = time.perf_counter()
@@ -283,14 +303,14 @@ class GraspQP:
             # _u are the program's first decision variables, in order
             # (the load case's slack, if any, comes after them).
             z = self._result.get_x_val()[:k]
-            u = basis @ z if self._reduced > 0 else z
-            ok = bool(np.isfinite(u).all())
+            u = basis.dot(z) if self._reduced > 0 else z
+            ok = math.isfinite(float(u.sum()))          # no NaN or inf
         if ok:
             self._last = u
-            local = B_loc @ z + c_loc
+            local = B_loc.dot(z) + c_loc
         else:
             self.failures += 1
-            local = T @ model(self._last)
+            local = T.dot(model(self._last))
         return QpSolution(u1c=self._last.copy(), success=ok,
                           wrenches_local=local, solve_time_s=elapsed)
 
@@ -345,6 +365,8 @@ class _LoadCase:
             self._A, self._lb, np.full(m, 1e9), xs)
         self._lorentz = [qp.prog.AddLorentzConeConstraint(
             self._AL, np.array([1.0, 0.0, 0.0]), xs) for _ in cones]
+        self._lin_eval = self._lin.evaluator()
+        self._lorentz_evals = [c.evaluator() for c in self._lorentz]
         self._k = k
         self._BC = np.zeros((6 * npad, k + 1))
 
@@ -352,14 +374,14 @@ class _LoadCase:
         k, m = self._k, self._m
         BC = self._BC
         BC[:] = BC_loc
-        if offset is not None and np.all(np.isfinite(offset)):
-            BC[:, k] += self._T @ np.asarray(offset, dtype=float)
-        S = self._sel @ BC
+        if offset is not None and math.isfinite(float(np.sum(offset))):
+            BC[:, k] += self._T.dot(np.asarray(offset, dtype=float))
+        S = self._sel.dot(BC)
         A, AL = self._A, self._AL
         A[:, :k] = S[:m, :k]
-        self._lin.evaluator().UpdateCoefficients(
+        self._lin_eval.UpdateCoefficients(
             A, self._lb, self._ub_offset - S[:m, k])
-        for i, lorentz in enumerate(self._lorentz):
+        for i, lorentz in enumerate(self._lorentz_evals):
             r = m + 3 * i
             AL[:, :k] = S[r:r + 3, :k]
-            lorentz.evaluator().UpdateCoefficients(AL, S[r:r + 3, k])
+            lorentz.UpdateCoefficients(AL, S[r:r + 3, k])

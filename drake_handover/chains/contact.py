@@ -7,7 +7,8 @@ robots' state, tracking a desired object state.
 
 With `grasp.grip_load_coupling`, a PadWrenchObserver (the momentum
 observer on u1's torque and the encoders) feeds the controller's
-`observed_pad_wrenches` (grip_load.py).
+`observed_pad_wrenches` (grip_load.py); it reads the controller's
+ArmModel (the arms' M, C v, g and J at the state, computed once a tick).
 
 The controller's `contact_mode` input (and, armed, its `armed` input: the
 supervisor's phase) are left for the caller to connect.
@@ -72,9 +73,12 @@ def add_contact_chain(builder: DiagramBuilder, world, scenario: Scenario,
                     controller.GetInputPort("desired_object_state"))
     observer = None
     if scenario.grasp.grip_load_coupling:
+        # The observer shares the controller's ArmModel: the same M, C v,
+        # g and J at the same state, computed once per tick.
         observer = builder.AddNamedSystem("pad_wrench_observer",
                                           PadWrenchObserver(
-            arms.plant, arms.pads, scenario.grasp.load_observer_gain, period))
+            arms.plant, arms.pads, scenario.grasp.load_observer_gain, period,
+            arm_model=controller.arm_model))
         builder.Connect(world.robot_state,
                         observer.GetInputPort("robot_state"))
         builder.Connect(controller.GetOutputPort("actuation"),

@@ -1,8 +1,10 @@
 """The contact-phase controller u1: projected inverse dynamics, eqs. (19)-(27).
 
 A thin LeafSystem over `drake_handover.grasp`.  Each control period (1 kHz)
-it evaluates, on its OWN model of the two arms (the arms-only plant's
-context, never the simulated plant's):
+it evaluates, on its OWN model of the two arms (an ArmModel on the
+arms-only plant, never the simulated plant's; `arm_model` shares it, e.g.
+with the PadWrenchObserver, so the terms are computed once per state), the
+per-step law fused in `grasp.contact_law`:
   * M(q), H(q, qd) = C(q, qd) qd - tau_g(q), the pads' Jacobians J_1, J_2
     and bias accelerations Jdot qd (pad_contact frames, world);
   * G, J_c (24), P (19)-(20), M_c (22) with the box as the arms' known
@@ -78,31 +80,34 @@ Ports
                                  saturated steps so far, active (0/1)]
     object_pose_error       (6)  [rotation vector; position] x - x_d
   discrete state (one group each): actuation (14), predicted_wrenches (12),
-    qp_status (4, a namedview QpStatus), object_pose_error (6); latched at
-    activation: R_LO, R_RO (9 each, row-major, pad -> object), q_ref (14);
-    last_u1c (14, the last feasible QP torque), last_qp_time (1, s);
-    with load_limits: load_filter (12, F_f of grip_load eq. (1)),
-    load_envelope (12, d_hat of its eq. (4))
+    qp_status (4, a namedview QpStatus), object_pose_error (6); and the
+    memory, one group read and written once per tick: latched at
+    activation R_LO, R_RO (9 each, row-major, pad -> object), q_ref (14);
+    last_u1c (14, the last feasible QP torque, `last_u1c()`),
+    last_qp_time (1, s); with load_limits load_filter (12, F_f of
+    grip_load eq. (1)), load_envelope (12, d_hat of its eq. (4))
 
 Layer: systems.  Imports numerics (grasp.py, grasp_qp.py, grip_load.py,
-rotation.py) and pydrake only.
+rotation.py), arm_model.py (its M, H, J, poses) and pydrake only.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from pydrake.common.containers import namedview
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import Frame, JacobianWrtVariable
+from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import LeafSystem
 
 from drake_handover.rotation import exp_rotation, rotation_log
 from drake_handover import grasp, grasp_qp, grip_load
 from drake_handover.systems.impedance import plant_effort_limits
+from drake_handover.systems.arm_model import ArmModel
 
 
 @dataclass
@@ -147,6 +152,12 @@ class ControllerParams:
 #: `observed_pad_wrenches` unconnected: no observation (the model's case).
 _NO_LOAD = np.full(12, np.nan)
 
+
+def _finite(a: np.ndarray) -> bool:
+    """All entries finite (a NaN or inf makes the sum non-finite; a plain
+    float check, cheaper than np.isfinite(a).all())."""
+    return math.isfinite(float(a.sum()))
+
 QpStatus = namedview("QpStatus",
                      ["ok", "failures", "saturated_steps", "active"])
 
@@ -181,13 +192,7 @@ class ProjectedInverseDynamics(LeafSystem):
         self._neg_limits = -self._limits
         self._B_T = plant.MakeActuationMatrix().T
         self._B_is_identity = bool(np.array_equal(self._B_T, np.eye(n)))
-        self._context = plant.CreateDefaultContext()
-        # The last kinematics (_kinematics is memoised on the state).
-        self._kin_x = None
-        self._kin = None
-        # Constants of the per-step law.
-        self._zero3 = np.zeros(3)
-        self._world = plant.world_frame()
+        self._arm_model = ArmModel(plant, self._pads)
         self._K, self._D = (
             np.diag(g) if np.ndim(g) == 1 else np.asarray(g, dtype=float)
             for g in (np.asarray(params.stiffness, dtype=float),
@@ -218,16 +223,21 @@ class ProjectedInverseDynamics(LeafSystem):
         self._wrench_state = self.DeclareDiscreteState(12)
         self._status_state = self.DeclareDiscreteState(4)
         self._error_state = self.DeclareDiscreteState(6)
-        # Latched at activation.
-        self._R_LO_state = self.DeclareDiscreteState(9)
-        self._R_RO_state = self.DeclareDiscreteState(9)
-        self._q_ref_state = self.DeclareDiscreteState(n)
-        self._last_u1c_state = self.DeclareDiscreteState(n)
-        self._last_qp_time_state = self.DeclareDiscreteState(
-            np.array([-1.0e9]))
-        self._load_states = (() if self._load_in is None else
-                             (self.DeclareDiscreteState(12),
-                              self.DeclareDiscreteState(12)))
+        # The controller's memory, one group (read and written once per
+        # tick): latched at activation R_LO, R_RO, q_ref; the last QP's u1c
+        # and time; with load_limits F_f and d_hat (grip_load.py).
+        sizes = [("R_LO", 9), ("R_RO", 9), ("q_ref", n), ("last_u1c", n),
+                 ("last_qp_time", 1)]
+        if self._load_in is not None:
+            sizes += [("load_filter", 12), ("load_envelope", 12)]
+        self._mem = {}
+        start = 0
+        for name, size in sizes:
+            self._mem[name] = slice(start, start + size)
+            start += size
+        memory = np.zeros(start)
+        memory[self._mem["last_qp_time"]] = -1.0e9
+        self._memory_state = self.DeclareDiscreteState(memory)
         self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0,
                                                 self._update)
         self.DeclareStateOutputPort("actuation", self._tau_state)
@@ -236,37 +246,20 @@ class ProjectedInverseDynamics(LeafSystem):
         self.DeclareStateOutputPort("object_pose_error", self._error_state)
 
     # -- the law, on plain vectors ---------------------------------------
+    @property
+    def arm_model(self) -> ArmModel:
+        """The ArmModel this controller evaluates its arms on (share it with
+        blocks that need the same terms at the same state, e.g. the
+        PadWrenchObserver)."""
+        return self._arm_model
+
     def _kinematics(self, x: np.ndarray):
         """M, H, blkdiag(J), the pads' Jdot v, rotations R_WC (2, 3 x 3)
-        and positions (2 x 3) at state x.  Memoised on x (the re-latch and
-        the law of one tick share it); callers must not modify the
-        returned arrays."""
-        key = np.asarray(x, dtype=float).tobytes()
-        if key == self._kin_x:
-            return self._kin
-        plant, ctx, n = self._plant, self._context, self._n
-        plant.SetPositionsAndVelocities(ctx, x)
-        M = plant.CalcMassMatrix(ctx)
-        H = plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)
-        world = self._world
-        J_blk = np.empty((12, n))                      # blkdiag(J1, J2)
-        bias = np.empty(12)
-        R_WC = np.empty((2, 3, 3))
-        p_pads = np.empty((2, 3))
-        for i, frame in enumerate(self._pads):
-            J_blk[6 * i:6 * i + 6] = plant.CalcJacobianSpatialVelocity(
-                ctx, JacobianWrtVariable.kV, frame, self._zero3, world,
-                world)
-            # [alpha; a] and [R | p]: one conversion each.
-            bias[6 * i:6 * i + 6] = plant.CalcBiasSpatialAcceleration(
-                ctx, JacobianWrtVariable.kV, frame, self._zero3, world,
-                world).get_coeffs()
-            X = frame.CalcPoseInWorld(ctx).GetAsMatrix34()
-            R_WC[i] = X[:, :3]
-            p_pads[i] = X[:, 3]
-        self._kin_x = key
-        self._kin = (M, H, J_blk, bias, R_WC, p_pads)
-        return self._kin
+        and positions (2 x 3) at state x (ArmModel's, memoised on x: the
+        re-latch and the law of one tick share it, and so do the blocks
+        sharing the model); callers must not modify the returned arrays."""
+        t = self._arm_model.terms(x)
+        return t.M, t.H, t.J_blk, t.Jdot_v, t.R_WC, t.p_pads
 
     def compute(self, x: np.ndarray, xd: np.ndarray, R_LO: np.ndarray,
                 R_RO: np.ndarray, q_ref: np.ndarray, solve_qp: bool = True,
@@ -280,58 +273,44 @@ class ProjectedInverseDynamics(LeafSystem):
         q, v = x[:n], x[n:]
         M, H, J_blk, Jdot_v, R_WC, p_pads = self._kinematics(x)
         p_o = 0.5 * (p_pads[0] + p_pads[1])
-        G = grasp.grasp_matrix(p_pads, p_o)
-        proj = grasp.grasp_projection(G, J_blk)
-        P = proj.P
-        p_d, v_d, a_d = xd[:3], xd[3:6], xd[6:9]
+        r = p_pads[0] - p_o                           # (p_1 - p_2) / 2
         # The object orientation: the mean of the two pads' (each times its
         # offset latched at activation), consistent with J's mean rotation.
-        R_a = R_WC[0] @ R_LO.reshape(3, 3)
-        R_b = R_WC[1] @ R_RO.reshape(3, 3)
-        half = 0.5 * rotation_log(R_a.T @ R_b)
-        R_WO = R_a @ exp_rotation(half)
-        Jdot_v_o = proj.G_pinv.T @ Jdot_v
-        obj = grasp.object_model(G, J_blk, p.object_mass,
-                                 R_WO @ p.object_inertia @ R_WO.T, Jdot_v_o,
-                                 proj.G_pinv)
-        J = obj.J
-        M_aug, H_aug = M + obj.M_add, H + obj.H_add
-        M_c = grasp.constrained_inertia(P, M_aug)
+        R_a = R_WC[0].dot(R_LO.reshape(3, 3))
+        R_b = R_WC[1].dot(R_RO.reshape(3, 3))
+        half = 0.5 * rotation_log(R_a.T.dot(R_b))
+        R_WO = R_a.dot(exp_rotation(half))
         x_err = np.empty(6)
         x_err[:3] = rotation_log(R_WO)
-        x_err[3:] = p_o - p_d
-        xd_err = J @ v
-        xd_err[3:] -= v_d
-        xdd_d = np.zeros(6)
-        xdd_d[3:] = a_d
+        x_err[3:] = p_o - xd[:3]
         # The null-space torque carries the gravity/bias H_aug too: h_c of
         # eq. (26) compensates only the task part of P H (J^T h_c = H -
-        # N^T H), and without N^T H the two elbows would sag.
-        tau_0 = H_aug - p.null_stiffness * (q - q_ref) - p.null_damping * v
-        imp = grasp.cartesian_impedance(J, M_c, P, H_aug, Jdot_v_o, xdd_d,
-                                        xd_err, x_err, self._K, self._D,
-                                        tau_0=tau_0)
-        # (J_c itself is not needed: proj carries (J_c^T)^+.)
-        model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, None, G,
-                                             imp.u1u, obj, proj, imp.MinvP)
+        # N^T H), and without N^T H the two elbows would sag:
+        # tau_0 = H_aug - (k (q - q_ref) + d v).
+        posture = p.null_stiffness * (q - q_ref) + p.null_damping * v
+        law = grasp.contact_law(
+            M, H, J_blk, Jdot_v, r, R_WO.dot(p.object_inertia).dot(R_WO.T),
+            p.object_mass, v, posture, xd[3:6], xd[6:9], x_err, self._K,
+            self._D, self._d_int)
+        model = law.model
+        finite_obs = False
         if load is not None:
             F_obs, F_f, d_hat = load
-            if not np.all(np.isfinite(F_obs)):
+            finite_obs = _finite(F_obs)
+            if not finite_obs:
                 F_f[:] = 0.0
             d_hat[:] = grip_load.envelope_step(
                 d_hat, grip_load.unmodelled_wrenches(F_obs, F_f), p.period,
                 p.load_ramp_down_s)
-        sol = (self._qp.solve(P, model, R_WC, proj.constrained_basis,
+        sol = (self._qp.solve(law.P, model, R_WC, law.basis,
                               load_offset=None if load is None else d_hat)
                if solve_qp else self._qp.hold(model, R_WC))
-        if load is not None and np.all(np.isfinite(F_obs)):
+        if finite_obs:
             F_f[:] = grip_load.prediction_filter_step(
                 F_f, model(sol.u1c), p.load_observer_gain, p.period)
-        # The damping of the pads' relative motion, added after the QP:
-        # W_d = -(I - G^+ G) D_int blkdiag(J) v.
-        y = self._d_int * (J_blk @ v)
-        W_d = proj.G_pinv @ (G @ y) - y
-        tau = grasp.split_torque(P, imp.u1u, sol.u1c) + J_blk.T @ W_d
+        # The damping of the pads' relative motion (law.tau_damp), added
+        # after the QP.
+        tau = grasp.split_torque(law.P, law.u1u, sol.u1c) + law.tau_damp
         return tau, sol, x_err
 
     # -- events -----------------------------------------------------------
@@ -378,6 +357,10 @@ class ProjectedInverseDynamics(LeafSystem):
         state = context.get_discrete_state
         ok, failures, saturated, was_active = state(
             self._status_state).get_value().tolist()
+        # The memory group, as a view (compute and the QP copy what they
+        # keep; the load filter and envelope are copied, compute updates
+        # them in place).
+        mem, at = state(self._memory_state).get_value(), self._mem
         relatch = not active or was_active < 0.5
         if relatch:
             # (Re)latch the references at the current pose: on the first
@@ -385,12 +368,12 @@ class ProjectedInverseDynamics(LeafSystem):
             # (so the law is ready on the tick contact is declared).
             R_LO, R_RO, q_ref = self._activate(x)
         else:
-            R_LO, R_RO, q_ref = (state(i).get_value() for i in (
-                self._R_LO_state, self._R_RO_state, self._q_ref_state))
-        self._qp.reset(state(self._last_u1c_state).get_value())
+            R_LO, R_RO, q_ref = (mem[at["R_LO"]], mem[at["R_RO"]],
+                                 mem[at["q_ref"]])
+        self._qp.reset(mem[at["last_u1c"]])
         self._qp.failures = int(failures)
         t = context.get_time()
-        last_qp = state(self._last_qp_time_state).GetAtIndex(0)
+        last_qp = float(mem[at["last_qp_time"].start])
         # A new solve when due, and on the first active tick.
         solve_qp = (t - last_qp >= self._qp_due
                     or (active and was_active < 0.5))
@@ -398,22 +381,22 @@ class ProjectedInverseDynamics(LeafSystem):
         if self._load_in is not None:
             F_obs = (self._load_in.Eval(context)
                      if self._load_in.HasValue(context) else _NO_LOAD)
-            # Copies: compute updates F_f and d_hat in place.
-            load = (F_obs, *(self._value(context, i)
-                             for i in self._load_states))
+            load = (F_obs, mem[at["load_filter"]].copy(),
+                    mem[at["load_envelope"]].copy())
         tau, sol, x_err = self.compute(x, xd, R_LO, R_RO, q_ref, solve_qp,
                                        load)
         u = tau if self._B_is_identity else self._B_T @ tau
-        if not np.isfinite(u).all():
+        if not _finite(u):
             u = self._value(context, self._tau_state)
         clipped = np.minimum(np.maximum(u, self._neg_limits), self._limits)
+        new_mem = mem.copy()
         if solve_qp:
             ok = 1.0 if sol.success else 0.0
-            discrete_state.set_value(self._last_qp_time_state, [t])
-            discrete_state.set_value(self._last_u1c_state, sol.u1c)
+            new_mem[at["last_qp_time"]] = t
+            new_mem[at["last_u1c"]] = sol.u1c
         if active:
             failures = float(self._qp.failures)
-            if (np.abs(u) > self._limits).any():
+            if (clipped != u).any():                  # |u| > limits
                 saturated += 1.0
         discrete_state.set_value(self._status_state, np.array(
             [ok, failures, saturated, 1.0 if active else 0.0]))
@@ -421,11 +404,18 @@ class ProjectedInverseDynamics(LeafSystem):
         discrete_state.set_value(self._wrench_state, sol.wrenches_local)
         discrete_state.set_value(self._error_state, x_err)
         if relatch:
-            discrete_state.set_value(self._R_LO_state, R_LO)
-            discrete_state.set_value(self._R_RO_state, R_RO)
-            discrete_state.set_value(self._q_ref_state, q_ref)
-        for index, value in zip(self._load_states, (load or ())[1:]):
-            discrete_state.set_value(index, value)
+            new_mem[at["R_LO"]] = R_LO
+            new_mem[at["R_RO"]] = R_RO
+            new_mem[at["q_ref"]] = q_ref
+        if load is not None:
+            new_mem[at["load_filter"]] = load[1]
+            new_mem[at["load_envelope"]] = load[2]
+        discrete_state.set_value(self._memory_state, new_mem)
+
+    def last_u1c(self, context) -> np.ndarray:
+        """The last feasible QP torque u1c in `context` (a copy)."""
+        return context.get_discrete_state(self._memory_state).get_value()[
+            self._mem["last_u1c"]].copy()
 
 
 def controller_params(grasp_config, world_config, period: float = 0.001,
