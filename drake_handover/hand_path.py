@@ -135,6 +135,8 @@ class HandPath:
         theta = t - self.start_delay_s
         rate = 1.0
         for h in self.hesitations:
+            if t <= h.start_s:
+                break               # this one and the later ones: not yet
             integral, bump = _bump_integral(t, h.start_s, h.duration_s)
             theta -= h.depth * integral
             rate -= h.depth * bump
@@ -163,7 +165,9 @@ class HandPath:
             tuple(float(x) for x in np.asarray(self.p1) - self.p0),
             tuple(2.0 * math.pi * float(f) for f in self.sway_frequency_hz),
             tuple(float(x) for x in self.sway_phase),
-            tuple(math.sin(float(x)) for x in self.sway_phase)))
+            tuple(math.sin(float(x)) for x in self.sway_phase),
+            2.0 * math.pi * self.sway_yaw_frequency_hz,
+            math.sin(self.sway_yaw_phase)))
 
     def evaluate(self, t: float):
         """(p, v, yaw, yaw_rate) at time t, analytically: position (3,) and
@@ -178,11 +182,12 @@ class HandPath:
         """`evaluate` as plain floats: (p as a 3-list, v as a 3-list, yaw,
         yaw_rate), for the per-step force of the Drake wrapper."""
         theta, theta_rate = self._clock_and_rate(t)
-        s, ds = min_jerk(theta / self.duration_s)[:2]
+        s, ds, _ = min_jerk(theta / self.duration_s)
         ds *= theta_rate / self.duration_s
-        ramp, dramp = min_jerk(t / self.sway_ramp_s)[:2]
+        ramp, dramp, _ = min_jerk(t / self.sway_ramp_s)
         dramp /= self.sway_ramp_s
-        p0, delta, omega, phase, sin_phase = self._scalars
+        p0, delta, omega, phase, sin_phase, omega_yaw, sin_phase_yaw = \
+            self._scalars
         a = self.sway_amplitude
         p, v = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
         for i in range(3):
@@ -191,10 +196,8 @@ class HandPath:
             dsway = a * omega[i] * math.cos(arg)
             p[i] = p0[i] + delta[i] * s + ramp * sway
             v[i] = delta[i] * ds + dramp * sway + ramp * dsway
-        omega_yaw = 2.0 * math.pi * self.sway_yaw_frequency_hz
         arg = omega_yaw * t + self.sway_yaw_phase
-        yaw_sway = self.sway_yaw * (math.sin(arg)
-                                    - math.sin(self.sway_yaw_phase))
+        yaw_sway = self.sway_yaw * (math.sin(arg) - sin_phase_yaw)
         dyaw_sway = self.sway_yaw * omega_yaw * math.cos(arg)
         return (p, v, ramp * yaw_sway, dramp * yaw_sway + ramp * dyaw_sway)
 

@@ -308,3 +308,30 @@ def test_hesitations_delay_the_arrival_at_the_drawn_end_point():
     assert all(b.start_s >= e for b, e in zip(slow.hesitations[1:], ends))
     assert np.all(np.abs(slow.p1 - [0.6, 0.0, 0.7])
                   <= np.array([0.04, 0.04, 0.03]) + 1e-12)
+
+
+def test_rotation_of_quaternion_is_the_plants_to_the_bit():
+    """The person reads the box's rotation off the plant's state: the same
+    bits as the plant's own body pose, for any (not quite unit) quaternion."""
+    from pydrake.common.eigen_geometry import Quaternion
+    from pydrake.math import RotationMatrix
+    from pydrake.multibody.plant import MultibodyPlant
+    from drake_handover.systems.operator import rotation_of_quaternion
+    plant = MultibodyPlant(0.001)
+    box = plant.AddRigidBody(
+        "box", SpatialInertia.SolidBoxWithMass(MASS, *SIZE))
+    plant.Finalize()
+    context = plant.CreateDefaultContext()
+    rng = np.random.default_rng(0)
+    for _ in range(2000):
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        q *= 1.0 + 1e-10 * rng.normal()
+        x = plant.GetPositions(context)
+        x[box.floating_positions_start():][:4] = q
+        plant.SetPositions(context, x)
+        R = plant.EvalBodyPoseInWorld(context, box).rotation().matrix()
+        npt.assert_array_equal(np.array(rotation_of_quaternion(*q)), R)
+        npt.assert_array_equal(
+            RotationMatrix(Quaternion(q / np.linalg.norm(q))).matrix(),
+            np.array(rotation_of_quaternion(*(q / np.linalg.norm(q)))))

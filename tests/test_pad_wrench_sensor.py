@@ -3,7 +3,7 @@ on a flat pad.  At rest, the wrench the pad exerts on the box balances the
 box's weight: in the pad frame f = [0, 0, m g] and, about the pad_contact
 origin, m = r x f with r the box's centre of mass from that origin.  The
 sensor's inputs are fixed (FixValue) from the settled plant's contact
-results and body poses; the other pad, touching nothing, reads zero."""
+results and geometry poses; the other pad, touching nothing, reads zero."""
 
 import numpy as np
 import pytest
@@ -81,8 +81,8 @@ def _settled(model: str, pad_yaw: float):
     sctx = sensor.CreateDefaultContext()
     sensor.GetInputPort("contact_results").FixValue(
         sctx, plant.get_contact_results_output_port().Eval(pctx))
-    sensor.GetInputPort("body_poses").FixValue(
-        sctx, plant.get_body_poses_output_port().Eval(pctx))
+    sensor.GetInputPort("geometry_poses").FixValue(
+        sctx, plant.get_geometry_pose_output_port().Eval(pctx))
     out = sensor.GetOutputPort("true_wrenches").Eval(sctx)
     # The box's centre of mass in the pad frame.
     X_WB = plant.EvalBodyPoseInWorld(pctx, box)

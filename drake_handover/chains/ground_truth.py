@@ -44,7 +44,8 @@ def add_ground_truth(builder: DiagramBuilder, world, period: float,
         world.box_geometries()))
     builder.Connect(world.plant.get_contact_results_output_port(),
                     sensor.GetInputPort("contact_results"))
-    builder.Connect(world.body_poses, sensor.GetInputPort("body_poses"))
+    builder.Connect(world.plant.get_geometry_pose_output_port(),
+                    sensor.GetInputPort("geometry_poses"))
     truth = GroundTruth(sensor=sensor, true_wrenches=sensor.get_output_port())
     if not with_logs:
         return truth

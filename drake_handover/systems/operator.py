@@ -23,7 +23,8 @@ once the robots hold it; it does not model the person.  Our model:
   from one more U(0, 1) draw of `path_draws` (same seed, same direction).
 
 Seeded variation: the path's U(0, 1) draws come from the random input port
-`path_draws` and are latched at initialization, so `SetRandomContext(context,
+`path_draws` and are latched at initialization (with the start pose, as the
+hand path itself), so `SetRandomContext(context,
 RandomGenerator(seed))` on the diagram fixes the path (use `add_operator`).
 """
 
@@ -34,7 +35,7 @@ import numpy as np
 from pydrake.common import RandomDistribution
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.math import SpatialForce, SpatialVelocity
+from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import (EventStatus, LeafSystem,
                                        ValueProducer)
@@ -44,18 +45,49 @@ from drake_handover.hand_path import HandPath, num_draws, withdrawal
 from drake_handover.rotation import rotation_log
 from drake_handover.scenario import OperatorConfig
 
-# The release state vector: [released, t_release, below_since, p_release(3),
-# yaw_release].
+# The state vector: the release [released, t_release, below_since,
+# p_release(3), yaw_release], then what is latched at initialization
+# [draws (num_draws), p0 (3), R0 row-major (9)].
 _RELEASED, _T_RELEASE, _BELOW_SINCE, _P_RELEASE, _YAW_RELEASE = 0, 1, 2, 3, 6
-_RELEASE_SIZE = 7
+_LATCHED = 7
+# The release check's usual answer, made once.
+_DID_NOTHING = EventStatus.DidNothing()
+
+
+def rotation_of_quaternion(w, x, y, z) -> list:
+    """The rows of the rotation of quaternion (w, x, y, z), as Drake's
+    `RotationMatrix(Quaternion)` (and so a MultibodyPlant's free-body pose)
+    computes them, to the bit: 2 / |q|^2 with the squared norm summed as
+    (x^2 + z^2) + (y^2 + w^2), then the products of the scaled parts."""
+    s = 2.0 / ((x * x + z * z) + (y * y + w * w))
+    sx, sy, sz = s * x, s * y, s * z
+    swx, swy, swz = sx * w, sy * w, sz * w
+    sxx, sxy, sxz = sx * x, sy * x, sz * x
+    syy, syz, szz = sy * y, sz * y, sz * z
+    return [[1.0 - syy - szz, sxy - swz, sxz + swy],
+            [sxy + swz, 1.0 - sxx - szz, syz - swx],
+            [sxz - swy, syz + swx, 1.0 - sxx - syy]]
+
+
+class _Latched:
+    """What the latched draws and start pose fix: the hand path, the start
+    rotation R0 (3 x 3; None: exactly the identity) and each push's azimuth
+    (radians; None: a fixed force)."""
+
+    __slots__ = ("path", "R0", "azimuths")
+
+    def __init__(self, path, R0, azimuths):
+        self.path, self.R0, self.azimuths = path, R0, azimuths
 
 
 class Operator(LeafSystem):
     """The person: carries the box, lets go when the robots take its weight.
 
     Input ports:
-      body_poses              plant.get_body_poses_output_port()
-      body_spatial_velocities plant.get_body_spatial_velocities_output_port()
+      state                   plant.get_state_output_port() (the box's free
+                              pose and spatial velocity: its floating
+                              positions [quaternion wxyz, p_WB] and
+                              velocities [w_WB, v_WB])
       path_draws              (num_draws) U(0, 1) random port; latched at
                               initialization (`add_operator` wires a RandomSource)
     Output ports:
@@ -73,8 +105,15 @@ class Operator(LeafSystem):
     def __init__(self, config: OperatorConfig, plant, box_body,
                  check_period: float | None = None):
         super().__init__()
+        if not box_body.is_floating_base_body():
+            raise ValueError(f"body {box_body.name()!r} is not a free body; "
+                             "allowed: a floating base body")
         self._config = config
-        self._box_index = box_body.index()
+        # The box's [quaternion wxyz, p] and [w_WB, v_WB] in the plant's
+        # state [q, v].
+        self._q_start = box_body.floating_positions_start()
+        self._v_start = (plant.num_positions()
+                         + box_body.floating_velocities_start_in_v())
         self._mass = float(box_body.default_mass())
         self._p_BoBcm = np.asarray(box_body.default_com(), dtype=float)
         self._has_com_offset = bool(np.any(self._p_BoBcm != 0.0))
@@ -84,38 +123,49 @@ class Operator(LeafSystem):
         self._weight_floats = tuple(float(g) for g in
                                     self._mass * self._gravity)
         self._up = -self._gravity / np.linalg.norm(self._gravity)
-        self._force = ExternallyAppliedSpatialForce()
-        self._force.body_index = self._box_index
-        self._force.p_BoBq_B = self._p_BoBcm
+        # Gravity along -z exactly (the usual case): the holding force is
+        # the wrench's f_z.
+        self._up_is_z = bool(np.all(self._up == [0.0, 0.0, 1.0]))
+        # The one force this system outputs: body and point set once, the
+        # wrench per evaluation (set_value copies it into the output); and
+        # that force at zero (after letting go, between pushes).
+        self._zero6 = np.zeros(6)
+        self._force, zero = (ExternallyAppliedSpatialForce() for _ in "12")
+        for force in (self._force, zero):
+            force.body_index = box_body.index()
+            force.p_BoBq_B = self._p_BoBcm
+            force.F_Bq_W = SpatialForce(self._zero6)
+        self._no_force = [zero]
+        self._released_wrench = (self._zero6, 0.0)
         # The path's draws, then one azimuth per `direction: random` push.
         self._path_draws = num_draws(config.hesitation_count)
         self._num_draws = self._path_draws + sum(
             p.direction == "random" for p in config.pushes)
-        # Each push with the index of its azimuth draw (None: fixed force).
+        # Each push's azimuth draw (None: a fixed force).
         self._push_slots, slot = [], self._path_draws
         for push in config.pushes:
             if push.direction == "random":
-                self._push_slots.append((push, slot))
+                self._push_slots.append(slot)
                 slot += 1
             else:
-                self._push_slots.append((push, None))
-        self._path_cache = {}
+                self._push_slots.append(None)
 
-        self._poses_port = self.DeclareAbstractInputPort(
-            "body_poses", AbstractValue.Make([RigidTransform()]))
-        self._velocities_port = self.DeclareAbstractInputPort(
-            "body_spatial_velocities", AbstractValue.Make([SpatialVelocity()]))
+        self._state_port = self.DeclareVectorInputPort(
+            "state", plant.num_multibody_states())
         self._draws_port = self.DeclareVectorInputPort(
             "path_draws", self._num_draws, RandomDistribution.kUniform)
 
-        self._draws_state = self.DeclareDiscreteState(
-            np.full(self._num_draws, 0.5))
-        # Start pose: p0 (3) and R0 row-major (9).
-        self._start_state = self.DeclareDiscreteState(
-            np.concatenate([np.zeros(3), np.eye(3).ravel()]))
-        release0 = np.zeros(_RELEASE_SIZE)
-        release0[_BELOW_SINCE] = -1.0
-        self._release_state = self.DeclareDiscreteState(release0)
+        # One group (one read per step): the release, then the draws and
+        # the start pose latched at initialization.  What those fix (the
+        # path...) is kept in `_latches` by their bytes: a per-step lookup,
+        # where a cache entry would be recomputed at every step (the release
+        # check's update invalidates all of this system's state).
+        x0 = np.concatenate([np.zeros(_LATCHED), np.full(self._num_draws, 0.5),
+                             np.zeros(3), np.eye(3).ravel()])
+        x0[_BELOW_SINCE] = -1.0
+        self._x0 = x0
+        self._state = self.DeclareDiscreteState(x0)
+        self._latches = {}
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         # The release check runs at the plant's own step by default, so that
         # both fire at bit-identical times; as an unrestricted update it is
@@ -126,22 +176,13 @@ class Operator(LeafSystem):
             check_period = plant.time_step() if plant.time_step() > 0 else 1e-3
         self.DeclarePeriodicUnrestrictedUpdateEvent(
             check_period, 0.0, self._check_release)
-        # The person's wrench [tau, f] (6), shared by applied_force,
-        # holding_force and the release check: computed once per context.
+        # The person's wrench [tau, f] (6) and its vertical component, shared
+        # by applied_force, holding_force and the release check: computed
+        # once per context.
         self._wrench_cache = self.DeclareCacheEntry(
-            "hand wrench [tau, f]", ValueProducer(
-                allocate=AbstractValue.Make(np.zeros(6)).Clone,
+            "hand wrench [tau, f] and holding force", ValueProducer(
+                allocate=AbstractValue.Make(self._released_wrench).Clone,
                 calc=self._calc_wrench_cache))
-
-        # The path and the start rotation (3 x 3), which change only when
-        # the draws and the start pose are latched: once per context.
-        self._path_entry = self.DeclareCacheEntry(
-            "hand path and start rotation", ValueProducer(
-                allocate=AbstractValue.Make((None, None)).Clone,
-                calc=self._calc_path_entry),
-            prerequisites_of_calc={
-                self.discrete_state_ticket(self._draws_state),
-                self.discrete_state_ticket(self._start_state)})
 
         self.DeclareAbstractOutputPort(
             "applied_force",
@@ -159,8 +200,7 @@ class Operator(LeafSystem):
                                      self._calc_holding_force)
         self.DeclareVectorOutputPort(
             "released", 1, self._calc_released,
-            prerequisites_of_calc={
-                self.discrete_state_ticket(self._release_state)})
+            prerequisites_of_calc={self.discrete_state_ticket(self._state)})
 
     # ----------------------------------------------------------------- path
     def num_draws(self) -> int:
@@ -169,91 +209,107 @@ class Operator(LeafSystem):
 
     def path(self, context) -> HandPath:
         """The hand path fixed by this context's latched draws."""
-        return self._path_entry.Eval(context)[0]
+        return self._latched(self._read(context)).path
 
-    def _calc_path_entry(self, context, value):
-        value.set_value((self._make_path(context),
-                         self._start_rotation(context).copy()))
+    def _read(self, context) -> np.ndarray:
+        """The state vector (module constants), read-only."""
+        return context.get_discrete_state(self._state).get_value()
 
-    def _make_path(self, context) -> HandPath:
-        draws = context.get_discrete_state(self._draws_state).get_value()
-        p0 = context.get_discrete_state(self._start_state).get_value()[:3]
-        key = (draws.tobytes(), p0.tobytes())
-        path = self._path_cache.get(key)
-        if path is None:
-            c = self._config
-            path = HandPath.from_draws(
-                draws[:self._path_draws], p0=p0, centre=c.handover_xyz,
-                half_extent=c.handover_half_extent,
-                start_delay_s=c.start_delay_s,
-                duration_s=c.approach_duration_s,
-                speed_variation=c.speed_variation,
-                hesitation_probability=c.hesitation_probability,
-                hesitation_duration_s=c.hesitation_duration_s,
-                hesitation_depth=c.hesitation_depth,
-                sway_amplitude=c.sway_amplitude,
-                sway_frequency_hz=c.sway_frequency_hz,
-                sway_yaw=np.radians(c.sway_yaw_deg))
-            if len(self._path_cache) > 64:
-                self._path_cache.clear()
-            self._path_cache[key] = path
-        return path
+    def _latched(self, x) -> _Latched:
+        """What the latched part of state vector x fixes."""
+        latch = x[_LATCHED:]
+        key = latch.tobytes()
+        latched = self._latches.get(key)
+        if latched is None:
+            n = self._num_draws
+            draws, p0 = latch[:n], latch[n:n + 3]
+            azimuths = tuple(
+                None if slot is None else 2.0 * math.pi * draws[slot]
+                for slot in self._push_slots)
+            R0 = latch[n + 3:].reshape(3, 3).copy()
+            latched = _Latched(self._make_path(draws, p0),
+                               None if np.all(R0 == np.eye(3)) else R0,
+                               azimuths)
+            if len(self._latches) > 64:
+                self._latches.clear()
+            self._latches[key] = latched
+        return latched
 
-    def _start_rotation(self, context) -> np.ndarray:
-        return context.get_discrete_state(self._start_state).get_value()[
-            3:].reshape(3, 3)
+    def _make_path(self, draws, p0) -> HandPath:
+        c = self._config
+        return HandPath.from_draws(
+            draws[:self._path_draws], p0=p0, centre=c.handover_xyz,
+            half_extent=c.handover_half_extent,
+            start_delay_s=c.start_delay_s,
+            duration_s=c.approach_duration_s,
+            speed_variation=c.speed_variation,
+            hesitation_probability=c.hesitation_probability,
+            hesitation_duration_s=c.hesitation_duration_s,
+            hesitation_depth=c.hesitation_depth,
+            sway_amplitude=c.sway_amplitude,
+            sway_frequency_hz=c.sway_frequency_hz,
+            sway_yaw=np.radians(c.sway_yaw_deg))
 
     def _hand(self, context):
         """The hand's target: (p, v, R, w) in the world frame."""
         t = context.get_time()
-        path = self.path(context)
-        R0 = self._start_rotation(context)
-        rel = context.get_discrete_state(self._release_state).get_value()
-        if rel[_RELEASED] > 0.5:
+        x = self._read(context)
+        latched = self._latched(x)
+        path = latched.path
+        if x[_RELEASED] > 0.5:
             direction = path.p0 - path.p1
             direction[2] = 0.0
             norm = np.linalg.norm(direction)
             direction = (direction / norm if norm > 1e-9
                          else np.array([1.0, 0.0, 0.0]))
-            p, v = withdrawal(rel[_P_RELEASE:_P_RELEASE + 3], direction,
+            p, v = withdrawal(x[_P_RELEASE:_P_RELEASE + 3], direction,
                               self._config.withdraw_distance,
                               self._config.withdraw_duration_s,
-                              t - rel[_T_RELEASE])
-            yaw, yaw_rate = rel[_YAW_RELEASE], 0.0
+                              t - x[_T_RELEASE])
+            yaw, yaw_rate = x[_YAW_RELEASE], 0.0
         else:
             p, v, yaw, yaw_rate = path.evaluate(t)
         c, s = math.cos(yaw), math.sin(yaw)
-        R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ R0
+        R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        if latched.R0 is not None:
+            R = R @ latched.R0
         w = np.array([0.0, 0.0, yaw_rate])
         return p, v, R, w
 
     # ---------------------------------------------------------------- force
     def _box_kinematics(self, context):
-        """Box centre of mass position, velocity; rotation, angular velocity."""
-        X_WB = self._poses_port.Eval(context)[self._box_index]
-        V_WB = self._velocities_port.Eval(context)[self._box_index]
-        R = X_WB.rotation().matrix()
-        w = V_WB.rotational()
+        """The box's centre of mass position and velocity, its angular
+        velocity (3-lists) and rotation R_WB (rows), from one read of the
+        plant's state."""
+        x = self._state_port.Eval(context).tolist()
+        i, j = self._q_start, self._v_start
+        R = rotation_of_quaternion(*x[i:i + 4])
         if not self._has_com_offset:
-            return X_WB.translation(), V_WB.translational(), R, w
-        p_BoBcm_W = R @ self._p_BoBcm
-        return (X_WB.translation() + p_BoBcm_W,
-                V_WB.translational() + np.cross(w, p_BoBcm_W), R, w)
+            return x[i + 4:i + 7], x[j + 3:j + 6], x[j:j + 3], R
+        w = np.array(x[j:j + 3])
+        p_BoBcm_W = np.array(R) @ self._p_BoBcm
+        return ((np.array(x[i + 4:i + 7]) + p_BoBcm_W).tolist(),
+                (np.array(x[j + 3:j + 6])
+                 + np.cross(w, p_BoBcm_W)).tolist(), w.tolist(), R)
 
     def _calc_wrench_cache(self, context, value):
-        value.set_value(self._compute_wrench6(context))
+        x = self._read(context)
+        if x[_RELEASED] > 0.5:
+            value.set_value(self._released_wrench)
+            return
+        w = self._compute_wrench6(context, self._latched(x))
+        value.set_value((w, w[5] if self._up_is_z
+                         else float(w[3:] @ self._up)))
 
-    def _compute_wrench6(self, context) -> np.ndarray:
-        """[tau; f] (6): the law of the module doc with the hand of `_hand`,
-        written out on plain floats (it runs at every plant step)."""
-        rel = context.get_discrete_state(self._release_state).get_value()
-        if rel[_RELEASED] > 0.5:
-            return np.zeros(6)
+    def _compute_wrench6(self, context, latched: _Latched) -> np.ndarray:
+        """[tau; f] (6) while holding: the law of the module doc with the
+        hand of `_hand`, written out on plain floats (it runs at every plant
+        step)."""
         c = self._config
-        path, R0 = self._path_entry.Eval(context)
-        p_h, v_h, yaw, yaw_rate = path.evaluate_floats(context.get_time())
-        p_b, v_b, R_b, w_b = self._box_kinematics(context)
-        (pbx, pby, pbz), (vbx, vby, vbz) = p_b.tolist(), v_b.tolist()
+        p_h, v_h, yaw, yaw_rate = latched.path.evaluate_floats(
+            context.get_time())
+        (pbx, pby, pbz), (vbx, vby, vbz), (wbx, wby, wbz), R_b = \
+            self._box_kinematics(context)
         k, d = c.stiffness, c.damping
         fx = k * (p_h[0] - pbx) + d * (v_h[0] - vbx)
         fy = k * (p_h[1] - pby) + d * (v_h[1] - vby)
@@ -264,13 +320,15 @@ class Operator(LeafSystem):
             fx, fy, fz = fx * scale, fy * scale, fz * scale
         gx, gy, gz = self._weight_floats
         # theta = log(R_h R_b^T), R_h = R_z(yaw) R0: R_z applied to the rows
-        # of A = R0 R_b^T.
-        a0, a1, a2 = (R0 @ R_b.T).tolist()
+        # of A = R0 R_b^T (R0 = I: the columns of R_b).
+        if latched.R0 is None:
+            a0, a1, a2 = [list(col) for col in zip(*R_b)]
+        else:
+            a0, a1, a2 = (latched.R0 @ np.array(R_b).T).tolist()
         cy, sy = math.cos(yaw), math.sin(yaw)
         r0 = [cy * a0[j] - sy * a1[j] for j in range(3)]
         r1 = [sy * a0[j] + cy * a1[j] for j in range(3)]
         tx, ty, tz = rotation_log((r0, r1, a2)).tolist()
-        wbx, wby, wbz = w_b.tolist()
         k_r, d_r = c.rotational_stiffness, c.rotational_damping
         return np.array([k_r * tx - d_r * wbx, k_r * ty - d_r * wby,
                          k_r * tz + d_r * (yaw_rate - wbz),
@@ -278,76 +336,76 @@ class Operator(LeafSystem):
 
     def _holding_force(self, context) -> float:
         """Vertical support: the person's force along -g, N."""
-        return float(self._wrench_cache.Eval(context)[3:] @ self._up)
+        return self._wrench_cache.Eval(context)[1]
 
-    def _push_force(self, context) -> np.ndarray:
-        rel = context.get_discrete_state(self._release_state).get_value()
+    def _push_wrench(self, context, x):
+        """[0; the pushes acting now] (6) after the release; None: none."""
+        pushes = self._config.pushes
+        if not pushes:
+            return None
+        since = context.get_time() - x[_T_RELEASE]
+        acting = [i for i, push in enumerate(pushes)
+                  if push.time_s <= since < push.time_s + push.duration_s]
+        if not acting:
+            return None
+        azimuths = self._latched(x).azimuths
         total = np.zeros(3)
-        if rel[_RELEASED] < 0.5:
-            return total
-        since = context.get_time() - rel[_T_RELEASE]
-        # Only the pushes acting now (this runs at every step after the
-        # release); a random one reads its azimuth draw.
-        for push, slot in self._push_slots:
-            if push.time_s <= since < push.time_s + push.duration_s:
-                azimuth = None if slot is None else 2.0 * math.pi * (
-                    context.get_discrete_state(self._draws_state)
-                    .get_value()[slot])
-                total += push_force(push, azimuth)
-        return total
+        for i in acting:
+            total += push_force(pushes[i], azimuths[i])
+        w = np.zeros(6)
+        w[3:] = total
+        return w
 
     # --------------------------------------------------------------- events
     def _initialize(self, context, discrete_state):
         draws = np.clip(self._draws_port.Eval(context), 0.0, 1.0)
-        discrete_state.set_value(self._draws_state, draws)
-        X_WB = self._poses_port.Eval(context)[self._box_index]
-        R = X_WB.rotation().matrix()
-        p0 = X_WB.translation() + R @ self._p_BoBcm
-        discrete_state.set_value(
-            self._start_state, np.concatenate([p0, R.ravel()]))
-        release0 = np.zeros(_RELEASE_SIZE)
-        release0[_BELOW_SINCE] = -1.0
-        discrete_state.set_value(self._release_state, release0)
+        x = self._state_port.Eval(context)
+        i = self._q_start
+        R = np.array(rotation_of_quaternion(*x[i:i + 4].tolist()))
+        p0 = x[i + 4:i + 7] + R @ self._p_BoBcm
+        discrete_state.set_value(self._state, np.concatenate([
+            self._x0[:_LATCHED], draws, p0, R.ravel()]))
         return EventStatus.Succeeded()
 
     def _check_release(self, context, state):
-        rel = context.get_discrete_state(self._release_state).get_value()
-        if rel[_RELEASED] > 0.5:
-            return EventStatus.DidNothing()
+        x = self._read(context)
+        if x[_RELEASED] > 0.5:
+            return _DID_NOTHING
         t = context.get_time()
         c = self._config
-        below_since = rel[_BELOW_SINCE]
+        below_since = x[_BELOW_SINCE]
         if self._holding_force(context) < c.release_fraction * self._weight:
-            rel = rel.copy()
+            x = x.copy()
             if below_since < 0.0:
-                rel[_BELOW_SINCE] = t
-            if t - rel[_BELOW_SINCE] >= c.release_hold_s:
-                path = self.path(context)
-                rel[_RELEASED] = 1.0
-                rel[_T_RELEASE] = t
-                p, _, yaw, _ = path.evaluate(t)
-                rel[_P_RELEASE:_P_RELEASE + 3] = p
-                rel[_YAW_RELEASE] = yaw
+                x[_BELOW_SINCE] = t
+            if t - x[_BELOW_SINCE] >= c.release_hold_s:
+                p, _, yaw, _ = self._latched(x).path.evaluate(t)
+                x[_RELEASED] = 1.0
+                x[_T_RELEASE] = t
+                x[_P_RELEASE:_P_RELEASE + 3] = p
+                x[_YAW_RELEASE] = yaw
             elif below_since >= 0.0:
-                return EventStatus.DidNothing()     # still counting
+                return _DID_NOTHING                 # still counting
         elif below_since < 0.0:
-            return EventStatus.DidNothing()         # still held
+            return _DID_NOTHING                     # still held
         else:
-            rel = rel.copy()
-            rel[_BELOW_SINCE] = -1.0
-        state.get_mutable_discrete_state(self._release_state).set_value(rel)
+            x = x.copy()
+            x[_BELOW_SINCE] = -1.0
+        state.get_mutable_discrete_state(self._state).set_value(x)
         return EventStatus.Succeeded()
 
     # -------------------------------------------------------------- outputs
     def _calc_applied_force(self, context, output):
-        rel = context.get_discrete_state(self._release_state).get_value()
-        if rel[_RELEASED] > 0.5:
+        x = self._read(context)
+        if x[_RELEASED] > 0.5:
             # The hand applies nothing after letting go; only the pushes.
-            w = np.zeros(6)
-            w[3:] = self._push_force(context)
+            w = self._push_wrench(context, x)
+            if w is None:
+                output.set_value(self._no_force)
+                return
         else:
-            w = self._wrench_cache.Eval(context)
-        force = self._force          # body and point set once; set_value copies
+            w = self._wrench_cache.Eval(context)[0]
+        force = self._force
         force.F_Bq_W = SpatialForce(w)
         output.set_value([force])
 
@@ -362,8 +420,7 @@ class Operator(LeafSystem):
         output.SetFromVector([self._holding_force(context)])
 
     def _calc_released(self, context, output):
-        rel = context.get_discrete_state(self._release_state).get_value()
-        output.SetFromVector([rel[_RELEASED]])
+        output.SetFromVector([self._read(context)[_RELEASED]])
 
 
 def push_force(push, azimuth: float | None = None) -> np.ndarray:
@@ -378,7 +435,7 @@ def push_force(push, azimuth: float | None = None) -> np.ndarray:
 def add_operator(builder, config: OperatorConfig, plant, box_body,
                  name: str = "operator", check_period: float | None = None,
                  connect_force: bool = True) -> Operator:
-    """Add the person, wired to `plant`'s body poses and velocities, plus the
+    """Add the person, wired to `plant`'s state, plus the
     RandomSource of its path draws (seed it with
     `diagram.SetRandomContext(context, RandomGenerator(seed))`).
 
@@ -394,10 +451,7 @@ def add_operator(builder, config: OperatorConfig, plant, box_body,
         RandomDistribution.kUniform, op.num_draws(), 1e6))
     source.set_name(f"{name}_path_draws")
     builder.Connect(source.get_output_port(0), op.GetInputPort("path_draws"))
-    builder.Connect(plant.get_body_poses_output_port(),
-                    op.GetInputPort("body_poses"))
-    builder.Connect(plant.get_body_spatial_velocities_output_port(),
-                    op.GetInputPort("body_spatial_velocities"))
+    builder.Connect(plant.get_state_output_port(), op.GetInputPort("state"))
     if connect_force:
         builder.Connect(op.GetOutputPort("applied_force"),
                         plant.get_applied_spatial_force_input_port())

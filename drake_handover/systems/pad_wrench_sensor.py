@@ -11,7 +11,8 @@ reads it (the paper's robots have no force sensor).
 
 Ports
   inputs   contact_results  (abstract ContactResults of the world plant)
-           body_poses       (abstract list of RigidTransform, the plant's)
+           geometry_poses   (abstract FramePoseVector, the plant's
+                            geometry_pose output: the pads' bodies' poses)
   outputs  true_wrenches    (12)
 
 Layer: systems.
@@ -22,9 +23,12 @@ from __future__ import annotations
 import numpy as np
 
 from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform
+from pydrake.geometry import FramePoseVector
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, LeafSystem
+
+# The role of a geometry in `_role`: the box (pads are 0 and 1).
+_BOX = -1
 
 
 class PadWrenchSensor(LeafSystem):
@@ -39,79 +43,87 @@ class PadWrenchSensor(LeafSystem):
     def __init__(self, plant, pad_frames, pad_geometries, box_body,
                  box_geometries):
         super().__init__()
-        self._pads = []
-        for frame, gids in zip(pad_frames, pad_geometries):
-            self._pads.append((int(frame.body().index()),
-                               frame.GetFixedPoseInBodyFrame()))
-        # geometry -> pad index, and the box's geometries.
-        self._pad_index = {gid: i for i, gids in enumerate(pad_geometries)
-                           for gid in gids}
-        self._box = box_body.index()
-        self._box_geometries = set(box_geometries)
+        # Per pad: its body's geometry frame (whose pose in the plant's
+        # geometry_pose output is the body's pose) and the pad frame in it.
+        self._pads = [(plant.GetBodyFrameIdOrThrow(frame.body().index()),
+                       frame.GetFixedPoseInBodyFrame())
+                      for frame in pad_frames]
+        # geometry -> its pad's index, or _BOX.
+        self._role = {gid: i for i, gids in enumerate(pad_geometries)
+                      for gid in gids}
+        self._role.update({gid: _BOX for gid in box_geometries})
         self._results = self.DeclareAbstractInputPort(
             "contact_results", AbstractValue.Make(ContactResults()))
         self._poses = self.DeclareAbstractInputPort(
-            "body_poses", AbstractValue.Make([RigidTransform()]))
-        self.DeclareVectorOutputPort("true_wrenches", 12, self._calc)
+            "geometry_poses", AbstractValue.Make(FramePoseVector()))
+        self.DeclareVectorOutputPort(
+            "true_wrenches", 12, self._calc, prerequisites_of_calc={
+                self._results.ticket(), self._poses.ticket()})
 
-    def _pad_of(self, gid) -> int:
-        return self._pad_index.get(gid, -1)
+    def _pad_and_sign(self, id_a, id_b):
+        """(pad index, sign) when one of the two geometries is a pad and the
+        other the box: the sign of the force on A's body as the box feels
+        it (-1: A is the pad, +1: A is the box); else None."""
+        role_a, role_b = self._role.get(id_a), self._role.get(id_b)
+        if role_a is None or role_b is None:
+            return None
+        if role_b == _BOX and role_a >= 0:
+            return role_a, -1.0
+        if role_a == _BOX and role_b >= 0:
+            return role_b, 1.0
+        return None
 
     def _calc(self, context, output: BasicVector) -> None:
         """Per pad, on plain floats (it runs at every log sample): the sum
         of the forces f_k the pad exerts on the box and of their moments
         about the world origin, m_k + c_k x f_k; shifted once to the pad's
         origin p_P at the end (sum (m_k + (c_k - p_P) x f_k) = that sum -
-        p_P x sum f_k)."""
+        p_P x sum f_k).  A pad touching nothing reads zero."""
         results: ContactResults = self._results.Eval(context)
-        pad_of, box = self._pad_index.get, self._box_geometries
-        # [m_x, m_y, m_z, f_x, f_y, f_z] about the world origin, per pad.
-        totals = [[0.0] * 6 for _ in self._pads]
-
-        def add(total, sign, f, m, c):
-            fx, fy, fz = f
-            cx, cy, cz = c
-            fx, fy, fz = sign * fx, sign * fy, sign * fz
-            total[0] += sign * m[0] + cy * fz - cz * fy
-            total[1] += sign * m[1] + cz * fx - cx * fz
-            total[2] += sign * m[2] + cx * fy - cy * fx
-            total[3] += fx
-            total[4] += fy
-            total[5] += fz
-
+        # [m_x, m_y, m_z, f_x, f_y, f_z] about the world origin, per pad
+        # (None: no contact).
+        totals = [None, None]
+        terms = []                 # (pad, sign, [tau, f] (6), point (3))
         for k in range(results.num_hydroelastic_contacts()):
             info = results.hydroelastic_contact_info(k)
             surface = info.contact_surface()
-            id_m, id_n = surface.id_M(), surface.id_N()
-            if id_m not in box and id_n not in box:
-                continue
-            i_m, i_n = pad_of(id_m, -1), pad_of(id_n, -1)
-            if i_m < 0 and i_n < 0:
-                continue
-            # F: on body A (of id_M) at the centroid.  A the pad: the box
-            # gets -F; B the pad (A the box): the box gets F.
-            F = info.F_Ac_W()
-            sign, i = (-1.0, i_m) if i_m >= 0 else (1.0, i_n)
-            add(totals[i], sign, F.translational().tolist(),
-                F.rotational().tolist(), surface.centroid().tolist())
+            found = self._pad_and_sign(surface.id_M(), surface.id_N())
+            if found is not None:
+                # F: on body A (of id_M) at the centroid.
+                terms.append((*found, info.F_Ac_W().get_coeffs().tolist(),
+                              surface.centroid().tolist()))
         for k in range(results.num_point_pair_contacts()):
             info = results.point_pair_contact_info(k)
             pair = info.point_pair()
-            id_a, id_b = pair.id_A, pair.id_B
-            i_a, i_b = pad_of(id_a, -1), pad_of(id_b, -1)
-            if i_a >= 0 and id_b in box:
-                sign, i = 1.0, i_a       # f_B: on body B (the box)
-            elif i_b >= 0 and id_a in box:
-                sign, i = -1.0, i_b
-            else:
-                continue
-            add(totals[i], sign, info.contact_force().tolist(), _ZERO3,
-                info.contact_point().tolist())
+            found = self._pad_and_sign(pair.id_A, pair.id_B)
+            if found is not None:
+                # f_Bc_W: on body B, i.e. minus the force on A.
+                terms.append((found[0], -found[1],
+                              [0.0, 0.0, 0.0,
+                               *info.contact_force().tolist()],
+                              info.contact_point().tolist()))
+        out = np.zeros(12)
+        if not terms:
+            output.SetFromVector(out)
+            return
+        for i, sign, (mx, my, mz, fx, fy, fz), (cx, cy, cz) in terms:
+            total = totals[i]
+            if total is None:
+                total = totals[i] = [0.0] * 6
+            fx, fy, fz = sign * fx, sign * fy, sign * fz
+            total[0] += sign * mx + cy * fz - cz * fy
+            total[1] += sign * my + cz * fx - cx * fz
+            total[2] += sign * mz + cx * fy - cy * fx
+            total[3] += fx
+            total[4] += fy
+            total[5] += fz
         poses = self._poses.Eval(context)
-        out = np.empty(12)
-        for i, (b, X_BF) in enumerate(self._pads):
-            X = poses[b].multiply(X_BF)
-            mx, my, mz, fx, fy, fz = totals[i]
+        for i, total in enumerate(totals):
+            if total is None:
+                continue
+            fid, X_BF = self._pads[i]
+            X = poses.value(fid).multiply(X_BF)
+            mx, my, mz, fx, fy, fz = total
             px, py, pz = X.translation().tolist()
             m = np.array([mx - (py * fz - pz * fy), my - (pz * fx - px * fz),
                           mz - (px * fy - py * fx)])
@@ -119,6 +131,3 @@ class PadWrenchSensor(LeafSystem):
             out[6 * i:6 * i + 3] = Rt @ m
             out[6 * i + 3:6 * i + 6] = Rt @ np.array([fx, fy, fz])
         output.SetFromVector(out)
-
-
-_ZERO3 = (0.0, 0.0, 0.0)
