@@ -25,6 +25,7 @@ All random draws come from the random input ports `noise` (Gaussian) and
 RandomGenerator(seed))` fixes them (use `add_mocap`).
 """
 
+import math
 
 import numpy as np
 
@@ -96,13 +97,13 @@ class Mocap(LeafSystem):
         self._uniform_port = self.DeclareVectorInputPort(
             "uniform", NUM_UNIFORM, RandomDistribution.kUniform)
 
-        # A ring of samples, oldest first; the output is the oldest.
-        self._buffer = self.DeclareDiscreteState(self._slots * _SAMPLE)
-        # 1 while the newest sample is the provisional one taken at
+        # A ring of samples, oldest first (the output is the oldest), then a
+        # flag: 1 while the newest sample is the provisional one taken at
         # initialization; the periodic sample at that same instant (t = 0)
         # replaces it instead of shifting the ring, so that the latency stays
-        # exactly `latency_samples`.
-        self._provisional = self.DeclareDiscreteState(1)
+        # exactly `latency_samples`.  One group: one read per sample.
+        self._ring_size = self._slots * _SAMPLE
+        self._buffer = self.DeclareDiscreteState(self._ring_size + 1)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         # Offset 0, like the RandomSources, so that both fire at exactly the
         # same times and each sample reads a fresh draw.
@@ -135,35 +136,41 @@ class Mocap(LeafSystem):
         """The two markers' true positions (2, 3) for box pose X_WB."""
         return X_WB.translation() + self._P_BM @ X_WB.rotation().matrix().T
 
-    def _take_sample(self, context, previous: np.ndarray) -> np.ndarray:
-        """One new sample; `previous` is the latest sample (held on a drop)."""
+    def _take_sample(self, context, previous: np.ndarray) -> list:
+        """One new sample; `previous` is the latest sample (held on a drop).
+        Plain floats where numpy would only add calls; the products with
+        rotations stay numpy's (the same bits as ever)."""
         c = self._config
         X_WB = self._poses_port.Eval(context)[self._box_index]
         R_WB = X_WB.rotation().matrix()
-        markers = X_WB.translation() + self._P_BM @ R_WB.T
-        w = np.asarray(self._noise_port.Eval(context))
+        markers = (X_WB.translation() + self._P_BM @ R_WB.T).tolist()
+        w = self._noise_port.Eval(context)
         u = self._uniform_port.Eval(context).tolist()
+        # occluded[i]: a pad within the radius of marker i.
+        occluded = [False, False]
         if self._pads_port.HasValue(context):
-            pads = np.asarray(self._pads_port.Eval(context)).reshape(2, 3)
-            # occluded[i]: a pad within the radius of marker i.
-            gaps = pads[np.newaxis, :, :] - markers[:, np.newaxis, :]
-            occluded = (np.sqrt((gaps * gaps).sum(axis=2))
-                        < c.occlusion_radius).any(axis=1).tolist()
-        else:
-            occluded = [False, False]
+            pads = self._pads_port.Eval(context).tolist()
+            radius = c.occlusion_radius
+            for i, (mx, my, mz) in enumerate(markers):
+                for k in (0, 3):
+                    dx, dy, dz = (pads[k] - mx, pads[k + 1] - my,
+                                  pads[k + 2] - mz)
+                    if math.sqrt(dx * dx + dy * dy + dz * dz) < radius:
+                        occluded[i] = True
         if c.orientation_noise_std > 0.0:
             R_meas = (exp_rotation(c.orientation_noise_std
-                                            * w[12:15]) @ R_WB)
+                                   * w[12:15]) @ R_WB)
         else:
             R_meas = R_WB               # exp(0) = I exactly
-        measured = markers + c.noise_std * w[:6].reshape(2, 3)
-        offsets = c.marker_offset * (self._N_B @ R_meas.T)   # offset R~ n_i
-        sample = previous.copy()
+        noise = w[:6].tolist()
+        std = c.noise_std
+        offsets = (c.marker_offset * (self._N_B @ R_meas.T)).tolist()
+        sample = previous.tolist()
         for i in range(2):
             if occluded[i] and u[i] < c.occlusion_probability:
                 sample[_VALID + i] = 0.0
                 continue
-            m = measured[i]
+            m = [markers[i][k] + std * noise[3 * i + k] for k in range(3)]
             p_out = c.outlier_probability
             if occluded[i]:
                 p_out += c.occlusion_outlier_probability
@@ -172,34 +179,35 @@ class Mocap(LeafSystem):
                 norm = np.linalg.norm(direction)
                 direction = (direction / norm if norm > 1e-12
                              else np.array([1.0, 0.0, 0.0]))
-                m = m + c.outlier_magnitude * direction
+                m = (np.array(m) + c.outlier_magnitude * direction).tolist()
             sample[_MARKERS + 3 * i:_MARKERS + 3 * i + 3] = m
-            sample[_GRAB + 3 * i:_GRAB + 3 * i + 3] = m + offsets[i]
+            sample[_GRAB + 3 * i:_GRAB + 3 * i + 3] = [
+                m[k] + offsets[i][k] for k in range(3)]
             sample[_VALID + i] = 1.0
         return sample
 
     def _initialize(self, context, discrete_state):
-        sample = self._take_sample(context, np.zeros(_SAMPLE))
+        sample = np.array(self._take_sample(context, np.zeros(_SAMPLE)))
         older = sample.copy()
         older[_VALID:_VALID + 2] = 0.0
         ring = np.tile(older, self._slots)
         ring[-_SAMPLE:] = sample
-        discrete_state.set_value(self._buffer, ring)
-        discrete_state.set_value(self._provisional, [1.0])
+        discrete_state.set_value(self._buffer, np.append(ring, 1.0))
         return EventStatus.Succeeded()
 
     def _sample_event(self, context, discrete_state):
-        ring = context.get_discrete_state(self._buffer).get_value()
-        if context.get_discrete_state(self._provisional).get_value()[0] > 0.5:
-            previous = (ring[-2 * _SAMPLE:-_SAMPLE] if self._slots > 1
+        x = context.get_discrete_state(self._buffer).get_value()
+        n = self._ring_size
+        if x[n] > 0.5:
+            # The provisional sample of t = 0 is replaced, not shifted.
+            previous = (x[n - 2 * _SAMPLE:n - _SAMPLE] if self._slots > 1
                         else np.zeros(_SAMPLE))
             sample = self._take_sample(context, previous)
-            new_ring = np.concatenate([ring[:-_SAMPLE], sample])
-            discrete_state.set_value(self._provisional, [0.0])
+            new = np.concatenate([x[:n - _SAMPLE], sample, [0.0]])
         else:
-            sample = self._take_sample(context, ring[-_SAMPLE:])
-            new_ring = np.concatenate([ring[_SAMPLE:], sample])
-        discrete_state.set_value(self._buffer, new_ring)
+            sample = self._take_sample(context, x[n - _SAMPLE:n])
+            new = np.concatenate([x[_SAMPLE:n], sample, [0.0]])
+        discrete_state.set_value(self._buffer, new)
         return EventStatus.Succeeded()
 
     # -------------------------------------------------------------- outputs

@@ -70,20 +70,20 @@ class PadForwardKinematics(LeafSystem):
     def has_noise_port(self) -> bool:
         return self._noise_port is not None
 
-    def _poses(self, context):
-        """Each frame's [R | p] (3 x 4) in the world."""
-        q = np.array(self._state_port.Eval(context)[:self._nq])
-        if self._noise_port is not None:
-            q += self._noise_std * np.asarray(self._noise_port.Eval(context))
-        self._plant.SetPositions(self._plant_context, q)
-        return [f.CalcPoseInWorld(self._plant_context).GetAsMatrix34()
-                for f in self._frames]
-
     def _calc_fk(self, context, abstract):
-        # [positions (3 n); normals (3 n)]: columns 3 and 2 of each [R | p].
-        X = np.array(self._poses(context))                # n x 3 x 4
-        abstract.set_value(np.concatenate([X[:, :, 3].ravel(),
-                                           X[:, :, 2].ravel()]))
+        # [positions (3 n); normals (3 n)]: columns 3 and 2 of each
+        # frame's [R | p] in the world.
+        q = self._state_port.Eval(context)[:self._nq]
+        if self._noise_port is not None:
+            q = q + self._noise_std * self._noise_port.Eval(context)
+        self._plant.SetPositions(self._plant_context, q)
+        n = 3 * len(self._frames)
+        fk = np.empty(2 * n)
+        for k, frame in enumerate(self._frames):
+            X = frame.CalcPoseInWorld(self._plant_context).GetAsMatrix34()
+            fk[3 * k:3 * k + 3] = X[:, 3]
+            fk[n + 3 * k:n + 3 * k + 3] = X[:, 2]
+        abstract.set_value(fk)
 
     def _calc_positions(self, context, output):
         fk = self._fk_cache.Eval(context)
