@@ -181,7 +181,15 @@ class HandPath:
     def evaluate_floats(self, t: float):
         """`evaluate` as plain floats: (p as a 3-list, v as a 3-list, yaw,
         yaw_rate), for the per-step force of the Drake wrapper."""
-        theta, theta_rate = self._clock_and_rate(t)
+        # `_clock_and_rate`, written out (the hesitations' terms are exact
+        # zeros before they start).
+        theta, theta_rate = t - self.start_delay_s, 1.0
+        for h in self.hesitations:
+            if t <= h.start_s:
+                break
+            integral, bump = _bump_integral(t, h.start_s, h.duration_s)
+            theta -= h.depth * integral
+            theta_rate -= h.depth * bump
         s, ds, _ = min_jerk(theta / self.duration_s)
         ds *= theta_rate / self.duration_s
         ramp, dramp, _ = min_jerk(t / self.sway_ramp_s)

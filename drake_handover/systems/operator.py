@@ -293,18 +293,16 @@ class Operator(LeafSystem):
                  + np.cross(w, p_BoBcm_W)).tolist(), w.tolist(), R)
 
     def _calc_wrench_cache(self, context, value):
-        x = self._read(context)
+        """[tau; f] (6) and the holding force: the law of the module doc
+        with the hand of `_hand` while holding, written out on plain floats
+        (it runs at every plant step); zero once let go."""
+        x = context.get_discrete_state(self._state).get_value()
         if x[_RELEASED] > 0.5:
             value.set_value(self._released_wrench)
             return
-        w = self._compute_wrench6(context, self._latched(x))
-        value.set_value((w, w[5] if self._up_is_z
-                         else float(w[3:] @ self._up)))
-
-    def _compute_wrench6(self, context, latched: _Latched) -> np.ndarray:
-        """[tau; f] (6) while holding: the law of the module doc with the
-        hand of `_hand`, written out on plain floats (it runs at every plant
-        step)."""
+        latched = self._latches.get(x[_LATCHED:].tobytes())
+        if latched is None:
+            latched = self._latched(x)
         c = self._config
         p_h, v_h, yaw, yaw_rate = latched.path.evaluate_floats(
             context.get_time())
@@ -320,19 +318,24 @@ class Operator(LeafSystem):
             fx, fy, fz = fx * scale, fy * scale, fz * scale
         gx, gy, gz = self._weight_floats
         # theta = log(R_h R_b^T), R_h = R_z(yaw) R0: R_z applied to the rows
-        # of A = R0 R_b^T (R0 = I: the columns of R_b).
+        # a0, a1, a2 of A = R0 R_b^T (R0 = I: the columns of R_b).
         if latched.R0 is None:
-            a0, a1, a2 = [list(col) for col in zip(*R_b)]
+            (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = R_b
+            a0, a1, a2 = (b00, b10, b20), (b01, b11, b21), (b02, b12, b22)
         else:
             a0, a1, a2 = (latched.R0 @ np.array(R_b).T).tolist()
         cy, sy = math.cos(yaw), math.sin(yaw)
-        r0 = [cy * a0[j] - sy * a1[j] for j in range(3)]
-        r1 = [sy * a0[j] + cy * a1[j] for j in range(3)]
+        r0 = (cy * a0[0] - sy * a1[0], cy * a0[1] - sy * a1[1],
+              cy * a0[2] - sy * a1[2])
+        r1 = (sy * a0[0] + cy * a1[0], sy * a0[1] + cy * a1[1],
+              sy * a0[2] + cy * a1[2])
         tx, ty, tz = rotation_log((r0, r1, a2)).tolist()
         k_r, d_r = c.rotational_stiffness, c.rotational_damping
-        return np.array([k_r * tx - d_r * wbx, k_r * ty - d_r * wby,
-                         k_r * tz + d_r * (yaw_rate - wbz),
-                         fx - gx, fy - gy, fz - gz])
+        w = np.array([k_r * tx - d_r * wbx, k_r * ty - d_r * wby,
+                      k_r * tz + d_r * (yaw_rate - wbz),
+                      fx - gx, fy - gy, fz - gz])
+        value.set_value((w, w[5] if self._up_is_z
+                         else float(w[3:] @ self._up)))
 
     def _holding_force(self, context) -> float:
         """Vertical support: the person's force along -g, N."""
@@ -368,14 +371,20 @@ class Operator(LeafSystem):
         return EventStatus.Succeeded()
 
     def _check_release(self, context, state):
-        x = self._read(context)
+        x = context.get_discrete_state(self._state).get_value()
         if x[_RELEASED] > 0.5:
             return _DID_NOTHING
-        t = context.get_time()
         c = self._config
         below_since = x[_BELOW_SINCE]
-        if self._holding_force(context) < c.release_fraction * self._weight:
-            x = x.copy()
+        below = (self._wrench_cache.Eval(context)[1]
+                 < c.release_fraction * self._weight)
+        if not below and below_since < 0.0:
+            return _DID_NOTHING                     # still held
+        t = context.get_time()
+        x = x.copy()
+        if not below:
+            x[_BELOW_SINCE] = -1.0                  # held again
+        else:
             if below_since < 0.0:
                 x[_BELOW_SINCE] = t
             if t - x[_BELOW_SINCE] >= c.release_hold_s:
@@ -386,17 +395,12 @@ class Operator(LeafSystem):
                 x[_YAW_RELEASE] = yaw
             elif below_since >= 0.0:
                 return _DID_NOTHING                 # still counting
-        elif below_since < 0.0:
-            return _DID_NOTHING                     # still held
-        else:
-            x = x.copy()
-            x[_BELOW_SINCE] = -1.0
         state.get_mutable_discrete_state(self._state).set_value(x)
         return EventStatus.Succeeded()
 
     # -------------------------------------------------------------- outputs
     def _calc_applied_force(self, context, output):
-        x = self._read(context)
+        x = context.get_discrete_state(self._state).get_value()
         if x[_RELEASED] > 0.5:
             # The hand applies nothing after letting go; only the pushes.
             w = self._push_wrench(context, x)

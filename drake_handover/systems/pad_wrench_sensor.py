@@ -60,19 +60,6 @@ class PadWrenchSensor(LeafSystem):
             "true_wrenches", 12, self._calc, prerequisites_of_calc={
                 self._results.ticket(), self._poses.ticket()})
 
-    def _pad_and_sign(self, id_a, id_b):
-        """(pad index, sign) when one of the two geometries is a pad and the
-        other the box: the sign of the force on A's body as the box feels
-        it (-1: A is the pad, +1: A is the box); else None."""
-        role_a, role_b = self._role.get(id_a), self._role.get(id_b)
-        if role_a is None or role_b is None:
-            return None
-        if role_b == _BOX and role_a >= 0:
-            return role_a, -1.0
-        if role_a == _BOX and role_b >= 0:
-            return role_b, 1.0
-        return None
-
     def _calc(self, context, output: BasicVector) -> None:
         """Per pad, on plain floats (it runs at every log sample): the sum
         of the forces f_k the pad exerts on the box and of their moments
@@ -80,33 +67,39 @@ class PadWrenchSensor(LeafSystem):
         origin p_P at the end (sum (m_k + (c_k - p_P) x f_k) = that sum -
         p_P x sum f_k).  A pad touching nothing reads zero."""
         results: ContactResults = self._results.Eval(context)
+        role = self._role.get
         # [m_x, m_y, m_z, f_x, f_y, f_z] about the world origin, per pad
         # (None: no contact).
         totals = [None, None]
-        terms = []                 # (pad, sign, [tau, f] (6), point (3))
+        terms = []            # (pad, sign, [tau, f] (6), point (3))
         for k in range(results.num_hydroelastic_contacts()):
             info = results.hydroelastic_contact_info(k)
             surface = info.contact_surface()
-            found = self._pad_and_sign(surface.id_M(), surface.id_N())
-            if found is not None:
-                # F: on body A (of id_M) at the centroid.
-                terms.append((*found, info.F_Ac_W().get_coeffs().tolist(),
-                              surface.centroid().tolist()))
+            # F: on body A (of id_M) at the centroid.  A the pad: the box
+            # gets -F; B the pad (A the box): the box gets F.
+            a, b = role(surface.id_M()), role(surface.id_N())
+            if a is None or b is None or (a < 0) == (b < 0):
+                continue
+            terms.append((a, -1.0) if a >= 0 else (b, 1.0))
+            terms.append((info.F_Ac_W().get_coeffs().tolist(),
+                          surface.centroid().tolist()))
         for k in range(results.num_point_pair_contacts()):
             info = results.point_pair_contact_info(k)
             pair = info.point_pair()
-            found = self._pad_and_sign(pair.id_A, pair.id_B)
-            if found is not None:
-                # f_Bc_W: on body B, i.e. minus the force on A.
-                terms.append((found[0], -found[1],
-                              [0.0, 0.0, 0.0,
-                               *info.contact_force().tolist()],
-                              info.contact_point().tolist()))
+            a, b = role(pair.id_A), role(pair.id_B)
+            if a is None or b is None or (a < 0) == (b < 0):
+                continue
+            # f_Bc_W: on body B.  A the pad: the box (B) gets it.
+            terms.append((a, 1.0) if a >= 0 else (b, -1.0))
+            terms.append(([0.0, 0.0, 0.0, *info.contact_force().tolist()],
+                          info.contact_point().tolist()))
         out = np.zeros(12)
         if not terms:
             output.SetFromVector(out)
             return
-        for i, sign, (mx, my, mz, fx, fy, fz), (cx, cy, cz) in terms:
+        for n in range(0, len(terms), 2):
+            (i, sign), ((mx, my, mz, fx, fy, fz), (cx, cy, cz)) = \
+                terms[n], terms[n + 1]
             total = totals[i]
             if total is None:
                 total = totals[i] = [0.0] * 6
@@ -122,12 +115,12 @@ class PadWrenchSensor(LeafSystem):
             if total is None:
                 continue
             fid, X_BF = self._pads[i]
-            X = poses.value(fid).multiply(X_BF)
+            X = (poses.value(fid) @ X_BF).GetAsMatrix34()      # [R | p]
             mx, my, mz, fx, fy, fz = total
-            px, py, pz = X.translation().tolist()
+            px, py, pz = X[:, 3].tolist()
             m = np.array([mx - (py * fz - pz * fy), my - (pz * fx - px * fz),
                           mz - (px * fy - py * fx)])
-            Rt = X.rotation().matrix().T
+            Rt = X[:, :3].T
             out[6 * i:6 * i + 3] = Rt @ m
             out[6 * i + 3:6 * i + 6] = Rt @ np.array([fx, fy, fz])
         output.SetFromVector(out)
