@@ -5,15 +5,13 @@ import numpy.testing as npt
 import pytest
 
 from pydrake.common import RandomGenerator
-from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import (FixedOffsetFrame, RevoluteJoint,
                                     SpatialInertia)
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import (ConstantValueSource,
-                                        ConstantVectorSource)
+from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_handover.scenario import (MocapConfig, ScenarioError,
                                      load_scenario)
@@ -56,11 +54,13 @@ class _MocapRig:
         plant, box, frames = _box_plant()
         builder = DiagramBuilder()
         self.mocap = builder.AddSystem(Mocap(config, box, frames))
-        poses = builder.AddSystem(ConstantValueSource(
-            AbstractValue.Make([RigidTransform(), X_WB])))
-        assert box.index() == 1
-        builder.Connect(poses.get_output_port(0),
-                        self.mocap.GetInputPort("body_poses"))
+        # The plant's state with the box held at X_WB.
+        plant_context = plant.CreateDefaultContext()
+        plant.SetFreeBodyPose(plant_context, box, X_WB)
+        state = builder.AddSystem(ConstantVectorSource(
+            plant.GetPositionsAndVelocities(plant_context)))
+        builder.Connect(state.get_output_port(0),
+                        self.mocap.GetInputPort("state"))
         if pads is not None:
             src = builder.AddSystem(ConstantVectorSource(np.asarray(pads)))
             builder.Connect(src.get_output_port(0),

@@ -316,7 +316,7 @@ def test_rotation_of_quaternion_is_the_plants_to_the_bit():
     from pydrake.common.eigen_geometry import Quaternion
     from pydrake.math import RotationMatrix
     from pydrake.multibody.plant import MultibodyPlant
-    from drake_handover.systems.operator import rotation_of_quaternion
+    from drake_handover.free_body import rotation_of_quaternion
     plant = MultibodyPlant(0.001)
     box = plant.AddRigidBody(
         "box", SpatialInertia.SolidBoxWithMass(MASS, *SIZE))

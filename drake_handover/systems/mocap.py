@@ -30,11 +30,10 @@ import math
 import numpy as np
 
 from pydrake.common import RandomDistribution
-from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform
 from pydrake.systems.framework import EventStatus, LeafSystem
 from pydrake.systems.primitives import RandomSource
 
+from drake_handover.free_body import rotation_of_quaternion
 from drake_handover.rotation import exp_rotation
 from drake_handover.scenario import MocapConfig
 
@@ -51,7 +50,8 @@ class Mocap(LeafSystem):
     """The mocap: grab points of the box from two noisy markers.
 
     Input ports:
-      body_poses     plant.get_body_poses_output_port() (the true box pose)
+      state          plant.get_state_output_port() (the true box pose: the
+                     box's floating positions)
       pad_positions  (6) the pads' [left xyz, right xyz] in the world, for
                      occlusion (e.g. PadForwardKinematics); unconnected: no
                      end-effector ever occludes
@@ -69,14 +69,19 @@ class Mocap(LeafSystem):
         if len(grab_frames) != 2:
             raise ValueError(f"grab_frames has {len(grab_frames)} entries; "
                              "allowed: exactly 2 (left, right)")
+        if not box_body.is_floating_base_body():
+            raise ValueError(f"body {box_body.name()!r} is not a free body; "
+                             "allowed: a floating base body")
         self._config = config
-        self._box_index = box_body.index()
+        plant = box_body.GetParentPlant()
+        # The box's [quaternion wxyz, p_WB] in the plant's state [q, v].
+        self._q_start = box_body.floating_positions_start()
         self._period = 1.0 / config.rate_hz
         offset = config.marker_offset
         self._p_BM = []    # marker positions in the box frame
         self._n_B = []     # face normals in the box frame
         for frame in grab_frames:
-            if frame.body().index() != self._box_index:
+            if frame.body().index() != box_body.index():
                 raise ValueError(f"grab frame {frame.name()!r} is not on "
                                  f"body {box_body.name()!r}")
             X_BG = frame.GetFixedPoseInBodyFrame()
@@ -89,8 +94,8 @@ class Mocap(LeafSystem):
         self._latency_samples = int(round(config.latency_s * config.rate_hz))
         self._slots = self._latency_samples + 1
 
-        self._poses_port = self.DeclareAbstractInputPort(
-            "body_poses", AbstractValue.Make([RigidTransform()]))
+        self._state_port = self.DeclareVectorInputPort(
+            "state", plant.num_multibody_states())
         self._pads_port = self.DeclareVectorInputPort("pad_positions", 6)
         self._noise_port = self.DeclareVectorInputPort(
             "noise", NUM_GAUSSIAN, RandomDistribution.kGaussian)
@@ -132,7 +137,7 @@ class Mocap(LeafSystem):
         return self._latency_samples
 
     # ------------------------------------------------------------ sampling
-    def true_markers(self, X_WB: RigidTransform) -> np.ndarray:
+    def true_markers(self, X_WB) -> np.ndarray:
         """The two markers' true positions (2, 3) for box pose X_WB."""
         return X_WB.translation() + self._P_BM @ X_WB.rotation().matrix().T
 
@@ -141,9 +146,10 @@ class Mocap(LeafSystem):
         Plain floats where numpy would only add calls; the products with
         rotations stay numpy's (the same bits as ever)."""
         c = self._config
-        X_WB = self._poses_port.Eval(context)[self._box_index]
-        R_WB = X_WB.rotation().matrix()
-        markers = (X_WB.translation() + self._P_BM @ R_WB.T).tolist()
+        x = self._state_port.Eval(context)
+        i = self._q_start
+        R_WB = np.array(rotation_of_quaternion(*x[i:i + 4].tolist()))
+        markers = (x[i + 4:i + 7] + self._P_BM @ R_WB.T).tolist()
         w = self._noise_port.Eval(context)
         u = self._uniform_port.Eval(context).tolist()
         # occluded[i]: a pad within the radius of marker i.
@@ -224,7 +230,7 @@ class Mocap(LeafSystem):
 
 def add_mocap(builder, config: MocapConfig, plant, box_body, grab_frames,
               name: str = "mocap") -> Mocap:
-    """Add the mocap wired to `plant.get_body_poses_output_port()`, plus its
+    """Add the mocap wired to `plant.get_state_output_port()`, plus its
     two RandomSources (Gaussian and uniform, at the mocap's period).  Connect
     `pad_positions` yourself (e.g. from PadForwardKinematics)."""
     mocap = builder.AddSystem(Mocap(config, box_body, grab_frames))
@@ -237,6 +243,6 @@ def add_mocap(builder, config: MocapConfig, plant, box_body, grab_frames,
     unif.set_name(f"{name}_uniform")
     builder.Connect(gauss.get_output_port(0), mocap.GetInputPort("noise"))
     builder.Connect(unif.get_output_port(0), mocap.GetInputPort("uniform"))
-    builder.Connect(plant.get_body_poses_output_port(),
-                    mocap.GetInputPort("body_poses"))
+    builder.Connect(plant.get_state_output_port(),
+                    mocap.GetInputPort("state"))
     return mocap

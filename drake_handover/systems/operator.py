@@ -41,6 +41,7 @@ from pydrake.systems.framework import (EventStatus, LeafSystem,
                                        ValueProducer)
 from pydrake.systems.primitives import RandomSource
 
+from drake_handover.free_body import rotation_of_quaternion
 from drake_handover.hand_path import HandPath, num_draws, withdrawal
 from drake_handover.rotation import rotation_log
 from drake_handover.scenario import OperatorConfig
@@ -52,21 +53,6 @@ _RELEASED, _T_RELEASE, _BELOW_SINCE, _P_RELEASE, _YAW_RELEASE = 0, 1, 2, 3, 6
 _LATCHED = 7
 # The release check's usual answer, made once.
 _DID_NOTHING = EventStatus.DidNothing()
-
-
-def rotation_of_quaternion(w, x, y, z) -> list:
-    """The rows of the rotation of quaternion (w, x, y, z), as Drake's
-    `RotationMatrix(Quaternion)` (and so a MultibodyPlant's free-body pose)
-    computes them, to the bit: 2 / |q|^2 with the squared norm summed as
-    (x^2 + z^2) + (y^2 + w^2), then the products of the scaled parts."""
-    s = 2.0 / ((x * x + z * z) + (y * y + w * w))
-    sx, sy, sz = s * x, s * y, s * z
-    swx, swy, swz = sx * w, sy * w, sz * w
-    sxx, sxy, sxz = sx * x, sy * x, sz * x
-    syy, syz, szz = sy * y, sz * y, sz * z
-    return [[1.0 - syy - szz, sxy - swz, sxz + swy],
-            [sxy + swz, 1.0 - sxx - szz, syz - swx],
-            [sxz - swy, syz + swx, 1.0 - sxx - syy]]
 
 
 class _Latched:
