@@ -329,18 +329,15 @@ class Operator(LeafSystem):
 
     def _push_wrench(self, context, x):
         """[0; the pushes acting now] (6) after the release; None: none."""
-        pushes = self._config.pushes
-        if not pushes:
-            return None
         since = context.get_time() - x[_T_RELEASE]
-        acting = [i for i, push in enumerate(pushes)
-                  if push.time_s <= since < push.time_s + push.duration_s]
-        if not acting:
+        total = None
+        for i, push in enumerate(self._config.pushes):
+            if push.time_s <= since < push.time_s + push.duration_s:
+                if total is None:
+                    total = np.zeros(3)
+                total += push_force(push, self._latched(x).azimuths[i])
+        if total is None:
             return None
-        azimuths = self._latched(x).azimuths
-        total = np.zeros(3)
-        for i in acting:
-            total += push_force(pushes[i], azimuths[i])
         w = np.zeros(6)
         w[3:] = total
         return w
@@ -389,7 +386,7 @@ class Operator(LeafSystem):
         x = context.get_discrete_state(self._state).get_value()
         if x[_RELEASED] > 0.5:
             # The hand applies nothing after letting go; only the pushes.
-            w = self._push_wrench(context, x)
+            w = self._push_wrench(context, x) if self._config.pushes else None
             if w is None:
                 output.set_value(self._no_force)
                 return
