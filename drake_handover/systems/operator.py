@@ -23,9 +23,9 @@ once the robots hold it; it does not model the person.  Our model:
   from one more U(0, 1) draw of `path_draws` (same seed, same direction).
 
 Seeded variation: the path's U(0, 1) draws come from the random input port
-`path_draws` and are latched at initialization (with the start pose, as the
-hand path itself), so `SetRandomContext(context,
-RandomGenerator(seed))` on the diagram fixes the path (use `add_operator`).
+`path_draws` and are latched at initialization, together with the box's
+start pose, so `SetRandomContext(context, RandomGenerator(seed))` on the
+diagram fixes the path (use `add_operator`).
 """
 
 import math
