@@ -25,15 +25,15 @@ All random draws come from the random input ports `noise` (Gaussian) and
 RandomGenerator(seed))` fixes them (use `add_mocap`).
 """
 
+import math
 
 import numpy as np
 
 from pydrake.common import RandomDistribution
-from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform
 from pydrake.systems.framework import EventStatus, LeafSystem
 from pydrake.systems.primitives import RandomSource
 
+from drake_handover.free_body import rotation_of_quaternion
 from drake_handover.rotation import exp_rotation
 from drake_handover.scenario import MocapConfig
 
@@ -50,7 +50,8 @@ class Mocap(LeafSystem):
     """The mocap: grab points of the box from two noisy markers.
 
     Input ports:
-      body_poses     plant.get_body_poses_output_port() (the true box pose)
+      state          plant.get_state_output_port() (the true box pose: the
+                     box's floating positions)
       pad_positions  (6) the pads' [left xyz, right xyz] in the world, for
                      occlusion (e.g. PadForwardKinematics); unconnected: no
                      end-effector ever occludes
@@ -68,14 +69,19 @@ class Mocap(LeafSystem):
         if len(grab_frames) != 2:
             raise ValueError(f"grab_frames has {len(grab_frames)} entries; "
                              "allowed: exactly 2 (left, right)")
+        if not box_body.is_floating_base_body():
+            raise ValueError(f"body {box_body.name()!r} is not a free body; "
+                             "allowed: a floating base body")
         self._config = config
-        self._box_index = box_body.index()
+        plant = box_body.GetParentPlant()
+        # The box's [quaternion wxyz, p_WB] in the plant's state [q, v].
+        self._q_start = box_body.floating_positions_start()
         self._period = 1.0 / config.rate_hz
         offset = config.marker_offset
         self._p_BM = []    # marker positions in the box frame
         self._n_B = []     # face normals in the box frame
         for frame in grab_frames:
-            if frame.body().index() != self._box_index:
+            if frame.body().index() != box_body.index():
                 raise ValueError(f"grab frame {frame.name()!r} is not on "
                                  f"body {box_body.name()!r}")
             X_BG = frame.GetFixedPoseInBodyFrame()
@@ -88,21 +94,21 @@ class Mocap(LeafSystem):
         self._latency_samples = int(round(config.latency_s * config.rate_hz))
         self._slots = self._latency_samples + 1
 
-        self._poses_port = self.DeclareAbstractInputPort(
-            "body_poses", AbstractValue.Make([RigidTransform()]))
+        self._state_port = self.DeclareVectorInputPort(
+            "state", plant.num_multibody_states())
         self._pads_port = self.DeclareVectorInputPort("pad_positions", 6)
         self._noise_port = self.DeclareVectorInputPort(
             "noise", NUM_GAUSSIAN, RandomDistribution.kGaussian)
         self._uniform_port = self.DeclareVectorInputPort(
             "uniform", NUM_UNIFORM, RandomDistribution.kUniform)
 
-        # A ring of samples, oldest first; the output is the oldest.
-        self._buffer = self.DeclareDiscreteState(self._slots * _SAMPLE)
-        # 1 while the newest sample is the provisional one taken at
+        # A ring of samples, oldest first (the output is the oldest), then a
+        # flag: 1 while the newest sample is the provisional one taken at
         # initialization; the periodic sample at that same instant (t = 0)
         # replaces it instead of shifting the ring, so that the latency stays
-        # exactly `latency_samples`.
-        self._provisional = self.DeclareDiscreteState(1)
+        # exactly `latency_samples`.  One group: one read per sample.
+        self._ring_size = self._slots * _SAMPLE
+        self._buffer = self.DeclareDiscreteState(self._ring_size + 1)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         # Offset 0, like the RandomSources, so that both fire at exactly the
         # same times and each sample reads a fresh draw.
@@ -131,39 +137,46 @@ class Mocap(LeafSystem):
         return self._latency_samples
 
     # ------------------------------------------------------------ sampling
-    def true_markers(self, X_WB: RigidTransform) -> np.ndarray:
+    def true_markers(self, X_WB) -> np.ndarray:
         """The two markers' true positions (2, 3) for box pose X_WB."""
         return X_WB.translation() + self._P_BM @ X_WB.rotation().matrix().T
 
-    def _take_sample(self, context, previous: np.ndarray) -> np.ndarray:
-        """One new sample; `previous` is the latest sample (held on a drop)."""
+    def _take_sample(self, context, previous: np.ndarray) -> list:
+        """One new sample; `previous` is the latest sample (held on a drop).
+        Plain floats where numpy would only add calls; the products with
+        rotations stay numpy's (the same bits as ever)."""
         c = self._config
-        X_WB = self._poses_port.Eval(context)[self._box_index]
-        R_WB = X_WB.rotation().matrix()
-        markers = X_WB.translation() + self._P_BM @ R_WB.T
-        w = np.asarray(self._noise_port.Eval(context))
+        x = self._state_port.Eval(context)
+        i = self._q_start
+        R_WB = np.array(rotation_of_quaternion(*x[i:i + 4].tolist()))
+        markers = (x[i + 4:i + 7] + self._P_BM @ R_WB.T).tolist()
+        w = self._noise_port.Eval(context)
         u = self._uniform_port.Eval(context).tolist()
+        # occluded[i]: a pad within the radius of marker i.
+        occluded = [False, False]
         if self._pads_port.HasValue(context):
-            pads = np.asarray(self._pads_port.Eval(context)).reshape(2, 3)
-            # occluded[i]: a pad within the radius of marker i.
-            gaps = pads[np.newaxis, :, :] - markers[:, np.newaxis, :]
-            occluded = (np.sqrt((gaps * gaps).sum(axis=2))
-                        < c.occlusion_radius).any(axis=1).tolist()
-        else:
-            occluded = [False, False]
+            pads = self._pads_port.Eval(context).tolist()
+            radius = c.occlusion_radius
+            for i, (mx, my, mz) in enumerate(markers):
+                for k in (0, 3):
+                    dx, dy, dz = (pads[k] - mx, pads[k + 1] - my,
+                                  pads[k + 2] - mz)
+                    if math.sqrt(dx * dx + dy * dy + dz * dz) < radius:
+                        occluded[i] = True
         if c.orientation_noise_std > 0.0:
             R_meas = (exp_rotation(c.orientation_noise_std
-                                            * w[12:15]) @ R_WB)
+                                   * w[12:15]) @ R_WB)
         else:
             R_meas = R_WB               # exp(0) = I exactly
-        measured = markers + c.noise_std * w[:6].reshape(2, 3)
-        offsets = c.marker_offset * (self._N_B @ R_meas.T)   # offset R~ n_i
-        sample = previous.copy()
+        noise = w[:6].tolist()
+        std = c.noise_std
+        offsets = (c.marker_offset * (self._N_B @ R_meas.T)).tolist()
+        sample = previous.tolist()
         for i in range(2):
             if occluded[i] and u[i] < c.occlusion_probability:
                 sample[_VALID + i] = 0.0
                 continue
-            m = measured[i]
+            m = [markers[i][k] + std * noise[3 * i + k] for k in range(3)]
             p_out = c.outlier_probability
             if occluded[i]:
                 p_out += c.occlusion_outlier_probability
@@ -172,34 +185,35 @@ class Mocap(LeafSystem):
                 norm = np.linalg.norm(direction)
                 direction = (direction / norm if norm > 1e-12
                              else np.array([1.0, 0.0, 0.0]))
-                m = m + c.outlier_magnitude * direction
+                m = (np.array(m) + c.outlier_magnitude * direction).tolist()
             sample[_MARKERS + 3 * i:_MARKERS + 3 * i + 3] = m
-            sample[_GRAB + 3 * i:_GRAB + 3 * i + 3] = m + offsets[i]
+            sample[_GRAB + 3 * i:_GRAB + 3 * i + 3] = [
+                m[k] + offsets[i][k] for k in range(3)]
             sample[_VALID + i] = 1.0
         return sample
 
     def _initialize(self, context, discrete_state):
-        sample = self._take_sample(context, np.zeros(_SAMPLE))
+        sample = np.array(self._take_sample(context, np.zeros(_SAMPLE)))
         older = sample.copy()
         older[_VALID:_VALID + 2] = 0.0
         ring = np.tile(older, self._slots)
         ring[-_SAMPLE:] = sample
-        discrete_state.set_value(self._buffer, ring)
-        discrete_state.set_value(self._provisional, [1.0])
+        discrete_state.set_value(self._buffer, np.append(ring, 1.0))
         return EventStatus.Succeeded()
 
     def _sample_event(self, context, discrete_state):
-        ring = context.get_discrete_state(self._buffer).get_value()
-        if context.get_discrete_state(self._provisional).get_value()[0] > 0.5:
-            previous = (ring[-2 * _SAMPLE:-_SAMPLE] if self._slots > 1
+        x = context.get_discrete_state(self._buffer).get_value()
+        n = self._ring_size
+        if x[n] > 0.5:
+            # The provisional sample of t = 0 is replaced, not shifted.
+            previous = (x[n - 2 * _SAMPLE:n - _SAMPLE] if self._slots > 1
                         else np.zeros(_SAMPLE))
             sample = self._take_sample(context, previous)
-            new_ring = np.concatenate([ring[:-_SAMPLE], sample])
-            discrete_state.set_value(self._provisional, [0.0])
+            new = np.concatenate([x[:n - _SAMPLE], sample, [0.0]])
         else:
-            sample = self._take_sample(context, ring[-_SAMPLE:])
-            new_ring = np.concatenate([ring[_SAMPLE:], sample])
-        discrete_state.set_value(self._buffer, new_ring)
+            sample = self._take_sample(context, x[n - _SAMPLE:n])
+            new = np.concatenate([x[_SAMPLE:n], sample, [0.0]])
+        discrete_state.set_value(self._buffer, new)
         return EventStatus.Succeeded()
 
     # -------------------------------------------------------------- outputs
@@ -216,7 +230,7 @@ class Mocap(LeafSystem):
 
 def add_mocap(builder, config: MocapConfig, plant, box_body, grab_frames,
               name: str = "mocap") -> Mocap:
-    """Add the mocap wired to `plant.get_body_poses_output_port()`, plus its
+    """Add the mocap wired to `plant.get_state_output_port()`, plus its
     two RandomSources (Gaussian and uniform, at the mocap's period).  Connect
     `pad_positions` yourself (e.g. from PadForwardKinematics)."""
     mocap = builder.AddSystem(Mocap(config, box_body, grab_frames))
@@ -229,6 +243,6 @@ def add_mocap(builder, config: MocapConfig, plant, box_body, grab_frames,
     unif.set_name(f"{name}_uniform")
     builder.Connect(gauss.get_output_port(0), mocap.GetInputPort("noise"))
     builder.Connect(unif.get_output_port(0), mocap.GetInputPort("uniform"))
-    builder.Connect(plant.get_body_poses_output_port(),
-                    mocap.GetInputPort("body_poses"))
+    builder.Connect(plant.get_state_output_port(),
+                    mocap.GetInputPort("state"))
     return mocap
