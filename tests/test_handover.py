@@ -197,10 +197,15 @@ def test_supervisor_carries_places_then_commands_the_release():
     sup, ctx, fix = _supervisor()
     sim = Simulator(sup, ctx)
     sim.AdvanceTo(0.1)
+    enabled = sup.GetOutputPort("planner_enabled")
+    assert enabled.Eval(ctx)[0] == 1.0        # the planner is read
     fix("mode", [1.0])
     sim.AdvanceTo(0.1005)
     t_switch = sup.switch_time(ctx)
     assert sup.GetOutputPort("phase").Eval(ctx)[0] == Phase.CONTACT
+    assert enabled.Eval(ctx)[0] == 0.0        # and never again
+    # The pad references no longer read the planner's.
+    fix("planner_pad_positions", np.full(6, np.nan))
     mid = STANDOFF_PADS.reshape(2, 3).mean(axis=0)
     x = sup.GetOutputPort("desired_object_state").Eval(ctx)
     np.testing.assert_allclose(x[:3], mid)

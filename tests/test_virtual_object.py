@@ -330,6 +330,31 @@ def test_planner_rides_through_a_mocap_dropout_without_a_jump():
     assert np.linalg.norm(np.asarray(est[:3]) - box) < 0.02
 
 
+def test_a_disabled_planner_holds_its_state_and_resumes_when_enabled():
+    planner, ctx, scenario = _planner_and_context()
+    planner.ExecuteInitializationEvents(ctx)
+    box = np.array([0.62, 0.0, 0.72])
+    half = np.array([0.0, 0.2, 0.0])
+    planner.GetInputPort("grab_points").FixValue(
+        ctx, np.concatenate([box + half, box - half]))
+    planner.GetInputPort("valid").FixValue(ctx, [1.0, 1.0])
+    enabled = planner.GetInputPort("enabled")
+    enabled.FixValue(ctx, [1.0])
+    _advance(planner, ctx, 20)
+    held = ctx.get_discrete_state().Clone()
+    enabled.FixValue(ctx, [0.0])
+    _advance(planner, ctx, 20)
+    for i in range(held.num_groups()):
+        assert_allclose(ctx.get_discrete_state(i).get_value(),
+                        held.get_vector(i).get_value(), atol=0)
+    enabled.FixValue(ctx, [1.0])
+    _advance(planner, ctx, 1)
+    assert not np.array_equal(
+        ctx.get_discrete_state(planner.num_discrete_state_groups() - 1
+                               ).get_value(),
+        held.get_vector(held.num_groups() - 1).get_value())
+
+
 def test_tanh_gamma_keeps_the_virtual_object_from_reversing():
     """gamma ||r|| grows monotonically with ||r|| for tanh (the virtual
     object only ever retreats with an approaching object), not for exp."""

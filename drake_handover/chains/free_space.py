@@ -150,6 +150,9 @@ def add_free_space_chain(builder: DiagramBuilder, world, scenario: Scenario,
                         supervisor.GetInputPort("grab_points"))
         builder.Connect(planner.GetOutputPort("object_estimate"),
                         supervisor.GetInputPort("object_estimate"))
+        # Nothing reads the planner after the closing: it stops there.
+        builder.Connect(supervisor.GetOutputPort("planner_enabled"),
+                        planner.GetInputPort("enabled"))
         references = supervisor
     for name in _REFERENCES:
         builder.Connect(references.GetOutputPort(name), ik.GetInputPort(name))

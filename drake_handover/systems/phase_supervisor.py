@@ -21,6 +21,8 @@ Outputs
   decision (1)              -> selector (`phases.decision_override`)
   phase (1)                 `phases.Phase`: 0 approach, 1 closing,
                             2 contact, 3 retreat
+  planner_enabled (1)       1 while the planner is read (approach and
+                            closing), else 0 -> the planner's `enabled`
 Discrete state: one vector (NaN until set) of phase, t_near, t_slow,
   t_close, t_switch, t_release, t_exit, t_reclose, t_reentry (s), p0 (3, m),
   p_reentry (3, m), pads_release, normals_release, pads_exit, normals_exit
@@ -28,12 +30,14 @@ Discrete state: one vector (NaN until set) of phase, t_near, t_slow,
   `phases.SupervisorState` (the safe exit: its module doc).  It is unpacked
   into a SupervisorState once per change (a cache entry shared by the
   outputs), a tick evaluates only the inputs its phase reads
-  (`phases.step`), and a tick that changes nothing writes nothing.  Each
+  (`phases.step`), and a tick that changes nothing writes nothing.  Two
+  one-element groups, the phase and planner_enabled, are written when the
+  phase changes and are the state outputs of those names.  Each other
   output declares what it depends on, so that it is recomputed only when
-  that changes: the phase on the state; the decision on the state and the
-  decision input; the object reference also on the time and the measured
-  pads; the pad references (read by the IK every 5 ms) on those, the mode
-  and the planner's references.
+  that changes: the decision on the state and the decision input; the
+  object reference also on the time and the measured pads; the pad
+  references (read by the IK every 5 ms) on those, the mode and the
+  planner's references (evaluated only in the phases that read them).
 
 Layer: systems.  numpy, pydrake and `phases` only.
 """
@@ -84,6 +88,12 @@ def _unpack(x) -> SupervisorState:
            for name, (where, shape) in _SLICES.items()})
 
 
+def _planner_enabled(phase: Phase) -> float:
+    """1 while the planner's references and estimate are read (approach,
+    closing; the phases only move forward), else 0."""
+    return 1.0 if phase in (Phase.APPROACH, Phase.CLOSING) else 0.0
+
+
 class _LazyInputs:
     """One tick's `SupervisorInputs`, each port evaluated when first read
     (a tick in CONTACT reads the mode and the time, rarely the pads)."""
@@ -127,6 +137,11 @@ class PhaseSupervisor(LeafSystem):
             "grabs": self._grabs, "mean_relative": self._mean_rel,
             "planner_normals": self._plan_n}
         self._state = self.DeclareDiscreteState(_pack(SupervisorState()))
+        # The phase and whether the planner is read, as their own groups
+        # (written only when the phase changes; state outputs, no calc).
+        self._phase = self.DeclareDiscreteState([float(Phase.APPROACH)])
+        self._planner_enabled = self.DeclareDiscreteState(
+            [_planner_enabled(Phase.APPROACH)])
         self._memo = None             # (state bytes, _calc_unpacked's value)
         self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0,
                                                 self._update)
@@ -164,10 +179,8 @@ class PhaseSupervisor(LeafSystem):
         self.DeclareVectorOutputPort(
             "decision", 1, self._calc_decision,
             prerequisites_of_calc={state, ticket(self._decision)})
-        self.DeclareVectorOutputPort(
-            "phase", 1,
-            lambda c, o: o.SetAtIndex(0, self._value(c)[0]),
-            prerequisites_of_calc={state})
+        self.DeclareStateOutputPort("phase", self._phase)
+        self.DeclareStateOutputPort("planner_enabled", self._planner_enabled)
 
     @property
     def params(self) -> PhaseParams:
@@ -206,13 +219,19 @@ class PhaseSupervisor(LeafSystem):
         new = phases.step(state, _LazyInputs(self, context), self._p)
         if new is not state:
             discrete_state.set_value(self._state, _pack(new))
+            if new.phase != state.phase:
+                discrete_state.set_value(self._phase, [float(new.phase)])
+                discrete_state.set_value(self._planner_enabled,
+                                         [_planner_enabled(new.phase)])
 
     # -- outputs ----------------------------------------------------------
     def _calc_references(self, context, value) -> None:
-        planner = tuple(self._rows(port, context) for port in
-                        (self._plan_p, self._plan_v, self._plan_n))
+        state = self.state(context)
+        planner = (tuple(self._rows(port, context) for port in
+                         (self._plan_p, self._plan_v, self._plan_n))
+                   if _planner_enabled(state.phase) else None)
         refs = phases.pad_references(
-            self.state(context), context.get_time(), self._mode_on(context),
+            state, context.get_time(), self._mode_on(context),
             planner, self._rows(self._pads, context),
             self._rows(self._normals, context), self._p)
         value.set_value(np.array([r.reshape(-1) for r in refs]))

@@ -26,7 +26,11 @@ Each period (`planner.period_s`, from `planner.offset_s`) it
    normal: the pad faces its grab point).
 
 Before the first mocap sample the outputs hold the pads where they are.
-All outputs come from the discrete state (no direct feedthrough).
+All outputs come from the discrete state (no direct feedthrough).  The
+optional input `enabled` gates the update: while it is connected and
+< 0.5 a tick does nothing and the state (and so every output) holds (the
+hand-over: once the phase supervisor has left the approach and the
+closing, which never come back, nothing reads the planner).
 
 Discrete state: one internal vector (read and written once a tick) of
 filter_mean (9: rows p, v, a), filter_covariance (9), filter_since_sample
@@ -89,6 +93,7 @@ class VirtualObjectPlanner(LeafSystem):
       grab_points   (6)  mocap's measured [grab_left xyz, grab_right xyz]
       valid         (2)  1 where that grab point's latest sample is valid
       robot_state   (28) [q_l, q_r, v_l, v_r]
+      enabled       (1)  optional: < 0.5 holds the state (module doc)
     Outputs (from state):
       desired_pad_positions      (6)  x_i^v (standoff and opening included)
       desired_pad_velocities     (6)  xd_i^v = xd^v
@@ -141,6 +146,7 @@ class VirtualObjectPlanner(LeafSystem):
         self._valid_in = self.DeclareVectorInputPort("valid", 2)
         self._state_in = self.DeclareVectorInputPort(
             "robot_state", plant.num_multibody_states())
+        self._enabled_in = self.DeclareVectorInputPort("enabled", 1)
         self._internal = self.DeclareDiscreteState(_INTERNAL_SIZE)
         self._groups = {name: self.DeclareDiscreteState(size)
                         for name, size in _OUTPUTS}
@@ -225,6 +231,9 @@ class VirtualObjectPlanner(LeafSystem):
                                  self._vo.position)
 
     def _update(self, context, discrete_state):
+        enabled = self._enabled_in
+        if enabled.HasValue(context) and enabled.Eval(context)[0] < 0.5:
+            return                    # (the update starts from the state)
         x = context.get_discrete_state(self._internal).get_value()
         self._load(x)
         g = self._grab_in.Eval(context)
