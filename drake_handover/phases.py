@@ -72,7 +72,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drake_handover.trajectories import (ObjectTimeline, min_jerk,
-                                         object_trajectory)
+                                         object_state, object_trajectory)
 
 # The decision value the distance baselines read as "far": the release.
 FAR_DECISION = 1.0e3
@@ -395,6 +395,13 @@ def exit_references(state: SupervisorState, t: float, p: PhaseParams):
     return (state.pads_exit + s * move, (ds / p.regrasp_close_s) * move, n)
 
 
+def plain_timeline(state: SupervisorState) -> bool:
+    """The object reference is the object timeline itself: after the
+    switch, with no safe exit latched and no re-entry."""
+    return (not math.isnan(state.t_switch) and math.isnan(state.t_exit)
+            and math.isnan(state.t_reentry))
+
+
 def object_reference(state: SupervisorState, t: float, pads,
                      p: PhaseParams, timeline=None) -> np.ndarray:
     """[p, v, a] (9) of the desired object centre (eq. 26's x_d): before
@@ -402,20 +409,21 @@ def object_reference(state: SupervisorState, t: float, pads,
     object timeline, blended in from `p_reentry` after a re-entry.
     `timeline`: `p.object_timeline(state.p0)` if the caller has it."""
     if math.isnan(state.t_switch) or not math.isnan(state.t_exit):
-        pads = np.asarray(pads).reshape(2, 3)
-        out = np.zeros(9)
-        out[:3] = (pads[0] + pads[1]) * 0.5      # the midpoint
-        return out
+        # The midpoint, at rest (on Python floats: this runs every tick).
+        a = np.asarray(pads, float).reshape(6).tolist()
+        return np.array([(a[0] + a[3]) * 0.5, (a[1] + a[4]) * 0.5,
+                         (a[2] + a[5]) * 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     if timeline is None:
         timeline = p.object_timeline(state.p0)
+    if plain_timeline(state):
+        return np.array(object_state(timeline, t - state.t_switch))
     pos, vel, acc = object_trajectory(timeline, t - state.t_switch)
-    if not math.isnan(state.t_reentry):
-        T = p.regrasp_blend_s
-        s, ds, dds = min_jerk((t - state.t_reentry) / T)
-        ds, dds = ds / T, dds / T ** 2
-        d = pos - state.p_reentry
-        pos, vel, acc = (state.p_reentry + s * d, s * vel + ds * d,
-                         s * acc + 2.0 * ds * vel + dds * d)
+    T = p.regrasp_blend_s
+    s, ds, dds = min_jerk((t - state.t_reentry) / T)
+    ds, dds = ds / T, dds / T ** 2
+    d = pos - state.p_reentry
+    pos, vel, acc = (state.p_reentry + s * d, s * vel + ds * d,
+                     s * acc + 2.0 * ds * vel + dds * d)
     return np.concatenate([pos, vel, acc])
 
 

@@ -11,6 +11,8 @@
       since the switch), positions in m, world frame;
   object_trajectory(timeline, t) -> (p, v, a) (3 each) of the timeline with
       minimum-jerk segments (the hand-over's supervisor);
+      object_state(timeline, t) -> the same as one list [p, v, a] of 9
+      Python floats (it runs every control step: no numpy on 3-vectors);
   ObjectTimeline.knots(t_end) -> (breaks, samples) of the same waypoints,
       for a rest-to-rest cubic Hermite spline (the hold job).
 """
@@ -74,9 +76,15 @@ class ObjectTimeline:
 
     @cached_property
     def _moves(self):
-        """segments() with each move's displacement, built once (the
-        timeline is frozen; object_trajectory runs every control step)."""
-        return tuple((t0, T, a, b - a) for t0, T, a, b in self.segments())
+        """segments() with each move's start and displacement as lists of
+        Python floats, built once (the timeline is frozen;
+        object_state runs every control step)."""
+        return tuple((t0, T, a.tolist(), (b - a).tolist())
+                     for t0, T, a, b in self.segments())
+
+    @cached_property
+    def _start(self) -> list:
+        return np.asarray(self.start, float).tolist()
 
     def knots(self, t_end: float):
         """(breaks (7), samples (3 x 7)): the waypoints at the moves' ends,
@@ -93,13 +101,21 @@ class ObjectTimeline:
 def object_trajectory(timeline: ObjectTimeline, t: float):
     """(p, v, a) of the desired object centre at time t: the timeline's
     moves as minimum-jerk segments."""
+    x = np.array(object_state(timeline, t))
+    return x[0:3], x[3:6], x[6:9]
+
+
+def object_state(timeline: ObjectTimeline, t: float) -> list:
+    """`object_trajectory` as one list [p, v, a] of 9 Python floats."""
     current = None                    # the last move that has started
     for move in timeline._moves:
         if t < move[0]:
             break
         current = move
     if current is None:
-        return np.array(timeline.start, float), np.zeros(3), np.zeros(3)
-    start, duration, a, move = current
+        return timeline._start + [0.0] * 6
+    start, duration, a, (mx, my, mz) = current
     s, ds, dds = min_jerk((t - start) / duration)
-    return a + s * move, ds / duration * move, dds / duration ** 2 * move
+    dv, da = ds / duration, dds / duration ** 2
+    return [a[0] + s * mx, a[1] + s * my, a[2] + s * mz,
+            dv * mx, dv * my, dv * mz, da * mx, da * my, da * mz]

@@ -203,6 +203,7 @@ class CentralizedIk(LeafSystem):
                              np.zeros(6), [0.0]])
         self._state = self.DeclareDiscreteState(x0)
         self._desired = np.empty(2 * n)     # desired_state's scratch
+        self._desired_q = self._desired[:n]
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._update)
         dep = {self.discrete_state_ticket(self._state)}
@@ -249,9 +250,9 @@ class CentralizedIk(LeafSystem):
 
     def _calc_desired_state(self, context, output: BasicVector) -> None:
         n = self._n
-        x = self._x(context)
+        x = context.get_discrete_state(self._state).value()
         out = self._desired
-        self._q_at(x, context.get_time(), out[:n])
+        self._q_at(x, context.get_time(), self._desired_q)
         out[n:] = x[n:2 * n]
         output.SetFromVector(out)
 

@@ -160,7 +160,7 @@ class JointImpedanceController(LeafSystem):
         return self._torque_cache.Eval(context)
 
     def _calc_actuation(self, context, output: BasicVector) -> None:
-        u = self._torques(context)
+        u = self._torque_cache.Eval(context)
         # clip(u, -limit, limit) as two ufuncs (np.clip costs several times
         # more per call).
         output.SetFromVector(np.minimum(np.maximum(u, self._neg_limits),

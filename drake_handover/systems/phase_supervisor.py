@@ -34,7 +34,7 @@ Discrete state: one vector (NaN until set) of phase, t_near, t_slow,
   one-element groups, the phase and planner_enabled, are written when the
   phase changes and are the state outputs of those names.  Each other
   output declares what it depends on, so that it is recomputed only when
-  that changes: the decision on the state and the decision input; the
+  that changes: the decision on the phase and the decision input; the
   object reference also on the time and the measured pads; the pad
   references (read by the IK every 5 ms) on those, the mode and the
   planner's references (evaluated only in the phases that read them).
@@ -54,6 +54,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 from drake_handover import phases
 from drake_handover.phases import (Phase, PhaseParams,  # noqa: F401
                                    SupervisorInputs, SupervisorState)
+from drake_handover.trajectories import object_state
 
 _TIMES = ("t_near", "t_slow", "t_close", "t_switch", "t_release", "t_exit",
           "t_reclose", "t_reentry")
@@ -148,10 +149,11 @@ class PhaseSupervisor(LeafSystem):
         state = self.discrete_state_ticket(self._state)
         ticket = lambda port: port.ticket()  # noqa: E731
         # The state as a SupervisorState (and the object timeline of its
-        # p0), unpacked once per change.
+        # p0, and whether the object reference is that timeline itself:
+        # `phases.plain_timeline`), unpacked once per change.
         self._unpacked = self.DeclareCacheEntry(
             "supervisor state", ValueProducer(
-                allocate=AbstractValue.Make((SupervisorState(), None)).Clone,
+                allocate=AbstractValue.Make((SupervisorState(), None, False)).Clone,
                 calc=self._calc_unpacked), {state})
         # The three pad references come from one phases.pad_references
         # call per change of what they read, shared by the three outputs.
@@ -178,7 +180,8 @@ class PhaseSupervisor(LeafSystem):
                                    ticket(self._pads)})
         self.DeclareVectorOutputPort(
             "decision", 1, self._calc_decision,
-            prerequisites_of_calc={state, ticket(self._decision)})
+            prerequisites_of_calc={self.discrete_state_ticket(self._phase),
+                                   ticket(self._decision)})
         self.DeclareStateOutputPort("phase", self._phase)
         self.DeclareStateOutputPort("planner_enabled", self._planner_enabled)
 
@@ -200,7 +203,7 @@ class PhaseSupervisor(LeafSystem):
             s = _unpack(x)
             timeline = (None if np.isnan(s.p0[0])
                         else self._p.object_timeline(s.p0))
-            self._memo = (key, (s, timeline))
+            self._memo = (key, (s, timeline, phases.plain_timeline(s)))
         value.set_value(self._memo[1])
 
     def state(self, context) -> SupervisorState:
@@ -227,20 +230,25 @@ class PhaseSupervisor(LeafSystem):
     # -- outputs ----------------------------------------------------------
     def _calc_references(self, context, value) -> None:
         state = self.state(context)
-        planner = (tuple(self._rows(port, context) for port in
-                         (self._plan_p, self._plan_v, self._plan_n))
+        planner = ((self._rows(self._plan_p, context),
+                    self._rows(self._plan_v, context),
+                    self._rows(self._plan_n, context))
                    if _planner_enabled(state.phase) else None)
         refs = phases.pad_references(
             state, context.get_time(), self._mode_on(context),
             planner, self._rows(self._pads, context),
             self._rows(self._normals, context), self._p)
-        value.set_value(np.array([r.reshape(-1) for r in refs]))
+        value.set_value(np.array(refs).reshape(3, 6))
 
     def _calc_pads(self, context, output: BasicVector, which: int) -> None:
         output.SetFromVector(self._refs.Eval(context)[which])
 
     def _calc_object(self, context, output: BasicVector) -> None:
-        state, timeline = self._unpacked.Eval(context)
+        state, timeline, plain = self._unpacked.Eval(context)
+        if plain:                     # (every control step in contact)
+            output.SetFromVector(object_state(
+                timeline, context.get_time() - state.t_switch))
+            return
         # The measured pads only where the reference is their midpoint.
         pads = (self._pads.Eval(context)
                 if math.isnan(state.t_switch) or not math.isnan(state.t_exit)
@@ -249,9 +257,9 @@ class PhaseSupervisor(LeafSystem):
             state, context.get_time(), pads, self._p, timeline=timeline))
 
     def _calc_decision(self, context, output: BasicVector) -> None:
-        phase = Phase(int(self._value(context)[0]))
         output.SetAtIndex(0, phases.decision_override(
-            phase, self._decision.Eval(context)[0], self._p))
+            context.get_discrete_state(self._phase).GetAtIndex(0),
+            self._decision.Eval(context)[0], self._p))
 
     # -- read-outs ---------------------------------------------------------
     def _time(self, context, name) -> float:

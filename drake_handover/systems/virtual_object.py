@@ -285,8 +285,9 @@ class VirtualObjectPlanner(LeafSystem):
         for j in range(self._substeps):
             if j:
                 f.predict(h)
-                P = [[p + h * w for p, w in zip(row, vrow)]
-                     for row, vrow in zip(P, V)]
+                (p, q), (w, u) = P, V     # (no comprehension frames)
+                P = [[p[0] + h * w[0], p[1] + h * w[1], p[2] + h * w[2]],
+                     [q[0] + h * u[0], q[1] + h * u[1], q[2] + h * u[2]]]
             (xe, xd, xa), xv, vv = f.s.tolist(), vo.xl, vo.vl
             # The opening and its rate, analytically: d extra / dt =
             # opening smoothstep'(s) d gap/dt / D, with d gap/dt from the
@@ -320,8 +321,10 @@ class VirtualObjectPlanner(LeafSystem):
         position = [x[0] + ic[0], x[1] + ic[1], x[2] + ic[2]]
         groups = self._groups
         discrete_state.set_value(self._internal, self._pack(last, axis, 1.0))
+        (ol, orr), p = offsets, position
         discrete_state.set_value(groups["desired_pad_positions"], [
-            position[k] + o[k] for o in offsets for k in range(3)])
+            p[0] + ol[0], p[1] + ol[1], p[2] + ol[2],
+            p[0] + orr[0], p[1] + orr[1], p[2] + orr[2]])
         discrete_state.set_value(groups["desired_pad_velocities"], [
             v[0] + r * ax[0], v[1] + r * ax[1], v[2] + r * ax[2],
             v[0] + -r * ax[0], v[1] + -r * ax[1], v[2] + -r * ax[2]])
