@@ -366,7 +366,9 @@ def pad_references(state: SupervisorState, t: float, mode: bool,
                    planner, pads, pad_normals, p: PhaseParams):
     """(positions, velocities, normals), each (2, 3), for the IK (u2).
     `planner`: the planner's (positions, velocities, normals) (2, 3),
-    read only in APPROACH and CLOSING (None will do in the others)."""
+    read only in APPROACH and CLOSING; `mode`, `pads`, `pad_normals` the
+    selector's and the measured ones, read only in CONTACT (None or
+    anything will do where they are not read)."""
     if state.phase == Phase.RETREAT:
         pos, vel = retreat_references(state, t, p)
         return pos, vel, state.normals_release

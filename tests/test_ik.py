@@ -109,3 +109,34 @@ def test_bad_ik_config_is_a_scenario_error():
                       "influence_distance: 0.1}")
     with pytest.raises(ScenarioError, match="ik.period_s"):
         load_scenario(scenario_text="kind: reach\nik: {period_s: 0.0}")
+
+
+def test_a_held_ik_rests_at_the_measured_posture_then_solves_from_there():
+    """`hold` (u1 drives the arms): no QP, q_d re-seeded at the measured
+    posture with v = a = 0 on every tick; released, it moves from there."""
+    ik, q0 = make_ik()
+    ctx = ik.CreateDefaultContext()
+    state = ik.GetInputPort("robot_state")
+    state.FixValue(ctx, np.concatenate([q0, np.zeros(14)]))
+    ik.GetInputPort("desired_pad_positions").FixValue(
+        ctx, [0.6, 0.3, 0.8, 0.6, -0.3, 0.8])
+    ik.GetInputPort("desired_pad_velocities").FixValue(ctx, np.zeros(6))
+    ik.GetInputPort("desired_pad_normals").FixValue(ctx, NORMALS)
+    hold = ik.GetInputPort("hold")
+    hold.FixValue(ctx, [1.0])
+    sim = Simulator(ik, ctx)
+    sim.AdvanceTo(0.05)
+    # The arms were moved by someone else: q_d follows the measurement.
+    q_moved = q0 + 0.01
+    state.FixValue(ctx, np.concatenate([q_moved, np.zeros(14)]))
+    sim.AdvanceTo(0.1 + 1e-6)
+    x = np.asarray(ik.GetOutputPort("desired_state").Eval(ctx))
+    assert_allclose(x[:14], q_moved, atol=1e-12)
+    assert_allclose(x[14:], 0.0, atol=0)
+    assert_allclose(ik.GetOutputPort("desired_acceleration").Eval(ctx), 0.0,
+                    atol=0)
+    hold.FixValue(ctx, [0.0])
+    sim.AdvanceTo(0.105 + 1e-6)                   # the next tick solved
+    x = np.asarray(ik.GetOutputPort("desired_state").Eval(ctx))
+    assert np.abs(x[14:]).max() > 1e-2            # the QP drives it again
+    assert np.abs(x[:14] - q_moved).max() < 1e-5  # from where it was held

@@ -15,6 +15,8 @@
 
 With a supervisor, its inputs `mean_relative`, `decision` and `mode` are
 left for the caller (they come from the switching); the others are wired.
+The IK's optional `hold` is left for the caller too (the hand-over: the
+selector's mode, so that no QP is solved while u1 drives the arms).
 
 Layer: chains.
 """

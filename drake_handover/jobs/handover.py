@@ -143,6 +143,7 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
     builder.Connect(switching.mode, contact.contact_mode)
     builder.Connect(supervisor.GetOutputPort("phase"), contact.armed)
     builder.Connect(switching.mode, supervisor.GetInputPort("mode"))
+    builder.Connect(switching.mode, free.ik.GetInputPort("hold"))
     builder.Connect(switching.control, world.robot_actuation)
 
     # Ground truth and logs.

@@ -27,6 +27,12 @@ benchmarks/bench_control.py).  qdd_d = (v[k] - v[k-1]) / h is the only
 acceleration consistent with that integration (optionally zeroed, see
 `IkConfig.acceleration_feedforward`).
 
+While the optional input `hold` says another controller drives the arms
+(the hand-over's contact controller u1), the QP is not solved: each tick
+re-seeds q_d at the measured posture, at rest, as at initialization, so
+the joint impedance holds the arms where they are on the tick it is
+selected again, and the next solve starts from there.
+
 The desired pad motion arrives as positions, velocities and the desired
 outward pad normals (+z of `pad_contact`); the spatial velocity handed to the
 QP is  v_d = v_ff + k_p (p_d - p(q_d)),  w_d = k_r (z(q_d) x n_d):  the
@@ -96,11 +102,20 @@ class CentralizedIk(LeafSystem):
 
     Ports (n = 14 for two arms):
       inputs
-        robot_state               (2n) measured [q, v]; read once, at
-                                  initialization, to start q_d there
+        robot_state               (2n) measured [q, v]; read at
+                                  initialization, to start q_d there,
+                                  and while held
         desired_pad_positions     (6)  [left xyz, right xyz], world
         desired_pad_velocities    (6)  feed-forward linear velocities
         desired_pad_normals       (6)  desired +z of each pad_contact, world
+        hold                      (1)  optional: > 0.5 while another
+                                  controller drives the arms (the
+                                  hand-over: the selector's mode, u1 in
+                                  charge); each tick then skips the QP and
+                                  re-seeds q_d at the measured posture with
+                                  v = a = 0, so that u2's torque is ready
+                                  (and bumpless) on the tick it is
+                                  selected again
       outputs
         desired_state             (2n) [q_d, qd_d]
         desired_acceleration      (n)  qdd_d
@@ -196,11 +211,12 @@ class CentralizedIk(LeafSystem):
         self._p_in = self.DeclareVectorInputPort("desired_pad_positions", 6)
         self._v_in = self.DeclareVectorInputPort("desired_pad_velocities", 6)
         self._n_in = self.DeclareVectorInputPort("desired_pad_normals", 6)
-        # State: q_d (n), v (n), a (n), pads at q_d (6), the time t_k of
-        # the last solve (1).  (The clearance at q_d is an output computed
-        # when read: the QP's own collision constraint does not expose it.)
-        x0 = np.concatenate([self._q_nominal, np.zeros(2 * n),
-                             np.zeros(6), [0.0]])
+        self._hold_in = self.DeclareVectorInputPort("hold", 1)
+        # State: q_d (n), v (n), a (n), the time t_k of the last solve (1).
+        # (The pads and the clearance at q_d are outputs computed when
+        # read: the QP's own collision constraint does not expose the
+        # clearance.)
+        x0 = np.concatenate([self._q_nominal, np.zeros(2 * n), [0.0]])
         self._state = self.DeclareDiscreteState(x0)
         self._desired = np.empty(2 * n)     # desired_state's scratch
         self._desired_q = self._desired[:n]
@@ -217,7 +233,8 @@ class CentralizedIk(LeafSystem):
             prerequisites_of_calc=dep)
         self.DeclareVectorOutputPort(
             "pad_positions", 6,
-            lambda c, o: o.SetFromVector(self._x(c)[3 * n:3 * n + 6]),
+            lambda c, o: o.SetFromVector(
+                self._pad_kinematics(self._x(c)[:n])[0].reshape(-1)),
             prerequisites_of_calc=dep)
         self.DeclareVectorOutputPort(
             "clearance", 1,
@@ -313,17 +330,23 @@ class CentralizedIk(LeafSystem):
 
     # -- events --------------------------------------------------------
     def _initialize(self, context, discrete_state):
-        n = self._n
-        q = np.clip(np.array(self._state_in.Eval(context)[:n]), self._q_lo,
-                    self._q_hi)
-        pads, _ = self._pad_kinematics(q)
-        discrete_state.get_mutable_vector(self._state).SetFromVector(
-            np.concatenate([q, np.zeros(2 * n), pads.reshape(-1),
-                            [context.get_time()]]))
+        """q_d at the measured posture, at rest (also each held tick)."""
+        x = np.zeros(3 * self._n + 1)
+        q = x[:self._n]
+        # clip(q, lo, hi) as two ufuncs (np.clip's per-call cost is several
+        # times theirs; this runs on every held tick).
+        np.maximum(self._state_in.Eval(context)[:self._n], self._q_lo, out=q)
+        np.minimum(q, self._q_hi, out=q)
+        x[-1] = context.get_time()
+        discrete_state.get_mutable_vector(self._state).SetFromVector(x)
 
     def _update(self, context, discrete_state):
         """Solve at the current reference q_d(t) = q_k + (t - t_k) v_k; store
         (q_d(t), v_new, t): the reference's next segment."""
+        hold = self._hold_in
+        if hold.HasValue(context) and hold.Eval(context)[0] > 0.5:
+            self._initialize(context, discrete_state)
+            return
         n = self._n
         x = self._x(context)
         v_prev = x[n:2 * n]
@@ -335,5 +358,4 @@ class CentralizedIk(LeafSystem):
         a = (v - v_prev) / self._dt if self._params.acceleration_feedforward \
             else np.zeros(n)
         discrete_state.get_mutable_vector(self._state).SetFromVector(
-            np.concatenate([q, v, a, kinematics[0].reshape(-1),
-                            [context.get_time()]]))
+            np.concatenate([q, v, a, [context.get_time()]]))

@@ -229,15 +229,21 @@ class PhaseSupervisor(LeafSystem):
 
     # -- outputs ----------------------------------------------------------
     def _calc_references(self, context, value) -> None:
+        # Each input only in the phases that read it (`pad_references`):
+        # the planner's before the contact, the measured pads in it.
         state = self.state(context)
-        planner = ((self._rows(self._plan_p, context),
-                    self._rows(self._plan_v, context),
-                    self._rows(self._plan_n, context))
-                   if _planner_enabled(state.phase) else None)
-        refs = phases.pad_references(
-            state, context.get_time(), self._mode_on(context),
-            planner, self._rows(self._pads, context),
-            self._rows(self._normals, context), self._p)
+        planner = pads = normals = None
+        mode = False
+        if _planner_enabled(state.phase):
+            planner = (self._rows(self._plan_p, context),
+                       self._rows(self._plan_v, context),
+                       self._rows(self._plan_n, context))
+        elif state.phase == Phase.CONTACT:
+            pads = self._rows(self._pads, context)
+            normals = self._rows(self._normals, context)
+            mode = self._mode_on(context)
+        refs = phases.pad_references(state, context.get_time(), mode,
+                                     planner, pads, normals, self._p)
         value.set_value(np.array(refs).reshape(3, 6))
 
     def _calc_pads(self, context, output: BasicVector, which: int) -> None:

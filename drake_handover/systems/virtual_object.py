@@ -196,21 +196,14 @@ class VirtualObjectPlanner(LeafSystem):
         self._vo.vl = x[_S_VEL].tolist()
         self._vo.al = x[_S_ACC].tolist()
 
-    def _pack(self, last, axis, started) -> np.ndarray:
-        """The internal state vector of the filter and the virtual object."""
+    def _pack(self, last, axis, started) -> list:
+        """The internal state vector of the filter and the virtual object,
+        as one list in `_INTERNAL`'s order (one conversion, no slices)."""
         f, vo = self._filter, self._vo
-        x = np.empty(_INTERNAL_SIZE)
-        x[_S_MEAN] = f.s.reshape(-1)
-        x[_S_COV] = f.P.reshape(-1)
-        x[_I_SINCE] = f.since_sample
-        x[_I_REJ] = f.rejections
-        x[_I_INIT] = 1.0 if f.initialised else 0.0
-        x[_S_VEL] = vo.vl
-        x[_S_ACC] = vo.al
-        x[_S_LAST] = last
-        x[_S_AXIS] = axis
-        x[_I_STARTED] = started
-        return x
+        return (f.s.ravel().tolist() + f.P.ravel().tolist()
+                + [f.since_sample, float(f.rejections),
+                   1.0 if f.initialised else 0.0]
+                + vo.vl + vo.al + list(last) + list(axis) + [started])
 
     # -- events --------------------------------------------------------
     def _initialize(self, context, discrete_state):
