@@ -127,7 +127,8 @@ class GammaFunction:
             s = 1.0 + k * rho
             g = 1.0 / s
             g1, g2 = -k / s**2, 2.0 * k * k / s**3
-        g = min(max(g, 0.0), 1.0)               # the authors' clip
+        # The authors' clip to [0, 1] (comparisons: min/max cost calls).
+        g = 0.0 if g < 0.0 else (1.0 if g > 1.0 else g)
         return g, g1 * rho_d, g2 * rho_d**2 + g1 * rho_dd
 
 
@@ -287,14 +288,14 @@ class VirtualObject:
         x, v = self.xl, self.vl
         total = self._coupling(x, v, offsets, pads, pad_vels, active)
         a1, a2, c = self._a1l, self._a2l, self.params.coupling
-        acc = []
+        acc = [0.0, 0.0, 0.0]
         for k in range(3):
             # y = gamma x^e and its derivatives (origin x_IC).
             y = g * r[k]
             yd = gd * r[k] + g * xd[k]
             ydd = g * xa[k] + 2.0 * gd * xd[k] + gdd * r[k]
-            acc.append(ydd - a2[k] * (v[k] - yd) - a1[k] * (x[k] - y)
-                       + c * total[k])
+            acc[k] = (ydd - a2[k] * (v[k] - yd) - a1[k] * (x[k] - y)
+                      + c * total[k])
         return acc
 
     def _coupling(self, x, v, offsets, pads, pad_vels, active):

@@ -347,12 +347,11 @@ def test_a_disabled_planner_holds_its_state_and_resumes_when_enabled():
     for i in range(held.num_groups()):
         assert_allclose(ctx.get_discrete_state(i).get_value(),
                         held.get_vector(i).get_value(), atol=0)
+    vo = planner.GetOutputPort("virtual_object")
+    before = np.array(vo.Eval(ctx))
     enabled.FixValue(ctx, [1.0])
     _advance(planner, ctx, 1)
-    assert not np.array_equal(
-        ctx.get_discrete_state(planner.num_discrete_state_groups() - 1
-                               ).get_value(),
-        held.get_vector(held.num_groups() - 1).get_value())
+    assert not np.array_equal(vo.Eval(ctx), before)     # it moves on
 
 
 def test_tanh_gamma_keeps_the_virtual_object_from_reversing():

@@ -36,10 +36,12 @@ Discrete state: one internal vector (read and written once a tick) of
 filter_mean (9: rows p, v, a), filter_covariance (9), filter_since_sample
 (1, s), filter_rejections (1), filter_initialised (1),
 virtual_object_velocity (3), virtual_object_acceleration (3), last_sample
-(6), grab_axis (3), started (1); and one group per state output:
-desired_pad_positions, desired_pad_velocities, desired_pad_normals (6
-each), gamma (1), virtual_object (3, world, m).  Before the filter has a
-sample only the internal vector is written, and the FK is skipped.
+(6), grab_axis (3), started (1), virtual_object (3, world, m), gamma (1)
+(the outputs of those two names read it); and one group per state
+output: desired_pad_positions, desired_pad_velocities,
+desired_pad_normals (6 each; the normals are written only when the grab
+axis changes).  Before the filter has a sample only the internal vector
+is written, and the FK is skipped.
 
 Layer: systems.
 """
@@ -64,13 +66,14 @@ for _name, _size in (("filter_mean", 9), ("filter_covariance", 9),
                      ("filter_initialised", 1),
                      ("virtual_object_velocity", 3),
                      ("virtual_object_acceleration", 3), ("last_sample", 6),
-                     ("grab_axis", 3), ("started", 1)):
+                     ("grab_axis", 3), ("started", 1),
+                     ("virtual_object", 3), ("gamma", 1)):
     _INTERNAL[_name] = (sum(n for _, n in _INTERNAL.values()), _size)
 _INTERNAL_SIZE = sum(n for _, n in _INTERNAL.values())
 _SLICES = {name: slice(a, a + n) for name, (a, n) in _INTERNAL.items()}
 # The state-output groups: (name, size).
 _OUTPUTS = (("desired_pad_positions", 6), ("desired_pad_velocities", 6),
-            ("desired_pad_normals", 6), ("gamma", 1), ("virtual_object", 3))
+            ("desired_pad_normals", 6))
 _S_MEAN, _S_COV = _SLICES["filter_mean"], _SLICES["filter_covariance"]
 _I_SINCE = _INTERNAL["filter_since_sample"][0]
 _I_REJ = _INTERNAL["filter_rejections"][0]
@@ -79,10 +82,12 @@ _S_VEL = _SLICES["virtual_object_velocity"]
 _S_ACC = _SLICES["virtual_object_acceleration"]
 _S_LAST, _S_AXIS = _SLICES["last_sample"], _SLICES["grab_axis"]
 _I_STARTED = _INTERNAL["started"][0]
+_S_VO = _SLICES["virtual_object"]
+_I_GAMMA = _INTERNAL["gamma"][0]
 
 
 def _smoothstep(s: float) -> float:
-    s = min(max(s, 0.0), 1.0)
+    s = 0.0 if s < 0.0 else (1.0 if s > 1.0 else s)     # clip to [0, 1]
     return s * s * (3.0 - 2.0 * s)
 
 
@@ -155,6 +160,15 @@ class VirtualObjectPlanner(LeafSystem):
                                                 self._update)
         for name, _ in _OUTPUTS:
             self.DeclareStateOutputPort(name, self._groups[name])
+        internal = {self.discrete_state_ticket(self._internal)}
+        self.DeclareVectorOutputPort(
+            "gamma", 1, lambda c, o: o.SetAtIndex(0, c.get_discrete_state(
+                self._internal).GetAtIndex(_I_GAMMA)),
+            prerequisites_of_calc=internal)
+        self.DeclareVectorOutputPort(
+            "virtual_object", 3, lambda c, o: o.SetFromVector(
+                c.get_discrete_state(self._internal).get_value()[_S_VO]),
+            prerequisites_of_calc=internal)
         self.DeclareVectorOutputPort(
             "object_estimate", 6, self._calc_object_estimate,
             prerequisites_of_calc={self.discrete_state_ticket(
@@ -196,14 +210,16 @@ class VirtualObjectPlanner(LeafSystem):
         self._vo.vl = x[_S_VEL].tolist()
         self._vo.al = x[_S_ACC].tolist()
 
-    def _pack(self, last, axis, started) -> list:
-        """The internal state vector of the filter and the virtual object,
-        as one list in `_INTERNAL`'s order (one conversion, no slices)."""
+    def _pack(self, last, axis, started, position, gamma) -> list:
+        """The internal state vector of the filter and the virtual object
+        (its position x^v in the world: `position`), as one list in
+        `_INTERNAL`'s order (one conversion, no slices)."""
         f, vo = self._filter, self._vo
         return (f.s.ravel().tolist() + f.P.ravel().tolist()
                 + [f.since_sample, float(f.rejections),
                    1.0 if f.initialised else 0.0]
-                + vo.vl + vo.al + list(last) + list(axis) + [started])
+                + vo.vl + vo.al + list(last) + list(axis) + [started]
+                + list(position) + [gamma])
 
     # -- events --------------------------------------------------------
     def _initialize(self, context, discrete_state):
@@ -212,16 +228,14 @@ class VirtualObjectPlanner(LeafSystem):
         self._vo.reset(pads.mean(axis=0))
         groups = self._groups
         discrete_state.set_value(self._internal, self._pack(
-            np.full(6, np.nan), np.array([0.0, 1.0, 0.0]), 0.0))
+            np.full(6, np.nan), np.array([0.0, 1.0, 0.0]), 0.0,
+            self._vo.position, 0.0))
         discrete_state.set_value(groups["desired_pad_positions"],
                                  pads.reshape(-1))
         discrete_state.set_value(groups["desired_pad_velocities"],
                                  np.zeros(6))
         discrete_state.set_value(groups["desired_pad_normals"],
                                  z.reshape(-1))
-        discrete_state.set_value(groups["gamma"], [0.0])
-        discrete_state.set_value(groups["virtual_object"],
-                                 self._vo.position)
 
     def _update(self, context, discrete_state):
         enabled = self._enabled_in
@@ -234,6 +248,7 @@ class VirtualObjectPlanner(LeafSystem):
         f, vo = self._filter, self._vo
         axis = x[_S_AXIS]
         last = x[_S_LAST]
+        new_axis = False
         h = self._h
 
         # 1. The mocap filter (a new sample: at the first substep).
@@ -249,6 +264,7 @@ class VirtualObjectPlanner(LeafSystem):
                 if n > 1e-6:
                     axis = 0.8 * axis + 0.2 * meas_axis / n
                     axis = axis / math.sqrt(float(axis @ axis))
+                    new_axis = True
                 centre = 0.5 * (gl + gr)
             elif valid_l:
                 centre = gl - self._half * axis
@@ -260,16 +276,16 @@ class VirtualObjectPlanner(LeafSystem):
             # Only the sample bookkeeping has changed (the discrete update
             # starts from the current state; later substeps would only
             # predict an uninitialised filter, which does nothing).
-            discrete_state.set_value(self._internal,
-                                     self._pack(last, axis, 0.0))
+            discrete_state.set_value(self._internal, self._pack(
+                last, axis, 0.0, x[_S_VO], x[_I_GAMMA]))
             return
         pads, pad_vels, _ = self.pad_states(self._state_in.Eval(context),
                                             with_normals=False)
-        if x[_I_STARTED] < 0.5:
+        starting = x[_I_STARTED] < 0.5
+        if starting:
             vo.reset(pads.mean(axis=0))
         else:
-            vo.xl = (context.get_discrete_state(self._groups[
-                "virtual_object"]).get_value() - vo.intercept).tolist()
+            vo.xl = (x[_S_VO] - vo.intercept).tolist()
 
         # 2.-3. The virtual object, eq. (14), `substeps` steps of h; within
         # the update the pads move on along their measured velocities.
@@ -313,7 +329,8 @@ class VirtualObjectPlanner(LeafSystem):
         x, v, ic, r = vo.xl, vo.vl, self._ic, extra_rate
         position = [x[0] + ic[0], x[1] + ic[1], x[2] + ic[2]]
         groups = self._groups
-        discrete_state.set_value(self._internal, self._pack(last, axis, 1.0))
+        discrete_state.set_value(self._internal, self._pack(
+            last, axis, 1.0, position, vo.gamma))
         (ol, orr), p = offsets, position
         discrete_state.set_value(groups["desired_pad_positions"], [
             p[0] + ol[0], p[1] + ol[1], p[2] + ol[2],
@@ -321,10 +338,9 @@ class VirtualObjectPlanner(LeafSystem):
         discrete_state.set_value(groups["desired_pad_velocities"], [
             v[0] + r * ax[0], v[1] + r * ax[1], v[2] + r * ax[2],
             v[0] + -r * ax[0], v[1] + -r * ax[1], v[2] + -r * ax[2]])
-        discrete_state.set_value(groups["desired_pad_normals"], [
-            -ax[0], -ax[1], -ax[2], ax[0], ax[1], ax[2]])
-        discrete_state.set_value(groups["gamma"], [vo.gamma])
-        discrete_state.set_value(groups["virtual_object"], position)
+        if new_axis or starting:              # (else: unchanged)
+            discrete_state.set_value(groups["desired_pad_normals"], [
+                -ax[0], -ax[1], -ax[2], ax[0], ax[1], ax[2]])
 
 
 def make_planner(arms, scenario) -> VirtualObjectPlanner:
