@@ -208,14 +208,35 @@ def tangential_offsets(mean_relative, normals) -> np.ndarray:
     return m - np.sum(m * n, axis=1, keepdims=True) * n
 
 
+def _floats(a, n: int) -> list:
+    """An array of n numbers as a list of Python floats (the closing gate
+    runs every supervisor tick of the approach: no numpy on 3-vectors)."""
+    return np.asarray(a, float).reshape(n).tolist()
+
+
+def _norm3(v, i: int = 0) -> float:
+    """||v[i:i + 3]|| of a list of floats (NaN stays NaN)."""
+    return math.sqrt(v[i] * v[i] + v[i + 1] * v[i + 1] + v[i + 2] * v[i + 2])
+
+
+def tangential_norms(mean_relative, normals) -> tuple:
+    """The two norms of `tangential_offsets`, on Python floats."""
+    m, n = _floats(mean_relative, 6), _floats(normals, 6)
+    out = [0.0, 0.0]
+    for j, i in enumerate((0, 3)):
+        d = m[i] * n[i] + m[i + 1] * n[i + 1] + m[i + 2] * n[i + 2]
+        out[j] = _norm3((m[i] - d * n[i], m[i + 1] - d * n[i + 1],
+                         m[i + 2] - d * n[i + 2]))
+    return tuple(out)
+
+
 def near_evidence(mean_relative, p: PhaseParams) -> bool:
     """Both pads are near their grab points on the estimator's gated window
     means (NaN, no full window yet, is not near): never on one raw mocap
     sample, which a single wrong sample would make far (or near)."""
-    m = np.asarray(mean_relative, float).reshape(2, 3)
-    with np.errstate(invalid="ignore"):
-        return bool(np.all(np.linalg.norm(m, axis=1)
-                           <= p.standoff + p.close_tolerance))
+    m = _floats(mean_relative, 6)
+    limit = p.standoff + p.close_tolerance
+    return _norm3(m, 0) <= limit and _norm3(m, 3) <= limit
 
 
 def step(state: SupervisorState, u: SupervisorInputs,
@@ -313,16 +334,17 @@ def _approach(state: SupervisorState, u: SupervisorInputs,
     """The closing gate: near, slow, aligned (or timed out), for the dwell."""
     t = u.t
     # (Each input read only where it decides: `u` may evaluate lazily.)
-    near = near_evidence(u.mean_relative, p) and bool(
-        np.linalg.norm(u.object_velocity) <= p.close_max_speed)
+    near = near_evidence(u.mean_relative, p) and (
+        _norm3(_floats(u.object_velocity, 3)) <= p.close_max_speed)
     t_slow = state.t_slow
     if not near:
         t_slow = math.nan
     elif math.isnan(t_slow):
         t_slow = t
-    near = near and (bool(np.all(np.linalg.norm(
-        tangential_offsets(u.mean_relative, u.planner_normals), axis=1)
-        <= p.align_tolerance)) or t - t_slow >= p.align_timeout_s - 1e-9)
+    if near:
+        left, right = tangential_norms(u.mean_relative, u.planner_normals)
+        near = ((left <= p.align_tolerance and right <= p.align_tolerance)
+                or t - t_slow >= p.align_timeout_s - 1e-9)
     t_near = state.t_near
     if not near:
         t_near = math.nan

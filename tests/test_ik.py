@@ -140,3 +140,19 @@ def test_a_held_ik_rests_at_the_measured_posture_then_solves_from_there():
     x = np.asarray(ik.GetOutputPort("desired_state").Eval(ctx))
     assert np.abs(x[14:]).max() > 1e-2            # the QP drives it again
     assert np.abs(x[:14] - q_moved).max() < 1e-5  # from where it was held
+
+
+def test_the_clip_is_skipped_only_for_segments_inside_the_limits():
+    ik, q0 = make_ik()
+    lo, hi = ik.plant.GetPositionLowerLimits(), ik.plant.GetPositionUpperLimits()
+    h = IkConfig().period_s
+    v = np.zeros(14)
+    assert ik._inside(q0, v) == 1.0
+    q = q0.copy()
+    q[3] = hi[3] - 0.5 * h            # reaches the limit within the segment
+    v[3] = 1.0
+    assert ik._inside(q, v) == 0.0
+    n = 14
+    x = np.concatenate([q, v, np.zeros(n), [0.0, 0.0]])
+    out = ik._q_at(x, h, np.empty(n))
+    assert out[3] == hi[3] and np.all(out >= lo) and np.all(out <= hi)

@@ -443,3 +443,14 @@ def test_the_re_closing_adds_the_holding_offsets():
     base_half, _, _ = phases.exit_references(s, 1.05 + P.regrasp_close_s / 2,
                                              P)
     assert_allclose(half - base_half, 0.5 * np.asarray(offsets), atol=1e-12)
+
+
+def test_the_float_gate_norms_match_numpys():
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        m, n = rng.normal(size=(2, 3)), rng.normal(size=(2, 3))
+        n /= np.linalg.norm(n, axis=1, keepdims=True)
+        assert_allclose(phases.tangential_norms(m, n), np.linalg.norm(
+            phases.tangential_offsets(m, n), axis=1), rtol=1e-14, atol=0)
+    nan = np.full((2, 3), np.nan)
+    assert all(math.isnan(v) for v in phases.tangential_norms(nan, n))

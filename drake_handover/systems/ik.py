@@ -212,11 +212,13 @@ class CentralizedIk(LeafSystem):
         self._v_in = self.DeclareVectorInputPort("desired_pad_velocities", 6)
         self._n_in = self.DeclareVectorInputPort("desired_pad_normals", 6)
         self._hold_in = self.DeclareVectorInputPort("hold", 1)
-        # State: q_d (n), v (n), a (n), the time t_k of the last solve (1).
+        # State: q_d (n), v (n), a (n), 1 if the segment q_d + tau v,
+        # tau in [0, h], is inside the position limits (1), the time t_k
+        # of the last solve (1).
         # (The pads and the clearance at q_d are outputs computed when
         # read: the QP's own collision constraint does not expose the
         # clearance.)
-        x0 = np.concatenate([self._q_nominal, np.zeros(2 * n), [0.0]])
+        x0 = np.concatenate([self._q_nominal, np.zeros(2 * n), [0.0, 0.0]])
         self._state = self.DeclareDiscreteState(x0)
         self._desired = np.empty(2 * n)     # desired_state's scratch
         self._desired_q = self._desired[:n]
@@ -255,15 +257,28 @@ class CentralizedIk(LeafSystem):
 
     def _q_at(self, x, t: float, out: np.ndarray) -> np.ndarray:
         """The reference q_d(t) = q_k + tau v_k, tau = t - t_k in [0, h],
-        clipped to the position limits, written into out (n) (np.clip's
-        per-call cost is several times that of the two ufuncs)."""
+        clipped to the position limits, written into out (n).  The clip
+        is skipped when the state says the whole segment is inside the
+        limits (`_inside`: then it would change nothing)."""
         n = self._n
-        tau = min(max(t - x[-1], 0.0), self._dt)
+        tau = t - x[-1]
+        tau = 0.0 if tau < 0.0 else (self._dt if tau > self._dt else tau)
         np.multiply(x[n:2 * n], tau, out=out)
         out += x[:n]
-        np.maximum(out, self._q_lo, out=out)
-        np.minimum(out, self._q_hi, out=out)
+        if x[-2] < 0.5:
+            # (np.clip's per-call cost is several times the two ufuncs'.)
+            np.maximum(out, self._q_lo, out=out)
+            np.minimum(out, self._q_hi, out=out)
         return out
+
+    def _inside(self, q, v) -> float:
+        """1.0 if q + tau v (computed as `_q_at` does) is inside the
+        position limits for every tau in [0, h], else 0.0: true at both
+        ends (q is), since fl(q + fl(tau v)) is monotonic in tau."""
+        end = np.multiply(v, self._dt)
+        end += q
+        return 1.0 if bool((end >= self._q_lo).all()
+                           and (end <= self._q_hi).all()) else 0.0
 
     def _calc_desired_state(self, context, output: BasicVector) -> None:
         n = self._n
@@ -331,7 +346,8 @@ class CentralizedIk(LeafSystem):
     # -- events --------------------------------------------------------
     def _initialize(self, context, discrete_state):
         """q_d at the measured posture, at rest (also each held tick)."""
-        x = np.zeros(3 * self._n + 1)
+        x = np.zeros(3 * self._n + 2)
+        x[-2] = 1.0                   # at rest: inside the limits
         q = x[:self._n]
         # clip(q, lo, hi) as two ufuncs (np.clip's per-call cost is several
         # times theirs; this runs on every held tick).
@@ -358,4 +374,5 @@ class CentralizedIk(LeafSystem):
         a = (v - v_prev) / self._dt if self._params.acceleration_feedforward \
             else np.zeros(n)
         discrete_state.get_mutable_vector(self._state).SetFromVector(
-            np.concatenate([q, v, a, [context.get_time()]]))
+            np.concatenate([q, v, a, [self._inside(q, v),
+                                      context.get_time()]]))

@@ -106,7 +106,7 @@ class _LazyInputs:
     def __getattr__(self, name):
         sup, c = self._sup, self._context
         if name == "mode":
-            value = sup._mode_on(c)
+            value = sup._mode.Eval(c)[0] > 0.5
         elif name == "object_velocity":
             value = np.asarray(sup._object.Eval(c))[3:]
         else:
@@ -218,7 +218,7 @@ class PhaseSupervisor(LeafSystem):
 
     # -- the phase machine ------------------------------------------------
     def _update(self, context, discrete_state) -> None:
-        state = self.state(context)
+        state = self._unpacked.Eval(context)[0]
         new = phases.step(state, _LazyInputs(self, context), self._p)
         if new is not state:
             discrete_state.set_value(self._state, _pack(new))
