@@ -88,7 +88,7 @@ class ObjectFilter:
     def update(self, z) -> bool:
         """Fuse one sample (3,); NaN is skipped.  Returns True if used."""
         z = np.asarray(z, float)
-        if not np.all(np.isfinite(z)):
+        if not np.isfinite(z).all():
             return False
         if not self.initialised:
             self.reset(z)
@@ -104,8 +104,10 @@ class ObjectFilter:
             return True
         self.rejections = 0
         K = self.P[:, 0] / S
-        self.s = self.s + np.outer(K, innov)
-        self.P = self.P - np.outer(K, self.P[0, :])
+        # np.outer as broadcasting (the same products; no Python frames:
+        # this runs on every mocap sample).
+        self.s = self.s + K[:, None] * innov[None, :]
+        self.P = self.P - K[:, None] * self.P[0, None, :]
         self.since_sample = 0.0
         return True
 

@@ -263,7 +263,8 @@ class CentralizedIk(LeafSystem):
         n = self._n
         tau = t - x[-1]
         tau = 0.0 if tau < 0.0 else (self._dt if tau > self._dt else tau)
-        np.multiply(x[n:2 * n], tau, out=out)
+        # (Operators, not ufunc calls: the profiler charges each call.)
+        out[:] = x[n:2 * n] * tau
         out += x[:n]
         if x[-2] < 0.5:
             # (np.clip's per-call cost is several times the two ufuncs'.)
@@ -275,10 +276,12 @@ class CentralizedIk(LeafSystem):
         """1.0 if q + tau v (computed as `_q_at` does) is inside the
         position limits for every tau in [0, h], else 0.0: true at both
         ends (q is), since fl(q + fl(tau v)) is monotonic in tau."""
-        end = np.multiply(v, self._dt)
+        end = v * self._dt
         end += q
-        return 1.0 if bool((end >= self._q_lo).all()
-                           and (end <= self._q_hi).all()) else 0.0
+        # lo <= end <= hi, exactly (the sign of a rounded difference is
+        # that of the exact one), in two calls.
+        return 1.0 if np.minimum(end - self._q_lo, self._q_hi - end).min() \
+            >= 0.0 else 0.0
 
     def _calc_desired_state(self, context, output: BasicVector) -> None:
         n = self._n

@@ -215,11 +215,9 @@ class VirtualObjectPlanner(LeafSystem):
         (its position x^v in the world: `position`), as one list in
         `_INTERNAL`'s order (one conversion, no slices)."""
         f, vo = self._filter, self._vo
-        return (f.s.ravel().tolist() + f.P.ravel().tolist()
-                + [f.since_sample, float(f.rejections),
-                   1.0 if f.initialised else 0.0]
-                + vo.vl + vo.al + list(last) + list(axis) + [started]
-                + list(position) + [gamma])
+        return [*f.s.flat, *f.P.flat, f.since_sample, float(f.rejections),
+                1.0 if f.initialised else 0.0, *vo.vl, *vo.al, *last, *axis,
+                started, *position, gamma]
 
     # -- events --------------------------------------------------------
     def _initialize(self, context, discrete_state):
