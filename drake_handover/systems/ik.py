@@ -292,13 +292,13 @@ class CentralizedIk(LeafSystem):
         output.SetFromVector(out)
 
     def _pad_kinematics(self, q):
+        """(positions (2, 3), +z axes (2, 3)) of the pads at q."""
         self._plant.SetPositions(self._plant_context, q)
-        pos, z = [], []
-        for frame in self._pads:
-            X = frame.CalcPoseInWorld(self._plant_context)
-            pos.append(X.translation())
-            z.append(X.rotation().matrix()[:, 2])
-        return np.array(pos), np.array(z)
+        # [R | p] of each pad: columns 3 and 2 (one call per pad for both).
+        X = np.array([frame.CalcPoseInWorld(self._plant_context
+                                            ).GetAsMatrix34()
+                      for frame in self._pads])
+        return X[:, :, 3], X[:, :, 2]
 
     def _clearance(self, q) -> float:
         clearance = self._checker.CalcContextRobotClearance(

@@ -25,9 +25,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import MultibodyForces
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 
 def _per_dof(name: str, value, n: int) -> np.ndarray:
@@ -115,7 +116,9 @@ class JointImpedanceController(LeafSystem):
         self._a_in = self.DeclareVectorInputPort("desired_acceleration", n)
         self._torque_cache = self.DeclareCacheEntry(
             description="impedance torques (unsaturated)",
-            value_producer=self._make_producer(),
+            value_producer=ValueProducer(
+                allocate=AbstractValue.Make(np.zeros(self._nu)).Clone,
+                calc=self._calc_torques),
             prerequisites_of_calc={self.all_input_ports_ticket()})
         self.DeclareVectorOutputPort(
             "actuation", self._nu, self._calc_actuation,
@@ -129,35 +132,20 @@ class JointImpedanceController(LeafSystem):
     def effort_limits(self) -> np.ndarray:
         return self._limits.copy()
 
-    def compute_torque(self, x: np.ndarray, x_d: np.ndarray,
-                       a_d: np.ndarray) -> np.ndarray:
-        """Eq. (18), unsaturated generalized forces (n), for given vectors."""
-        n = self._n
-        q, v = x[:n], x[n:]
-        q_d, v_d = x_d[:n], x_d[n:]
-        vd_cmd = a_d - self._kd * (v - v_d) - self._kp * (q - q_d)
-        self._plant.SetPositionsAndVelocities(self._context, x)
-        self._plant.CalcForceElementsContribution(self._context, self._forces)
-        return self._plant.CalcInverseDynamics(self._context, vd_cmd,
-                                               self._forces)
-
     # -- calc methods ---------------------------------------------------
-    def _make_producer(self):
-        from pydrake.common.value import AbstractValue
-        from pydrake.systems.framework import ValueProducer
-
-        def calc(context, abstract):
-            tau = self.compute_torque(self._x_in.Eval(context),
-                                      self._xd_in.Eval(context),
-                                      self._a_in.Eval(context))
-            abstract.set_value(tau if self._B_identity else self._B_T @ tau)
-
-        return ValueProducer(
-            allocate=lambda: AbstractValue.Make(np.zeros(self._nu)),
-            calc=calc)
-
-    def _torques(self, context) -> np.ndarray:
-        return self._torque_cache.Eval(context)
+    def _calc_torques(self, context, abstract) -> None:
+        """Eq. (18): the unsaturated B^T tau (nu) for the inputs (one
+        frame: this runs every control step)."""
+        n = self._n
+        x = self._x_in.Eval(context)
+        x_d = self._xd_in.Eval(context)
+        vd_cmd = self._a_in.Eval(context) - self._kd * (x[n:] - x_d[n:]) \
+            - self._kp * (x[:n] - x_d[:n])
+        plant = self._plant
+        plant.SetPositionsAndVelocities(self._context, x)
+        plant.CalcForceElementsContribution(self._context, self._forces)
+        tau = plant.CalcInverseDynamics(self._context, vd_cmd, self._forces)
+        abstract.set_value(tau if self._B_identity else self._B_T @ tau)
 
     def _calc_actuation(self, context, output: BasicVector) -> None:
         u = self._torque_cache.Eval(context)
@@ -167,7 +155,7 @@ class JointImpedanceController(LeafSystem):
                                         self._limits))
 
     def _calc_saturated(self, context, output: BasicVector) -> None:
-        u = self._torques(context)
+        u = self._torque_cache.Eval(context)
         output.SetAtIndex(0, float(np.count_nonzero(np.abs(u) > self._limits)))
 
 
