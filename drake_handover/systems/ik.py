@@ -86,17 +86,6 @@ class _QuietStdout:
         return False
 
 
-def _cross(a, b) -> np.ndarray:
-    """a x b of two 3-vectors (np.cross costs ~20 us a call)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
-
-
-def _clip(vec, limit):
-    n = math.sqrt(float(vec @ vec))         # = np.linalg.norm, cheaper
-    return vec if n <= limit else vec * (limit / n)
-
-
 class CentralizedIk(LeafSystem):
     """Differential IK of both arms in one QP, integrated to q_d.
 
@@ -295,9 +284,10 @@ class CentralizedIk(LeafSystem):
         """(positions (2, 3), +z axes (2, 3)) of the pads at q."""
         self._plant.SetPositions(self._plant_context, q)
         # [R | p] of each pad: columns 3 and 2 (one call per pad for both).
-        X = np.array([frame.CalcPoseInWorld(self._plant_context
-                                            ).GetAsMatrix34()
-                      for frame in self._pads])
+        left, right = self._pads
+        ctx = self._plant_context
+        X = np.array([left.CalcPoseInWorld(ctx).GetAsMatrix34(),
+                      right.CalcPoseInWorld(ctx).GetAsMatrix34()])
         return X[:, :, 3], X[:, :, 2]
 
     def _clearance(self, q) -> float:
@@ -313,15 +303,27 @@ class CentralizedIk(LeafSystem):
         pads, z = (self._pad_kinematics(q_d) if kinematics is None
                    else kinematics)
         bus = self._bus
+        # (Inline arithmetic, no helper calls: this runs every solve.)
         for i, name in enumerate(self._pad_names):
             v = v_ff[3 * i:3 * i + 3] + P.position_gain * (
                 p_d[3 * i:3 * i + 3] - pads[i])
             nd = n_d[3 * i:3 * i + 3]
             nn = math.sqrt(float(nd @ nd))
-            w = np.zeros(3) if nn < 1e-9 else (P.rotation_gain / nn) * \
-                _cross(z[i], nd)
-            bus.Set(name, _SPATIAL_VELOCITY_VALUE(SpatialVelocity(
-                _clip(w, P.max_angular_speed), _clip(v, P.max_speed))))
+            if nn < 1e-9:
+                w = np.zeros(3)
+            else:                     # k_r (z x n_d) / |n_d|
+                a = z[i]
+                w = (P.rotation_gain / nn) * np.array([
+                    a[1] * nd[2] - a[2] * nd[1], a[2] * nd[0] - a[0] * nd[2],
+                    a[0] * nd[1] - a[1] * nd[0]])
+            # Each clipped to its norm limit (the norm via the dot
+            # product: np.linalg.norm costs several times more).
+            n_w, n_v = math.sqrt(float(w @ w)), math.sqrt(float(v @ v))
+            if not n_w <= P.max_angular_speed:
+                w = w * (P.max_angular_speed / n_w)
+            if not n_v <= P.max_speed:
+                v = v * (P.max_speed / n_v)
+            bus.Set(name, _SPATIAL_VELOCITY_VALUE(SpatialVelocity(w, v)))
         self._fixed_bus.GetMutableData().set_value(bus)
         self._fixed_q.GetMutableData().get_mutable_value().SetFromVector(q_d)
         with self._quiet:
