@@ -144,7 +144,8 @@ def test_a_held_ik_rests_at_the_measured_posture_then_solves_from_there():
 
 def test_the_clip_is_skipped_only_for_segments_inside_the_limits():
     ik, q0 = make_ik()
-    lo, hi = ik.plant.GetPositionLowerLimits(), ik.plant.GetPositionUpperLimits()
+    plant = ik.plant
+    lo, hi = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
     h = IkConfig().period_s
     v = np.zeros(14)
     assert ik._inside(q0, v) == 1.0

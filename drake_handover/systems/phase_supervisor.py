@@ -153,7 +153,8 @@ class PhaseSupervisor(LeafSystem):
         # `phases.plain_timeline`), unpacked once per change.
         self._unpacked = self.DeclareCacheEntry(
             "supervisor state", ValueProducer(
-                allocate=AbstractValue.Make((SupervisorState(), None, False)).Clone,
+                allocate=AbstractValue.Make(
+                    (SupervisorState(), None, False)).Clone,
                 calc=self._calc_unpacked), {state})
         # The three pad references come from one phases.pad_references
         # call per change of what they read, shared by the three outputs.
