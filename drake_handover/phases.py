@@ -72,7 +72,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drake_handover.trajectories import (ObjectTimeline, min_jerk,
-                                         object_trajectory)
+                                         object_state, object_trajectory)
 
 # The decision value the distance baselines read as "far": the release.
 FAR_DECISION = 1.0e3
@@ -208,14 +208,35 @@ def tangential_offsets(mean_relative, normals) -> np.ndarray:
     return m - np.sum(m * n, axis=1, keepdims=True) * n
 
 
+def _floats(a, n: int) -> list:
+    """An array of n numbers as a list of Python floats (the closing gate
+    runs every supervisor tick of the approach: no numpy on 3-vectors)."""
+    return np.asarray(a, float).reshape(n).tolist()
+
+
+def _norm3(v, i: int = 0) -> float:
+    """||v[i:i + 3]|| of a list of floats (NaN stays NaN)."""
+    return math.sqrt(v[i] * v[i] + v[i + 1] * v[i + 1] + v[i + 2] * v[i + 2])
+
+
+def tangential_norms(mean_relative, normals) -> tuple:
+    """The two norms of `tangential_offsets`, on Python floats."""
+    m, n = _floats(mean_relative, 6), _floats(normals, 6)
+    out = [0.0, 0.0]
+    for j, i in enumerate((0, 3)):
+        d = m[i] * n[i] + m[i + 1] * n[i + 1] + m[i + 2] * n[i + 2]
+        out[j] = _norm3((m[i] - d * n[i], m[i + 1] - d * n[i + 1],
+                         m[i + 2] - d * n[i + 2]))
+    return tuple(out)
+
+
 def near_evidence(mean_relative, p: PhaseParams) -> bool:
     """Both pads are near their grab points on the estimator's gated window
     means (NaN, no full window yet, is not near): never on one raw mocap
     sample, which a single wrong sample would make far (or near)."""
-    m = np.asarray(mean_relative, float).reshape(2, 3)
-    with np.errstate(invalid="ignore"):
-        return bool(np.all(np.linalg.norm(m, axis=1)
-                           <= p.standoff + p.close_tolerance))
+    m = _floats(mean_relative, 6)
+    limit = p.standoff + p.close_tolerance
+    return _norm3(m, 0) <= limit and _norm3(m, 3) <= limit
 
 
 def step(state: SupervisorState, u: SupervisorInputs,
@@ -313,16 +334,17 @@ def _approach(state: SupervisorState, u: SupervisorInputs,
     """The closing gate: near, slow, aligned (or timed out), for the dwell."""
     t = u.t
     # (Each input read only where it decides: `u` may evaluate lazily.)
-    near = near_evidence(u.mean_relative, p) and bool(
-        np.linalg.norm(u.object_velocity) <= p.close_max_speed)
+    near = near_evidence(u.mean_relative, p) and (
+        _norm3(_floats(u.object_velocity, 3)) <= p.close_max_speed)
     t_slow = state.t_slow
     if not near:
         t_slow = math.nan
     elif math.isnan(t_slow):
         t_slow = t
-    near = near and (bool(np.all(np.linalg.norm(
-        tangential_offsets(u.mean_relative, u.planner_normals), axis=1)
-        <= p.align_tolerance)) or t - t_slow >= p.align_timeout_s - 1e-9)
+    if near:
+        left, right = tangential_norms(u.mean_relative, u.planner_normals)
+        near = ((left <= p.align_tolerance and right <= p.align_tolerance)
+                or t - t_slow >= p.align_timeout_s - 1e-9)
     t_near = state.t_near
     if not near:
         t_near = math.nan
@@ -365,7 +387,10 @@ def retreat_references(state: SupervisorState, t: float, p: PhaseParams):
 def pad_references(state: SupervisorState, t: float, mode: bool,
                    planner, pads, pad_normals, p: PhaseParams):
     """(positions, velocities, normals), each (2, 3), for the IK (u2).
-    `planner`: the planner's (positions, velocities, normals) (2, 3)."""
+    `planner`: the planner's (positions, velocities, normals) (2, 3),
+    read only in APPROACH and CLOSING; `mode`, `pads`, `pad_normals` the
+    selector's and the measured ones, read only in CONTACT (None or
+    anything will do where they are not read)."""
     if state.phase == Phase.RETREAT:
         pos, vel = retreat_references(state, t, p)
         return pos, vel, state.normals_release
@@ -394,6 +419,13 @@ def exit_references(state: SupervisorState, t: float, p: PhaseParams):
     return (state.pads_exit + s * move, (ds / p.regrasp_close_s) * move, n)
 
 
+def plain_timeline(state: SupervisorState) -> bool:
+    """The object reference is the object timeline itself: after the
+    switch, with no safe exit latched and no re-entry."""
+    return (not math.isnan(state.t_switch) and math.isnan(state.t_exit)
+            and math.isnan(state.t_reentry))
+
+
 def object_reference(state: SupervisorState, t: float, pads,
                      p: PhaseParams, timeline=None) -> np.ndarray:
     """[p, v, a] (9) of the desired object centre (eq. 26's x_d): before
@@ -401,20 +433,21 @@ def object_reference(state: SupervisorState, t: float, pads,
     object timeline, blended in from `p_reentry` after a re-entry.
     `timeline`: `p.object_timeline(state.p0)` if the caller has it."""
     if math.isnan(state.t_switch) or not math.isnan(state.t_exit):
-        pads = np.asarray(pads).reshape(2, 3)
-        out = np.zeros(9)
-        out[:3] = (pads[0] + pads[1]) * 0.5      # the midpoint
-        return out
+        # The midpoint, at rest (on Python floats: this runs every tick).
+        a = np.asarray(pads, float).reshape(6).tolist()
+        return np.array([(a[0] + a[3]) * 0.5, (a[1] + a[4]) * 0.5,
+                         (a[2] + a[5]) * 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     if timeline is None:
         timeline = p.object_timeline(state.p0)
+    if plain_timeline(state):
+        return np.array(object_state(timeline, t - state.t_switch))
     pos, vel, acc = object_trajectory(timeline, t - state.t_switch)
-    if not math.isnan(state.t_reentry):
-        T = p.regrasp_blend_s
-        s, ds, dds = min_jerk((t - state.t_reentry) / T)
-        ds, dds = ds / T, dds / T ** 2
-        d = pos - state.p_reentry
-        pos, vel, acc = (state.p_reentry + s * d, s * vel + ds * d,
-                         s * acc + 2.0 * ds * vel + dds * d)
+    T = p.regrasp_blend_s
+    s, ds, dds = min_jerk((t - state.t_reentry) / T)
+    ds, dds = ds / T, dds / T ** 2
+    d = pos - state.p_reentry
+    pos, vel, acc = (state.p_reentry + s * d, s * vel + ds * d,
+                     s * acc + 2.0 * ds * vel + dds * d)
     return np.concatenate([pos, vel, acc])
 
 

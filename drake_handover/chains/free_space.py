@@ -15,6 +15,8 @@
 
 With a supervisor, its inputs `mean_relative`, `decision` and `mode` are
 left for the caller (they come from the switching); the others are wired.
+The IK's optional `hold` is left for the caller too (the hand-over: the
+selector's mode, so that no QP is solved while u1 drives the arms).
 
 Layer: chains.
 """
@@ -150,6 +152,9 @@ def add_free_space_chain(builder: DiagramBuilder, world, scenario: Scenario,
                         supervisor.GetInputPort("grab_points"))
         builder.Connect(planner.GetOutputPort("object_estimate"),
                         supervisor.GetInputPort("object_estimate"))
+        # Nothing reads the planner after the closing: it stops there.
+        builder.Connect(supervisor.GetOutputPort("planner_enabled"),
+                        planner.GetInputPort("enabled"))
         references = supervisor
     for name in _REFERENCES:
         builder.Connect(references.GetOutputPort(name), ik.GetInputPort(name))

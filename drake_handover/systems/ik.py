@@ -27,6 +27,12 @@ benchmarks/bench_control.py).  qdd_d = (v[k] - v[k-1]) / h is the only
 acceleration consistent with that integration (optionally zeroed, see
 `IkConfig.acceleration_feedforward`).
 
+While the optional input `hold` says another controller drives the arms
+(the hand-over's contact controller u1), the QP is not solved: each tick
+re-seeds q_d at the measured posture, at rest, as at initialization, so
+the joint impedance holds the arms where they are on the tick it is
+selected again, and the next solve starts from there.
+
 The desired pad motion arrives as positions, velocities and the desired
 outward pad normals (+z of `pad_contact`); the spatial velocity handed to the
 QP is  v_d = v_ff + k_p (p_d - p(q_d)),  w_d = k_r (z(q_d) x n_d):  the
@@ -80,27 +86,25 @@ class _QuietStdout:
         return False
 
 
-def _cross(a, b) -> np.ndarray:
-    """a x b of two 3-vectors (np.cross costs ~20 us a call)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
-
-
-def _clip(vec, limit):
-    n = math.sqrt(float(vec @ vec))         # = np.linalg.norm, cheaper
-    return vec if n <= limit else vec * (limit / n)
-
-
 class CentralizedIk(LeafSystem):
     """Differential IK of both arms in one QP, integrated to q_d.
 
     Ports (n = 14 for two arms):
       inputs
-        robot_state               (2n) measured [q, v]; read once, at
-                                  initialization, to start q_d there
+        robot_state               (2n) measured [q, v]; read at
+                                  initialization, to start q_d there,
+                                  and while held
         desired_pad_positions     (6)  [left xyz, right xyz], world
         desired_pad_velocities    (6)  feed-forward linear velocities
         desired_pad_normals       (6)  desired +z of each pad_contact, world
+        hold                      (1)  optional: > 0.5 while another
+                                  controller drives the arms (the
+                                  hand-over: the selector's mode, u1 in
+                                  charge); each tick then skips the QP and
+                                  re-seeds q_d at the measured posture with
+                                  v = a = 0, so that u2's torque is ready
+                                  (and bumpless) on the tick it is
+                                  selected again
       outputs
         desired_state             (2n) [q_d, qd_d]
         desired_acceleration      (n)  qdd_d
@@ -196,13 +200,17 @@ class CentralizedIk(LeafSystem):
         self._p_in = self.DeclareVectorInputPort("desired_pad_positions", 6)
         self._v_in = self.DeclareVectorInputPort("desired_pad_velocities", 6)
         self._n_in = self.DeclareVectorInputPort("desired_pad_normals", 6)
-        # State: q_d (n), v (n), a (n), pads at q_d (6), the time t_k of
-        # the last solve (1).  (The clearance at q_d is an output computed
-        # when read: the QP's own collision constraint does not expose it.)
-        x0 = np.concatenate([self._q_nominal, np.zeros(2 * n),
-                             np.zeros(6), [0.0]])
+        self._hold_in = self.DeclareVectorInputPort("hold", 1)
+        # State: q_d (n), v (n), a (n), 1 if the segment q_d + tau v,
+        # tau in [0, h], is inside the position limits (1), the time t_k
+        # of the last solve (1).
+        # (The pads and the clearance at q_d are outputs computed when
+        # read: the QP's own collision constraint does not expose the
+        # clearance.)
+        x0 = np.concatenate([self._q_nominal, np.zeros(2 * n), [0.0, 0.0]])
         self._state = self.DeclareDiscreteState(x0)
         self._desired = np.empty(2 * n)     # desired_state's scratch
+        self._desired_q = self._desired[:n]
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._update)
         dep = {self.discrete_state_ticket(self._state)}
@@ -216,7 +224,8 @@ class CentralizedIk(LeafSystem):
             prerequisites_of_calc=dep)
         self.DeclareVectorOutputPort(
             "pad_positions", 6,
-            lambda c, o: o.SetFromVector(self._x(c)[3 * n:3 * n + 6]),
+            lambda c, o: o.SetFromVector(
+                self._pad_kinematics(self._x(c)[:n])[0].reshape(-1)),
             prerequisites_of_calc=dep)
         self.DeclareVectorOutputPort(
             "clearance", 1,
@@ -237,32 +246,49 @@ class CentralizedIk(LeafSystem):
 
     def _q_at(self, x, t: float, out: np.ndarray) -> np.ndarray:
         """The reference q_d(t) = q_k + tau v_k, tau = t - t_k in [0, h],
-        clipped to the position limits, written into out (n) (np.clip's
-        per-call cost is several times that of the two ufuncs)."""
+        clipped to the position limits, written into out (n).  The clip
+        is skipped when the state says the whole segment is inside the
+        limits (`_inside`: then it would change nothing)."""
         n = self._n
-        tau = min(max(t - x[-1], 0.0), self._dt)
-        np.multiply(x[n:2 * n], tau, out=out)
+        tau = t - x[-1]
+        tau = 0.0 if tau < 0.0 else (self._dt if tau > self._dt else tau)
+        # (Operators, not ufunc calls: the profiler charges each call.)
+        out[:] = x[n:2 * n] * tau
         out += x[:n]
-        np.maximum(out, self._q_lo, out=out)
-        np.minimum(out, self._q_hi, out=out)
+        if x[-2] < 0.5:
+            # (np.clip's per-call cost is several times the two ufuncs'.)
+            np.maximum(out, self._q_lo, out=out)
+            np.minimum(out, self._q_hi, out=out)
         return out
+
+    def _inside(self, q, v) -> float:
+        """1.0 if q + tau v (computed as `_q_at` does) is inside the
+        position limits for every tau in [0, h], else 0.0: true at both
+        ends (q is), since fl(q + fl(tau v)) is monotonic in tau."""
+        end = v * self._dt
+        end += q
+        # lo <= end <= hi, exactly (the sign of a rounded difference is
+        # that of the exact one), in two calls.
+        return 1.0 if np.minimum(end - self._q_lo, self._q_hi - end).min() \
+            >= 0.0 else 0.0
 
     def _calc_desired_state(self, context, output: BasicVector) -> None:
         n = self._n
-        x = self._x(context)
+        x = context.get_discrete_state(self._state).value()
         out = self._desired
-        self._q_at(x, context.get_time(), out[:n])
+        self._q_at(x, context.get_time(), self._desired_q)
         out[n:] = x[n:2 * n]
         output.SetFromVector(out)
 
     def _pad_kinematics(self, q):
+        """(positions (2, 3), +z axes (2, 3)) of the pads at q."""
         self._plant.SetPositions(self._plant_context, q)
-        pos, z = [], []
-        for frame in self._pads:
-            X = frame.CalcPoseInWorld(self._plant_context)
-            pos.append(X.translation())
-            z.append(X.rotation().matrix()[:, 2])
-        return np.array(pos), np.array(z)
+        # [R | p] of each pad: columns 3 and 2 (one call per pad for both).
+        left, right = self._pads
+        ctx = self._plant_context
+        X = np.array([left.CalcPoseInWorld(ctx).GetAsMatrix34(),
+                      right.CalcPoseInWorld(ctx).GetAsMatrix34()])
+        return X[:, :, 3], X[:, :, 2]
 
     def _clearance(self, q) -> float:
         clearance = self._checker.CalcContextRobotClearance(
@@ -277,15 +303,27 @@ class CentralizedIk(LeafSystem):
         pads, z = (self._pad_kinematics(q_d) if kinematics is None
                    else kinematics)
         bus = self._bus
+        # (Inline arithmetic, no helper calls: this runs every solve.)
         for i, name in enumerate(self._pad_names):
             v = v_ff[3 * i:3 * i + 3] + P.position_gain * (
                 p_d[3 * i:3 * i + 3] - pads[i])
             nd = n_d[3 * i:3 * i + 3]
             nn = math.sqrt(float(nd @ nd))
-            w = np.zeros(3) if nn < 1e-9 else (P.rotation_gain / nn) * \
-                _cross(z[i], nd)
-            bus.Set(name, _SPATIAL_VELOCITY_VALUE(SpatialVelocity(
-                _clip(w, P.max_angular_speed), _clip(v, P.max_speed))))
+            if nn < 1e-9:
+                w = np.zeros(3)
+            else:                     # k_r (z x n_d) / |n_d|
+                a = z[i]
+                w = (P.rotation_gain / nn) * np.array([
+                    a[1] * nd[2] - a[2] * nd[1], a[2] * nd[0] - a[0] * nd[2],
+                    a[0] * nd[1] - a[1] * nd[0]])
+            # Each clipped to its norm limit (the norm via the dot
+            # product: np.linalg.norm costs several times more).
+            n_w, n_v = math.sqrt(float(w @ w)), math.sqrt(float(v @ v))
+            if not n_w <= P.max_angular_speed:
+                w = w * (P.max_angular_speed / n_w)
+            if not n_v <= P.max_speed:
+                v = v * (P.max_speed / n_v)
+            bus.Set(name, _SPATIAL_VELOCITY_VALUE(SpatialVelocity(w, v)))
         self._fixed_bus.GetMutableData().set_value(bus)
         self._fixed_q.GetMutableData().get_mutable_value().SetFromVector(q_d)
         with self._quiet:
@@ -312,17 +350,24 @@ class CentralizedIk(LeafSystem):
 
     # -- events --------------------------------------------------------
     def _initialize(self, context, discrete_state):
-        n = self._n
-        q = np.clip(np.array(self._state_in.Eval(context)[:n]), self._q_lo,
-                    self._q_hi)
-        pads, _ = self._pad_kinematics(q)
-        discrete_state.get_mutable_vector(self._state).SetFromVector(
-            np.concatenate([q, np.zeros(2 * n), pads.reshape(-1),
-                            [context.get_time()]]))
+        """q_d at the measured posture, at rest (also each held tick)."""
+        x = np.zeros(3 * self._n + 2)
+        x[-2] = 1.0                   # at rest: inside the limits
+        q = x[:self._n]
+        # clip(q, lo, hi) as two ufuncs (np.clip's per-call cost is several
+        # times theirs; this runs on every held tick).
+        np.maximum(self._state_in.Eval(context)[:self._n], self._q_lo, out=q)
+        np.minimum(q, self._q_hi, out=q)
+        x[-1] = context.get_time()
+        discrete_state.get_mutable_vector(self._state).SetFromVector(x)
 
     def _update(self, context, discrete_state):
         """Solve at the current reference q_d(t) = q_k + (t - t_k) v_k; store
         (q_d(t), v_new, t): the reference's next segment."""
+        hold = self._hold_in
+        if hold.HasValue(context) and hold.Eval(context)[0] > 0.5:
+            self._initialize(context, discrete_state)
+            return
         n = self._n
         x = self._x(context)
         v_prev = x[n:2 * n]
@@ -334,5 +379,5 @@ class CentralizedIk(LeafSystem):
         a = (v - v_prev) / self._dt if self._params.acceleration_feedforward \
             else np.zeros(n)
         discrete_state.get_mutable_vector(self._state).SetFromVector(
-            np.concatenate([q, v, a, kinematics[0].reshape(-1),
-                            [context.get_time()]]))
+            np.concatenate([q, v, a, [self._inside(q, v),
+                                      context.get_time()]]))

@@ -21,6 +21,8 @@ Outputs
   decision (1)              -> selector (`phases.decision_override`)
   phase (1)                 `phases.Phase`: 0 approach, 1 closing,
                             2 contact, 3 retreat
+  planner_enabled (1)       1 while the planner is read (approach and
+                            closing), else 0 -> the planner's `enabled`
 Discrete state: one vector (NaN until set) of phase, t_near, t_slow,
   t_close, t_switch, t_release, t_exit, t_reclose, t_reentry (s), p0 (3, m),
   p_reentry (3, m), pads_release, normals_release, pads_exit, normals_exit
@@ -28,12 +30,14 @@ Discrete state: one vector (NaN until set) of phase, t_near, t_slow,
   `phases.SupervisorState` (the safe exit: its module doc).  It is unpacked
   into a SupervisorState once per change (a cache entry shared by the
   outputs), a tick evaluates only the inputs its phase reads
-  (`phases.step`), and a tick that changes nothing writes nothing.  Each
+  (`phases.step`), and a tick that changes nothing writes nothing.  Two
+  one-element groups, the phase and planner_enabled, are written when the
+  phase changes and are the state outputs of those names.  Each other
   output declares what it depends on, so that it is recomputed only when
-  that changes: the phase on the state; the decision on the state and the
-  decision input; the object reference also on the time and the measured
-  pads; the pad references (read by the IK every 5 ms) on those, the mode
-  and the planner's references.
+  that changes: the decision on the phase and the decision input; the
+  object reference also on the time and the measured pads; the pad
+  references (read by the IK every 5 ms) on those, the mode and the
+  planner's references (evaluated only in the phases that read them).
 
 Layer: systems.  numpy, pydrake and `phases` only.
 """
@@ -50,6 +54,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 from drake_handover import phases
 from drake_handover.phases import (Phase, PhaseParams,  # noqa: F401
                                    SupervisorInputs, SupervisorState)
+from drake_handover.trajectories import object_state
 
 _TIMES = ("t_near", "t_slow", "t_close", "t_switch", "t_release", "t_exit",
           "t_reclose", "t_reentry")
@@ -84,6 +89,12 @@ def _unpack(x) -> SupervisorState:
            for name, (where, shape) in _SLICES.items()})
 
 
+def _planner_enabled(phase: Phase) -> float:
+    """1 while the planner's references and estimate are read (approach,
+    closing; the phases only move forward), else 0."""
+    return 1.0 if phase in (Phase.APPROACH, Phase.CLOSING) else 0.0
+
+
 class _LazyInputs:
     """One tick's `SupervisorInputs`, each port evaluated when first read
     (a tick in CONTACT reads the mode and the time, rarely the pads)."""
@@ -95,7 +106,7 @@ class _LazyInputs:
     def __getattr__(self, name):
         sup, c = self._sup, self._context
         if name == "mode":
-            value = sup._mode_on(c)
+            value = sup._mode.Eval(c)[0] > 0.5
         elif name == "object_velocity":
             value = np.asarray(sup._object.Eval(c))[3:]
         else:
@@ -127,16 +138,23 @@ class PhaseSupervisor(LeafSystem):
             "grabs": self._grabs, "mean_relative": self._mean_rel,
             "planner_normals": self._plan_n}
         self._state = self.DeclareDiscreteState(_pack(SupervisorState()))
+        # The phase and whether the planner is read, as their own groups
+        # (written only when the phase changes; state outputs, no calc).
+        self._phase = self.DeclareDiscreteState([float(Phase.APPROACH)])
+        self._planner_enabled = self.DeclareDiscreteState(
+            [_planner_enabled(Phase.APPROACH)])
         self._memo = None             # (state bytes, _calc_unpacked's value)
         self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0,
                                                 self._update)
         state = self.discrete_state_ticket(self._state)
         ticket = lambda port: port.ticket()  # noqa: E731
         # The state as a SupervisorState (and the object timeline of its
-        # p0), unpacked once per change.
+        # p0, and whether the object reference is that timeline itself:
+        # `phases.plain_timeline`), unpacked once per change.
         self._unpacked = self.DeclareCacheEntry(
             "supervisor state", ValueProducer(
-                allocate=AbstractValue.Make((SupervisorState(), None)).Clone,
+                allocate=AbstractValue.Make(
+                    (SupervisorState(), None, False)).Clone,
                 calc=self._calc_unpacked), {state})
         # The three pad references come from one phases.pad_references
         # call per change of what they read, shared by the three outputs.
@@ -163,11 +181,10 @@ class PhaseSupervisor(LeafSystem):
                                    ticket(self._pads)})
         self.DeclareVectorOutputPort(
             "decision", 1, self._calc_decision,
-            prerequisites_of_calc={state, ticket(self._decision)})
-        self.DeclareVectorOutputPort(
-            "phase", 1,
-            lambda c, o: o.SetAtIndex(0, self._value(c)[0]),
-            prerequisites_of_calc={state})
+            prerequisites_of_calc={self.discrete_state_ticket(self._phase),
+                                   ticket(self._decision)})
+        self.DeclareStateOutputPort("phase", self._phase)
+        self.DeclareStateOutputPort("planner_enabled", self._planner_enabled)
 
     @property
     def params(self) -> PhaseParams:
@@ -187,7 +204,7 @@ class PhaseSupervisor(LeafSystem):
             s = _unpack(x)
             timeline = (None if np.isnan(s.p0[0])
                         else self._p.object_timeline(s.p0))
-            self._memo = (key, (s, timeline))
+            self._memo = (key, (s, timeline, phases.plain_timeline(s)))
         value.set_value(self._memo[1])
 
     def state(self, context) -> SupervisorState:
@@ -202,26 +219,43 @@ class PhaseSupervisor(LeafSystem):
 
     # -- the phase machine ------------------------------------------------
     def _update(self, context, discrete_state) -> None:
-        state = self.state(context)
+        state = self._unpacked.Eval(context)[0]
         new = phases.step(state, _LazyInputs(self, context), self._p)
         if new is not state:
             discrete_state.set_value(self._state, _pack(new))
+            if new.phase != state.phase:
+                discrete_state.set_value(self._phase, [float(new.phase)])
+                discrete_state.set_value(self._planner_enabled,
+                                         [_planner_enabled(new.phase)])
 
     # -- outputs ----------------------------------------------------------
     def _calc_references(self, context, value) -> None:
-        planner = tuple(self._rows(port, context) for port in
-                        (self._plan_p, self._plan_v, self._plan_n))
-        refs = phases.pad_references(
-            self.state(context), context.get_time(), self._mode_on(context),
-            planner, self._rows(self._pads, context),
-            self._rows(self._normals, context), self._p)
-        value.set_value(np.array([r.reshape(-1) for r in refs]))
+        # Each input only in the phases that read it (`pad_references`):
+        # the planner's before the contact, the measured pads in it.
+        state = self.state(context)
+        planner = pads = normals = None
+        mode = False
+        if _planner_enabled(state.phase):
+            planner = (self._rows(self._plan_p, context),
+                       self._rows(self._plan_v, context),
+                       self._rows(self._plan_n, context))
+        elif state.phase == Phase.CONTACT:
+            pads = self._rows(self._pads, context)
+            normals = self._rows(self._normals, context)
+            mode = self._mode_on(context)
+        refs = phases.pad_references(state, context.get_time(), mode,
+                                     planner, pads, normals, self._p)
+        value.set_value(np.array(refs).reshape(3, 6))
 
     def _calc_pads(self, context, output: BasicVector, which: int) -> None:
         output.SetFromVector(self._refs.Eval(context)[which])
 
     def _calc_object(self, context, output: BasicVector) -> None:
-        state, timeline = self._unpacked.Eval(context)
+        state, timeline, plain = self._unpacked.Eval(context)
+        if plain:                     # (every control step in contact)
+            output.SetFromVector(object_state(
+                timeline, context.get_time() - state.t_switch))
+            return
         # The measured pads only where the reference is their midpoint.
         pads = (self._pads.Eval(context)
                 if math.isnan(state.t_switch) or not math.isnan(state.t_exit)
@@ -230,9 +264,9 @@ class PhaseSupervisor(LeafSystem):
             state, context.get_time(), pads, self._p, timeline=timeline))
 
     def _calc_decision(self, context, output: BasicVector) -> None:
-        phase = Phase(int(self._value(context)[0]))
         output.SetAtIndex(0, phases.decision_override(
-            phase, self._decision.Eval(context)[0], self._p))
+            context.get_discrete_state(self._phase).GetAtIndex(0),
+            self._decision.Eval(context)[0], self._p))
 
     # -- read-outs ---------------------------------------------------------
     def _time(self, context, name) -> float:
