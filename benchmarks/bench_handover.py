@@ -2,16 +2,21 @@
 
     python benchmarks/bench_handover.py [--scenario scenarios/handover.yaml]
         [--duration S] [--seed N] [--no-profile] [--scenario_text YAML]
-        [--save-profile PATH]
+        [--save-profile PATH] [--repeat N]
 
-Prints, from one run on the same machine:
+Prints, from one invocation on the same machine:
   * the load average (1 min) before and after, and the core count;
   * the full hand-over's real-time factor, headless (no Meshcat), on the
     wall clock and on the process CPU clock (`RTF cpu`: simulated s per
-    CPU s, steadier on a loaded machine);
+    CPU s, steadier on a loaded machine), over its simulation loop
+    (Initialize to the end of the run, as `real_time_factor` in
+    metrics.json: not the build nor the metrics);
   * the world with the arms held (`world` job: GravityHold, the same person,
     mocap and contact model) over the same simulated time, and the
     hand-over / world ratio of the two times (wall and CPU);
+  * with --repeat N: N such pairs, run alternately, each on its own line,
+    then the median and the best (fastest) of the N, since a shared
+    virtual machine's speed drifts by +-20 % from one minute to the next;
   * a per-block cost table in microseconds per simulated millisecond, from
     a cProfile run of the hand-over: each block's Python time plus the
     pydrake calls it makes (a C++ function's time is charged to the block
@@ -36,6 +41,8 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
+import numpy as np
+
 from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import Simulator
 
@@ -52,6 +59,10 @@ BLOCKS = {
     "phase_supervisor.py": "phase supervisor",
     "ik.py": "centralised IK",
     "impedance.py": "joint impedance (eq. 18)",
+    "arm_model.py": "arm model (M, J; shared by u1 and the observer)",
+    "pad_wrench_observer.py": "grip-load observer",
+    "pad_confidence_estimator.py": "confidence estimator (eq. 8)",
+    "pad_history.py": "pad history",
     "operator.py": "person",
     "mocap.py": "mocap",
     "pad_kinematics.py": "pad forward kinematics",
@@ -75,9 +86,10 @@ def _cpu() -> float:
 
 
 def time_handover(scenario):
-    t0, c0 = time.perf_counter(), _cpu()
-    metrics, _, _ = handover.simulate(scenario, meshcat=None)
-    return time.perf_counter() - t0, _cpu() - c0, metrics
+    """(wall s, CPU s) of the run's simulation loop, and its metrics."""
+    metrics, _, parts = handover.simulate(scenario, meshcat=None)
+    record = parts.extra["record"]
+    return record.wall_s, record.cpu_s, metrics
 
 
 def time_world(scenario):
@@ -160,6 +172,8 @@ def main():
     p.add_argument("--duration", type=float, default=None)
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--no-profile", action="store_true")
+    p.add_argument("--repeat", type=int, default=1, metavar="N",
+                   help="N hand-over/world pairs, alternately (median, best)")
     p.add_argument("--save-profile", default=None, metavar="PATH",
                    help="also write the cProfile stats (pstats) to PATH")
     args = p.parse_args()
@@ -169,24 +183,36 @@ def main():
     if args.seed is not None:
         scenario.seed = args.seed
     load0 = os.getloadavg()[0]
-    wall_h, cpu_h, m = time_handover(scenario)
-    # The hand-over ends when its retreat is done (duration_s is its time
-    # limit): the world runs for the simulated time the hand-over took.
-    sim = float(m["sim_time_s"])
-    world = copy.deepcopy(scenario)
-    world.duration_s = sim
-    wall_w, cpu_w = time_world(world)
+    pairs = []
+    for _ in range(max(1, args.repeat)):
+        wall_h, cpu_h, m = time_handover(scenario)
+        # The hand-over ends when its retreat is done (duration_s is its
+        # time limit): the world runs for the simulated time it took.
+        sim = float(m["sim_time_s"])
+        world = copy.deepcopy(scenario)
+        world.duration_s = sim
+        pairs.append((sim, wall_h, cpu_h, *time_world(world)))
     print(f"load average (1 min): {load0:.2f} before, "
           f"{os.getloadavg()[0]:.2f} after, on {os.cpu_count()} cores")
     print(f"| run ({sim:g} s simulated) | wall (s) | CPU (s) | RTF | RTF cpu |")
     print("|---|---|---|---|---|")
-    print(f"| hand-over, headless | {wall_h:.1f} | {cpu_h:.1f} "
-          f"| {sim / wall_h:.2f} | {sim / cpu_h:.2f} |")
-    print(f"| world, arms held (GravityHold), same person/mocap/contact "
-          f"| {wall_w:.1f} | {cpu_w:.1f} | {sim / wall_w:.2f} "
-          f"| {sim / cpu_w:.2f} |")
-    print(f"hand-over / world ratio: {wall_h / wall_w:.2f} wall, "
-          f"{cpu_h / cpu_w:.2f} CPU")
+    for sim, wall_h, cpu_h, wall_w, cpu_w in pairs:
+        print(f"| hand-over, headless | {wall_h:.1f} | {cpu_h:.1f} "
+              f"| {sim / wall_h:.2f} | {sim / cpu_h:.2f} |")
+        print(f"| world, arms held (GravityHold), same person/mocap/contact "
+              f"| {wall_w:.1f} | {cpu_w:.1f} | {sim / wall_w:.2f} "
+              f"| {sim / cpu_w:.2f} |")
+        print(f"hand-over / world ratio: {wall_h / wall_w:.2f} wall, "
+              f"{cpu_h / cpu_w:.2f} CPU")
+    if len(pairs) > 1:
+        a = np.array(pairs)
+        rtf_h, rtf_w = a[:, 0] / a[:, 2], a[:, 0] / a[:, 4]
+        ratio = a[:, 2] / a[:, 4]
+        print(f"over {len(pairs)} pairs, RTF cpu: hand-over median "
+              f"{np.median(rtf_h):.2f} best {rtf_h.max():.2f}; world median "
+              f"{np.median(rtf_w):.2f} best {rtf_w.max():.2f}; ratio median "
+              f"{np.median(ratio):.2f} (range {ratio.min():.2f}-"
+              f"{ratio.max():.2f})")
     print(f"hand-over success={m['success']} transitions="
           f"{m['transition_count']} switch at {m['switch_time_s']} "
           f"slip={m['slip_m']} place_error={m['place_error_m']}")
@@ -198,7 +224,7 @@ def main():
     total = sum(loop.values())
     print(f"\nper-block cost, cProfile (the profiled loop: "
           f"{total * per_ms:.0f} us per simulated ms; un-profiled CPU "
-          f"above: {cpu_h * per_ms:.0f}):")
+          f"above: {np.median([p[2] for p in pairs]) * per_ms:.0f}):")
     print("| block | us per simulated ms | share |")
     print("|---|---|---|")
     for block, s in sorted(loop.items(), key=lambda kv: -kv[1]):

@@ -84,6 +84,8 @@ class RunRecord:
     wall_s: float
     sim_s: float
     status: str
+    # Process CPU seconds of the simulation loop (Initialize to the end).
+    cpu_s: float = float("nan")
     controls_log: Optional[dict] = None
     # The signal that interrupted the run (signal.SIGINT/SIGTERM), or None.
     signal: Optional[int] = None
@@ -200,7 +202,7 @@ def run_simulation(diagram, scenario, *, meshcat=None, live: bool = False,
                                          change)
     times = chunk_times(duration, chunk_s or (LIVE_CHUNK_S if live
                                               else CHUNK_S))
-    wall0 = time.perf_counter()
+    wall0, cpu0 = time.perf_counter(), time.process_time()
     t_prev, wall_prev, recent = 0.0, wall0, 0.0
     with _Signals():
         try:
@@ -263,6 +265,7 @@ def run_simulation(diagram, scenario, *, meshcat=None, live: bool = False,
         except Exception as e:   # noqa: BLE001 - reported in the status
             status, error = one_line(e), e
     wall = time.perf_counter() - wall0
+    cpu = time.process_time() - cpu0
     if line is not None:
         line.done()
     if controls is not None:
@@ -271,6 +274,7 @@ def run_simulation(diagram, scenario, *, meshcat=None, live: bool = False,
         write_replay(meshcat, html)
     return RunRecord(simulator=simulator, context=context, wall_s=wall,
                      sim_s=float(context.get_time()), status=status,
+                     cpu_s=cpu,
                      controls_log=log, signal=signum, error=error)
 
 
