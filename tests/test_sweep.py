@@ -325,10 +325,7 @@ def _push_at(seed, pushes):
     diagram.SetRandomContext(context, RandomGenerator(seed))
     Simulator(diagram, context).Initialize()
     op_context = op.GetMyContextFromRoot(context)
-    # Let go at t = 0 (the release state: released, at time 0).
-    released = np.zeros(7)
-    released[0], released[2] = 1.0, -1.0
-    op_context.SetDiscreteState(2, released)
+    op.let_go(op_context, 0.0)
     forces = []
     for push in pushes:
         context.SetTime(push.time_s + 0.5 * push.duration_s)

@@ -197,6 +197,17 @@ class Operator(LeafSystem):
         """The hand path fixed by this context's latched draws."""
         return self._latched(self._read(context)).path
 
+    def let_go(self, context, t: float) -> None:
+        """Sets `context` to: the person let go at time t (its hand where
+        the path has it then), as the release check does; for tests and
+        tools that start a run after the hand-over."""
+        x = context.get_discrete_state(self._state).CopyToVector()
+        p, _, yaw, _ = self._latched(x).path.evaluate(t)
+        x[_RELEASED], x[_T_RELEASE], x[_BELOW_SINCE] = 1.0, t, -1.0
+        x[_P_RELEASE:_P_RELEASE + 3] = p
+        x[_YAW_RELEASE] = yaw
+        context.SetDiscreteState(self._state, x)
+
     def _read(self, context) -> np.ndarray:
         """The state vector (module constants), read-only."""
         return context.get_discrete_state(self._state).get_value()
