@@ -33,11 +33,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pydrake.multibody.tree import JacobianWrtVariable, JointIndex
+from pydrake.multibody.tree import JointIndex
 from pydrake.systems.framework import LeafSystem
 
 from drake_handover import support
 from drake_handover.confidence import ConfidenceParams
+from drake_handover.systems.arm_model import ArmModel
 from drake_handover.windows import ScalarWindow
 
 #: Samples of z_ref before the mocap's share is used.
@@ -72,10 +73,8 @@ class SupportEstimator(LeafSystem):
 
     def __init__(self, plant, pad_frames, params: SupportParams):
         super().__init__()
-        self._plant = plant
-        self._ctx = plant.CreateDefaultContext()
+        self._arm_model = ArmModel(plant, pad_frames)
         self._n = n = plant.num_velocities()
-        self._pads = tuple(pad_frames)
         self._params = params
         self._damping = joint_damping(plant)
         self._window = ScalarWindow(ConfidenceParams(
@@ -110,9 +109,12 @@ class SupportEstimator(LeafSystem):
         return self._params
 
     def _model(self, x):
-        """M, C v, gravity torque g, D v, blkdiag(J), C^T v at state x."""
-        return observer_model(self._plant, self._ctx, self._pads,
-                              self._damping, x)
+        """(M, g, D v, blkdiag(J), C^T v) of support.py eq. (1) at state x
+        (g = -tau_g, Drake's gravity torque with the equation's sign), from
+        the ArmModel (the terms PadWrenchObserver's observer uses too)."""
+        terms = self._arm_model.terms(x)
+        return (terms.M, -terms.gravity, self._damping * x[self._n:],
+                terms.J_blk, self._arm_model.coriolis_transpose(x))
 
     def _update(self, context, discrete_state):
         p = self._params
@@ -165,28 +167,3 @@ def joint_damping(plant) -> np.ndarray:
         if joint.num_velocities() == 1:
             damping[joint.velocity_start()] = joint.default_damping()
     return damping
-
-
-def observer_model(plant, ctx, pads, damping, x):
-    """The terms of the momentum observer (support.py eq. (1)) at state x
-    on `plant` (nq = nv) in `ctx`: (M, g, D v, blkdiag(J) of the `pads`
-    frames, C^T v)."""
-    n = plant.num_velocities()
-    q, v = x[:n], x[n:]
-    plant.SetPositionsAndVelocities(ctx, x)
-    M = plant.CalcMassMatrix(ctx)
-    bias = plant.CalcBiasTerm(ctx)
-    g = -plant.CalcGravityGeneralizedForces(ctx)
-    world = plant.world_frame()
-    J = np.vstack([plant.CalcJacobianSpatialVelocity(
-        ctx, JacobianWrtVariable.kV, f, np.zeros(3), world, world)
-        for f in pads])
-    speed = float(np.linalg.norm(v))
-    if speed > 1e-9:
-        eps = 1e-6 / speed
-        plant.SetPositions(ctx, q + eps * v)
-        ct = support.coriolis_transpose_term(
-            M, plant.CalcMassMatrix(ctx), eps, v, bias)
-    else:
-        ct = np.zeros(n)
-    return M, g, damping * v, J, ct
