@@ -297,9 +297,7 @@ class Operator(LeafSystem):
         if x[_RELEASED] > 0.5:
             value.set_value(self._released_wrench)
             return
-        latched = self._latches.get(x[_LATCHED:].tobytes())
-        if latched is None:
-            latched = self._latched(x)
+        latched = self._latched(x)
         c = self._config
         p_h, v_h, yaw, yaw_rate = latched.path.evaluate_floats(
             context.get_time())
