@@ -50,6 +50,7 @@ from scipy import special
 
 from drake_handover.confidence import _Z_ZERO, _one_radius
 from drake_handover.errors import fail
+from drake_handover.packing import packed_slices
 
 # Below this ratio sigma~ sqrt(v) / delta the probability is the exact step.
 _STEP_RATIO = 1e-9
@@ -153,16 +154,12 @@ def trend_probability(params: TrendParams, count, a_hat, v, rss):
 
 def trend_layout(window: int, dim: int) -> dict[str, slice]:
     """The named slices of one trend window's flat state."""
-    layout, offset = {}, 0
-    for name, size in (("buf_t", window), ("buf_x", window * dim),
-                       ("t_ref", 1), ("s_t", 1), ("s_tt", 1), ("sum_x", dim),
-                       ("s_tx", dim), ("s_xx", 1), ("count", 1), ("head", 1),
-                       ("since_resum", 1), ("rejected", 1), ("held", 1),
-                       ("last_distance", 1),
-                       ("probability", 1), ("estimate", 1)):
-        layout[name] = slice(offset, offset + size)
-        offset += size
-    return layout
+    return packed_slices((
+        ("buf_t", window), ("buf_x", window * dim), ("t_ref", 1), ("s_t", 1),
+        ("s_tt", 1), ("sum_x", dim), ("s_tx", dim), ("s_xx", 1),
+        ("count", 1), ("head", 1), ("since_resum", 1), ("rejected", 1),
+        ("held", 1), ("last_distance", 1), ("probability", 1),
+        ("estimate", 1)))[0]
 
 
 def trend_params(params) -> TrendParams:

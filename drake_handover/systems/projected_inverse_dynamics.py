@@ -106,6 +106,7 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_handover.rotation import exp_rotation, rotation_log
 from drake_handover import grasp, grasp_qp, grip_load
+from drake_handover.packing import packed_slices
 from drake_handover.systems.impedance import plant_effort_limits
 from drake_handover.systems.arm_model import ArmModel
 
@@ -230,12 +231,8 @@ class ProjectedInverseDynamics(LeafSystem):
                  ("last_qp_time", 1)]
         if self._load_in is not None:
             sizes += [("load_filter", 12), ("load_envelope", 12)]
-        self._mem = {}
-        start = 0
-        for name, size in sizes:
-            self._mem[name] = slice(start, start + size)
-            start += size
-        memory = np.zeros(start)
+        self._mem, size = packed_slices(sizes)
+        memory = np.zeros(size)
         memory[self._mem["last_qp_time"]] = -1.0e9
         self._memory_state = self.DeclareDiscreteState(memory)
         self.DeclarePeriodicDiscreteUpdateEvent(params.period, 0.0,

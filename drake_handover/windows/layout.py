@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 from drake_handover.confidence import ConfidenceParams
+from drake_handover.packing import packed_slices
 
 
 def state_layout(params: ConfidenceParams) -> dict[str, slice]:
@@ -19,16 +20,12 @@ def state_layout(params: ConfidenceParams) -> dict[str, slice]:
     valid sample), held (the last full-window P), last_distance (the
     measured distance), probability, estimate."""
     T, d = params.window, params.dim
-    layout, offset = {}, 0
-    for name, size in (("buf", T * d), ("streak", (_streak(T) - 1) * d),
-                       ("sum_x", d), ("sum_x2", 1),
-                       ("sum_r", 1), ("sum_r2", 1), ("count", 1),
-                       ("head", 1), ("since_resum", 1), ("rejected", 1),
-                       ("gap", 1), ("held", 1), ("last_distance", 1), ("probability", 1),
-                       ("estimate", 1)):
-        layout[name] = slice(offset, offset + size)
-        offset += size
-    return layout
+    return packed_slices((
+        ("buf", T * d), ("streak", (_streak(T) - 1) * d), ("sum_x", d),
+        ("sum_x2", 1), ("sum_r", 1), ("sum_r2", 1), ("count", 1),
+        ("head", 1), ("since_resum", 1), ("rejected", 1), ("gap", 1),
+        ("held", 1), ("last_distance", 1), ("probability", 1),
+        ("estimate", 1)))[0]
 
 
 def _streak(window: int) -> int:
