@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from drake_handover import grasp, grasp_qp
+from drake_handover import contact_law, grasp, grasp_qp
 
 N = 14
 
@@ -95,7 +95,7 @@ def test_fast_projection_equals_the_pseudo_inverse_forms(seed):
 def test_two_pad_matrices_closed_form(seed):
     rng = np.random.default_rng(seed)
     p = rng.normal(size=(2, 3)) * 0.3
-    X = grasp.two_pad_matrices(0.5 * (p[0] - p[1]))
+    X = contact_law.two_pad_matrices(0.5 * (p[0] - p[1]))
     G = grasp.grasp_matrix(p, p.mean(axis=0))
     assert_allclose(X[:, :6].T, G, atol=1e-15)
     assert_allclose(X[:, 6:12], np.linalg.pinv(G), atol=1e-12)
@@ -137,7 +137,7 @@ def test_fused_contact_law_equals_the_composed_equations(seed):
     proj, imp, model, tau_damp = _composed_law(M, H, J_blk, p_pads=p_pads,
                                                **args)
     d_int = args.pop("d_int")
-    law = grasp.contact_law(M, H, J_blk, r=0.5 * (p_pads[0] - p_pads[1]),
+    law = contact_law.contact_law(M, H, J_blk, r=0.5 * (p_pads[0] - p_pads[1]),
                             internal_damping=d_int, **args)
     assert_allclose(law.P, proj.P, atol=1e-12)
     Q = law.basis

@@ -4,7 +4,7 @@ A thin LeafSystem over `drake_handover.grasp`.  Each control period (1 kHz)
 it evaluates, on its OWN model of the two arms (an ArmModel on the
 arms-only plant, never the simulated plant's; `arm_model` shares it, e.g.
 with the PadWrenchObserver, so the terms are computed once per state), the
-per-step law fused in `grasp.contact_law`:
+per-step law fused in `contact_law.contact_law`:
   * M(q), H(q, qd) = C(q, qd) qd - tau_g(q), the pads' Jacobians J_1, J_2
     and bias accelerations Jdot qd (pad_contact frames, world);
   * G, J_c (24), P (19)-(20), M_c (22) with the box as the arms' known
@@ -87,8 +87,9 @@ Ports
     last_qp_time (1, s); with load_limits load_filter (12, F_f of
     grip_load eq. (1)), load_envelope (12, d_hat of its eq. (4))
 
-Layer: systems.  Imports numerics (grasp.py, grasp_qp.py, grip_load.py,
-rotation.py), arm_model.py (its M, H, J, poses) and pydrake only.
+Layer: systems.  Imports numerics (grasp.py, contact_law.py, grasp_qp.py,
+grip_load.py, packing.py, rotation.py), arm_model.py (its M, H, J, poses)
+and pydrake only.
 """
 
 from __future__ import annotations
@@ -106,6 +107,7 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_handover.rotation import exp_rotation, rotation_log
 from drake_handover import grasp, grasp_qp, grip_load
+from drake_handover.contact_law import contact_law
 from drake_handover.packing import packed_slices
 from drake_handover.systems.impedance import plant_effort_limits
 from drake_handover.systems.arm_model import ArmModel
@@ -285,7 +287,7 @@ class ProjectedInverseDynamics(LeafSystem):
         # N^T H), and without N^T H the two elbows would sag:
         # tau_0 = H_aug - (k (q - q_ref) + d v).
         posture = p.null_stiffness * (q - q_ref) + p.null_damping * v
-        law = grasp.contact_law(
+        law = contact_law(
             M, H, J_blk, Jdot_v, r, R_WO.dot(p.object_inertia).dot(R_WO.T),
             p.object_mass, v, posture, xd[3:6], xd[6:9], x_err, self._K,
             self._D, self._d_int)
