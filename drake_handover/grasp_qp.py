@@ -229,12 +229,22 @@ class GraspQP:
         self._last = np.zeros(self.n) if u1c is None else np.array(u1c)
         self.failures = 0
 
+    @property
+    def last_u1c(self) -> np.ndarray:
+        """The u1c `hold` keeps (the last feasible one; do not modify)."""
+        return self._last
+
     def hold(self, model: grasp.WrenchModel, R_WC: list) -> QpSolution:
         """No solve: the last u1c and the pad-local wrenches the model
         predicts at it (success: no new failure)."""
-        local = grasp.to_pad_frames(model(self._last), R_WC)
+        return self.hold_at(model(self._last), R_WC)
+
+    def hold_at(self, F_last: np.ndarray, R_WC: list) -> QpSolution:
+        """`hold` given the model's world wrenches at the last u1c, F_last
+        = model(last_u1c) (12), e.g. computed once for another use too."""
         return QpSolution(u1c=self._last.copy(), success=True,
-                          wrenches_local=local, solve_time_s=0.0)
+                          wrenches_local=grasp.to_pad_frames(F_last, R_WC),
+                          solve_time_s=0.0)
 
     def solve(self, P: np.ndarray, model: grasp.WrenchModel, R_WC: list,
               basis: np.ndarray | None = None,

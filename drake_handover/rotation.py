@@ -2,6 +2,7 @@
 
   exp_rotation(w)           exp([w]x), w = angle * axis (rad)
   rotation_log(R)           log(R) as angle * axis (rad), the inverse
+  rotation_log_floats(R)    the same as a tuple of floats
   quaternion_to_rotation(q) R of a quaternion [w, x, y, z]
 
 Used every step by the mocap (orientation noise), the person (orientation
@@ -15,9 +16,10 @@ import numpy as np
 
 
 def exp_rotation(w) -> np.ndarray:
-    """exp([w]x) for a rotation vector w (angle * axis), by Rodrigues'
-    formula I + sin(a) K + (1 - cos(a)) K^2 with K = [w / |w|]x."""
-    wx, wy, wz = (float(c) for c in w)
+    """exp([w]x) for a rotation vector w (angle * axis: 3 floats or an
+    array), by Rodrigues' formula I + sin(a) K + (1 - cos(a)) K^2 with
+    K = [w / |w|]x."""
+    wx, wy, wz = w.tolist() if hasattr(w, "tolist") else w
     angle = math.sqrt(wx * wx + wy * wy + wz * wz)
     if angle < 1e-12:
         return np.eye(3)
@@ -41,7 +43,13 @@ def quaternion_to_rotation(q) -> np.ndarray:
 
 def rotation_log(R) -> np.ndarray:
     """log(R) as angle * axis (3,), angle in [0, pi], for a rotation matrix
-    R (3 x 3 array or rows).  Closed form angle = atan2(|v| / 2, (tr R - 1)
+    R (3 x 3 array or rows): `rotation_log_floats` as an array."""
+    return np.array(rotation_log_floats(R))
+
+
+def rotation_log_floats(R) -> tuple:
+    """log(R) as angle * axis, a tuple of 3 floats, angle in [0, pi], for a
+    rotation matrix R (3 x 3 array or rows).  Closed form angle = atan2(|v| / 2, (tr R - 1)
     / 2), v = (r21 - r12, r02 - r20, r10 - r01); within ~0.45 rad of pi,
     where v vanishes, the axis comes from the symmetric part of R projected
     onto SO(3)."""
@@ -49,13 +57,13 @@ def rotation_log(R) -> np.ndarray:
     (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rows
     c = 0.5 * (r00 + r11 + r22 - 1.0)
     if c < -0.9:
-        return _log_near_pi(np.array(rows, dtype=float))
+        return tuple(_log_near_pi(np.array(rows, dtype=float)).tolist())
     vx, vy, vz = r21 - r12, r02 - r20, r10 - r01
     s = 0.5 * math.sqrt(vx * vx + vy * vy + vz * vz)
     angle = math.atan2(s, c)
     f = (0.5 * (1.0 + angle * angle / 6.0) if angle < 1e-4
          else 0.5 * angle / s)
-    return np.array([f * vx, f * vy, f * vz])
+    return (f * vx, f * vy, f * vz)
 
 
 def _log_near_pi(R: np.ndarray) -> np.ndarray:

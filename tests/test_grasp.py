@@ -308,3 +308,27 @@ def test_failed_solve_keeps_last_feasible_and_counts():
     assert not bad.success and qp.failures == 1
     assert_allclose(bad.u1c, good.u1c)
     assert np.all(np.isfinite(bad.wrenches_local))
+
+
+def test_hold_keeps_the_last_u1c_and_predicts_its_wrenches():
+    """hold / hold_at: no solve, the last feasible u1c, the model's
+    pad-local wrenches at it (hold_at given them in the world)."""
+    rng, J_blk, M, H, G, J_c, P = _random_case(9)
+    obj = _obj(G, J_blk)
+    M_aug, H_aug = M + obj.M_add, H + obj.H_add
+    M_c = grasp.constrained_inertia(P, M_aug)
+    model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, J_c, G, H_aug,
+                                         obj)
+    qp = grasp_qp.GraspQP(N, _limits(), "socp")
+    solved = qp.solve(P, model, R_PADS)
+    assert solved.success
+    assert_allclose(qp.last_u1c, solved.u1c)
+    held = qp.hold(model, R_PADS)
+    assert held.success and held.solve_time_s == 0.0
+    assert_allclose(held.u1c, solved.u1c)
+    assert_allclose(held.wrenches_local, solved.wrenches_local, atol=1e-9)
+    at = qp.hold_at(model(qp.last_u1c), R_PADS)
+    assert_allclose(at.wrenches_local, held.wrenches_local)
+    # The solution's u1c is a copy: changing it leaves the held one.
+    held.u1c[:] = 0.0
+    assert_allclose(qp.last_u1c, solved.u1c)

@@ -41,3 +41,16 @@ def test_rotation_log_inverts_exp_and_matches_drake_near_pi():
         aa = RotationMatrix(R).ToAngleAxis()
         npt.assert_allclose(rotation_log(R), aa.angle() * aa.axis(),
                             atol=1e-9)
+
+
+def test_rotation_log_floats_is_rotation_log_as_floats():
+    from drake_handover.rotation import rotation_log, rotation_log_floats
+    rng = np.random.default_rng(3)
+    for w in list(rng.normal(size=(10, 3))) + [np.array([0.0, 0.0, 3.1])]:
+        R = exp_rotation(w)
+        out = rotation_log_floats(R)
+        assert isinstance(out, tuple) and len(out) == 3
+        assert all(type(c) is float for c in out)
+        npt.assert_array_equal(np.array(out), rotation_log(R))
+    # exp_rotation takes the floats as they come.
+    npt.assert_array_equal(exp_rotation(out), exp_rotation(np.array(out)))

@@ -105,7 +105,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import LeafSystem
 
-from drake_handover.rotation import exp_rotation, rotation_log
+from drake_handover.rotation import exp_rotation, rotation_log_floats
 from drake_handover import grasp, grasp_qp, grip_load
 from drake_handover.contact_law import contact_law
 from drake_handover.packing import packed_slices
@@ -271,17 +271,20 @@ class ProjectedInverseDynamics(LeafSystem):
         n, p = self._n, self._params
         q, v = x[:n], x[n:]
         M, H, J_blk, Jdot_v, R_WC, p_pads = self._kinematics(x)
-        p_o = 0.5 * (p_pads[0] + p_pads[1])
-        r = p_pads[0] - p_o                           # (p_1 - p_2) / 2
+        # The object's centre p_o, the pads' midpoint, and r = (p_1 - p_2)
+        # / 2, on floats.
+        (x1, y1, z1), (x2, y2, z2) = p_pads.tolist()
+        ox, oy, oz = 0.5 * (x1 + x2), 0.5 * (y1 + y2), 0.5 * (z1 + z2)
+        r = (x1 - ox, y1 - oy, z1 - oz)
         # The object orientation: the mean of the two pads' (each times its
         # offset latched at activation), consistent with J's mean rotation.
         R_a = R_WC[0].dot(R_LO.reshape(3, 3))
         R_b = R_WC[1].dot(R_RO.reshape(3, 3))
-        half = 0.5 * rotation_log(R_a.T.dot(R_b))
-        R_WO = R_a.dot(exp_rotation(half))
-        x_err = np.empty(6)
-        x_err[:3] = rotation_log(R_WO)
-        x_err[3:] = p_o - xd[:3]
+        wx, wy, wz = rotation_log_floats(R_a.T.dot(R_b))
+        R_WO = R_a.dot(exp_rotation((0.5 * wx, 0.5 * wy, 0.5 * wz)))
+        x_d, y_d, z_d = xd[:3].tolist()
+        x_err = np.array(rotation_log_floats(R_WO)
+                         + (ox - x_d, oy - y_d, oz - z_d))
         # The null-space torque carries the gravity/bias H_aug too: h_c of
         # eq. (26) compensates only the task part of P H (J^T h_c = H -
         # N^T H), and without N^T H the two elbows would sag:
@@ -301,12 +304,18 @@ class ProjectedInverseDynamics(LeafSystem):
             d_hat[:] = grip_load.envelope_step(
                 d_hat, grip_load.unmodelled_wrenches(F_obs, F_f), p.period,
                 p.load_ramp_down_s)
-        sol = (self._qp.solve(law.P, model, R_WC, law.basis,
-                              load_offset=None if load is None else d_hat)
-               if solve_qp else self._qp.hold(model, R_WC))
+        if solve_qp:
+            sol = self._qp.solve(law.P, model, R_WC, law.basis,
+                                 load_offset=None if load is None else d_hat)
+            F_pred = model(sol.u1c) if finite_obs else None
+        else:
+            # Between solves: the held u1c and the model's wrenches at it
+            # (the prediction filter's input too).
+            F_pred = model(self._qp.last_u1c)
+            sol = self._qp.hold_at(F_pred, R_WC)
         if finite_obs:
             F_f[:] = grip_load.prediction_filter_step(
-                F_f, model(sol.u1c), p.load_observer_gain, p.period)
+                F_f, F_pred, p.load_observer_gain, p.period)
         # The damping of the pads' relative motion (law.tau_damp), added
         # after the QP.
         tau = grasp.split_torque(law.P, law.u1u, sol.u1c) + law.tau_damp
@@ -376,19 +385,21 @@ class ProjectedInverseDynamics(LeafSystem):
         # A new solve when due, and on the first active tick.
         solve_qp = (t - last_qp >= self._qp_due
                     or (active and was_active < 0.5))
+        # The next memory, a copy: compute updates its load filter and
+        # envelope in place.
+        new_mem = mem.copy()
         load = None
         if self._load_in is not None:
             F_obs = (self._load_in.Eval(context)
                      if self._load_in.HasValue(context) else _NO_LOAD)
-            load = (F_obs, mem[at["load_filter"]].copy(),
-                    mem[at["load_envelope"]].copy())
+            load = (F_obs, new_mem[at["load_filter"]],
+                    new_mem[at["load_envelope"]])
         tau, sol, x_err = self.compute(x, xd, R_LO, R_RO, q_ref, solve_qp,
                                        load)
         u = tau if self._B_is_identity else self._B_T @ tau
         if not _finite(u):
             u = self._value(context, self._tau_state)
         clipped = np.minimum(np.maximum(u, self._neg_limits), self._limits)
-        new_mem = mem.copy()
         if solve_qp:
             ok = 1.0 if sol.success else 0.0
             new_mem[at["last_qp_time"]] = t
@@ -406,9 +417,6 @@ class ProjectedInverseDynamics(LeafSystem):
             new_mem[at["R_LO"]] = R_LO
             new_mem[at["R_RO"]] = R_RO
             new_mem[at["q_ref"]] = q_ref
-        if load is not None:
-            new_mem[at["load_filter"]] = load[1]
-            new_mem[at["load_envelope"]] = load[2]
         discrete_state.set_value(self._memory_state, new_mem)
 
     def last_u1c(self, context) -> np.ndarray:
