@@ -18,8 +18,9 @@ Ports
            controller_status (4) the controller's qp_status (index 3:
            active)
   outputs  pad_wrenches (12, N and N m; NaN while inactive)
-  discrete state (one group each): residual (14), integral (14), p0 (14),
-    started (1), pad_wrenches (12)
+  discrete state: pad_wrenches (12); and the memory, one group read and
+    written once per tick: residual r (14), integral (14), p0 (14),
+    started (1)
 
 Layer: systems.
 """
@@ -31,6 +32,7 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from drake_handover import support
+from drake_handover.packing import packed_slices
 from drake_handover.systems.arm_model import ArmModel
 from drake_handover.systems.support_estimator import joint_damping
 
@@ -61,38 +63,46 @@ class PadWrenchObserver(LeafSystem):
         self._x_in = self.DeclareVectorInputPort("robot_state", 2 * n)
         self._tau_in = self.DeclareVectorInputPort("actuation", n)
         self._status_in = self.DeclareVectorInputPort("controller_status", 4)
-        self._r_state = self.DeclareDiscreteState(n)
-        self._int_state = self.DeclareDiscreteState(n)
-        self._p0_state = self.DeclareDiscreteState(n)
-        self._started_state = self.DeclareDiscreteState(1)
+        # The observer's memory, one group (read and written once per
+        # tick): r, the integral of eq. (1), p0 and started.
+        self._mem, size = packed_slices([("r", n), ("integral", n),
+                                         ("p0", n), ("started", 1)])
+        self._started = self._mem["started"].start
+        self._mem_state = self.DeclareDiscreteState(size)
         self._F_state = self.DeclareDiscreteState(np.full(12, np.nan))
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self.DeclareStateOutputPort("pad_wrenches", self._F_state)
 
     def _update(self, context, discrete_state):
-        ds = context.get_discrete_state
-        started = ds(self._started_state).value()[0] > 0.5
+        mem = context.get_discrete_state(self._mem_state).get_value()
+        started = mem[self._started] > 0.5
         if self._status_in.Eval(context)[3] < 0.5:
             if started:
-                discrete_state.set_value(self._started_state, [0.0])
+                new_mem = mem.copy()
+                new_mem[self._started] = 0.0
+                discrete_state.set_value(self._mem_state, new_mem)
                 discrete_state.set_value(self._F_state, np.full(12, np.nan))
             return
-        n = self._n
+        n, at = self._n, self._mem
         x = self._x_in.Eval(context)
         terms = self._model.terms(x)
         mom = terms.M.dot(x[n:])
+        new_mem = mem.copy()
         if not started:
-            discrete_state.set_value(self._p0_state, mom)
-            discrete_state.set_value(self._started_state, [1.0])
-            r, integral = np.zeros(n), np.zeros(n)
+            new_mem[at["p0"]] = mom
+            new_mem[self._started] = 1.0
+            r = np.zeros(n)
+            new_mem[at["r"]] = 0.0
+            new_mem[at["integral"]] = 0.0
         else:
             # g of support.py eq. (1) is -tau_g (Drake's sign).
             r, integral = support.observer_step(
-                ds(self._r_state).value(), ds(self._int_state).value(), mom,
-                ds(self._p0_state).value(), self._tau_in.Eval(context),
-                self._damping * x[n:], self._model.coriolis_transpose(x),
-                -terms.gravity, self._gain, self._period)
-        discrete_state.set_value(self._r_state, r)
-        discrete_state.set_value(self._int_state, integral)
+                mem[at["r"]], mem[at["integral"]], mom, mem[at["p0"]],
+                self._tau_in.Eval(context), self._damping * x[n:],
+                self._model.coriolis_transpose(x), -terms.gravity,
+                self._gain, self._period)
+            new_mem[at["r"]] = r
+            new_mem[at["integral"]] = integral
+        discrete_state.set_value(self._mem_state, new_mem)
         discrete_state.set_value(self._F_state,
                                  support.pad_wrenches(terms.J_blk, r))
