@@ -84,6 +84,23 @@ def two_pad_matrices(r: np.ndarray) -> np.ndarray:
     return X
 
 
+_MASS_CONSTANTS: dict = {}
+
+
+def _mass_constants(mass: float):
+    """(blkdiag(0, m I) 6 x 6, m g (3,)) for the object mass m, read-only,
+    made once per mass."""
+    out = _MASS_CONSTANTS.get(mass)
+    if out is None:
+        diag_mass = np.zeros((6, 6))
+        diag_mass[3, 3] = diag_mass[4, 4] = diag_mass[5, 5] = mass
+        weight = mass * GRAVITY
+        for a in (diag_mass, weight):
+            a.setflags(write=False)
+        out = _MASS_CONSTANTS[mass] = (diag_mass, weight)
+    return out
+
+
 class ContactLaw:
     """One step of `contact_law`: u1u (n) of eq. (26), P (n x n) of eqs.
     (19)-(20), `basis` (n x 6) an orthonormal basis Q of range(I - P),
@@ -128,12 +145,12 @@ def contact_law(M: np.ndarray, H: np.ndarray, J_blk: np.ndarray,
     Jdot_o = GpT.dot(Jdot_v)
     # The object's load: M_aug = M + J^T M_o J, H_aug = H + J^T b_o,
     # b_o = M_o Jdot_o v - w_g.
-    M_o = np.zeros((6, 6))
+    diag_mass, weight = _mass_constants(mass)
+    M_o = diag_mass.copy()
     M_o[:3, :3] = inertia_W
-    M_o[3, 3] = M_o[4, 4] = M_o[5, 5] = mass
     MoJ = M_o.dot(J)
     b_o = M_o.dot(Jdot_o)
-    b_o[3:] -= mass * GRAVITY
+    b_o[3:] -= weight
     M_aug = M + JT.dot(MoJ)
     H_aug = H + JT.dot(b_o)
     # (19)-(20), (24): A = Z^T blkdiag(J), A^T = Q R (see grasp_projection).
