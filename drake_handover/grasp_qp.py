@@ -50,6 +50,21 @@ from pydrake.solvers import (ClarabelSolver, MathematicalProgram,
 from drake_handover import grasp
 
 CONE_TYPES = ("socp", "pyramid")
+#: Clarabel's settings (its defaults otherwise), measured on the 3340 QPs of
+#: a hold run (7 unknowns, 33 rows, 4 cones):
+#:   * no iterative refinement of the KKT solves: ~30 % of the solve; u1c
+#:     moves by < 5e-4 N m, same iterations, no failure;
+#:   * no equilibration (the rows are already in newtons and newton metres
+#:     of one pad's wrench): -6 % of the instructions of a solve, u1c moves
+#:     by < 3.2e-5 N m;
+#:   * gap and feasibility tolerances 1e-6 instead of 1e-8 (the wrenches
+#:     are ~1-150 N): 12.4 -> 11.1 iterations on average, with the above
+#:     -12 % of a solve's instructions, u1c moves by < 2.5e-3 N m (the
+#:     predicted wrenches by < 2.5e-3 N); no failure.
+CLARABEL_OPTIONS = {"iterative_refinement_enable": 0,
+                    "equilibrate_enable": 0,
+                    "tol_gap_abs": 1e-6, "tol_gap_rel": 1e-6,
+                    "tol_feas": 1e-6}
 #: Cost per newton of the load case's slack (exact penalty: far above the
 #: multipliers of the torque cost, so s = 0 whenever the case is feasible).
 LOAD_SLACK_COST = 1.0e4
@@ -170,12 +185,8 @@ class GraspQP:
         self._lorentz_evals = [c.evaluator() for c in self._lorentz]
         self._options = SolverOptions()
         if not self._pyramid:
-            # Clarabel: no iterative refinement of the KKT solves.  On the
-            # hand-over's and hold's problems (6-7 unknowns, 33 rows, 4
-            # cones) it costs ~30 % of the solve and moves u1c by < 5e-4
-            # N m (same iterations, no failure on a hold run's 640 solves).
-            self._options.SetOption(self.solver.solver_id(),
-                                    "iterative_refinement_enable", 0)
+            for key, value in CLARABEL_OPTIONS.items():
+                self._options.SetOption(self.solver.solver_id(), key, value)
         if self._pyramid:
             for key, value in (("eps_abs", 1e-6), ("eps_rel", 1e-6),
                                ("polishing", 1), ("verbose", 0)):
@@ -218,10 +229,12 @@ class GraspQP:
         self._BC = np.zeros((6 * npad, k + 1))
         # The 3 x 3 diagonal blocks of T (2 per pad), as one strided view.
         st = self._T.strides
-        self._pad_of_block = np.repeat(np.arange(npad), 2)
         self._T_blocks = np.lib.stride_tricks.as_strided(
             self._T, shape=(2 * npad, 3, 3),
             strides=(3 * (st[0] + st[1]), st[0], st[1]), writeable=True)
+        # Pad i's moment block is 2 i, its force block 2 i + 1.
+        self._T_moment_blocks = self._T_blocks[0::2]
+        self._T_force_blocks = self._T_blocks[1::2]
         self._load = (None if load_limits is None else
                       _LoadCase(self, list(load_limits), pyramid_facets))
 
@@ -273,8 +286,9 @@ class GraspQP:
         # product T [B, c].
         T = self._T
         # Each pad's R^T twice (moment and force blocks).
-        self._T_blocks[:] = np.asarray(R_WC, dtype=float)[
-            self._pad_of_block].transpose(0, 2, 1)
+        R_T = np.asarray(R_WC, dtype=float).transpose(0, 2, 1)
+        self._T_moment_blocks[:] = R_T
+        self._T_force_blocks[:] = R_T
         BC = self._BC
         BC[:, :k] = B_model
         BC[:, k] = model.c
@@ -384,8 +398,10 @@ class _LoadCase:
         k, m = self._k, self._m
         BC = self._BC
         BC[:] = BC_loc
-        if offset is not None and math.isfinite(float(np.sum(offset))):
-            BC[:, k] += self._T.dot(np.asarray(offset, dtype=float))
+        if offset is not None:
+            offset = np.asarray(offset, dtype=float)
+            if math.isfinite(float(offset.sum())):
+                BC[:, k] += self._T.dot(offset)
         S = self._sel.dot(BC)
         A, AL = self._A, self._AL
         A[:, :k] = S[:m, :k]
