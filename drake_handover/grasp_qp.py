@@ -308,14 +308,15 @@ class GraspQP:
         if not self._constant_cost:
             self._cost_eval.UpdateCoefficients(Q2, lin2, 0.0,
                                                       is_convex=True)
-        self._lin_eval.UpdateCoefficients(
-            S[:m, :k], self._lb, self._ub_offset - S[:m, k])
+        A_model, ub_model = S[:m, :k], self._ub_offset - S[:m, k]
+        if self._load is not None:
+            # Before the model's rows: it drops the redundant ones.
+            self._load.update(BC_loc, load_offset, A_model, ub_model)
+        self._lin_eval.UpdateCoefficients(A_model, self._lb, ub_model)
         for i, lorentz in enumerate(self._lorentz_evals):
             # z = [mu f_z, f_x, f_y] in the Lorentz cone.
             r = m + 3 * i
             lorentz.UpdateCoefficients(S[r:r + 3, :k], S[r:r + 3, k])
-        if self._load is not None:
-            self._load.update(BC_loc, load_offset)
         start = time.perf_counter()
         try:
             self.solver.Solve(self.prog, None, self._options, self._result)
@@ -385,6 +386,11 @@ class _LoadCase:
             r0 += r.shape[0]
         self._AL = np.zeros((3, k + 1))
         self._AL[0, k] = 1.0
+        # The rows with the model's coefficients and bound (module doc of
+        # `update`), and those of them without the slack.
+        self._same = np.all(sel == qp._rows_all, axis=1) & (
+            self._ub_offset == qp._ub_offset)
+        self._same_unrelaxed = self._same & (self._A[:, k] == 0.0)
         self._lin = qp.prog.AddLinearConstraint(
             self._A, self._lb, np.full(m, 1e9), xs)
         self._lorentz = [qp.prog.AddLorentzConeConstraint(
@@ -394,7 +400,17 @@ class _LoadCase:
         self._k = k
         self._BC = np.zeros((6 * npad, k + 1))
 
-    def update(self, BC_loc: np.ndarray, offset) -> None:
+    def update(self, BC_loc: np.ndarray, offset, A_model: np.ndarray,
+               ub_model: np.ndarray) -> None:
+        """The load case's coefficients from the model's local wrenches
+        [B_loc, c_loc] and the offset; the rows that cannot be active are
+        dropped (bound +inf: not passed to the solver), here and in the
+        model's rows (A_model u <= ub_model, ub_model updated in place).
+        Where a load row has the model row's coefficients (`_same`: all
+        but the friction rows of a pyramid with its own mu): a relaxed row
+        A u - s <= ub_L with ub_L >= ub_model is implied by the model's
+        (s >= 0); of an unrelaxed pair (f_max), the looser is implied by
+        the tighter.  The feasible set, hence the solution, is unchanged."""
         k, m = self._k, self._m
         BC = self._BC
         BC[:] = BC_loc
@@ -405,8 +421,15 @@ class _LoadCase:
         S = self._sel.dot(BC)
         A, AL = self._A, self._AL
         A[:, :k] = S[:m, :k]
-        self._lin_eval.UpdateCoefficients(
-            A, self._lb, self._ub_offset - S[:m, k])
+        same = self._same
+        # The same rows with the model's coefficients (equal up to rounding
+        # of the two products), so that the implication is exact.
+        A[same, :k] = A_model[same]
+        ub = self._ub_offset - S[:m, k]
+        looser = ub >= ub_model
+        ub[same & looser] = np.inf
+        ub_model[self._same_unrelaxed & ~looser] = np.inf
+        self._lin_eval.UpdateCoefficients(A, self._lb, ub)
         for i, lorentz in enumerate(self._lorentz_evals):
             r = m + 3 * i
             AL[:, :k] = S[r:r + 3, :k]
