@@ -77,9 +77,10 @@ def unmodelled_wrenches(F_observed: np.ndarray,
 
 
 def _force_norm2(w: np.ndarray) -> float:
-    """|.|_f^2 of eq. (4): the squared norm of the pads' forces (12)."""
-    f1, f2 = w[3:6], w[9:12]
-    return float(f1.dot(f1) + f2.dot(f2))
+    """|.|_f^2 of eq. (4): the squared norm of the pads' forces (12), on
+    floats."""
+    _, _, _, a, b, c, _, _, _, d, e, f = w.tolist()
+    return a * a + b * b + c * c + d * d + e * e + f * f
 
 
 def envelope_step(held: np.ndarray, d: np.ndarray, h: float,
