@@ -301,8 +301,8 @@ class GraspQP:
             # w_m sum |m_i|^2 with m = S_m (B_loc u + c_loc): centre the CoP.
             Sm = S[m + 3 * len(self._lorentz):]
             Bm2 = (2.0 * self._w_m) * Sm[:, :k].T
-            Q2 = Q2 + Bm2 @ Sm[:, :k]
-            lin2 = Bm2 @ Sm[:, k]
+            Q2 = Q2 + Bm2.dot(Sm[:, :k])
+            lin2 = Bm2.dot(Sm[:, k])
         else:
             lin2 = self._zeros_k
         if not self._constant_cost:
@@ -390,6 +390,7 @@ class _LoadCase:
         # `update`), and those of them without the slack.
         self._same = np.all(sel == qp._rows_all, axis=1) & (
             self._ub_offset == qp._ub_offset)
+        self._all_same = bool(self._same.all())
         self._same_unrelaxed = self._same & (self._A[:, k] == 0.0)
         self._lin = qp.prog.AddLinearConstraint(
             self._A, self._lb, np.full(m, 1e9), xs)
@@ -420,14 +421,18 @@ class _LoadCase:
                 BC[:, k] += self._T.dot(offset)
         S = self._sel.dot(BC)
         A, AL = self._A, self._AL
-        A[:, :k] = S[:m, :k]
-        same = self._same
         # The same rows with the model's coefficients (equal up to rounding
         # of the two products), so that the implication is exact.
-        A[same, :k] = A_model[same]
         ub = self._ub_offset - S[:m, k]
         looser = ub >= ub_model
-        ub[same & looser] = np.inf
+        if self._all_same:                     # the cone: no pyramid row
+            A[:, :k] = A_model
+            ub[looser] = np.inf
+        else:
+            same = self._same
+            A[:, :k] = S[:m, :k]
+            A[same, :k] = A_model[same]
+            ub[same & looser] = np.inf
         ub_model[self._same_unrelaxed & ~looser] = np.inf
         self._lin_eval.UpdateCoefficients(A, self._lb, ub)
         for i, lorentz in enumerate(self._lorentz_evals):
