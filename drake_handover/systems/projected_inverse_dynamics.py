@@ -363,8 +363,8 @@ class ProjectedInverseDynamics(LeafSystem):
         # groups that change are written.  The context's values are read
         # as views (compute and the QP copy what they keep).
         state = context.get_discrete_state
-        ok, failures, saturated, was_active = state(
-            self._status_state).get_value().tolist()
+        status = state(self._status_state).get_value().tolist()
+        ok, failures, saturated, was_active = status
         # The memory group, as a view (compute and the QP copy what they
         # keep; the load filter and envelope are copied, compute updates
         # them in place).
@@ -408,8 +408,9 @@ class ProjectedInverseDynamics(LeafSystem):
             failures = float(self._qp.failures)
             if (clipped != u).any():                  # |u| > limits
                 saturated += 1.0
-        discrete_state.set_value(self._status_state, np.array(
-            [ok, failures, saturated, 1.0 if active else 0.0]))
+        new_status = [ok, failures, saturated, 1.0 if active else 0.0]
+        if new_status != status:                      # mostly unchanged
+            discrete_state.set_value(self._status_state, new_status)
         discrete_state.set_value(self._tau_state, clipped)
         discrete_state.set_value(self._wrench_state, sol.wrenches_local)
         discrete_state.set_value(self._error_state, x_err)
