@@ -4,8 +4,10 @@
 
 Prints one table:
   * the contact controller (projected inverse dynamics, eqs. 19-27): median
-    and p99 microseconds of one whole 1 kHz step, of the QP solve alone and
-    (CPU) of the grip-load observer's step (PadWrenchObserver),
+    and p99 microseconds of one whole 1 kHz step (and, on the CPU clock, of
+    the steps with and without a solve of the QP of eq. (27), which runs
+    every qp_period_s), of the QP solve alone and (CPU) of the grip-load
+    observer's step (PadWrenchObserver),
     for the exact second-order cone (Clarabel) and the 8-facet pyramid
     (OSQP); measured on the controller's own context at robot states logged
     from a hold simulation (grasp, release, push);
@@ -63,15 +65,17 @@ def _controller_samples(b: ContactBench, cone: str):
     from pydrake.common import RandomGenerator
     from drake_handover.jobs import hold
 
-    cpu, steps, solves, observer = [], [], [], []
+    cpu, steps, solves, observer, with_qp = [], [], [], [], []
     update = ProjectedInverseDynamics._update
     observer_update = PadWrenchObserver._update
 
     def timed_update(self, context, discrete_state):
+        n_solves = len(solves)
         t0, c0 = time.perf_counter(), time.process_time()
         update(self, context, discrete_state)
         cpu.append(time.process_time() - c0)
         steps.append(time.perf_counter() - t0)
+        with_qp.append(len(solves) > n_solves)
 
     def timed_observer(self, context, discrete_state):
         c0 = time.process_time()
@@ -105,18 +109,24 @@ def _controller_samples(b: ContactBench, cone: str):
     hd.diagram.SetRandomContext(ctx, RandomGenerator(sc.seed))
     sim.Initialize()
     sim.AdvanceTo(sc.duration_s)
-    return steps[-b.n:], solves[-b.n:], cpu[-b.n:], observer[-b.n:]
+    return (steps[-b.n:], solves[-b.n:], cpu[-b.n:], observer[-b.n:],
+            with_qp[-b.n:])
 
 
 def rows_contact_controller(b: ContactBench):
     rows = []
     for cone, solver in (("socp", "Clarabel"), ("pyramid", "OSQP")):
-        steps, solves, cpu, observer = _controller_samples(b, cone)
+        steps, solves, cpu, observer, with_qp = _controller_samples(b, cone)
         rows.append((f"contact controller step ({cone})", *_stats(steps),
                      f"whole eq. (19)-(27) step, {len(steps)} steps in a "
                      "hold run"))
         rows.append((f"  same, CPU time ({cone})", *_stats(cpu),
                      "process CPU time of the periodic update"))
+        for qp, label in ((False, "without"), (True, "with")):
+            part = [c for c, q in zip(cpu, with_qp) if q == qp]
+            if part:
+                rows.append((f"  CPU, steps {label} a QP ({cone})",
+                             *_stats(part), f"{len(part)} steps"))
         rows.append((f"  QP solve alone ({solver})", *_stats(solves),
                      "6 unknowns, 2 pads"))
         if observer:

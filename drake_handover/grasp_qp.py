@@ -27,7 +27,9 @@ pad's predicted wrench inside its contact constraints:
   soft: its rows and cones, but f_max, are relaxed by one slack s >= 0 (N)
   at the exact-penalty cost LOAD_SLACK_COST s, so an observed load beyond
   the limits gets the most squeeze f_max allows (in both cases) instead of
-  a failed solve that would hold the old u1c.
+  a failed solve that would hold the old u1c.  Each solve leaves out the
+  load case's rows that its model-case twins imply (`_LoadCase.update`):
+  the same feasible set in fewer rows.
 
 The predicted wrenches F = B u1c + c are `grasp.WrenchModel`'s (world
 frame, [m; f] per pad); each pad's wrench is constrained in its pad frame.
