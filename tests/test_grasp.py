@@ -288,13 +288,20 @@ def test_minimal_squeeze_scales_with_weight_and_friction(cone):
     assert_allclose(slippery / base, 2.0, rtol=0.02)
 
 
-def test_failed_solve_keeps_last_feasible_and_counts():
-    rng, J_blk, M, H, G, J_c, P = _random_case(8)
-    obj = _obj(G, J_blk)
+def _augmented_model(seed, mass=1.5):
+    """A random two-pad case and its predicted wrench model with the box's
+    load: (J_blk, M, H, G, J_c, P, model)."""
+    _, J_blk, M, H, G, J_c, P = _random_case(seed)
+    obj = _obj(G, J_blk, mass)
     M_aug, H_aug = M + obj.M_add, H + obj.H_add
     M_c = grasp.constrained_inertia(P, M_aug)
     model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, J_c, G, H_aug,
                                          obj)
+    return J_blk, M, H, G, J_c, P, model
+
+
+def test_failed_solve_keeps_last_feasible_and_counts():
+    J_blk, M, H, G, J_c, P, model = _augmented_model(8)
     qp = grasp_qp.GraspQP(N, _limits(), "socp")
     good = qp.solve(P, model, R_PADS)
     assert good.success
@@ -313,12 +320,7 @@ def test_failed_solve_keeps_last_feasible_and_counts():
 def test_hold_keeps_the_last_u1c_and_predicts_its_wrenches():
     """hold / hold_at: no solve, the last feasible u1c, the model's
     pad-local wrenches at it (hold_at given them in the world)."""
-    rng, J_blk, M, H, G, J_c, P = _random_case(9)
-    obj = _obj(G, J_blk)
-    M_aug, H_aug = M + obj.M_add, H + obj.H_add
-    M_c = grasp.constrained_inertia(P, M_aug)
-    model = grasp.predicted_wrench_model(M_aug, H_aug, P, M_c, J_c, G, H_aug,
-                                         obj)
+    P, model = _augmented_model(9)[5:]
     qp = grasp_qp.GraspQP(N, _limits(), "socp")
     solved = qp.solve(P, model, R_PADS)
     assert solved.success

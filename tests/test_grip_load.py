@@ -155,3 +155,33 @@ def test_pad_wrench_observer_sees_a_static_load_only_while_active():
     sim.AdvanceTo(0.11)          # 10 / K
     assert_allclose(obs.GetOutputPort("pad_wrenches").Eval(ctx), F,
                     atol=1e-3 * np.abs(F).max())
+
+
+@pytest.mark.parametrize("cone", ["socp", "pyramid"])
+def test_the_rows_left_out_of_a_solve_change_nothing(cone):
+    """The load case's rows that their model-case twins imply are left out
+    of each solve (bound +inf): the same solution as with every row, for
+    pushes that load or unload the pads, along and across their faces."""
+    G, P, model, proj = _held_box()
+    basis = proj.constrained_basis
+    make = lambda: grasp_qp.GraspQP(   # noqa: E731
+        N, _limits(mu=0.3, f_min=2.0, f_max=150.0), cone, reduced=6,
+        moment_weight=1e-3,
+        load_limits=_limits(mu=0.6, f_min=2.0, f_max=150.0))
+    qp, every_row = make(), make()
+    every_row._load._same[:] = False           # nothing left out
+    every_row._load._same_unrelaxed[:] = False
+    every_row._load._all_same = False
+    seen = []
+    spy = qp._load._lin_eval.UpdateCoefficients
+    qp._load._lin_eval = type("Spy", (), {"UpdateCoefficients": (
+        lambda self, A, lb, ub: (seen.append(int(np.isinf(ub).sum())),
+                                 spy(A, lb, ub)))})()
+    for push in ([0, 0, 0, 20.0, 0, 0], [0, 0, 0, 0, 40.0, 0],
+                 [0, 0, 0, 0, 0, -30.0], [2.0, 0, 1.0, 0, 0, 10.0]):
+        offset = proj.G_pinv @ push
+        a = qp.solve(P, model, R_PADS, basis, load_offset=offset)
+        b = every_row.solve(P, model, R_PADS, basis, load_offset=offset)
+        assert a.success and b.success
+        assert_allclose(a.wrenches_local, b.wrenches_local, atol=2e-3)
+    assert min(seen) > 0                       # rows were left out
