@@ -73,21 +73,25 @@ class ArmModel:
             return self._terms
         plant, ctx, n = self.plant, self._ctx, self.n
         plant.SetPositionsAndVelocities(ctx, x)
-        world, zero3 = self._world, self._zero3
+        world, zero3, kV = self._world, self._zero3, JacobianWrtVariable.kV
+        left, right = self.pads
+        # Each pad's block written in place (C order, as the law's
+        # products expect).
         J_blk = np.empty((12, n))
+        J_blk[:6] = plant.CalcJacobianSpatialVelocity(
+            ctx, kV, left, zero3, world, world)
+        J_blk[6:] = plant.CalcJacobianSpatialVelocity(
+            ctx, kV, right, zero3, world, world)
         Jdot_v = np.empty(12)
-        R_WC = np.empty((2, 3, 3))
-        p_pads = np.empty((2, 3))
-        for i, frame in enumerate(self.pads):
-            J_blk[6 * i:6 * i + 6] = plant.CalcJacobianSpatialVelocity(
-                ctx, JacobianWrtVariable.kV, frame, zero3, world, world)
-            # [alpha; a] and [R | p]: one conversion each.
-            Jdot_v[6 * i:6 * i + 6] = plant.CalcBiasSpatialAcceleration(
-                ctx, JacobianWrtVariable.kV, frame, zero3, world,
-                world).get_coeffs()
-            X = frame.CalcPoseInWorld(ctx).GetAsMatrix34()
-            R_WC[i] = X[:, :3]
-            p_pads[i] = X[:, 3]
+        # [alpha; a] and [R | p]: one conversion each.
+        Jdot_v[:6] = plant.CalcBiasSpatialAcceleration(
+            ctx, kV, left, zero3, world, world).get_coeffs()
+        Jdot_v[6:] = plant.CalcBiasSpatialAcceleration(
+            ctx, kV, right, zero3, world, world).get_coeffs()
+        X = np.empty((2, 3, 4))
+        X[0] = left.CalcPoseInWorld(ctx).GetAsMatrix34()
+        X[1] = right.CalcPoseInWorld(ctx).GetAsMatrix34()
+        R_WC, p_pads = X[:, :, :3].copy(), X[:, :, 3].copy()
         terms = ArmTerms(plant.CalcMassMatrix(ctx), plant.CalcBiasTerm(ctx),
                          plant.CalcGravityGeneralizedForces(ctx), J_blk,
                          Jdot_v, R_WC, p_pads)
