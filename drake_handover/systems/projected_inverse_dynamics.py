@@ -366,8 +366,7 @@ class ProjectedInverseDynamics(LeafSystem):
         status = state(self._status_state).get_value().tolist()
         ok, failures, saturated, was_active = status
         # The memory group, as a view (compute and the QP copy what they
-        # keep; the load filter and envelope are copied, compute updates
-        # them in place).
+        # keep).
         mem, at = state(self._memory_state).get_value(), self._mem
         relatch = not active or was_active < 0.5
         if relatch:
