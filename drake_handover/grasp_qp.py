@@ -229,6 +229,16 @@ class GraspQP:
         self._two_eye_k = 2.0 * np.eye(k)
         self._zeros_k = np.zeros(k)
         self._BC = np.zeros((6 * npad, k + 1))
+        # The products' buffers T [B, c] and S = sel T [B, c], and their
+        # views: B_loc, c_loc, the linear rows' A and c, the moments', the
+        # cones' (A, b).
+        self._BC_loc = np.zeros((6 * npad, k + 1))
+        self._S = S = np.zeros((self._sel.shape[0], k + 1))
+        moments = m + 3 * len(self._lorentz_sel)
+        self._views = (self._BC_loc[:, :k], self._BC_loc[:, k], S[:m, :k],
+                       S[:m, k], S[moments:, :k], S[moments:, k],
+                       [(S[r:r + 3, :k], S[r:r + 3, k])
+                        for r in range(m, moments, 3)])
         # The 3 x 3 diagonal blocks of T (2 per pad), as one strided view.
         st = self._T.strides
         self._T_blocks = np.lib.stride_tricks.as_strided(
@@ -294,31 +304,29 @@ class GraspQP:
         BC = self._BC
         BC[:, :k] = B_model
         BC[:, k] = model.c
-        BC_loc = T.dot(BC)
-        B_loc, c_loc = BC_loc[:, :k], BC_loc[:, k]
+        # Into fixed buffers, whose views (self._views) were made once.
+        BC_loc = np.dot(T, BC, out=self._BC_loc)
+        B_loc, c_loc, A_model, c_rows, Sm_B, Sm_c, cones = self._views
         # All constraint rows (and the moments) at once.
-        S = self._sel.dot(BC_loc)
-        m = self._m
+        np.dot(self._sel, BC_loc, out=self._S)
         if self._w_m > 0:
             # w_m sum |m_i|^2 with m = S_m (B_loc u + c_loc): centre the CoP.
-            Sm = S[m + 3 * len(self._lorentz):]
-            Bm2 = (2.0 * self._w_m) * Sm[:, :k].T
-            Q2 = Q2 + Bm2.dot(Sm[:, :k])
-            lin2 = Bm2.dot(Sm[:, k])
+            Bm2 = (2.0 * self._w_m) * Sm_B.T
+            Q2 = Q2 + Bm2.dot(Sm_B)
+            lin2 = Bm2.dot(Sm_c)
         else:
             lin2 = self._zeros_k
         if not self._constant_cost:
             self._cost_eval.UpdateCoefficients(Q2, lin2, 0.0,
                                                       is_convex=True)
-        A_model, ub_model = S[:m, :k], self._ub_offset - S[:m, k]
+        ub_model = self._ub_offset - c_rows
         if self._load is not None:
             # Before the model's rows: it drops the redundant ones.
             self._load.update(BC_loc, load_offset, A_model, ub_model)
         self._lin_eval.UpdateCoefficients(A_model, self._lb, ub_model)
-        for i, lorentz in enumerate(self._lorentz_evals):
+        for lorentz, (A_cone, b_cone) in zip(self._lorentz_evals, cones):
             # z = [mu f_z, f_x, f_y] in the Lorentz cone.
-            r = m + 3 * i
-            lorentz.UpdateCoefficients(S[r:r + 3, :k], S[r:r + 3, k])
+            lorentz.UpdateCoefficients(A_cone, b_cone)
         start = time.perf_counter()
         try:
             self.solver.Solve(self.prog, None, self._options, self._result)
