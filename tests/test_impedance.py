@@ -13,7 +13,8 @@ from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from drake_handover.systems.impedance import JointImpedanceController
+from drake_handover.systems.impedance import (JointImpedanceController,
+                                              count_saturated)
 
 N = 4
 AXES = [[0, 0, 1], [0, 1, 0], [0, 1, 0], [1, 0, 0]]
@@ -102,6 +103,24 @@ def test_saturates_at_effort_limits_and_counts():
     _, c = eval_ports(loose, x, xd, np.zeros(N))
     assert loose.GetOutputPort("saturated").Eval(c)[0] == 0
     assert abs(loose.GetOutputPort("actuation").Eval(c)[1]) > 5.0
+
+
+def test_count_saturated_counts_the_entries_a_clip_changes():
+    limits = np.array([1.0, 2.0, 3.0, np.inf])
+    assert count_saturated(np.array([0.5, -2.0, 3.5, 1e9]), limits) == 1
+    assert count_saturated(np.array([-1.5, 2.5, -3.5, -1e300]), limits) == 3
+    assert count_saturated(np.zeros(4), limits) == 0
+
+
+def test_adds_no_state():
+    """The law is stateless: no continuous state (which would make the
+    simulator integrate the whole diagram between the plant's steps, as
+    InverseDynamicsController's PID integral does) and no discrete one."""
+    ours = JointImpedanceController(make_arm(), KP, KD)
+    ctx = ours.CreateDefaultContext()
+    assert ctx.num_continuous_states() == 0
+    assert ctx.num_discrete_state_groups() == 0
+    assert ctx.num_abstract_states() == 0
 
 
 def test_bad_gains_are_rejected():

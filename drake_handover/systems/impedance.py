@@ -6,29 +6,30 @@ M is the mass matrix and H(q, qd) = C(q, qd) qd - tau_g(q) the Coriolis,
 centrifugal and gravity terms, both of the controller's OWN model of the
 robot (its own plant context, never the simulated plant's).  As printed,
 M(q) multiplies the whole PD term, so K_d and D_d are in acceleration units
-(1/s^2 and 1/s): the same law, gain for gain, as Drake's
-`InverseDynamicsController` (ki = 0), which is this controller's test oracle.
-We evaluate (18) as one recursive Newton-Euler pass,
-`MultibodyPlant.CalcInverseDynamics(ctx, vd_cmd, forces)` with the force
-elements' contribution (gravity) as the applied forces, which is exactly
-M vd_cmd + C qd - tau_g without forming M.
+(1/s^2 and 1/s): exactly the law of Drake's `InverseDynamicsController`
+with ki = 0 (its PID term is the commanded acceleration, its
+`InverseDynamics` one recursive Newton-Euler pass, M vd_cmd + C qd - tau_g
+without forming M).  So `JointImpedanceController` is a small Diagram
+around that C++ controller; no Python runs when the torque is evaluated.
 
 Departures from the printed text: none in the law.  Added: the torques are
-clipped to each actuator's effort limit, and the controller says how many
-were clipped (output `saturated`), because a real iiwa's drive clips too and
-a silent clip would hide a bad reference.
+clipped to each actuator's effort limit (a C++ `Saturation`), and the
+controller says how many were clipped (output `saturated`, a Python leaf
+evaluated only when read: the reach job logs it), because a real iiwa's
+drive clips too and a silent clip would hide a bad reference.
 
-Layer: systems.  A thin wrapper; no diagram import.
+Layer: systems.  No chain import.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import MultibodyForces
-from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+from pydrake.systems.controllers import InverseDynamics
+from pydrake.systems.framework import (BasicVector, Diagram, DiagramBuilder,
+                                       LeafSystem)
+from pydrake.systems.primitives import MatrixGain, Multiplexer, Saturation
 
 
 def _per_dof(name: str, value, n: int) -> np.ndarray:
@@ -51,7 +52,29 @@ def plant_effort_limits(plant: MultibodyPlant) -> np.ndarray:
     return limits
 
 
-class JointImpedanceController(LeafSystem):
+def count_saturated(u: np.ndarray, limits: np.ndarray) -> int:
+    """How many entries of u exceed their limit in magnitude (the ones a
+    clip to [-limit, limit] changes)."""
+    return int(np.count_nonzero(np.abs(u) > limits))
+
+
+class _SaturationCount(LeafSystem):
+    """`count_saturated` of its input `torque` (nu) as output `count` (1)."""
+
+    def __init__(self, limits: np.ndarray):
+        super().__init__()
+        self._limits = limits
+        self._u = self.DeclareVectorInputPort("torque", limits.size)
+        self.DeclareVectorOutputPort(
+            "count", 1, self._calc,
+            prerequisites_of_calc={self._u.ticket()})
+
+    def _calc(self, context, output: BasicVector) -> None:
+        output.SetAtIndex(0, float(count_saturated(self._u.Eval(context),
+                                                   self._limits)))
+
+
+class JointImpedanceController(Diagram):
     """Joint impedance control, eq. (18), with torque saturation.
 
     Ports (n = plant.num_velocities(), nu = plant.num_actuated_dofs()):
@@ -62,7 +85,8 @@ class JointImpedanceController(LeafSystem):
                                     ConstantVectorSource of zeros when there
                                     is no reference acceleration)
       outputs
-        actuation             (nu)  clip(B^T tau, -limit, limit)
+        actuation             (nu)  clip(u, -limit, limit), u the
+                                    controller's actuation for tau
         saturated             (1)   how many actuators were clipped (0..nu)
 
     For the dual-arm world, `plant` is `world.make_arms_plant(scenario).plant`
@@ -71,13 +95,13 @@ class JointImpedanceController(LeafSystem):
     is evaluated whenever the (discrete, 1 kHz) simulated plant steps.
 
     Args:
-      plant: a finalized MultibodyPlant with nq == nv (the controller's model).
+      plant: a finalized, fully actuated MultibodyPlant with nq == nv (the
+        controller's model; it must outlive the controller).
       stiffness: K_d diagonal, 1/s^2: a scalar or n entries.
       damping: D_d diagonal, 1/s: a scalar or n entries.
       effort_limits: nu clip limits (N m); None takes the plant actuators'
         effort limits (inf where unset).
-      plant_context: optional context whose parameters the controller copies
-        (as InverseDynamicsController does).
+      plant_context: optional context whose parameters the controller copies.
     """
 
     def __init__(self, plant: MultibodyPlant, stiffness, damping,
@@ -90,73 +114,55 @@ class JointImpedanceController(LeafSystem):
         if plant.num_positions() != n:
             raise ValueError("JointImpedanceController needs nq == nv; got "
                              f"nq={plant.num_positions()}, nv={n}")
-        self._plant = plant
-        self._n = n
-        self._nu = plant.num_actuated_dofs()
-        self._kp = _per_dof("stiffness", stiffness, n)
-        self._kd = _per_dof("damping", damping, n)
+        nu = plant.num_actuated_dofs()
+        kp = _per_dof("stiffness", stiffness, n)
+        kd = _per_dof("damping", damping, n)
         if effort_limits is None:
             self._limits = plant_effort_limits(plant)
         else:
-            self._limits = _per_dof("effort_limits", effort_limits, self._nu)
-        # B maps actuation to generalized forces; the controller outputs
-        # u = B^T tau (exact for a fully actuated plant with B a permutation).
-        self._B_T = plant.MakeActuationMatrix().T
-        # B = I (the usual fully actuated case): u = tau, no product.
-        self._B_identity = bool(self._B_T.shape == (n, n) and np.array_equal(
-            self._B_T, np.eye(n)))
-        self._neg_limits = -self._limits
-        self._context = plant.CreateDefaultContext()
-        if plant_context is not None:
-            self._context.SetTimeStateAndParametersFrom(plant_context)
-        self._forces = MultibodyForces(plant)
+            self._limits = _per_dof("effort_limits", effort_limits, nu)
+        builder = DiagramBuilder()
+        # vd_cmd = qdd_d + K_d (qd_d - qd) + K_p (q_d - q): one matrix
+        # [-K | K | I] on [x; x_d; qdd_d], K = [diag(K_p) diag(K_d)].
+        gains = np.hstack([np.diag(kp), np.diag(kd)])
+        stack = builder.AddNamedSystem("stack", Multiplexer([2 * n, 2 * n,
+                                                             n]))
+        pd = builder.AddNamedSystem("commanded_acceleration", MatrixGain(
+            np.hstack([-gains, gains, np.eye(n)])))
+        # tau = M vd_cmd + C qd - tau_g: one recursive Newton-Euler pass.
+        dynamics = builder.AddNamedSystem("inverse_dynamics", InverseDynamics(
+            plant, InverseDynamics.InverseDynamicsMode.kInverseDynamics,
+            plant_context))
+        clip = builder.AddNamedSystem("effort_limits", Saturation(
+            -self._limits, self._limits))
+        count = builder.AddNamedSystem("saturation_count",
+                                       _SaturationCount(self._limits))
+        builder.ConnectInput(builder.ExportInput(stack.get_input_port(0),
+                                                 "estimated_state"),
+                             dynamics.get_input_port_estimated_state())
+        builder.ExportInput(stack.get_input_port(1), "desired_state")
+        builder.ExportInput(stack.get_input_port(2), "desired_acceleration")
+        builder.Connect(stack.get_output_port(), pd.get_input_port())
+        builder.Connect(pd.get_output_port(),
+                        dynamics.get_input_port_desired_acceleration())
+        torque = dynamics.get_output_port_generalized_force()
+        # The actuation u = B^T tau (exact for a fully actuated plant, B a
+        # permutation; B = I, the usual case, needs no product).
+        B_T = plant.MakeActuationMatrix().T
+        if not (B_T.shape == (n, n) and np.array_equal(B_T, np.eye(n))):
+            to_actuation = builder.AddNamedSystem("actuation_map",
+                                                  MatrixGain(B_T))
+            builder.Connect(torque, to_actuation.get_input_port())
+            torque = to_actuation.get_output_port()
+        builder.Connect(torque, clip.get_input_port())
+        builder.Connect(torque, count.get_input_port())
+        builder.ExportOutput(clip.get_output_port(), "actuation")
+        builder.ExportOutput(count.get_output_port(), "saturated")
+        builder.BuildInto(self)
 
-        self._x_in = self.DeclareVectorInputPort("estimated_state", 2 * n)
-        self._xd_in = self.DeclareVectorInputPort("desired_state", 2 * n)
-        self._a_in = self.DeclareVectorInputPort("desired_acceleration", n)
-        self._torque_cache = self.DeclareCacheEntry(
-            description="impedance torques (unsaturated)",
-            value_producer=ValueProducer(
-                allocate=AbstractValue.Make(np.zeros(self._nu)).Clone,
-                calc=self._calc_torques),
-            prerequisites_of_calc={self.all_input_ports_ticket()})
-        self.DeclareVectorOutputPort(
-            "actuation", self._nu, self._calc_actuation,
-            prerequisites_of_calc={self._torque_cache.ticket()})
-        self.DeclareVectorOutputPort(
-            "saturated", 1, self._calc_saturated,
-            prerequisites_of_calc={self._torque_cache.ticket()})
-
-    # -- public helpers -------------------------------------------------
     @property
     def effort_limits(self) -> np.ndarray:
         return self._limits.copy()
-
-    # -- calc methods ---------------------------------------------------
-    def _calc_torques(self, context, abstract) -> None:
-        """Eq. (18): the unsaturated B^T tau (nu) for the inputs (one
-        frame: this runs every control step)."""
-        n = self._n
-        x = self._x_in.Eval(context)
-        x_d = self._xd_in.Eval(context)
-        vd_cmd = self._a_in.Eval(context) - self._kd * (x[n:] - x_d[n:]) \
-            - self._kp * (x[:n] - x_d[:n])
-        plant = self._plant
-        plant.SetPositionsAndVelocities(self._context, x)
-        plant.CalcForceElementsContribution(self._context, self._forces)
-        tau = plant.CalcInverseDynamics(self._context, vd_cmd, self._forces)
-        abstract.set_value(tau if self._B_identity else self._B_T @ tau)
-
-    def _calc_actuation(self, context, output: BasicVector) -> None:
-        u = self._torque_cache.Eval(context)
-        # clip(u, -limit, limit) as two ufuncs (np.clip costs several times
-        # more per call).
-        output.SetFromVector(np.minimum(np.maximum(u, self._neg_limits),
-                                        self._limits))
-
-    def _calc_saturated(self, context, output: BasicVector) -> None:
-        u = self._torque_cache.Eval(context)
-        output.SetAtIndex(0, float(np.count_nonzero(np.abs(u) > self._limits)))
 
 
 def make_impedance_controller(plant: MultibodyPlant, config,
