@@ -7,7 +7,9 @@ from numpy.testing import assert_allclose, assert_array_equal
 
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import FixedOffsetFrame, RevoluteJoint, SpatialInertia, UnitInertia
+from pydrake.multibody.tree import (FixedOffsetFrame, MultibodyForces,
+                                   RevoluteJoint, SpatialInertia,
+                                   UnitInertia)
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import DiagramBuilder
@@ -84,6 +86,26 @@ def test_law_is_eq18_with_explicit_mass_matrix():
     expected = M @ (a - KD * (x[N:] - xd[N:]) - KP * (x[:N] - xd[:N])) + H
     assert_allclose(ours.GetOutputPort("actuation").Eval(c), expected,
                     atol=1e-9)
+
+
+def test_command_is_rounded_as_the_formula():
+    """Bit for bit: tau = ID(q, qd, qdd_d - D_d (qd - qd_d) - K_d (q - q_d))
+    evaluated in numpy with the plant's own inverse dynamics."""
+    plant = make_arm(effort_limit=1e6)
+    ours = JointImpedanceController(plant, KP, KD)
+    ctx = plant.CreateDefaultContext()
+    forces = MultibodyForces(plant)
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        x = rng.uniform(-1.5, 1.5, 2 * N)
+        xd = x + rng.normal(0.0, 0.1, 2 * N)
+        a = rng.uniform(-3, 3, N)
+        _, c = eval_ports(ours, x, xd, a)
+        vd_cmd = a - KD * (x[N:] - xd[N:]) - KP * (x[:N] - xd[:N])
+        plant.SetPositionsAndVelocities(ctx, x)
+        plant.CalcForceElementsContribution(ctx, forces)
+        assert_array_equal(ours.GetOutputPort("actuation").Eval(c),
+                           plant.CalcInverseDynamics(ctx, vd_cmd, forces))
 
 
 def test_saturates_at_effort_limits_and_counts():

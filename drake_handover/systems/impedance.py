@@ -6,11 +6,16 @@ M is the mass matrix and H(q, qd) = C(q, qd) qd - tau_g(q) the Coriolis,
 centrifugal and gravity terms, both of the controller's OWN model of the
 robot (its own plant context, never the simulated plant's).  As printed,
 M(q) multiplies the whole PD term, so K_d and D_d are in acceleration units
-(1/s^2 and 1/s): exactly the law of Drake's `InverseDynamicsController`
-with ki = 0 (its PID term is the commanded acceleration, its
-`InverseDynamics` one recursive Newton-Euler pass, M vd_cmd + C qd - tau_g
-without forming M).  So `JointImpedanceController` is a small Diagram
-around that C++ controller; no Python runs when the torque is evaluated.
+(1/s^2 and 1/s): the same law, gain for gain, as Drake's
+`InverseDynamicsController` (ki = 0), which is this controller's test
+oracle.  It is built from Drake's C++ primitives, so no Python runs when
+the torque is evaluated: Gain / Adder / Demultiplexer form the commanded
+acceleration vd_cmd operation by operation as (18) writes it (rounded
+exactly as the numpy expression would be), and `InverseDynamics` evaluates
+M vd_cmd + C qd - tau_g as one recursive Newton-Euler pass, without forming
+M.  (`InverseDynamicsController` itself is not used: its PID always has a
+continuous integral state, which makes the simulator integrate the whole
+diagram between the discrete plant's steps.)
 
 Departures from the printed text: none in the law.  Added: the torques are
 clipped to each actuator's effort limit (a C++ `Saturation`), and the
@@ -29,7 +34,8 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.framework import (BasicVector, Diagram, DiagramBuilder,
                                        LeafSystem)
-from pydrake.systems.primitives import MatrixGain, Multiplexer, Saturation
+from pydrake.systems.primitives import (Adder, Demultiplexer, Gain,
+                                       MatrixGain, Saturation)
 
 
 def _per_dof(name: str, value, n: int) -> np.ndarray:
@@ -122,13 +128,18 @@ class JointImpedanceController(Diagram):
         else:
             self._limits = _per_dof("effort_limits", effort_limits, nu)
         builder = DiagramBuilder()
-        # vd_cmd = qdd_d + K_d (qd_d - qd) + K_p (q_d - q): one matrix
-        # [-K | K | I] on [x; x_d; qdd_d], K = [diag(K_p) diag(K_d)].
-        gains = np.hstack([np.diag(kp), np.diag(kd)])
-        stack = builder.AddNamedSystem("stack", Multiplexer([2 * n, 2 * n,
-                                                             n]))
-        pd = builder.AddNamedSystem("commanded_acceleration", MatrixGain(
-            np.hstack([-gains, gains, np.eye(n)])))
+        # vd_cmd = qdd_d - D_d (qd - qd_d) - K_p (q - q_d), operation by
+        # operation as written (so rounded exactly as the formula):
+        # e = x + (-x_d); (-K) e = [-K_p e_q, -D_d e_v]; qdd_d + (-D_d e_v)
+        # + (-K_p e_q).
+        negate = builder.AddNamedSystem("negated_desired_state",
+                                        Gain(-1.0, 2 * n))
+        error = builder.AddNamedSystem("state_error", Adder(2, 2 * n))
+        gains = builder.AddNamedSystem("gains", Gain(-np.concatenate(
+            [kp, kd])))
+        split = builder.AddNamedSystem("split", Demultiplexer([n, n]))
+        command = builder.AddNamedSystem("commanded_acceleration",
+                                         Adder(3, n))
         # tau = M vd_cmd + C qd - tau_g: one recursive Newton-Euler pass.
         dynamics = builder.AddNamedSystem("inverse_dynamics", InverseDynamics(
             plant, InverseDynamics.InverseDynamicsMode.kInverseDynamics,
@@ -137,13 +148,17 @@ class JointImpedanceController(Diagram):
             -self._limits, self._limits))
         count = builder.AddNamedSystem("saturation_count",
                                        _SaturationCount(self._limits))
-        builder.ConnectInput(builder.ExportInput(stack.get_input_port(0),
+        builder.ConnectInput(builder.ExportInput(error.get_input_port(0),
                                                  "estimated_state"),
                              dynamics.get_input_port_estimated_state())
-        builder.ExportInput(stack.get_input_port(1), "desired_state")
-        builder.ExportInput(stack.get_input_port(2), "desired_acceleration")
-        builder.Connect(stack.get_output_port(), pd.get_input_port())
-        builder.Connect(pd.get_output_port(),
+        builder.ExportInput(negate.get_input_port(), "desired_state")
+        builder.ExportInput(command.get_input_port(0), "desired_acceleration")
+        builder.Connect(negate.get_output_port(), error.get_input_port(1))
+        builder.Connect(error.get_output_port(), gains.get_input_port())
+        builder.Connect(gains.get_output_port(), split.get_input_port())
+        builder.Connect(split.get_output_port(1), command.get_input_port(1))
+        builder.Connect(split.get_output_port(0), command.get_input_port(2))
+        builder.Connect(command.get_output_port(),
                         dynamics.get_input_port_desired_acceleration())
         torque = dynamics.get_output_port_generalized_force()
         # The actuation u = B^T tau (exact for a fully actuated plant, B a
