@@ -54,12 +54,13 @@ import os
 
 import numpy as np
 
-from pydrake.common.value import Value
+from pydrake.common.value import AbstractValue, Value
 from pydrake.multibody.inverse_kinematics import (
     DifferentialInverseKinematicsSystem as DiffIk)
 from pydrake.multibody.math import SpatialVelocity
 from pydrake.planning import DofMask, JointLimits, SceneGraphCollisionChecker
-from pydrake.systems.framework import BasicVector, BusValue, LeafSystem
+from pydrake.systems.framework import (BasicVector, BusValue, LeafSystem,
+                                       ValueProducer)
 
 from drake_handover.scenario import IkConfig
 
@@ -209,14 +210,18 @@ class CentralizedIk(LeafSystem):
         # clearance.)
         x0 = np.concatenate([self._q_nominal, np.zeros(2 * n), [0.0, 0.0]])
         self._state = self.DeclareDiscreteState(x0)
-        self._desired = np.empty(2 * n)     # desired_state's scratch
-        self._desired_q = self._desired[:n]
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._update)
         dep = {self.discrete_state_ticket(self._state)}
+        # The current segment, unpacked once per change of the state (the
+        # desired state is evaluated every control step in between).
+        self._segment = self.DeclareCacheEntry(
+            "reference segment", ValueProducer(
+                allocate=AbstractValue.Make(()).Clone,
+                calc=self._calc_segment), dep)
         self.DeclareVectorOutputPort(
             "desired_state", 2 * n, self._calc_desired_state,
-            prerequisites_of_calc={self.discrete_state_ticket(self._state),
+            prerequisites_of_calc={self._segment.ticket(),
                                    self.time_ticket()})
         self.DeclareVectorOutputPort(
             "desired_acceleration", n,
@@ -272,12 +277,27 @@ class CentralizedIk(LeafSystem):
         return 1.0 if np.minimum(end - self._q_lo, self._q_hi - end).min() \
             >= 0.0 else 0.0
 
-    def _calc_desired_state(self, context, output: BasicVector) -> None:
+    def _calc_segment(self, context, value) -> None:
+        """(q_k, v_k, t_k, clip, out, out[:n]) of the state (clip: the
+        segment may leave the position limits); `out` is the desired
+        state's scratch [q_d, v_k], its v half filled here."""
         n = self._n
-        x = context.get_discrete_state(self._state).value()
-        out = self._desired
-        self._q_at(x, context.get_time(), self._desired_q)
+        x = self._x(context)
+        out = np.empty(2 * n)
         out[n:] = x[n:2 * n]
+        value.set_value((x[:n].copy(), out[n:], float(x[-1]),
+                         bool(x[-2] < 0.5), out, out[:n]))
+
+    def _calc_desired_state(self, context, output: BasicVector) -> None:
+        # q_d(t) as `_q_at` computes it, on the segment's scratch.
+        q, v, t_k, clip, out, out_q = self._segment.Eval(context)
+        tau = context.get_time() - t_k
+        tau = 0.0 if tau < 0.0 else (self._dt if tau > self._dt else tau)
+        np.multiply(v, tau, out=out_q)
+        out_q += q
+        if clip:
+            np.maximum(out_q, self._q_lo, out=out_q)
+            np.minimum(out_q, self._q_hi, out=out_q)
         output.SetFromVector(out)
 
     def _pad_kinematics(self, q):
