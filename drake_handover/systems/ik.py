@@ -323,22 +323,31 @@ class CentralizedIk(LeafSystem):
         pads, z = (self._pad_kinematics(q_d) if kinematics is None
                    else kinematics)
         bus = self._bus
-        # (Inline arithmetic, no helper calls: this runs every solve.)
+        k_p, k_r = P.position_gain, P.rotation_gain
+        # (Inline arithmetic on Python floats, no helper calls: this runs
+        # every solve.  Each product and sum is the one numpy would round;
+        # the norms stay numpy dot products, which round with FMA.)
+        pd, vf, nl = p_d.tolist(), v_ff.tolist(), n_d.tolist()
+        rows, axes = pads.tolist(), z.tolist()
         for i, name in enumerate(self._pad_names):
-            v = v_ff[3 * i:3 * i + 3] + P.position_gain * (
-                p_d[3 * i:3 * i + 3] - pads[i])
-            nd = n_d[3 * i:3 * i + 3]
-            nn = math.sqrt(float(nd @ nd))
+            j = 3 * i
+            c = rows[i]
+            v = np.array([vf[j] + k_p * (pd[j] - c[0]),
+                          vf[j + 1] + k_p * (pd[j + 1] - c[1]),
+                          vf[j + 2] + k_p * (pd[j + 2] - c[2])])
+            nd = n_d[j:j + 3]
+            nn = math.sqrt(float(nd.dot(nd)))
             if nn < 1e-9:
                 w = np.zeros(3)
             else:                     # k_r (z x n_d) / |n_d|
-                a = z[i]
-                w = (P.rotation_gain / nn) * np.array([
-                    a[1] * nd[2] - a[2] * nd[1], a[2] * nd[0] - a[0] * nd[2],
-                    a[0] * nd[1] - a[1] * nd[0]])
+                a, n0, n1, n2 = axes[i], nl[j], nl[j + 1], nl[j + 2]
+                g = k_r / nn
+                w = np.array([g * (a[1] * n2 - a[2] * n1),
+                              g * (a[2] * n0 - a[0] * n2),
+                              g * (a[0] * n1 - a[1] * n0)])
             # Each clipped to its norm limit (the norm via the dot
             # product: np.linalg.norm costs several times more).
-            n_w, n_v = math.sqrt(float(w @ w)), math.sqrt(float(v @ v))
+            n_w, n_v = math.sqrt(float(w.dot(w))), math.sqrt(float(v.dot(v)))
             if not n_w <= P.max_angular_speed:
                 w = w * (P.max_angular_speed / n_w)
             if not n_v <= P.max_speed:
