@@ -16,7 +16,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_handover.systems.impedance import (JointImpedanceController,
-                                              count_saturated)
+                                              saturation_counter)
 
 N = 4
 AXES = [[0, 0, 1], [0, 1, 0], [0, 1, 0], [1, 0, 0]]
@@ -127,11 +127,22 @@ def test_saturates_at_effort_limits_and_counts():
     assert abs(loose.GetOutputPort("actuation").Eval(c)[1]) > 5.0
 
 
-def test_count_saturated_counts_the_entries_a_clip_changes():
+def test_saturation_counter_counts_the_entries_a_clip_changes():
     limits = np.array([1.0, 2.0, 3.0, np.inf])
-    assert count_saturated(np.array([0.5, -2.0, 3.5, 1e9]), limits) == 1
-    assert count_saturated(np.array([-1.5, 2.5, -3.5, -1e300]), limits) == 3
-    assert count_saturated(np.zeros(4), limits) == 0
+    counter = saturation_counter(limits)
+    ctx = counter.CreateDefaultContext()
+
+    def count(u):
+        counter.get_input_port().FixValue(ctx, np.asarray(u, float))
+        return counter.get_output_port().Eval(ctx)[0]
+
+    assert count([0.5, -2.0, 3.5, 1e9]) == 1       # |u| = limit: not clipped
+    assert count([-1.5, 2.5, -3.5, -1e300]) == 3
+    assert count(np.zeros(4)) == 0
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        u = rng.normal(0.0, 3.0, 4)
+        assert count(u) == np.count_nonzero(np.abs(u) > limits)
 
 
 def test_adds_no_state():

@@ -19,9 +19,10 @@ diagram between the discrete plant's steps.)
 
 Departures from the printed text: none in the law.  Added: the torques are
 clipped to each actuator's effort limit (a C++ `Saturation`), and the
-controller says how many were clipped (output `saturated`, a Python leaf
-evaluated only when read: the reach job logs it), because a real iiwa's
-drive clips too and a silent clip would hide a bad reference.
+controller says how many were clipped (output `saturated`, a C++
+`SymbolicVectorSystem` evaluated only when read: the reach job logs it),
+because a real iiwa's drive clips too and a silent clip would hide a bad
+reference.
 
 Layer: systems.  No chain import.
 """
@@ -32,10 +33,12 @@ import numpy as np
 
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.controllers import InverseDynamics
-from pydrake.systems.framework import (BasicVector, Diagram, DiagramBuilder,
-                                       LeafSystem)
+from pydrake.symbolic import Expression, Variable, if_then_else
+from pydrake.symbolic import abs as sym_abs
+from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (Adder, Demultiplexer, Gain,
-                                       MatrixGain, Saturation)
+                                       MatrixGain, Saturation,
+                                       SymbolicVectorSystem)
 
 
 def _per_dof(name: str, value, n: int) -> np.ndarray:
@@ -58,26 +61,16 @@ def plant_effort_limits(plant: MultibodyPlant) -> np.ndarray:
     return limits
 
 
-def count_saturated(u: np.ndarray, limits: np.ndarray) -> int:
-    """How many entries of u exceed their limit in magnitude (the ones a
-    clip to [-limit, limit] changes)."""
-    return int(np.count_nonzero(np.abs(u) > limits))
-
-
-class _SaturationCount(LeafSystem):
-    """`count_saturated` of its input `torque` (nu) as output `count` (1)."""
-
-    def __init__(self, limits: np.ndarray):
-        super().__init__()
-        self._limits = limits
-        self._u = self.DeclareVectorInputPort("torque", limits.size)
-        self.DeclareVectorOutputPort(
-            "count", 1, self._calc,
-            prerequisites_of_calc={self._u.ticket()})
-
-    def _calc(self, context, output: BasicVector) -> None:
-        output.SetAtIndex(0, float(count_saturated(self._u.Eval(context),
-                                                   self._limits)))
+def saturation_counter(limits: np.ndarray) -> SymbolicVectorSystem:
+    """A C++ system whose output (1) counts the entries of its input u
+    (limits.size) that a clip to [-limit, limit] changes: sum_i
+    [|u_i| > limit_i], one symbolic expression (a Python LeafSystem would
+    cost the simulator every step even when its output is never read)."""
+    u = [Variable(f"u{i}") for i in range(limits.size)]
+    count = Expression(0.0)
+    for u_i, limit in zip(u, limits):
+        count += if_then_else(sym_abs(u_i) > float(limit), 1.0, 0.0)
+    return SymbolicVectorSystem(input=u, output=[count])
 
 
 class JointImpedanceController(Diagram):
@@ -147,7 +140,7 @@ class JointImpedanceController(Diagram):
         clip = builder.AddNamedSystem("effort_limits", Saturation(
             -self._limits, self._limits))
         count = builder.AddNamedSystem("saturation_count",
-                                       _SaturationCount(self._limits))
+                                       saturation_counter(self._limits))
         builder.ConnectInput(builder.ExportInput(error.get_input_port(0),
                                                  "estimated_state"),
                              dynamics.get_input_port_estimated_state())
