@@ -153,11 +153,9 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
         "mode": switching.mode,
         "phase": supervisor.GetOutputPort("phase"),
         "grab_points": world.ports["mocap_grab_points"],
-        "pad_positions": world.ports["pad_positions"],
         "object_desired": supervisor.GetOutputPort("desired_object_state"),
         "qp_status": contact.qp_status,
         "released": world.ports["operator_released"],
-        "holding_force": world.ports["operator_holding_force"],
     }, with_logs=with_logs)
 
     colour = None
