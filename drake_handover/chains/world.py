@@ -192,12 +192,17 @@ def add_world(builder: DiagramBuilder, scenario: Scenario, meshcat=None,
             encoder_noise_std=scenario.mocap.encoder_noise_std,
             period=scenario.plant.time_step or 0.001)
         builder.Connect(world.robot_state, fk.GetInputPort("robot_state"))
+        # [positions; normals] split in C++: one Python calc per FK.
+        n = fk.GetOutputPort("pad_positions").size()
+        split = builder.AddNamedSystem("pad_fk_split",
+                                       Demultiplexer([n, n]))
+        builder.Connect(fk.GetOutputPort("pad_fk"), split.get_input_port())
         world.mocap = _add_mocap(builder, scenario.mocap, plant, box_body,
                                 [world.grab_left, world.grab_right])
-        builder.Connect(fk.GetOutputPort("pad_positions"),
+        builder.Connect(split.get_output_port(0),
                         world.mocap.GetInputPort("pad_positions"))
-        world.ports["pad_positions"] = fk.GetOutputPort("pad_positions")
-        world.ports["pad_normals"] = fk.GetOutputPort("pad_normals")
+        world.ports["pad_positions"] = split.get_output_port(0)
+        world.ports["pad_normals"] = split.get_output_port(1)
         for name in ("grab_points", "markers", "valid", "all_valid"):
             world.ports[f"mocap_{name}"] = world.mocap.GetOutputPort(name)
     if meshcat is not None:

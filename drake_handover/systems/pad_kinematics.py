@@ -12,8 +12,7 @@ its pad frames; it does not import the world.
 import numpy as np
 
 from pydrake.common import RandomDistribution
-from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import LeafSystem, ValueProducer
+from pydrake.systems.framework import LeafSystem
 from pydrake.systems.primitives import RandomSource
 
 
@@ -25,6 +24,7 @@ class PadForwardKinematics(LeafSystem):
                      iiwa arms: q_left, q_right, v_left, v_right)
       noise          (nq) N(0, 1) random port, only if encoder_noise_std > 0
     Output ports (one 3-vector per frame, in the given frame order):
+      pad_fk         (6 n) [pad_positions; pad_normals]
       pad_positions  (3 n) each frame's origin in the world
       pad_normals    (3 n) each frame's +z axis in the world
     """
@@ -48,29 +48,27 @@ class PadForwardKinematics(LeafSystem):
             self._noise_port = self.DeclareVectorInputPort(
                 "noise", self._nq, RandomDistribution.kGaussian)
         n = 3 * len(self._frames)
-        # One forward kinematics per input change, for both outputs (not
+        # One forward kinematics per input change, for every output (not
         # per output, nor per event time: the outputs depend on the inputs
-        # only).
+        # only).  `pad_fk` is the one Python calc; `add_world` splits it
+        # with a C++ Demultiplexer, so that a reader of the positions or
+        # the normals costs no further Python call.
         inputs = {self.input_port_ticket(self._state_port.get_index())}
         if self._noise_port is not None:
             inputs.add(self.input_port_ticket(self._noise_port.get_index()))
-        self._fk_cache = self.DeclareCacheEntry(
-            description="pad positions and normals",
-            value_producer=ValueProducer(
-                allocate=lambda: AbstractValue.Make(np.zeros(2 * n)),
-                calc=self._calc_fk),
-            prerequisites_of_calc=inputs)
+        self._fk_port = self.DeclareVectorOutputPort(
+            "pad_fk", 2 * n, self._calc_fk, prerequisites_of_calc=inputs)
+        fk = {self._fk_port.cache_entry().ticket()}
         self.DeclareVectorOutputPort(
             "pad_positions", n, self._calc_positions,
-            prerequisites_of_calc={self._fk_cache.ticket()})
+            prerequisites_of_calc=fk)
         self.DeclareVectorOutputPort(
-            "pad_normals", n, self._calc_normals,
-            prerequisites_of_calc={self._fk_cache.ticket()})
+            "pad_normals", n, self._calc_normals, prerequisites_of_calc=fk)
 
     def has_noise_port(self) -> bool:
         return self._noise_port is not None
 
-    def _calc_fk(self, context, abstract):
+    def _calc_fk(self, context, output):
         # [positions (3 n); normals (3 n)]: columns 3 and 2 of each
         # frame's [R | p] in the world.
         q = self._state_port.Eval(context)[:self._nq]
@@ -78,19 +76,18 @@ class PadForwardKinematics(LeafSystem):
             q = q + self._noise_std * self._noise_port.Eval(context)
         self._plant.SetPositions(self._plant_context, q)
         n = 3 * len(self._frames)
-        fk = np.empty(2 * n)
+        fk = output.get_mutable_value()
         for k, frame in enumerate(self._frames):
             X = frame.CalcPoseInWorld(self._plant_context).GetAsMatrix34()
             fk[3 * k:3 * k + 3] = X[:, 3]
             fk[n + 3 * k:n + 3 * k + 3] = X[:, 2]
-        abstract.set_value(fk)
 
     def _calc_positions(self, context, output):
-        fk = self._fk_cache.Eval(context)
+        fk = self._fk_port.Eval(context)
         output.SetFromVector(fk[:fk.size // 2])
 
     def _calc_normals(self, context, output):
-        fk = self._fk_cache.Eval(context)
+        fk = self._fk_port.Eval(context)
         output.SetFromVector(fk[fk.size // 2:])
 
 
