@@ -32,7 +32,7 @@ def _ramp(duration=1.0):
 def _step(system, context, u):
     system.get_input_port().FixValue(context, u)
     update = system.EvalUniquePeriodicDiscreteUpdate(context)
-    context.SetDiscreteState(update.get_vector().value())
+    context.get_mutable_discrete_state().SetFrom(update)
 
 
 def test_whole_periods_are_a_pure_delay():

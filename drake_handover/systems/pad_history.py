@@ -23,8 +23,9 @@ sample delayed by its latency: with delay = the mocap's latency the two
 are aligned exactly, whatever the pipeline.  An initialization event fills
 the ring with the input at t = 0 (no false history before the start).
 
-Ports: input ``positions`` (n), output ``delayed`` (n).  State: one group,
-``history`` (S * n ring slots, then the head: the slot of the newest).
+Ports: input ``positions`` (n), output ``delayed`` (n).  State: two groups,
+``history`` (S * n ring slots, then the head: the slot of the newest) and
+``delayed`` (n, the output, computed by the update that moves the ring).
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ import math
 
 import numpy as np
 
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 
 from drake_handover.errors import fail
 
@@ -60,12 +61,12 @@ class PadHistory(LeafSystem):
         self._input = self.DeclareVectorInputPort("positions", size)
         # The ring's slots and its head (the slot of the newest sample).
         self._history = self.DeclareDiscreteState(self._slots * size + 1)
+        # The delayed value, computed by the update that moves the ring:
+        # the output is this group itself, in C++ (no Python call to read).
+        self._delayed = self.DeclareDiscreteState(size)
         self.DeclarePeriodicDiscreteUpdateEvent(period, offset, self._shift)
         self.DeclareInitializationDiscreteUpdateEvent(self._fill)
-        self.DeclareVectorOutputPort(
-            "delayed", size, self._calc_delayed,
-            prerequisites_of_calc={self.discrete_state_ticket(
-                self._history)})
+        self.DeclareStateOutputPort("delayed", self._delayed)
 
     @property
     def slots(self) -> int:
@@ -76,23 +77,28 @@ class PadHistory(LeafSystem):
         u = self._input.Eval(context)
         discrete_state.get_mutable_vector(self._history).SetFromVector(
             np.r_[np.tile(u, self._slots), 0.0])
+        discrete_state.get_mutable_vector(self._delayed).SetFromVector(u)
 
     def _shift(self, context, discrete_state):
         # Drake starts the update from the current state: only the oldest
-        # slot (the new head) and the head are written.
+        # slot (the new head) and the head are written, then the delayed
+        # value of the new ring.
         n, S = self._size, self._slots
         state = discrete_state.get_mutable_vector(self._history)
         ring = state.get_mutable_value()
         head = (int(ring[-1]) - 1) % S
         ring[head * n:(head + 1) * n] = self._input.Eval(context)
         ring[-1] = head
+        discrete_state.get_mutable_vector(self._delayed).SetFromVector(
+            self._delayed_value(ring))
 
-    def _calc_delayed(self, context, output: BasicVector):
-        ring = context.get_discrete_state(self._history).value()
+    def _delayed_value(self, ring) -> np.ndarray:
+        """The newest sample of `ring` (the history group) delayed by
+        `delay`: (1 - f) s[i] + f s[i + 1] (module doc)."""
         n, i, f, S = self._size, self._i, self._f, self._slots
         j = (int(ring[-1]) + i) % S
         value = ring[j * n:(j + 1) * n]
         if f:
             j = (j + 1) % S
             value = (1.0 - f) * value + f * ring[j * n:(j + 1) * n]
-        output.SetFromVector(value)
+        return value

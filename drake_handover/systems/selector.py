@@ -110,8 +110,8 @@ class _SelectorBase(LeafSystem):
                 mode_ticket,
                 self.input_port_ticket(self._u_free.get_index()),
                 self.input_port_ticket(self._u_contact.get_index())})
-        self.DeclareVectorOutputPort("mode", 1, self._calc_mode,
-                                     prerequisites_of_calc={mode_ticket})
+        # The mode group itself, in C++ (no Python call per tick).
+        self.DeclareStateOutputPort("mode", self._mode_group)
         self.DeclareAbstractOutputPort(
             "port_selector", lambda: AbstractValue.Make(_SWITCH_INPUTS[0]),
             self._calc_port_selector, prerequisites_of_calc={mode_ticket})
@@ -143,10 +143,6 @@ class _SelectorBase(LeafSystem):
             output.SetFromVector(self._u_contact.Eval(context))
         else:
             output.SetFromVector(self._u_free.Eval(context))
-
-    def _calc_mode(self, context, output):
-        output.SetAtIndex(0, context.get_discrete_state(
-            self._mode_group).GetAtIndex(0))
 
     def _calc_port_selector(self, context, output):
         output.set_value(_SWITCH_INPUTS[int(context.get_discrete_state(
