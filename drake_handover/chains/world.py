@@ -203,8 +203,14 @@ def add_world(builder: DiagramBuilder, scenario: Scenario, meshcat=None,
                         world.mocap.GetInputPort("pad_positions"))
         world.ports["pad_positions"] = split.get_output_port(0)
         world.ports["pad_normals"] = split.get_output_port(1)
-        for name in ("grab_points", "markers", "valid", "all_valid"):
-            world.ports[f"mocap_{name}"] = world.mocap.GetOutputPort(name)
+        # The mocap's outputs split from its `sample` state port in C++.
+        names = ("grab_points", "markers", "valid", "all_valid")
+        sizes = [world.mocap.GetOutputPort(name).size() for name in names]
+        samples = builder.AddNamedSystem("mocap_split", Demultiplexer(sizes))
+        builder.Connect(world.mocap.GetOutputPort("sample"),
+                        samples.get_input_port())
+        for i, name in enumerate(names):
+            world.ports[f"mocap_{name}"] = samples.get_output_port(i)
     if meshcat is not None:
         add_visualization(builder, world, meshcat, scenario)
     return world

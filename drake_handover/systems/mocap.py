@@ -62,6 +62,9 @@ class Mocap(LeafSystem):
       markers        (6) measured [marker_left xyz, marker_right xyz], world
       valid          (2) 1 where that marker's latest sample is valid
       all_valid      (1) 1 when both are (the d = 6 criterion's `valid`)
+      sample         (15) [grab_points, markers, valid, all_valid]: the
+                     same values as one C++ state port (`add_world`
+                     splits it)
     """
 
     def __init__(self, config: MocapConfig, box_body, grab_frames):
@@ -109,13 +112,18 @@ class Mocap(LeafSystem):
         # exactly `latency_samples`.  One group: one read per sample.
         self._ring_size = self._slots * _SAMPLE
         self._buffer = self.DeclareDiscreteState(self._ring_size + 1)
+        # What the outputs show, written with the ring: its oldest sample
+        # (grab points, markers, valid) and all_valid; `sample` is this
+        # group itself, in C++ (`add_world` splits it with a C++
+        # Demultiplexer: no Python call to read the mocap).
+        self._out = self.DeclareDiscreteState(_SAMPLE + 1)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         # Offset 0, like the RandomSources, so that both fire at exactly the
         # same times and each sample reads a fresh draw.
         self.DeclarePeriodicDiscreteUpdateEvent(
             self._period, 0.0, self._sample_event)
 
-        state = {self.discrete_state_ticket(self._buffer)}
+        state = {self.discrete_state_ticket(self._out)}
         self.DeclareVectorOutputPort(
             "grab_points", 6, self._output_slice(_GRAB, 6),
             prerequisites_of_calc=state)
@@ -126,7 +134,9 @@ class Mocap(LeafSystem):
             "valid", 2, self._output_slice(_VALID, 2),
             prerequisites_of_calc=state)
         self.DeclareVectorOutputPort(
-            "all_valid", 1, self._calc_all_valid, prerequisites_of_calc=state)
+            "all_valid", 1, self._output_slice(_SAMPLE, 1),
+            prerequisites_of_calc=state)
+        self.DeclareStateOutputPort("sample", self._out)
 
     def period(self) -> float:
         """The sampling period, 1 / rate_hz."""
@@ -199,6 +209,7 @@ class Mocap(LeafSystem):
         ring = np.tile(older, self._slots)
         ring[-_SAMPLE:] = sample
         discrete_state.set_value(self._buffer, np.append(ring, 1.0))
+        self._write_output(discrete_state, ring)
         return EventStatus.Succeeded()
 
     def _sample_event(self, context, discrete_state):
@@ -214,18 +225,23 @@ class Mocap(LeafSystem):
             sample = self._take_sample(context, x[n - _SAMPLE:n])
             new = np.concatenate([x[_SAMPLE:n], sample, [0.0]])
         discrete_state.set_value(self._buffer, new)
+        self._write_output(discrete_state, new)
         return EventStatus.Succeeded()
+
+    def _write_output(self, discrete_state, ring) -> None:
+        """The output group from the new ring: its oldest sample, then
+        all_valid (1 when both markers' flags are)."""
+        out = np.empty(_SAMPLE + 1)
+        out[:_SAMPLE] = ring[:_SAMPLE]
+        out[_SAMPLE] = float(np.all(ring[_VALID:_VALID + 2] > 0.5))
+        discrete_state.set_value(self._out, out)
 
     # -------------------------------------------------------------- outputs
     def _output_slice(self, start: int, size: int):
         def calc(context, output):
-            ring = context.get_discrete_state(self._buffer).get_value()
-            output.SetFromVector(ring[start:start + size])
+            out = context.get_discrete_state(self._out).get_value()
+            output.SetFromVector(out[start:start + size])
         return calc
-
-    def _calc_all_valid(self, context, output):
-        ring = context.get_discrete_state(self._buffer).get_value()
-        output.SetFromVector([float(np.all(ring[_VALID:_VALID + 2] > 0.5))])
 
 
 def add_mocap(builder, config: MocapConfig, plant, box_body, grab_frames,
