@@ -37,8 +37,26 @@ def test_ports():
              for i in range(s.num_output_ports())}
     assert sizes == {"probability": 1, "probabilities": 2,
                      "estimated_distance": 1, "mean_relative": 6,
-                     "measured_distance": 1}
+                     "measured_distance": 1, "outputs": 11}
     assert s.GetInputPort("valid").size() == 2
+    with pytest.raises(ValueError, match="dim"):
+        PadConfidenceEstimator(_params(dim=6), PERIOD)
+
+
+def test_outputs_port_is_the_named_outputs_in_layout_order():
+    s = PadConfidenceEstimator(_params(), PERIOD)
+    c = s.CreateDefaultContext()
+    rng = np.random.default_rng(3)
+    for _ in range(7):
+        grabs = rng.normal(size=6)
+        _step(s, c, grabs + 0.001 * rng.normal(size=6), grabs)
+    joined = np.concatenate([s.GetOutputPort(name).Eval(c)
+                             for name, _ in s.outputs_layout()])
+    assert np.all(np.isfinite(joined))
+    np.testing.assert_array_equal(s.GetOutputPort("outputs").Eval(c), joined)
+
+
+def test_bad_dim():
     with pytest.raises(ValueError, match="dim"):
         PadConfidenceEstimator(_params(dim=6), PERIOD)
 

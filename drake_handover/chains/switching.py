@@ -27,7 +27,9 @@ confidence rule, `measured_distance` for the distance baselines); with
 `connect_decision=False` the caller routes it (the hand-over passes it
 through the PhaseSupervisor's release override).  `control` is the
 selector's choice of u_free / u_contact through a C++ `PortSwitch`
-(`selector.add_control_switch`).
+(`selector.add_control_switch`).  `outputs` names the estimator's
+outputs: for the per-pad estimator the slices of its `outputs` state port,
+split by a C++ Demultiplexer, so that their readers make no Python call.
 
 The noise rule (one, everywhere): confidence.noise_std when set; else
 None (estimated from the window) when confidence.estimate_noise; else the
@@ -39,7 +41,7 @@ Layer: chains.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Optional
 
 from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
@@ -138,6 +140,10 @@ class Switching:
     # The selector's mode (FREE = 0, CONTACT = 1) and applied control.
     mode: OutputPort
     control: OutputPort
+    # The estimator's outputs by name: for the per-pad estimator, the
+    # slices of its `outputs` state port split in C++ (reading them costs
+    # no Python call); else its own output ports.
+    outputs: dict = field(default_factory=dict)
 
 
 def add_switching(builder: DiagramBuilder, scenario: Scenario, rule, *,
@@ -198,7 +204,17 @@ def add_switching(builder: DiagramBuilder, scenario: Scenario, rule, *,
     extra = {} if log_capacity is None else {"log_capacity": log_capacity}
     selector = builder.AddNamedSystem(names[1], make_selector(
         rule, u_free.size(), period, c.delta, **extra))
-    decision = estimator.GetOutputPort(selector.decision_input().get_name())
+    outputs = {estimator.get_output_port(i).get_name():
+               estimator.get_output_port(i)
+               for i in range(estimator.num_output_ports())}
+    if per_pad:
+        layout = estimator.outputs_layout()
+        split = builder.AddNamedSystem(f"{names[0]}_split", Demultiplexer(
+            [size for _, size in layout]))
+        builder.Connect(outputs.pop("outputs"), split.get_input_port())
+        outputs.update({name: split.get_output_port(i)
+                        for i, (name, _) in enumerate(layout)})
+    decision = outputs[selector.decision_input().get_name()]
     if connect_decision:
         builder.Connect(decision, selector.decision_input())
     builder.Connect(u_free, selector.GetInputPort("u_free"))
@@ -208,4 +224,5 @@ def add_switching(builder: DiagramBuilder, scenario: Scenario, rule, *,
                      decision_input=selector.decision_input(),
                      mode=selector.GetOutputPort("mode"),
                      control=add_control_switch(builder, selector, u_free,
-                                                u_contact))
+                                                u_contact),
+                     outputs=outputs)

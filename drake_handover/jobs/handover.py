@@ -135,7 +135,7 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
         period=1.0 / scenario.mocap.rate_hz, u_free=free.actuation,
         u_contact=contact.actuation, connect_decision=False)
     estimator, selector = switching.estimator, switching.selector
-    builder.Connect(estimator.GetOutputPort("mean_relative"),
+    builder.Connect(switching.outputs["mean_relative"],
                     supervisor.GetInputPort("mean_relative"))
     builder.Connect(switching.decision, supervisor.GetInputPort("decision"))
     builder.Connect(supervisor.GetOutputPort("decision"),
@@ -148,8 +148,8 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
 
     # Ground truth and logs.
     truth = add_ground_truth(builder, world, scenario.handover.log_period_s, {
-        "probability": estimator.GetOutputPort("probability"),
-        "measured_distance": estimator.GetOutputPort("measured_distance"),
+        "probability": switching.outputs["probability"],
+        "measured_distance": switching.outputs["measured_distance"],
         "mode": switching.mode,
         "phase": supervisor.GetOutputPort("phase"),
         "grab_points": world.ports["mocap_grab_points"],
@@ -164,7 +164,7 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
         colour = builder.AddNamedSystem("probability_colour", ProbabilityColour(
             meshcat, ["/overlays/grab_left", "/overlays/grab_right"],
             scenario.visualization.publish_period_s))
-        builder.Connect(estimator.GetOutputPort("probability"),
+        builder.Connect(switching.outputs["probability"],
                         colour.get_input_port())
     diagram = builder.Build()
     diagram.set_name("handover")

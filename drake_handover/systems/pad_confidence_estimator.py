@@ -46,14 +46,16 @@ Output ports (slices of the state only):
   measured_distance (1): max_i of each pad's latest valid distance
     (||r_i|| or |g_i|; NaN before any), the input of the eq. (2) baselines:
     contact iff both pads are within delta.
-State: one group, written once per sample: each pad's window in that
+State: two groups, written once per sample: each pad's window in that
 window's layout (`windows.state_layout`), with ``normal_gap`` then each
-pad's 3-D window of mean_relative, then the outputs above (probability,
+pad's 3-D window of mean_relative; and the outputs above (probability,
 probabilities, estimated_distance, measured_distance, mean_relative):
-every output is a slice of it.  The windows themselves are plain-float
-scratch objects (`windows.ScalarWindow`), loaded from the context only
-when its state is not the one they last wrote (another context, or a
-state set from outside).
+every output is a slice of it, and the port ``outputs`` is the group
+itself (a C++ state port: `outputs_layout` names its slices).  The
+windows themselves are plain-float scratch objects
+(`windows.ScalarWindow`), loaded from the context only when its state is
+not the one they last wrote (another context, or a state set from
+outside).
 """
 
 from __future__ import annotations
@@ -197,7 +199,7 @@ class PadConfidenceEstimator(LeafSystem):
         self._valid = self.DeclareVectorInputPort("valid", pads)
         self._normals = (self.DeclareVectorInputPort("pad_normals", n)
                          if self._gap else None)
-        # One state group: every window's flat state, then the outputs.
+        # Two state groups: every window's flat state; the outputs.
         self._all = self._windows + (self._points if self._gap else [])
         initial = [w.state_list() for w in self._all]
         self._spans, offset_ = [], 0
@@ -214,29 +216,37 @@ class PadConfidenceEstimator(LeafSystem):
                       _max_or_nan(w.measured_distance
                                   for w in self._windows)]
                    + [math.nan] * n)
-        self._group = self.DeclareDiscreteState(
-            np.array(sum(initial, []) + outputs))
+        self._group = self.DeclareDiscreteState(np.array(sum(initial, [])))
+        self._outputs = self.DeclareDiscreteState(np.array(outputs))
         # The bytes of the state the scratch windows last wrote (loaded
         # from the context otherwise: any other context or a state set).
         self._written = None
-        o, k = self._out, pads
-        slices = {"probability": (o, o + 1),
-                  "probabilities": (o + 1, o + 1 + k),
-                  "estimated_distance": (o + 1 + k, o + 2 + k),
-                  "measured_distance": (o + 2 + k, o + 3 + k),
-                  "mean_relative": (o + 3 + k, o + 3 + k + n)}
-        self._mean_at = o + 3 + k
-        declare_update_and_outputs(
-            self, [self._group], period, offset, self._update,
-            [(name, b - a, self._slice_calc(a, b))
-             for name, (a, b) in slices.items()])
+        k = pads
+        self._layout = (("probability", 1), ("probabilities", k),
+                        ("estimated_distance", 1), ("measured_distance", 1),
+                        ("mean_relative", n))
+        self._mean_at = 3 + k
+        ports, a = [], 0
+        for name, size in self._layout:
+            ports.append((name, size, self._slice_calc(a, a + size)))
+            a += size
+        declare_update_and_outputs(self, [self._outputs], period, offset,
+                                   self._update, ports)
+        # The outputs group itself, in C++: `outputs_layout` names its
+        # slices (`chains.switching` splits it with a C++ Demultiplexer).
+        self.DeclareStateOutputPort("outputs", self._outputs)
 
     @property
     def params(self) -> ConfidenceParams:
         return self._params
 
+    def outputs_layout(self) -> tuple:
+        """(name, size) of the slices of the `outputs` port, in order: the
+        output ports of the same names."""
+        return self._layout
+
     def _slice_calc(self, a: int, b: int):
-        group = self._group
+        group = self._outputs
 
         def calc(context, output: BasicVector):
             output.SetFromVector(context.get_discrete_state(group).value()[a:b])
@@ -256,17 +266,20 @@ class PadConfidenceEstimator(LeafSystem):
         if [w.params for w in windows] != self.windows:
             raise ValueError("windows: allowed: one per entry of "
                              "`windows`, with those params")
-        mean = context.get_discrete_state(self._group).value()[
+        mean = context.get_discrete_state(self._outputs).value()[
             self._mean_at:].tolist()
-        context.SetDiscreteState(self._group, self._flat(windows, mean))
+        new = self._flat(windows, mean)
+        context.SetDiscreteState(self._group, new[:self._out])
+        context.SetDiscreteState(self._outputs, new[self._out:])
 
     def _update(self, context, discrete_state):
         state = context.get_discrete_state(self._group).value()
-        if state.tobytes() != self._written:
+        outputs = context.get_discrete_state(self._outputs).value()
+        if state.tobytes() + outputs.tobytes() != self._written:
             values = state.tolist()
             for w, (a, b) in zip(self._all, self._spans):
                 w.set_state(values[a:b])
-            mean = values[self._mean_at:]
+            mean = outputs[self._mean_at:].tolist()
         else:
             mean = self._mean
         pads = self._system_state.Eval(context).tolist()
@@ -303,7 +316,10 @@ class PadConfidenceEstimator(LeafSystem):
         self._mean = mean
         new = self._flat(self._all, mean)
         self._written = new.tobytes()
-        discrete_state.get_mutable_vector(self._group).SetFromVector(new)
+        o = self._out
+        discrete_state.get_mutable_vector(self._group).SetFromVector(new[:o])
+        discrete_state.get_mutable_vector(self._outputs).SetFromVector(
+            new[o:])
 
     def _flat(self, windows, mean) -> np.ndarray:
         """The state vector of `windows` (as `self._all`) and the held
