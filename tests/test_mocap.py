@@ -216,6 +216,28 @@ def test_latency_delays_whole_samples_and_holds_between_them():
         a.mocap.GetOutputPort("grab_points").Eval(a.mocap_context), y0)
 
 
+def test_sample_port_is_the_four_outputs_at_every_sample():
+    """The C++ `sample` port carries exactly grab_points, markers, valid
+    and all_valid, through the latency's ring and the occlusion drops."""
+    config = MocapConfig(latency_s=2 / MocapConfig().rate_hz,
+                         occlusion_probability=0.5)
+    pads = _true_points(X_WB, config.marker_offset)[1]   # on the markers
+    rig = _MocapRig(config, seed=4, pads=pads)
+    port = rig.mocap.GetOutputPort("sample")
+    names = ("grab_points", "markers", "valid", "all_valid")
+    valid = []
+    for k in range(12):
+        rig.simulator.AdvanceTo((k + 0.5) * rig.mocap.period())
+        joined = np.concatenate([rig.mocap.GetOutputPort(name).Eval(
+            rig.mocap_context) for name in names])
+        npt.assert_array_equal(port.Eval(rig.mocap_context), joined)
+        valid.append(joined[12:15].copy())
+    valid = np.array(valid)
+    # The drops and the latency's invalid start are both in there.
+    assert np.any(valid[:, :2] == 0.0) and np.any(valid[:, :2] == 1.0)
+    npt.assert_array_equal(valid[:, 2], np.all(valid[:, :2] > 0.5, axis=1))
+
+
 def test_add_mocap_wires_a_plant():
     """The helper against a real plant: a free box without gravity."""
     from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
@@ -375,3 +397,18 @@ def test_in_the_world_fk_pads_and_mocap_agree_with_the_world_plant():
         for f in (world.marker_left, world.marker_right)])
     npt.assert_allclose(world.mocap.GetOutputPort("markers").Eval(
         mocap_context), markers, atol=1e-9)
+    # The world's ports are C++ splits of the FK's and the mocap's one
+    # vector each: the same values as the systems' own ports.
+    fk_system = diagram.GetSubsystemByName("pad_forward_kinematics")
+    for name, system, port in [
+            ("pad_positions", fk_system, "pad_positions"),
+            ("pad_normals", fk_system, "pad_normals"),
+            ("mocap_grab_points", world.mocap, "grab_points"),
+            ("mocap_markers", world.mocap, "markers"),
+            ("mocap_valid", world.mocap, "valid"),
+            ("mocap_all_valid", world.mocap, "all_valid")]:
+        split = world.ports[name]
+        npt.assert_array_equal(
+            split.Eval(split.get_system().GetMyContextFromRoot(context)),
+            system.GetOutputPort(port).Eval(
+                system.GetMyContextFromRoot(context)))
