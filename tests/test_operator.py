@@ -335,3 +335,17 @@ def test_rotation_of_quaternion_is_the_plants_to_the_bit():
         npt.assert_array_equal(
             RotationMatrix(Quaternion(q / np.linalg.norm(q))).matrix(),
             np.array(rotation_of_quaternion(*(q / np.linalg.norm(q)))))
+
+
+def test_let_go_sets_the_released_output_and_starts_the_withdrawal():
+    rig = _Rig(_config(), seed=2)
+    op, ctx = rig.op, rig.op_context
+    assert op.GetOutputPort("released").Eval(ctx)[0] == 0.0
+    t = rig.context.get_time()
+    hand = op.GetOutputPort("hand_position").Eval(ctx).copy()
+    op.let_go(ctx, t)
+    assert op.GetOutputPort("released").Eval(ctx)[0] == 1.0
+    # The hand starts from where the path had it and applies no force.
+    np.testing.assert_allclose(
+        op.GetOutputPort("hand_position").Eval(ctx), hand, atol=1e-12)
+    assert op.GetOutputPort("holding_force").Eval(ctx)[0] == 0.0

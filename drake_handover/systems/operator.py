@@ -141,7 +141,7 @@ class Operator(LeafSystem):
         self._draws_port = self.DeclareVectorInputPort(
             "path_draws", self._num_draws, RandomDistribution.kUniform)
 
-        # One group (one read per step): the release, then the draws and
+        # One group read per step: the release, then the draws and
         # the start pose latched at initialization.  What those fix (the
         # path...) is kept in `_latches` by their bytes: a per-step lookup,
         # where a cache entry would be recomputed at every step (the release
@@ -151,6 +151,9 @@ class Operator(LeafSystem):
         x0[_BELOW_SINCE] = -1.0
         self._x0 = x0
         self._state = self.DeclareDiscreteState(x0)
+        # The released flag again, on its own: the `released` output is
+        # this group, in C++ (written with the state vector's flag).
+        self._released = self.DeclareDiscreteState(1)
         self._latches = {}
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         # The release check runs at the plant's own step by default, so that
@@ -184,9 +187,7 @@ class Operator(LeafSystem):
                                      prerequisites_of_calc=no_inputs)
         self.DeclareVectorOutputPort("holding_force", 1,
                                      self._calc_holding_force)
-        self.DeclareVectorOutputPort(
-            "released", 1, self._calc_released,
-            prerequisites_of_calc={self.discrete_state_ticket(self._state)})
+        self.DeclareStateOutputPort("released", self._released)
 
     # ----------------------------------------------------------------- path
     def num_draws(self) -> int:
@@ -207,6 +208,7 @@ class Operator(LeafSystem):
         x[_P_RELEASE:_P_RELEASE + 3] = p
         x[_YAW_RELEASE] = yaw
         context.SetDiscreteState(self._state, x)
+        context.SetDiscreteState(self._released, [1.0])
 
     def _read(self, context) -> np.ndarray:
         """The state vector (module constants), read-only."""
@@ -360,6 +362,7 @@ class Operator(LeafSystem):
         p0 = x[i + 4:i + 7] + R @ self._p_BoBcm
         discrete_state.set_value(self._state, np.concatenate([
             self._x0[:_LATCHED], draws, p0, R.ravel()]))
+        discrete_state.set_value(self._released, [self._x0[_RELEASED]])
         return EventStatus.Succeeded()
 
     def _check_release(self, context, state):
@@ -388,6 +391,9 @@ class Operator(LeafSystem):
             elif below_since >= 0.0:
                 return _DID_NOTHING                 # still counting
         state.get_mutable_discrete_state(self._state).set_value(x)
+        if x[_RELEASED] > 0.5:
+            state.get_mutable_discrete_state(self._released).set_value(
+                [1.0])
         return EventStatus.Succeeded()
 
     # -------------------------------------------------------------- outputs
@@ -415,8 +421,6 @@ class Operator(LeafSystem):
     def _calc_holding_force(self, context, output):
         output.SetFromVector([self._holding_force(context)])
 
-    def _calc_released(self, context, output):
-        output.SetFromVector([self._read(context)[_RELEASED]])
 
 
 def push_force(push, azimuth: float | None = None) -> np.ndarray:
