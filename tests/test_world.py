@@ -103,7 +103,7 @@ def test_same_seed_same_world_different_seed_different_path():
         context = simulator.get_mutable_context()
         diagram.SetRandomContext(context, RandomGenerator(seed))
         simulator.AdvanceTo(0.6)
-        grab = world.ports["mocap_grab_points"].Eval(
+        grab = world.mocap.GetOutputPort("grab_points").Eval(
             world.mocap.GetMyContextFromRoot(context))
         return world.box_pose(world.plant.GetMyContextFromRoot(
             context)).translation(), np.array(grab)

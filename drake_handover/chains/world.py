@@ -86,6 +86,11 @@ class World:
     #   pad_positions (6), pad_normals (6)  FK of the encoders [left, right],
     #   mocap_grab_points (6), mocap_markers (6), mocap_valid (2),
     #   mocap_all_valid (1)                         when the mocap is wired.
+    # The FK's and the mocap's are C++ Demultiplexer outputs (pad_fk_split,
+    # mocap_split) of one vector each, so that reading them costs no Python
+    # call: evaluate one on its own system's context
+    # (`port.get_system().GetMyContextFromRoot(root)`), or use the
+    # systems' own ports of the same names.
     ports: dict = field(default_factory=dict)
 
     @property

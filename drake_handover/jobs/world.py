@@ -66,9 +66,10 @@ class _Probe:
         if w.mocap is not None:
             # The latest mocap sample against the true grab points now.
             mocap_context = w.mocap.GetMyContextFromRoot(context)
-            grab = np.asarray(w.ports["mocap_grab_points"].Eval(
+            grab = np.asarray(w.mocap.GetOutputPort("grab_points").Eval(
                 mocap_context)).reshape(2, 3)
-            valid = np.asarray(w.ports["mocap_valid"].Eval(mocap_context))
+            valid = np.asarray(w.mocap.GetOutputPort("valid").Eval(
+                mocap_context))
             for i, frame in enumerate(w.grabs):
                 self.checks += 1
                 if valid[i] > 0.5:
