@@ -38,7 +38,6 @@ is logged at the tick time at which the mode changes.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
