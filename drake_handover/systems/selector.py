@@ -38,7 +38,6 @@ is logged at the tick time at which the mode changes.
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from pydrake.common.value import AbstractValue
