@@ -7,13 +7,16 @@ from numpy.testing import assert_allclose, assert_array_equal
 
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import FixedOffsetFrame, RevoluteJoint, SpatialInertia, UnitInertia
+from pydrake.multibody.tree import (FixedOffsetFrame, MultibodyForces,
+                                   RevoluteJoint, SpatialInertia,
+                                   UnitInertia)
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from drake_handover.systems.impedance import JointImpedanceController
+from drake_handover.systems.impedance import (JointImpedanceController,
+                                              saturation_counter)
 
 N = 4
 AXES = [[0, 0, 1], [0, 1, 0], [0, 1, 0], [1, 0, 0]]
@@ -85,6 +88,26 @@ def test_law_is_eq18_with_explicit_mass_matrix():
                     atol=1e-9)
 
 
+def test_command_is_rounded_as_the_formula():
+    """Bit for bit: tau = ID(q, qd, qdd_d - D_d (qd - qd_d) - K_d (q - q_d))
+    evaluated in numpy with the plant's own inverse dynamics."""
+    plant = make_arm(effort_limit=1e6)
+    ours = JointImpedanceController(plant, KP, KD)
+    ctx = plant.CreateDefaultContext()
+    forces = MultibodyForces(plant)
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        x = rng.uniform(-1.5, 1.5, 2 * N)
+        xd = x + rng.normal(0.0, 0.1, 2 * N)
+        a = rng.uniform(-3, 3, N)
+        _, c = eval_ports(ours, x, xd, a)
+        vd_cmd = a - KD * (x[N:] - xd[N:]) - KP * (x[:N] - xd[:N])
+        plant.SetPositionsAndVelocities(ctx, x)
+        plant.CalcForceElementsContribution(ctx, forces)
+        assert_array_equal(ours.GetOutputPort("actuation").Eval(c),
+                           plant.CalcInverseDynamics(ctx, vd_cmd, forces))
+
+
 def test_saturates_at_effort_limits_and_counts():
     plant = make_arm(effort_limit=5.0)
     ours = JointImpedanceController(plant, KP, KD)
@@ -102,6 +125,35 @@ def test_saturates_at_effort_limits_and_counts():
     _, c = eval_ports(loose, x, xd, np.zeros(N))
     assert loose.GetOutputPort("saturated").Eval(c)[0] == 0
     assert abs(loose.GetOutputPort("actuation").Eval(c)[1]) > 5.0
+
+
+def test_saturation_counter_counts_the_entries_a_clip_changes():
+    limits = np.array([1.0, 2.0, 3.0, np.inf])
+    counter = saturation_counter(limits)
+    ctx = counter.CreateDefaultContext()
+
+    def count(u):
+        counter.get_input_port().FixValue(ctx, np.asarray(u, float))
+        return counter.get_output_port().Eval(ctx)[0]
+
+    assert count([0.5, -2.0, 3.5, 1e9]) == 1       # |u| = limit: not clipped
+    assert count([-1.5, 2.5, -3.5, -1e300]) == 3
+    assert count(np.zeros(4)) == 0
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        u = rng.normal(0.0, 3.0, 4)
+        assert count(u) == np.count_nonzero(np.abs(u) > limits)
+
+
+def test_adds_no_state():
+    """The law is stateless: no continuous state (which would make the
+    simulator integrate the whole diagram between the plant's steps, as
+    InverseDynamicsController's PID integral does) and no discrete one."""
+    ours = JointImpedanceController(make_arm(), KP, KD)
+    ctx = ours.CreateDefaultContext()
+    assert ctx.num_continuous_states() == 0
+    assert ctx.num_discrete_state_groups() == 0
+    assert ctx.num_abstract_states() == 0
 
 
 def test_bad_gains_are_rejected():

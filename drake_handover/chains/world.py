@@ -86,6 +86,11 @@ class World:
     #   pad_positions (6), pad_normals (6)  FK of the encoders [left, right],
     #   mocap_grab_points (6), mocap_markers (6), mocap_valid (2),
     #   mocap_all_valid (1)                         when the mocap is wired.
+    # The FK's and the mocap's are C++ Demultiplexer outputs (pad_fk_split,
+    # mocap_split) of one vector each, so that reading them costs no Python
+    # call: evaluate one on its own system's context
+    # (`port.get_system().GetMyContextFromRoot(root)`), or use the
+    # systems' own ports of the same names.
     ports: dict = field(default_factory=dict)
 
     @property
@@ -192,14 +197,25 @@ def add_world(builder: DiagramBuilder, scenario: Scenario, meshcat=None,
             encoder_noise_std=scenario.mocap.encoder_noise_std,
             period=scenario.plant.time_step or 0.001)
         builder.Connect(world.robot_state, fk.GetInputPort("robot_state"))
+        # [positions; normals] split in C++: one Python calc per FK.
+        n = fk.GetOutputPort("pad_positions").size()
+        split = builder.AddNamedSystem("pad_fk_split",
+                                       Demultiplexer([n, n]))
+        builder.Connect(fk.GetOutputPort("pad_fk"), split.get_input_port())
         world.mocap = _add_mocap(builder, scenario.mocap, plant, box_body,
                                 [world.grab_left, world.grab_right])
-        builder.Connect(fk.GetOutputPort("pad_positions"),
+        builder.Connect(split.get_output_port(0),
                         world.mocap.GetInputPort("pad_positions"))
-        world.ports["pad_positions"] = fk.GetOutputPort("pad_positions")
-        world.ports["pad_normals"] = fk.GetOutputPort("pad_normals")
-        for name in ("grab_points", "markers", "valid", "all_valid"):
-            world.ports[f"mocap_{name}"] = world.mocap.GetOutputPort(name)
+        world.ports["pad_positions"] = split.get_output_port(0)
+        world.ports["pad_normals"] = split.get_output_port(1)
+        # The mocap's outputs split from its `sample` state port in C++.
+        names = ("grab_points", "markers", "valid", "all_valid")
+        sizes = [world.mocap.GetOutputPort(name).size() for name in names]
+        samples = builder.AddNamedSystem("mocap_split", Demultiplexer(sizes))
+        builder.Connect(world.mocap.GetOutputPort("sample"),
+                        samples.get_input_port())
+        for i, name in enumerate(names):
+            world.ports[f"mocap_{name}"] = samples.get_output_port(i)
     if meshcat is not None:
         add_visualization(builder, world, meshcat, scenario)
     return world
