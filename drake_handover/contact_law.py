@@ -10,6 +10,8 @@ Layer: numerics.  numpy and scipy's LAPACK only.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from scipy.linalg import lapack as _lapack
 
@@ -84,21 +86,16 @@ def two_pad_matrices(r: np.ndarray) -> np.ndarray:
     return X
 
 
-_MASS_CONSTANTS: dict = {}
-
-
+@functools.lru_cache(maxsize=16)
 def _mass_constants(mass: float):
     """(blkdiag(0, m I) 6 x 6, m g (3,)) for the object mass m, read-only,
     made once per mass."""
-    out = _MASS_CONSTANTS.get(mass)
-    if out is None:
-        diag_mass = np.zeros((6, 6))
-        diag_mass[3, 3] = diag_mass[4, 4] = diag_mass[5, 5] = mass
-        weight = mass * GRAVITY
-        for a in (diag_mass, weight):
-            a.setflags(write=False)
-        out = _MASS_CONSTANTS[mass] = (diag_mass, weight)
-    return out
+    diag_mass = np.zeros((6, 6))
+    diag_mass[3, 3] = diag_mass[4, 4] = diag_mass[5, 5] = mass
+    weight = mass * GRAVITY
+    for a in (diag_mass, weight):
+        a.setflags(write=False)
+    return diag_mass, weight
 
 
 class ContactLaw:

@@ -49,10 +49,10 @@ def rotation_log(R) -> np.ndarray:
 
 def rotation_log_floats(R) -> tuple:
     """log(R) as angle * axis, a tuple of 3 floats, angle in [0, pi], for a
-    rotation matrix R (3 x 3 array or rows).  Closed form angle = atan2(|v| / 2, (tr R - 1)
-    / 2), v = (r21 - r12, r02 - r20, r10 - r01); within ~0.45 rad of pi,
-    where v vanishes, the axis comes from the symmetric part of R projected
-    onto SO(3)."""
+    rotation matrix R (3 x 3 array or rows).  Closed form angle =
+    atan2(|v| / 2, (tr R - 1) / 2), v = (r21 - r12, r02 - r20, r10 - r01);
+    within ~0.45 rad of pi, where v vanishes, the axis comes from the
+    symmetric part of R projected onto SO(3)."""
     rows = R.tolist() if hasattr(R, "tolist") else R
     (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rows
     c = 0.5 * (r00 + r11 + r22 - 1.0)

@@ -422,7 +422,6 @@ class Operator(LeafSystem):
         output.SetFromVector([self._holding_force(context)])
 
 
-
 def push_force(push, azimuth: float | None = None) -> np.ndarray:
     """A push's force (3), N: `force`, or for `direction: random` its
     magnitude |force| along the horizontal azimuth (radians)."""
