@@ -14,6 +14,9 @@ Prints, from one invocation on the same machine:
   * the world with the arms held (`world` job: GravityHold, the same person,
     mocap and contact model) over the same simulated time, and the
     hand-over / world ratio of the two times (wall and CPU);
+  * the hand-over's CPU real-time factor per phase: the approach, the
+    contact phase (the selector in contact) and the retreat; the live view
+    holds rate 1 only where this exceeds 1;
   * with --repeat N: N such pairs, run alternately, each on its own line,
     then the median and the best (fastest) of the N, since a shared
     virtual machine's speed drifts by +-20 % from one minute to the next;
@@ -85,11 +88,34 @@ def _cpu() -> float:
     return time.process_time()
 
 
+#: The hand-over's phases by the selector's mode at the end of each
+#: simulation chunk (runner.CHUNK_S): before the first contact, in contact,
+#: after it.
+PHASES = ("approach (free space)", "contact", "retreat (free space)")
+
+
 def time_handover(scenario):
-    """(wall s, CPU s) of the run's simulation loop, and its metrics."""
-    metrics, _, parts = handover.simulate(scenario, meshcat=None)
+    """(wall s, CPU s) of the run's simulation loop, its metrics, and per
+    phase (PHASES) [simulated s, CPU s]."""
+    phases = {name: [0.0, 0.0] for name in PHASES}
+    last = [0.0, None, 0]            # chunk end time, its CPU time, phase
+
+    def chunk(t, extra):
+        # Called after each simulated chunk with the mode text
+        # ("mode=contact" / "mode=free"); the chunk is charged to the phase
+        # the mode shows at its end.
+        now = _cpu()
+        contact = "mode=contact" in extra
+        phase = 1 if contact else (2 if last[2] >= 1 else 0)
+        if last[1] is not None:
+            phases[PHASES[phase]][0] += t - last[0]
+            phases[PHASES[phase]][1] += now - last[1]
+        last[:] = [t, now, phase]
+
+    metrics, _, parts = handover.simulate(scenario, meshcat=None,
+                                          progress=chunk)
     record = parts.extra["record"]
-    return record.wall_s, record.cpu_s, metrics
+    return record.wall_s, record.cpu_s, metrics, phases
 
 
 def time_world(scenario):
@@ -183,9 +209,10 @@ def main():
     if args.seed is not None:
         scenario.seed = args.seed
     load0 = os.getloadavg()[0]
-    pairs = []
+    pairs, phase_runs = [], []
     for _ in range(max(1, args.repeat)):
-        wall_h, cpu_h, m = time_handover(scenario)
+        wall_h, cpu_h, m, phases = time_handover(scenario)
+        phase_runs.append(phases)
         # The hand-over ends when its retreat is done (duration_s is its
         # time limit): the world runs for the simulated time it took.
         sim = float(m["sim_time_s"])
@@ -213,6 +240,17 @@ def main():
               f"{np.median(rtf_w):.2f} best {rtf_w.max():.2f}; ratio median "
               f"{np.median(ratio):.2f} (range {ratio.min():.2f}-"
               f"{ratio.max():.2f})")
+    print("\nthe hand-over by phase (the selector's mode at each 0.1 s "
+          "chunk's end), RTF cpu per run:")
+    print("| phase | simulated (s) | RTF cpu | median |")
+    print("|---|---|---|---|")
+    for name in PHASES:
+        rtfs = [r[name][0] / r[name][1] for r in phase_runs
+                if r[name][1] > 0.0]
+        if rtfs:
+            print(f"| {name} | {phase_runs[-1][name][0]:.1f} | "
+                  + " ".join(f"{v:.2f}" for v in rtfs)
+                  + f" | {np.median(rtfs):.2f} |")
     print(f"hand-over success={m['success']} transitions="
           f"{m['transition_count']} switch at {m['switch_time_s']} "
           f"slip={m['slip_m']} place_error={m['place_error_m']}")
