@@ -142,6 +142,17 @@ def test_yaml_12_floats_load_as_numbers():
                       "world: {box_size: [3E-1, 4e-1, +3e-1]}")
     assert s.duration_s == 1000.0 and isinstance(s.duration_s, float)
     assert s.world.box_size == [0.3, 0.4, 0.3]
+    # A dot and an unsigned exponent (YAML 1.1 wants 1.0e+7).
+    s = load_scenario(None, scenario_text="kind: handover\nworld: "
+                      "{box_hydroelastic_modulus: 1.0e7, box_size: [.3e0, "
+                      "4.0E-1, +3.e-1]}")
+    assert s.world.box_hydroelastic_modulus == 1.0e7
+    assert s.world.box_size == [0.3, 0.4, 0.3]
+    # An integer field still takes only integers; a string stays a string.
+    with pytest.raises(ScenarioError, match="seed must be an integer"):
+        load_scenario(None, scenario_text="seed: 1.0e3")
+    with pytest.raises(ScenarioError, match="kind"):
+        load_scenario(None, scenario_text="kind: 1.0e3")
 
 
 # --- numbers --------------------------------------------------------------

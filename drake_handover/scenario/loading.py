@@ -33,8 +33,11 @@ _BYTES_WHY = "20 times the largest shipped scenario; YAML parsing is slow"
 #: PyYAML composes recursively and would exhaust the stack.
 MAX_DEPTH = 64
 
-# YAML 1.2 floats that YAML 1.1 (PyYAML) reads as strings: 1e3, -2E-4.
-_FLOAT_NO_DOT = re.compile(r"^[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+$")
+# YAML 1.2 floats that YAML 1.1 (PyYAML) reads as strings: an exponent
+# without a dot (1e3, -2E-4) or without a sign (1.0e6, .5e3); YAML 1.1 reads
+# only 1.0e+6.  Drake's yaml_load_typed reads all of them as numbers.
+_FLOAT_EXPONENT = re.compile(
+    r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$")
 
 
 def _dotted(parts: list) -> str:
@@ -89,8 +92,8 @@ class _Loader(yaml.SafeLoader):
         return node
 
 
-_Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_NO_DOT,
-                              list("-+0123456789"))
+_Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_EXPONENT,
+                              list("-+.0123456789"))
 
 
 def parse_yaml(text: str, where: str):
