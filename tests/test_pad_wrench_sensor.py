@@ -2,8 +2,11 @@
 on a flat pad.  At rest, the wrench the pad exerts on the box balances the
 box's weight: in the pad frame f = [0, 0, m g] and, about the pad_contact
 origin, m = r x f with r the box's centre of mass from that origin.  The
-sensor's inputs are fixed (FixValue) from the settled plant's contact
-results and geometry poses; the other pad, touching nothing, reads zero."""
+sensor's input is fixed (FixValue) from the settled plant's contact
+results; its world-frame output is turned into the pad frames by
+`pad_frame_wrenches` on the pads' poses; the other pad, touching nothing,
+reads zero.  `pad_frame_wrenches` on many samples at once is, bit for bit,
+the transform of each sample alone."""
 
 import numpy as np
 import pytest
@@ -18,7 +21,8 @@ from pydrake.multibody.tree import FixedOffsetFrame, SpatialInertia
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_handover.systems.pad_wrench_sensor import PadWrenchSensor
+from drake_handover.systems.pad_wrench_sensor import (PadWrenchSensor,
+                                                      pad_frame_wrenches)
 
 MASS, G = 0.8, 9.81
 SIZE = 0.06
@@ -77,13 +81,13 @@ def _settled(model: str, pad_yaw: float):
     p = X_WP.multiply([*OFFSET, SIZE / 2 + 1e-4])
     plant.SetFreeBodyPose(pctx, box, RigidTransform(X_WP.rotation(), p))
     sim.AdvanceTo(1.0)
-    sensor = PadWrenchSensor(plant, pads, pad_gids, box, box_gids)
+    sensor = PadWrenchSensor(pad_gids, box_gids)
     sctx = sensor.CreateDefaultContext()
     sensor.GetInputPort("contact_results").FixValue(
         sctx, plant.get_contact_results_output_port().Eval(pctx))
-    sensor.GetInputPort("geometry_poses").FixValue(
-        sctx, plant.get_geometry_pose_output_port().Eval(pctx))
-    out = sensor.GetOutputPort("true_wrenches").Eval(sctx)
+    world = sensor.GetOutputPort("world_wrenches").Eval(sctx)
+    X_WP = np.array([[f.CalcPoseInWorld(pctx).GetAsMatrix34() for f in pads]])
+    out = pad_frame_wrenches(world[:, None], X_WP)[:, 0]
     # The box's centre of mass in the pad frame.
     X_WB = plant.EvalBodyPoseInWorld(pctx, box)
     r = pads[0].CalcPoseInWorld(pctx).inverse().multiply(X_WB.translation())
@@ -106,3 +110,49 @@ def test_the_pad_wrench_balances_the_resting_box(model, pad_yaw):
     assert abs(out[1]) > 0.5 * abs(OFFSET[0]) * weight
     # The other pad touches nothing.
     assert_allclose(out[6:], 0.0)
+
+
+def _one_sample(w, X):
+    """The pad-frame transform of one sample (12,), X (2, 3, 4), written
+    per pad as a reader of the formula would, on each pad's [R | p] laid
+    out as RigidTransform.GetAsMatrix34() returns it (column-major)."""
+    out = np.zeros(12)
+    for i in range(2):
+        m, f = w[6 * i:6 * i + 3], w[6 * i + 3:6 * i + 6]
+        if not np.any(w[6 * i:6 * i + 6]):
+            continue
+        Xi = np.asfortranarray(X[i])
+        px, py, pz = Xi[:, 3].tolist()
+        mx, my, mz = m.tolist()
+        fx, fy, fz = f.tolist()
+        Rt = Xi[:, :3].T
+        out[6 * i:6 * i + 3] = Rt @ np.array([mx - (py * fz - pz * fy),
+                                              my - (pz * fx - px * fz),
+                                              mz - (px * fy - py * fx)])
+        out[6 * i + 3:6 * i + 6] = Rt @ np.array([fx, fy, fz])
+    return out
+
+
+def test_pad_frame_wrenches_of_a_log_are_those_of_each_sample():
+    rng = np.random.default_rng(3)
+    T = 400
+    W = rng.normal(scale=50.0, size=(12, T))
+    W[:6, :50] = 0.0                 # the left pad touches nothing at first
+    W[6:, 300:] = 0.0                # the right pad lets go
+    X = np.zeros((T, 2, 3, 4))
+    for k in range(T):
+        for i in range(2):
+            q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+            X[k, i] = np.hstack([q, rng.normal(size=(3, 1))])
+    out = pad_frame_wrenches(W, X)
+    expected = np.stack([_one_sample(W[:, k], X[k]) for k in range(T)],
+                        axis=1)
+    np.testing.assert_array_equal(out, expected)
+    assert not np.any(out[:6, :50]) and not np.any(out[6:, 300:])
+    # A rotation keeps the force's norm; the moment is about the pad.
+    assert_allclose(np.linalg.norm(out[3:6], axis=0),
+                    np.linalg.norm(W[3:6], axis=0), rtol=1e-12)
+    k = 200
+    R, p = X[k, 0, :, :3], X[k, 0, :, 3]
+    assert_allclose(R @ out[:3, k], W[:3, k] - np.cross(p, W[3:6, k]),
+                    rtol=1e-10, atol=1e-9)

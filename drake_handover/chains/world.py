@@ -123,6 +123,12 @@ class World:
     def box_pose(self, plant_context) -> RigidTransform:
         return self.plant.EvalBodyPoseInWorld(plant_context, self.box_body)
 
+    def arm_position_indices(self) -> np.ndarray:
+        """(14,): where the robots' positions [q_l, q_r] (the first 14 of
+        `robot_state`) sit in the plant's positions."""
+        S = _arm_state_selector(self.plant, (self.left_arm, self.right_arm))
+        return np.argmax(S[:2 * N_ARM, :self.plant.num_positions()], axis=1)
+
 
 def _arm_state_selector(plant: MultibodyPlant, arms) -> np.ndarray:
     """The 28 x nx matrix taking the plant's state to [q_l, q_r, v_l, v_r]."""
