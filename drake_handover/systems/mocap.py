@@ -117,6 +117,9 @@ class Mocap(LeafSystem):
         # group itself, in C++ (`add_world` splits it with a C++
         # Demultiplexer: no Python call to read the mocap).
         self._out = self.DeclareDiscreteState(_SAMPLE + 1)
+        # Both groups as plain ints for the per-sample reads and writes
+        # (pybind takes an int a third faster than a DiscreteStateIndex).
+        self._buffer_i, self._out_i = int(self._buffer), int(self._out)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         # Offset 0, like the RandomSources, so that both fire at exactly the
         # same times and each sample reads a fresh draw.
@@ -151,7 +154,7 @@ class Mocap(LeafSystem):
         """The two markers' true positions (2, 3) for box pose X_WB."""
         return X_WB.translation() + self._P_BM @ X_WB.rotation().matrix().T
 
-    def _take_sample(self, context, previous: np.ndarray) -> list:
+    def _take_sample(self, context, previous: list) -> list:
         """One new sample; `previous` is the latest sample (held on a drop).
         Plain floats where numpy would only add calls; the products with
         rotations stay numpy's (the same bits as ever)."""
@@ -173,15 +176,15 @@ class Mocap(LeafSystem):
                                   pads[k + 2] - mz)
                     if math.sqrt(dx * dx + dy * dy + dz * dz) < radius:
                         occluded[i] = True
+        noise = w.tolist()
         if c.orientation_noise_std > 0.0:
-            R_meas = (exp_rotation(c.orientation_noise_std
-                                   * w[12:15]) @ R_WB)
+            std_r = c.orientation_noise_std
+            R_meas = exp_rotation([std_r * a for a in noise[12:15]]) @ R_WB
         else:
             R_meas = R_WB               # exp(0) = I exactly
-        noise = w[:6].tolist()
         std = c.noise_std
         offsets = (c.marker_offset * (self._N_B @ R_meas.T)).tolist()
-        sample = previous.tolist()
+        sample = list(previous)
         for i in range(2):
             if occluded[i] and u[i] < c.occlusion_probability:
                 sample[_VALID + i] = 0.0
@@ -203,38 +206,37 @@ class Mocap(LeafSystem):
         return sample
 
     def _initialize(self, context, discrete_state):
-        sample = np.array(self._take_sample(context, np.zeros(_SAMPLE)))
-        older = sample.copy()
-        older[_VALID:_VALID + 2] = 0.0
-        ring = np.tile(older, self._slots)
-        ring[-_SAMPLE:] = sample
-        discrete_state.set_value(self._buffer, np.append(ring, 1.0))
+        sample = self._take_sample(context, [0.0] * _SAMPLE)
+        older = list(sample)
+        older[_VALID:_VALID + 2] = 0.0, 0.0
+        ring = older * (self._slots - 1) + sample
+        discrete_state.set_value(self._buffer_i, ring + [1.0])
         self._write_output(discrete_state, ring)
         return EventStatus.Succeeded()
 
     def _sample_event(self, context, discrete_state):
-        x = context.get_discrete_state(self._buffer).get_value()
+        # The ring as plain floats: slices and concatenation of lists.
+        x = context.get_discrete_state(self._buffer_i).get_value().tolist()
         n = self._ring_size
         if x[n] > 0.5:
             # The provisional sample of t = 0 is replaced, not shifted.
             previous = (x[n - 2 * _SAMPLE:n - _SAMPLE] if self._slots > 1
-                        else np.zeros(_SAMPLE))
-            sample = self._take_sample(context, previous)
-            new = np.concatenate([x[:n - _SAMPLE], sample, [0.0]])
+                        else [0.0] * _SAMPLE)
+            new = x[:n - _SAMPLE] + self._take_sample(context, previous)
         else:
-            sample = self._take_sample(context, x[n - _SAMPLE:n])
-            new = np.concatenate([x[_SAMPLE:n], sample, [0.0]])
-        discrete_state.set_value(self._buffer, new)
+            new = x[_SAMPLE:n] + self._take_sample(context, x[n - _SAMPLE:n])
         self._write_output(discrete_state, new)
+        new.append(0.0)
+        discrete_state.set_value(self._buffer_i, new)
         return EventStatus.Succeeded()
 
-    def _write_output(self, discrete_state, ring) -> None:
-        """The output group from the new ring: its oldest sample, then
-        all_valid (1 when both markers' flags are)."""
-        out = np.empty(_SAMPLE + 1)
-        out[:_SAMPLE] = ring[:_SAMPLE]
-        out[_SAMPLE] = float(np.all(ring[_VALID:_VALID + 2] > 0.5))
-        discrete_state.set_value(self._out, out)
+    def _write_output(self, discrete_state, ring: list) -> None:
+        """The output group from the new ring (its samples, a list): its
+        oldest sample, then all_valid (1 when both markers' flags are)."""
+        out = ring[:_SAMPLE]
+        out.append(1.0 if ring[_VALID] > 0.5 and ring[_VALID + 1] > 0.5
+                   else 0.0)
+        discrete_state.set_value(self._out_i, out)
 
     # -------------------------------------------------------------- outputs
     def _output_slice(self, start: int, size: int):

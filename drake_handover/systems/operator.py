@@ -127,7 +127,10 @@ class Operator(LeafSystem):
         self._path_draws = num_draws(config.hesitation_count)
         self._num_draws = self._path_draws + sum(
             p.direction == "random" for p in config.pushes)
-        # Each push's azimuth draw (None: a fixed force).
+        # Each push's azimuth draw (None: a fixed force), and its window
+        # [start, end) after the release, s, with its index.
+        self._push_windows = tuple((p.time_s, p.time_s + p.duration_s, i)
+                                   for i, p in enumerate(config.pushes))
         self._push_slots, slot = [], self._path_draws
         for push in config.pushes:
             if push.direction == "random":
@@ -151,6 +154,9 @@ class Operator(LeafSystem):
         x0[_BELOW_SINCE] = -1.0
         self._x0 = x0
         self._state = self.DeclareDiscreteState(x0)
+        # The group as a plain int for the per-step reads (pybind takes an
+        # int a third faster than a DiscreteStateIndex).
+        self._state_i = int(self._state)
         # The released flag again, on its own: the `released` output is
         # this group, in C++ (written with the state vector's flag).
         self._released = self.DeclareDiscreteState(1)
@@ -212,7 +218,7 @@ class Operator(LeafSystem):
 
     def _read(self, context) -> np.ndarray:
         """The state vector (module constants), read-only."""
-        return context.get_discrete_state(self._state).get_value()
+        return context.get_discrete_state(self._state_i).get_value()
 
     def _latched(self, x) -> _Latched:
         """What the latched part of state vector x fixes."""
@@ -295,7 +301,7 @@ class Operator(LeafSystem):
         """[tau; f] (6) and the holding force: the law of the module doc
         with the hand of `_hand` while holding, written out on plain floats
         (it runs at every plant step); zero once let go."""
-        x = context.get_discrete_state(self._state).get_value()
+        x = context.get_discrete_state(self._state_i).get_value()
         if x[_RELEASED] > 0.5:
             value.set_value(self._released_wrench)
             return
@@ -338,15 +344,17 @@ class Operator(LeafSystem):
         """Vertical support: the person's force along -g, N."""
         return self._wrench_cache.Eval(context)[1]
 
-    def _push_wrench(self, context, x):
-        """[0; the pushes acting now] (6) after the release; None: none."""
-        since = context.get_time() - x[_T_RELEASE]
+    def _push_wrench(self, context, v):
+        """[0; the pushes acting now] (6) after the release; None: none.
+        v: the state group (BasicVector)."""
+        since = context.get_time() - v.GetAtIndex(_T_RELEASE)
         total = None
-        for i, push in enumerate(self._config.pushes):
-            if push.time_s <= since < push.time_s + push.duration_s:
+        for start, end, i in self._push_windows:
+            if start <= since < end:
                 if total is None:
                     total = np.zeros(3)
-                total += push_force(push, self._latched(x).azimuths[i])
+                    azimuths = self._latched(v.get_value()).azimuths
+                total += push_force(self._config.pushes[i], azimuths[i])
         if total is None:
             return None
         w = np.zeros(6)
@@ -366,9 +374,10 @@ class Operator(LeafSystem):
         return EventStatus.Succeeded()
 
     def _check_release(self, context, state):
-        x = context.get_discrete_state(self._state).get_value()
-        if x[_RELEASED] > 0.5:
+        v = context.get_discrete_state(self._state_i)
+        if v.GetAtIndex(_RELEASED) > 0.5:
             return _DID_NOTHING
+        x = v.get_value()
         c = self._config
         below_since = x[_BELOW_SINCE]
         below = (self._wrench_cache.Eval(context)[1]
@@ -398,10 +407,10 @@ class Operator(LeafSystem):
 
     # -------------------------------------------------------------- outputs
     def _calc_applied_force(self, context, output):
-        x = context.get_discrete_state(self._state).get_value()
-        if x[_RELEASED] > 0.5:
+        v = context.get_discrete_state(self._state_i)
+        if v.GetAtIndex(_RELEASED) > 0.5:
             # The hand applies nothing after letting go; only the pushes.
-            w = self._push_wrench(context, x) if self._config.pushes else None
+            w = self._push_wrench(context, v) if self._push_windows else None
             if w is None:
                 output.set_value(self._no_force)
                 return

@@ -218,6 +218,9 @@ class PadConfidenceEstimator(LeafSystem):
                    + [math.nan] * n)
         self._group = self.DeclareDiscreteState(np.array(sum(initial, [])))
         self._outputs = self.DeclareDiscreteState(np.array(outputs))
+        # Both groups as plain ints for the per-sample reads and writes
+        # (pybind takes an int a third faster than a DiscreteStateIndex).
+        self._group_i, self._outputs_i = int(self._group), int(self._outputs)
         # The bytes of the state the scratch windows last wrote (loaded
         # from the context otherwise: any other context or a state set).
         self._written = None
@@ -273,8 +276,8 @@ class PadConfidenceEstimator(LeafSystem):
         context.SetDiscreteState(self._outputs, new[self._out:])
 
     def _update(self, context, discrete_state):
-        state = context.get_discrete_state(self._group).value()
-        outputs = context.get_discrete_state(self._outputs).value()
+        state = context.get_discrete_state(self._group_i).get_value()
+        outputs = context.get_discrete_state(self._outputs_i).get_value()
         if state.tobytes() + outputs.tobytes() != self._written:
             values = state.tolist()
             for w, (a, b) in zip(self._all, self._spans):
@@ -317,9 +320,8 @@ class PadConfidenceEstimator(LeafSystem):
         new = self._flat(self._all, mean)
         self._written = new.tobytes()
         o = self._out
-        discrete_state.get_mutable_vector(self._group).SetFromVector(new[:o])
-        discrete_state.get_mutable_vector(self._outputs).SetFromVector(
-            new[o:])
+        discrete_state.set_value(self._group_i, new[:o])
+        discrete_state.set_value(self._outputs_i, new[o:])
 
     def _flat(self, windows, mean) -> np.ndarray:
         """The state vector of `windows` (as `self._all`) and the held

@@ -64,6 +64,10 @@ class PadHistory(LeafSystem):
         # The delayed value, computed by the update that moves the ring:
         # the output is this group itself, in C++ (no Python call to read).
         self._delayed = self.DeclareDiscreteState(size)
+        # Both groups as plain ints for the per-tick writes (pybind takes
+        # an int a third faster than a DiscreteStateIndex).
+        self._history_i = int(self._history)
+        self._delayed_i = int(self._delayed)
         self.DeclarePeriodicDiscreteUpdateEvent(period, offset, self._shift)
         self.DeclareInitializationDiscreteUpdateEvent(self._fill)
         self.DeclareStateOutputPort("delayed", self._delayed)
@@ -84,13 +88,12 @@ class PadHistory(LeafSystem):
         # slot (the new head) and the head are written, then the delayed
         # value of the new ring.
         n, S = self._size, self._slots
-        state = discrete_state.get_mutable_vector(self._history)
-        ring = state.get_mutable_value()
+        ring = discrete_state.get_mutable_vector(
+            self._history_i).get_mutable_value()
         head = (int(ring[-1]) - 1) % S
         ring[head * n:(head + 1) * n] = self._input.Eval(context)
         ring[-1] = head
-        discrete_state.get_mutable_vector(self._delayed).SetFromVector(
-            self._delayed_value(ring))
+        discrete_state.set_value(self._delayed_i, self._delayed_value(ring))
 
     def _delayed_value(self, ring) -> np.ndarray:
         """The newest sample of `ring` (the history group) delayed by

@@ -88,10 +88,14 @@ class PadWrenchSensor(LeafSystem):
                         *info.contact_force().tolist(),
                         *info.contact_point().tolist())
         left, right = totals
-        output.SetFromVector((left or _ZERO6) + (right or _ZERO6))
+        if left is None and right is None:
+            output.SetFromVector(_ZERO12)
+        else:
+            output.SetFromVector((left or _ZERO6) + (right or _ZERO6))
 
 
 _ZERO6 = [0.0] * 6
+_ZERO12 = np.zeros(12)
 
 
 def _accumulate(totals, i, sign, mx, my, mz, fx, fy, fz, cx, cy, cz):
