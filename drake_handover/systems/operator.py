@@ -43,7 +43,7 @@ from pydrake.systems.primitives import RandomSource
 
 from drake_handover.free_body import rotation_of_quaternion
 from drake_handover.hand_path import HandPath, num_draws, withdrawal
-from drake_handover.rotation import rotation_log
+from drake_handover.rotation import rotation_log_floats
 from drake_handover.scenario import OperatorConfig
 
 # The state vector: the release [released, t_release, below_since,
@@ -332,7 +332,7 @@ class Operator(LeafSystem):
               cy * a0[2] - sy * a1[2])
         r1 = (sy * a0[0] + cy * a1[0], sy * a0[1] + cy * a1[1],
               sy * a0[2] + cy * a1[2])
-        tx, ty, tz = rotation_log((r0, r1, a2)).tolist()
+        tx, ty, tz = rotation_log_floats((r0, r1, a2))
         k_r, d_r = c.rotational_stiffness, c.rotational_damping
         w = np.array([k_r * tx - d_r * wbx, k_r * ty - d_r * wby,
                       k_r * tz + d_r * (yaw_rate - wbz),
