@@ -6,10 +6,12 @@ sensor's input is fixed (FixValue) from the settled plant's contact
 results; its world-frame output is turned into the pad frames by
 `pad_frame_wrenches` on the pads' poses; the other pad, touching nothing,
 reads zero.  `pad_frame_wrenches` on many samples at once is, bit for bit,
-the transform of each sample alone."""
+the transform of each sample alone; on the world itself, the ground
+truth's `true_wrenches` log transforms with the plant's own pad poses."""
 
 import numpy as np
 import pytest
+import yaml
 from numpy.testing import assert_allclose
 
 from pydrake.geometry import AddCompliantHydroelasticProperties, Box, Sphere
@@ -21,6 +23,9 @@ from pydrake.multibody.tree import FixedOffsetFrame, SpatialInertia
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
+from drake_handover.chains.ground_truth import add_ground_truth
+from drake_handover.chains.world import build_world
+from drake_handover.scenario import load_scenario
 from drake_handover.systems.pad_wrench_sensor import (PadWrenchSensor,
                                                       pad_frame_wrenches)
 
@@ -156,3 +161,38 @@ def test_pad_frame_wrenches_of_a_log_are_those_of_each_sample():
     R, p = X[k, 0, :, :3], X[k, 0, :, 3]
     assert_allclose(R @ out[:3, k], W[:3, k] - np.cross(p, W[3:6, k]),
                     rtol=1e-10, atol=1e-9)
+
+
+def test_the_logged_truth_is_in_the_pad_frames_of_the_plants_own_poses():
+    """`add_ground_truth`'s `true_wrenches` log: after a short run of the
+    world (arms falling under zero torque, the person off), its samples
+    are those of the robot log, zero while nothing touches, and the pads'
+    poses it transforms with are, bit for bit, the plant's geometry poses
+    (the pads' bodies) composed with the pad frames."""
+    scenario = load_scenario(scenario_text=yaml.safe_dump(
+        {"kind": "world", "operator": {"enabled": False}}))
+    builder = DiagramBuilder()
+    world = build_world(builder, scenario, add_mocap=False)
+    builder.ExportInput(world.robot_actuation, "tau")
+    truth = add_ground_truth(builder, world, 0.01)
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    diagram.get_input_port(0).FixValue(ctx, np.zeros(14))
+    sim.AdvanceTo(0.05)
+    robot = truth.logs["robot"].FindLog(ctx)
+    true = truth.logs["true_wrenches"].FindLog(ctx)
+    np.testing.assert_array_equal(true.sample_times(), robot.sample_times())
+    assert true.data().shape == (12, robot.num_samples())
+    assert not np.any(true.data())
+    # The last sample is the state the plant's context ends in.
+    pctx = world.plant.GetMyContextFromRoot(ctx)
+    poses = world.plant.get_geometry_pose_output_port().Eval(pctx)
+    last = robot.num_samples() - 1
+    X = truth.logs["true_wrenches"].pad_poses(robot.data(), [last])[last]
+    for i, frame in enumerate(world.pads):
+        fid = world.plant.GetBodyFrameIdOrThrow(frame.body().index())
+        X_WP = poses.value(fid) @ frame.GetFixedPoseInBodyFrame()
+        np.testing.assert_array_equal(X[i], X_WP.GetAsMatrix34())
+    # The arms moved: not the default pose.
+    assert not np.allclose(robot.data()[:14, 0], robot.data()[:14, last])
