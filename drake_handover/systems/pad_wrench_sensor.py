@@ -141,6 +141,7 @@ def pad_frame_wrenches(world_wrenches: np.ndarray,
         # from RigidTransform.GetAsMatrix34() (a column-major [R | p]), so
         # that BLAS sums in the same order.
         Rt = np.ascontiguousarray(Xi[:, :, :3].transpose(0, 2, 1))
-        out[6 * i:6 * i + 3, on] = np.matvec(Rt, m).T
-        out[6 * i + 3:6 * i + 6, on] = np.matvec(Rt, f).T
+        # (n, 3, 3) @ (n, 3, 1): one matrix-vector product per sample.
+        out[6 * i:6 * i + 3, on] = (Rt @ m[:, :, None])[:, :, 0].T
+        out[6 * i + 3:6 * i + 6, on] = (Rt @ f[:, :, None])[:, :, 0].T
     return out
