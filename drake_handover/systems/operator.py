@@ -147,8 +147,9 @@ class Operator(LeafSystem):
         # One group read per step: the release, then the draws and
         # the start pose latched at initialization.  What those fix (the
         # path...) is kept in `_latches` by their bytes: a per-step lookup,
-        # where a cache entry would be recomputed at every step (the release
-        # check's update invalidates all of this system's state).
+        # where a cache entry would be recomputed whenever the release check
+        # writes the state (while it counts; a check that does nothing,
+        # EventStatus.DidNothing, leaves the state and its caches alone).
         x0 = np.concatenate([np.zeros(_LATCHED), np.full(self._num_draws, 0.5),
                              np.zeros(3), np.eye(3).ravel()])
         x0[_BELOW_SINCE] = -1.0
