@@ -153,7 +153,6 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
         "mode": switching.mode,
         "phase": supervisor.GetOutputPort("phase"),
         "grab_points": world.ports["mocap_grab_points"],
-        "object_desired": supervisor.GetOutputPort("desired_object_state"),
         "qp_status": contact.qp_status,
         "released": world.ports["operator_released"],
     }, with_logs=with_logs)
