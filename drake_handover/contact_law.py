@@ -15,8 +15,7 @@ import functools
 import numpy as np
 from scipy.linalg import lapack as _lapack
 
-from drake_handover.grasp import (GRAVITY, WrenchModel, _UPPER6, _eye,
-                                  _solve)
+from drake_handover.grasp import GRAVITY, WrenchModel, _UPPER6, _eye
 
 
 # [G^T | G^+ | Z] of `two_pad_matrices`, entry by entry: numbers, or
@@ -75,7 +74,8 @@ def two_pad_matrices(r: np.ndarray) -> np.ndarray:
       one of `grasp_projection`.
     A constant template and one scatter of 15 values and their negatives
     (_TWO_PAD_LAYOUT), ~2 us instead of ~10 numpy calls."""
-    x, y, z = np.asarray(r, dtype=float).tolist()
+    x, y, z = (r.tolist() if isinstance(r, np.ndarray)
+               else (float(a) for a in r))
     h = 0.5 / (1.0 + x * x + y * y + z * z)
     w = [x, y, z, h * (1.0 + x * x), h * x * y, h * x * z, h * (1.0 + y * y),
          h * y * z, h * (1.0 + z * z), h * x, h * y, h * z, 2.0 * x,
@@ -151,9 +151,11 @@ def contact_law(M: np.ndarray, H: np.ndarray, J_blk: np.ndarray,
     M_aug = M + JT.dot(MoJ)
     H_aug = H + JT.dot(b_o)
     # (19)-(20), (24): A = Z^T blkdiag(J), A^T = Q R (see grasp_projection).
-    qr, tau, _, info = _lapack.dgeqrf(Z.T.dot(J_blk).T)
-    Q, _, info2 = _lapack.dorgqr(qr, tau)
+    # (LAPACK on the temporaries in place: overwrite, no copies; R^-1 from
+    # the upper triangle before dorgqr overwrites it with Q.)
+    qr, tau, _, info = _lapack.dgeqrf(Z.T.dot(J_blk).T, overwrite_a=1)
     R_inv, info3 = _lapack.dtrtri(qr[:6])
+    Q, _, info2 = _lapack.dorgqr(qr, tau, overwrite_a=1)
     if info or info2 or info3:
         raise np.linalg.LinAlgError("A = Z^T blkdiag(J) is rank deficient "
                                     "(singular posture)")
@@ -163,7 +165,9 @@ def contact_law(M: np.ndarray, H: np.ndarray, J_blk: np.ndarray,
     B_reduced = Z.dot(R_inv * _UPPER6)                # (J_c^T)^+ Q
     B = B_reduced.dot(Q.T)                              # (J_c^T)^+ (I - P)
     # (22), (26): M_c = P M + I - P; Lambda_c = (J M_c^-1 P J^T)^-1.
-    MinvP = _solve(P.dot(M_aug) + QQt, P)
+    _, _, MinvP, info = _lapack.dgesv(P.dot(M_aug) + QQt, P, overwrite_a=1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"M_c singular (gesv info {info})")
     JMinvP = J.dot(MinvP)
     Jbv = J_blk.dot(v)
     xd_err = GpT.dot(Jbv)
@@ -175,7 +179,8 @@ def contact_law(M: np.ndarray, H: np.ndarray, J_blk: np.ndarray,
     inner[3:] += a_d
     # Lambda_c inner = (J M_c^-1 P J^T)^-1 inner: one Cholesky solve (the
     # SPD 6 x 6 read from its upper triangle, i.e. symmetrised).
-    _, L_inner, info = _lapack.dposv(JMinvP.dot(JT), inner)
+    _, L_inner, info = _lapack.dposv(JMinvP.dot(JT), inner, overwrite_a=1,
+                                     overwrite_b=1)
     if info != 0:
         raise np.linalg.LinAlgError(f"Lambda_c^-1 not positive definite "
                                     f"(posv info {info})")

@@ -244,9 +244,9 @@ class GraspQP:
         self._T_blocks = np.lib.stride_tricks.as_strided(
             self._T, shape=(2 * npad, 3, 3),
             strides=(3 * (st[0] + st[1]), st[0], st[1]), writeable=True)
-        # Pad i's moment block is 2 i, its force block 2 i + 1.
-        self._T_moment_blocks = self._T_blocks[0::2]
-        self._T_force_blocks = self._T_blocks[1::2]
+        # Pad i's moment block is 2 i, its force block 2 i + 1: as
+        # (pad, block, 3, 3), both written with one broadcast copy.
+        self._T_pad_blocks = self._T_blocks.reshape(npad, 2, 3, 3)
         self._load = (None if load_limits is None else
                       _LoadCase(self, list(load_limits), pyramid_facets))
 
@@ -298,9 +298,8 @@ class GraspQP:
         # product T [B, c].
         T = self._T
         # Each pad's R^T twice (moment and force blocks).
-        R_T = np.asarray(R_WC, dtype=float).transpose(0, 2, 1)
-        self._T_moment_blocks[:] = R_T
-        self._T_force_blocks[:] = R_T
+        self._T_pad_blocks[:] = np.asarray(
+            R_WC, dtype=float).transpose(0, 2, 1)[:, None]
         BC = self._BC
         BC[:, :k] = B_model
         BC[:, k] = model.c
@@ -410,6 +409,12 @@ class _LoadCase:
         self._lorentz_evals = [c.evaluator() for c in self._lorentz]
         self._k = k
         self._BC = np.zeros((6 * npad, k + 1))
+        # S = sel [B_loc, c_loc + T offset] into one buffer, and its views
+        # (made once): the rows' A and c, each cone's A and b.
+        self._S = S = np.zeros((self._sel.shape[0], k + 1))
+        self._S_rows, self._S_c = S[:m, :k], S[:m, k]
+        self._S_cones = [(S[r:r + 3, :k], S[r:r + 3, k])
+                         for r in range(m, S.shape[0], 3)]
 
     def update(self, BC_loc: np.ndarray, offset, A_model: np.ndarray,
                ub_model: np.ndarray) -> None:
@@ -422,30 +427,30 @@ class _LoadCase:
         A u - s <= ub_L with ub_L >= ub_model is implied by the model's
         (s >= 0); of an unrelaxed pair (f_max), the looser is implied by
         the tighter.  The feasible set, hence the solution, is unchanged."""
-        k, m = self._k, self._m
+        k = self._k
         BC = self._BC
         BC[:] = BC_loc
         if offset is not None:
             offset = np.asarray(offset, dtype=float)
             if math.isfinite(float(offset.sum())):
                 BC[:, k] += self._T.dot(offset)
-        S = self._sel.dot(BC)
+        np.dot(self._sel, BC, out=self._S)
         A, AL = self._A, self._AL
         # The same rows with the model's coefficients (equal up to rounding
         # of the two products), so that the implication is exact.
-        ub = self._ub_offset - S[:m, k]
+        ub = self._ub_offset - self._S_c
         looser = ub >= ub_model
         if self._all_same:                     # the cone: no pyramid row
             A[:, :k] = A_model
             ub[looser] = np.inf
         else:
             same = self._same
-            A[:, :k] = S[:m, :k]
+            A[:, :k] = self._S_rows
             A[same, :k] = A_model[same]
             ub[same & looser] = np.inf
         ub_model[self._same_unrelaxed & ~looser] = np.inf
         self._lin_eval.UpdateCoefficients(A, self._lb, ub)
-        for i, lorentz in enumerate(self._lorentz_evals):
-            r = m + 3 * i
-            AL[:, :k] = S[r:r + 3, :k]
-            lorentz.UpdateCoefficients(AL, S[r:r + 3, k])
+        for lorentz, (A_cone, b_cone) in zip(self._lorentz_evals,
+                                             self._S_cones):
+            AL[:, :k] = A_cone
+            lorentz.UpdateCoefficients(AL, b_cone)

@@ -59,14 +59,20 @@ Layer: numerics (numpy, scipy).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 from scipy import special
 from scipy.linalg import lapack as _lapack
 
-_EYE12 = np.eye(12)
-_EYE12.setflags(write=False)
+
+@functools.lru_cache(maxsize=8)
+def _ridge_eye(k: int, ridge: float) -> np.ndarray:
+    """ridge I (k x k), read-only, made once per (k, ridge)."""
+    out = ridge * np.eye(k)
+    out.setflags(write=False)
+    return out
 
 
 def observer_step(r: np.ndarray, integral: np.ndarray, p: np.ndarray,
@@ -98,12 +104,12 @@ def pad_wrenches(J_blk: np.ndarray, r: np.ndarray,
     """The pads' wrenches on the box F (12, [m, f] per pad, world) that
     explain the external torque r = -J_blk^T F in least squares (ridge
     regularised: the 14 x 12 J_blk^T may be near rank deficient)."""
-    k = J_blk.shape[0]
-    eye = _EYE12 if k == 12 else np.eye(k)
     # LAPACK gesv directly (numpy.linalg.solve's algorithm, without its
-    # ~5 us of wrapper on a 12 x 12 system; this runs every tick).
-    _, _, F, info = _lapack.dgesv(J_blk.dot(J_blk.T) + ridge * eye,
-                                  J_blk.dot(r))
+    # ~5 us of wrapper on a 12 x 12 system; this runs every tick), on its
+    # own temporaries (overwritten, not copied).
+    _, _, F, info = _lapack.dgesv(J_blk.dot(J_blk.T)
+                                  + _ridge_eye(J_blk.shape[0], ridge),
+                                  J_blk.dot(r), overwrite_a=1, overwrite_b=1)
     if info != 0:
         raise np.linalg.LinAlgError(f"singular matrix (gesv info {info})")
     return -F

@@ -71,6 +71,10 @@ class ArmModel:
         key = np.asarray(x, dtype=float).tobytes()
         if key == self._key:
             return self._terms
+        return self._compute(key, x)
+
+    def _compute(self, key: bytes, x: np.ndarray) -> ArmTerms:
+        """The terms at x (key: x's bytes), stored."""
         plant, ctx, n = self.plant, self._ctx, self.n
         plant.SetPositionsAndVelocities(ctx, x)
         world, zero3, kV = self._world, self._zero3, JacobianWrtVariable.kV
@@ -88,13 +92,13 @@ class ArmModel:
             ctx, kV, left, zero3, world, world).get_coeffs()
         Jdot_v[6:] = plant.CalcBiasSpatialAcceleration(
             ctx, kV, right, zero3, world, world).get_coeffs()
+        # The poses [R | p] (2 x 3 x 4); R_WC and p_pads are views of it.
         X = np.empty((2, 3, 4))
         X[0] = left.CalcPoseInWorld(ctx).GetAsMatrix34()
         X[1] = right.CalcPoseInWorld(ctx).GetAsMatrix34()
-        R_WC, p_pads = X[:, :, :3].copy(), X[:, :, 3].copy()
         terms = ArmTerms(plant.CalcMassMatrix(ctx), plant.CalcBiasTerm(ctx),
                          plant.CalcGravityGeneralizedForces(ctx), J_blk,
-                         Jdot_v, R_WC, p_pads)
+                         Jdot_v, X[:, :, :3], X[:, :, 3])
         self._key, self._terms = key, terms
         return terms
 
@@ -103,9 +107,9 @@ class ArmModel:
         if key == self._ct_key:
             return self._ct
         n = self.n
-        terms = self.terms(x)
+        terms = self._terms if key == self._key else self._compute(key, x)
         v = x[n:]
-        speed = math.sqrt(float(v @ v))
+        speed = math.sqrt(float(v.dot(v)))
         if speed > 1e-9:
             eps = 1e-6 / speed
             self.plant.SetPositions(self._ahead, x[:n] + eps * v)

@@ -68,6 +68,10 @@ class PadWrenchObserver(LeafSystem):
         self._mem, size = packed_slices([("r", n), ("integral", n),
                                          ("p0", n), ("started", 1)])
         self._started = self._mem["started"].start
+        self._r_at, self._int_at, self._p0_at = (
+            self._mem[k] for k in ("r", "integral", "p0"))
+        # [r, integral] together: one write.
+        self._r_int_at = slice(self._r_at.start, self._int_at.stop)
         self._mem_state = self.DeclareDiscreteState(size)
         self._F_state = self.DeclareDiscreteState(np.full(12, np.nan))
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
@@ -83,26 +87,27 @@ class PadWrenchObserver(LeafSystem):
                 discrete_state.set_value(self._mem_state, new_mem)
                 discrete_state.set_value(self._F_state, np.full(12, np.nan))
             return
-        n, at = self._n, self._mem
+        n = self._n
         x = self._x_in.Eval(context)
-        terms = self._model.terms(x)
-        mom = terms.M.dot(x[n:])
+        model = self._model
+        terms = model.terms(x)
+        v = x[n:]
+        mom = terms.M.dot(v)
         new_mem = mem.copy()
         if not started:
-            new_mem[at["p0"]] = mom
+            new_mem[self._p0_at] = mom
             new_mem[self._started] = 1.0
             r = np.zeros(n)
-            new_mem[at["r"]] = 0.0
-            new_mem[at["integral"]] = 0.0
+            new_mem[self._r_int_at] = 0.0
         else:
             # g of support.py eq. (1) is -tau_g (Drake's sign).
             r, integral = support.observer_step(
-                mem[at["r"]], mem[at["integral"]], mom, mem[at["p0"]],
-                self._tau_in.Eval(context), self._damping * x[n:],
-                self._model.coriolis_transpose(x), -terms.gravity,
+                mem[self._r_at], mem[self._int_at], mom, mem[self._p0_at],
+                self._tau_in.Eval(context), self._damping * v,
+                model.coriolis_transpose(x), -terms.gravity,
                 self._gain, self._period)
-            new_mem[at["r"]] = r
-            new_mem[at["integral"]] = integral
+            new_mem[self._r_at] = r
+            new_mem[self._int_at] = integral
         discrete_state.set_value(self._mem_state, new_mem)
         discrete_state.set_value(self._F_state,
                                  support.pad_wrenches(terms.J_blk, r))

@@ -234,6 +234,16 @@ class ProjectedInverseDynamics(LeafSystem):
         if self._load_in is not None:
             sizes += [("load_filter", 12), ("load_envelope", 12)]
         self._mem, size = packed_slices(sizes)
+        # The slices read or written every tick, as attributes (no dict
+        # lookups per tick).
+        at = self._mem
+        self._at_R_LO, self._at_R_RO, self._at_q_ref = (
+            at["R_LO"], at["R_RO"], at["q_ref"])
+        self._at_u1c = at["last_u1c"]
+        self._at_qp_time = at["last_qp_time"].start
+        if self._load_in is not None:
+            self._at_filter, self._at_envelope = (at["load_filter"],
+                                                  at["load_envelope"])
         memory = np.zeros(size)
         memory[self._mem["last_qp_time"]] = -1.0e9
         self._memory_state = self.DeclareDiscreteState(memory)
@@ -270,10 +280,11 @@ class ProjectedInverseDynamics(LeafSystem):
         Returns (tau unclipped, QpSolution, pose error (6))."""
         n, p = self._n, self._params
         q, v = x[:n], x[n:]
-        M, H, J_blk, Jdot_v, R_WC, p_pads = self._kinematics(x)
+        terms = self._arm_model.terms(x)
+        R_WC = terms.R_WC
         # The object's centre p_o, the pads' midpoint, and r = (p_1 - p_2)
         # / 2, on floats.
-        (x1, y1, z1), (x2, y2, z2) = p_pads.tolist()
+        (x1, y1, z1), (x2, y2, z2) = terms.p_pads.tolist()
         ox, oy, oz = 0.5 * (x1 + x2), 0.5 * (y1 + y2), 0.5 * (z1 + z2)
         r = (x1 - ox, y1 - oy, z1 - oz)
         # The object orientation: the mean of the two pads' (each times its
@@ -291,7 +302,8 @@ class ProjectedInverseDynamics(LeafSystem):
         # tau_0 = H_aug - (k (q - q_ref) + d v).
         posture = p.null_stiffness * (q - q_ref) + p.null_damping * v
         law = contact_law(
-            M, H, J_blk, Jdot_v, r, R_WO.dot(p.object_inertia).dot(R_WO.T),
+            terms.M, terms.H, terms.J_blk, terms.Jdot_v, r,
+            R_WO.dot(p.object_inertia).dot(R_WO.T),
             p.object_mass, v, posture, xd[3:6], xd[6:9], x_err, self._K,
             self._D, self._d_int)
         model = law.model
@@ -367,7 +379,7 @@ class ProjectedInverseDynamics(LeafSystem):
         ok, failures, saturated, was_active = status
         # The memory group, as a view (compute and the QP copy what they
         # keep).
-        mem, at = state(self._memory_state).get_value(), self._mem
+        mem = state(self._memory_state).get_value()
         relatch = not active or was_active < 0.5
         if relatch:
             # (Re)latch the references at the current pose: on the first
@@ -375,14 +387,14 @@ class ProjectedInverseDynamics(LeafSystem):
             # (so the law is ready on the tick contact is declared).
             R_LO, R_RO, q_ref = self._activate(x)
         else:
-            R_LO, R_RO, q_ref = (mem[at["R_LO"]], mem[at["R_RO"]],
-                                 mem[at["q_ref"]])
-        self._qp.reset(mem[at["last_u1c"]])
-        self._qp.failures = int(failures)
+            R_LO, R_RO, q_ref = (mem[self._at_R_LO], mem[self._at_R_RO],
+                                 mem[self._at_q_ref])
+        qp = self._qp
+        qp.reset(mem[self._at_u1c])
+        qp.failures = int(failures)
         t = context.get_time()
-        last_qp = float(mem[at["last_qp_time"].start])
         # A new solve when due, and on the first active tick.
-        solve_qp = (t - last_qp >= self._qp_due
+        solve_qp = (t - float(mem[self._at_qp_time]) >= self._qp_due
                     or (active and was_active < 0.5))
         # The next memory, a copy: compute updates its load filter and
         # envelope in place.
@@ -391,8 +403,8 @@ class ProjectedInverseDynamics(LeafSystem):
         if self._load_in is not None:
             F_obs = (self._load_in.Eval(context)
                      if self._load_in.HasValue(context) else _NO_LOAD)
-            load = (F_obs, new_mem[at["load_filter"]],
-                    new_mem[at["load_envelope"]])
+            load = (F_obs, new_mem[self._at_filter],
+                    new_mem[self._at_envelope])
         tau, sol, x_err = self.compute(x, xd, R_LO, R_RO, q_ref, solve_qp,
                                        load)
         u = tau if self._B_is_identity else self._B_T @ tau
@@ -401,10 +413,10 @@ class ProjectedInverseDynamics(LeafSystem):
         clipped = np.minimum(np.maximum(u, self._neg_limits), self._limits)
         if solve_qp:
             ok = 1.0 if sol.success else 0.0
-            new_mem[at["last_qp_time"]] = t
-            new_mem[at["last_u1c"]] = sol.u1c
+            new_mem[self._at_qp_time] = t
+            new_mem[self._at_u1c] = sol.u1c
         if active:
-            failures = float(self._qp.failures)
+            failures = float(qp.failures)
             if (clipped != u).any():                  # |u| > limits
                 saturated += 1.0
         new_status = [ok, failures, saturated, 1.0 if active else 0.0]
@@ -414,9 +426,9 @@ class ProjectedInverseDynamics(LeafSystem):
         discrete_state.set_value(self._wrench_state, sol.wrenches_local)
         discrete_state.set_value(self._error_state, x_err)
         if relatch:
-            new_mem[at["R_LO"]] = R_LO
-            new_mem[at["R_RO"]] = R_RO
-            new_mem[at["q_ref"]] = q_ref
+            new_mem[self._at_R_LO] = R_LO
+            new_mem[self._at_R_RO] = R_RO
+            new_mem[self._at_q_ref] = q_ref
         discrete_state.set_value(self._memory_state, new_mem)
 
     def last_u1c(self, context) -> np.ndarray:
