@@ -40,7 +40,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_handover.scene import JOINT_NAMES, make_arms_plant
-from drake_handover.rotation import quaternion_to_rotation
 
 
 @dataclass
@@ -64,16 +63,26 @@ def true_geometry(scenario, robot: np.ndarray, box: np.ndarray
     T = robot.shape[1]
     g = TrueGeometry(*(np.zeros((T, 2, 3)) for _ in range(5)))
     half = 0.5 * float(scenario.world.box_size[1])
+    frames = tuple(enumerate(arms.pads))
     for k in range(T):
         plant.SetPositions(ctx, robot[:nq, k])
-        R_B = quaternion_to_rotation(box[:4, k])
+        # The face normals: +-R_B's y column (the entries of
+        # rotation.quaternion_to_rotation, the same floating-point
+        # operations).
+        q = box[:4, k]
+        w, x, y, z = q / np.linalg.norm(q)
+        axis = np.array([2 * (x * y - z * w), 1 - 2 * (x * x + z * z),
+                         2 * (y * z + x * w)])
         p_B = box[4:7, k]
-        for i, frame in enumerate(arms.pads):
+        g.grab_z[k, 0] = axis
+        g.grab_z[k, 1] = -axis
+        g.grabs[k, 0] = p_B + half * axis
+        g.grabs[k, 1] = p_B + half * -axis
+        for i, frame in frames:
             X = frame.CalcPoseInWorld(ctx)
-            g.pads[k, i] = X.translation()
-            g.pad_z[k, i] = X.rotation().matrix()[:, 2]
-            g.grab_z[k, i] = (1.0 if i == 0 else -1.0) * R_B[:, 1]
-            g.grabs[k, i] = p_B + half * g.grab_z[k, i]
+            Rp = X.GetAsMatrix34()                     # [R | p]
+            g.pads[k, i] = Rp[:, 3]
+            g.pad_z[k, i] = Rp[:, 2]
             g.box_in_pads[k, i] = X.inverse().multiply(p_B)
     return g
 

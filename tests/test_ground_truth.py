@@ -122,3 +122,40 @@ def test_false_exits_are_exits_while_both_pads_touch_before_the_release():
     assert [f["time_s"] for f in out] == [0.2, 0.7]
     # Entries never count as exits.
     assert gt.false_exits(t, _transitions((0.2, 1)), touch) == []
+
+
+def test_true_geometry_is_the_plants_kinematics_and_the_box_faces():
+    """Per sample: the pads' poses are the arms plant's forward kinematics,
+    the grab normals are +-y of the box rotation (bit for bit the
+    quaternion's matrix), the grab points the face centres, and the box
+    centre is expressed in each pad's frame."""
+    from drake_handover.rotation import quaternion_to_rotation
+    from drake_handover.scenario import load_scenario
+    from drake_handover.scene import make_arms_plant
+    from conftest import SCENARIOS
+
+    sc = load_scenario(SCENARIOS / "handover.yaml")
+    arms = make_arms_plant(sc)
+    rng = np.random.default_rng(3)
+    T = 5
+    q = arms.q0[:, None] + 0.2 * rng.standard_normal((14, T))
+    robot = np.vstack([q, np.zeros((14, T))])
+    quat = rng.standard_normal((4, T))          # not normalised
+    box = np.vstack([quat, rng.uniform(-1, 1, (3, T)), np.zeros((6, T))])
+    g = gt.true_geometry(sc, robot, box)
+    ctx = arms.plant.CreateDefaultContext()
+    half = 0.5 * sc.world.box_size[1]
+    for k in range(T):
+        arms.plant.SetPositions(ctx, q[:, k])
+        R_B = quaternion_to_rotation(box[:4, k])
+        p_B = box[4:7, k]
+        for i, (frame, sign) in enumerate(zip(arms.pads, (1.0, -1.0))):
+            X = frame.CalcPoseInWorld(ctx)
+            np.testing.assert_array_equal(g.pads[k, i], X.translation())
+            np.testing.assert_array_equal(g.pad_z[k, i],
+                                          X.rotation().matrix()[:, 2])
+            np.testing.assert_array_equal(g.grab_z[k, i], sign * R_B[:, 1])
+            np.testing.assert_array_equal(g.grabs[k, i],
+                                          p_B + half * sign * R_B[:, 1])
+            np.testing.assert_array_equal(g.box_in_pads[k, i],
+                                          X.inverse().multiply(p_B))
