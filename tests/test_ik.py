@@ -157,3 +157,37 @@ def test_the_clip_is_skipped_only_for_segments_inside_the_limits():
     x = np.concatenate([q, v, np.zeros(n), [0.0, 0.0]])
     out = ik._q_at(x, h, np.empty(n))
     assert out[3] == hi[3] and np.all(out >= lo) and np.all(out <= hi)
+
+
+def test_the_handover_posture_is_solved_once_per_scenario_and_seed_blind():
+    """handover_posture keeps its result by the scenario (seed aside): the
+    kept posture is bit-identical to a fresh solve, another seed reuses it,
+    and a changed scenario solves again."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from drake_handover.chains import numerics
+    from drake_handover.chains.free_space import _add_ik
+    from drake_handover.chains.world import add_world
+    from drake_handover.scenario import load_scenario
+    from conftest import SCENARIOS
+
+    def posture(sc):
+        builder = DiagramBuilder()
+        world = add_world(builder, sc)
+        return _add_ik(builder, world, sc)[1]
+
+    sc = load_scenario(SCENARIOS / "handover.yaml")
+    numerics._POSTURES.clear()
+    first = posture(sc)
+    assert len(numerics._POSTURES) == 1
+    sc.seed += 7
+    again = posture(sc)
+    assert len(numerics._POSTURES) == 1
+    numerics._POSTURES.clear()
+    fresh = posture(sc)
+    np.testing.assert_array_equal(again, first)
+    np.testing.assert_array_equal(fresh, first)
+    sc.planner.standoff += 0.01
+    wider = posture(sc)
+    assert len(numerics._POSTURES) == 2
+    assert np.max(np.abs(wider - first)) > 1e-4

@@ -8,20 +8,31 @@ scenario's models before a diagram runs.
                                               the grasp and the person
                                               holding the box where it starts
 
+handover_posture is a pure function of the scenario (its seed aside): the
+last few results are kept by the scenario's YAML, so the diagrams of a
+Monte Carlo study's seeds solve it once per process.
+
 Layer: chains (helpers of the sub-diagrams; no systems are added here).
 """
 
 from __future__ import annotations
+
+import collections
+import copy
+import dataclasses
 
 import numpy as np
 
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.solvers import Solve
 
-import copy
-
 from drake_handover.scene import make_arms_plant
-from drake_handover.scenario import Scenario, ScenarioError
+from drake_handover.scenario import Scenario, ScenarioError, scenario_to_yaml
+
+#: handover_posture's results, newest last, by (scenario YAML with seed 0,
+#: q0's bytes); at most _POSTURES_KEPT.
+_POSTURES: collections.OrderedDict = collections.OrderedDict()
+_POSTURES_KEPT = 8
 
 
 def grasp_posture(scenario: Scenario, box_xyz, standoff: float) -> np.ndarray:
@@ -61,7 +72,22 @@ def handover_posture(ik, scenario: Scenario, q0) -> np.ndarray:
     mounts).  The IK's joint centering pulls toward it (ik.centering_posture
     = handover), which keeps the arms well conditioned at the hand-over:
     centering toward q0 (pads facing +x) lets them drift into postures where
-    the elbow's 75 deg/s limit throttles the last centimetres."""
+    the elbow's 75 deg/s limit throttles the last centimetres.  `ik` must
+    be the scenario's (chains.free_space); a scenario solved before in this
+    process (the seed aside) returns that result (module doc)."""
+    key = (scenario_to_yaml(dataclasses.replace(scenario, seed=0)),
+           np.asarray(q0, float).tobytes())
+    if key in _POSTURES:
+        _POSTURES.move_to_end(key)
+        return _POSTURES[key].copy()
+    q = _settled_handover_posture(ik, scenario, q0)
+    _POSTURES[key] = q.copy()
+    while len(_POSTURES) > _POSTURES_KEPT:
+        _POSTURES.popitem(last=False)
+    return q
+
+
+def _settled_handover_posture(ik, scenario: Scenario, q0) -> np.ndarray:
     cfg = scenario.planner
     x_ic = np.asarray(cfg.intercept_xyz if cfg.intercept_xyz is not None
                       else scenario.operator.handover_xyz, float)
