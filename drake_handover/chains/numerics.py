@@ -9,8 +9,9 @@ scenario's models before a diagram runs.
                                               holding the box where it starts
 
 handover_posture is a pure function of the scenario (its seed aside): the
-last few results are kept by the scenario's YAML, so the diagrams of a
-Monte Carlo study's seeds solve it once per process.
+last few results are kept by the scenario's repr (every field, floats
+exactly), so the diagrams of a Monte Carlo study's seeds solve it once per
+process.
 
 Layer: chains (helpers of the sub-diagrams; no systems are added here).
 """
@@ -27,10 +28,10 @@ from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.solvers import Solve
 
 from drake_handover.scene import make_arms_plant
-from drake_handover.scenario import Scenario, ScenarioError, scenario_to_yaml
+from drake_handover.scenario import Scenario, ScenarioError
 
-#: handover_posture's results, newest last, by (scenario YAML with seed 0,
-#: q0's bytes); at most _POSTURES_KEPT.
+#: handover_posture's results, newest last, by (the scenario's repr with
+#: seed 0, q0's bytes); at most _POSTURES_KEPT.
 _POSTURES: collections.OrderedDict = collections.OrderedDict()
 _POSTURES_KEPT = 8
 
@@ -75,7 +76,7 @@ def handover_posture(ik, scenario: Scenario, q0) -> np.ndarray:
     the elbow's 75 deg/s limit throttles the last centimetres.  `ik` must
     be the scenario's (chains.free_space); a scenario solved before in this
     process (the seed aside) returns that result (module doc)."""
-    key = (scenario_to_yaml(dataclasses.replace(scenario, seed=0)),
+    key = (repr(dataclasses.replace(scenario, seed=0)),
            np.asarray(q0, float).tobytes())
     if key in _POSTURES:
         _POSTURES.move_to_end(key)
