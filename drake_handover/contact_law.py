@@ -15,7 +15,8 @@ import functools
 import numpy as np
 from scipy.linalg import lapack as _lapack
 
-from drake_handover.grasp import GRAVITY, WrenchModel, _UPPER6, _eye
+from drake_handover.grasp import (GRAVITY, WrenchModel, _UPPER6, _eye,
+                                  _solve)
 
 
 # [G^T | G^+ | Z] of `two_pad_matrices`, entry by entry: numbers, or
@@ -165,9 +166,7 @@ def contact_law(M: np.ndarray, H: np.ndarray, J_blk: np.ndarray,
     B_reduced = Z.dot(R_inv * _UPPER6)                # (J_c^T)^+ Q
     B = B_reduced.dot(Q.T)                              # (J_c^T)^+ (I - P)
     # (22), (26): M_c = P M + I - P; Lambda_c = (J M_c^-1 P J^T)^-1.
-    _, _, MinvP, info = _lapack.dgesv(P.dot(M_aug) + QQt, P, overwrite_a=1)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"M_c singular (gesv info {info})")
+    MinvP = _solve(P.dot(M_aug) + QQt, P, overwrite_a=True)
     JMinvP = J.dot(MinvP)
     Jbv = J_blk.dot(v)
     xd_err = GpT.dot(Jbv)

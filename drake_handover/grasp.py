@@ -115,9 +115,11 @@ def _pinv(A: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
 
 # The per-step numerics below call LAPACK directly: numpy.linalg's wrappers
 # cost 10-50 us each on these 6 x 6 .. 14 x 14 matrices, LAPACK itself ~2-6.
-def _solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """A^-1 B by LU (LAPACK gesv, as numpy.linalg.solve)."""
-    _, _, X, info = _lapack.dgesv(A, B)
+def _solve(A: np.ndarray, B: np.ndarray, overwrite_a: bool = False
+           ) -> np.ndarray:
+    """A^-1 B by LU (LAPACK gesv, as numpy.linalg.solve); `overwrite_a`:
+    A is a temporary LAPACK may factor in place (no copy)."""
+    _, _, X, info = _lapack.dgesv(A, B, overwrite_a=int(overwrite_a))
     if info != 0:
         raise np.linalg.LinAlgError(f"singular matrix (gesv info {info})")
     return X
