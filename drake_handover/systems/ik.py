@@ -250,24 +250,29 @@ class CentralizedIk(LeafSystem):
         return context.get_discrete_state(self._state).value()
 
     def _q_at(self, x, t: float, out: np.ndarray) -> np.ndarray:
-        """The reference q_d(t) = q_k + tau v_k, tau = t - t_k in [0, h],
-        clipped to the position limits, written into out (n).  The clip
-        is skipped when the state says the whole segment is inside the
-        limits (`_inside`: then it would change nothing)."""
+        """The reference q_d(t) of state x (`_reference`), into out (n)."""
         n = self._n
-        tau = t - x[-1]
+        return self._reference(x[:n], x[n:2 * n], float(x[-1]),
+                               bool(x[-2] < 0.5), t, out)
+
+    def _reference(self, q, v, t_k: float, clip: bool, t: float,
+                   out: np.ndarray) -> np.ndarray:
+        """q_d(t) = q_k + tau v_k, tau = t - t_k in [0, h], clipped to the
+        position limits, written into out (n).  The clip is skipped (clip
+        False) when the state says the whole segment is inside the limits
+        (`_inside`: then it would change nothing)."""
+        tau = t - t_k
         tau = 0.0 if tau < 0.0 else (self._dt if tau > self._dt else tau)
-        # (Operators, not ufunc calls: the profiler charges each call.)
-        out[:] = x[n:2 * n] * tau
-        out += x[:n]
-        if x[-2] < 0.5:
+        np.multiply(v, tau, out=out)
+        out += q
+        if clip:
             # (np.clip's per-call cost is several times the two ufuncs'.)
             np.maximum(out, self._q_lo, out=out)
             np.minimum(out, self._q_hi, out=out)
         return out
 
     def _inside(self, q, v) -> float:
-        """1.0 if q + tau v (computed as `_q_at` does) is inside the
+        """1.0 if q + tau v (computed as `_reference` does) is inside the
         position limits for every tau in [0, h], else 0.0: true at both
         ends (q is), since fl(q + fl(tau v)) is monotonic in tau."""
         end = v * self._dt
@@ -289,15 +294,9 @@ class CentralizedIk(LeafSystem):
                          bool(x[-2] < 0.5), out, out[:n]))
 
     def _calc_desired_state(self, context, output: BasicVector) -> None:
-        # q_d(t) as `_q_at` computes it, on the segment's scratch.
+        # q_d(t) on the segment's scratch.
         q, v, t_k, clip, out, out_q = self._segment.Eval(context)
-        tau = context.get_time() - t_k
-        tau = 0.0 if tau < 0.0 else (self._dt if tau > self._dt else tau)
-        np.multiply(v, tau, out=out_q)
-        out_q += q
-        if clip:
-            np.maximum(out_q, self._q_lo, out=out_q)
-            np.minimum(out_q, self._q_hi, out=out_q)
+        self._reference(q, v, t_k, clip, context.get_time(), out_q)
         output.SetFromVector(out)
 
     def _pad_kinematics(self, q):
