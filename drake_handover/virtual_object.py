@@ -3,9 +3,11 @@
 Pure numpy (no Drake).  The Drake wrapper is `systems/virtual_object.py`.
 
 State.  The virtual object is a POINT with a fixed orientation: its position
-x^v in R^3 (the centre between its two grab points) and velocity xd^v, both
-expressed with the intercept point x_IC as origin (the paper: "the origin is
-located on the desired intercept point").  The grab points are rigidly
+x^v in R^3 (the centre between its two grab points, world frame) and
+velocity xd^v.  The paper puts the origin on the intercept point x_IC; here
+x_IC may move (the planner estimates it from the person's motion,
+`intercept.py`), so eq. (14) is written in the world frame with
+y = x_IC + gamma (x^e - x_IC) (below).  The grab points are rigidly
 attached, x_i^v = x^v + o_i, with o_i the offset from the object's centre to
 grab point i pushed out by the standoff along the face normal; the offsets
 are given each step (the Drake wrapper takes them from the measured grab
@@ -15,9 +17,11 @@ Gains.  A1, A2 (object) and A1R, A2R (arms) are the paper's Hurwitz
 matrices; we take them diagonal, A1 = -diag(a1), A2 = -diag(a2), with the
 POSITIVE numbers a1 = w^2, a2 = 2 zeta w stored in the scenario.
 
-Our reading of eqs. (14)-(16).  Write y = gamma x^e, so that
-yd = gamma_dot x^e + gamma xd^e and ydd = gamma xdd^e + 2 gamma_dot xd^e +
-gamma_ddot x^e: the first three terms of (14) are exactly ydd.
+Our reading of eqs. (14)-(16).  Write r = x^e - x_IC and
+y = x_IC + gamma r (the paper's gamma x^e with x_IC as origin), so that
+yd = xd_IC + gamma_dot r + gamma rd and ydd = xdd_IC + gamma rdd +
+2 gamma_dot rd + gamma_ddot r: with x_IC fixed the first three terms of
+(14) are exactly ydd.
 
 * (16) is used as printed, with x_i the MEASURED pad state: the reference
   acceleration of arm i is
@@ -45,7 +49,7 @@ gamma_ddot x^e: the first three terms of (14) are exactly ydd.
        and the other arm with it.
 * gamma is C^1, in (0, 1], grows as the object nears the intercept point
   (a function of r = ||x_o - x_IC||); its derivatives use the filtered object
-  velocity and acceleration (`object_filter.ObjectFilter`).  Choices
+  velocity and acceleration (`object_filter.ObjectFilter`) less x_IC's own.  Choices
   (`GAMMA_FUNCTIONS`): ``exp`` (the authors' exp(-k r^2)), ``rational``
   (1 / (1 + k r^2)), ``tanh`` (tanh(u) / u, u = sqrt(k) r), ``saturating``
   ((1 + (k r^2)^(n/2))^(-1/n), n = ``power``) and ``constant``.  With
@@ -220,21 +224,20 @@ class _Floats3Attribute:
 class VirtualObject:
     """The virtual object of eq. (14) (reading above), with n_arms grab points.
 
-    Coordinates are relative to the intercept point x_IC (pass world
-    coordinates to the methods; x_IC is subtracted inside)."""
+    World coordinates throughout; the intercept point x_IC is `intercept`
+    (fixed unless `set_intercept` moves it)."""
 
     def __init__(self, params: VirtualObjectParams, intercept, n_arms: int = 2):
         self.params = params
-        self.intercept = np.asarray(intercept, float).reshape(3)
         self.n_arms = n_arms
         self._a1r = np.asarray(params.a1r)
         self._a2r = np.asarray(params.a2r)
-        self._ic = self.intercept.tolist()
         self._a1l, self._a2l = list(params.a1), list(params.a2)
         self._a1rl, self._a2rl = list(params.a1r), list(params.a2r)
-        # x^v relative to x_IC, xd^v, xdd^v: lists of 3 Python floats
-        # (`x`, `v`, `a` give and take them as arrays).
+        # x^v, xd^v, xdd^v (world): lists of 3 Python floats (`x`, `v`,
+        # `a` give and take them as arrays).
         self.xl, self.vl, self.al = [0.0] * 3, [0.0] * 3, [0.0] * 3
+        self.set_intercept(intercept)
         self.gamma = 0.0
 
     x = _Floats3Attribute()
@@ -242,22 +245,27 @@ class VirtualObject:
     a = _Floats3Attribute()
 
     # -- state -----------------------------------------------------------
+    def set_intercept(self, position, velocity=None, acceleration=None):
+        """x_IC and its first two time derivatives (world; None: 0)."""
+        self._ic = _floats3(position)
+        self._icd = [0.0] * 3 if velocity is None else _floats3(velocity)
+        self._icdd = ([0.0] * 3 if acceleration is None
+                      else _floats3(acceleration))
+
+    @property
+    def intercept(self) -> np.ndarray:
+        """x_IC (world)."""
+        return np.array(self._ic)
+
     def reset(self, position_world, velocity=None):
-        self.x = np.asarray(position_world, float) - self.intercept
+        self.x = np.asarray(position_world, float)
         self.v = np.zeros(3) if velocity is None else np.asarray(velocity, float)
         self.a = np.zeros(3)
-
-    def get_state(self) -> np.ndarray:
-        return np.concatenate([self.x, self.v])
-
-    def set_state(self, vec) -> None:
-        vec = np.asarray(vec, float)
-        self.x, self.v = vec[:3].copy(), vec[3:6].copy()
 
     @property
     def position(self) -> np.ndarray:
         """x^v in the world frame."""
-        return np.array(self.xl) + self.intercept
+        return np.array(self.xl)
 
     # -- dynamics --------------------------------------------------------
     def acceleration(self, xe_world, xe_dot, xe_ddot, offsets, pads, pad_vels,
@@ -281,32 +289,34 @@ class VirtualObject:
     # component (a planner step is a few dozen operations on 3-vectors, for
     # which numpy's per-call cost dominates); lists of 3 floats in and out.
     def _acceleration(self, xe, xd, xa, offsets, pads, pad_vels, active):
-        ic = self._ic
+        ic, icd, icdd = self._ic, self._icd, self._icdd
         r = [xe[0] - ic[0], xe[1] - ic[1], xe[2] - ic[2]]
-        g, gd, gdd = self.params.gamma(r, xd, xa)
+        rd = [xd[0] - icd[0], xd[1] - icd[1], xd[2] - icd[2]]
+        rdd = [xa[0] - icdd[0], xa[1] - icdd[1], xa[2] - icdd[2]]
+        g, gd, gdd = self.params.gamma(r, rd, rdd)
         self.gamma = g
         x, v = self.xl, self.vl
         total = self._coupling(x, v, offsets, pads, pad_vels, active)
         a1, a2, c = self._a1l, self._a2l, self.params.coupling
         acc = [0.0, 0.0, 0.0]
         for k in range(3):
-            # y = gamma x^e and its derivatives (origin x_IC).
-            y = g * r[k]
-            yd = gd * r[k] + g * xd[k]
-            ydd = g * xa[k] + 2.0 * gd * xd[k] + gdd * r[k]
+            # y = x_IC + gamma r and its derivatives.
+            y = ic[k] + g * r[k]
+            yd = icd[k] + gd * r[k] + g * rd[k]
+            ydd = icdd[k] + g * rdd[k] + 2.0 * gd * rd[k] + gdd * r[k]
             acc[k] = (ydd - a2[k] * (v[k] - yd) - a1[k] * (x[k] - y)
                       + c * total[k])
         return acc
 
     def _coupling(self, x, v, offsets, pads, pad_vels, active):
-        ic, a1r, a2r = self._ic, self._a1rl, self._a2rl
+        a1r, a2r = self._a1rl, self._a2rl
         total = [0.0, 0.0, 0.0]
         for i in range(self.n_arms):
             if active is not None and not active[i]:
                 continue
             o, p, pv = offsets[i], pads[i], pad_vels[i]
             for k in range(3):
-                e = x[k] + ic[k] + o[k] - p[k]      # x_i^v - x_i
+                e = x[k] + o[k] - p[k]              # x_i^v - x_i
                 ed = v[k] - pv[k]
                 total[k] = total[k] - (a2r[k] * ed + a1r[k] * e)
         return total

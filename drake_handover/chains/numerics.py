@@ -24,9 +24,7 @@ import dataclasses
 
 import numpy as np
 
-from pydrake.multibody.inverse_kinematics import InverseKinematics
-from pydrake.solvers import Solve
-
+from drake_handover.grasp_ik import solve_grasp
 from drake_handover.scene import make_arms_plant
 from drake_handover.scenario import Scenario, ScenarioError
 
@@ -43,27 +41,15 @@ def grasp_posture(scenario: Scenario, box_xyz, standoff: float) -> np.ndarray:
     on the arms-only plant, near the scenario's q0.  Raises ScenarioError
     when the grasp is out of reach."""
     arms = make_arms_plant(scenario)
-    plant = arms.plant
-    ik = InverseKinematics(plant, plant.CreateDefaultContext())
-    q = ik.q()
-    half_width = scenario.world.box_size[1] / 2
-    for frame, sign in ((arms.left_pad, 1.0), (arms.right_pad, -1.0)):
-        p = np.asarray(box_xyz, float) + [0.0, sign * (half_width + standoff),
-                                          0.0]
-        ik.AddPositionConstraint(frame, np.zeros(3), plant.world_frame(),
-                                 p - 1e-4, p + 1e-4)
-        ik.AddAngleBetweenVectorsConstraint(
-            plant.world_frame(), np.array([0.0, -sign, 0.0]), frame,
-            np.array([0.0, 0.0, 1.0]), 0.0, 1e-3)
-    ik.prog().AddQuadraticErrorCost(np.eye(len(arms.q0)), arms.q0, q)
-    ik.prog().SetInitialGuess(q, arms.q0)
-    result = Solve(ik.prog())
-    if not result.is_success():
+    q = solve_grasp(arms.plant, arms.left_pad, arms.right_pad, box_xyz,
+                    [0.0, 1.0, 0.0], scenario.world.box_size[1] / 2,
+                    standoff, arms.q0)
+    if q is None:
         raise ScenarioError(
             f"world.box_xyz = {list(map(float, box_xyz))}: the arms cannot "
             "reach both grab faces there; allowed: a box within both arms' "
             "reach (e.g. [0.6, 0.0, 0.7])")
-    return result.GetSolution(q)
+    return q
 
 
 def handover_posture(ik, scenario: Scenario, q0) -> np.ndarray:

@@ -50,6 +50,7 @@ from drake_handover.results import RunOptions, write_json
 from drake_handover.runner import (LiveControls, measure_series,
                                    run_simulation)
 from drake_handover.scenario import Scenario, ScenarioError
+from drake_handover.outcome import RunFacts, failure_reason
 from drake_handover.phases import PhaseParams, release_value_for
 from drake_handover.systems.phase_supervisor import PhaseSupervisor
 from drake_handover.systems.selector import HybridSelector
@@ -155,6 +156,8 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
         "grab_points": world.ports["mocap_grab_points"],
         "qp_status": contact.qp_status,
         "released": world.ports["operator_released"],
+        "intercept": free.planner.GetOutputPort("intercept"),
+        "out_of_reach": free.planner.GetOutputPort("out_of_reach"),
     }, with_logs=with_logs)
 
     colour = None
@@ -216,13 +219,14 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
         t_place_end = max(t_place_end, t_reentry + p.regrasp_blend_s)
     # Slip (both pads), from just after the person lets go to the end of
     # the lowering; dropped: it exceeds the limit in that window.
-    slip_m, dropped = None, False
+    slip_m, dropped, t_drop = None, False, None
     if t_release is not None and t_place_end is not None:
         t_ref = t_release + sc.metrics.slip_reference_delay_s
         slip = gt.slip_series(t, geometry.box_in_pads, t_ref)
         slip_m = gt.window_max(t, slip, t_ref, t_place_end)
-        dropped = gt.dropped(slip, (t >= t_ref) & (t <= t_place_end),
-                             sc.metrics.drop_slip_m)
+        held = (t >= t_ref) & (t <= t_place_end)
+        dropped = gt.dropped(slip, held, sc.metrics.drop_slip_m)
+        t_drop = gt.first_time(t, held & (slip > sc.metrics.drop_slip_m))
     # The box must end resting on the table (not on the floor, not in a hand).
     final = box[4:7, -1]
     on_table = gt.on_table(final, parts.z_rest, sc.metrics.rest_tolerance_m)
@@ -230,11 +234,25 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
         dropped = True
     place_error = gt.place_error(final, sc.world.place_target_xy)
     qp = data["qp_status"][:, -1]
-    success = bool(entries and not dropped and on_table
-                   and place_error < sc.metrics.place_tolerance_m
-                   and t_release is not None)
+    before = t < t_switch if t_switch is not None else np.ones(len(t), bool)
+    reason = failure_reason(RunFacts(
+        switched=bool(entries),
+        out_of_reach=bool(data["out_of_reach"][0, -1] > 0.5),
+        close_started=not math.isnan(t_close),
+        closest_gap_m=(float(np.min(np.max(gap[before], axis=1)))
+                       if before.any() else None),
+        max_probability=(float(np.max(data["probability"][0][before]))
+                         if before.any() else None),
+        entry_threshold=(sc.rule.entry_threshold
+                         if sc.rule.selector == "confidence" else None),
+        person_released=t_release is not None,
+        dropped=dropped, drop_time_s=t_drop, on_table=on_table,
+        place_error_m=place_error,
+        place_tolerance_m=sc.metrics.place_tolerance_m))
+    success = reason is None
     metrics = {
         "success": success,
+        "failure_reason": reason,
         "rule": sc.rule.name,
         "transition_count": len(entries),
         "exit_count": sum(1 for tr in transitions if tr["to"] == 0),
@@ -271,6 +289,7 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
               "mode": data["mode"][0], "phase": data["phase"][0],
               "touching": both,
               "measured_distance": data["measured_distance"][0],
+              "intercept": data["intercept"],
               "t_switch": t_switch, "t_touch": t_touch,
               "t_release": t_release}
     return metrics, series

@@ -18,9 +18,21 @@ class PlannerConfig:
     """The virtual-object planner of eqs. (14)-(16) (virtual_object.py)."""
     # Standoff of each pad from its face before contact, metres (>= 0).
     standoff: float = spec(0.005, ge=0)
-    # The intercept point x_IC [x, y, z], metres; None: operator.handover_xyz.
+    # The prior of the intercept point x_IC [x, y, z], metres; None: operator.handover_xyz.
     # (list, not typing.List: pydrake instantiates the Optional's inner type.)
     intercept_xyz: typing.Optional[list[float]] = spec(None, length=3)
+    # Estimate x_IC from the box's motion (intercept.py), or keep it at the prior (the paper).
+    intercept_estimated: bool = True
+    # Bandwidth w_n of the intercept estimate's critically damped filter, rad/s (> 0).
+    intercept_bandwidth: float = spec(4.0, gt=0)
+    # Box speed below which it counts as at rest (x_IC goes to it), m/s (> 0).
+    rest_speed: float = spec(0.05, gt=0)
+    # Time at rest before the IK checks that both arms can grasp the box there, seconds (>= 0).
+    rest_dwell_s: float = spec(0.2, ge=0)
+    # Time at rest out of reach before the arms go back to their start posture, seconds (>= 0).
+    out_of_reach_dwell_s: float = spec(1.0, ge=0)
+    # How far the box must move from where it rested to be checked again, metres (> 0).
+    recheck_distance: float = spec(0.05, gt=0)
     # The coordination parameter gamma: exp (the authors'), rational, tanh, saturating or constant.
     gamma: str = spec("exp", choices=GAMMAS)
     # k of gamma = exp(-k r^2), 1/(1 + k r^2) or tanh(sqrt(k) r)/(sqrt(k) r), 1/m^2 (> 0); the authors' 0.1.

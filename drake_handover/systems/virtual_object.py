@@ -55,6 +55,8 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
+from drake_handover.grasp_ik import solve_grasp
+from drake_handover.intercept import InterceptEstimator, InterceptParams
 from drake_handover.object_filter import ObjectFilter
 from drake_handover.virtual_object import VirtualObject, VirtualObjectParams
 
@@ -67,7 +69,8 @@ for _name, _size in (("filter_mean", 9), ("filter_covariance", 9),
                      ("virtual_object_velocity", 3),
                      ("virtual_object_acceleration", 3), ("last_sample", 6),
                      ("grab_axis", 3), ("started", 1),
-                     ("virtual_object", 3), ("gamma", 1)):
+                     ("virtual_object", 3), ("gamma", 1),
+                     ("intercept", InterceptEstimator.STATE_SIZE)):
     _INTERNAL[_name] = (sum(n for _, n in _INTERNAL.values()), _size)
 _INTERNAL_SIZE = sum(n for _, n in _INTERNAL.values())
 _SLICES = {name: slice(a, a + n) for name, (a, n) in _INTERNAL.items()}
@@ -84,6 +87,7 @@ _S_LAST, _S_AXIS = _SLICES["last_sample"], _SLICES["grab_axis"]
 _I_STARTED = _INTERNAL["started"][0]
 _S_VO = _SLICES["virtual_object"]
 _I_GAMMA = _INTERNAL["gamma"][0]
+_S_IC = _SLICES["intercept"]
 
 
 def _smoothstep(s: float) -> float:
@@ -125,7 +129,7 @@ class VirtualObjectPlanner(LeafSystem):
                  noise_std: float, opening: float = 0.0,
                  opening_distance: float = 0.15, filter_kwargs=None,
                  period: float = 0.001, offset: float = 0.0,
-                 substeps: int = 1):
+                 substeps: int = 1, intercept_params=None):
         super().__init__()
         self._plant = plant
         self._pads = list(pad_frames)
@@ -145,7 +149,10 @@ class VirtualObjectPlanner(LeafSystem):
                              ">= 1")
         self._substeps = int(substeps)
         self._h = self._dt / self._substeps
-        self._ic = self._vo.intercept.tolist()
+        # x_IC: fixed at `intercept`, or estimated (intercept_params).
+        self._estimator = None if intercept_params is None else \
+            InterceptEstimator(intercept_params, self._home_point())
+        self._intercept0 = [float(c) for c in intercept]
 
         self._grab_in = self.DeclareVectorInputPort("grab_points", 6)
         self._valid_in = self.DeclareVectorInputPort("valid", 2)
@@ -173,8 +180,38 @@ class VirtualObjectPlanner(LeafSystem):
             "object_estimate", 6, self._calc_object_estimate,
             prerequisites_of_calc={self.discrete_state_ticket(
                 self._internal)})
+        self.DeclareVectorOutputPort(
+            "intercept", 3, lambda c, o: o.SetFromVector(
+                c.get_discrete_state(self._internal).get_value()[_S_IC][:3]),
+            prerequisites_of_calc=internal)
+        self.DeclareVectorOutputPort(
+            "out_of_reach", 1, lambda c, o: o.SetAtIndex(0, float(
+                InterceptEstimator.out_of_reach(c.get_discrete_state(
+                    self._internal).get_value()[_S_IC]))),
+            prerequisites_of_calc=internal)
 
     # -- helpers -------------------------------------------------------
+    def _home_point(self):
+        """The pads' midpoint at the plant's default posture: where the
+        arms wait for a box that stopped out of reach."""
+        ctx = self._plant.CreateDefaultContext()
+        return np.mean([f.CalcPoseInWorld(ctx).translation()
+                        for f in self._pads], axis=0)
+
+    def reachable(self, centre, axis) -> bool:
+        """Whether both pads can reach their grab points (at the standoff)
+        of a box centred at `centre` with grab axis `axis` (the IK)."""
+        q0 = self._plant.GetPositions(self._plant.CreateDefaultContext())
+        return solve_grasp(self._plant, self._pads[0], self._pads[1],
+                           centre, axis, self._half, self._standoff,
+                           q0) is not None
+
+    def _intercept_initial(self) -> list:
+        if self._estimator is None:       # (the same layout, never moved)
+            return InterceptEstimator(InterceptParams(
+                tuple(self._intercept0)), self._intercept0).initial_state()
+        return self._estimator.initial_state()
+
     def _calc_object_estimate(self, context, output) -> None:
         x = context.get_discrete_state(self._internal).get_value()
         output.SetFromVector(x[0:6])          # filter rows p, v
@@ -210,14 +247,14 @@ class VirtualObjectPlanner(LeafSystem):
         self._vo.vl = x[_S_VEL].tolist()
         self._vo.al = x[_S_ACC].tolist()
 
-    def _pack(self, last, axis, started, position, gamma) -> list:
+    def _pack(self, last, axis, started, position, gamma, ic) -> list:
         """The internal state vector of the filter and the virtual object
         (its position x^v in the world: `position`), as one list in
         `_INTERNAL`'s order (one conversion, no slices)."""
         f, vo = self._filter, self._vo
         return [*f.s.flat, *f.P.flat, f.since_sample, float(f.rejections),
                 1.0 if f.initialised else 0.0, *vo.vl, *vo.al, *last, *axis,
-                started, *position, gamma]
+                started, *position, gamma, *ic]
 
     # -- events --------------------------------------------------------
     def _initialize(self, context, discrete_state):
@@ -227,7 +264,7 @@ class VirtualObjectPlanner(LeafSystem):
         groups = self._groups
         discrete_state.set_value(self._internal, self._pack(
             np.full(6, np.nan), np.array([0.0, 1.0, 0.0]), 0.0,
-            self._vo.position, 0.0))
+            self._vo.position, 0.0, self._intercept_initial()))
         discrete_state.set_value(groups["desired_pad_positions"],
                                  pads.reshape(-1))
         discrete_state.set_value(groups["desired_pad_velocities"],
@@ -275,7 +312,7 @@ class VirtualObjectPlanner(LeafSystem):
             # starts from the current state; later substeps would only
             # predict an uninitialised filter, which does nothing).
             discrete_state.set_value(self._internal, self._pack(
-                last, axis, 0.0, x[_S_VO], x[_I_GAMMA]))
+                last, axis, 0.0, x[_S_VO], x[_I_GAMMA], x[_S_IC]))
             return
         pads, pad_vels, _ = self.pad_states(self._state_in.Eval(context),
                                             with_normals=False)
@@ -283,7 +320,13 @@ class VirtualObjectPlanner(LeafSystem):
         if starting:
             vo.reset(pads.mean(axis=0))
         else:
-            vo.xl = (x[_S_VO] - vo.intercept).tolist()
+            vo.xl = x[_S_VO].tolist()
+        ic = x[_S_IC].tolist()
+        estimator = self._estimator
+        if estimator is not None and estimator.needs_check(
+                ic, context.get_time()):
+            ic = estimator.record_check(
+                ic, f.s[0], self.reachable(f.s[0], axis))
 
         # 2.-3. The virtual object, eq. (14), `substeps` steps of h; within
         # the update the pads move on along their measured velocities.
@@ -296,13 +339,16 @@ class VirtualObjectPlanner(LeafSystem):
                 P = [[p[0] + h * w[0], p[1] + h * w[1], p[2] + h * w[2]],
                      [q[0] + h * u[0], q[1] + h * u[1], q[2] + h * u[2]]]
             (xe, xd, xa), xv, vv = f.s.tolist(), vo.xl, vo.vl
+            if estimator is not None:
+                # x_IC (intercept.py), from the filtered box.
+                ic, icdd = estimator.step(ic, h, context.get_time() + j * h,
+                                          xe, xd)
+                vo.set_intercept(ic[0:3], ic[3:6], icdd)
             # The opening and its rate, analytically: d extra / dt =
             # opening smoothstep'(s) d gap/dt / D, with d gap/dt from the
             # filtered object velocity and the virtual object's (a finite
             # difference would differentiate each mocap sample's step).
-            ic = self._ic
-            d = (xe[0] - (xv[0] + ic[0]), xe[1] - (xv[1] + ic[1]),
-                 xe[2] - (xv[2] + ic[2]))
+            d = (xe[0] - xv[0], xe[1] - xv[1], xe[2] - xv[2])
             gap = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
             s_open = gap / self._opening_distance
             extra = self._opening * _smoothstep(s_open)
@@ -324,11 +370,10 @@ class VirtualObjectPlanner(LeafSystem):
         # their velocity xd^v; the opening moves each along the grab axis,
         # so its rate is fed forward too (left: +axis, right: -axis).
         # (On Python floats, like the steps.)
-        x, v, ic, r = vo.xl, vo.vl, self._ic, extra_rate
-        position = [x[0] + ic[0], x[1] + ic[1], x[2] + ic[2]]
+        position, v, r = vo.xl, vo.vl, extra_rate
         groups = self._groups
         discrete_state.set_value(self._internal, self._pack(
-            last, axis, 1.0, position, vo.gamma))
+            last, axis, 1.0, position, vo.gamma, ic))
         (ol, orr), p = offsets, position
         discrete_state.set_value(groups["desired_pad_positions"], [
             p[0] + ol[0], p[1] + ol[1], p[2] + ol[2],
@@ -357,9 +402,16 @@ def make_planner(arms, scenario) -> VirtualObjectPlanner:
                          accel_decay_s=cfg.filter_accel_decay_s,
                          velocity_decay_s=cfg.filter_velocity_decay_s,
                          gate=cfg.filter_gate, hold_s=cfg.filter_hold_s)
+    intercept_params = InterceptParams(
+        prior=tuple(intercept), bandwidth=cfg.intercept_bandwidth,
+        rest_speed=cfg.rest_speed, rest_dwell_s=cfg.rest_dwell_s,
+        out_of_reach_dwell_s=cfg.out_of_reach_dwell_s,
+        recheck_distance=cfg.recheck_distance) \
+        if cfg.intercept_estimated else None
     return VirtualObjectPlanner(
         arms.plant, arms.pads, params, intercept,
         half_width=0.5 * scenario.world.box_size[1], standoff=cfg.standoff,
         noise_std=scenario.mocap.noise_std, opening=cfg.opening,
         opening_distance=cfg.opening_distance, filter_kwargs=filter_kwargs,
-        period=cfg.period_s, offset=cfg.offset_s, substeps=cfg.substeps)
+        period=cfg.period_s, offset=cfg.offset_s, substeps=cfg.substeps,
+        intercept_params=intercept_params)

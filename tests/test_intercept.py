@@ -1,0 +1,94 @@
+"""The intercept estimate (intercept.py): x_IC goes where the box stops,
+the virtual object of eq. (14) meets it there, and an unreachable rest point
+sends the arms to their safe point."""
+
+import numpy as np
+from numpy.testing import assert_allclose
+
+from drake_handover.intercept import (REACHABLE, UNCHECKED,
+                                      InterceptEstimator, InterceptParams)
+from drake_handover.virtual_object import (GammaFunction, VirtualObject,
+                                           VirtualObjectParams)
+
+PRIOR = np.array([0.6, 0.0, 0.7])
+SAFE = np.array([0.3, 0.0, 0.6])
+H = 0.0025
+
+
+def run(estimator, path, T, reachable=True):
+    """Step the estimator along path(t) -> (p, v), answering its reach
+    checks with `reachable`; returns the final state and the x_IC log."""
+    s = estimator.initial_state()
+    log = []
+    for k in range(int(round(T / H))):
+        t = k * H
+        p, v = path(t)
+        if estimator.needs_check(s, t):
+            s = estimator.record_check(s, p, reachable)
+        s, _ = estimator.step(s, H, t, list(p), list(v))
+        log.append(s[:3])
+    return s, np.array(log)
+
+
+def test_a_box_at_rest_away_from_the_prior_becomes_the_intercept():
+    est = InterceptEstimator(InterceptParams(prior=tuple(PRIOR)), SAFE)
+    stop = PRIOR + [0.12, -0.08, 0.1]
+    s, _ = run(est, lambda t: (stop, np.zeros(3)), 3.0)
+    assert s[7] == REACHABLE
+    assert_allclose(s[:3], stop, atol=1e-4)
+
+
+def test_a_box_moving_in_or_hesitating_leaves_the_prior_alone():
+    """While the box moves, and through a pause out of reach shorter than
+    out_of_reach_dwell_s, x_IC stays at the prior."""
+    est = InterceptEstimator(InterceptParams(prior=tuple(PRIOR)), SAFE)
+    v = np.array([-0.3, 0.0, 0.0])
+    start = PRIOR + [1.2, 0.1, 0.3]
+
+    def path(t):                           # a 0.6 s pause at t = 0.5 s
+        if 0.5 <= t < 1.1:
+            return start + v * 0.5, np.zeros(3)
+        return start + v * (min(t, 0.5) + max(t - 1.1, 0.0)), v
+    s, log = run(est, path, 1.5, reachable=False)
+    assert np.max(np.linalg.norm(log - PRIOR, axis=1)) < 1e-9
+
+
+def test_an_unreachable_rest_point_sends_the_arms_to_the_safe_point():
+    est = InterceptEstimator(InterceptParams(prior=tuple(PRIOR)), SAFE)
+    stop = PRIOR + [0.4, 0.0, 0.0]
+    s, _ = run(est, lambda t: (stop, np.zeros(3)), 4.0, reachable=False)
+    assert InterceptEstimator.out_of_reach(s)
+    assert_allclose(s[:3], SAFE, atol=1e-4)
+    # The box moves on (farther than recheck_distance): checked again.
+    s2, _ = est.step(s, H, 4.0, list(stop + [0.0, 0.08, 0.0]), [0.0] * 3)
+    assert s2[7] == UNCHECKED
+
+
+def test_the_virtual_object_meets_a_box_that_stopped_off_the_prior():
+    """gamma(x^e - x_IC) -> 1 and x^v -> x^e, where with x_IC fixed at
+    the prior gamma stays below 1 and x^v short of the box."""
+    stop = PRIOR + [0.12, 0.0, 0.0]
+    params = VirtualObjectParams(gamma=GammaFunction("exp", gain=12.0))
+    offsets = np.array([[0.0, 0.206, 0.0], [0.0, -0.206, 0.0]])
+
+    def final(estimated):
+        vo = VirtualObject(params, PRIOR)
+        vo.reset(PRIOR)
+        est = InterceptEstimator(InterceptParams(prior=tuple(PRIOR)), SAFE)
+        s = est.initial_state()
+        for k in range(int(round(4.0 / H))):
+            t = k * H
+            if estimated:
+                if est.needs_check(s, t):
+                    s = est.record_check(s, stop, True)
+                s, acc = est.step(s, H, t, list(stop), [0.0] * 3)
+                vo.set_intercept(s[0:3], s[3:6], acc)
+            pads = [vo.grab_point(o) for o in offsets]   # ideal arms
+            vo.step(H, stop, np.zeros(3), np.zeros(3), offsets, pads,
+                    np.tile(vo.v, (2, 1)))
+        return vo
+    fixed, moving = final(False), final(True)
+    assert fixed.gamma < 0.9
+    assert np.linalg.norm(fixed.position - stop) > 0.01
+    assert moving.gamma > 1 - 1e-6
+    assert np.linalg.norm(moving.position - stop) < 1e-4
