@@ -59,7 +59,8 @@ class Hesitation:
 class HandPath:
     """The hand's position p(t) and yaw(t) before letting go.
 
-    p(t) = p0 + (p1 - p0) min_jerk(theta(t) / T) + ramp(t) sway(t), where
+    p(t) = p0 + (p1 - p0) min_jerk(theta(t) / T) + ramp(t) sway(t), and
+    yaw(t) = yaw_end min_jerk(theta(t) / T) + ramp(t) yaw_sway(t), where
     theta(t) = t - t_delay - sum_h depth_h * integral(bump_h) is the path's
     own clock (hesitations slow it smoothly, so velocity stays continuous),
     and ramp(t) = min_jerk(t / sway_ramp_s) fades the sway in so the hand
@@ -77,12 +78,13 @@ class HandPath:
     sway_yaw_frequency_hz: float
     sway_yaw_phase: float
     sway_ramp_s: float = 1.0
+    yaw_end: float = 0.0                # radians, turned over the approach
 
     @staticmethod
     def from_draws(draws, p0, centre, half_extent, start_delay_s,
                    duration_s, speed_variation, hesitation_probability,
                    hesitation_duration_s, hesitation_depth, sway_amplitude,
-                   sway_frequency_hz, sway_yaw):
+                   sway_frequency_hz, sway_yaw, yaw_end=0.0):
         """Map U(0, 1) draws (length `num_draws(k)`, k hesitation slots) to
         a path: end point uniform in centre +- half_extent; duration
         duration_s * (1 + speed_variation * U(-1, 1)); each slot active with
@@ -125,7 +127,8 @@ class HandPath:
                         sway_frequency_hz=freq[:3], sway_phase=phase[:3],
                         sway_yaw=float(sway_yaw),
                         sway_yaw_frequency_hz=float(freq[3]),
-                        sway_yaw_phase=float(phase[3]))
+                        sway_yaw_phase=float(phase[3]),
+                        yaw_end=float(yaw_end))
 
     def path_clock(self, t: float) -> float:
         """theta(t): time along the min-jerk segment, hesitations removed."""
@@ -207,7 +210,8 @@ class HandPath:
         arg = omega_yaw * t + self.sway_yaw_phase
         yaw_sway = self.sway_yaw * (math.sin(arg) - sin_phase_yaw)
         dyaw_sway = self.sway_yaw * omega_yaw * math.cos(arg)
-        return (p, v, ramp * yaw_sway, dramp * yaw_sway + ramp * dyaw_sway)
+        return (p, v, self.yaw_end * s + ramp * yaw_sway,
+                self.yaw_end * ds + dramp * yaw_sway + ramp * dyaw_sway)
 
     def position(self, t: float) -> np.ndarray:
         return self.evaluate(t)[0]

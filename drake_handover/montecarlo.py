@@ -32,6 +32,7 @@ import numpy as np
 from scipy.linalg import expm
 
 from drake_handover.executors import run_tasks
+from drake_handover.outcome import failure_kind
 from drake_handover.windows import make_bank
 from drake_handover.jobs.paper_1d import (A_SYSTEM, U_CONTACT, U_FREE,
                                        confidence_params)
@@ -357,7 +358,8 @@ HANDOVER_RUN_KEYS = ("success", "transition_count", "exit_count",
                      "false_entries", "false_exits", "false_transitions",
                      "detection_delay_s", "slip_m", "place_error_m",
                      "dropped", "qp_failures", "switch_time_s",
-                     "true_touch_time_s", "real_time_factor", "wall_time_s")
+                     "true_touch_time_s", "real_time_factor", "wall_time_s",
+                     "failure_reason")
 
 
 def _handover_job(args):
@@ -405,7 +407,23 @@ def summarize_handover(name: str, runs: list[dict]) -> dict:
             1 for r in runs if (r.get("false_entries") or 0) > 0)),
         "runs_with_false_exit": int(sum(
             1 for r in runs if (r.get("false_exits") or 0) > 0)),
+        "failures": failure_counts(runs),
     }
+
+
+def failure_counts(runs: list[dict]) -> dict:
+    """{failure kind: runs} of the failed runs (outcome.failure_kind)."""
+    counts: dict = {}
+    for r in runs:
+        if not r.get("success"):
+            kind = failure_kind(r.get("failure_reason") or "failed")
+            counts[kind] = counts.get(kind, 0) + 1
+    return dict(sorted(counts.items(), key=lambda kv: -kv[1]))
+
+
+def format_failures(counts: dict) -> str:
+    """"3 dropped; 1 the person never let go" ("-" for none)."""
+    return "; ".join(f"{n} {kind}" for kind, n in counts.items()) or "-"
 
 
 def format_handover_table(rows: list[dict]) -> str:

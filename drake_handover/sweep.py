@@ -58,7 +58,8 @@ from pydrake.common.yaml import yaml_load_typed
 from drake_handover.errors import ScenarioError, fail
 from drake_handover.executors import run_tasks
 from drake_handover.montecarlo import (_handover_job, _progress_bar,
-                                       _rules_for, summarize_handover)
+                                       _rules_for, format_failures,
+                                       summarize_handover)
 from drake_handover.results import to_jsonable, write_json
 from drake_handover.scenario.fields import check_tree, spec
 from drake_handover.scenario.loading import (
@@ -397,7 +398,7 @@ def summarize_sweep_cell(rule: str, runs: list) -> dict:
 TABLE_COLUMNS = ("cell", "rule", "seeds", "success", "drops", "false entries",
                  "false exits", "no switch", "median delay (ms)",
                  "p95 delay (ms)", "median slip (mm)",
-                 "median place error (mm)")
+                 "median place error (mm)", "failures")
 
 
 def format_sweep_table(cells: list) -> str:
@@ -418,7 +419,8 @@ def format_sweep_table(cells: list) -> str:
                 f"| {count(r['false_entries'])} | {count(r['false_exits'])} "
                 f"| {r['runs_without_switch']} | {mm(r['median_delay_s'])} "
                 f"| {mm(r['p95_delay_s'])} | {mm(r['median_slip_m'])} "
-                f"| {mm(r['median_place_error_m'])} |")
+                f"| {mm(r['median_place_error_m'])} "
+                f"| {format_failures(r.get('failures') or {})} |")
     return "\n".join(lines)
 
 

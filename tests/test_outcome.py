@@ -34,3 +34,16 @@ def test_kinds_count_runs_without_their_numbers():
     assert failure_kind("never switched: confidence stayed below delta_p "
                         "(max P = 0.3, delta_p = 0.99)") == \
         "never switched: confidence stayed below delta_p"
+
+
+def test_the_monte_carlo_counts_failed_runs_by_kind():
+    from drake_handover.montecarlo import failure_counts, format_failures
+    runs = [{"success": True, "failure_reason": None},
+            {"success": False, "failure_reason": "dropped at 6.20 s"},
+            {"success": False, "failure_reason": "dropped at 2.51 s"},
+            {"success": False, "failure_reason": "the person never let go "
+             "(the arms carried 14 N of the box's 44 N)"}]
+    counts = failure_counts(runs)
+    assert counts == {"dropped": 2, "the person never let go": 1}
+    assert format_failures(counts) == "2 dropped; 1 the person never let go"
+    assert format_failures({}) == "-"

@@ -299,11 +299,11 @@ def test_table_has_a_row_per_cell_and_rule():
         "rule": "r", "seeds": 4, "success_rate": 0.75, "dropped": 1,
         "false_entries": None, "false_exits": 2, "runs_without_switch": 0,
         "median_delay_s": 0.02, "p95_delay_s": 0.05, "median_slip_m": 0.003,
-        "median_place_error_m": 0.0041}]}]
+        "median_place_error_m": 0.0041, "failures": {"dropped": 1}}]}]
     table = format_sweep_table(cells).splitlines()
     assert len(table) == 3
     assert table[2] == ("| noise=2 mm | r | 4 | 0.75 | 1 | - | 2 | 0 | 20.0 "
-                        "| 50.0 | 3.0 | 4.1 |")
+                        "| 50.0 | 3.0 | 4.1 | 1 dropped |")
 
 
 # ---------------------------------------------------------------------------

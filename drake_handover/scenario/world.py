@@ -117,6 +117,8 @@ class OperatorConfig:
     # Half-extents [x, y, z] of the box the seeded end point is drawn in, metres (>= 0).
     handover_half_extent: typing.List[float] = spec([0.04, 0.04, 0.03],
                                                     length=3, ge=0)
+    # The box's yaw about world z at the hand-over, turned over the approach, degrees (in [-90, 90]).
+    handover_yaw_deg: float = spec(0.0, ge=-90, le=90)
     # Wait before the hand starts moving, seconds (>= 0).
     start_delay_s: float = spec(0.2, ge=0)
     # Nominal duration of the minimum-jerk approach, seconds (> 0).

@@ -254,7 +254,8 @@ class Operator(LeafSystem):
             hesitation_depth=c.hesitation_depth,
             sway_amplitude=c.sway_amplitude,
             sway_frequency_hz=c.sway_frequency_hz,
-            sway_yaw=np.radians(c.sway_yaw_deg))
+            sway_yaw=np.radians(c.sway_yaw_deg),
+            yaw_end=np.radians(c.handover_yaw_deg))
 
     def _hand(self, context):
         """The hand's target: (p, v, R, w) in the world frame."""

@@ -1,0 +1,47 @@
+"""The hand-over meets the person where they stop (issue 20): the planner is
+told only a prior, the person stops elsewhere.  Within reach the arms take
+the box there; out of reach they wait at their start posture and the run
+says why (exit status 0: the program worked, the task could not be done)."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+
+from conftest import SCENARIOS
+from drake_handover.jobs.handover import simulate
+from drake_handover.scenario import load_scenario
+
+HANDOVER = SCENARIOS / "handover.yaml"
+PRIOR = "planner: {intercept_xyz: [0.6, 0.0, 0.7]}"
+
+
+def test_a_stop_13_cm_to_the_side_of_the_prior_is_taken_once():
+    scenario = load_scenario(HANDOVER, seed=2468, scenario_text=(
+        "{" + PRIOR + ", operator: {handover_xyz: [0.6, 0.13, 0.7], "
+        "handover_half_extent: [0.0, 0.0, 0.0]}}"))
+    m, series, _ = simulate(scenario)
+    assert m["success"], m
+    assert m["failure_reason"] is None
+    assert m["transition_count"] == 1 and m["false_transitions"] == 0
+    assert 0.0 <= m["detection_delay_s"] <= 0.08
+    # The planner's intercept went to where the box stopped.
+    ic = series["intercept"][:, np.searchsorted(series["t"],
+                                                m["switch_time_s"])]
+    assert abs(ic[1] - 0.13) < 0.02
+
+
+def test_an_unreachable_stop_ends_with_its_reason_and_status_0(tmp_path):
+    out = tmp_path / "far"
+    proc = subprocess.run(
+        [sys.executable, "-m", "drake_handover.cli", "run", str(HANDOVER),
+         "--out", str(out), "--quiet", "--scenario_text",
+         "{duration_s: 5.0, " + PRIOR + ", operator: {handover_xyz: "
+         "[0.95, 0.0, 0.7], handover_half_extent: [0.0, 0.0, 0.0]}}"],
+        capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["success"] is False and m["transition_count"] == 0
+    assert "out of reach" in m["failure_reason"]
+    assert "out of reach" in proc.stdout
