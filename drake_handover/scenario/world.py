@@ -20,6 +20,7 @@ READY_POSTURE_LEFT = (0.35,) + READY_POSTURE[1:]
 READY_POSTURE_RIGHT = (-0.35,) + READY_POSTURE[1:]
 
 PUSH_DIRECTIONS = ("fixed", "random")
+HAND_FACES = ("+x", "-x", "+y", "-y", "+z", "-z")
 
 
 @dataclass
@@ -158,6 +159,14 @@ class OperatorConfig:
     withdraw_distance: float = spec(0.3, ge=0)
     # Duration of the withdrawal, seconds (> 0).
     withdraw_duration_s: float = spec(1.0, gt=0)
+    # The box face (in the box's frame) the person's two palms hold: +x, -x, +y, -y, +z or -z (the pads grab +-y; -z: palms up under the bottom, wrists at the person's +x edge).
+    hand_face: str = spec("-z", choices=HAND_FACES)
+    # Each hand's size [length (fingers), width, thickness], metres (each > 0).
+    hand_size: typing.List[float] = spec([0.18, 0.09, 0.03], length=3, gt=0)
+    # Centre-to-centre distance of the two hands across the face, metres (>= 0).
+    hand_spacing_m: float = spec(0.2, ge=0)
+    # The hands follow the box (then withdraw) sampled this often, s (> 0); the robots' clearance to them is measured at the same instants.
+    hand_period_s: float = spec(0.01, gt=0)
     # Pushes on the box after the hand-over (empty: none; at most 100).
     pushes: typing.List[PushConfig] = spec(
         [], max_length=100, why="each push is a scheduled force event")
