@@ -79,7 +79,7 @@ def test_replay_html_is_written_and_self_contained(replay):
     animations = [c for c in commands if b"set_animation" in c]
     assert len(animations) == 1
     for path in (b"/drake/illustration/box", b"/drake/illustration/left_arm",
-                 b"/overlays/mocap_left", b"/overlays/hand"):
+                 b"/overlays/mocap_left", b"/drake/illustration/hands"):
         assert path in animations[0], path
 
 

@@ -36,6 +36,7 @@ from drake_handover.scenario import Scenario
 from drake_handover.systems.mocap import add_mocap as _add_mocap
 from drake_handover.systems.operator import add_operator as _add_operator
 from drake_handover.systems.pad_kinematics import add_pad_forward_kinematics
+from drake_handover.systems.person_hands import add_person_hands
 
 # ---------------------------------------------------------------------------
 # The world diagram.
@@ -76,6 +77,9 @@ class World:
     # and their systems exist (else None).
     operator: Any = None
     mocap: Any = None
+    # The person's hands (systems/person_hands.py), one PersonHands per
+    # person, when the person is wired.
+    hands: list = field(default_factory=list)
     # Meshcat objects, when visualization was added.
     meshcat: Any = None
     visualizer: Any = None
@@ -109,6 +113,13 @@ class World:
             [g for g in self.plant.GetCollisionGeometriesForBody(f.body())
              if inspector.GetName(g).split("::")[-1] == "pad"]
             for f in self.pads)
+
+    def robot_geometries(self):
+        """Every collision GeometryId of both arms (links and pads)."""
+        return [g for instance in (self.left_arm, self.right_arm)
+                for b in self.plant.GetBodyIndices(instance)
+                for g in self.plant.GetCollisionGeometriesForBody(
+                    self.plant.get_body(b))]
 
     def box_geometries(self):
         """The box's collision GeometryIds."""
@@ -146,7 +157,9 @@ def add_world(builder: DiagramBuilder, scenario: Scenario, meshcat=None,
     `world.directives`, the box at `world.box_xyz`, the `place_target`
     frame; the `robot_state` output and `robot_actuation` input; the person
     (`add_operator` and `operator.enabled`: it drives the plant's applied
-    spatial force input), the pads' encoder FK and the mocap (`add_mocap`);
+    spatial force input) and their hands (`world.hands`: geometry for
+    Meshcat and the metrics only), the pads' encoder FK and the mocap
+    (`add_mocap`);
     and, with a `meshcat`, the visualization (`add_visualization`).
 
     Nothing is connected to `robot_actuation`: the caller must connect a
@@ -197,6 +210,9 @@ def add_world(builder: DiagramBuilder, scenario: Scenario, meshcat=None,
                                        box_body)
         for name in ("hand_position", "holding_force", "released"):
             world.ports[f"operator_{name}"] = world.operator.GetOutputPort(name)
+        add_person_hands(builder, world, scenario,
+                         world.operator.GetOutputPort("hand_position"),
+                         released=world.operator.GetOutputPort("released"))
     if add_mocap:
         fk = add_pad_forward_kinematics(
             builder, arms.plant, arms.pads,
@@ -265,11 +281,11 @@ def write_replay(meshcat, html: Path) -> Path:
 
 def add_visualization(builder: DiagramBuilder, world: World, meshcat,
                       scenario: Scenario):
-    """MeshcatVisualizer (illustration), optionally contact forces, and the
+    """MeshcatVisualizer (illustration: the plant's geometry and the
+    person's hands, skin-coloured), optionally contact forces, and the
     overlays: true grab points (green), pads (blue), the place target (red
-    disc), the person's hand (skin-coloured, when the person is wired) and,
-    when the mocap is wired, its grab-point estimates (orange, grey while
-    occluded).  Returns the MeshcatVisualizer."""
+    disc) and, when the mocap is wired, its grab-point estimates (orange,
+    grey while occluded).  Returns the MeshcatVisualizer."""
     from pydrake.geometry import (
         MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Role)
     from pydrake.multibody.meshcat import (
@@ -306,21 +322,12 @@ def add_visualization(builder: DiagramBuilder, world: World, meshcat,
         orange = Rgba(1.0, 0.55, 0.0, 0.95)
         points = [EstimatedPoint("mocap_left", orange),
                   EstimatedPoint("mocap_right", orange)]
-    hand = world.ports.get("operator_hand_position")
-    positions = []
-    if hand is not None:
-        # The hand is the target of the box's centre; draw it on the box's
-        # person-side (+x) face, where a carrying hand would be.
-        reach = 0.5 * float(scenario.world.box_size[0]) + 0.045
-        positions = [("hand", 0.05, Rgba(0.93, 0.75, 0.6, 0.9),
-                      [reach, 0.0, 0.0])]
+    # The person's hands are SceneGraph illustration geometry
+    # (systems/person_hands.py), drawn by the visualizer.
     overlays = builder.AddNamedSystem("overlays", MeshcatOverlays(
         meshcat, frames=frames, points=points, static=static,
-        publish_period=vis.publish_period_s, radius=vis.overlay_radius,
-        positions=positions))
+        publish_period=vis.publish_period_s, radius=vis.overlay_radius))
     builder.Connect(world.body_poses, overlays.GetInputPort("body_poses"))
-    if positions:
-        builder.Connect(hand, overlays.GetInputPort("positions"))
     set_default_camera(meshcat)
     if points:
         builder.Connect(estimates, overlays.GetInputPort("estimates"))
