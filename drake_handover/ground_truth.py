@@ -26,6 +26,9 @@ From logged states (robot (28, T) = [q_l, q_r, v_l, v_r], box (13, T) =
                      within `slack` (the supervisor answers an exit once the
                      box is lowered by the release, one of its periods
                      later); false_transitions = false entries + exits
+  hand_contacts      contact events of any robot geometry with the
+                     person's hands (clearance <= 0 on consecutive
+                     samples), the least clearance and the first contact
 
 Live, on a plant context during a run: `ReachProbe` (pads against their
 standoff points, arm-arm distance, joint-limit violation).  Units SI.
@@ -167,6 +170,20 @@ def false_exits(t: np.ndarray, transitions, touch: np.ndarray,
         if np.all(touch[sample_index(t, time_s)]):
             out.append({"time_s": time_s})
     return out
+
+
+def hand_contacts(t: np.ndarray, clearance: np.ndarray) -> dict:
+    """The robots against the person's hands, from the clearance samples
+    (T,) at times t (T,), m: `hand_contacts`, the number of contact events
+    (runs of consecutive samples at clearance <= 0), `min_hand_clearance_m`
+    (None without samples) and `hand_contact_time_s`, the first contact
+    (None if none)."""
+    touching = np.asarray(clearance, float) <= 0.0
+    starts = touching & ~np.concatenate([[False], touching[:-1]])
+    return {"hand_contacts": int(starts.sum()),
+            "min_hand_clearance_m": (float(np.min(clearance))
+                                     if len(clearance) else None),
+            "hand_contact_time_s": first_time(t, touching)}
 
 
 def first_time(t: np.ndarray, flags: np.ndarray):

@@ -52,6 +52,10 @@ def test_full_handover_switches_once_at_the_touch_and_places_the_box(
     assert m["place_error_m"] < 0.02
     assert m["slip_m"] < 0.01
     assert m["qp_failures"] == 0
+    # The robots never touch the person's hands (under the box), and keep
+    # some centimetres from them.
+    assert m["hand_contacts"] == 0 and m["hand_contact_time_s"] is None
+    assert m["min_hand_clearance_m"] > 0.03
     # The person let go after the switch (the robots carried the weight),
     # the robots released the box after placing it.
     assert m["switch_time_s"] < m["person_release_time_s"] \
@@ -387,3 +391,25 @@ def test_a_forced_false_exit_mid_carry_re_grasps_and_places_the_box():
     assert m["last_reentry_time_s"] < 5.9
     assert m["dropped"] is False and m["slip_m"] < 0.015
     assert m["success"] is True, m
+
+
+def test_a_run_that_touches_the_persons_hands_is_not_a_success(
+        full_run, tmp_path):
+    # The same hand-over with the person's palms on the left grab face,
+    # where the left pad closes: the physics is the same (the hands are
+    # geometry the robots pass through, watched by a clearance query), so
+    # everything else succeeds as before; the hand contact alone fails it.
+    _, nominal = full_run
+    out = tmp_path / "hands_on_the_grab_face"
+    rc = cli.main(["run", HANDOVER, "--out", str(out), "--quiet",
+                   "--scenario_text", QUICK[:-1] + ", operator: {hand_face: "
+                   "'+y', hand_spacing_m: 0.0}}"])
+    assert rc == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["switch_time_s"] == nominal["switch_time_s"]
+    assert m["place_error_m"] == nominal["place_error_m"]
+    assert m["hand_contacts"] >= 1 and m["min_hand_clearance_m"] < 0.0
+    # The pad reaches the hands on its way to the face, before the switch.
+    assert m["hand_contact_time_s"] < m["switch_time_s"]
+    assert m["success"] is False
+    assert m["failure_reason"].startswith("touched the person's hand at")

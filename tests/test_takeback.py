@@ -26,6 +26,8 @@ def test_the_robots_release_when_the_person_carries_it(lifted):
     assert m["status"] == "completed"
     assert m["success"], m
     assert m["false_releases"] == 0 and not m["dropped"]
+    # Neither the presenter's hands nor the taker's are touched.
+    assert m["hand_contacts"] == 0 and m["min_hand_clearance_m"] > 0.03
     assert 0.0 <= m["release_delay_s"] <= 0.15
     assert m["person_share_at_release"] >= 0.7
     # The exit comes after both pads truly let go of the box.

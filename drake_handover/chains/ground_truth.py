@@ -10,7 +10,8 @@ Logged always: `robot` (28, the robots' state), `box` (13, the box's
 free-body state) and `true_wrenches` (12, the pads' [left, right]
 [torque, force] on the box in the pad frames); then the `sources` given,
 in order.  Every logger publishes every `period` and is named
-`log_<name>`.  The simulation logs the sensor's world-frame wrenches
+`log_<name>`; when the world has the person's hands, `hand_clearance`
+(1, m: systems/hand_clearance.py) is logged too, every hands' period.  The simulation logs the sensor's world-frame wrenches
 (`world_wrenches`, also in `logs`); `logs["true_wrenches"]` is a
 `PadFrameWrenchLog`, whose `FindLog(context)` turns that log into the pad
 frames on the pads' poses of the logged robot positions, on the world plant
@@ -28,6 +29,7 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder, OutputPort
 from pydrake.systems.primitives import LogVectorOutput, VectorLog
 
+from drake_handover.systems.hand_clearance import HandClearance
 from drake_handover.systems.pad_wrench_sensor import (PadWrenchSensor,
                                                       pad_frame_wrenches)
 
@@ -105,4 +107,13 @@ def add_ground_truth(builder: DiagramBuilder, world, period: float,
         truth.logs[name].set_name(f"log_{name}")
     truth.logs["true_wrenches"] = PadFrameWrenchLog(
         world, truth.logs["world_wrenches"], truth.logs["robot"])
+    if world.hands:
+        clearance = builder.AddNamedSystem("hand_clearance", HandClearance(
+            [g for hands in world.hands for g in hands.geometry_ids],
+            world.robot_geometries()))
+        builder.Connect(world.scene_graph.get_query_output_port(),
+                        clearance.GetInputPort("geometry_query"))
+        truth.logs["hand_clearance"] = LogVectorOutput(
+            clearance.get_output_port(), builder, world.hands[0].period)
+        truth.logs["hand_clearance"].set_name("log_hand_clearance")
     return truth

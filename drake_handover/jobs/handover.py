@@ -249,6 +249,12 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
         dropped=dropped, drop_time_s=t_drop, on_table=on_table,
         place_error_m=place_error,
         place_tolerance_m=sc.metrics.place_tolerance_m))
+    # The robots against the person's hands (HandoverSim: any contact fails).
+    hands = gt.hand_contacts(logs["hand_clearance"].sample_times(),
+                             data["hand_clearance"][0])
+    if reason is None and hands["hand_contacts"]:
+        reason = (f"touched the person's hand at "
+                  f"{hands['hand_contact_time_s']:.2f} s")
     success = reason is None
     metrics = {
         "success": success,
@@ -264,6 +270,7 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
         "place_error_m": place_error,
         "dropped": dropped,
         "qp_failures": int(qp[1]),
+        **hands,
         "real_time_factor": sim_s / wall_s if wall_s > 0 else None,
         "switch_time_s": t_switch,
         "true_touch_time_s": t_touch,

@@ -22,7 +22,9 @@ The diagram:
     (`ReleaseController`: the pads open along their normals, then
     retreat, from their latched poses).
 
-Ground truth (takeback_truth.py): the plant's contact results.
+Ground truth (takeback_truth.py): the plant's contact results, and the
+robots' clearance to both people's hands (systems/person_hands.py,
+systems/hand_clearance.py).
 Layer: jobs.
 """
 
@@ -53,6 +55,7 @@ from drake_handover.runner import measure_series, run_simulation
 from drake_handover.scenario import Scenario, ScenarioError
 from drake_handover.systems.confidence_estimator import ConfidenceEstimator
 from drake_handover.systems.operator import add_operator
+from drake_handover.systems.person_hands import add_person_hands
 from drake_handover.systems.release_controller import ReleaseController
 from drake_handover.systems.selector import HybridSelector
 from drake_handover.systems.support_estimator import (SupportEstimator,
@@ -181,6 +184,15 @@ def build_takeback(scenario: Scenario, meshcat=None) -> TakebackParts:
                     forces.get_input_port(1))
     builder.Connect(forces.get_output_port(),
                     plant.get_applied_spatial_force_input_port())
+    # Their hands: the presenter's until they let go, the taker's from
+    # the reach on.
+    add_person_hands(builder, world, sc,
+                     presenter.GetOutputPort("hand_position"),
+                     released=presenter.GetOutputPort("released"),
+                     name="presenter_hands")
+    add_person_hands(builder, world, sc, taker.GetOutputPort("hand_position"),
+                     holding=taker.GetOutputPort("engaged"),
+                     name="taker_hands")
 
     desired = builder.AddNamedSystem("presentation_pose", TrajectorySource(
         presentation_trajectory(sc, box_xyz), 2))
@@ -294,6 +306,11 @@ def compute_metrics(parts: TakebackParts, context, wall_s: float,
     m = tt.takeback_metrics(t, person_share, touch, norms, robot_share,
                             t_engaged, t_release, t_exit, box[2], dist,
                             drop_m=sc.metrics.drop_slip_m)
+    # The robots against the people's hands (HandoverSim: any contact fails).
+    m.update(gt.hand_contacts(
+        parts.logs["hand_clearance"].FindLog(context).sample_times(),
+        d["hand_clearance"][0]))
+    m["success"] = bool(m["success"] and m["hand_contacts"] == 0)
     # The estimator against the truth while the robots hold: from 0.5 s
     # after t0 until the release (or the end).
     t0, t1 = sc.hold.switch_time_s + 0.5, (t_release or t[-1])
