@@ -65,23 +65,25 @@ def hand_offsets(box_size, face: str, hand_size, spacing: float
     return offsets
 
 
-def hands_frame(holding: bool, R_box: np.ndarray, p_box: np.ndarray,
-                p_target: np.ndarray | None, latch):
-    """(R_WF (3 x 3), p_WF (3), latch) at one sample (module doc).
+def hands_frame(holding: bool, R_box, p_box, p_target, latch):
+    """(R_WF, p_WF, latch) at one sample (module doc); None for R_WF and
+    p_WF: unchanged since the last sample.
 
-    latch: None before the first sample, else (was_holding, R_l, d): the
-    rotation and the offset from the target latched at the last change
-    from holding to not.  p_target: the person's hand target (where their
-    hand puts the box's origin); only read while not holding."""
+    R_box (3 x 3), p_box (3): the box's pose; p_target (3): the person's
+    hand target (where their hand puts the box's origin), only read while
+    not holding.  latch: None before the first sample, else (was_holding,
+    R_l, d): the rotation and the offset from the target latched at the
+    last change from holding to not."""
     if holding:
-        return R_box, p_box, (True, R_box, np.zeros(3))
+        return R_box, p_box, (True, None, None)
     if latch is None:
         # Not holding from the start (a take-back's reach): the hands are
         # at the target, in the box's rotation now.
-        latch = (False, R_box, np.zeros(3))
+        latch = (False, np.asarray(R_box, float), np.zeros(3))
     elif latch[0]:
         # The first sample after letting go: keep the box's rotation and
         # its offset from the target now.
-        latch = (False, R_box, p_box - p_target)
+        latch = (False, np.asarray(R_box, float),
+                 np.asarray(p_box, float) - p_target)
     _, R_l, d = latch
     return R_l, p_target + d, latch

@@ -101,20 +101,27 @@ class PersonHands(LeafSystem):
             [X_WF.translation(), X_WF.rotation().matrix().ravel()]))
 
     def _update(self, context, discrete_state):
-        x = self._box.Eval(context)
-        R_box = np.array(rotation_of_quaternion(*x[:4].tolist()))
-        p_box = x[4:7]
         v = context.get_discrete_state(self._latch).get_value()
-        latch = None if v[0] < 0.0 else (v[0] > 0.5, v[1:10].reshape(3, 3),
-                                         v[10:13])
+        latch = (None if v[0] < 0.0 else
+                 (v[0] > 0.5, v[1:10].reshape(3, 3), v[10:13]))
         holding = self._holding.Eval(context)[0] > 0.5
+        x = self._box.Eval(context).tolist()
         target = None if holding else self._target.Eval(context)
-        R, p, (was, R_l, d) = hands_frame(holding, R_box, p_box, target,
-                                          latch)
-        discrete_state.set_value(self._latch, np.concatenate(
-            [[1.0 if was else 0.0], np.ravel(R_l), d]))
-        discrete_state.set_value(self._frame, np.concatenate(
-            [p, np.ravel(R)]))
+        R, p, new_latch = hands_frame(
+            holding, rotation_of_quaternion(*x[:4]), x[4:7], target, latch)
+        if latch is None or new_latch[0] != latch[0]:
+            R_l = np.eye(3) if new_latch[1] is None else new_latch[1]
+            d = np.zeros(3) if new_latch[2] is None else new_latch[2]
+            discrete_state.set_value(self._latch, np.concatenate(
+                [[1.0 if new_latch[0] else 0.0], np.ravel(R_l), d]))
+        frame = np.concatenate([p, np.ravel(R)])
+        if np.array_equal(frame,
+                          context.get_discrete_state(self._frame).get_value()):
+            if latch is not None and new_latch[0] == latch[0]:
+                # Still (the withdrawal done): the caches stay valid.
+                return EventStatus.DidNothing()
+        else:
+            discrete_state.set_value(self._frame, frame)
         return EventStatus.Succeeded()
 
     def _calc_pose(self, context, output):
