@@ -359,7 +359,8 @@ HANDOVER_RUN_KEYS = ("success", "transition_count", "exit_count",
                      "detection_delay_s", "slip_m", "place_error_m",
                      "dropped", "qp_failures", "switch_time_s",
                      "true_touch_time_s", "real_time_factor", "wall_time_s",
-                     "failure_reason")
+                     "failure_reason", "hand_contacts",
+                     "min_hand_clearance_m")
 
 
 def _handover_job(args):

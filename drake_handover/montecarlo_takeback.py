@@ -24,8 +24,8 @@ from drake_handover.executors import run_tasks
 from drake_handover.results import to_jsonable, write_json
 
 #: The per-run metrics kept in montecarlo.json's `runs`.
-RUN_KEYS = ("success", "release_delay_s", "false_releases", "dropped",
-            "exit_delay_s", "exit_before_open", "tug_peak_force_n",
+RUN_KEYS = ("success", "failure_reason", "hand_contacts", "release_delay_s",
+            "false_releases", "dropped", "exit_delay_s", "exit_before_open", "tug_peak_force_n",
             "tug_pull_down_s", "hesitating", "release_time_s",
             "person_share_at_release", "wall_time_s")
 

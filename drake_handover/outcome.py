@@ -38,6 +38,7 @@ class RunFacts:
     max_probability: Optional[float] = None
     entry_threshold: Optional[float] = None
     hand_contacts: int = 0
+    hand_contact_time_s: Optional[float] = None
     person_released: bool = True
     # The load the arms measured when the person should have let go, N,
     # and the share of the weight the person's release needs, N.
@@ -68,8 +69,9 @@ def failure_reason(f: RunFacts) -> Optional[str]:
         return ("never switched: confidence stayed below delta_p"
                 + (p + ")" if p else ""))
     if f.hand_contacts:
-        return (f"touched the person's hand: {f.hand_contacts} contact "
-                "samples")
+        when = ("" if f.hand_contact_time_s is None
+                else f" at {f.hand_contact_time_s:.2f} s")
+        return "touched the person's hand" + when
     if not f.person_released:
         load = ""
         if f.measured_load_n is not None and f.weight_n is not None:
@@ -84,6 +86,30 @@ def failure_reason(f: RunFacts) -> Optional[str]:
     if not f.place_error_m < f.place_tolerance_m:
         return (f"placed {1e3 * f.place_error_m:.0f} mm from the target "
                 f"(tolerance {1e3 * f.place_tolerance_m:.0f} mm)")
+    return None
+
+
+def takeback_failure_reason(released: bool, false_releases: int,
+                            dropped: bool, exit_delay_s: Optional[float],
+                            hand_contacts: int = 0,
+                            hand_contact_time_s: Optional[float] = None
+                            ) -> Optional[str]:
+    """None for a successful take-back; else why it failed, first failure
+    first (takeback_truth.takeback_metrics's success, in words)."""
+    if hand_contacts:
+        when = ("" if hand_contact_time_s is None
+                else f" at {hand_contact_time_s:.2f} s")
+        return "touched the person's hand" + when
+    if false_releases:
+        return "let go while the person did not hold the box"
+    if dropped:
+        return "dropped"
+    if not released:
+        return "never let go: the release criterion was never met"
+    if exit_delay_s is None:
+        return "never left contact after the release"
+    if exit_delay_s < 0.0:
+        return "left contact before the pads opened"
     return None
 
 

@@ -31,6 +31,8 @@ def test_kinds_count_runs_without_their_numbers():
     assert failure_kind(None) == "success"
     assert failure_kind("dropped at 6.20 s") == failure_kind(
         "dropped at 2.51 s") == "dropped"
+    assert failure_kind("touched the person's hand at 2.21 s") == \
+        "touched the person's hand"
     assert failure_kind("never switched: confidence stayed below delta_p "
                         "(max P = 0.3, delta_p = 0.99)") == \
         "never switched: confidence stayed below delta_p"
@@ -47,3 +49,13 @@ def test_the_monte_carlo_counts_failed_runs_by_kind():
     assert counts == {"dropped": 2, "the person never let go": 1}
     assert format_failures(counts) == "2 dropped; 1 the person never let go"
     assert format_failures({}) == "-"
+
+
+def test_a_takeback_says_why_it_failed():
+    from drake_handover.outcome import takeback_failure_reason as why
+    assert why(True, 0, False, 0.05) is None
+    assert why(True, 1, False, 0.05).startswith("let go while the person")
+    assert why(False, 0, False, None).startswith("never let go")
+    assert why(True, 0, False, -0.01) == "left contact before the pads opened"
+    assert why(True, 0, False, 0.05, hand_contacts=1,
+               hand_contact_time_s=1.5) == "touched the person's hand at 1.50 s"

@@ -235,6 +235,9 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
     place_error = gt.place_error(final, sc.world.place_target_xy)
     qp = data["qp_status"][:, -1]
     before = t < t_switch if t_switch is not None else np.ones(len(t), bool)
+    # The robots against the person's hands (HandoverSim: any contact fails).
+    hands = gt.hand_contacts(logs["hand_clearance"].sample_times(),
+                             data["hand_clearance"][0])
     reason = failure_reason(RunFacts(
         switched=bool(entries),
         out_of_reach=bool(data["out_of_reach"][0, -1] > 0.5),
@@ -245,16 +248,12 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
                          if before.any() else None),
         entry_threshold=(sc.rule.entry_threshold
                          if sc.rule.selector == "confidence" else None),
+        hand_contacts=hands["hand_contacts"],
+        hand_contact_time_s=hands["hand_contact_time_s"],
         person_released=t_release is not None,
         dropped=dropped, drop_time_s=t_drop, on_table=on_table,
         place_error_m=place_error,
         place_tolerance_m=sc.metrics.place_tolerance_m))
-    # The robots against the person's hands (HandoverSim: any contact fails).
-    hands = gt.hand_contacts(logs["hand_clearance"].sample_times(),
-                             data["hand_clearance"][0])
-    if reason is None and hands["hand_contacts"]:
-        reason = (f"touched the person's hand at "
-                  f"{hands['hand_contact_time_s']:.2f} s")
     success = reason is None
     metrics = {
         "success": success,

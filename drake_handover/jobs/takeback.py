@@ -43,6 +43,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_handover import ground_truth as gt
 from drake_handover import takeback_truth as tt
+from drake_handover.outcome import takeback_failure_reason
 from drake_handover.chains.contact import CONTROL_PERIOD, add_contact_chain
 from drake_handover.chains.ground_truth import add_ground_truth
 from drake_handover.chains.numerics import held_at_start
@@ -311,6 +312,12 @@ def compute_metrics(parts: TakebackParts, context, wall_s: float,
         parts.logs["hand_clearance"].FindLog(context).sample_times(),
         d["hand_clearance"][0]))
     m["success"] = bool(m["success"] and m["hand_contacts"] == 0)
+    m["failure_reason"] = None if m["success"] else (takeback_failure_reason(
+        released=t_release is not None, false_releases=m["false_releases"],
+        dropped=m["dropped"], exit_delay_s=m["exit_delay_s"],
+        hand_contacts=m["hand_contacts"],
+        hand_contact_time_s=m.get("hand_contact_time_s"))
+        or "failed")
     # The estimator against the truth while the robots hold: from 0.5 s
     # after t0 until the release (or the end).
     t0, t1 = sc.hold.switch_time_s + 0.5, (t_release or t[-1])
