@@ -258,14 +258,18 @@ def load_scenario(filename: str | Path | None = None, *,
     """Load and validate a scenario.
 
     `filename` is a YAML file holding one scenario, or (with
-    `scenario_name`) a map of named scenarios.  `scenario_text` is YAML
+    `scenario_name`) a map of named scenarios, or the name of a packaged
+    scenario ("handover": `resources.scenario_names()`), as on the command
+    line.  `scenario_text` is YAML
     applied on top (Drake's hardware_sim idiom), and `seed` overrides the
     seed.  Raises ScenarioError (one line, naming the field) on any problem.
     """
     from drake_handover.scenario import Scenario
+    from drake_handover.resources import scenario_path
     scenario = Scenario()
     if filename is not None:
-        scenario = _load_one(scenario, read_scenario_file(filename),
+        path = scenario_path(filename)
+        scenario = _load_one(scenario, read_scenario_file(path),
                              str(filename), scenario_name)
     elif scenario_name is not None:
         raise ScenarioError("--scenario_name needs a scenario file")
