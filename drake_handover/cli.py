@@ -1,8 +1,8 @@
 """The `drake-handover` command line.
 
     drake-handover run SCENARIO [--out DIR] [--seed N] [--meshcat]
-        [--meshcat_port P] [--html FILE] [--scenario_name NAME]
-        [--scenario_text YAML]
+        [--meshcat_port P] [--exit_when_done] [--html FILE]
+        [--scenario_name NAME] [--scenario_text YAML]
     drake-handover montecarlo SCENARIO --seeds N [--workers K]
         [--force_workers] [--out DIR] [--scheduler local|tcp://HOST:PORT]
         [--sweep FILE [--resume]]
@@ -12,7 +12,10 @@ SCENARIO is a YAML file or the name of a packaged scenario (`handover`,
 
 The CLI holds no physics: it loads the scenario, prepares the output folder
 and Meshcat, and dispatches on `scenario.kind` to the diagram module that
-runs it.  Any bad input (scenario, output folder, port) exits with status 2
+runs it.  With --meshcat the page keeps serving the final state and the
+run's recording after the simulation (metrics.json is already written)
+until Ctrl-C or the page's Close button; --exit_when_done exits instead.
+Any bad input (scenario, output folder, port) exits with status 2
 and one line on stderr.
 """
 
@@ -30,7 +33,7 @@ from drake_handover import resources
 from drake_handover.executors import SchedulerError
 from drake_handover.jobs import JOBS
 from drake_handover.results import RunOptions, print_summary, write_metrics
-from drake_handover.runner import one_line
+from drake_handover.runner import one_line, serve_until_closed
 from drake_handover.scenario import ScenarioError, load_scenario
 
 # kind -> "module:function"; each function is run(scenario, options) -> dict.
@@ -178,6 +181,9 @@ def _cmd_run(args) -> int:
         print(f"drake-handover: run {status}", file=sys.stderr)
     elif status == "interrupted":
         print("drake-handover: interrupted", file=sys.stderr)
+    if (meshcat is not None and not args.exit_when_done
+            and status != "interrupted"):
+        serve_until_closed(meshcat)
     return _exit_code(metrics)
 
 
@@ -263,6 +269,10 @@ def _parser() -> argparse.ArgumentParser:
                    help="live Meshcat view on localhost at real-time rate")
     r.add_argument("--meshcat_port", type=int, default=None,
                    help="Meshcat port (default: Drake's first free one)")
+    r.add_argument("--exit_when_done", action="store_true",
+                   help="with --meshcat: exit when the simulation ends "
+                   "(default: keep serving the final state and the "
+                   "recording until Ctrl-C or the page's Close)")
     r.add_argument("--html", default=None,
                    help="write a self-contained Meshcat replay here")
     r.add_argument("--quiet", action="store_true", help="no progress line")

@@ -17,8 +17,16 @@
   * live, with `controls` (LiveControls): polls the Meshcat buttons and
     slider once per chunk: "Push box" applies the push for its duration,
     the delta_p slider sets the entry threshold, "Stop" ends the run;
-  * with a `meshcat` and `html`, records the run and writes Meshcat's
-    self-contained replay (also after a stop, an interrupt or a failure);
+  * live (or with a `meshcat` and `html`), records the run with Meshcat's
+    recording (StartRecording at the visualizer's publish rate) and, when
+    the simulation ends (also after a stop, an interrupt or a failure),
+    publishes it as the page's animation (scrub it in "Animations") and
+    writes the self-contained replay to `html`;
+  * live, prints each control it applied ("live: ...", stdout), so a user
+    and a test see what the run did and when;
+  * `serve_until_closed(meshcat)`, after a live run, keeps the page
+    serving the final state and the recording until its "Close" button or
+    SIGINT/SIGTERM;
   * SIGINT/SIGTERM and exceptions during the run end it; the RunRecord's
     status is "completed", "stopped" (Meshcat Stop), "interrupted"
     (signal) or "failed: <one line>", and the jobs compute their metrics
@@ -141,6 +149,37 @@ class _Signals:
         return False
 
 
+def _event(text: str) -> None:
+    """One line on stdout about what a live run did."""
+    print(f"live: {text}", flush=True)
+
+
+#: The button of the page while it serves after the run.
+CLOSE = "Close"
+
+
+def serve_until_closed(meshcat, poll_s: float = 0.1) -> Optional[int]:
+    """After a live run: keep Meshcat serving (the final state, and the
+    recording as the page's animation) until the page's "Close" button is
+    clicked or SIGINT/SIGTERM arrives.  Returns the signal, or None for
+    Close."""
+    meshcat.AddButton(CLOSE)
+    print(f"Meshcat keeps serving the final state and the recording at "
+          f"{meshcat.web_url()} (Animations: play or scrub); Ctrl-C or the "
+          f"page's {CLOSE} button ends it", flush=True)
+    signum = None
+    with _Signals():
+        try:
+            while meshcat.GetButtonClicks(CLOSE) == 0:
+                time.sleep(poll_s)
+        except _Interrupt as e:
+            signum = e.signum
+        except KeyboardInterrupt:
+            signum = int(signal.SIGINT)
+    meshcat.DeleteButton(CLOSE)
+    return signum
+
+
 def chunk_times(duration_s: float, chunk_s: float) -> list:
     """The chunk ends t_k = min(D, k D / n), n = ceil(D / chunk_s)."""
     steps = max(1, int(math.ceil(duration_s / chunk_s)))
@@ -176,7 +215,7 @@ def run_simulation(diagram, scenario, *, meshcat=None, live: bool = False,
         controls = None
     if controls is not None and controls.push is not None:
         controls.push(context, False)
-    recording = meshcat is not None and html is not None
+    recording = meshcat is not None and (html is not None or live)
     if recording:
         start_recording(meshcat, scenario, live)
     duration = float(scenario.duration_s)
@@ -238,6 +277,8 @@ def run_simulation(diagram, scenario, *, meshcat=None, live: bool = False,
                         int(meshcat.GetNumActiveConnections()))
                 if new_pushes > 0 and controls.push is not None:
                     log["pushes"] += int(new_pushes)
+                    _event(f"Push box at t = {t:.2f} s (push "
+                           f"{log['pushes']})")
                     push_until = t + controls.push_duration_s
                     if controls.push_probe is not None:
                         probe0 = np.array(controls.push_probe(context))
@@ -247,12 +288,15 @@ def run_simulation(diagram, scenario, *, meshcat=None, live: bool = False,
                     if push_until <= t:
                         push_until = -1.0
                         controls.push(context, False)
+                        _event(f"push ended at t = {t:.2f} s")
                 if (value is not None and controls.set_entry_threshold
                         is not None and abs(value - controls.entry_threshold(
                             context)) > 1e-9):
                     controls.set_entry_threshold(context, float(value))
                     log["entry_threshold"] = float(value)
+                    _event(f"delta_p = {float(value):.4f} at t = {t:.2f} s")
                 if stop:
+                    _event(f"Stop at t = {t:.2f} s")
                     status = STOPPED
                     log["stopped"] = True
                     if push_until >= 0:
@@ -272,6 +316,9 @@ def run_simulation(diagram, scenario, *, meshcat=None, live: bool = False,
         controls.source.close()
     if recording:
         write_replay(meshcat, html)
+    if log is not None:
+        _event(f"simulation ended at t = {context.get_time():.2f} s "
+               f"({status})")
     return RunRecord(simulator=simulator, context=context, wall_s=wall,
                      sim_s=float(context.get_time()), status=status,
                      cpu_s=cpu,

@@ -2,11 +2,16 @@
 (issue 3, parts 5 and 6)."""
 
 import base64
+import os
+import queue
 import re
 import shutil
+import signal
 import socket
 import struct
 import subprocess
+import sys
+import threading
 import urllib.request
 
 import pytest
@@ -148,3 +153,68 @@ def test_overlays_grey_while_occluded_and_keep_the_last_valid_point():
     overlays.GetInputPort("valid").FixValue(context, [1.0])
     overlays.ForcedPublish(context)
     assert _visible(meshcat, "/overlays/est/occluded")
+
+
+def _cli(*args, cwd):
+    env = dict(os.environ, PYTHONUNBUFFERED="1", MPLBACKEND="Agg")
+    return subprocess.Popen(
+        [sys.executable, "-m", "drake_handover.cli", *args],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        env=env, cwd=cwd)
+
+
+def _wait_for_line(proc, pattern, timeout=300):
+    """The first stdout line of `proc` matching `pattern` (a reader thread,
+    so a silent process fails the test instead of hanging it)."""
+    lines, seen = queue.Queue(), []
+    threading.Thread(target=lambda: [lines.put(x) for x in proc.stdout]
+                     + [lines.put(None)], daemon=True).start()
+    while True:
+        try:
+            line = lines.get(timeout=timeout)
+        except queue.Empty:
+            proc.kill()
+            pytest.fail("no line matching %r:\n%s" % (pattern, "".join(seen)))
+        if line is None:
+            pytest.fail("the run ended without %r:\n%s"
+                        % (pattern, "".join(seen)))
+        seen.append(line)
+        if re.search(pattern, line):
+            return line
+
+
+def test_live_run_serves_after_the_simulation_until_sigint(tmp_path):
+    """The page stays up after the run, metrics.json already written, until
+    SIGINT (issue 21, item 3); the exit status is the run's."""
+    out = tmp_path / "out"
+    proc = _cli("run", "world", "--meshcat", "--meshcat_port",
+                str(_free_port()), "--quiet", "--out", str(out),
+                "--scenario_text", "{duration_s: 0.2}", cwd=tmp_path)
+    try:
+        line = _wait_for_line(proc, r"Meshcat keeps serving")
+        url = re.search(r"(http://\S+)", line).group(1)
+        assert (out / "metrics.json").exists()
+        assert '"status": "completed"' in (out / "metrics.json").read_text()
+        with urllib.request.urlopen(url, timeout=30) as response:
+            assert response.status == 200
+        assert proc.poll() is None
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=120) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
+def test_exit_when_done_ends_a_live_run_with_the_simulation(tmp_path):
+    out = tmp_path / "out"
+    proc = _cli("run", "world", "--meshcat", "--exit_when_done", "--quiet",
+                "--out", str(out), "--scenario_text", "{duration_s: 0.2}",
+                cwd=tmp_path)
+    try:
+        text = proc.communicate(timeout=300)[0]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, text
+    assert "keeps serving" not in text
+    assert (out / "metrics.json").exists()

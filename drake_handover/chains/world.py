@@ -253,11 +253,14 @@ def start_recording(meshcat, scenario: Scenario, live: bool) -> None:
         set_visualizations_while_recording=live)
 
 
-def write_replay(meshcat, html: Path) -> Path:
-    """Stop recording, publish the animation and write Meshcat's
-    self-contained `StaticHtml()` replay to `html`."""
+def write_replay(meshcat, html: Optional[Path]) -> Optional[Path]:
+    """Stop recording, publish the animation (open pages get it as their
+    "Animations" controls) and write Meshcat's self-contained
+    `StaticHtml()` replay to `html` (None: publish only)."""
     meshcat.StopRecording()
     meshcat.PublishRecording()
+    if html is None:
+        return None
     html = Path(html)
     html.write_text(meshcat.StaticHtml())
     return html
