@@ -41,3 +41,14 @@ def test_a_hesitating_person_is_not_released():
     m, _, _ = takeback.simulate(scenario)
     assert m["hesitating"] and m["grip_time_s"] is not None
     assert m["release_time_s"] is None and m["false_releases"] == 0
+
+
+def test_run_writes_the_replay_as_the_hand_over_does(tmp_path):
+    from drake_handover.results import RunOptions
+    scenario = load_scenario("takeback", scenario_text=FAST % (0.3, 0.0))
+    m = takeback.run(scenario, RunOptions(out_dir=tmp_path, progress=False))
+    html = tmp_path / "replay.html"
+    assert m["replay_html"] == str(html)
+    # Meshcat's self-contained page, with the recorded animation.
+    text = html.read_text()
+    assert "<title>Drake MeshCat</title>" in text and len(text) > 10_000

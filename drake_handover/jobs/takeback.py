@@ -344,16 +344,18 @@ def simulate(scenario: Scenario, meshcat=None, progress: bool = False,
 
 
 def run(scenario: Scenario, options: RunOptions) -> dict:
-    """Kind `takeback`: see the module doc.  Writes fig5_takeback.png and
-    series.json into options.out_dir and returns the metrics."""
+    """Kind `takeback`: see the module doc.  Writes fig5_takeback.png,
+    series.json and replay.html (options.html, default
+    out_dir/replay.html) into options.out_dir and returns the metrics."""
     from drake_handover.plots import plot_takeback
 
+    out = Path(options.out_dir)
+    html = Path(options.html) if options.html is not None else \
+        out / "replay.html"
     live = options.meshcat is not None
     metrics, series, _ = simulate(
-        scenario, progress=options.progress, html=options.html, live=live,
-        meshcat=options.meshcat if live or options.html is None
-        else make_local_meshcat())
-    out = Path(options.out_dir)
+        scenario, progress=options.progress, html=html, live=live,
+        meshcat=options.meshcat if live else make_local_meshcat())
     if series:
         fig = plot_takeback(series, out / "fig5_takeback.png",
                             title=f"take-back, rule "
@@ -363,6 +365,5 @@ def run(scenario: Scenario, options: RunOptions) -> dict:
             k: series[k] for k in ("t", "share", "robot_share_true",
                                    "support_probability", "mode", "phase")})
         metrics["fig5"] = str(fig)
-    if options.html is not None:
-        metrics["html"] = str(options.html)
+    metrics["replay_html"] = str(html)
     return metrics
