@@ -9,6 +9,7 @@ Drake, no other module of the package).
 
 from __future__ import annotations
 
+import difflib
 import math
 import typing
 
@@ -16,6 +17,16 @@ import typing
 class ScenarioError(ValueError):
     """A value that cannot be run.  The message is one line that names the
     field (dotted path) and says what is allowed."""
+
+
+def did_you_mean(name, names: typing.Iterable) -> str:
+    """' (did you mean 'box_mass'?)' for the closest of `names` to a
+    misspelled `name` (difflib's ratio >= 0.6, case ignored), else ''."""
+    names = [str(n) for n in names]
+    folded = {n.lower(): n for n in names}
+    close = difflib.get_close_matches(str(name).lower(), list(folded), n=1,
+                                      cutoff=0.6)
+    return f" (did you mean {folded[close[0]]!r}?)" if close else ""
 
 
 def fail(path: str, value, allowed: str) -> typing.NoReturn:
@@ -52,7 +63,8 @@ def check_choice(path: str, value: str, choices: typing.Sequence[str]) -> None:
     """Raise unless value is one of choices."""
     if value not in choices:
         raise ScenarioError(
-            f"{path} = {value!r} is not allowed; allowed: "
+            f"{path} = {value!r} is not allowed"
+            f"{did_you_mean(value, choices)}; allowed: "
             + ", ".join(repr(c) for c in choices))
 
 

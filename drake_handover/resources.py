@@ -24,7 +24,7 @@ from __future__ import annotations
 import importlib.resources
 from pathlib import Path
 
-from drake_handover.errors import ScenarioError
+from drake_handover.errors import ScenarioError, did_you_mean
 
 #: The data subpackages -> a file each holds (their folders in the source
 #: tree have the same names).
@@ -83,7 +83,8 @@ def scenario_path(name_or_path: str | Path) -> Path:
         packaged = scenarios_dir() / f"{stem}.yaml"
         if stem and packaged.is_file():
             return packaged
+    names = scenario_names()
     raise ScenarioError(
         f"scenario file {text!r} does not exist and is not a packaged "
-        "scenario's name; allowed: a path to a YAML file or one of "
-        + ", ".join(scenario_names()))
+        f"scenario's name{did_you_mean(Path(text).stem, names)}; allowed: "
+        "a path to a YAML file or one of " + ", ".join(names))

@@ -317,8 +317,8 @@ def test_workers_are_capped(capsys, tmp_path, captured_workers, force):
     # 3 seeds of every rule paper_1d.yaml compares are 3 x rules jobs.
     jobs = 3 * len(load_scenario(PAPER_1D).montecarlo_rules)
     argv = ["montecarlo", PAPER_1D, "--seeds", "3", "--workers", "100",
-            "--out", str(tmp_path / "mc")] + (["--force_workers"] if force
-                                               else [])
+            "--rules", "all", "--out", str(tmp_path / "mc")] + (
+                ["--force_workers"] if force else [])
     assert cli.main(argv) == 0
     expect = jobs if force else min(jobs, os.cpu_count() or 1)
     assert captured_workers == [expect]
@@ -343,3 +343,22 @@ def test_installed_command_prints_one_line(tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0, proc.stderr
     assert "mocap is null" in proc.stderr and "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("text, right", [
+    ("{world: {box_mas: 2.0}}", "'box_mass'"),
+    ("{world: {boxmass: 2.0}}", "'box_mass'"),
+    ("{box_mass: 2.0}", "'world.box_mass'"),          # in the wrong section
+    ("{mocap: {noise_stdd: 0.001}}", "'noise_std'"),
+    ("{confidence: {windw: 20}}", "'window'"),
+    ("{rule: {selector: treshold}}", "'threshold'"),  # a choice, not a key
+    ("{duraton_s: 1.0}", "'duration_s'"),
+])
+def test_a_misspelled_key_names_the_right_one(capsys, tmp_path, text, right):
+    line = _run_text(capsys, tmp_path, text)
+    assert f"(did you mean {right}?)" in line
+
+
+def test_a_misspelled_scenario_name_names_the_right_one(capsys, tmp_path):
+    line = _main_error(capsys, ["run", "handovr", "--out", str(tmp_path)])
+    assert "(did you mean 'handover'?)" in line

@@ -20,7 +20,7 @@ import yaml
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
 from drake_handover.errors import (
-    ScenarioError, check_length, check_max_length)
+    ScenarioError, check_length, check_max_length, did_you_mean)
 from drake_handover.scenario.fields import (
     DEFAULT, Check, check_of, is_optional, struct_fields, type_hints)
 
@@ -121,8 +121,29 @@ def _mapping(data, path: str, what: str) -> None:
 
 def _unknown(key, path: str, names) -> typing.NoReturn:
     where = f"{path}.{key}" if path else str(key)
-    raise ScenarioError(f"{where} is not a known field; allowed: "
+    raise ScenarioError(f"{where} is not a known field"
+                        f"{_did_you_mean(key, path, names)}; allowed: "
                         + ", ".join(sorted(names)))
+
+
+def _did_you_mean(key, path: str, names) -> str:
+    """The closest field of this section; else, when the key is a field of
+    another section ('box_mass' at the top level), where it belongs."""
+    from drake_handover.scenario import Scenario
+    near = did_you_mean(key, names)
+    if near:
+        return near
+    homes = [f"{section}.{field}" for section, field in _all_fields(Scenario)
+             if field == str(key) and section != path]
+    return f" (did you mean {homes[0]!r}?)" if homes else ""
+
+
+def _all_fields(schema, prefix: str = ""):
+    """(section path, field name) of every field of the dataclass tree."""
+    for name, tp in type_hints(schema).items():
+        yield prefix, name
+        if dataclasses.is_dataclass(tp):
+            yield from _all_fields(tp, f"{prefix}.{name}" if prefix else name)
 
 
 def check_raw(data, schema, path: str = "", chk: Check = DEFAULT) -> None:
