@@ -3,9 +3,9 @@
     drake-handover run SCENARIO [--out DIR] [--seed N] [--meshcat]
         [--meshcat_port P] [--exit_when_done] [--html FILE]
         [--scenario_name NAME] [--scenario_text YAML]
-    drake-handover montecarlo SCENARIO --seeds N [--workers K]
-        [--force_workers] [--out DIR] [--scheduler local|tcp://HOST:PORT]
-        [--sweep FILE [--resume]]
+    drake-handover montecarlo SCENARIO --seeds N [--rules NAME,...|all]
+        [--workers K] [--force_workers] [--out DIR]
+        [--scheduler local|tcp://HOST:PORT] [--sweep FILE [--resume]]
 
 SCENARIO is a YAML file or the name of a packaged scenario (`handover`,
 `hold`, ...: `drake_handover.resources.scenario_names()`).
@@ -58,10 +58,12 @@ def _resolve(spec: str):
 
 
 def _prepare_out(out: str | None, scenario_path: str | None,
-                 name: str | None) -> Path:
+                 name: str | None, sub: str | None = None) -> Path:
+    """--out, or results/<scenario>/ (then `sub` inside it: a Monte
+    Carlo's montecarlo/), made and checked writable."""
     if out is None:
         stem = name or (Path(scenario_path).stem if scenario_path else "scenario")
-        out = os.path.join("results", stem)
+        out = os.path.join("results", stem, *([sub] if sub else []))
     path = Path(out)
     try:
         path.mkdir(parents=True, exist_ok=True)
@@ -209,11 +211,17 @@ def _cmd_montecarlo(args) -> int:
         raise UsageError("--resume needs --sweep FILE (a sweep's journal "
                          "is what it resumes)")
     if args.sweep is not None:
+        if args.rules is not None:
+            raise UsageError("--rules does not apply with --sweep: a sweep "
+                             "names its rules in its file (rules:)")
         return _cmd_sweep(args, scenario)
+    from drake_handover.montecarlo import select_rules
+    rules = select_rules(scenario, args.rules)
     # A job is one (seed, rule) simulation.
-    jobs = args.seeds * max(1, len(scenario.montecarlo_rules))
+    jobs = args.seeds * len(rules)
     workers = _worker_count(args.workers, jobs, args.force_workers)
-    out = _prepare_out(args.out, args.scenario, args.scenario_name)
+    out = _prepare_out(args.out, args.scenario, args.scenario_name,
+                       "montecarlo")
     try:
         _resolve(MONTECARLO[scenario.kind])(
             scenario, args.seeds, workers, out, scheduler=args.scheduler)
@@ -232,7 +240,8 @@ def _cmd_sweep(args, scenario) -> int:
     # A job is one (cell, rule, seed) hand-over; equal cells share theirs.
     workers = _worker_count(args.workers, len(plan.tasks),
                             args.force_workers)
-    out = _prepare_out(args.out, args.scenario, args.scenario_name)
+    out = _prepare_out(args.out, args.scenario, args.scenario_name,
+                       os.path.join("montecarlo", Path(args.sweep).stem))
     try:
         sweep.run_sweep(plan, workers, out, scheduler=args.scheduler,
                         resume=args.resume)
@@ -278,9 +287,16 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--quiet", action="store_true", help="no progress line")
     r.set_defaults(func=_cmd_run)
 
-    m = sub.add_parser("montecarlo", help="many seeds of every rule")
+    m = sub.add_parser("montecarlo", help="many seeds of the scenario's "
+                       "rule (--rules: others too); writes montecarlo.json, "
+                       "table.md and montecarlo.png into "
+                       "results/<scenario>/montecarlo/")
     common(m)
     m.add_argument("--seeds", type=int, required=True, help="number of seeds")
+    m.add_argument("--rules", default=None,
+                   help="the rules to run: NAME[,NAME...] from the "
+                   "scenario's rule and montecarlo_rules, or 'all' "
+                   "(default: the scenario's own rule)")
     m.add_argument("--workers", type=int, default=1,
                    help="worker processes (default 1; at most the number of "
                    "jobs and of CPUs); with --scheduler local, the "
@@ -292,8 +308,10 @@ def _parser() -> argparse.ArgumentParser:
                    "a scheduler address, e.g. tcp://HOST:8786")
     m.add_argument("--sweep", default=None,
                    help="a fault sweep file (e.g. sweeps/faults.yaml): "
-                   "every cell of its axes and grids, every rule, the same "
-                   "seeds; writes montecarlo.json, table.md, heatmap.png")
+                   "every cell of its axes and grids, its rules, the same "
+                   "seeds; writes montecarlo.json, table.md, heatmap.png "
+                   "(success and median delay) into "
+                   "results/<scenario>/montecarlo/<sweep>/")
     m.add_argument("--resume", action="store_true",
                    help="with --sweep: keep the tasks already in --out's "
                    "journal (montecarlo.runs.jsonl) and run the rest")

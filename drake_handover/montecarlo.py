@@ -252,6 +252,73 @@ def _rules_for(scenario):
     return list(scenario.montecarlo_rules) or [scenario.rule]
 
 
+# ---------------------------------------------------------------------------
+# Which rules a Monte Carlo runs (--rules), and what it writes.
+# ---------------------------------------------------------------------------
+
+#: --rules value that runs every rule the scenario names.
+ALL_RULES = "all"
+
+
+def rule_names(scenario) -> list:
+    """The rules a Monte Carlo of `scenario` can run: its own first (`rule:`,
+    or takeback.release_rule), then those of montecarlo_rules (or
+    takeback.montecarlo_release_rules) in their order."""
+    if scenario.kind == "takeback":
+        own = scenario.takeback.release_rule
+        names = list(scenario.takeback.montecarlo_release_rules)
+    else:
+        own = scenario.rule.name
+        names = [r.name for r in scenario.montecarlo_rules]
+    return [own] + [n for n in names if n != own]
+
+
+def select_rules(scenario, spec=None) -> list:
+    """Set the rules the Monte Carlo of `scenario` runs (in place; returns
+    their names): `spec` None runs the scenario's own rule only, "all"
+    every one of `rule_names`, else the comma-separated names given.
+    Raises ScenarioError naming the unknown rule, the closest name and
+    those allowed."""
+    from drake_handover.errors import ScenarioError, did_you_mean
+    names = rule_names(scenario)
+    if spec is None:
+        chosen = names[:1]
+    elif spec.strip() == ALL_RULES:
+        chosen = names
+    else:
+        chosen = []
+        for name in (n.strip() for n in spec.split(",")):
+            if name not in names:
+                raise ScenarioError(
+                    f"--rules: {name!r} is not a rule of this scenario"
+                    f"{did_you_mean(name, names)}; allowed: "
+                    f"{', '.join(names)} or {ALL_RULES!r}")
+            if name not in chosen:
+                chosen.append(name)
+    if scenario.kind == "takeback":
+        scenario.takeback.montecarlo_release_rules = list(chosen)
+    else:
+        by_name = {r.name: r for r in scenario.montecarlo_rules}
+        by_name[scenario.rule.name] = scenario.rule
+        scenario.montecarlo_rules = [by_name[n] for n in chosen]
+    return chosen
+
+
+def write_study(out_dir, table: str, per_rule: dict, *, success: str,
+                delay: str, title: str) -> list:
+    """out_dir/table.md (the printed table) and out_dir/montecarlo.png
+    (`plots.plot_montecarlo` of per_rule: rule -> (success rate, delays
+    in s)).  Returns their paths."""
+    from drake_handover.plots import plot_montecarlo
+    out_dir = Path(out_dir)
+    table_md = out_dir / "table.md"
+    table_md.write_text(table + "\n")
+    png = plot_montecarlo(per_rule, out_dir / "montecarlo.png",
+                          success_label=success, delay_label=delay,
+                          title=title)
+    return [table_md, png]
+
+
 def _chunk_job(args):
     scenario, rule_index, seeds = args
     if isinstance(scenario, str):
@@ -301,10 +368,12 @@ def montecarlo_1d(scenario, seeds: int, workers: int, out_dir,
     start = time.perf_counter()
     done_parts: dict[int, tuple] = {}
 
-    def report(done):
+    def report(done, last=None):
         if progress:
+            what = "" if last is None else \
+                f", last: rule {rules[jobs[last][1]].name}"
             sys.stderr.write(f"\rmontecarlo: {done}/{len(jobs)} chunks "
-                             f"({seeds} seeds x {len(rules)} rules), "
+                             f"({seeds} seeds x {len(rules)} rules{what}), "
                              f"{time.perf_counter() - start:.0f} s   ")
             sys.stderr.flush()
 
@@ -327,7 +396,7 @@ def montecarlo_1d(scenario, seeds: int, workers: int, out_dir,
             _chunk_job, jobs, workers=workers, scheduler=scheduler,
             journal=journal, record=record), 1):
         done_parts[i] = result
-        report(done)
+        report(done, i)
     parts: dict[int, list] = {r: [] for r in range(len(rules))}
     for i in sorted(done_parts):
         r, res = done_parts[i]
@@ -341,9 +410,18 @@ def montecarlo_1d(scenario, seeds: int, workers: int, out_dir,
               "noise_std": scenario.example_1d.noise_std,
               "wall_time_s": wall, "rules": rows}
     write_json(out_dir / "montecarlo.json", result)
-    print(format_table(rows), file=stream)
+    table = format_table(rows)
+    merged = {rule.name: _merge(parts[r]) for r, rule in enumerate(rules)}
+    write_study(out_dir, table, {
+        name: (float(np.mean(res.switch_count == 1)),
+               res.detection_delay_s[np.isfinite(res.detection_delay_s)])
+        for name, res in merged.items()},
+        success="exactly one switch", delay="detection delay",
+        title=f"1-D example, {seeds} seeds")
+    print(table, file=stream)
     print(f"{seeds} seeds x {len(rules)} rules in {wall:.1f} s "
-          f"-> {out_dir / 'montecarlo.json'}", file=stream)
+          f"-> {out_dir} (montecarlo.json, table.md, montecarlo.png)",
+          file=stream)
     stream.flush()
     return result
 
@@ -375,12 +453,16 @@ def _handover_job(args):
     return rule_index, seed, {k: metrics.get(k) for k in HANDOVER_RUN_KEYS}
 
 
+def _finite_values(runs: list, key: str) -> np.ndarray:
+    """The finite values of `key` over `runs` (None and NaN left out)."""
+    return np.array([r[key] for r in runs if r.get(key) is not None
+                     and math.isfinite(r[key])], float)
+
+
 def summarize_handover(name: str, runs: list[dict]) -> dict:
     """The issue's per-rule statistics of the hand-over over the seeds."""
     def finite(key):
-        vals = [r[key] for r in runs if r.get(key) is not None
-                and math.isfinite(r[key])]
-        return np.array(vals, float)
+        return _finite_values(runs, key)
     tc = finite("transition_count")
     delay = finite("detection_delay_s")
     slip = finite("slip_m")
@@ -437,8 +519,8 @@ def format_handover_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def _progress_bar(done: int, total: int, start: float, width: int = 30
-                  ) -> str:
+def _progress_bar(done: int, total: int, start: float, width: int = 30,
+                  last: str = "") -> str:
     elapsed = time.perf_counter() - start
     frac = done / total if total else 1.0
     eta = elapsed / done * (total - done) if done else float("nan")
@@ -446,7 +528,7 @@ def _progress_bar(done: int, total: int, start: float, width: int = 30
         width * frac)))
     eta_s = "?" if not math.isfinite(eta) else f"{eta:.0f} s"
     return (f"montecarlo [{bar}] {done}/{total} runs, {elapsed:.0f} s, "
-            f"ETA {eta_s}")
+            f"ETA {eta_s}" + (f" (last done: {last})" if last else ""))
 
 
 def montecarlo_handover(scenario, seeds: int, workers: int, out_dir,
@@ -473,7 +555,7 @@ def montecarlo_handover(scenario, seeds: int, workers: int, out_dir,
     tty = bool(getattr(sys.stderr, "isatty", lambda: False)())
     last = [-math.inf]
 
-    def report(done):
+    def report(done, what=""):
         if not progress:
             return
         now = time.perf_counter()
@@ -481,7 +563,7 @@ def montecarlo_handover(scenario, seeds: int, workers: int, out_dir,
             return
         last[0] = now
         sys.stderr.write(("\r" if tty else "")
-                         + _progress_bar(done, len(jobs), start)
+                         + _progress_bar(done, len(jobs), start, last=what)
                          + ("   " if tty else "\n"))
         sys.stderr.flush()
 
@@ -496,7 +578,7 @@ def montecarlo_handover(scenario, seeds: int, workers: int, out_dir,
             _handover_job, jobs, workers=workers, scheduler=scheduler,
             journal=journal, record=record), 1):
         runs[r].append(dict(seed=seed, **m))
-        report(done)
+        report(done, f"rule {rules[r].name}, seed {seed}")
     if progress and tty:
         sys.stderr.write("\n")
     wall = time.perf_counter() - start
@@ -508,8 +590,16 @@ def montecarlo_handover(scenario, seeds: int, workers: int, out_dir,
               "workers": workers, "wall_time_s": wall, "rules": rows,
               "runs": {rule.name: runs[r] for r, rule in enumerate(rules)}}
     write_json(out_dir / "montecarlo.json", result)
-    print(format_handover_table(rows), file=stream)
+    table = format_handover_table(rows)
+    write_study(out_dir, table, {
+        rule.name: (row["success_rate"], _finite_values(
+            runs[r], "detection_delay_s"))
+        for r, (rule, row) in enumerate(zip(rules, rows))},
+        success="success", delay="detection delay",
+        title=f"hand-over, {seeds} seeds")
+    print(table, file=stream)
     print(f"{seeds} seeds x {len(rules)} rules in {wall:.1f} s on "
-          f"{workers} workers -> {out_dir / 'montecarlo.json'}", file=stream)
+          f"{workers} workers -> {out_dir} (montecarlo.json, table.md, "
+          f"montecarlo.png)", file=stream)
     stream.flush()
     return result

@@ -317,6 +317,10 @@ def run_sweep(plan: Plan, workers: int, out_dir, *, scheduler=None,
             if k in plan.tasks}
     resumed = len(done)
     keys = [k for k in plan.tasks if k not in done]
+    # Cells sharing their runs share a key: the first one's name.
+    cell_names = {}
+    for cell in plan.cells:
+        cell_names.setdefault(cell.key, cell.name or "nominal")
     start = time.perf_counter()
 
     def record(i, result):
@@ -338,7 +342,10 @@ def run_sweep(plan: Plan, workers: int, out_dir, *, scheduler=None,
         now = time.perf_counter()
         if progress and (now - last[0] >= 5.0 or n == len(keys)):
             last[0] = now
-            sys.stderr.write(_progress_bar(n, len(keys), start) + "\n")
+            cell, rule, seed = keys[i]
+            sys.stderr.write(_progress_bar(
+                n, len(keys), start, last=f"cell {cell_names[cell]}, rule "
+                f"{rule}, seed {seed}") + "\n")
             sys.stderr.flush()
     wall = time.perf_counter() - start
     cells = []
@@ -422,10 +429,11 @@ def format_sweep_table(cells: list) -> str:
     return "\n".join(lines)
 
 
-def grid_success(result: dict, grid) -> tuple:
+def grid_success(result: dict, grid, key: str = "success_rate") -> tuple:
     """(row labels, column labels, {rule: success rates [row][column]},
     {rule: seeds per cell}) of a grid [axis a, axis b] of a montecarlo.json
-    `result` (NaN where a cell did not run a rule)."""
+    `result` (NaN where a cell did not run a rule, or its `key` is None);
+    `key` another row field ("median_delay_s") maps that instead."""
     a, b = grid
     rows, cols = result["axes"][a], result["axes"][b]
     cells = {(c["labels"].get(a), c["labels"].get(b)):
@@ -437,22 +445,29 @@ def grid_success(result: dict, grid) -> tuple:
         if not ran:
             continue
         seeds[rule] = max(row["seeds"] for row in ran)
-        rates[rule] = [[cells[(r, c)][rule]["success_rate"]
-                        if rule in cells.get((r, c), {}) else float("nan")
+        rates[rule] = [[_value(cells.get((r, c), {}).get(rule), key)
                         for c in cols] for r in rows]
     return rows, cols, rates, seeds
 
 
+def _value(row, key: str) -> float:
+    if row is None or row.get(key) is None:
+        return float("nan")
+    return float(row[key])
+
+
 def write_heatmaps(result: dict, out_dir) -> list:
-    """One success-rate heat map per grid: heatmap.png for the first,
-    heatmap_<a>_x_<b>.png for the others."""
+    """One heat map per grid, success rate and median detection delay per
+    rule: heatmap.png for the first, heatmap_<a>_x_<b>.png for the
+    others."""
     from drake_handover.plots import plot_success_heatmap
     paths = []
     for i, grid in enumerate(result["grids"]):
         rows, cols, rates, seeds = grid_success(result, grid)
+        delays = grid_success(result, grid, "median_delay_s")[2]
         name = "heatmap.png" if i == 0 else \
             f"heatmap_{grid[0]}_x_{grid[1]}.png"
         paths.append(plot_success_heatmap(
             rows, cols, rates, Path(out_dir) / name, row_name=grid[0],
-            col_name=grid[1], seeds=seeds))
+            col_name=grid[1], seeds=seeds, delays=delays))
     return paths

@@ -80,7 +80,7 @@ def test_montecarlo_command_writes_table_and_json(tmp_path, capsys):
              "{name: trend_250_p9999, model: trend, trend_window: 250, "
              "entry_threshold: 0.9999}]")
     status = cli.main(["montecarlo", SCENARIO, "--seeds", "6", "--out",
-                       str(out), "--scenario_text",
+                       str(out), "--rules", "all", "--scenario_text",
                        "{duration_s: 0.8, montecarlo_rules: " + rules + "}"])
     assert status == 0
     data = json.loads((out / "montecarlo.json").read_text())
@@ -89,3 +89,6 @@ def test_montecarlo_command_writes_table_and_json(tmp_path, capsys):
     captured = capsys.readouterr()
     assert "| posterior_hysteresis | 6 |" in captured.out
     assert "montecarlo:" in captured.err    # the progress line
+    assert "last: rule " in captured.err
+    assert (out / "table.md").read_text().startswith("| rule |")
+    assert (out / "montecarlo.png").stat().st_size > 10_000

@@ -75,3 +75,37 @@ def test_summary_counts_false_entries_and_exits_apart():
     assert table.splitlines()[0].count("|") == table.splitlines()[1].count(
         "|") == 15
     assert table.splitlines()[2].endswith("| 2.00 | 1 | 2 | 1 |")
+
+
+def test_cli_runs_the_scenarios_rule_by_default_into_results_montecarlo(
+        tmp_path, monkeypatch, capsys):
+    from drake_handover import cli
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["montecarlo", "handover", "--seeds", "1",
+                     "--scenario_text", "{duration_s: 0.2}"]) == 0
+    out = tmp_path / "results" / "handover" / "montecarlo"
+    data = json.loads((out / "montecarlo.json").read_text())
+    # handover.yaml's own rule only; its baselines on request (--rules).
+    assert [r["rule"] for r in data["rules"]] == ["posterior_hysteresis"]
+    assert (out / "table.md").read_text().startswith("| rule |")
+    assert (out / "montecarlo.png").stat().st_size > 10_000
+    assert "rule posterior_hysteresis, seed 0" in capsys.readouterr().err
+
+
+def test_rules_flag_picks_rules_and_names_a_misspelled_one(tmp_path,
+                                                          capsys):
+    from drake_handover import cli
+    from drake_handover.montecarlo import select_rules
+    scenario = load_scenario("handover")
+    assert select_rules(scenario, "threshold_eq2,posterior_hysteresis") == [
+        "threshold_eq2", "posterior_hysteresis"]
+    assert [r.name for r in scenario.montecarlo_rules] == [
+        "threshold_eq2", "posterior_hysteresis"]
+    assert select_rules(load_scenario("handover"), "all") == [
+        "posterior_hysteresis", "paper_normal", "threshold_eq2"]
+    assert cli.main(["montecarlo", "handover", "--seeds", "1", "--rules",
+                     "treshold_eq2", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    assert "did you mean 'threshold_eq2'?" in err[0]
+    assert "posterior_hysteresis" in err[0] and "'all'" in err[0]
