@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_handover.executors import run_tasks
+from drake_handover.montecarlo import write_study
 from drake_handover.results import to_jsonable, write_json
 
 #: The per-run metrics kept in montecarlo.json's `runs`.
@@ -140,7 +141,8 @@ def montecarlo_takeback(scenario, seeds: int, workers: int, out_dir,
         runs[rule].append(dict(seed=seed, **m))
         if progress:
             sys.stderr.write(f"montecarlo takeback: {k}/{len(jobs)} runs, "
-                             f"{time.perf_counter() - start:.0f} s\n")
+                             f"{time.perf_counter() - start:.0f} s (last "
+                             f"done: rule {rule}, seed {seed})\n")
     for rule in runs:
         runs[rule].sort(key=lambda m: m["seed"])
     rows = [summarize(rule, runs[rule]) for rule in rules]
@@ -149,8 +151,15 @@ def montecarlo_takeback(scenario, seeds: int, workers: int, out_dir,
               "workers": workers, "wall_time_s": wall, "rules": rows,
               "runs": runs}
     write_json(out_dir / "montecarlo.json", result)
-    print(format_takeback_table(rows), file=stream)
+    table = format_takeback_table(rows)
+    write_study(out_dir, table, {
+        rule: (row["success_rate"], _finite(runs[rule], "release_delay_s"))
+        for rule, row in zip(rules, rows)},
+        success="success", delay="release delay",
+        title=f"take-back, {seeds} seeds")
+    print(table, file=stream)
     print(f"{seeds} seeds x {len(rules)} release rules in {wall:.1f} s on "
-          f"{workers} workers -> {out_dir / 'montecarlo.json'}", file=stream)
+          f"{workers} workers -> {out_dir} (montecarlo.json, table.md, "
+          f"montecarlo.png)", file=stream)
     stream.flush()
     return result
