@@ -27,7 +27,11 @@ confidence rule, `measured_distance` for the distance baselines); with
 `connect_decision=False` the caller routes it (the hand-over passes it
 through the PhaseSupervisor's release override).  `control` is the
 selector's choice of u_free / u_contact through a C++ `PortSwitch`
-(`selector.add_control_switch`).  `outputs` names the estimator's
+(`selector.add_control_switch`).  `selector` (a LeafSystem) replaces the
+rule's own: it needs inputs ``u_free``, ``u_contact`` and one decision
+input named like an estimator output (``probability``), and outputs
+``control`` and ``mode`` (0 free, 1 contact); with a ``port_selector``
+output it gets the C++ PortSwitch too.  `outputs` names the estimator's
 outputs: for the per-pad estimator the slices of its `outputs` state port,
 split by a C++ Demultiplexer, so that their readers make no Python call.
 
@@ -154,7 +158,8 @@ def add_switching(builder: DiagramBuilder, scenario: Scenario, rule, *,
                   pads_valid: Optional[OutputPort] = None,
                   pad_normals: Optional[OutputPort] = None,
                   log_capacity: Optional[int] = None,
-                  names=("confidence_estimator", "selector")) -> Switching:
+                  names=("confidence_estimator", "selector"),
+                  selector=None) -> Switching:
     """Add the estimator and the selector of `rule` (module doc), both
     ticking every `period`; the inputs given are connected."""
     c = scenario.confidence
@@ -202,8 +207,10 @@ def add_switching(builder: DiagramBuilder, scenario: Scenario, rule, *,
     builder.Connect(pads_valid if per_pad else valid,
                     estimator.GetInputPort("valid"))
     extra = {} if log_capacity is None else {"log_capacity": log_capacity}
-    selector = builder.AddNamedSystem(names[1], make_selector(
-        rule, u_free.size(), period, c.delta, **extra))
+    if selector is None:
+        selector = make_selector(rule, u_free.size(), period, c.delta,
+                                 **extra)
+    builder.AddNamedSystem(names[1], selector)
     outputs = {estimator.get_output_port(i).get_name():
                estimator.get_output_port(i)
                for i in range(estimator.num_output_ports())}
@@ -214,15 +221,32 @@ def add_switching(builder: DiagramBuilder, scenario: Scenario, rule, *,
         builder.Connect(outputs.pop("outputs"), split.get_input_port())
         outputs.update({name: split.get_output_port(i)
                         for i, (name, _) in enumerate(layout)})
-    decision = outputs[selector.decision_input().get_name()]
+    decision_input = _decision_input(selector, outputs)
+    decision = outputs[decision_input.get_name()]
     if connect_decision:
-        builder.Connect(decision, selector.decision_input())
+        builder.Connect(decision, decision_input)
     builder.Connect(u_free, selector.GetInputPort("u_free"))
     builder.Connect(u_contact, selector.GetInputPort("u_contact"))
+    control = (add_control_switch(builder, selector, u_free, u_contact)
+               if selector.HasOutputPort("port_selector")
+               else selector.GetOutputPort("control"))
     return Switching(estimator=estimator, selector=selector, history=history,
-                     decision=decision,
-                     decision_input=selector.decision_input(),
-                     mode=selector.GetOutputPort("mode"),
-                     control=add_control_switch(builder, selector, u_free,
-                                                u_contact),
+                     decision=decision, decision_input=decision_input,
+                     mode=selector.GetOutputPort("mode"), control=control,
                      outputs=outputs)
+
+
+def _decision_input(selector, outputs: dict) -> InputPort:
+    """The selector's decision input: its own `decision_input()`, else its
+    one input named like an estimator output."""
+    if hasattr(selector, "decision_input"):
+        return selector.decision_input()
+    named = [selector.get_input_port(i) for i in
+             range(selector.num_input_ports())
+             if selector.get_input_port(i).get_name() in outputs]
+    if len(named) != 1:
+        raise ScenarioError(
+            f"selector {selector.get_name()!r} has {len(named)} inputs "
+            "named like an estimator output; allowed: exactly one of "
+            + ", ".join(sorted(outputs)))
+    return named[0]

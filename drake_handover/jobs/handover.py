@@ -101,12 +101,13 @@ class HandoverParts:
 
 
 def build_handover_diagram(scenario: Scenario, meshcat=None,
-                           with_logs: bool = True):
+                           with_logs: bool = True, selector=None):
     """The one diagram of the hand-over (module doc).  Returns
     (diagram, HandoverParts).  `with_logs` False leaves out the loggers
-    behind the metrics (for drawing docs/diagram.svg).  Raises
-    ScenarioError for a scenario that cannot make a hand-over (no
-    person)."""
+    behind the metrics (for drawing docs/diagram.svg).  `selector`: a
+    LeafSystem instead of the rule's (chains/switching.py says what it
+    needs).  Raises ScenarioError for a scenario that cannot make a
+    hand-over (no person)."""
     if not scenario.operator.enabled:
         raise ScenarioError("operator.enabled = false: the hand-over needs "
                             "the person carrying the box; allowed: true")
@@ -133,7 +134,8 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
         pad_normals=world.ports["pad_normals"],
         derived_noise_std=mocap_relative_noise_std(scenario),
         period=1.0 / scenario.mocap.rate_hz, u_free=free.actuation,
-        u_contact=contact.actuation, connect_decision=False)
+        u_contact=contact.actuation, connect_decision=False,
+        selector=selector)
     estimator, selector = switching.estimator, switching.selector
     builder.Connect(switching.outputs["mean_relative"],
                     supervisor.GetInputPort("mean_relative"))
@@ -178,6 +180,19 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
 # Metrics (the vocabulary of ground_truth.py).
 # ---------------------------------------------------------------------------
 
+def _transitions(parts: HandoverParts, context, t, mode) -> list:
+    """The selector's transitions: its own log, or (a selector of the
+    user's, without one) the changes of the logged mode, at the log's
+    sample times."""
+    if hasattr(parts.selector, "transitions"):
+        return parts.selector.transitions(
+            parts.selector.GetMyContextFromRoot(context))
+    mode = np.rint(np.asarray(mode)).astype(int)
+    changes = np.nonzero(np.diff(mode, prepend=0))[0]
+    return [{"time_s": float(t[k]), "from": int(1 - mode[k]),
+             "to": int(mode[k])} for k in changes]
+
+
 def compute_metrics(parts: HandoverParts, context, wall_s: float,
                     sim_s: float):
     """metrics (dict) and series (dict of arrays) of a (partial) run."""
@@ -192,8 +207,7 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
     both = touch.all(axis=1)
     t_touch = gt.first_time(t, both)
 
-    sel_ctx = parts.selector.GetMyContextFromRoot(context)
-    transitions = parts.selector.transitions(sel_ctx)
+    transitions = _transitions(parts, context, t, data["mode"][0])
     entries = [tr for tr in transitions if tr["to"] == 1]
     t_switch = entries[0]["time_s"] if entries else None
     delay = (t_switch - t_touch if (t_switch is not None and
@@ -321,6 +335,17 @@ def _live_controls(parts: HandoverParts, scenario: Scenario, meshcat,
             world.box_body).translational().copy())
 
 
+def finished(parts: HandoverParts, context) -> bool:
+    """The hand-over is over: the retreat done and the box left resting
+    for handover.end_after_retreat_s (the run may end here, before
+    duration_s)."""
+    h = parts.scenario.handover
+    t_release = parts.supervisor.release_time(
+        parts.supervisor.GetMyContextFromRoot(context))
+    return context.get_time() >= (t_release + h.retreat_duration_s
+                                  + h.end_after_retreat_s - 1e-9)
+
+
 def simulate(scenario: Scenario, meshcat=None, live: bool = False,
              progress: bool = False, html: Path | None = None,
              controls=None):
@@ -329,24 +354,16 @@ def simulate(scenario: Scenario, meshcat=None, live: bool = False,
     `controls`: their source, None makes MeshcatControls on `meshcat`)."""
     diagram, parts = build_handover_diagram(scenario, meshcat=meshcat)
     selector = parts.selector
+    mode_port = selector.GetOutputPort("mode")
 
     def mode_text(context):
-        mode = selector.mode(selector.GetMyContextFromRoot(context))
-        return f"mode={'contact' if mode else 'free'}"
-
-    h = scenario.handover
-
-    def finished(context) -> bool:
-        # The retreat done and the box left resting for end_after_retreat_s.
-        t_release = parts.supervisor.release_time(
-            parts.supervisor.GetMyContextFromRoot(context))
-        return context.get_time() >= (t_release + h.retreat_duration_s
-                                      + h.end_after_retreat_s - 1e-9)
+        mode = mode_port.Eval(selector.GetMyContextFromRoot(context))[0]
+        return f"mode={'contact' if mode > 0.5 else 'free'}"
 
     record = run_simulation(
         diagram, scenario, meshcat=meshcat, live=live, progress=progress,
         html=html, label="handover", status_text=mode_text,
-        finished=finished,
+        finished=lambda context: finished(parts, context),
         controls=(_live_controls(parts, scenario, meshcat, controls)
                   if live else None))
     metrics, series = measure_series(record, lambda: compute_metrics(
