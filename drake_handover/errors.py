@@ -36,8 +36,9 @@ def fail(path: str, value, allowed: str) -> typing.NoReturn:
 
 def check_range(path: str, value: float, lo: float | None = None,
                 hi: float | None = None, lo_open: bool = False,
-                hi_open: bool = False) -> None:
-    """Raise unless lo (<|<=) value (<|<=) hi; None means unbounded."""
+                hi_open: bool = False, unit: str = "") -> None:
+    """Raise unless lo (<|<=) value (<|<=) hi; None means unbounded.
+    `unit` ("kg", "s") follows the allowed interval in the message."""
     ok = isinstance(value, (int, float)) and not math.isnan(value)
     if ok and lo is not None:
         ok = value > lo if lo_open else value >= lo
@@ -50,7 +51,7 @@ def check_range(path: str, value: float, lo: float | None = None,
         hi_s = "inf" if hi is None else number_text(hi)
         raise ScenarioError(
             f"{path} = {value!r} is out of range; allowed: "
-            f"{left}{lo_s}, {hi_s}{right}")
+            f"{left}{lo_s}, {hi_s}{right}{' ' + unit if unit else ''}")
 
 
 def number_text(value: float) -> str:
@@ -89,9 +90,11 @@ def check_finite(path: str, value: float) -> None:
         fail(path, value, "a finite number")
 
 
-def check_at_most(path: str, value: float, cap: float, why: str) -> None:
-    """Raise if value exceeds a size cap; `why` is the cap's reason."""
+def check_at_most(path: str, value: float, cap: float, why: str,
+                  unit: str = "") -> None:
+    """Raise if value exceeds a cap (a size, or a physical bound); `why` is
+    the cap's reason, `unit` follows the cap."""
     if value > cap:
         raise ScenarioError(
             f"{path} = {value!r} is too large; allowed: at most "
-            f"{number_text(cap)} ({why})")
+            f"{number_text(cap)}{' ' + unit if unit else ''} ({why})")

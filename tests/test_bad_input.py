@@ -362,3 +362,20 @@ def test_a_misspelled_key_names_the_right_one(capsys, tmp_path, text, right):
 def test_a_misspelled_scenario_name_names_the_right_one(capsys, tmp_path):
     line = _main_error(capsys, ["run", "handovr", "--out", str(tmp_path)])
     assert "(did you mean 'handover'?)" in line
+
+
+@pytest.mark.parametrize("text, expect", [
+    # A user thinking in grams: refused before simulating, with the reason.
+    ("{world: {box_mass: 1500}}", "world.box_mass = 1500.0 is too large; "
+     "allowed: at most 28 kg (the two iiwa14-class arms carry 14 kg each"),
+    ("{mocap: {noise_std: 0.5}}", "mocap.noise_std = 0.5 is too large; "
+     "allowed: at most 0.3 m (the box's smallest side"),
+    # Units follow the allowed interval: declared, or from the name.
+    ("{world: {box_mass: 0}}", "allowed: (0, inf] kg"),
+    ("{confidence: {window: 1}}", "allowed: [2, inf] samples"),
+    ("{mocap: {latency_s: -0.1}}", "allowed: [0, inf] s"),
+    ("{mocap: {rate_hz: 0}}", "allowed: (0, inf] Hz"),
+])
+def test_physical_bounds_and_units_in_the_message(capsys, tmp_path, text,
+                                                  expect):
+    assert expect in _run_text(capsys, tmp_path, text)

@@ -114,6 +114,13 @@ class Scenario:
     visualization: VisualizationConfig = spec(factory=VisualizationConfig)
 
     def constraints(self, path: str) -> None:
+        # A mocap whose noise is larger than the box cannot tell its faces
+        # (the grab points) apart: nothing would be learned from it.
+        smallest = min(self.world.box_size)
+        check_at_most("mocap.noise_std", self.mocap.noise_std, smallest,
+                      "the box's smallest side, world.box_size: a noise "
+                      "larger than the box hides its faces; millimetres "
+                      "given as metres?", "m")
         if self.kind == "paper_1d":
             samples = self.duration_s / self.example_1d.sample_period_s
             check_at_most("duration_s / example_1d.sample_period_s", samples,

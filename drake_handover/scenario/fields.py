@@ -7,7 +7,11 @@ its dataclass metadata, and one walker checks a whole tree.
   ge / gt / le / lt   bounds: a number, a sibling field's name, or a tuple of
                       sibling names (their sum), e.g. le="entry_threshold";
   choices             the allowed strings;
-  cap, why            a size limit (memory or time) and its reason;
+  cap, why            a size limit (memory or time) or a physical upper
+                      bound, and its reason;
+  unit                the unit the messages print after a bound ("kg");
+                      by default from the field's name (`unit_of`: *_s ->
+                      s, *_m -> m, *_hz -> Hz, ...);
   length              a list's exact length; max_length (with why) its limit;
   unique              for a list of sections: a key that must not repeat;
   allow_inf           inf is allowed (every number is finite by default);
@@ -55,6 +59,7 @@ class Check:
     allow_inf: bool = False
     nonempty: typing.Optional[str] = None
     fields: typing.Optional[typing.Mapping[str, "Check"]] = None
+    unit: str = ""
 
     @staticmethod
     def make(ge: Bound = None, gt: Bound = None, le: Bound = None,
@@ -134,6 +139,23 @@ def struct_fields(value_or_type) -> tuple:
     return tuple(f.name for f in getattr(cls, "__fields__", ()))
 
 
+#: A field name's suffix -> its unit (the project's naming convention).
+UNIT_SUFFIXES = (("_mps", "m/s"), ("_hz", "Hz"), ("_deg", "deg"),
+                 ("_kg", "kg"), ("_s", "s"), ("_m", "m"), ("_n", "N"))
+
+
+def unit_of(path: str, chk: Check) -> str:
+    """The unit of the field at `path`: its Check's, else its name's
+    suffix's (UNIT_SUFFIXES), else ''."""
+    if chk.unit:
+        return chk.unit
+    name = path.rsplit(".", 1)[-1].split("[", 1)[0]
+    for suffix, unit in UNIT_SUFFIXES:
+        if name.endswith(suffix):
+            return unit
+    return ""
+
+
 def _resolve(owner, bound: Bound) -> float | None:
     if bound is None or owner is None:
         return bound if not isinstance(bound, (str, tuple)) else None
@@ -181,11 +203,12 @@ def check_value(path: str, value, chk: Check, owner=None, tp=None) -> None:
     if isinstance(value, (int, float)):
         if not chk.allow_inf or math.isnan(value):
             check_finite(path, value)
+        unit = unit_of(path, chk)
         if chk.cap is not None:
-            check_at_most(path, value, chk.cap, chk.why)
+            check_at_most(path, value, chk.cap, chk.why, unit)
         lo, hi = _resolve(owner, chk.lo), _resolve(owner, chk.hi)
         if lo is not None or hi is not None:
-            check_range(path, value, lo, hi, chk.lo_open, chk.hi_open)
+            check_range(path, value, lo, hi, chk.lo_open, chk.hi_open, unit)
         return
     if isinstance(value, str):
         if chk.choices is not None:

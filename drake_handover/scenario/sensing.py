@@ -26,9 +26,10 @@ _RUNS_WHY = "each one is a simulation per seed"
 class ConfidenceConfig:
     """The windowed confidence estimator of eq. (8)."""
     # T_k: the number of valid samples in the window (>= 2; at most 10000).
-    window: int = spec(30, ge=2, cap=10_000, why=_SAMPLES_WHY)
+    window: int = spec(30, ge=2, cap=10_000, why=_SAMPLES_WHY,
+                       unit="samples")
     # delta: the contact distance threshold of eqs. (2) and (8), in metres (> 0).
-    delta: float = spec(0.02, gt=0)
+    delta: float = spec(0.02, gt=0, unit="m")
     # sigma~ per axis of the relative vector (>= 0); None derives it from the
     # sensors' noise, sqrt(sigma_system^2 + sigma_agent^2).
     noise_std: typing.Optional[float] = spec(None, ge=0)
@@ -146,15 +147,15 @@ class MocapConfig:
     # Sampling rate in Hz (> 0); 240 in the paper.
     rate_hz: float = spec(240.0, gt=0)
     # Gaussian noise std per axis on each marker, metres (>= 0).
-    noise_std: float = spec(0.001, ge=0)
+    noise_std: float = spec(0.001, ge=0, unit="m")
     # Marker offset inside the box from each grab face, metres (>= 0); 0.17 in the paper.
-    marker_offset: float = spec(0.17, ge=0)
+    marker_offset: float = spec(0.17, ge=0, unit="m")
     # Pure latency, seconds (>= 0), rounded to whole samples.
     latency_s: float = spec(0.0, ge=0)
     # Std of the measured box orientation per axis, radians (>= 0); it moves the grab points.
-    orientation_noise_std: float = spec(0.0, ge=0)
+    orientation_noise_std: float = spec(0.0, ge=0, unit="rad")
     # A marker is occluded while an end-effector pad is within this distance, metres (>= 0).
-    occlusion_radius: float = spec(0.25, ge=0)
+    occlusion_radius: float = spec(0.25, ge=0, unit="m")
     # Probability that an occluded marker's sample drops out, in [0, 1].
     occlusion_probability: float = spec(0.3, ge=0, le=1)
     # Probability that any sample is wrong (an outlier), in [0, 1].
@@ -162,6 +163,6 @@ class MocapConfig:
     # Extra outlier probability while occluded (Fig. 5), in [0, 1].
     occlusion_outlier_probability: float = spec(0.0, ge=0, le=1)
     # Size of a wrong sample's error, metres (>= 0), in a uniformly random direction.
-    outlier_magnitude: float = spec(0.03, ge=0)
+    outlier_magnitude: float = spec(0.03, ge=0, unit="m")
     # Std of the joint encoders' noise in the pads' forward kinematics, radians (>= 0).
-    encoder_noise_std: float = spec(0.0, ge=0)
+    encoder_noise_std: float = spec(0.0, ge=0, unit="rad")

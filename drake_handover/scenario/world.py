@@ -37,6 +37,13 @@ class ArmMount:
                                   ge=-math.pi, le=math.pi)
 
 
+#: The heaviest box: two iiwa14-class arms, each rated for 14 kg at its
+#: flange.  A heavier box cannot be carried whatever the controllers do.
+MAX_BOX_MASS_KG = 28.0
+_BOX_MASS_WHY = ("the two iiwa14-class arms carry 14 kg each at their "
+                 "rated payload; a mass in grams?")
+
+
 @dataclass
 class WorldConfig:
     """The physical scene: arms, box, table."""
@@ -53,9 +60,11 @@ class WorldConfig:
     right_arm: ArmMount = spec(factory=lambda: ArmMount(
         xyz=[0.0, -0.4, 0.0], q0=list(READY_POSTURE_RIGHT)))
     # Box size [x, y, z] in metres (each in (0, 1]).
-    box_size: typing.List[float] = spec([0.3, 0.4, 0.3], length=3, gt=0, le=1)
-    # Box mass in kg (> 0).
-    box_mass: float = spec(1.5, gt=0)
+    box_size: typing.List[float] = spec([0.3, 0.4, 0.3], length=3, gt=0,
+                                        le=1, unit="m")
+    # Box mass in kg (> 0; at most 28: what the two arms can carry).
+    box_mass: float = spec(1.5, gt=0, cap=MAX_BOX_MASS_KG, unit="kg",
+                           why=_BOX_MASS_WHY)
     # The pads' Coulomb friction (> 0).  Drake combines two surfaces' mu as
     # 2ab/(a+b): pad on box is 1.0 with the defaults.
     pad_friction: float = spec(1.0, gt=0)
