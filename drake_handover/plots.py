@@ -255,11 +255,17 @@ def plot_fig5(series: dict, path, entry_threshold: float | None = None,
     for a, ax in enumerate(axes[:3]):
         ax.plot(t, box[a], "k-", lw=1.2, label="object centre (true)")
         for i, (side, c) in enumerate((("left", "C0"), ("right", "C3"))):
-            ax.plot(t, mocap[3 * i + a], ".", color=c, ms=1.0, alpha=0.25)
             ax.plot(t, grabs[:, i, a], "--", color=c, lw=1.0,
-                    label=f"grab point {side} (true; dots: mocap)")
+                    label=f"grab point {side} (true)")
             ax.plot(t, pads[:, i, a], "-", color=c, lw=1.4,
                     label=f"end effector {side}")
+            # The mocap's samples on top of the lines, hollow, so that
+            # both show.
+            ax.plot(t, mocap[3 * i + a], "o", color=c, ms=2.5, mfc="none",
+                    mew=0.6, alpha=0.8, zorder=3, ls="none",
+                    markevery=max(1, len(t) // 150),
+                    label=f"grab point {side} (mocap, every "
+                          f"{max(1, len(t) // 150)}th sample)")
         ax.set_ylabel(f"{'xyz'[a]} (m)")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7, ncol=3, loc="best")
@@ -273,13 +279,25 @@ def plot_fig5(series: dict, path, entry_threshold: float | None = None,
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper left")
     _mode_panel(axes[4], t, series)
-    for name, style in (("t_touch", "k:"), ("t_switch", "C1:"),
-                        ("t_release", "m:")):
+    # The events, labelled on the P panel and in the mode panel's legend.
+    for row, (name, colour, text) in enumerate((
+            ("t_touch", "k", "touch (true, both pads)"),
+            ("t_switch", "C1", "switch to contact"),
+            ("t_release", "m", "person lets go"))):
         value = series.get(name)
-        if value is not None:
-            for ax in axes:
-                ax.axvline(value, color=style[0] if style[0] != "C" else
-                           style[:2], ls=":", lw=0.8)
+        if value is None:
+            continue
+        for k, ax in enumerate(axes):
+            ax.axvline(value, color=colour, ls=":", lw=1.0,
+                       label=text if k == 4 else None)
+        # On the P panel (empty below P = 1 after the switch), staggered:
+        # the touch and the switch are often close.
+        axes[3].annotate(text, (value, 0.8 - 0.22 * row),
+                         xycoords=("data", "axes fraction"), xytext=(3, 0),
+                         textcoords="offset points", va="top", fontsize=7,
+                         color=colour, bbox=dict(fc="white", ec="none",
+                                                 alpha=0.8, pad=0.5))
+    axes[4].legend(fontsize=7, loc="upper left")
     if title:
         axes[0].set_title(title)
     return _save(plt, fig, path)

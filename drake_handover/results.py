@@ -71,7 +71,12 @@ def print_summary(scenario, out_dir: Path, metrics: dict,
     stream = sys.stdout if stream is None else stream
     print(f"--- {scenario.kind} (seed {scenario.seed}) -> {out_dir}",
           file=stream)
-    for key, value in metrics.items():
+    # The outcome first, and why it failed when the job says (a key some
+    # jobs add: failure_reason).
+    first = [k for k in ("success", "failure_reason") if k in metrics]
+    ordered = {k: metrics[k] for k in first}
+    ordered.update(metrics)
+    for key, value in ordered.items():
         if isinstance(value, (dict, list)):
             if key == "cases":
                 for case in value:
@@ -81,17 +86,25 @@ def print_summary(scenario, out_dir: Path, metrics: dict,
                                            for k, v in short.items()),
                           file=stream)
             continue
+        if key == "window_min":
+            continue
+        if key == "window" and "window_min" in metrics:
+            value = f"{value} samples (min {metrics['window_min']})"
         print(f"  {key}: {_fmt(value)}", file=stream)
     stream.flush()
 
 
 class ProgressLine:
-    """A single updating line: simulated seconds of the total, and speed."""
+    """A single updating line: simulated seconds of the total, and speed.
+    `may_end_early`: the total is a time limit, and the job can be done
+    before it (the line says so)."""
 
     def __init__(self, total_s: float, label: str = "sim", enabled=True,
-                 stream=None, min_interval_s: float = 0.5):
+                 stream=None, min_interval_s: float = 0.5,
+                 may_end_early: bool = False):
         stream = sys.stderr if stream is None else stream
         self._total = total_s
+        self._limit = may_end_early
         self._label = label
         self._enabled = enabled
         self._stream = stream
@@ -112,9 +125,13 @@ class ProgressLine:
         wall = now - self._start
         rate = t / wall if wall > 0 else 0.0
         start, end = ("\r", "   ") if self._tty else ("", "\n")
-        self._stream.write(
-            f"{start}{self._label}: {t:6.2f} / {self._total:.2f} s simulated "
-            f"({rate:.2f}x real time) {extra}{end}")
+        if self._limit:
+            done = (f"{t:6.2f} s simulated (limit {self._total:.2f} s, may "
+                    f"end earlier; {rate:.2f}x real time)")
+        else:
+            done = (f"{t:6.2f} / {self._total:.2f} s simulated ({rate:.2f}x "
+                    "real time)")
+        self._stream.write(f"{start}{self._label}: {done} {extra}{end}")
         self._stream.flush()
 
     def done(self) -> None:

@@ -223,7 +223,8 @@ def run_simulation(diagram, scenario, *, meshcat=None, live: bool = False,
         line, update = None, progress
     else:
         line = ProgressLine(duration, label or diagram.get_name(),
-                            enabled=bool(progress))
+                            enabled=bool(progress),
+                            may_end_early=finished is not None)
         update = line.update
     log = (None if controls is None else
            {"pushes": 0, "entry_threshold": None, "stopped": False,

@@ -213,3 +213,35 @@ def test_cli_writes_metrics_json_when_a_run_stops_part_way(
         assert metrics["ticks"] == 20
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1
+
+
+def test_summary_prints_the_window_in_use_and_the_failure_reason_first():
+    import io
+    from types import SimpleNamespace
+    from drake_handover.results import print_summary
+    out = io.StringIO()
+    print_summary(SimpleNamespace(kind="handover", seed=0), "out", {
+        "rule": "r", "window": 134, "window_min": 15, "success": False,
+        "failure_reason": "the person never let go"}, stream=out)
+    lines = out.getvalue().splitlines()
+    assert lines[1:3] == ["  success: False",
+                          "  failure_reason: the person never let go"]
+    assert "  window: 134 samples (min 15)" in lines
+    assert not any("window_min" in line for line in lines)
+    # Without the key, no failure_reason line.
+    out = io.StringIO()
+    print_summary(SimpleNamespace(kind="handover", seed=0), "out",
+                  {"success": True}, stream=out)
+    assert "failure_reason" not in out.getvalue()
+
+
+def test_progress_line_says_the_limit_and_that_the_run_may_end_earlier():
+    import io
+    from drake_handover.results import ProgressLine
+    out = io.StringIO()
+    line = ProgressLine(15.0, "handover", stream=out, may_end_early=True)
+    line.update(15.0)
+    assert "(limit 15.00 s, may end earlier;" in out.getvalue()
+    out = io.StringIO()
+    ProgressLine(3.0, "world", stream=out).update(3.0)
+    assert "3.00 / 3.00 s simulated" in out.getvalue()

@@ -275,7 +275,10 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
         "box_final_xyz": final.tolist(),
         "qp_saturated_steps": int(qp[2]),
         "delta_m": float(sc.confidence.delta),
-        "window": int(sc.confidence.window),
+        # The window in use (evidence_ratio may lengthen confidence.window,
+        # the minimum, at this noise: chains/switching.confidence_params).
+        "window": int(parts.estimator.params.window),
+        "window_min": int(sc.confidence.window),
         "sim_time_s": float(sim_s),
         "wall_time_s": float(wall_s),
     }
