@@ -15,7 +15,7 @@ The Python API, in the style of Drake's hardware_sim (`MakeHardwareStation`):
       scenario_names()) or a YAML file, with YAML text and/or a dict of
       overrides on top; validated (ScenarioError names a bad field).
   build(scenario, meshcat=None, selector=None) -> Station: the kind's
-      diagram (handover or takeback), its named parts (station.parts,
+      diagram (handover, takeback or hold), its named parts (station.parts,
       station.system(name)) and output ports (station.ports,
       station.port(name)); `selector` is a LeafSystem of yours instead
       of the rule's (hand-over; chains/switching.py says what it needs).
@@ -58,7 +58,7 @@ __all__ = ["Station", "build", "load_scenario", "make_simulator", "run",
            "scenario_names", "simulate"]
 
 #: The kinds `build` makes a Station of (`run` takes every kind).
-STATION_KINDS = ("handover", "takeback")
+STATION_KINDS = ("handover", "takeback", "hold")
 
 
 def scenario_names() -> list:
@@ -138,8 +138,8 @@ def _handover_ports(parts) -> dict:
 
 
 def build(scenario, meshcat=None, selector=None) -> Station:
-    """The diagram of `scenario` (its kind: handover or takeback) as a
-    Station; with a Meshcat, visualized in it.  `selector` replaces the
+    """The diagram of `scenario` (its kind: handover, takeback or hold)
+    as a Station; with a Meshcat, visualized in it.  `selector` replaces the
     hand-over's switching rule by a LeafSystem of yours."""
     from drake_handover.scenario import ScenarioError
     if scenario.kind == "handover":
@@ -157,8 +157,15 @@ def build(scenario, meshcat=None, selector=None) -> Station:
             "share": parts.support.GetOutputPort("share"),
             "support_probability": parts.support.GetOutputPort(
                 "probability")})
-    allowed = ("kind handover (with or without a selector), takeback"
-               if selector is None or scenario.kind != "takeback"
+    if scenario.kind == "hold" and selector is None:
+        from drake_handover.jobs.hold import build_hold
+        hd = build_hold(scenario, meshcat=meshcat)
+        w = hd.world
+        return Station(hd.diagram, scenario, hd, {
+            "robot_state": w.robot_state, "box_state": w.box_state,
+            "mode": hd.selector.GetOutputPort("mode")})
+    allowed = ("kind handover (with or without a selector), takeback, hold"
+               if selector is None or scenario.kind not in STATION_KINDS
                else "a selector for kind handover only")
     raise ScenarioError(f"build: kind {scenario.kind!r} has no Station; "
                         f"allowed: {allowed}; run(scenario, out_dir) runs "
@@ -195,11 +202,13 @@ def simulate(station: Station, simulator=None,
         simulator = make_simulator(station)
     context = simulator.get_mutable_context()
     sc, kind = station.scenario, station.scenario.kind
+    finished = None
     if kind == "handover":
         from drake_handover.jobs.handover import compute_metrics, finished
+    elif kind == "hold":
+        from drake_handover.jobs.hold import compute_metrics
     else:
         from drake_handover.jobs.takeback import compute_metrics
-        finished = None
     start = float(context.get_time())
     wall0 = time.perf_counter()
     if duration_s is None:

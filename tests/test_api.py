@@ -57,9 +57,19 @@ def test_station_simulates_seeded_in_steps_and_names_its_parts():
     assert not (q3 == q1).all()
 
 
+@pytest.mark.parametrize("name", ["takeback", "hold"])
+def test_the_other_stations_simulate_too(name):
+    station = dh.build(dh.load_scenario(name, overrides={"duration_s": 0.4}))
+    metrics = dh.simulate(station)
+    assert metrics["sim_time_s"] == pytest.approx(0.4)
+    assert "success" in metrics or "slip_m" in metrics
+
+
 def test_build_names_the_kinds_it_makes():
     with pytest.raises(ScenarioError, match="allowed: kind handover"):
         dh.build(dh.load_scenario("world"))
+    with pytest.raises(ScenarioError, match="selector for kind handover"):
+        dh.build(dh.load_scenario("takeback"), selector=object())
 
 
 def _python(*args, cwd):
