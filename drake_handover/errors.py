@@ -9,6 +9,7 @@ Drake, no other module of the package).
 
 from __future__ import annotations
 
+import difflib
 import math
 import typing
 
@@ -18,6 +19,16 @@ class ScenarioError(ValueError):
     field (dotted path) and says what is allowed."""
 
 
+def did_you_mean(name, names: typing.Iterable) -> str:
+    """' (did you mean 'box_mass'?)' for the closest of `names` to a
+    misspelled `name` (difflib's ratio >= 0.6, case ignored), else ''."""
+    names = [str(n) for n in names]
+    folded = {n.lower(): n for n in names}
+    close = difflib.get_close_matches(str(name).lower(), list(folded), n=1,
+                                      cutoff=0.6)
+    return f" (did you mean {folded[close[0]]!r}?)" if close else ""
+
+
 def fail(path: str, value, allowed: str) -> typing.NoReturn:
     """Raise ScenarioError: `path = value is not allowed; allowed: ...`."""
     raise ScenarioError(f"{path} = {value!r} is not allowed; allowed: {allowed}")
@@ -25,8 +36,9 @@ def fail(path: str, value, allowed: str) -> typing.NoReturn:
 
 def check_range(path: str, value: float, lo: float | None = None,
                 hi: float | None = None, lo_open: bool = False,
-                hi_open: bool = False) -> None:
-    """Raise unless lo (<|<=) value (<|<=) hi; None means unbounded."""
+                hi_open: bool = False, unit: str = "") -> None:
+    """Raise unless lo (<|<=) value (<|<=) hi; None means unbounded.
+    `unit` ("kg", "s") follows the allowed interval in the message."""
     ok = isinstance(value, (int, float)) and not math.isnan(value)
     if ok and lo is not None:
         ok = value > lo if lo_open else value >= lo
@@ -39,7 +51,7 @@ def check_range(path: str, value: float, lo: float | None = None,
         hi_s = "inf" if hi is None else number_text(hi)
         raise ScenarioError(
             f"{path} = {value!r} is out of range; allowed: "
-            f"{left}{lo_s}, {hi_s}{right}")
+            f"{left}{lo_s}, {hi_s}{right}{' ' + unit if unit else ''}")
 
 
 def number_text(value: float) -> str:
@@ -52,7 +64,8 @@ def check_choice(path: str, value: str, choices: typing.Sequence[str]) -> None:
     """Raise unless value is one of choices."""
     if value not in choices:
         raise ScenarioError(
-            f"{path} = {value!r} is not allowed; allowed: "
+            f"{path} = {value!r} is not allowed"
+            f"{did_you_mean(value, choices)}; allowed: "
             + ", ".join(repr(c) for c in choices))
 
 
@@ -77,9 +90,11 @@ def check_finite(path: str, value: float) -> None:
         fail(path, value, "a finite number")
 
 
-def check_at_most(path: str, value: float, cap: float, why: str) -> None:
-    """Raise if value exceeds a size cap; `why` is the cap's reason."""
+def check_at_most(path: str, value: float, cap: float, why: str,
+                  unit: str = "") -> None:
+    """Raise if value exceeds a cap (a size, or a physical bound); `why` is
+    the cap's reason, `unit` follows the cap."""
     if value > cap:
         raise ScenarioError(
             f"{path} = {value!r} is too large; allowed: at most "
-            f"{number_text(cap)} ({why})")
+            f"{number_text(cap)}{' ' + unit if unit else ''} ({why})")
