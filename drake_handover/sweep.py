@@ -458,12 +458,30 @@ def _value(row, key: str) -> float:
     return float(row[key])
 
 
+def axis_cells(result: dict, key: str = "success_rate") -> tuple:
+    """(cell names, {rule: [[value]] per cell}) of the cells that vary one
+    axis alone, in the sweep's order: a one-column heat map of them."""
+    alone = [c for c in result["cells"] if len(c["labels"]) == 1]
+    values = {}
+    for rule in result["rules"]:
+        rows = [{r["rule"]: r for r in c["rows"]}.get(rule) for c in alone]
+        if any(r is not None for r in rows):
+            values[rule] = [[_value(r, key)] for r in rows]
+    return [c["name"] for c in alone], values
+
+
 def write_heatmaps(result: dict, out_dir) -> list:
     """One heat map per grid, success rate and median detection delay per
     rule: heatmap.png for the first, heatmap_<a>_x_<b>.png for the
-    others."""
+    others; and axes.png, the same two for every cell of one axis alone."""
     from drake_handover.plots import plot_success_heatmap
     paths = []
+    names, rates = axis_cells(result)
+    if names:
+        paths.append(plot_success_heatmap(
+            names, [""], rates, Path(out_dir) / "axes.png",
+            seeds=result["seeds"],
+            delays=axis_cells(result, "median_delay_s")[1]))
     for i, grid in enumerate(result["grids"]):
         rows, cols, rates, seeds = grid_success(result, grid)
         delays = grid_success(result, grid, "median_delay_s")[2]

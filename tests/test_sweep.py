@@ -288,10 +288,16 @@ def test_heat_map_is_written_from_results(tmp_path):
     # Only the grid's cells (not the axis alone), per rule, [row][column].
     npt.assert_allclose(rates["paper_normal"],
                         [[1.0, 0.8, 0.6], [0.8, 0.6, 0.4]])
-    (path,) = write_heatmaps(result, tmp_path)
+    axes, path = write_heatmaps(result, tmp_path)
     assert path == tmp_path / "heatmap.png"
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert path.stat().st_size > 5000
+    # The cells of one axis alone: one more figure, one row per cell.
+    assert axes == tmp_path / "axes.png" and axes.stat().st_size > 5000
+    from drake_handover.sweep import axis_cells
+    names, rates = axis_cells(result)
+    assert names == ["latency=0 ms"]
+    assert rates["paper_normal"] == [[0.0]]
 
 
 def test_table_has_a_row_per_cell_and_rule():
