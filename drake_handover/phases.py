@@ -135,24 +135,54 @@ class PhaseParams:
     # compliance at the pad, f_i the squeeze along the normal plus half
     # the box's weight (`chains.free_space.regrasp_offsets`); 0: none.
     regrasp_offsets: tuple = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    # The lift until the load is carried (`lift_plan`): with `carry_gate`
+    # the carry waits for the load to be measured carried, and the lift
+    # goes on meanwhile, at most this many steps of `lift`; without it,
+    # one step and the carry on its clock.
+    carry_gate: bool = False
+    lift_steps_max: int = 1
 
     @property
     def release_delay_s(self) -> float:
-        """From the switch to the commanded release."""
+        """From the switch to the commanded release (plus `lift_plan`'s
+        shift)."""
         return (self.carry_delay_s + self.carry_duration_s
                 + self.lower_duration_s + self.settle_s)
 
-    def object_timeline(self, p0) -> ObjectTimeline:
+    def lift_plan(self, t_carried: float) -> tuple[int, float]:
+        """(lift steps, shift of the carry and all after it, s) for a load
+        measured carried `t_carried` s after the switch (NaN: not yet).
+        The lift rises in steps of `lift` (each minimum-jerk over
+        `lift_duration_s`, back to back) while the load is not measured
+        carried, at most `lift_steps_max`; the step in progress when it is
+        carried is finished.  The carry starts at `carry_delay_s`, or at
+        the end of the last step or at t_carried if later; not yet carried:
+        all the steps and no carry (shift inf).  Without `carry_gate`: (1,
+        0)."""
+        if not self.carry_gate:
+            return 1, 0.0
+        if math.isnan(t_carried):
+            return self.lift_steps_max, math.inf
+        steps = min(max(int(math.floor(
+            (t_carried - self.lift_delay_s) / self.lift_duration_s)) + 1, 1),
+            self.lift_steps_max)
+        lift_end = self.lift_delay_s + steps * self.lift_duration_s
+        return steps, max(0.0, lift_end - self.carry_delay_s,
+                          t_carried - self.carry_delay_s)
+
+    def object_timeline(self, p0, steps: int = 1,
+                        shift: float = 0.0) -> ObjectTimeline:
         """The contact phase's timeline from the pads' midpoint p0 at the
-        switch, on the clock of the time since the switch."""
+        switch, on the clock of the time since the switch: `steps` lift
+        steps, the carry `shift` s after `carry_delay_s` (`lift_plan`)."""
         return ObjectTimeline(
             start=np.asarray(p0, float), lift=self.lift,
             place_xy=tuple(self.place_xy), place_z=self.place_z,
             lift_start_s=self.lift_delay_s,
             lift_duration_s=self.lift_duration_s,
-            carry_start_s=self.carry_delay_s,
+            carry_start_s=self.carry_delay_s + shift,
             carry_duration_s=self.carry_duration_s,
-            lower_duration_s=self.lower_duration_s)
+            lower_duration_s=self.lower_duration_s, lift_steps=steps)
 
 
 def _nan(*shape):
@@ -186,6 +216,8 @@ class SupervisorState:
     # The last re-entry into contact and the pads' midpoint then (3,).
     t_reentry: float = math.nan
     p_reentry: np.ndarray = _nan(3)
+    # When the load was first measured carried in CONTACT (`lift_plan`).
+    t_carried: float = math.nan
 
 
 @dataclass(frozen=True, eq=False)
@@ -200,6 +232,7 @@ class SupervisorInputs:
     mean_relative: np.ndarray     # the estimator's gated window-mean pads -
     #                               grabs (NaN rows: no full window yet)
     planner_normals: np.ndarray   # the planner's desired pad +z
+    load_carried: bool = True     # the robots carry the box alone (measured)
 
 
 def tangential_offsets(mean_relative, normals) -> np.ndarray:
@@ -244,8 +277,10 @@ def step(state: SupervisorState, u: SupervisorInputs,
     """The phase transition at one tick (see the module doc)."""
     t = u.t
     if state.phase in (Phase.APPROACH, Phase.CLOSING) and u.mode:
-        return dataclasses.replace(state, phase=Phase.CONTACT, t_switch=t,
-                                   p0=np.asarray(u.pads).mean(axis=0))
+        return dataclasses.replace(
+            state, phase=Phase.CONTACT, t_switch=t,
+            p0=np.asarray(u.pads).mean(axis=0),
+            t_carried=t if u.load_carried else math.nan)
     if state.phase == Phase.APPROACH:
         return _approach(state, u, p)
     if state.phase == Phase.CONTACT:
@@ -253,11 +288,25 @@ def step(state: SupervisorState, u: SupervisorInputs,
     return state
 
 
+def carry_shift(state: SupervisorState, p: PhaseParams) -> float:
+    """How much later than `carry_delay_s` the carry starts, s
+    (`PhaseParams.lift_plan`; inf: the load is not carried yet)."""
+    return p.lift_plan(state.t_carried - state.t_switch)[1]
+
+
+def contact_timeline(state: SupervisorState,
+                     p: PhaseParams) -> ObjectTimeline:
+    """The object timeline of the contact phase in `state`."""
+    steps, shift = p.lift_plan(state.t_carried - state.t_switch)
+    return p.object_timeline(state.p0, steps, shift)
+
+
 def lowered(state: SupervisorState, t: float, p: PhaseParams) -> bool:
     """The object reference has reached the end of the lowering: on the
     timeline's clock, and, after a re-entry that came later, at the end of
     its blend."""
-    t_low = state.t_switch + p.release_delay_s - p.settle_s
+    t_low = (state.t_switch + carry_shift(state, p) + p.release_delay_s
+             - p.settle_s)
     if t < t_low - 1e-9:
         return False
     return (math.isnan(state.t_reentry) or state.t_reentry <= t_low
@@ -299,8 +348,10 @@ def _release(state: SupervisorState, u: SupervisorInputs):
 def _contact(state: SupervisorState, u: SupervisorInputs,
              p: PhaseParams) -> SupervisorState:
     """CONTACT: the timed release, the release on an exit once lowered,
-    and the safe exit (module doc)."""
+    and the safe exit (module doc); the load's carry gate."""
     t = u.t
+    if math.isnan(state.t_carried) and u.load_carried:
+        state = dataclasses.replace(state, t_carried=t)
     exited = not math.isnan(state.t_exit)
     if u.mode:
         if exited:
@@ -309,7 +360,8 @@ def _contact(state: SupervisorState, u: SupervisorInputs,
                 p_reentry=np.asarray(u.pads, float).reshape(2, 3).mean(0))
         blended = (math.isnan(state.t_reentry) or t >= state.t_reentry
                    + p.regrasp_blend_s + p.settle_s - 1e-9)
-        if t - state.t_switch >= p.release_delay_s - 1e-9 and blended:
+        if t - state.t_switch >= (p.release_delay_s + carry_shift(state, p)
+                                  - 1e-9) and blended:
             return _release(state, u)
         return state
     if not exited:
@@ -438,7 +490,7 @@ def object_reference(state: SupervisorState, t: float, pads,
         return np.array([(a[0] + a[3]) * 0.5, (a[1] + a[4]) * 0.5,
                          (a[2] + a[5]) * 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     if timeline is None:
-        timeline = p.object_timeline(state.p0)
+        timeline = contact_timeline(state, p)
     if plain_timeline(state):
         return np.array(object_state(timeline, t - state.t_switch))
     pos, vel, acc = object_trajectory(timeline, t - state.t_switch)

@@ -4,7 +4,8 @@
       on tau clipped to [0, 1] (Flash & Hogan, 1985): rest to rest;
   ObjectTimeline: the one desired object timeline of the contact phase
       (eq. 26's x_d): hold at `start`, lift by `lift` (m) at `lift_start_s`
-      over `lift_duration_s`, carry at `carry_start_s` over
+      over `lift_duration_s` (`lift_steps` such steps back to back, each
+      rest to rest: the hand-over's lift until the load is carried), carry at `carry_start_s` over
       `carry_duration_s` to above `place_xy` at the lifted height, then
       lower over `lower_duration_s` to `place_z`, and stay.  Times in s on
       the caller's clock (the hold job: the simulation's; the hand-over:
@@ -49,11 +50,12 @@ class ObjectTimeline:
     carry_start_s: float
     carry_duration_s: float
     lower_duration_s: float
+    lift_steps: int = 1
 
     def waypoints(self):
         """(start, lifted, above the target, placed), each (3,)."""
         start = np.asarray(self.start, float)
-        lifted = start + [0.0, 0.0, self.lift]
+        lifted = start + [0.0, 0.0, self.lift * self.lift_steps]
         above = np.array([self.place_xy[0], self.place_xy[1], lifted[2]])
         placed = np.array([self.place_xy[0], self.place_xy[1], self.place_z])
         return start, lifted, above, placed
@@ -68,9 +70,15 @@ class ObjectTimeline:
         return self.lower_start_s + self.lower_duration_s
 
     def segments(self):
-        """((start time, duration, from, to), ...) of the three moves."""
+        """((start time, duration, from, to), ...) of the moves: the lift
+        steps, the carry, the lowering."""
         start, lifted, above, placed = self.waypoints()
-        return ((self.lift_start_s, self.lift_duration_s, start, lifted),
+        step = np.array([0.0, 0.0, self.lift])
+        lifts = tuple((self.lift_start_s + k * self.lift_duration_s,
+                       self.lift_duration_s, start + k * step,
+                       start + (k + 1) * step)
+                      for k in range(self.lift_steps))
+        return lifts + (
                 (self.carry_start_s, self.carry_duration_s, lifted, above),
                 (self.lower_start_s, self.lower_duration_s, above, placed))
 
@@ -91,7 +99,8 @@ class ObjectTimeline:
         held from 0 and until t_end."""
         start, lifted, above, placed = self.waypoints()
         t_lift = self.lift_start_s
-        breaks = [0.0, t_lift, t_lift + self.lift_duration_s,
+        breaks = [0.0, t_lift,
+                  t_lift + self.lift_steps * self.lift_duration_s,
                   self.carry_start_s, self.lower_start_s, self.end_s, t_end]
         samples = np.column_stack([start, start, lifted, lifted, above,
                                    placed, placed])

@@ -167,12 +167,22 @@ grasp:
   load_observer_gain: 100.0
   load_friction_margin: 0.6
   load_ramp_down_s: 0.5
+  # The box's weight and friction are unknown (docs/paper_reading.md,
+  # "A box of unknown weight"): the controller starts from these priors
+  # and measures the load it carries (drake_handover/carried_load.py).
+  object_mass: 1.5
+  friction: 1.0
+  estimate_mass: true
+  mass_time_constant_s: 0.1
+  release_stiffness: 300.0
 handover:
   close_tolerance_m: 0.01
   close_dwell_s: 0.1
   close_duration_s: 0.8
   squeeze_m: 0.003
   lift_m: 0.02
+  # The lift goes on, 2 cm a step, until the person has let go (measured).
+  lift_max_m: 0.06
   close_max_speed: 0.15
   carry_delay_s: 1.5
   carry_duration_s: 1.5

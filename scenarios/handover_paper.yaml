@@ -121,12 +121,20 @@ grasp:
   load_observer_gain: 100.0
   load_friction_margin: 0.6
   load_ramp_down_s: 0.5
+  # Unknown weight and friction: priors, then the measured load
+  # (as scenarios/handover.yaml).
+  object_mass: 1.5
+  friction: 1.0
+  estimate_mass: true
+  mass_time_constant_s: 0.1
+  release_stiffness: 300.0
 handover:
   close_tolerance_m: 0.01
   close_dwell_s: 0.1
   close_duration_s: 0.8
   squeeze_m: 0.003
   lift_m: 0.02
+  lift_max_m: 0.06
   close_max_speed: 0.15
   carry_delay_s: 1.5
   carry_duration_s: 1.5

@@ -454,3 +454,42 @@ def test_the_float_gate_norms_match_numpys():
             phases.tangential_offsets(m, n), axis=1), rtol=1e-14, atol=0)
     nan = np.full((2, 3), np.nan)
     assert all(math.isnan(v) for v in phases.tangential_norms(nan, n))
+
+
+def test_the_lift_goes_on_in_steps_until_the_load_is_carried():
+    g = dataclasses.replace(P, carry_gate=True, lift_steps_max=3)
+    # Not carried yet: every step, and no carry.
+    assert g.lift_plan(math.nan) == (3, math.inf)
+    # Carried during the first step (0.1-0.3 s): one step, on time.
+    assert g.lift_plan(0.25) == (1, 0.0)
+    # During the second (0.3-0.5): it is finished, the carry on time.
+    assert g.lift_plan(0.35) == (2, 0.0)
+    # During the third (0.5-0.7): the carry waits for its end.
+    assert g.lift_plan(0.6) == (3, pytest.approx(0.2))
+    # After the last step: the carry starts when carried.
+    assert g.lift_plan(1.1) == (3, pytest.approx(0.6))
+    # Without the gate: one step, the carry on its clock.
+    assert P.lift_plan(math.nan) == (1, 0.0)
+    s = SupervisorState(phase=Phase.CONTACT, t_switch=1.0,
+                        p0=PADS.mean(axis=0))
+    mid = PADS.mean(axis=0)
+    # Never carried: the lift tops out at 3 steps, nothing is carried,
+    # lowered or released.
+    x = phases.object_reference(s, 9.0, PADS, g)
+    assert_allclose(x[:3], mid + [0, 0, 0.06], atol=1e-15)
+    s9 = phases.step(s, dataclasses.replace(_inputs(9.0, mode=True),
+                                            load_carried=False), g)
+    assert s9.phase == Phase.CONTACT and math.isnan(s9.t_carried)
+    assert not phases.lowered(s9, 9.0, g)
+    # Carried at 1.6 s (the third step): lifted 6 cm, the carry 0.2 s late,
+    # the release 0.2 s late.
+    c = phases.step(s, _inputs(1.6, mode=True), g)
+    assert c.t_carried == 1.6
+    assert phases.carry_shift(c, g) == pytest.approx(0.2)
+    assert_allclose(phases.object_reference(c, 1.7, PADS, g)[:3],
+                    mid + [0, 0, 0.06], atol=1e-15)
+    t_due = 1.0 + 0.2 + g.release_delay_s
+    assert phases.step(c, _inputs(t_due - 0.01, mode=True),
+                       g).phase == Phase.CONTACT
+    assert phases.step(c, _inputs(t_due, mode=True),
+                       g).phase == Phase.RETREAT

@@ -10,6 +10,13 @@ observer on u1's torque and the encoders) feeds the controller's
 `observed_pad_wrenches` (grip_load.py); it reads the controller's
 ArmModel (the arms' M, C v, g and J at the state, computed once a tick).
 
+With `grasp.estimate_mass` too, a CarriedLoadEstimator on that
+observer's wrenches and the desired object state feeds the controller's
+`object_mass` (carried_load.py: the measured mass from the switch, the
+prior `grasp.object_mass` before; the box's height from the world's
+`pad_positions`, the encoders' FK); its `load_carried` output is left for
+the caller (the hand-over's supervisor: the lift until carried).
+
 The controller's `contact_mode` input (and, armed, its `armed` input: the
 supervisor's phase) are left for the caller to connect.
 
@@ -23,8 +30,11 @@ from typing import Optional
 
 from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
 
+from drake_handover import carried_load
 from drake_handover.phases import Phase
 from drake_handover.scenario import Scenario
+from drake_handover.systems.carried_load_estimator import (
+    CarriedLoadEstimator, CarriedLoadParams)
 from drake_handover.systems.pad_wrench_observer import PadWrenchObserver
 from drake_handover.systems.projected_inverse_dynamics import (
     ProjectedInverseDynamics, controller_params)
@@ -49,6 +59,10 @@ class ContactChain:
     armed: Optional[InputPort] = None
     # The grip-load coupling's observer, when on (else None).
     observer: Optional[PadWrenchObserver] = None
+    # The carried-load estimator, with grasp.estimate_mass (else None).
+    load_estimator: Optional[CarriedLoadEstimator] = None
+    # Its load_carried output (1), for the supervisor (else None).
+    load_carried: Optional[OutputPort] = None
 
 
 def add_contact_chain(builder: DiagramBuilder, world, scenario: Scenario,
@@ -66,7 +80,8 @@ def add_contact_chain(builder: DiagramBuilder, world, scenario: Scenario,
         "projected_inverse_dynamics",
         ProjectedInverseDynamics(
             arms.plant, arms.pads, params, armed_input=armed,
-            armed_values=(Phase.CLOSING, Phase.CONTACT) if armed else None))
+            armed_values=(Phase.CLOSING, Phase.CONTACT) if armed else None,
+            mass_input=scenario.grasp.estimate_mass))
     builder.Connect(world.robot_state,
                     controller.GetInputPort("robot_state"))
     builder.Connect(desired_object_state,
@@ -87,6 +102,20 @@ def add_contact_chain(builder: DiagramBuilder, world, scenario: Scenario,
                         observer.GetInputPort("controller_status"))
         builder.Connect(observer.GetOutputPort("pad_wrenches"),
                         controller.GetInputPort("observed_pad_wrenches"))
+    estimator = None
+    if scenario.grasp.estimate_mass:
+        estimator = builder.AddNamedSystem(
+            "carried_load_estimator",
+            CarriedLoadEstimator(carried_load_params(scenario, params,
+                                                     period)))
+        builder.Connect(observer.GetOutputPort("pad_wrenches"),
+                        estimator.GetInputPort("observed_pad_wrenches"))
+        builder.Connect(desired_object_state,
+                        estimator.GetInputPort("desired_object_state"))
+        builder.Connect(world.ports["pad_positions"],
+                        estimator.GetInputPort("pad_positions"))
+        builder.Connect(estimator.GetOutputPort("object_mass"),
+                        controller.GetInputPort("object_mass"))
     return ContactChain(
         controller=controller,
         actuation=controller.GetOutputPort("actuation"),
@@ -94,4 +123,21 @@ def add_contact_chain(builder: DiagramBuilder, world, scenario: Scenario,
         predicted_wrenches=controller.GetOutputPort("predicted_wrenches"),
         contact_mode=controller.GetInputPort("contact_mode"),
         armed=controller.GetInputPort("armed") if armed else None,
-        observer=observer)
+        observer=observer, load_estimator=estimator,
+        load_carried=(None if estimator is None
+                      else estimator.GetOutputPort("load_carried")))
+
+
+def carried_load_params(scenario: Scenario, params,
+                        period: float) -> CarriedLoadParams:
+    """The estimator's numbers: the prior (the controller's object mass),
+    grasp.mass_time_constant_s and release_stiffness, and m_hat's clip at
+    the most the QP's squeeze holds by friction (2 mu f_max / g at the
+    model's margin; `carried_load.payload_capacity`'s grasp bound)."""
+    g = scenario.grasp
+    mu = params.pad_limits[0].mu
+    return CarriedLoadParams(
+        prior_mass=params.object_mass,
+        time_constant_s=g.mass_time_constant_s,
+        max_mass=2.0 * mu * g.max_normal_force / carried_load.G,
+        free_stiffness=g.release_stiffness, period=period)

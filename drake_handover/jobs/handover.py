@@ -78,7 +78,19 @@ def phase_params(scenario: Scenario, z_rest: float) -> PhaseParams:
         regrasp_tangential=h.regrasp_tangential_m,
         regrasp_blend_s=h.regrasp_blend_s,
         regrasp_squeeze=h.regrasp_squeeze_m,
-        regrasp_close_s=h.regrasp_close_s)
+        regrasp_close_s=h.regrasp_close_s,
+        carry_gate=scenario.grasp.estimate_mass,
+        lift_steps_max=lift_steps_max(scenario))
+
+
+def lift_steps_max(scenario: Scenario) -> int:
+    """The lift's steps at most: handover.lift_max_m over lift_m with
+    grasp.estimate_mass (the lift until the load is carried), else 1."""
+    h = scenario.handover
+    if (not scenario.grasp.estimate_mass or h.lift_max_m is None
+            or h.lift_m <= 0.0):
+        return 1
+    return max(1, int(math.floor(h.lift_max_m / h.lift_m + 1e-9)))
 
 
 @dataclass
@@ -142,12 +154,18 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
                     switching.decision_input)
     builder.Connect(switching.mode, contact.contact_mode)
     builder.Connect(supervisor.GetOutputPort("phase"), contact.armed)
+    if contact.load_carried is not None:
+        builder.Connect(contact.load_carried,
+                        supervisor.GetInputPort("load_carried"))
     builder.Connect(switching.mode, supervisor.GetInputPort("mode"))
     builder.Connect(switching.mode, free.ik.GetInputPort("hold"))
     builder.Connect(switching.control, world.robot_actuation)
 
     # Ground truth and logs.
+    measured = ({} if contact.load_estimator is None else {
+        "carried_load": contact.load_estimator.GetOutputPort("estimate")})
     truth = add_ground_truth(builder, world, scenario.handover.log_period_s, {
+        **measured,
         "probability": switching.outputs["probability"],
         "measured_distance": switching.outputs["measured_distance"],
         "mode": switching.mode,
@@ -210,6 +228,7 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
                                slack=p.period)
     t_reentry = parts.supervisor.reentry_time(sup_ctx)
     t_place_end = (None if t_switch is None else t_switch + p.carry_delay_s
+                   + parts.supervisor.carry_shift(sup_ctx)
                    + p.carry_duration_s + p.lower_duration_s)
     if t_place_end is not None and not math.isnan(t_reentry):
         # A re-grasp blends back into the timeline (phases module doc).
@@ -260,6 +279,7 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
         "false_exit_details": false_out,
         "box_final_xyz": final.tolist(),
         "qp_saturated_steps": int(qp[2]),
+        **carried_load_metrics(parts, sup_ctx, data),
         "delta_m": float(sc.confidence.delta),
         "window": int(sc.confidence.window),
         "sim_time_s": float(sim_s),
@@ -274,6 +294,22 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
               "t_switch": t_switch, "t_touch": t_touch,
               "t_release": t_release}
     return metrics, series
+
+
+def carried_load_metrics(parts: HandoverParts, sup_ctx, data) -> dict:
+    """With grasp.estimate_mass: the mass the controller measured and held
+    for the carry (kg, the last sample with the load carried; None if
+    never) and when the supervisor saw the load carried (s, None if
+    never); else {}."""
+    if "carried_load" not in data:
+        return {}
+    est = data["carried_load"]
+    held = np.flatnonzero(est[4] > 0.5)
+    t_carried = parts.supervisor.carried_time(sup_ctx)
+    return {"measured_mass_kg": (float(est[0, held[-1]]) if held.size
+                                 else None),
+            "load_carried_time_s": (None if math.isnan(t_carried)
+                                    else t_carried)}
 
 
 # ---------------------------------------------------------------------------

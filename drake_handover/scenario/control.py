@@ -9,6 +9,7 @@ import typing
 from dataclasses import dataclass
 
 from drake_handover.scenario.fields import spec
+from drake_handover.errors import fail
 
 GAMMAS = ("exp", "rational", "tanh", "saturating", "constant")
 
@@ -134,6 +135,22 @@ class GraspConfig:
     load_friction_margin: float = spec(0.6, gt=0, le=1)
     # Ramp-down time of the load case after the load goes away (grip_load eq. (4)), s (> 0).
     load_ramp_down_s: float = spec(0.5, gt=0)
+    # Measure the carried mass (carried_load.py, added; needs grip_load_coupling): from
+    # the switch, object_mass is only the prior; the law's object mass is the observer's
+    # vertical pad load over g, low-passed, until it has converged after the person let go.
+    estimate_mass: bool = False
+    # Time constant tau_m of that low-pass (carried_load eq. (2)), s (> 0).
+    mass_time_constant_s: float = spec(0.1, gt=0)
+    # The person has let go when lifting the box raises the measured load by less than
+    # this per metre of lift (carried_load eq. (3); a hand's grip is ~2000), N/m (> 0).
+    release_stiffness: float = spec(300.0, gt=0)
+
+    def constraints(self, path: str) -> None:
+        # The measured mass is the grip-load observer's load.
+        if self.estimate_mass and not self.grip_load_coupling:
+            fail(f"{path}.estimate_mass", self.estimate_mass,
+                 f"false unless {path}.grip_load_coupling is true (the "
+                 "carried mass is that observer's load)")
 
 
 @dataclass
@@ -233,6 +250,9 @@ class HandoverConfig:
     lift_delay_s: float = spec(0.2, ge=0)
     # ... and lasts this long, s (> 0).
     lift_duration_s: float = spec(0.5, gt=0)
+    # With grasp.estimate_mass the lift goes on in steps of lift_m until the person has
+    # let go (measured), up to this height in all, m (>= lift_m; null: one step).
+    lift_max_m: typing.Optional[float] = spec(None, ge="lift_m")
     # The carry to the place target starts this long after the switch, s
     # (> lift_delay_s + lift_duration_s; leave time for the release and pushes).
     carry_delay_s: float = spec(2.0, gt=("lift_delay_s", "lift_duration_s"))

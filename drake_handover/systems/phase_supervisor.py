@@ -13,6 +13,10 @@ Inputs
   mean_relative (6)         the estimator's window-mean pads - grab points
   mode (1)                  the selector's mode (0 free, 1 contact)
   decision (1)              the estimator's output the selector decides on
+  load_carried (1)          optional: the robots carry the box alone (> 0.5;
+                            CarriedLoadEstimator's), the gate of the lift
+                            steps and the carry (`PhaseParams.lift_plan`);
+                            unconnected: always carried
 Outputs
   desired_pad_positions (6), desired_pad_velocities (6),
   desired_pad_normals (6)   -> CentralizedIk (`phases.pad_references`)
@@ -24,7 +28,8 @@ Outputs
   planner_enabled (1)       1 while the planner is read (approach and
                             closing), else 0 -> the planner's `enabled`
 Discrete state: one vector (NaN until set) of phase, t_near, t_slow,
-  t_close, t_switch, t_release, t_exit, t_reclose, t_reentry (s), p0 (3, m),
+  t_close, t_switch, t_release, t_exit, t_reclose, t_reentry, t_carried
+  (s), p0 (3, m),
   p_reentry (3, m), pads_release, normals_release, pads_exit, normals_exit
   (6 each, m), reclose_depth (2, m) -- the fields of
   `phases.SupervisorState` (the safe exit: its module doc).  It is unpacked
@@ -57,7 +62,7 @@ from drake_handover.phases import (Phase, PhaseParams,  # noqa: F401
 from drake_handover.trajectories import object_state
 
 _TIMES = ("t_near", "t_slow", "t_close", "t_switch", "t_release", "t_exit",
-          "t_reclose", "t_reentry")
+          "t_reclose", "t_reentry", "t_carried")
 # The vector fields of SupervisorState and their shapes.
 _VECTORS = {"p0": (3,), "p_reentry": (3,), "pads_release": (2, 3),
             "normals_release": (2, 3), "pads_exit": (2, 3),
@@ -107,6 +112,9 @@ class _LazyInputs:
         sup, c = self._sup, self._context
         if name == "mode":
             value = sup._mode.Eval(c)[0] > 0.5
+        elif name == "load_carried":
+            port = sup._load_carried
+            value = (not port.HasValue(c)) or port.Eval(c)[0] > 0.5
         elif name == "object_velocity":
             value = np.asarray(sup._object.Eval(c))[3:]
         else:
@@ -132,6 +140,7 @@ class PhaseSupervisor(LeafSystem):
         self._mean_rel = v6("mean_relative")
         self._mode = self.DeclareVectorInputPort("mode", 1)
         self._decision = self.DeclareVectorInputPort("decision", 1)
+        self._load_carried = self.DeclareVectorInputPort("load_carried", 1)
         # SupervisorInputs' (2, 3) fields -> their ports.
         self._row_inputs = {
             "pads": self._pads, "pad_normals": self._normals,
@@ -203,7 +212,7 @@ class PhaseSupervisor(LeafSystem):
         if self._memo is None or self._memo[0] != key:
             s = _unpack(x)
             timeline = (None if np.isnan(s.p0[0])
-                        else self._p.object_timeline(s.p0))
+                        else phases.contact_timeline(s, self._p))
             self._memo = (key, (s, timeline, phases.plain_timeline(s)))
         value.set_value(self._memo[1])
 
@@ -282,6 +291,15 @@ class PhaseSupervisor(LeafSystem):
     def release_time(self, context) -> float:
         """The time of the commanded release (NaN if none)."""
         return self._time(context, "t_release")
+
+    def carry_shift(self, context) -> float:
+        """How much later than carry_delay_s the carry starts, s (inf:
+        the load is not measured carried yet; `phases.carry_shift`)."""
+        return phases.carry_shift(self.state(context), self._p)
+
+    def carried_time(self, context) -> float:
+        """When the load was first measured carried (NaN if not)."""
+        return self._time(context, "t_carried")
 
     def reentry_time(self, context) -> float:
         """The time of the last re-entry into contact (NaN if none)."""

@@ -71,6 +71,11 @@ Ports
                                  wrenches on the box, world [m; f] per pad
                                  (NaN or unconnected: none), e.g.
                                  PadWrenchObserver's
+    object_mass             (1)  only with mass_input=True, optional: the
+                                 object mass the law uses, kg (the
+                                 measured one, CarriedLoadEstimator's;
+                                 unconnected: params.object_mass); the
+                                 object inertia scales with it
   outputs
     actuation               (14) [tau_l, tau_r], clipped at the effort limits
     predicted_wrenches      (12) per pad, the wrench the pad exerts on the
@@ -175,11 +180,13 @@ class ProjectedInverseDynamics(LeafSystem):
       effort_limits: 14 clip limits; None takes the actuators' limits.
       armed_input: declare the input `armed` (see the module doc).
       armed_values: the `armed` values that arm it (None: any > 0.5).
+      mass_input: declare the input `object_mass` (see Ports).
     """
 
     def __init__(self, plant: MultibodyPlant, pad_frames: tuple,
                  params: ControllerParams, effort_limits=None,
-                 armed_input: bool = False, armed_values=None):
+                 armed_input: bool = False, armed_values=None,
+                 mass_input: bool = False):
         super().__init__()
         if not plant.is_finalized():
             raise ValueError("ProjectedInverseDynamics: the plant must be "
@@ -217,6 +224,8 @@ class ProjectedInverseDynamics(LeafSystem):
         self._load_in = (None if params.load_limits is None else
                          self.DeclareVectorInputPort("observed_pad_wrenches",
                                                      12))
+        self._mass_in = (self.DeclareVectorInputPort("object_mass", 1)
+                         if mass_input else None)
         self._armed_values = (None if armed_values is None else
                               tuple(float(a) for a in np.ravel(armed_values)))
         # Solve the QP when at least this long (s) after the last solve.
@@ -272,12 +281,13 @@ class ProjectedInverseDynamics(LeafSystem):
 
     def compute(self, x: np.ndarray, xd: np.ndarray, R_LO: np.ndarray,
                 R_RO: np.ndarray, q_ref: np.ndarray, solve_qp: bool = True,
-                load=None):
+                load=None, mass: float | None = None):
         """One step of the law on plain vectors (R_LO, R_RO: 9, row-major;
         q_ref: n, latched at activation).  `solve_qp` False holds the QP's
         last u1c.  `load` (with load_limits): (F_observed, F_f, d_hat), 12
         each, F_f and d_hat updated in place (grip_load eqs. (1), (4)).
-        Returns (tau unclipped, QpSolution, pose error (6))."""
+        `mass`: the object mass, kg (None: params.object_mass; the
+        inertia scales with it).  Returns (tau unclipped, QpSolution, pose error (6))."""
         n, p = self._n, self._params
         q, v = x[:n], x[n:]
         terms = self._arm_model.terms(x)
@@ -301,10 +311,14 @@ class ProjectedInverseDynamics(LeafSystem):
         # N^T H), and without N^T H the two elbows would sag:
         # tau_0 = H_aug - (k (q - q_ref) + d v).
         posture = p.null_stiffness * (q - q_ref) + p.null_damping * v
+        inertia = R_WO.dot(p.object_inertia).dot(R_WO.T)
+        if mass is None or mass == p.object_mass:
+            mass = p.object_mass
+        else:
+            inertia *= mass / p.object_mass
         law = contact_law(
-            terms.M, terms.H, terms.J_blk, terms.Jdot_v, r,
-            R_WO.dot(p.object_inertia).dot(R_WO.T),
-            p.object_mass, v, posture, xd[3:6], xd[6:9], x_err, self._K,
+            terms.M, terms.H, terms.J_blk, terms.Jdot_v, r, inertia,
+            mass, v, posture, xd[3:6], xd[6:9], x_err, self._K,
             self._D, self._d_int)
         model = law.model
         finite_obs = False
@@ -405,8 +419,11 @@ class ProjectedInverseDynamics(LeafSystem):
                      if self._load_in.HasValue(context) else _NO_LOAD)
             load = (F_obs, new_mem[self._at_filter],
                     new_mem[self._at_envelope])
+        mass = (float(self._mass_in.Eval(context)[0])
+                if self._mass_in is not None
+                and self._mass_in.HasValue(context) else None)
         tau, sol, x_err = self.compute(x, xd, R_LO, R_RO, q_ref, solve_qp,
-                                       load)
+                                       load, mass)
         u = tau if self._B_is_identity else self._B_T @ tau
         if not _finite(u):
             u = self._value(context, self._tau_state)
