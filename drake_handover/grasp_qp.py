@@ -203,8 +203,10 @@ class GraspQP:
         self._ub_offset = np.zeros(m)
         self._lb = np.full(m, -np.inf)
         r0 = 0
+        self._f_min_rows = []
         for i, (rows, lim) in enumerate(zip(self._rows, self.limits)):
             self._rows_all[r0:r0 + rows.shape[0], 6 * i:6 * i + 6] = rows
+            self._f_min_rows.append(r0)
             self._ub_offset[r0] = -lim.f_min
             self._ub_offset[r0 + 1] = (lim.f_max if math.isfinite(lim.f_max)
                                        else 1e9)
@@ -270,6 +272,12 @@ class GraspQP:
         return QpSolution(u1c=self._last.copy(), success=True,
                           wrenches_local=grasp.to_pad_frames(F_last, R_WC),
                           solve_time_s=0.0)
+
+    def set_min_normal_force(self, f_min: float) -> None:
+        """Every pad's f_min of the model case from now on, N (the
+        constructor's PadLimits' otherwise; at most each pad's f_max)."""
+        for r0, lim in zip(self._f_min_rows, self.limits):
+            self._ub_offset[r0] = -min(max(f_min, lim.f_min), lim.f_max)
 
     def solve(self, P: np.ndarray, model: grasp.WrenchModel, R_WC: list,
               basis: np.ndarray | None = None,

@@ -128,6 +128,7 @@ grasp:
   estimate_mass: true
   mass_time_constant_s: 0.1
   release_stiffness: 300.0
+  friction_floor: 0.4
 handover:
   close_tolerance_m: 0.01
   close_dwell_s: 0.1

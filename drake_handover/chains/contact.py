@@ -28,11 +28,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Optional
 
+import math
+
+import numpy as np
+
+from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
 
 from drake_handover import carried_load
 from drake_handover.phases import Phase
-from drake_handover.scenario import Scenario
+from drake_handover.scenario import Scenario, ScenarioError
+from drake_handover.systems.impedance import plant_effort_limits
 from drake_handover.systems.carried_load_estimator import (
     CarriedLoadEstimator, CarriedLoadParams)
 from drake_handover.systems.pad_wrench_observer import PadWrenchObserver
@@ -141,3 +147,49 @@ def carried_load_params(scenario: Scenario, params,
         time_constant_s=g.mass_time_constant_s,
         max_mass=2.0 * mu * g.max_normal_force / carried_load.G,
         free_stiffness=g.release_stiffness, period=period)
+
+
+def carry_capacity(arms, scenario: Scenario, q) -> tuple[float, float]:
+    """The most the two arms carry, kg (`carried_load.payload_capacity`),
+    as (the torque limits' bound, the squeeze's bound):
+    at posture q (14, e.g. the hand-over posture) within the actuators'
+    effort limits of the arms' model, the pads sharing the weight and
+    squeezing it at the QP's friction grasp.friction_margin x mu (mu:
+    grasp.friction, else the world's pad/box combination), each pad at most
+    grasp.max_normal_force."""
+    plant = arms.plant
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, np.asarray(q, float))
+    jacobians, normals = [], []
+    for frame in arms.pads:
+        jacobians.append(plant.CalcJacobianTranslationalVelocity(
+            context, JacobianWrtVariable.kV, frame, np.zeros(3),
+            plant.world_frame(), plant.world_frame()))
+        normals.append(frame.CalcPoseInWorld(context).rotation().matrix()[
+            :, 2])
+    g = scenario.grasp
+    # The QP's friction (margin x mu), as the controller's pad limits.
+    mu = controller_params(g, scenario.world).pad_limits[0].mu
+    torque = carried_load.payload_capacity(
+        plant.CalcGravityGeneralizedForces(context), jacobians, normals,
+        plant_effort_limits(plant), mu, math.inf)
+    return torque, 2.0 * mu * g.max_normal_force / carried_load.G
+
+
+def check_carry_capacity(arms, scenario: Scenario, q) -> float:
+    """Raise ScenarioError when world.box_mass or grasp.object_mass exceeds
+    `carry_capacity` at q; returns the capacity, kg."""
+    torque, squeeze = carry_capacity(arms, scenario, q)
+    cap = min(torque, squeeze)
+    mu = controller_params(scenario.grasp, scenario.world).pad_limits[0].mu
+    for path, mass in (("world.box_mass", scenario.world.box_mass),
+                       ("grasp.object_mass", scenario.grasp.object_mass)):
+        if mass is not None and mass > cap:
+            raise ScenarioError(
+                f"{path} = {mass:g} is not allowed; allowed: in (0, "
+                f"{cap:.2f}] kg, what the two arms carry at the hand-over "
+                f"posture (their joint torque limits: {torque:.2f} kg; the "
+                f"squeeze at grasp.max_normal_force = "
+                f"{scenario.grasp.max_normal_force:g} N with the QP's "
+                f"friction {mu:g}: {squeeze:.2f} kg)")
+    return cap

@@ -39,10 +39,11 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_handover import ground_truth as gt
-from drake_handover.chains.contact import add_contact_chain
+from drake_handover.chains.contact import (add_contact_chain,
+                                           check_carry_capacity)
 from drake_handover.chains.free_space import add_free_space_chain
 from drake_handover.chains.ground_truth import add_ground_truth
-from drake_handover.chains.numerics import rest_height
+from drake_handover.chains.numerics import handover_posture, rest_height
 from drake_handover.chains.switching import (add_switching,
                                              mocap_relative_noise_std)
 from drake_handover.chains.world import World, add_world, make_local_meshcat
@@ -130,6 +131,9 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
     free = add_free_space_chain(builder, world, scenario,
                                 phase_params=phase_params(scenario, z_rest))
     supervisor = free.supervisor
+    # A box beyond what the arms carry is refused before simulating.
+    check_carry_capacity(world.arms, scenario, handover_posture(
+        free.ik, scenario, world.arms.q0))
     # u1: projected inverse dynamics, on when the selector says so.
     contact = add_contact_chain(
         builder, world, scenario,

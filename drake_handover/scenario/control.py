@@ -144,6 +144,10 @@ class GraspConfig:
     # The person has let go when lifting the box raises the measured load by less than
     # this per metre of lift (carried_load eq. (3); a hand's grip is ~2000), N/m (> 0).
     release_stiffness: float = spec(300.0, gt=0)
+    # The least friction the box may have (> 0; null: the cones' mu alone): each pad
+    # squeezes at least the (measured) weight over 2 friction_margin friction_floor,
+    # capped at 0.9 max_normal_force (docs/paper_reading.md, "A box of unknown weight").
+    friction_floor: typing.Optional[float] = spec(None, gt=0)
 
     def constraints(self, path: str) -> None:
         # The measured mass is the grip-load observer's load.

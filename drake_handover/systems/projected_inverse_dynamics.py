@@ -18,6 +18,10 @@ per-step law fused in `contact_law.contact_law`:
     `qp_period` (rounded up to whole periods; between solves the last u1c is
     held, and (25) projects it with each step's I - P; the predicted
     wrenches are the model's at that held u1c);
+  * with `friction_floor` (an unknown friction): each pad's f_min of the
+    QP is the squeeze that holds the object's weight (its mass: the
+    measured one with `object_mass` connected) at that friction, capped at
+    `floor_cap` f_max;
   * with `load_limits` (grip-load coupling, grip_load.py): the unmodelled
     pad wrenches d = F_obs - F_f of grip_load eq. (2), the observed ones
     (input `observed_pad_wrenches`, the momentum observer's) minus the
@@ -155,6 +159,11 @@ class ControllerParams:
     load_limits: list | None = None
     load_observer_gain: float = 100.0
     load_ramp_down_s: float = 0.5
+    # The squeeze for an unknown friction (None: off): every pad's f_min is
+    # at least m g / (2 friction_floor), m the object mass in use (the
+    # measured one with mass_input), capped at floor_cap x f_max; N/N.
+    friction_floor: float | None = None
+    floor_cap: float = 0.9
 
 
 #: `observed_pad_wrenches` unconnected: no observation (the model's case).
@@ -331,6 +340,10 @@ class ProjectedInverseDynamics(LeafSystem):
                 d_hat, grip_load.unmodelled_wrenches(F_obs, F_f), p.period,
                 p.load_ramp_down_s)
         if solve_qp:
+            if p.friction_floor is not None:
+                self._qp.set_min_normal_force(
+                    min(mass * 9.81 / (2.0 * p.friction_floor),
+                        p.floor_cap * p.pad_limits[0].f_max))
             sol = self._qp.solve(law.P, model, R_WC, law.basis,
                                  load_offset=None if load is None else d_hat)
             F_pred = model(sol.u1c) if finite_obs else None
@@ -485,4 +498,6 @@ def controller_params(grasp_config, world_config, period: float = 0.001,
         period=period, qp_period=g.qp_period_s,
         start_time=start_time, load_limits=load,
         load_observer_gain=g.load_observer_gain,
-        load_ramp_down_s=g.load_ramp_down_s)
+        load_ramp_down_s=g.load_ramp_down_s,
+        friction_floor=(None if g.friction_floor is None
+                        else g.friction_margin * g.friction_floor))
