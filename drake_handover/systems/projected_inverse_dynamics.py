@@ -479,8 +479,14 @@ def controller_params(grasp_config, world_config, period: float = 0.001,
                           gamma=g.torsion_coefficient,
                           dx=g.cop_limits[0], dy=g.cop_limits[1],
                           f_min=g.min_normal_force, f_max=g.max_normal_force)
+    # An unknown friction (grasp.friction_floor): the load case's torsion
+    # limit is the floor's (torsional friction scales with mu; soft, so it
+    # raises the squeeze instead of failing a solve).
+    gamma_load = (g.torsion_coefficient if g.friction_floor is None else
+                  g.torsion_coefficient * min(1.0, g.friction_floor / mu))
     load = (None if not g.grip_load_coupling else
-            [dataclasses.replace(lim, mu=g.load_friction_margin * mu)] * 2)
+            [dataclasses.replace(lim, mu=g.load_friction_margin * mu,
+                                 gamma=gamma_load)] * 2)
     mass = (world_config.box_mass if g.object_mass is None
             else g.object_mass)
     return ControllerParams(
