@@ -387,3 +387,37 @@ def test_a_forced_false_exit_mid_carry_re_grasps_and_places_the_box():
     assert m["last_reentry_time_s"] < 5.9
     assert m["dropped"] is False and m["slip_m"] < 0.015
     assert m["success"] is True, m
+
+
+# ---------------------------------------------------------------------------
+# A box of unknown weight (issue 20, item 3).
+# ---------------------------------------------------------------------------
+
+def test_a_box_three_times_the_prior_is_lifted_let_go_and_placed(tmp_path):
+    # The controller is told 1.5 kg (grasp.object_mass); the box weighs
+    # 4.5 kg.  With the prior alone the person never let go.
+    rc = cli.main(["run", HANDOVER, "--out", str(tmp_path), "--quiet",
+                   "--seed", "777", "--scenario_text",
+                   "{world: {box_mass: 4.5}, grasp: {object_mass: 1.5}, "
+                   + QUICK[1:]])
+    assert rc == 0
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    assert m["success"] is True, m
+    assert m["false_transitions"] == 0 and m["dropped"] is False
+    # The person let go after the switch, the load was measured carried
+    # after that, and the robots released the box after placing it.
+    assert m["switch_time_s"] < m["person_release_time_s"] \
+        < m["load_carried_time_s"] < m["robot_release_time_s"]
+    assert m["measured_mass_kg"] == pytest.approx(4.5, rel=0.05)
+    assert m["place_error_m"] < 0.02
+
+
+def test_a_box_beyond_the_arms_capacity_is_refused_before_simulating(
+        tmp_path, capsys):
+    rc = cli.main(["run", HANDOVER, "--out", str(tmp_path), "--quiet",
+                   "--scenario_text", "{world: {box_mass: 12.0}}"])
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    assert "world.box_mass" in err[0] and "kg" in err[0]
+    assert "allowed: in (0, 9.17] kg" in err[0]

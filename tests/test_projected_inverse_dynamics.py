@@ -201,3 +201,45 @@ def test_armed_values_gate_the_idle_work(setup):
     armed.FixValue(context, [2.0])
     _, tau = tick(1.001, np.zeros(N))
     assert np.any(tau != 0.0)
+
+
+def _step_measured(sc, arms, q, mass_in, prior=1.5, floor=None):
+    """One tick with the `object_mass` input at mass_in (the measured
+    mass) and the prior `prior` in the parameters."""
+    g = copy.deepcopy(sc.grasp)
+    g.friction, g.object_mass, g.friction_floor = 1.0, prior, floor
+    ctrl = ProjectedInverseDynamics(
+        arms.plant, arms.pads, controller_params(g, sc.world, start_time=0.5),
+        mass_input=True)
+    context = ctrl.CreateDefaultContext()
+    context.SetTime(1.0)
+    ctrl.GetInputPort("robot_state").FixValue(
+        context, np.concatenate([q, np.zeros(N)]))
+    _desire_pads_midpoint(ctrl, context, arms, q)
+    ctrl.GetInputPort("object_mass").FixValue(context, [mass_in])
+    context.SetDiscreteState(ctrl.EvalUniquePeriodicDiscreteUpdate(context))
+    return {name: ctrl.GetOutputPort(name).Eval(context).copy()
+            for name in ("actuation", "predicted_wrenches")}
+
+
+def test_the_measured_mass_input_is_the_law_s_object_mass(setup):
+    sc, arms, q = setup
+    # Measured 3 kg on a 1.5 kg prior: the law of a 3 kg box (its weight
+    # compensated, its squeeze), not the prior's.
+    _, told = _step(sc, arms, q, mu=1.0, mass=3.0)
+    measured = _step_measured(sc, arms, q, 3.0)
+    assert_allclose(measured["actuation"], told["actuation"], atol=1e-6)
+    assert_allclose(_squeeze(measured), _squeeze(told), rtol=1e-6)
+
+
+def test_the_friction_floor_squeezes_for_the_least_friction(setup):
+    sc, arms, q = setup
+    margin = sc.grasp.friction_margin
+    # 1.5 kg with a floor of 0.4: f_min = m g / (2 margin 0.4) per pad.
+    out = _step_measured(sc, arms, q, 1.5, floor=0.4)
+    assert_allclose(_squeeze(out), 1.5 * 9.81 / (2 * margin * 0.4),
+                    rtol=0.03)
+    # 6 kg: capped at 0.9 f_max.
+    out = _step_measured(sc, arms, q, 6.0, floor=0.4)
+    assert_allclose(_squeeze(out), 0.9 * sc.grasp.max_normal_force,
+                    rtol=0.03)
