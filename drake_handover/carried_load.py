@@ -43,7 +43,7 @@ vertical sum S = f_1,z + f_2,z is what the robots hold up.
 
    (z: the box's height, the pads' midpoint from the encoders) over a
    window T_w in which the box rose by at least dz_min tells the two
-   apart: the person has let go when k_load <= k_free for `confirm`
+   apart: the person has let go when k_load <= k_free for `confirm_s`
    consecutive samples.  It is decided only while the reference rises
    (the lift): a box at rest says nothing about who holds it (the person's
    sway moves the box against the robots' impedance, which reads as a

@@ -112,8 +112,8 @@ def add_contact_chain(builder: DiagramBuilder, world, scenario: Scenario,
     if scenario.grasp.estimate_mass:
         estimator = builder.AddNamedSystem(
             "carried_load_estimator",
-            CarriedLoadEstimator(carried_load_params(scenario, params,
-                                                     period)))
+            CarriedLoadEstimator(carried_load_params(
+                scenario, params, max(period, scenario.grasp.qp_period_s))))
         builder.Connect(observer.GetOutputPort("pad_wrenches"),
                         estimator.GetInputPort("observed_pad_wrenches"))
         builder.Connect(desired_object_state,
@@ -136,7 +136,8 @@ def add_contact_chain(builder: DiagramBuilder, world, scenario: Scenario,
 
 def carried_load_params(scenario: Scenario, params,
                         period: float) -> CarriedLoadParams:
-    """The estimator's numbers: the prior (the controller's object mass),
+    """The estimator's numbers, ticking every `period`: the prior (the
+    controller's object mass),
     grasp.mass_time_constant_s and release_stiffness, and m_hat's clip at
     the most the QP's squeeze holds by friction (2 mu f_max / g at the
     model's margin; `carried_load.payload_capacity`'s grasp bound)."""

@@ -1,7 +1,8 @@
 """`CarriedLoadEstimator`: the mass the robots carry and whether the person
 has let go, measured (numerics and equations in drake_handover/carried_load.py).
 
-Every `period` (1 kHz), from the momentum observer's pad wrenches on the
+Every `period` (the QP's, 5 ms in the hand-over: the estimate's time
+constants are 20 ms and more), from the momentum observer's pad wrenches on the
 box (`PadWrenchObserver`: encoders and commanded torque, no force sensor)
 and the controller's desired object state:
   * S = f_1,z + f_2,z, the measured mass of carried_load eq. (1) at the
@@ -11,7 +12,8 @@ and the controller's desired object state:
   * the load stiffness test of eq. (3) over the last `window_s` of the
     static support S - m_hat a_z against the box's height (the pads'
     midpoint from the encoders), while the desired height rises: the
-    person has let go after `confirm` consecutive passing windows (latched);
+    person has let go after `confirm_s` of consecutive passing windows
+    (latched);
   * once let go and m_fast within `rel_tol` m_hat + `abs_tol` of m_hat:
     the load is carried (latched), and m_hat is held from then on.
 While the observer has no estimate (NaN: the contact controller is not
@@ -64,8 +66,8 @@ class CarriedLoadParams:
     rise_min_m: float = 0.004
     #: k_free of eq. (3), N/m.
     free_stiffness: float = 300.0
-    #: Consecutive passing windows before "let go".
-    confirm: int = 20
+    #: Passing windows for this long in a row before "let go", s.
+    confirm_s: float = 0.02
     #: The convergence test's tolerances (relative, kg).
     rel_tol: float = 0.03
     abs_tol: float = 0.02
@@ -79,6 +81,7 @@ class CarriedLoadEstimator(LeafSystem):
         super().__init__()
         self._p = p = params
         self._n = n = max(1, int(round(p.window_s / p.period)))
+        self._confirm = max(1, int(math.ceil(p.confirm_s / p.period - 1e-9)))
         self._wrench_in = self.DeclareVectorInputPort(
             "observed_pad_wrenches", 12)
         self._xd_in = self.DeclareVectorInputPort("desired_object_state", 9)
@@ -144,7 +147,7 @@ class CarriedLoadEstimator(LeafSystem):
                     count += 1
                 elif verdict is False:
                     count = 0
-                released = 1.0 if count >= p.confirm else 0.0
+                released = 1.0 if count >= self._confirm else 0.0
             mem[i_S], mem[i_z] = S_s, z
             mem[0], mem[1], mem[2] = count, (slot + 1) % n, min(fill + 1, n)
             discrete_state.set_value(self._mem_state, mem)
