@@ -58,7 +58,7 @@ vertical sum S = f_1,z + f_2,z is what the robots hold up.
    limits (the pads share the weight and squeeze it by friction), and
    that the QP's squeeze can hold by friction within grasp.max_normal_force.
 
-Layer: numerics (numpy only).
+Layer: numerics (numpy; grasp.GRAVITY).
 """
 
 from __future__ import annotations
@@ -67,8 +67,10 @@ import math
 
 import numpy as np
 
-#: g, m/s^2 (the plant's gravity is (0, 0, -9.81)).
-G = 9.81
+from drake_handover.grasp import GRAVITY
+
+#: g, m/s^2 (the models' gravity, grasp.GRAVITY = (0, 0, -g)).
+G = -float(GRAVITY[2])
 
 
 def measured_mass(support: float, accel_z: float) -> float:
@@ -103,6 +105,12 @@ def converged(m_fast: float, m_hat: float, rel_tol: float,
     return abs(m_fast - m_hat) <= rel_tol * abs(m_hat) + abs_tol
 
 
+def squeeze_capacity(mu: float, max_normal_force: float) -> float:
+    """The most mass two pads hold by friction mu, each squeezing at most
+    max_normal_force: 2 mu f_max / g, kg."""
+    return 2.0 * mu * max_normal_force / G
+
+
 def payload_capacity(gravity_torque: np.ndarray, jacobians, normals,
                      effort_limits: np.ndarray, mu: float,
                      max_normal_force: float) -> float:
@@ -122,7 +130,7 @@ def payload_capacity(gravity_torque: np.ndarray, jacobians, normals,
         f_per_kg = G * (0.5 * up + np.asarray(n, float) / (2.0 * mu))
         b += np.asarray(J, float).T @ f_per_kg
     lim = np.asarray(effort_limits, float)
-    m_max = 2.0 * mu * max_normal_force / G
+    m_max = squeeze_capacity(mu, max_normal_force)
     for aj, bj, lj in zip(a, b, lim):
         if abs(aj) > lj:
             return 0.0

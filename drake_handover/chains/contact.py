@@ -146,7 +146,7 @@ def carried_load_params(scenario: Scenario, params,
     return CarriedLoadParams(
         prior_mass=params.object_mass,
         time_constant_s=g.mass_time_constant_s,
-        max_mass=2.0 * mu * g.max_normal_force / carried_load.G,
+        max_mass=carried_load.squeeze_capacity(mu, g.max_normal_force),
         free_stiffness=g.release_stiffness, period=period)
 
 
@@ -174,7 +174,7 @@ def carry_capacity(arms, scenario: Scenario, q) -> tuple[float, float]:
     torque = carried_load.payload_capacity(
         plant.CalcGravityGeneralizedForces(context), jacobians, normals,
         plant_effort_limits(plant), mu, math.inf)
-    return torque, 2.0 * mu * g.max_normal_force / carried_load.G
+    return torque, carried_load.squeeze_capacity(mu, g.max_normal_force)
 
 
 def check_carry_capacity(arms, scenario: Scenario, q) -> float:

@@ -342,7 +342,7 @@ class ProjectedInverseDynamics(LeafSystem):
         if solve_qp:
             if p.friction_floor is not None:
                 self._qp.set_min_normal_force(
-                    min(mass * 9.81 / (2.0 * p.friction_floor),
+                    min(-mass * grasp.GRAVITY[2] / (2.0 * p.friction_floor),
                         p.floor_cap * p.pad_limits[0].f_max))
             sol = self._qp.solve(law.P, model, R_WC, law.basis,
                                  load_offset=None if load is None else d_hat)
