@@ -18,6 +18,10 @@ per-step law fused in `contact_law.contact_law`:
     `qp_period` (rounded up to whole periods; between solves the last u1c is
     held, and (25) projects it with each step's I - P; the predicted
     wrenches are the model's at that held u1c);
+  * with `friction_floor` (an unknown friction): each pad's f_min of the
+    QP is the squeeze that holds the object's weight (its mass: the
+    measured one with `object_mass` connected) at that friction, capped at
+    `floor_cap` f_max;
   * with `load_limits` (grip-load coupling, grip_load.py): the unmodelled
     pad wrenches d = F_obs - F_f of grip_load eq. (2), the observed ones
     (input `observed_pad_wrenches`, the momentum observer's) minus the
@@ -71,6 +75,11 @@ Ports
                                  wrenches on the box, world [m; f] per pad
                                  (NaN or unconnected: none), e.g.
                                  PadWrenchObserver's
+    object_mass             (1)  only with mass_input=True, optional: the
+                                 object mass the law uses, kg (the
+                                 measured one, CarriedLoadEstimator's;
+                                 unconnected: params.object_mass); the
+                                 object inertia scales with it
   outputs
     actuation               (14) [tau_l, tau_r], clipped at the effort limits
     predicted_wrenches      (12) per pad, the wrench the pad exerts on the
@@ -150,6 +159,11 @@ class ControllerParams:
     load_limits: list | None = None
     load_observer_gain: float = 100.0
     load_ramp_down_s: float = 0.5
+    # The squeeze for an unknown friction (None: off): every pad's f_min is
+    # at least m g / (2 friction_floor), m the object mass in use (the
+    # measured one with mass_input), capped at floor_cap x f_max; N/N.
+    friction_floor: float | None = None
+    floor_cap: float = 0.9
 
 
 #: `observed_pad_wrenches` unconnected: no observation (the model's case).
@@ -175,11 +189,13 @@ class ProjectedInverseDynamics(LeafSystem):
       effort_limits: 14 clip limits; None takes the actuators' limits.
       armed_input: declare the input `armed` (see the module doc).
       armed_values: the `armed` values that arm it (None: any > 0.5).
+      mass_input: declare the input `object_mass` (see Ports).
     """
 
     def __init__(self, plant: MultibodyPlant, pad_frames: tuple,
                  params: ControllerParams, effort_limits=None,
-                 armed_input: bool = False, armed_values=None):
+                 armed_input: bool = False, armed_values=None,
+                 mass_input: bool = False):
         super().__init__()
         if not plant.is_finalized():
             raise ValueError("ProjectedInverseDynamics: the plant must be "
@@ -217,6 +233,8 @@ class ProjectedInverseDynamics(LeafSystem):
         self._load_in = (None if params.load_limits is None else
                          self.DeclareVectorInputPort("observed_pad_wrenches",
                                                      12))
+        self._mass_in = (self.DeclareVectorInputPort("object_mass", 1)
+                         if mass_input else None)
         self._armed_values = (None if armed_values is None else
                               tuple(float(a) for a in np.ravel(armed_values)))
         # Solve the QP when at least this long (s) after the last solve.
@@ -272,12 +290,13 @@ class ProjectedInverseDynamics(LeafSystem):
 
     def compute(self, x: np.ndarray, xd: np.ndarray, R_LO: np.ndarray,
                 R_RO: np.ndarray, q_ref: np.ndarray, solve_qp: bool = True,
-                load=None):
+                load=None, mass: float | None = None):
         """One step of the law on plain vectors (R_LO, R_RO: 9, row-major;
         q_ref: n, latched at activation).  `solve_qp` False holds the QP's
         last u1c.  `load` (with load_limits): (F_observed, F_f, d_hat), 12
         each, F_f and d_hat updated in place (grip_load eqs. (1), (4)).
-        Returns (tau unclipped, QpSolution, pose error (6))."""
+        `mass`: the object mass, kg (None: params.object_mass; the
+        inertia scales with it).  Returns (tau unclipped, QpSolution, pose error (6))."""
         n, p = self._n, self._params
         q, v = x[:n], x[n:]
         terms = self._arm_model.terms(x)
@@ -301,10 +320,14 @@ class ProjectedInverseDynamics(LeafSystem):
         # N^T H), and without N^T H the two elbows would sag:
         # tau_0 = H_aug - (k (q - q_ref) + d v).
         posture = p.null_stiffness * (q - q_ref) + p.null_damping * v
+        inertia = R_WO.dot(p.object_inertia).dot(R_WO.T)
+        if mass is None or mass == p.object_mass:
+            mass = p.object_mass
+        else:
+            inertia *= mass / p.object_mass
         law = contact_law(
-            terms.M, terms.H, terms.J_blk, terms.Jdot_v, r,
-            R_WO.dot(p.object_inertia).dot(R_WO.T),
-            p.object_mass, v, posture, xd[3:6], xd[6:9], x_err, self._K,
+            terms.M, terms.H, terms.J_blk, terms.Jdot_v, r, inertia,
+            mass, v, posture, xd[3:6], xd[6:9], x_err, self._K,
             self._D, self._d_int)
         model = law.model
         finite_obs = False
@@ -317,6 +340,10 @@ class ProjectedInverseDynamics(LeafSystem):
                 d_hat, grip_load.unmodelled_wrenches(F_obs, F_f), p.period,
                 p.load_ramp_down_s)
         if solve_qp:
+            if p.friction_floor is not None:
+                self._qp.set_min_normal_force(
+                    min(-mass * grasp.GRAVITY[2] / (2.0 * p.friction_floor),
+                        p.floor_cap * p.pad_limits[0].f_max))
             sol = self._qp.solve(law.P, model, R_WC, law.basis,
                                  load_offset=None if load is None else d_hat)
             F_pred = model(sol.u1c) if finite_obs else None
@@ -405,8 +432,11 @@ class ProjectedInverseDynamics(LeafSystem):
                      if self._load_in.HasValue(context) else _NO_LOAD)
             load = (F_obs, new_mem[self._at_filter],
                     new_mem[self._at_envelope])
+        mass = (float(self._mass_in.Eval(context)[0])
+                if self._mass_in is not None
+                and self._mass_in.HasValue(context) else None)
         tau, sol, x_err = self.compute(x, xd, R_LO, R_RO, q_ref, solve_qp,
-                                       load)
+                                       load, mass)
         u = tau if self._B_is_identity else self._B_T @ tau
         if not _finite(u):
             u = self._value(context, self._tau_state)
@@ -449,8 +479,14 @@ def controller_params(grasp_config, world_config, period: float = 0.001,
                           gamma=g.torsion_coefficient,
                           dx=g.cop_limits[0], dy=g.cop_limits[1],
                           f_min=g.min_normal_force, f_max=g.max_normal_force)
+    # An unknown friction (grasp.friction_floor): the load case's torsion
+    # limit is the floor's (torsional friction scales with mu; soft, so it
+    # raises the squeeze instead of failing a solve).
+    gamma_load = (g.torsion_coefficient if g.friction_floor is None else
+                  g.torsion_coefficient * min(1.0, g.friction_floor / mu))
     load = (None if not g.grip_load_coupling else
-            [dataclasses.replace(lim, mu=g.load_friction_margin * mu)] * 2)
+            [dataclasses.replace(lim, mu=g.load_friction_margin * mu,
+                                 gamma=gamma_load)] * 2)
     mass = (world_config.box_mass if g.object_mass is None
             else g.object_mass)
     return ControllerParams(
@@ -468,4 +504,6 @@ def controller_params(grasp_config, world_config, period: float = 0.001,
         period=period, qp_period=g.qp_period_s,
         start_time=start_time, load_limits=load,
         load_observer_gain=g.load_observer_gain,
-        load_ramp_down_s=g.load_ramp_down_s)
+        load_ramp_down_s=g.load_ramp_down_s,
+        friction_floor=(None if g.friction_floor is None
+                        else g.friction_margin * g.friction_floor))
