@@ -34,7 +34,6 @@ axes:
 - name: approach
   values:
   - {label: 1.0 s, override: "operator: {approach_duration_s: 1.0}"}
-  - {label: 2.5 s, override: "operator: {approach_duration_s: 2.5}"}
   - {label: 4.0 s, override: "operator: {approach_duration_s: 4.0}"}
 - name: yaw
   values:
