@@ -26,11 +26,11 @@ from pydrake.systems.primitives import ConstantVectorSource, ZeroOrderHold
 
 from drake_handover.chains.switching import (PAD_RADIUS_M, confidence_params,
                                              mocap_relative_noise_std)
-from drake_handover.confidence import ConfidenceParams
+from drake_handover.confidence.probability import ConfidenceParams
 from drake_handover.scenario import load_scenario
 from drake_handover.systems.pad_confidence_estimator import (
     PadConfidenceEstimator)
-from drake_handover.windows import ScalarWindow, WindowBank
+from drake_handover.confidence.windows import ScalarWindow, WindowBank
 from drake_handover.systems.confidence_estimator import ConfidenceEstimator
 
 

@@ -37,7 +37,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_handover.chains.world import add_world
+from drake_handover.chains.station import add_world
 from drake_handover.jobs.handover import build_handover_diagram
 from drake_handover.jobs.world import build_world_job
 from drake_handover.scenario import load_scenario

@@ -136,8 +136,8 @@ def _owner_of_file(filename: str):
             "drake_handover" in parts:
         return BLOCKS.get(parts[-1], f"other system ({parts[-1]})")
     if "drake_handover" in parts and (
-            parts[-2] in ("jobs", "chains") or parts[-1] in (
-                "runner.py", "scene.py", "ground_truth.py", "results.py")):
+            parts[-2] in ("jobs", "chains", "scene") or parts[-1] in (
+                "runner.py", "results.py")):
         return OUTSIDE
     return None
 

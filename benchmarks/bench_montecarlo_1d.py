@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from drake_handover.jobs.paper_1d import simulate_case
-from drake_handover.montecarlo import montecarlo_1d, simulate_1d
+from drake_handover.studies.montecarlo import montecarlo_1d, simulate_1d
 from drake_handover.scenario import load_scenario
 
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "paper_1d.yaml"

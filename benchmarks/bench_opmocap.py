@@ -56,7 +56,7 @@ def _build(with_operator, with_mocap, with_fk):
     if with_mocap:
         mocap = add_mocap(builder, MocapConfig(), plant, box, frames)
         if with_fk:
-            from drake_handover.scene import make_arms_plant
+            from drake_handover.scene.plant import make_arms_plant
             arms = make_arms_plant(Scenario())
             fk = add_pad_forward_kinematics(builder, arms.plant, arms.pads,
                                             encoder_noise_std=1e-4)

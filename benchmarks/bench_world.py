@@ -31,7 +31,7 @@ from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import Simulator
 
 from drake_handover.scenario import load_scenario
-from drake_handover.chains.world import build_world
+from drake_handover.chains.station import build_world
 from drake_handover.jobs.world import build_world_job
 
 REPO = Path(__file__).resolve().parents[1]

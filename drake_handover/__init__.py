@@ -32,14 +32,13 @@ The Python API, in the style of Drake's hardware_sim (`MakeHardwareStation`):
 
 Layers (each uses only those below it):
   scenario/, results.py, plots.py, resources.py    config, output, data
-  confidence.py, virtual_object.py, grasp.py,
-  scene.py, ground_truth.py                         numerics, plant, truth
+  confidence/, planning/, control/, scene/          numerics, plant, truth
   systems/                                          one LeafSystem per block
   chains/                                           sub-diagrams (add_*)
   jobs/ (paper_1d, world, reach, hold, handover,
          takeback)                                  one diagram per kind
   runner.py                                         the one simulation runner
-  montecarlo.py, montecarlo_takeback.py, sweep.py   many seeds
+  studies/                                          many seeds
   cli.py                                            the command line
   __init__.py (this API)                            beside the command line
 

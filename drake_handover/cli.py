@@ -30,7 +30,7 @@ import sys
 from pathlib import Path
 
 from drake_handover import resources
-from drake_handover.executors import SchedulerError
+from drake_handover.studies.executors import SchedulerError
 from drake_handover.jobs import JOBS
 from drake_handover.results import RunOptions, print_summary, write_metrics
 from drake_handover.runner import one_line, serve_until_closed
@@ -42,9 +42,9 @@ RUNNERS = {kind: f"{module}:run" for kind, module in JOBS.items()}
 # kind -> "module:function"; each is montecarlo(scenario, seeds, workers,
 # out_dir, scheduler=None) -> dict.
 MONTECARLO = {
-    "paper_1d": "drake_handover.montecarlo:montecarlo_1d",
-    "handover": "drake_handover.montecarlo:montecarlo_handover",
-    "takeback": "drake_handover.montecarlo_takeback:montecarlo_takeback",
+    "paper_1d": "drake_handover.studies.montecarlo:montecarlo_1d",
+    "handover": "drake_handover.studies.montecarlo:montecarlo_handover",
+    "takeback": "drake_handover.studies.montecarlo_takeback:montecarlo_takeback",
 }
 
 
@@ -215,7 +215,7 @@ def _cmd_montecarlo(args) -> int:
             raise UsageError("--rules does not apply with --sweep: a sweep "
                              "names its rules in its file (rules:)")
         return _cmd_sweep(args, scenario)
-    from drake_handover.montecarlo import select_rules
+    from drake_handover.studies.montecarlo import select_rules
     rules = select_rules(scenario, args.rules)
     # A job is one (seed, rule) simulation.
     jobs = args.seeds * len(rules)
@@ -231,7 +231,7 @@ def _cmd_montecarlo(args) -> int:
 
 
 def _cmd_sweep(args, scenario) -> int:
-    from drake_handover import sweep
+    from drake_handover.studies import sweep
     if scenario.kind != "handover":
         raise UsageError(f"--sweep is available for kind 'handover', not "
                          f"{scenario.kind!r}")

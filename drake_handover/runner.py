@@ -52,7 +52,7 @@ from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import (ApplySimulatorConfig, Simulator,
                                       SimulatorConfig)
 
-from drake_handover.chains.world import start_recording, write_replay
+from drake_handover.chains.station import start_recording, write_replay
 from drake_handover.results import ProgressLine
 
 #: Chunk lengths (simulated seconds) of headless and live runs.

@@ -11,7 +11,7 @@ diagram: the way each block is tested (tests/test_*.py).
 
 import numpy as np
 
-from drake_handover.confidence import ConfidenceParams
+from drake_handover.confidence.probability import ConfidenceParams
 from drake_handover.systems.confidence_estimator import ConfidenceEstimator
 
 

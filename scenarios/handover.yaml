@@ -157,7 +157,7 @@ grasp:
   # The QP of eq. (27) every 5 ms, the law (25) every 1 ms (u1c held in
   # between): hold.yaml keeps its fidelity (issue 11).
   qp_period_s: 0.005
-  # Grip-load coupling (drake_handover/grip_load.py): the momentum
+  # Grip-load coupling (drake_handover/control/grip_load.py): the momentum
   # observer's pad wrenches (encoders and commanded torque, no force
   # sensor) minus the model's make a second load case of the QP, held at
   # load_friction_margin, so the squeeze follows a push and ramps down over
@@ -169,7 +169,7 @@ grasp:
   load_ramp_down_s: 0.5
   # The box's weight and friction are unknown (docs/paper_reading.md,
   # "A box of unknown weight"): the controller starts from these priors
-  # and measures the load it carries (drake_handover/carried_load.py).
+  # and measures the load it carries (drake_handover/control/carried_load.py).
   object_mass: 1.5
   friction: 1.0
   estimate_mass: true

@@ -125,7 +125,7 @@ grasp:
   # The QP of eq. (27) every 5 ms, the law (25) every 1 ms (u1c held in
   # between): hold.yaml keeps its fidelity (issue 11).
   qp_period_s: 0.005
-  # Grip-load coupling (drake_handover/grip_load.py): as handover.yaml.
+  # Grip-load coupling (drake_handover/control/grip_load.py): as handover.yaml.
   grip_load_coupling: true
   load_observer_gain: 100.0
   load_friction_margin: 0.6

@@ -50,7 +50,7 @@ grasp:
   # The QP of eq. (27) every 5 ms, the law (25) every 1 ms (u1c held in
   # between): slip and the predicted squeeze as with a 1 ms QP (issue 11).
   qp_period_s: 0.005
-  # Grip-load coupling (drake_handover/grip_load.py): the momentum
+  # Grip-load coupling (drake_handover/control/grip_load.py): the momentum
   # observer's pad wrenches (encoders and commanded torque, no force
   # sensor) minus the model's make a second load case of the QP, held at
   # load_friction_margin, so the squeeze follows a push and ramps down over

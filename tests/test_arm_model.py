@@ -7,8 +7,8 @@ from numpy.testing import assert_allclose
 
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from drake_handover import support
-from drake_handover.scene import make_arms_plant
+from drake_handover.control import support
+from drake_handover.scene.plant import make_arms_plant
 from drake_handover.scenario import load_scenario
 from drake_handover.systems.arm_model import ArmModel
 from drake_handover.systems.pad_wrench_observer import PadWrenchObserver

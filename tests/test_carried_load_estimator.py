@@ -1,4 +1,4 @@
-"""The carried load, measured (drake_handover/carried_load.py) and its
+"""The carried load, measured (drake_handover/control/carried_load.py) and its
 LeafSystem (CarriedLoadEstimator), on FixValue inputs: the estimate
 converges to the box's mass once nobody else holds it, a box a hand still
 holds is never declared let go, and the carry capacity follows the torque
@@ -11,7 +11,7 @@ import pytest
 
 from pydrake.systems.analysis import Simulator
 
-from drake_handover import carried_load
+from drake_handover.control import carried_load
 from drake_handover.systems.carried_load_estimator import (
     CarriedLoadEstimator, CarriedLoadParams)
 

@@ -7,9 +7,9 @@ import numpy.testing as npt
 import pytest
 from scipy import stats
 
-from drake_handover import confidence as cf
-from drake_handover.confidence import ConfidenceParams, window_probability
-from drake_handover.windows import ScalarWindow, WindowBank
+from drake_handover.confidence import probability as cf
+from drake_handover.confidence.probability import ConfidenceParams, window_probability
+from drake_handover.confidence.windows import ScalarWindow, WindowBank
 
 
 def _stream(rng, n, d, mean=0.004, std=0.002, outliers=0.05, drops=0.05):
@@ -274,8 +274,8 @@ def test_evidence_window_sizes_t_k_by_the_noise():
     # at most delta / r, so a window at distance 0 reaches
     # P = 2 Phi(r) - 1 whatever sigma (d = 1), and a window one sample
     # shorter could not.
-    from drake_handover.confidence import evidence_window
-    from drake_handover.windows import ScalarWindow
+    from drake_handover.confidence.probability import evidence_window
+    from drake_handover.confidence.windows import ScalarWindow
     delta, r = 0.0014, 5.4
     assert evidence_window(15, 0.0, 0.003, delta) == 15
     assert evidence_window(15, r, None, delta) == 15

@@ -7,8 +7,8 @@ import numpy as np
 import numpy.testing as npt
 import pytest
 
-from drake_handover.confidence import ConfidenceParams
-from drake_handover.windows import ScalarWindow, WindowBank
+from drake_handover.confidence.probability import ConfidenceParams
+from drake_handover.confidence.windows import ScalarWindow, WindowBank
 
 
 def _params(**kw):

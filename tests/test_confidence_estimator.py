@@ -7,8 +7,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from drake_handover.confidence import ConfidenceParams
-from drake_handover.windows import ScalarWindow
+from drake_handover.confidence.probability import ConfidenceParams
+from drake_handover.confidence.windows import ScalarWindow
 from drake_handover.systems.confidence_estimator import ConfidenceEstimator
 
 

@@ -20,9 +20,9 @@ distributed = pytest.importorskip(
     "distributed", reason="Dask is not installed (pip install '.[dask]')")
 
 from drake_handover.cli import main  # noqa: E402
-from drake_handover import executors  # noqa: E402
-from drake_handover.executors import SchedulerError, run_tasks  # noqa: E402
-from drake_handover.montecarlo import (_handover_job,  # noqa: E402
+from drake_handover.studies import executors
+from drake_handover.studies.executors import SchedulerError, run_tasks  # noqa: E402
+from drake_handover.studies.montecarlo import (_handover_job,  # noqa: E402
                                        montecarlo_1d)
 from drake_handover.scenario import load_scenario, scenario_to_yaml  # noqa: E402
 

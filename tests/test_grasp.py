@@ -5,7 +5,11 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from drake_handover import contact_law, grasp, grasp_qp
+from drake_handover.control import contact_law
+
+from drake_handover.control import grasp
+
+from drake_handover.control import grasp_qp
 
 N = 14
 

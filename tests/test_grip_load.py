@@ -7,7 +7,11 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from drake_handover import grasp, grasp_qp, grip_load
+from drake_handover.control import grasp
+
+from drake_handover.control import grasp_qp
+
+from drake_handover.control import grip_load
 from tests.test_grasp import N, R_PADS, _limits, held_box_model
 
 
@@ -133,7 +137,7 @@ def test_pad_wrench_observer_sees_a_static_load_only_while_active():
     from pydrake.systems.analysis import Simulator
     from drake_handover.systems.pad_wrench_observer import PadWrenchObserver
     from tests.test_support_estimator import _torque_holding
-    from drake_handover.scene import make_arms_plant
+    from drake_handover.scene.plant import make_arms_plant
     from drake_handover.scenario import load_scenario
 
     arms = make_arms_plant(load_scenario("scenarios/hold.yaml"))

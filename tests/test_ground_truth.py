@@ -1,10 +1,10 @@
-"""ground_truth.py on synthetic arrays: the one metric vocabulary."""
+"""scene/truth.py on synthetic arrays: the one metric vocabulary."""
 
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from drake_handover import ground_truth as gt
+from drake_handover.scene import truth as gt
 
 
 def _offsets(T=11):
@@ -129,9 +129,9 @@ def test_true_geometry_is_the_plants_kinematics_and_the_box_faces():
     the grab normals are +-y of the box rotation (bit for bit the
     quaternion's matrix), the grab points the face centres, and the box
     centre is expressed in each pad's frame."""
-    from drake_handover.rotation import quaternion_to_rotation
+    from drake_handover.control.rotation import quaternion_to_rotation
     from drake_handover.scenario import load_scenario
-    from drake_handover.scene import make_arms_plant
+    from drake_handover.scene.plant import make_arms_plant
     from conftest import SCENARIOS
 
     sc = load_scenario(SCENARIOS / "handover.yaml")

@@ -8,8 +8,8 @@ import pytest
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_handover.chains.world import add_world
-from drake_handover.person_hands import hand_offsets
+from drake_handover.chains.station import add_world
+from drake_handover.scene.hands import hand_offsets
 from drake_handover.scenario import load_scenario
 from drake_handover.systems.hand_clearance import HandClearance
 

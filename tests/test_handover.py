@@ -11,7 +11,7 @@ from pydrake.systems.analysis import Simulator
 
 from drake_handover import cli
 from drake_handover.scenario import load_scenario, scenario_to_yaml
-from drake_handover.phases import Phase
+from drake_handover.planning.phases import Phase
 from drake_handover.systems.phase_supervisor import PhaseSupervisor
 
 from conftest import SCENARIOS
@@ -317,7 +317,7 @@ def test_supervisor_holds_the_pads_after_an_exit_and_re_closes():
 
 def phases_object(sup, ctx, t):
     """The supervisor's object reference at time t from its own state."""
-    from drake_handover import phases
+    from drake_handover.planning import phases
     return phases.object_reference(sup.state(ctx), t, None, sup.params)
 
 
@@ -370,7 +370,7 @@ def test_a_forced_false_exit_mid_carry_re_grasps_and_places_the_box():
     import dataclasses
     from drake_handover.jobs import handover
     from drake_handover.runner import run_simulation
-    from drake_handover.windows import make_window
+    from drake_handover.confidence.windows import make_window
     sc = load_scenario(HANDOVER)
     diagram, parts = handover.build_handover_diagram(sc)
     est = parts.estimator

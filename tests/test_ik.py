@@ -16,7 +16,7 @@ NORMALS = np.array([0.0, -1.0, 0.0, 0.0, 1.0, 0.0])
 
 
 def make_ik(config=None):
-    from drake_handover.scene import make_robot_diagram
+    from drake_handover.scene.plant import make_robot_diagram
     scenario = Scenario(kind="reach")
     robot, instances = make_robot_diagram(scenario)
     q0 = np.concatenate([scenario.world.left_arm.q0,
@@ -167,7 +167,7 @@ def test_the_handover_posture_is_solved_once_per_scenario_and_seed_blind():
 
     from drake_handover.chains import numerics
     from drake_handover.chains.free_space import _add_ik
-    from drake_handover.chains.world import add_world
+    from drake_handover.chains.station import add_world
     from drake_handover.scenario import load_scenario
     from conftest import SCENARIOS
 

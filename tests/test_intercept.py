@@ -5,9 +5,9 @@ sends the arms to their safe point."""
 import numpy as np
 from numpy.testing import assert_allclose
 
-from drake_handover.intercept import (REACHABLE, UNCHECKED,
+from drake_handover.planning.intercept import (REACHABLE, UNCHECKED,
                                       InterceptEstimator, InterceptParams)
-from drake_handover.virtual_object import (GammaFunction, VirtualObject,
+from drake_handover.planning.virtual_object_dynamics import (GammaFunction, VirtualObject,
                                            VirtualObjectParams)
 
 PRIOR = np.array([0.6, 0.0, 0.7])

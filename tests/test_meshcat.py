@@ -21,7 +21,7 @@ from pydrake.systems.analysis import Simulator
 
 from drake_handover.results import RunOptions
 from drake_handover.scenario import load_scenario
-from drake_handover.chains.world import make_local_meshcat
+from drake_handover.chains.station import make_local_meshcat
 from drake_handover.jobs.world import build_world_job, run
 
 CHROMIUM = shutil.which("chromium") or (

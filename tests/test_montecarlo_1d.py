@@ -14,7 +14,7 @@ import pytest
 from scipy import linalg, stats
 
 from drake_handover.jobs.paper_1d import simulate_case
-from drake_handover.montecarlo import (TABLE_KEYS, montecarlo_1d, simulate_1d,
+from drake_handover.studies.montecarlo import (TABLE_KEYS, montecarlo_1d, simulate_1d,
                                        summarize)
 from drake_handover.scenario import load_scenario
 

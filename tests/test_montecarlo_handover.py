@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from drake_handover.montecarlo import (format_handover_table,
+from drake_handover.studies.montecarlo import (format_handover_table,
                                        montecarlo_handover,
                                        summarize_handover)
 from drake_handover.scenario import load_scenario
@@ -95,7 +95,7 @@ def test_cli_runs_the_scenarios_rule_by_default_into_results_montecarlo(
 def test_rules_flag_picks_rules_and_names_a_misspelled_one(tmp_path,
                                                           capsys):
     from drake_handover import cli
-    from drake_handover.montecarlo import select_rules
+    from drake_handover.studies.montecarlo import select_rules
     scenario = load_scenario("handover")
     assert select_rules(scenario, "threshold_eq2,posterior_hysteresis") == [
         "threshold_eq2", "posterior_hysteresis"]

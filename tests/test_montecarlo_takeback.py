@@ -1,6 +1,6 @@
 """montecarlo_takeback: the per-rule row and the table (no simulation)."""
 
-from drake_handover.montecarlo_takeback import (format_takeback_table,
+from drake_handover.studies.montecarlo_takeback import (format_takeback_table,
                                                 summarize)
 
 

@@ -3,7 +3,7 @@
 import numpy as np
 from numpy.testing import assert_allclose
 
-from drake_handover.object_filter import ObjectFilter
+from drake_handover.planning.object_filter import ObjectFilter
 
 DT = 0.001
 

@@ -253,7 +253,7 @@ def test_bad_operator_fields_name_the_field():
 
 
 def _path(draws, **kw):
-    from drake_handover.hand_path import HandPath
+    from drake_handover.planning.hand_path import HandPath
     args = dict(p0=START, centre=[0.6, 0.0, 0.7],
                 half_extent=[0.04, 0.04, 0.03], start_delay_s=0.2,
                 duration_s=2.0, speed_variation=0.2,
@@ -265,7 +265,7 @@ def _path(draws, **kw):
 
 
 def test_hand_path_velocity_is_the_derivative_of_its_position():
-    from drake_handover.hand_path import num_draws
+    from drake_handover.planning.hand_path import num_draws
     path = _path(np.random.default_rng(0).uniform(size=num_draws(2)))
     assert len(path.hesitations) == 2
     h = 1e-6
@@ -282,7 +282,7 @@ def test_hand_path_velocity_is_the_derivative_of_its_position():
 
 
 def test_hesitations_delay_the_arrival_at_the_drawn_end_point():
-    from drake_handover.hand_path import num_draws
+    from drake_handover.planning.hand_path import num_draws
     draws = np.random.default_rng(1).uniform(size=num_draws(2))
     still = dict(sway_amplitude=0.0, sway_yaw=0.0)
     slow = _path(draws, **still)
@@ -316,7 +316,7 @@ def test_rotation_of_quaternion_is_the_plants_to_the_bit():
     from pydrake.common.eigen_geometry import Quaternion
     from pydrake.math import RotationMatrix
     from pydrake.multibody.plant import MultibodyPlant
-    from drake_handover.free_body import rotation_of_quaternion
+    from drake_handover.control.free_body import rotation_of_quaternion
     plant = MultibodyPlant(0.001)
     box = plant.AddRigidBody(
         "box", SpatialInertia.SolidBoxWithMass(MASS, *SIZE))

@@ -1,6 +1,6 @@
 """failure_reason (outcome.py): the first failure, in the order of events."""
 
-from drake_handover.outcome import RunFacts, failure_kind, failure_reason
+from drake_handover.scene.outcome import RunFacts, failure_kind, failure_reason
 
 
 def test_a_success_has_no_reason():
@@ -39,7 +39,7 @@ def test_kinds_count_runs_without_their_numbers():
 
 
 def test_the_monte_carlo_counts_failed_runs_by_kind():
-    from drake_handover.montecarlo import failure_counts, format_failures
+    from drake_handover.studies.montecarlo import failure_counts, format_failures
     runs = [{"success": True, "failure_reason": None},
             {"success": False, "failure_reason": "dropped at 6.20 s"},
             {"success": False, "failure_reason": "dropped at 2.51 s"},
@@ -52,7 +52,7 @@ def test_the_monte_carlo_counts_failed_runs_by_kind():
 
 
 def test_a_takeback_says_why_it_failed():
-    from drake_handover.outcome import takeback_failure_reason as why
+    from drake_handover.scene.outcome import takeback_failure_reason as why
     assert why(True, 0, False, 0.05) is None
     assert why(True, 1, False, 0.05).startswith("let go while the person")
     assert why(False, 0, False, None).startswith("never let go")

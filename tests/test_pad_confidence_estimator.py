@@ -7,11 +7,11 @@ import numpy as np
 import numpy.testing as npt
 import pytest
 
-from drake_handover import rules
-from drake_handover.confidence import ConfidenceParams
+from drake_handover.confidence import rules
+from drake_handover.confidence.probability import ConfidenceParams
 from drake_handover.systems.pad_confidence_estimator import (
     PadConfidenceEstimator)
-from drake_handover.windows import ScalarWindow
+from drake_handover.confidence.windows import ScalarWindow
 
 PERIOD = 1 / 240
 
@@ -376,7 +376,7 @@ def test_every_output_is_its_reference_windows_at_every_sample():
 def test_set_windows_writes_the_windows_and_their_outputs():
     # Emptying every window from outside (a lost criterion): P_i := 0,
     # the distances NaN, mean_relative held; then the windows refill.
-    from drake_handover.windows import make_window
+    from drake_handover.confidence.windows import make_window
     p = _params()
     s = PadConfidenceEstimator(p, PERIOD)
     c = s.CreateDefaultContext()

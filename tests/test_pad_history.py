@@ -11,7 +11,7 @@ from pydrake.systems.primitives import DiscreteTimeDelay, VectorLogSink
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_handover.confidence import ConfidenceParams
+from drake_handover.confidence.probability import ConfidenceParams
 from drake_handover.systems.confidence_estimator import ConfidenceEstimator
 from drake_handover.systems.pad_confidence_estimator import (
     PadConfidenceEstimator)

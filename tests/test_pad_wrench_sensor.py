@@ -24,7 +24,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_handover.chains.ground_truth import add_ground_truth
-from drake_handover.chains.world import build_world
+from drake_handover.chains.station import build_world
 from drake_handover.scenario import load_scenario
 from drake_handover.systems.pad_wrench_sensor import (PadWrenchSensor,
                                                       pad_frame_wrenches)

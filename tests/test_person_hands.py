@@ -9,7 +9,7 @@ import pytest
 from pydrake.geometry import SceneGraph
 from pydrake.math import RollPitchYaw, RotationMatrix
 
-from drake_handover.person_hands import hand_offsets, hands_frame
+from drake_handover.scene.hands import hand_offsets, hands_frame
 from drake_handover.systems.person_hands import PersonHands
 
 BOX = [0.3, 0.4, 0.3]

@@ -1,5 +1,5 @@
 """The hand-over supervisor's logic as pure functions (no Drake):
-drake_handover.phases and the shared timeline of drake_handover.trajectories."""
+drake_handover.planning.phases and the shared timeline of drake_handover.planning.trajectories."""
 
 import dataclasses
 import math
@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from drake_handover import phases
-from drake_handover.phases import (FAR_DECISION, Phase, PhaseParams,
+from drake_handover.planning import phases
+from drake_handover.planning.phases import (FAR_DECISION, Phase, PhaseParams,
                                    SupervisorInputs, SupervisorState)
-from drake_handover.trajectories import (ObjectTimeline, min_jerk,
+from drake_handover.planning.trajectories import (ObjectTimeline, min_jerk,
                                          object_trajectory)
 
 P = PhaseParams(

@@ -8,12 +8,14 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from drake_handover import grasp, grasp_qp
+from drake_handover.control import grasp
+
+from drake_handover.control import grasp_qp
 from drake_handover.chains.numerics import grasp_posture
 from drake_handover.scenario import load_scenario
 from drake_handover.systems.projected_inverse_dynamics import (
     ProjectedInverseDynamics, controller_params)
-from drake_handover.scene import make_arms_plant
+from drake_handover.scene.plant import make_arms_plant
 
 N = 14
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"

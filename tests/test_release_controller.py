@@ -7,7 +7,7 @@ import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import Simulator
 
-from drake_handover.scene import make_arms_plant
+from drake_handover.scene.plant import make_arms_plant
 from drake_handover.scenario import load_scenario
 from drake_handover.systems.release_controller import (OpeningGains,
                                                        ReleaseController)

@@ -6,7 +6,7 @@ import numpy.testing as npt
 from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RotationMatrix
 
-from drake_handover.rotation import exp_rotation
+from drake_handover.control.rotation import exp_rotation
 
 
 def test_exp_rotation_matches_drake():
@@ -21,7 +21,7 @@ def test_exp_rotation_matches_drake():
 
 def test_quaternion_to_rotation_matches_drake():
     from pydrake.common.eigen_geometry import Quaternion
-    from drake_handover.rotation import quaternion_to_rotation
+    from drake_handover.control.rotation import quaternion_to_rotation
     rng = np.random.default_rng(1)
     for q in rng.normal(size=(20, 4)):
         R = RotationMatrix(Quaternion(q / np.linalg.norm(q))).matrix()
@@ -29,7 +29,7 @@ def test_quaternion_to_rotation_matches_drake():
 
 
 def test_rotation_log_inverts_exp_and_matches_drake_near_pi():
-    from drake_handover.rotation import rotation_log
+    from drake_handover.control.rotation import rotation_log
     rng = np.random.default_rng(2)
     ws = [w / np.linalg.norm(w) * a for w, a in
           zip(rng.normal(size=(40, 3)), np.linspace(0.0, np.pi - 1e-3, 40))]
@@ -44,7 +44,7 @@ def test_rotation_log_inverts_exp_and_matches_drake_near_pi():
 
 
 def test_rotation_log_floats_is_rotation_log_as_floats():
-    from drake_handover.rotation import rotation_log, rotation_log_floats
+    from drake_handover.control.rotation import rotation_log, rotation_log_floats
     rng = np.random.default_rng(3)
     for w in list(rng.normal(size=(10, 3))) + [np.array([0.0, 0.0, 3.1])]:
         R = exp_rotation(w)

@@ -1,4 +1,4 @@
-"""The pure selector rules (`drake_handover.rules`): each rule's step on
+"""The pure selector rules (`drake_handover.confidence.rules`): each rule's step on
 hand-made sequences, and the vectorised step against a scalar loop."""
 
 import math
@@ -7,9 +7,9 @@ import numpy as np
 import numpy.testing as npt
 import pytest
 
-from drake_handover import rules
+from drake_handover.confidence import rules
 from drake_handover.errors import ScenarioError
-from drake_handover.rules import CONTACT, FREE, RuleParams
+from drake_handover.confidence.rules import CONTACT, FREE, RuleParams
 
 PERIOD = 0.001
 

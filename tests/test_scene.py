@@ -11,8 +11,8 @@ from pydrake.systems.framework import DiagramBuilder
 
 from drake_handover.scenario import load_scenario
 from drake_handover.systems.gravity_hold import GravityHold
-from drake_handover.chains.world import build_world
-from drake_handover.scene import JOINT_NAMES, make_arms_plant, make_parser
+from drake_handover.chains.station import build_world
+from drake_handover.scene.plant import JOINT_NAMES, make_arms_plant, make_parser
 
 ARM_URL = "package://drake_handover/iiwa14/iiwa14.urdf"
 

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import numpy.testing as npt
 
-from drake_handover import support
+from drake_handover.control import support
 
 
 def _planar_2link(q, v):

@@ -19,7 +19,7 @@ from pydrake.systems.framework import DiagramBuilder
 from drake_handover import cli
 from drake_handover.scenario import (OperatorConfig, PushConfig,
                                      ScenarioError, load_scenario)
-from drake_handover.sweep import (format_sweep_table, load_sweep,
+from drake_handover.studies.sweep import (format_sweep_table, load_sweep,
                                   parse_sweep, plan_sweep, read_journal,
                                   run_sweep, write_heatmaps)
 from drake_handover.systems.operator import add_operator
@@ -280,7 +280,7 @@ def _synthetic_result():
 
 
 def test_heat_map_is_written_from_results(tmp_path):
-    from drake_handover.sweep import grid_success
+    from drake_handover.studies.sweep import grid_success
     result = _synthetic_result()
     rows, cols, rates, seeds = grid_success(result, ["latency", "wrong"])
     assert seeds == {"posterior_hysteresis": 20, "paper_normal": 20}
@@ -294,7 +294,7 @@ def test_heat_map_is_written_from_results(tmp_path):
     assert path.stat().st_size > 5000
     # The cells of one axis alone: one more figure, one row per cell.
     assert axes == tmp_path / "axes.png" and axes.stat().st_size > 5000
-    from drake_handover.sweep import axis_cells
+    from drake_handover.studies.sweep import axis_cells
     names, rates = axis_cells(result)
     assert names == ["latency=0 ms"]
     assert rates["paper_normal"] == [[0.0]]

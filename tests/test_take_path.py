@@ -4,7 +4,7 @@ import numpy as np
 import numpy.testing as npt
 import pytest
 
-from drake_handover.hand_path import TAKE_DRAWS, TakePath
+from drake_handover.planning.hand_path import TAKE_DRAWS, TakePath
 
 KW = dict(p_grip=[0.6, 0.0, 0.72], reach_from=[0.3, 0.0, 0.1],
           reach_start_s=1.0, reach_start_jitter_s=0.2, reach_duration_s=0.6,

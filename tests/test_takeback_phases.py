@@ -5,9 +5,9 @@ import math
 import numpy.testing as npt
 import pytest
 
-from drake_handover import rules
-from drake_handover import takeback_phases as tp
-from drake_handover.takeback_phases import Phase
+from drake_handover.confidence import rules
+from drake_handover.planning import takeback_phases as tp
+from drake_handover.planning.takeback_phases import Phase
 
 
 def _run(params, ticks, state=None):

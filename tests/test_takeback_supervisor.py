@@ -6,7 +6,7 @@ import numpy.testing as npt
 from pydrake.systems.analysis import Simulator
 
 from drake_handover.systems.takeback_supervisor import TakebackSupervisor
-from drake_handover.takeback_phases import Phase, TakebackPhaseParams
+from drake_handover.planning.takeback_phases import Phase, TakebackPhaseParams
 
 
 def _system(**kw):

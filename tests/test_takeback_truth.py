@@ -3,7 +3,7 @@
 import numpy as np
 import numpy.testing as npt
 
-from drake_handover import takeback_truth as tt
+from drake_handover.scene import takeback_truth as tt
 
 
 def test_robot_support_rotates_pad_forces_to_the_world():

@@ -10,7 +10,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import SpatialInertia, UnitInertia
 from pydrake.systems.analysis import Simulator
 
-from drake_handover.hand_path import TAKE_DRAWS, TakePath
+from drake_handover.planning.hand_path import TAKE_DRAWS, TakePath
 from drake_handover.scenario import OperatorConfig
 from drake_handover.systems.taker import Taker
 

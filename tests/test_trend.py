@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from drake_handover.errors import ScenarioError
-from drake_handover.trend import (TrendBank, TrendParams,
+from drake_handover.confidence.trend import (TrendBank, TrendParams,
                                   endpoint_variance_factor, line_fit)
 
 
@@ -121,8 +121,8 @@ def test_band_skip_equals_chndtr_everywhere():
     # CDFs equal ncx2 inside it (the fast path changes no number that
     # matters).
     from scipy import special
-    from drake_handover.confidence import _Z_ZERO, _one_radius
-    from drake_handover.trend import trend_probability
+    from drake_handover.confidence.probability import _Z_ZERO, _one_radius
+    from drake_handover.confidence.trend import trend_probability
     for d in (1, 3):
         p = TrendParams(window=10, dim=d, delta=0.02, noise_std=0.0099)
         est = np.linspace(0.0, 0.3, 6001)

@@ -6,13 +6,13 @@ import numpy as np
 import numpy.testing as npt
 import pytest
 
-from drake_handover.confidence import ConfidenceParams
+from drake_handover.confidence.probability import ConfidenceParams
 from drake_handover.scenario import load_scenario
 from drake_handover.systems.confidence_estimator import ConfidenceEstimator
 from drake_handover.systems.pad_confidence_estimator import (
     PadConfidenceEstimator)
-from drake_handover.trend import TrendBank, TrendParams
-from drake_handover.windows import make_bank, make_window
+from drake_handover.confidence.trend import TrendBank, TrendParams
+from drake_handover.confidence.windows import make_bank, make_window
 
 
 def _params(**kw):
@@ -94,7 +94,7 @@ def test_held_p_before_the_window_is_full():
 
 
 def test_montecarlo_runs_the_trend_rule_and_wrong_samples():
-    from drake_handover.montecarlo import simulate_1d
+    from drake_handover.studies.montecarlo import simulate_1d
     sc = load_scenario("scenarios/paper_1d.yaml")
     rule = sc.rule
     rule.model, rule.trend_window = "trend", 120

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from drake_handover.object_filter import ObjectFilter
-from drake_handover.virtual_object import (
+from drake_handover.planning.object_filter import ObjectFilter
+from drake_handover.planning.virtual_object_dynamics import (
     GammaFunction, VirtualObject, VirtualObjectParams, grab_offsets)
 
 DT = 0.001
@@ -257,7 +257,7 @@ def test_object_filter_smooths_noise_and_holds_through_dropouts():
 def _planner_and_context():
     from drake_handover.scenario import Scenario
     from drake_handover.systems.virtual_object import make_planner
-    from drake_handover.scene import make_arms_plant
+    from drake_handover.scene.plant import make_arms_plant
     scenario = Scenario(kind="reach")
     scenario.planner.gamma_gain = 4.0
     arms = make_arms_plant(scenario)

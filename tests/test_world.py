@@ -16,7 +16,7 @@ from drake_handover.cli import main
 from drake_handover.results import RunOptions
 from drake_handover.scenario import ScenarioError, load_scenario
 from drake_handover.systems.gravity_hold import GravityHold
-from drake_handover.chains.world import build_world
+from drake_handover.chains.station import build_world
 from drake_handover.jobs.world import build_world_job, run
 
 

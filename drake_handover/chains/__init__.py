@@ -20,7 +20,7 @@ from drake_handover.chains.free_space import (FreeSpaceChain,
                                               add_free_space_chain)
 from drake_handover.chains.ground_truth import GroundTruth, add_ground_truth
 from drake_handover.chains.switching import Switching, add_switching
-from drake_handover.chains.world import World, add_world
+from drake_handover.chains.station import World, add_world
 
 __all__ = ["ContactChain", "FreeSpaceChain", "GroundTruth", "Switching",
            "World", "add_centralized_ik", "add_contact_chain",

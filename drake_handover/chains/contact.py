@@ -35,8 +35,8 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
 
-from drake_handover import carried_load
-from drake_handover.phases import Phase
+from drake_handover.control import carried_load
+from drake_handover.planning.phases import Phase
 from drake_handover.scenario import Scenario, ScenarioError
 from drake_handover.systems.impedance import plant_effort_limits
 from drake_handover.systems.carried_load_estimator import (

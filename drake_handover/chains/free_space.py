@@ -33,8 +33,9 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from pydrake.systems.framework import DiagramBuilder, OutputPort
 
+from drake_handover.control.carried_load import G
 from drake_handover.chains.numerics import handover_posture
-from drake_handover.scene import PAD_FRAMES, make_robot_diagram
+from drake_handover.scene.plant import PAD_FRAMES, make_robot_diagram
 from drake_handover.scenario import Scenario, ScenarioError
 from drake_handover.systems.ik import CentralizedIk
 from drake_handover.systems.impedance import make_impedance_controller
@@ -100,7 +101,7 @@ def regrasp_offsets(arms, q, scenario: Scenario) -> tuple:
     mu = scenario.grasp.friction or (2.0 * w.pad_friction * w.box_friction
                                      / (w.pad_friction + w.box_friction))
     mass = scenario.grasp.object_mass or w.box_mass
-    weight = mass * 9.81
+    weight = mass * G
     squeeze = scenario.handover.regrasp_force_safety * weight / (2.0 * mu)
     offsets = []
     for frame in (arms.left_pad, arms.right_pad):

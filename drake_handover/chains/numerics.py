@@ -24,8 +24,8 @@ import dataclasses
 
 import numpy as np
 
-from drake_handover.grasp_ik import solve_grasp
-from drake_handover.scene import make_arms_plant
+from drake_handover.control.grasp_ik import solve_grasp
+from drake_handover.scene.plant import make_arms_plant
 from drake_handover.scenario import Scenario, ScenarioError
 
 #: handover_posture's results, newest last, by (the scenario's repr with

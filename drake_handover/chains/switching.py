@@ -51,7 +51,7 @@ from typing import Optional
 from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
 from pydrake.systems.primitives import Demultiplexer, Multiplexer
 
-from drake_handover.confidence import (ConfidenceParams, evidence_window,
+from drake_handover.confidence.probability import (ConfidenceParams, evidence_window,
                                        noise_std_for, relative_noise_std)
 from drake_handover.scenario import Scenario, ScenarioError
 from drake_handover.systems.confidence_estimator import ConfidenceEstimator

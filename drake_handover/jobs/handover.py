@@ -38,7 +38,7 @@ import numpy as np
 
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_handover import ground_truth as gt
+from drake_handover.scene import truth as gt
 from drake_handover.chains.contact import (add_contact_chain,
                                            check_carry_capacity)
 from drake_handover.chains.free_space import add_free_space_chain
@@ -46,13 +46,14 @@ from drake_handover.chains.ground_truth import add_ground_truth
 from drake_handover.chains.numerics import handover_posture, rest_height
 from drake_handover.chains.switching import (add_switching,
                                              mocap_relative_noise_std)
-from drake_handover.chains.world import World, add_world, make_local_meshcat
+from drake_handover.chains.station import World, add_world, make_local_meshcat
 from drake_handover.results import RunOptions, write_json
 from drake_handover.runner import (LiveControls, measure_series,
                                    run_simulation)
 from drake_handover.scenario import Scenario, ScenarioError
-from drake_handover.outcome import RunFacts, failure_reason
-from drake_handover.phases import PhaseParams, release_value_for
+from drake_handover.control.carried_load import G
+from drake_handover.scene.outcome import RunFacts, failure_reason
+from drake_handover.planning.phases import PhaseParams, release_value_for
 from drake_handover.systems.phase_supervisor import PhaseSupervisor
 from drake_handover.systems.selector import HybridSelector
 
@@ -202,7 +203,7 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
 
 
 # ---------------------------------------------------------------------------
-# Metrics (the vocabulary of ground_truth.py).
+# Metrics (the vocabulary of scene/truth.py).
 # ---------------------------------------------------------------------------
 
 def _transitions(parts: HandoverParts, context, t, mode) -> list:
@@ -288,6 +289,9 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
         hand_contacts=hands["hand_contacts"],
         hand_contact_time_s=hands["hand_contact_time_s"],
         person_released=t_release is not None,
+        measured_load_n=(G * float(data["carried_load"][0, -1])
+                         if "carried_load" in data else None),
+        weight_n=G * sc.world.box_mass,
         dropped=dropped, drop_time_s=t_drop, on_table=on_table,
         place_error_m=place_error,
         place_tolerance_m=sc.metrics.place_tolerance_m))

@@ -40,18 +40,18 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_handover import ground_truth as gt
+from drake_handover.scene import truth as gt
 from drake_handover.chains.contact import (CONTROL_PERIOD, ContactChain,
                                            add_contact_chain)
 from drake_handover.chains.ground_truth import add_ground_truth
 from drake_handover.chains.numerics import held_at_start, rest_height
-from drake_handover.chains.world import World, add_world, make_local_meshcat
+from drake_handover.chains.station import World, add_world, make_local_meshcat
 from drake_handover.results import RunOptions, write_json
 from drake_handover.runner import measure_series, run_simulation
 from drake_handover.scenario import Scenario, ScenarioError
 from drake_handover.systems.impedance import make_impedance_controller
 from drake_handover.systems.selector import HybridSelector
-from drake_handover.trajectories import ObjectTimeline
+from drake_handover.planning.trajectories import ObjectTimeline
 
 
 def desired_object_trajectory(scenario: Scenario, start_xyz,
@@ -164,7 +164,7 @@ def build_hold(scenario: Scenario, meshcat=None) -> HoldDiagram:
 
 
 # ---------------------------------------------------------------------------
-# Metrics (the vocabulary of ground_truth.py).
+# Metrics (the vocabulary of scene/truth.py).
 # ---------------------------------------------------------------------------
 
 def _nan(value):

@@ -42,7 +42,7 @@ from pydrake.systems.primitives import (AffineSystem, ConstantVectorSource,
 
 from drake_handover.chains.switching import (add_switching,
                                              confidence_params as _params)
-from drake_handover.confidence import relative_noise_std
+from drake_handover.confidence.probability import relative_noise_std
 from drake_handover.results import ProgressLine
 from drake_handover.runner import run_simulation
 from drake_handover.systems.sensor import add_noisy_sensor

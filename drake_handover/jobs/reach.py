@@ -25,8 +25,8 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from drake_handover.chains.free_space import add_free_space_chain
-from drake_handover.chains.world import add_world, make_local_meshcat
-from drake_handover.ground_truth import ReachProbe
+from drake_handover.chains.station import add_world, make_local_meshcat
+from drake_handover.scene.truth import ReachProbe
 from drake_handover.plots import plot_reach_distances
 from drake_handover.results import RunOptions
 from drake_handover.runner import measure, run_simulation

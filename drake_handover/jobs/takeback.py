@@ -41,16 +41,16 @@ from pydrake.systems.primitives import (Demultiplexer, Multiplexer,
                                         TrajectorySource)
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_handover import ground_truth as gt
-from drake_handover import takeback_truth as tt
-from drake_handover.outcome import takeback_failure_reason
+from drake_handover.scene import truth as gt
+from drake_handover.scene import takeback_truth as tt
+from drake_handover.scene.outcome import takeback_failure_reason
 from drake_handover.chains.contact import CONTROL_PERIOD, add_contact_chain
 from drake_handover.chains.ground_truth import add_ground_truth
 from drake_handover.chains.numerics import held_at_start
 from drake_handover.chains.switching import mocap_relative_noise_std
-from drake_handover.chains.world import World, add_world, make_local_meshcat
-from drake_handover.confidence import ConfidenceParams, noise_std_for
-from drake_handover.hand_path import TAKE_DRAWS, TakePath
+from drake_handover.chains.station import World, add_world, make_local_meshcat
+from drake_handover.confidence.probability import ConfidenceParams, noise_std_for
+from drake_handover.planning.hand_path import TAKE_DRAWS, TakePath
 from drake_handover.results import RunOptions, write_json
 from drake_handover.runner import measure_series, run_simulation
 from drake_handover.scenario import Scenario, ScenarioError
@@ -63,8 +63,8 @@ from drake_handover.systems.support_estimator import (SupportEstimator,
                                                       SupportParams)
 from drake_handover.systems.takeback_supervisor import TakebackSupervisor
 from drake_handover.systems.taker import Taker
-from drake_handover.takeback_phases import TakebackPhaseParams
-from drake_handover.trajectories import min_jerk
+from drake_handover.planning.takeback_phases import TakebackPhaseParams
+from drake_handover.planning.trajectories import min_jerk
 
 
 def take_path(scenario: Scenario, p_grip) -> TakePath:

@@ -15,7 +15,7 @@ import numpy as np
 
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_handover.chains.world import add_world, make_local_meshcat
+from drake_handover.chains.station import add_world, make_local_meshcat
 from drake_handover.results import RunOptions
 from drake_handover.runner import measure, run_simulation
 from drake_handover.scenario import Scenario

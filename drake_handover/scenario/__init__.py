@@ -10,9 +10,9 @@ the YAML values land.
 Every field has a one-line doc comment, and what it allows is declared once,
 in its dataclass field (`spec(...)`, fields.py): one walker checks every
 field and raises `ScenarioError` naming the field (dotted path) and what is
-allowed.  Every number must be finite.  The sections live in sensing.py
-(confidence, rules, 1-D example, mocap), world.py (scene, person) and
-control.py (planner, IK, impedance, grasp, hold, hand-over, metrics,
+allowed.  Every number must be finite.  The sections live in sensing_config.py
+(confidence, rules, 1-D example, mocap), world_config.py (scene, person)
+and control_config.py (planner, IK, impedance, grasp, hold, hand-over, metrics,
 Meshcat).  Layer: bottom.  This package imports no diagram and no system.
 """
 
@@ -24,15 +24,15 @@ from pydrake.systems.analysis import SimulatorConfig
 
 from drake_handover.errors import (  # noqa: F401  (re-exported)
     ScenarioError, check_at_most, check_choice, check_length, check_range)
-from drake_handover.scenario.control import (  # noqa: F401
+from drake_handover.scenario.control_config import (  # noqa: F401
     GAMMAS, GraspConfig, HandoverConfig, HoldConfig, IkConfig,
     ImpedanceConfig, MetricsConfig, PlannerConfig, VisualizationConfig)
 from drake_handover.scenario.fields import Check, check_tree, spec
-from drake_handover.scenario.sensing import (  # noqa: F401
+from drake_handover.scenario.sensing_config import (  # noqa: F401
     PROBABILITY_MODELS, SELECTOR_RULES, ConfidenceConfig, Example1dCase,
     Example1dConfig, MocapConfig, RuleConfig)
-from drake_handover.scenario.takeback import TakebackConfig  # noqa: F401
-from drake_handover.scenario.world import (  # noqa: F401
+from drake_handover.scenario.takeback_config import TakebackConfig  # noqa: F401
+from drake_handover.scenario.world_config import (  # noqa: F401
     READY_POSTURE, READY_POSTURE_LEFT, READY_POSTURE_RIGHT, ArmMount,
     OperatorConfig, PushConfig, WorldConfig)
 

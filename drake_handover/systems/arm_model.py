@@ -35,7 +35,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from drake_handover import support
+from drake_handover.control import support
 
 
 class ArmTerms:

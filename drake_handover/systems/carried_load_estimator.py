@@ -1,5 +1,5 @@
 """`CarriedLoadEstimator`: the mass the robots carry and whether the person
-has let go, measured (numerics and equations in drake_handover/carried_load.py).
+has let go, measured (numerics and equations in drake_handover/control/carried_load.py).
 
 Every `period` (the QP's, 5 ms in the hand-over: the estimate's time
 constants are 20 ms and more), from the momentum observer's pad wrenches on the
@@ -44,7 +44,7 @@ import numpy as np
 
 from pydrake.systems.framework import LeafSystem
 
-from drake_handover import carried_load
+from drake_handover.control import carried_load
 
 # The estimate vector.
 _M_HAT, _M_FAST, _SUPPORT, _RELEASED, _CARRIED, _STIFFNESS = range(6)

@@ -1,6 +1,6 @@
 """`ConfidenceEstimator`: the windowed criterion of eq. (8) as a LeafSystem.
 
-A thin wrapper around `drake_handover.windows.ScalarWindow` (or, for
+A thin wrapper around `drake_handover.confidence.windows.ScalarWindow` (or, for
 ``model: trend``, `trend.ScalarTrendWindow`, the motion-compensated eq. (8)):
 the window (ring buffer and running sums) lives in the system's discrete
 state, one group whose named slices are `windows.state_layout` (or
@@ -14,8 +14,8 @@ from __future__ import annotations
 
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_handover.confidence import ConfidenceParams
-from drake_handover.windows import make_window
+from drake_handover.confidence.probability import ConfidenceParams
+from drake_handover.confidence.windows import make_window
 from drake_handover.errors import fail
 
 

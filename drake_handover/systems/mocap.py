@@ -33,8 +33,8 @@ from pydrake.common import RandomDistribution
 from pydrake.systems.framework import EventStatus, LeafSystem
 from pydrake.systems.primitives import RandomSource
 
-from drake_handover.free_body import rotation_of_quaternion
-from drake_handover.rotation import exp_rotation
+from drake_handover.control.free_body import rotation_of_quaternion
+from drake_handover.control.rotation import exp_rotation
 from drake_handover.scenario import MocapConfig
 
 # One sample: grab points (6), markers (6), valid flags (2).

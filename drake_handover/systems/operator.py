@@ -10,7 +10,7 @@ once the robots hold it; it does not model the person.  Our model:
   tau = k_r theta_err + d_r (w_h - w_b),
   where sat() clips the spring-damper force to `max_force` (a person's grip
   is finite).
-* **The hand's path** (`drake_handover.hand_path`): minimum-jerk approach from
+* **The hand's path** (`drake_handover.planning.hand_path`): minimum-jerk approach from
   wherever the box is at initialization into the hand-over region, with
   seeded end point, speed and hesitations and a slow sway.
 * **Letting go.**  The person lets go when they *feel* the robots carry the
@@ -41,9 +41,9 @@ from pydrake.systems.framework import (EventStatus, LeafSystem,
                                        ValueProducer)
 from pydrake.systems.primitives import RandomSource
 
-from drake_handover.free_body import rotation_of_quaternion
-from drake_handover.hand_path import HandPath, num_draws, withdrawal
-from drake_handover.rotation import rotation_log_floats
+from drake_handover.control.free_body import rotation_of_quaternion
+from drake_handover.planning.hand_path import HandPath, num_draws, withdrawal
+from drake_handover.control.rotation import rotation_log_floats
 from drake_handover.scenario import OperatorConfig
 
 # The state vector: the release [released, t_release, below_since,

@@ -27,7 +27,7 @@ so that eq. (9) with hysteresis reads: enter contact when BOTH pads are
 confident (min P_i > delta_p), leave it only when at least one pad is
 confidently open (min P_i <= delta_p_exit, with delta_p_exit small).  A pad
 whose samples drop out keeps its held P_i (no evidence either way;
-`drake_handover.windows`).
+`drake_handover.confidence.windows`).
 
 Input ports:
   system_state (3 k): the pads' positions [pad_0 xyz, ..., pad_{k-1} xyz].
@@ -67,11 +67,11 @@ import numpy as np
 
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_handover.confidence import ConfidenceParams
+from drake_handover.confidence.probability import ConfidenceParams
 from drake_handover.errors import fail
 from drake_handover.systems.confidence_estimator import (
     declare_update_and_outputs)
-from drake_handover.windows import ScalarWindow, make_window
+from drake_handover.confidence.windows import ScalarWindow, make_window
 
 #: The dimension of one pad's relative vector.
 PAD_DIM = 3

@@ -31,8 +31,8 @@ import numpy as np
 
 from pydrake.systems.framework import LeafSystem
 
-from drake_handover import support
-from drake_handover.packing import packed_slices
+from drake_handover.control import support
+from drake_handover.control.packing import packed_slices
 from drake_handover.systems.arm_model import ArmModel
 from drake_handover.systems.support_estimator import joint_damping
 

@@ -40,8 +40,8 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import EventStatus, LeafSystem
 from pydrake.systems.primitives import AffineSystem
 
-from drake_handover.free_body import rotation_of_quaternion
-from drake_handover.person_hands import hand_offsets, hands_frame
+from drake_handover.control.free_body import rotation_of_quaternion
+from drake_handover.scene.hands import hand_offsets, hands_frame
 
 #: The hands' colour in Meshcat.
 SKIN = Rgba(0.93, 0.75, 0.6, 1.0)

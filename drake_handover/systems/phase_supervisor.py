@@ -1,4 +1,4 @@
-"""`PhaseSupervisor`: the hand-over's phases (`drake_handover.phases`) as a
+"""`PhaseSupervisor`: the hand-over's phases (`drake_handover.planning.phases`) as a
 LeafSystem.  The phase machine, the closing references for u2, the object
 trajectory for u1 and the release override are the pure functions of
 `phases`; this wrapper keeps their state and ticks them every `params.period`
@@ -56,10 +56,10 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
-from drake_handover import phases
-from drake_handover.phases import (Phase, PhaseParams,  # noqa: F401
+from drake_handover.planning import phases
+from drake_handover.planning.phases import (Phase, PhaseParams,  # noqa: F401
                                    SupervisorInputs, SupervisorState)
-from drake_handover.trajectories import object_state
+from drake_handover.planning.trajectories import object_state
 
 _TIMES = ("t_near", "t_slow", "t_close", "t_switch", "t_release", "t_exit",
           "t_reclose", "t_reentry", "t_carried")

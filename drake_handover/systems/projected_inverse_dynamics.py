@@ -1,6 +1,6 @@
 """The contact-phase controller u1: projected inverse dynamics, eqs. (19)-(27).
 
-A thin LeafSystem over `drake_handover.grasp`.  Each control period (1 kHz)
+A thin LeafSystem over `drake_handover.control.grasp`.  Each control period (1 kHz)
 it evaluates, on its OWN model of the two arms (an ArmModel on the
 arms-only plant, never the simulated plant's; `arm_model` shares it, e.g.
 with the PadWrenchObserver, so the terms are computed once per state), the
@@ -114,10 +114,12 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import LeafSystem
 
-from drake_handover.rotation import exp_rotation, rotation_log_floats
-from drake_handover import grasp, grasp_qp, grip_load
-from drake_handover.contact_law import contact_law
-from drake_handover.packing import packed_slices
+from drake_handover.control.rotation import exp_rotation, rotation_log_floats
+from drake_handover.control import grasp
+from drake_handover.control import grasp_qp
+from drake_handover.control import grip_load
+from drake_handover.control.contact_law import contact_law
+from drake_handover.control.packing import packed_slices
 from drake_handover.systems.impedance import plant_effort_limits
 from drake_handover.systems.arm_model import ArmModel
 

@@ -36,7 +36,7 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
-from drake_handover.rotation import rotation_log
+from drake_handover.control.rotation import rotation_log
 from drake_handover.systems.impedance import plant_effort_limits
 
 

@@ -1,6 +1,6 @@
 """Hybrid control selectors: the confidence rule of eq. (9) and three baselines.
 
-Thin LeafSystems around the pure rules of `drake_handover.rules` (where the
+Thin LeafSystems around the pure rules of `drake_handover.confidence.rules` (where the
 rules, the hysteresis of eq. (9) and the minimum dwell are stated).  Every
 selector has the same interface, so that a scenario can swap the rule
 without rewiring the diagram:
@@ -32,7 +32,7 @@ t_k plus noise) enters the estimator's window at tick k+1, and the selector
 acts on it at tick k+2; the new mode drives ``control`` over
 [t_{k+2}, t_{k+3}).  That is 2 sample periods (2 ms in the 1-D example) of
 pure, deterministic latency, and it needs no event ordering tricks.
-`drake_handover.montecarlo` reproduces exactly this pipeline.  A transition
+`drake_handover.studies.montecarlo` reproduces exactly this pipeline.  A transition
 is logged at the tick time at which the mode changes.
 """
 
@@ -45,9 +45,9 @@ from pydrake.systems.framework import (BasicVector, DiagramBuilder,
                                        InputPortIndex, LeafSystem, OutputPort)
 from pydrake.systems.primitives import PortSwitch
 
-from drake_handover import rules
+from drake_handover.confidence import rules
 from drake_handover.errors import fail
-from drake_handover.rules import CONTACT, FREE, RuleParams  # noqa: F401
+from drake_handover.confidence.rules import CONTACT, FREE, RuleParams  # noqa: F401
 
 # Default number of transitions the state log can hold (the count is always
 # exact; only the entries beyond the capacity are dropped).

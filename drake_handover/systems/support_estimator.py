@@ -1,5 +1,5 @@
 """`SupportEstimator`: how much of the box's weight the robots carry, without
-a force sensor (numerics and equations in drake_handover/support.py).
+a force sensor (numerics and equations in drake_handover/control/support.py).
 
 Every `period` (1 kHz), on the arms' own model (never the simulated
 plant's contact results):
@@ -36,10 +36,10 @@ import numpy as np
 from pydrake.multibody.tree import JointIndex
 from pydrake.systems.framework import LeafSystem
 
-from drake_handover import support
-from drake_handover.confidence import ConfidenceParams
+from drake_handover.control import support
+from drake_handover.confidence.probability import ConfidenceParams
 from drake_handover.systems.arm_model import ArmModel
-from drake_handover.windows import ScalarWindow
+from drake_handover.confidence.windows import ScalarWindow
 
 #: Samples of z_ref before the mocap's share is used.
 MIN_REFERENCE = 20

@@ -1,5 +1,5 @@
 """`TakebackSupervisor`: the take-back's phases as a LeafSystem, a thin
-wrapper of `drake_handover.takeback_phases` (the logic and its rules are
+wrapper of `drake_handover.planning.takeback_phases` (the logic and its rules are
 documented there).
 
 Ports
@@ -24,8 +24,8 @@ import numpy as np
 from pydrake.common.containers import namedview
 from pydrake.systems.framework import LeafSystem
 
-from drake_handover import rules
-from drake_handover import takeback_phases as tp
+from drake_handover.confidence import rules
+from drake_handover.planning import takeback_phases as tp
 
 TakebackProgress = namedview("TakebackProgress", [
     "phase", "t_release", "t_exit", "t_engaged", "rule_mode", "rule_since",

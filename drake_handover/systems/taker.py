@@ -36,8 +36,8 @@ from pydrake.multibody.math import SpatialForce, SpatialVelocity
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import EventStatus, LeafSystem
 
-from drake_handover.hand_path import TakePath
-from drake_handover.rotation import rotation_log
+from drake_handover.planning.hand_path import TakePath
+from drake_handover.control.rotation import rotation_log
 
 
 class Taker(LeafSystem):

@@ -1,7 +1,7 @@
 """The virtual-object planner (Appendix A, eqs. 14-16) as a LeafSystem.
 
-A thin wrapper over `drake_handover.virtual_object` (its docstring has our
-reading of the circular eqs. 15/16) and `drake_handover.object_filter`.
+A thin wrapper over `drake_handover.planning.virtual_object_dynamics` (its docstring has our
+reading of the circular eqs. 15/16) and `drake_handover.planning.object_filter`.
 Each period (`planner.period_s`, from `planner.offset_s`) it
 
 1. filters the mocap: a new valid sample of the grab points (the held mocap
@@ -55,10 +55,10 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
-from drake_handover.grasp_ik import solve_grasp
-from drake_handover.intercept import InterceptEstimator, InterceptParams
-from drake_handover.object_filter import ObjectFilter
-from drake_handover.virtual_object import VirtualObject, VirtualObjectParams
+from drake_handover.control.grasp_ik import solve_grasp
+from drake_handover.planning.intercept import InterceptEstimator, InterceptParams
+from drake_handover.planning.object_filter import ObjectFilter
+from drake_handover.planning.virtual_object_dynamics import VirtualObject, VirtualObjectParams
 
 # The internal discrete state, one vector (one read and one write a tick):
 # name -> (start, size).
@@ -388,7 +388,7 @@ class VirtualObjectPlanner(LeafSystem):
 
 def make_planner(arms, scenario) -> VirtualObjectPlanner:
     """The planner from a scenario (`arms`: world.make_arms_plant(...))."""
-    from drake_handover.virtual_object import GammaFunction
+    from drake_handover.planning.virtual_object_dynamics import GammaFunction
     cfg = scenario.planner
     params = VirtualObjectParams(
         a1=(cfg.object_stiffness,) * 3, a2=(cfg.object_damping,) * 3,

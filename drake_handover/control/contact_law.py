@@ -15,7 +15,7 @@ import functools
 import numpy as np
 from scipy.linalg import lapack as _lapack
 
-from drake_handover.grasp import (GRAVITY, WrenchModel, _UPPER6, _eye,
+from drake_handover.control.grasp import (GRAVITY, WrenchModel, _UPPER6, _eye,
                                   _solve)
 
 

@@ -31,13 +31,13 @@ from pathlib import Path
 import numpy as np
 from scipy.linalg import expm
 
-from drake_handover.executors import run_tasks
-from drake_handover.outcome import failure_kind
-from drake_handover.windows import make_bank
+from drake_handover.studies.executors import run_tasks
+from drake_handover.scene.outcome import failure_kind
+from drake_handover.confidence.windows import make_bank
 from drake_handover.jobs.paper_1d import (A_SYSTEM, U_CONTACT, U_FREE,
                                        confidence_params)
 from drake_handover.results import to_jsonable, write_json
-from drake_handover.rules import CONTACT, RuleParams, initial_state, step
+from drake_handover.confidence.rules import CONTACT, RuleParams, initial_state, step
 
 #: The keys of each entry of montecarlo.json's `rules`, in table order.
 TABLE_KEYS = ("rule", "seeds", "median_switches", "max_switches",

@@ -1,7 +1,7 @@
 """The confidence criterion of Section III: P(||x^ - x^e|| <= delta), eq. (8).
 
 Pure numpy/scipy (no Drake).  `probability_from_sums` is vectorised over `n`
-independent windows (`drake_handover.windows`, which holds the windows
+independent windows (`drake_handover.confidence.windows`, which holds the windows
 themselves), so that the Drake `ConfidenceEstimator` and the vectorised
 Monte Carlo (n = seeds) compute P by the same formulas.
 
@@ -62,9 +62,9 @@ import numpy as np
 from scipy import special
 
 from drake_handover.errors import fail
-from drake_handover.rules import check_thresholds  # noqa: F401 (re-export)
+from drake_handover.confidence.rules import check_thresholds  # noqa: F401 (re-export)
 
-# The models of the windows here (drake_handover.windows); plus the
+# The models of the windows here (drake_handover.confidence.windows); plus the
 # motion-compensated one of trend.py, every model `ConfidenceParams` accepts.
 PROBABILITY_MODELS = ("paper_normal", "paper_chi", "posterior")
 MODELS = PROBABILITY_MODELS + ("trend",)

@@ -56,8 +56,8 @@ import numpy as np
 from pydrake.common.yaml import yaml_load_typed
 
 from drake_handover.errors import ScenarioError, fail
-from drake_handover.executors import run_tasks
-from drake_handover.montecarlo import (_handover_job, _progress_bar,
+from drake_handover.studies.executors import run_tasks
+from drake_handover.studies.montecarlo import (_handover_job, _progress_bar,
                                        _rules_for, format_failures,
                                        summarize_handover)
 from drake_handover.results import to_jsonable, write_json

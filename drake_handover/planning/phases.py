@@ -71,7 +71,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from drake_handover.trajectories import (ObjectTimeline, min_jerk,
+from drake_handover.planning.trajectories import (ObjectTimeline, min_jerk,
                                          object_state, object_trajectory)
 
 # The decision value the distance baselines read as "far": the release.

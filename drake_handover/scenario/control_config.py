@@ -16,7 +16,7 @@ GAMMAS = ("exp", "rational", "tanh", "saturating", "constant")
 
 @dataclass
 class PlannerConfig:
-    """The virtual-object planner of eqs. (14)-(16) (virtual_object.py)."""
+    """The virtual-object planner of eqs. (14)-(16) (planning/virtual_object_dynamics.py)."""
     # Standoff of each pad from its face before contact, metres (>= 0).
     standoff: float = spec(0.005, ge=0)
     # The prior of the intercept point x_IC [x, y, z], metres; None: operator.handover_xyz.
@@ -307,7 +307,7 @@ class HandoverConfig:
 @dataclass
 class MetricsConfig:
     """The ground truth behind the metrics of reach, hold and hand-over:
-    one vocabulary, one set of limits (ground_truth.py)."""
+    one vocabulary, one set of limits (scene/truth.py)."""
     # A pad truly touches the box when its contact force (contact results) exceeds this, N (> 0).
     touch_force_n: float = spec(0.2, gt=0)
     # An entry into contact is false when either pad's true gap to its face exceeds this, m (> 0).

@@ -10,7 +10,7 @@ the Meshcat visualization.
 
 The robots' state everywhere is the arms-only plant's [q_l, q_r, v_l, v_r]
 (28) and the actuation [tau_l, tau_r] (14).  The models themselves (arms,
-box, table, contact properties) are built by drake_handover/scene.py.
+box, table, contact properties) are built by drake_handover/scene/plant.py.
 
 Layer: chains.  Imports systems, numerics and the bottom layer.
 """
@@ -30,7 +30,7 @@ from pydrake.multibody.tree import Frame, ModelInstanceIndex
 from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
 from pydrake.systems.primitives import Demultiplexer, MatrixGain, PassThrough
 
-from drake_handover.scene import (JOINT_NAMES, N_ARM, ArmsPlant, add_scene,
+from drake_handover.scene.plant import (JOINT_NAMES, N_ARM, ArmsPlant, add_scene,
                                    make_arms_plant)
 from drake_handover.scenario import Scenario
 from drake_handover.systems.mocap import add_mocap as _add_mocap

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import math
 
-from drake_handover.confidence import ConfidenceParams
-from drake_handover.packing import packed_slices
+from drake_handover.confidence.probability import ConfidenceParams
+from drake_handover.control.packing import packed_slices
 
 
 def state_layout(params: ConfidenceParams) -> dict[str, slice]:

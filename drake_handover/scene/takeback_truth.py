@@ -1,5 +1,5 @@
 """The take-back's ground truth (issue 13): the metrics' vocabulary on top
-of ground_truth.py, from the plant's contact results and logged states
+of scene/truth.py, from the plant's contact results and logged states
 (never from the controllers' view).
 
   pad_rotations     R_WP of both pads per log sample, (T, 2, 3, 3)
@@ -26,8 +26,8 @@ import math
 
 import numpy as np
 
-from drake_handover import ground_truth as gt
-from drake_handover.scene import make_arms_plant
+from drake_handover.scene import truth as gt
+from drake_handover.scene.plant import make_arms_plant
 
 
 def pad_rotations(scenario, robot: np.ndarray) -> np.ndarray:

@@ -1,7 +1,7 @@
 """`ScalarWindow`: one window of eq. (8) in plain Python floats, and
 `_probability_scalar`, `confidence.probability_from_sums` for one window;
 the semantics and the state layout are `bank.WindowBank`'s
-(`drake_handover.windows`).
+(`drake_handover.confidence.windows`).
 
 Layer: numerics.
 """
@@ -13,10 +13,10 @@ import math
 import numpy as np
 from scipy import special
 
-from drake_handover.confidence import (_STEP_RATIO, _Z_ZERO,
+from drake_handover.confidence.probability import (_STEP_RATIO, _Z_ZERO,
                                        ConfidenceParams, _one_radius,
                                        chi_mean, inflated_variance)
-from drake_handover.windows.layout import _streak, state_layout
+from drake_handover.confidence.windows.layout import _streak, state_layout
 
 
 def _ndtr(x: float) -> float:

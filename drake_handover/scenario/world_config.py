@@ -1,5 +1,5 @@
 """Scenario sections of the physical scene: the arms' mounts, the box and
-the table (world.py), and the simulated person with their pushes
+the table (chains/station.py), and the simulated person with their pushes
 (operator.py, hand_path.py).  Each field's doc comment states what its
 `spec` allows (fields.py checks it).  Layer: bottom.
 """

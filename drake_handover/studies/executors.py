@@ -81,8 +81,25 @@ def _serial(func, tasks):
         yield index, func(task)
 
 
+def _die_with_parent() -> None:
+    """A worker's initializer: on Linux, the kernel ends the worker when
+    the study's process ends (killed by SIGTERM or SIGKILL, its cleanup
+    never runs), instead of leaving it running its hand-over orphaned."""
+    import signal
+    import sys
+    if sys.platform.startswith("linux"):
+        import ctypes
+        PR_SET_PDEATHSIG = 1
+        try:
+            ctypes.CDLL("libc.so.6", use_errno=True).prctl(
+                PR_SET_PDEATHSIG, signal.SIGTERM)
+        except OSError:
+            pass
+
+
 def _process_pool(func, tasks, workers):
-    with ProcessPoolExecutor(max_workers=min(workers, len(tasks))) as pool:
+    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)),
+                             initializer=_die_with_parent) as pool:
         futures = {pool.submit(func, task): i for i, task in enumerate(tasks)}
         try:
             for future in as_completed(futures):

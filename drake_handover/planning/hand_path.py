@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from drake_handover.trajectories import min_jerk
+from drake_handover.planning.trajectories import min_jerk
 
 # Number of U(0, 1) draws used for each hesitation slot: active?, where,
 # how long, how deep.

@@ -48,9 +48,9 @@ from typing import Optional
 import numpy as np
 from scipy import special
 
-from drake_handover.confidence import _Z_ZERO, _one_radius
+from drake_handover.confidence.probability import _Z_ZERO, _one_radius
 from drake_handover.errors import fail
-from drake_handover.packing import packed_slices
+from drake_handover.control.packing import packed_slices
 
 # Below this ratio sigma~ sqrt(v) / delta the probability is the exact step.
 _STEP_RATIO = 1e-9

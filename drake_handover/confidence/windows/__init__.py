@@ -8,7 +8,7 @@ their running sums, from which `confidence.probability_from_sums` gives P.
 * `layout.state_layout`: the named slices of one window's flat state,
   shared by both (their `get_state` / `set_state` are interchangeable).
 * `make_window` / `make_bank`: the window(s) of a model (the trend
-  model's are in `drake_handover.trend`).
+  model's are in `drake_handover.confidence.trend`).
 
 The window holds the last T_k *valid* samples: a NaN or invalid sample is
 skipped, never zero-filled.  Dropouts are no evidence either way: a window
@@ -20,17 +20,17 @@ sample for ``max_gap`` updates is emptied (stale) and refills, P held; with
 sample).  The optional median gate, its restart after ceil(T_k / 2)
 rejections in a row (from those rejected samples, the "streak") and the
 O(1) running sums (re-summed from the buffer every T_k pushes) are
-described in `drake_handover.confidence`.
+described in `drake_handover.confidence.probability`.
 
 Layer: numerics (numpy/scipy; no Drake).
 """
 
 from __future__ import annotations
 
-from drake_handover.confidence import ConfidenceParams
-from drake_handover.windows.bank import WindowBank
-from drake_handover.windows.layout import state_layout
-from drake_handover.windows.scalar import ScalarWindow
+from drake_handover.confidence.probability import ConfidenceParams
+from drake_handover.confidence.windows.bank import WindowBank
+from drake_handover.confidence.windows.layout import state_layout
+from drake_handover.confidence.windows.scalar import ScalarWindow
 
 __all__ = ["ScalarWindow", "WindowBank", "make_bank", "make_window",
            "state_layout"]
@@ -40,7 +40,7 @@ def make_window(params: ConfidenceParams):
     """The scalar window of `params.model`: ScalarWindow, or the trend
     model's `trend.ScalarTrendWindow`; (window, its state layout)."""
     if params.model == "trend":
-        from drake_handover.trend import (ScalarTrendWindow, trend_layout,
+        from drake_handover.confidence.trend import (ScalarTrendWindow, trend_layout,
                                           trend_params)
         tp = trend_params(params)
         return ScalarTrendWindow(params), trend_layout(tp.window, tp.dim)
@@ -51,6 +51,6 @@ def make_bank(params: ConfidenceParams, n: int, with_probability=True):
     """n windows of `params.model` (WindowBank or trend.TrendBank); both
     take `update(rel, valid)`, the trend bank also the sample time t."""
     if params.model == "trend":
-        from drake_handover.trend import TrendBank, trend_params
+        from drake_handover.confidence.trend import TrendBank, trend_params
         return TrendBank(trend_params(params), n)
     return WindowBank(params, n, with_probability=with_probability)

@@ -1,6 +1,6 @@
 """`WindowBank`: n independent windows of eq. (8) vectorised over numpy
 arrays (the Monte Carlo, n = seeds); the semantics are the package's
-(`drake_handover.windows`).
+(`drake_handover.confidence.windows`).
 
 Layer: numerics.
 """
@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_handover.confidence import ConfidenceParams, probability_from_sums
+from drake_handover.confidence.probability import ConfidenceParams, probability_from_sums
 from drake_handover.errors import fail
-from drake_handover.windows.layout import _streak, state_layout
+from drake_handover.confidence.windows.layout import _streak, state_layout
 
 
 class WindowBank:

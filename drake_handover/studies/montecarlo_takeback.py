@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_handover.executors import run_tasks
-from drake_handover.montecarlo import write_study
+from drake_handover.studies.executors import run_tasks
+from drake_handover.studies.montecarlo import write_study
 from drake_handover.results import to_jsonable, write_json
 
 #: The per-run metrics kept in montecarlo.json's `runs`.

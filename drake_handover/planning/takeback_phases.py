@@ -38,9 +38,9 @@ from enum import IntEnum
 
 import numpy as np
 
-from drake_handover import rules
+from drake_handover.confidence import rules
 from drake_handover.errors import fail
-from drake_handover.trajectories import min_jerk
+from drake_handover.planning.trajectories import min_jerk
 
 RELEASE_RULES = ("confidence", "timer", "raw_threshold")
 

@@ -49,7 +49,7 @@ from pydrake.solvers import (ClarabelSolver, MathematicalProgram,
                              MathematicalProgramResult, OsqpSolver,
                              SolverOptions)
 
-from drake_handover import grasp
+from drake_handover.control import grasp
 
 CONE_TYPES = ("socp", "pyramid")
 #: Clarabel's settings (its defaults otherwise), measured on the 3340 QPs of

@@ -67,7 +67,7 @@ import math
 
 import numpy as np
 
-from drake_handover.grasp import GRAVITY
+from drake_handover.control.grasp import GRAVITY
 
 #: g, m/s^2 (the models' gravity, grasp.GRAVITY = (0, 0, -g)).
 G = -float(GRAVITY[2])

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_handover.scene import JOINT_NAMES, make_arms_plant
+from drake_handover.scene.plant import JOINT_NAMES, make_arms_plant
 
 
 @dataclass

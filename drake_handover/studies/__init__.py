@@ -1,0 +1,1 @@
+"""Many runs: the Monte Carlo studies, sweeps and their executors (above the jobs)."""
