@@ -92,9 +92,11 @@ def resolve_model(path: str, value: str) -> str:
     return url
 
 
-def _arms_directives_yaml(scenario: Scenario) -> str:
+def _arms_directives_yaml(scenario: Scenario, arm_urls=None) -> str:
     """Model directives for the two arms, welded at the scenario's mounts,
-    with their initial postures as default joint positions."""
+    with their initial postures as default joint positions.  `arm_urls`:
+    {arm name: model URL} replacing world.arm_model per arm (the simulated
+    world's perturbed arms, chains/robot.py)."""
     url = resolve_model("world.arm_model", scenario.world.arm_model)
     lines = ["directives:"]
     for name in ARM_NAMES:
@@ -102,7 +104,7 @@ def _arms_directives_yaml(scenario: Scenario) -> str:
         lines += [
             "- add_model:",
             f"    name: {name}",
-            f"    file: {url}",
+            f"    file: {(arm_urls or {}).get(name, url)}",
             "    default_joint_positions:",
         ]
         for joint, q in zip(JOINT_NAMES, mount.q0):
@@ -118,8 +120,9 @@ def _arms_directives_yaml(scenario: Scenario) -> str:
     return "\n".join(lines) + "\n"
 
 
-def add_arms(plant: MultibodyPlant, parser: Parser, scenario: Scenario):
-    text = _arms_directives_yaml(scenario)
+def add_arms(plant: MultibodyPlant, parser: Parser, scenario: Scenario,
+             arm_urls=None):
+    text = _arms_directives_yaml(scenario, arm_urls)
     try:
         directives = LoadModelDirectivesFromString(text)
         ProcessModelDirectives(directives, plant, parser)
@@ -423,13 +426,14 @@ class Scene:
 
 
 def add_scene(plant: MultibodyPlant, scene_graph: SceneGraph,
-              scenario: Scenario) -> Scene:
+              scenario: Scenario, arm_urls=None) -> Scene:
     """Add the arms at their mounts, the scenery of `world.directives`, the
     box at `world.box_xyz` and the `place_target` frame to `plant`, with
-    the scenario's contact properties; the caller finalizes.  Raises
+    the scenario's contact properties; the caller finalizes.  `arm_urls`:
+    per-arm model URLs instead of world.arm_model (add_arms).  Raises
     ScenarioError for bad world fields."""
     parser = make_parser(plant)
-    left, right = add_arms(plant, parser, scenario)
+    left, right = add_arms(plant, parser, scenario, arm_urls)
     path = directives_path(scenario)
     try:
         ProcessModelDirectives(LoadModelDirectives(path), plant, parser)

@@ -6,7 +6,7 @@ metrics.
                              {"mode": selector_mode_port, ...})
     logs = {k: v.FindLog(context) for k, v in truth.logs.items()}
 
-Logged always: `robot` (28, the robots' state), `box` (13, the box's
+Logged always: `robot` (28, the robots' true state), `box` (13, the box's
 free-body state) and `true_wrenches` (12, the pads' [left, right]
 [torque, force] on the box in the pad frames); then the `sources` given,
 in order.  Every logger publishes every `period` and is named
@@ -98,7 +98,7 @@ def add_ground_truth(builder: DiagramBuilder, world, period: float,
     truth = GroundTruth(sensor=sensor, world_wrenches=sensor.get_output_port())
     if not with_logs:
         return truth
-    ports = {"robot": world.robot_state, "box": world.box_state,
+    ports = {"robot": world.true_robot_state, "box": world.box_state,
              "world_wrenches": truth.world_wrenches, **(sources or {})}
     for name, port in ports.items():
         truth.logs[name] = LogVectorOutput(port, builder, period)

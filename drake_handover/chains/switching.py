@@ -70,11 +70,11 @@ def mocap_relative_noise_std(scenario: Scenario) -> float:
     """The derived sigma~ per axis of pad - grab point (eqs. 5-6):
     relative_noise_std(system, agent) with the agent's (mocap grab point)
     sigma from the marker noise and the orientation noise times the marker
-    offset, and the system's (pad FK) from the encoder noise times the
-    arm's reach."""
+    offset, and the system's (pad FK) from the encoders' error (noise and
+    quantization, robot.encoder_position_std) times the arm's reach."""
     m = scenario.mocap
     agent = math.hypot(m.noise_std, m.orientation_noise_std * m.marker_offset)
-    system = m.encoder_noise_std * ARM_REACH_M
+    system = scenario.robot.encoder_position_std() * ARM_REACH_M
     return relative_noise_std(system, agent)
 
 

@@ -9,7 +9,10 @@ the Meshcat visualization.
     builder.Connect(world.robot_state, my_controller.get_input_port())
 
 The robots' state everywhere is the arms-only plant's [q_l, q_r, v_l, v_r]
-(28) and the actuation [tau_l, tau_r] (14).  The models themselves (arms,
+(28) and the actuation [tau_l, tau_r] (14).  `robot_state` is what the
+encoders and the velocity estimate measure and `robot_actuation` what the
+controllers command, before the drives (`robot:`, chains/robot.py); the
+true state, `true_robot_state`, is for the ground truth only.  The models themselves (arms,
 box, table, contact properties) are built by drake_handover/scene.py.
 
 Layer: chains.  Imports systems, numerics and the bottom layer.
@@ -28,8 +31,9 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.multibody.tree import Frame, ModelInstanceIndex
 from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
-from pydrake.systems.primitives import Demultiplexer, MatrixGain, PassThrough
+from pydrake.systems.primitives import Demultiplexer, MatrixGain
 
+from drake_handover.chains.robot import add_robot_io, world_arm_urls
 from drake_handover.scene import (JOINT_NAMES, N_ARM, ArmsPlant, add_scene,
                                    make_arms_plant)
 from drake_handover.scenario import Scenario
@@ -64,10 +68,17 @@ class World:
     marker_left: Frame
     marker_right: Frame
     place_target: Frame
-    # Output: the robots' state [q_l, q_r, v_l, v_r] (28).
+    # Output: the robots' measured state [q_l, q_r, v_l, v_r] (28): the
+    # encoders and the velocity estimate (robot:, chains/robot.py); every
+    # controller and estimator reads this.
     robot_state: OutputPort
-    # Input: the robots' actuation [tau_l, tau_r] (14).
+    # Output: the robots' true state (28), for the ground truth only.
+    true_robot_state: OutputPort
+    # Input: the robots' commanded actuation [tau_l, tau_r] (14), before
+    # the drives (delay, torque noise, joint friction).
     robot_actuation: InputPort
+    # The drives and encoders between them (chains/robot.py).
+    robot_io: Any
     # Output: the box's free-body state [quat wxyz, p, w, v] (13).
     box_state: OutputPort
     # Output: every body's pose (the plant's body_poses port).
@@ -154,7 +165,9 @@ def add_world(builder: DiagramBuilder, scenario: Scenario, meshcat=None,
     """
     plant, scene_graph = AddMultibodyPlant(scenario.plant, builder)
     plant.set_name("plant")
-    scene = add_scene(plant, scene_graph, scenario)
+    # The world's arms: the nominal model, or each arm's perturbed copy.
+    scene = add_scene(plant, scene_graph, scenario,
+                      arm_urls=world_arm_urls(scenario))
     left, right = scene.left_arm, scene.right_arm
     box, box_body, table = scene.box, scene.box_body, scene.table
     place_target = scene.place_target
@@ -162,15 +175,18 @@ def add_world(builder: DiagramBuilder, scenario: Scenario, meshcat=None,
 
     arms = make_arms_plant(scenario)
 
-    # robot_state: the arms' [q_l, q_r, v_l, v_r] out of the plant's state.
+    # The arms' true [q_l, q_r, v_l, v_r] out of the plant's state (the
+    # ground truth's); robot_state: what the encoders and the velocity
+    # estimate make of it (chains/robot.py: the same port when ideal).
     selector = builder.AddNamedSystem(
-        "robot_state", MatrixGain(_arm_state_selector(plant, (left, right))))
+        "true_robot_state", MatrixGain(_arm_state_selector(plant, (left, right))))
     builder.Connect(plant.get_state_output_port(), selector.get_input_port())
-    # robot_actuation: [tau_l, tau_r] split to the instances' ports.
-    actuation = builder.AddNamedSystem("robot_actuation", PassThrough(2 * N_ARM))
+    io = add_robot_io(builder, arms, scenario, selector.get_output_port())
+    # robot_actuation: [tau_l, tau_r] through the drives, split to the
+    # instances' ports.
     demux = builder.AddNamedSystem("robot_actuation_demux",
                                    Demultiplexer([N_ARM, N_ARM]))
-    builder.Connect(actuation.get_output_port(), demux.get_input_port())
+    builder.Connect(io.applied_actuation, demux.get_input_port())
     builder.Connect(demux.get_output_port(0),
                     plant.get_actuation_input_port(left))
     builder.Connect(demux.get_output_port(1),
@@ -187,8 +203,10 @@ def add_world(builder: DiagramBuilder, scenario: Scenario, meshcat=None,
         marker_left=plant.GetFrameByName("marker_left", box),
         marker_right=plant.GetFrameByName("marker_right", box),
         place_target=place_target,
-        robot_state=selector.get_output_port(),
-        robot_actuation=actuation.get_input_port(),
+        robot_state=io.measured_state,
+        true_robot_state=selector.get_output_port(),
+        robot_actuation=io.actuation,
+        robot_io=io,
         box_state=plant.get_state_output_port(box),
         body_poses=plant.get_body_poses_output_port(),
     )
@@ -198,10 +216,8 @@ def add_world(builder: DiagramBuilder, scenario: Scenario, meshcat=None,
         for name in ("hand_position", "holding_force", "released"):
             world.ports[f"operator_{name}"] = world.operator.GetOutputPort(name)
     if add_mocap:
-        fk = add_pad_forward_kinematics(
-            builder, arms.plant, arms.pads,
-            encoder_noise_std=scenario.mocap.encoder_noise_std,
-            period=scenario.plant.time_step or 0.001)
+        # On the measured state: the encoders' noise is already in it.
+        fk = add_pad_forward_kinematics(builder, arms.plant, arms.pads)
         builder.Connect(world.robot_state, fk.GetInputPort("robot_state"))
         # [positions; normals] split in C++: one Python calc per FK.
         n = fk.GetOutputPort("pad_positions").size()

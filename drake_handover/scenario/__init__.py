@@ -11,7 +11,8 @@ Every field has a one-line doc comment, and what it allows is declared once,
 in its dataclass field (`spec(...)`, fields.py): one walker checks every
 field and raises `ScenarioError` naming the field (dotted path) and what is
 allowed.  Every number must be finite.  The sections live in sensing.py
-(confidence, rules, 1-D example, mocap), world.py (scene, person) and
+(confidence, rules, 1-D example, mocap), robot.py (the simulated arms'
+truth), world.py (scene, person) and
 control.py (planner, IK, impedance, grasp, hold, hand-over, metrics,
 Meshcat).  Layer: bottom.  This package imports no diagram and no system.
 """
@@ -28,6 +29,8 @@ from drake_handover.scenario.control import (  # noqa: F401
     GAMMAS, GraspConfig, HandoverConfig, HoldConfig, IkConfig,
     ImpedanceConfig, MetricsConfig, PlannerConfig, VisualizationConfig)
 from drake_handover.scenario.fields import Check, check_tree, spec
+from drake_handover.scenario.robot import (  # noqa: F401
+    RobotConfig, VelocityEstimateConfig)
 from drake_handover.scenario.sensing import (  # noqa: F401
     PROBABILITY_MODELS, SELECTOR_RULES, ConfidenceConfig, Example1dCase,
     Example1dConfig, MocapConfig, RuleConfig)
@@ -94,6 +97,9 @@ class Scenario:
     operator: OperatorConfig = spec(factory=OperatorConfig)
     # The motion capture.
     mocap: MocapConfig = spec(factory=MocapConfig)
+    # The simulated arms' truth against the controllers' model: link
+    # parameters, joint friction, encoders, drives (all 0: ideal).
+    robot: RobotConfig = spec(factory=RobotConfig)
     # The virtual-object planner.
     planner: PlannerConfig = spec(factory=PlannerConfig)
     # The free-space joint impedance controller.

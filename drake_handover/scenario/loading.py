@@ -135,7 +135,12 @@ def check_raw(data, schema, path: str = "", chk: Check = DEFAULT) -> None:
         _mapping(data, path, schema.__name__)
         hints = type_hints(schema)
         checks = {f.name: check_of(f) for f in dataclasses.fields(schema)}
+        moved = getattr(schema, "MOVED", {})
         for key, value in data.items():
+            if key in moved:
+                new, allowed = moved[key]
+                raise ScenarioError(f"{join(key)} has moved to {new}; "
+                                    f"allowed: {new} ({allowed})")
             if key not in hints:
                 _unknown(key, path, hints)
             check_raw(value, hints[key], join(key), checks[key])

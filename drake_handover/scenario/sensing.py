@@ -141,8 +141,8 @@ class Example1dConfig:
 
 @dataclass
 class MocapConfig:
-    """The motion-capture sensor (mocap.py) and the pads' forward kinematics
-    (pad_kinematics.py)."""
+    """The motion-capture sensor (mocap.py).  The encoders behind the pads'
+    forward kinematics are the robot's (robot.encoder_noise_std)."""
     # Sampling rate in Hz (> 0); 240 in the paper.
     rate_hz: float = spec(240.0, gt=0)
     # Gaussian noise std per axis on each marker, metres (>= 0).
@@ -163,5 +163,7 @@ class MocapConfig:
     occlusion_outlier_probability: float = spec(0.0, ge=0, le=1)
     # Size of a wrong sample's error, metres (>= 0), in a uniformly random direction.
     outlier_magnitude: float = spec(0.03, ge=0)
-    # Std of the joint encoders' noise in the pads' forward kinematics, radians (>= 0).
-    encoder_noise_std: float = spec(0.0, ge=0)
+
+    #: Keys that moved to another section: the loader names the new one.
+    MOVED = {"encoder_noise_std": ("robot.encoder_noise_std",
+                                   "radians, >= 0")}
