@@ -22,14 +22,16 @@ N = 4
 AXES = [[0, 0, 1], [0, 1, 0], [0, 1, 0], [1, 0, 0]]
 
 
-def make_arm(time_step=0.0, effort_limit=200.0):
-    """A 4-dof spatial arm with off-axis masses (so M, C and g all matter)."""
+def make_arm(time_step=0.0, effort_limit=200.0, mass_scale=1.0):
+    """A 4-dof spatial arm with off-axis masses (so M, C and g all matter);
+    `mass_scale` scales every link's mass (a wrong model)."""
     plant = MultibodyPlant(time_step)
     parent = plant.world_body()
     for i in range(N):
+        mass = (2.0 - 0.3 * i) * mass_scale
         inertia = SpatialInertia.MakeFromCentralInertia(
-            2.0 - 0.3 * i, [0.02, 0.01, 0.25],
-            UnitInertia.SolidBox(0.1, 0.12, 0.5) * (2.0 - 0.3 * i))
+            mass, [0.02, 0.01, 0.25],
+            UnitInertia.SolidBox(0.1, 0.12, 0.5) * mass)
         body = plant.AddRigidBody(f"link{i}", inertia)
         X_PF = RigidTransform([0, 0, 0.0 if i == 0 else 0.5])
         F = plant.AddFrame(FixedOffsetFrame(f"F{i}", parent.body_frame(),
@@ -164,14 +166,17 @@ def test_bad_gains_are_rejected():
         JointImpedanceController(plant, KP, -1.0)
 
 
-def test_holds_a_posture_under_gravity():
-    """Controller in closed loop with a discrete (1 kHz) simulated arm: from
-    a perturbed start it settles on the commanded posture."""
-    sim_plant = make_arm(time_step=0.001, effort_limit=300.0)
+def _settled(mass_scale=1.0, integral_gain=None, duration=2.0):
+    """(q, v) after `duration` s of the controller holding q_d on a
+    discrete (1 kHz) simulated arm `mass_scale` times as heavy as its
+    model, from a perturbed start; and q_d."""
+    sim_plant = make_arm(time_step=0.001, effort_limit=300.0,
+                         mass_scale=mass_scale)
     ctrl_plant = make_arm(effort_limit=300.0)
     builder = DiagramBuilder()
     builder.AddSystem(sim_plant)
-    ctrl = builder.AddSystem(JointImpedanceController(ctrl_plant, KP, KD))
+    ctrl = builder.AddSystem(JointImpedanceController(
+        ctrl_plant, KP, KD, integral_gain=integral_gain))
     q_d = np.array([0.4, 0.6, -0.8, 0.3])
     xd = builder.AddSystem(ConstantVectorSource(np.concatenate(
         [q_d, np.zeros(N)])))
@@ -187,9 +192,32 @@ def test_holds_a_posture_under_gravity():
     sim = Simulator(diagram)
     pctx = sim_plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
     sim_plant.SetPositions(pctx, q_d + np.array([0.2, -0.15, 0.1, -0.2]))
-    sim.AdvanceTo(2.0)
-    assert_allclose(sim_plant.GetPositions(pctx), q_d, atol=1e-3)
-    assert_allclose(sim_plant.GetVelocities(pctx), 0.0, atol=1e-3)
+    sim.AdvanceTo(duration)
+    return (sim_plant.GetPositions(pctx), sim_plant.GetVelocities(pctx),
+            q_d)
+
+
+def test_holds_a_posture_under_gravity():
+    """Controller in closed loop with a discrete (1 kHz) simulated arm: from
+    a perturbed start it settles on the commanded posture."""
+    q, v, q_d = _settled()
+    assert_allclose(q, q_d, atol=1e-3)
+    assert_allclose(v, 0.0, atol=1e-3)
+
+
+def test_integral_action_removes_the_offset_of_a_wrong_model():
+    """On an arm 15 % heavier than the controller's model, eq. (18) sags
+    (the model's gravity is short); the integral action removes that."""
+    q, _, q_d = _settled(mass_scale=1.15)
+    assert np.max(np.abs(q - q_d)) > 5e-3
+    q, v, q_d = _settled(mass_scale=1.15, integral_gain=0.25 * KP * KD,
+                         duration=4.0)
+    assert_allclose(q, q_d, atol=5e-4)
+    assert_allclose(v, 0.0, atol=1e-3)
+    # Off by default: eq. (18) as printed, stateless.
+    ctx = JointImpedanceController(make_arm(), KP, KD,
+                                   integral_gain=0.0).CreateDefaultContext()
+    assert ctx.num_discrete_state_groups() == 0
 
 
 def test_gains_from_scenario_are_tiled_over_both_arms():

@@ -83,6 +83,8 @@ class ImpedanceConfig:
     stiffness: typing.List[float] = spec([400.0] * 7, length=7, gt=0)
     # D_d diagonal, one per joint (7 entries; > 0).
     damping: typing.List[float] = spec([40.0] * 7, length=7, gt=0)
+    # K_i diagonal of an added integral action on q - q_d, one per joint, 1/s^3 (7 entries; >= 0; 0: none, eq. 18 as printed).
+    integral_gain: typing.List[float] = spec([0.0] * 7, length=7, ge=0)
 
 
 @dataclass

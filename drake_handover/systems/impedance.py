@@ -37,7 +37,7 @@ from pydrake.symbolic import Expression, Variable, if_then_else
 from pydrake.symbolic import abs as sym_abs
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (Adder, Demultiplexer, Gain,
-                                       MatrixGain, Saturation,
+                                       LinearSystem, MatrixGain, Saturation,
                                        SymbolicVectorSystem)
 
 
@@ -90,7 +90,8 @@ class JointImpedanceController(Diagram):
 
     For the dual-arm world, `plant` is `world.make_arms_plant(scenario).plant`
     and the state is [q_left, q_right, v_left, v_right], the actuation
-    [tau_left, tau_right].  The law is direct feedthrough and stateless: it
+    [tau_left, tau_right].  The law is direct feedthrough and (without
+    integral action) stateless: it
     is evaluated whenever the (discrete, 1 kHz) simulated plant steps.
 
     Args:
@@ -98,13 +99,19 @@ class JointImpedanceController(Diagram):
         controller's model; it must outlive the controller).
       stiffness: K_d diagonal, 1/s^2: a scalar or n entries.
       damping: D_d diagonal, 1/s: a scalar or n entries.
+      integral_gain: K_i diagonal, 1/s^3 (a scalar or n entries; None or
+        0: none): adds - K_i integral (q - q_d) dt to the commanded
+        acceleration, a discrete integrator at `period` s (docs/robot.md:
+        it removes the steady offset that the model's gravity and the
+        unmodelled friction leave).
       effort_limits: nu clip limits (N m); None takes the plant actuators'
         effort limits (inf where unset).
       plant_context: optional context whose parameters the controller copies.
     """
 
     def __init__(self, plant: MultibodyPlant, stiffness, damping,
-                 effort_limits=None, plant_context=None):
+                 effort_limits=None, plant_context=None,
+                 integral_gain=None, period: float = 0.001):
         super().__init__()
         if not plant.is_finalized():
             raise ValueError("JointImpedanceController: the plant must be "
@@ -131,8 +138,11 @@ class JointImpedanceController(Diagram):
         gains = builder.AddNamedSystem("gains", Gain(-np.concatenate(
             [kp, kd])))
         split = builder.AddNamedSystem("split", Demultiplexer([n, n]))
+        ki = (np.zeros(n) if integral_gain is None
+              else _per_dof("integral_gain", integral_gain, n))
+        integral = bool(np.any(ki > 0))
         command = builder.AddNamedSystem("commanded_acceleration",
-                                         Adder(3, n))
+                                         Adder(4 if integral else 3, n))
         # tau = M vd_cmd + C qd - tau_g: one recursive Newton-Euler pass.
         dynamics = builder.AddNamedSystem("inverse_dynamics", InverseDynamics(
             plant, InverseDynamics.InverseDynamicsMode.kInverseDynamics,
@@ -151,6 +161,21 @@ class JointImpedanceController(Diagram):
         builder.Connect(gains.get_output_port(), split.get_input_port())
         builder.Connect(split.get_output_port(1), command.get_input_port(1))
         builder.Connect(split.get_output_port(0), command.get_input_port(2))
+        if integral:
+            # Integral action: - K_i z, z_{k+1} = z_k + h (q - q_d)_k, a
+            # discrete LinearSystem at `period` on the position error
+            # (the state error's first half, -K_p e_q / -K_p).
+            e_q = builder.AddNamedSystem("position_error", MatrixGain(
+                np.hstack([np.eye(n), np.zeros((n, n))])))
+            builder.Connect(error.get_output_port(), e_q.get_input_port())
+            I, Z = np.eye(n), np.zeros((n, n))
+            accumulate = builder.AddNamedSystem(
+                "position_error_integral",
+                LinearSystem(I, period * I, -np.diag(ki), Z, period))
+            builder.Connect(e_q.get_output_port(),
+                            accumulate.get_input_port())
+            builder.Connect(accumulate.get_output_port(),
+                            command.get_input_port(3))
         builder.Connect(command.get_output_port(),
                         dynamics.get_input_port_desired_acceleration())
         torque = dynamics.get_output_port_generalized_force()
@@ -186,5 +211,9 @@ def make_impedance_controller(plant: MultibodyPlant, config,
         raise ValueError(f"impedance gains have {k.size} entries, which do "
                          f"not tile the plant's {n} velocities")
     reps = n // k.size
-    return JointImpedanceController(plant, np.tile(k, reps), np.tile(d, reps),
-                                    effort_limits=effort_limits)
+    ki = np.asarray(getattr(config, "integral_gain", [0.0]), dtype=float)
+    return JointImpedanceController(
+        plant, np.tile(k, reps), np.tile(d, reps),
+        effort_limits=effort_limits,
+        integral_gain=(np.tile(ki, n // ki.size) if np.any(ki > 0)
+                       else None))
