@@ -1,0 +1,19 @@
+# The ideal robot of the earlier rounds (issue 23): the simulated arms are
+# the controllers' model, read exactly, driven without delay or friction.
+# These are the scenario defaults; apply this overlay to make it explicit
+# on a scenario that sets a robot: section,
+#   drake-handover run scenarios/handover.yaml \
+#       --scenario_text "$(cat robots/ideal.yaml)"
+robot:
+  link_mass_error: 0.0
+  link_com_error_m: 0.0
+  coulomb_friction: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+  viscous_friction: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+  encoder_noise_std: 0.0
+  encoder_resolution: 0.0
+  velocity_estimate:
+    method: exact
+  actuation_delay_s: 0.0
+  torque_noise_std: 0.0
+impedance:
+  integral_gain: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]

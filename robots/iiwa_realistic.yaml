@@ -1,0 +1,22 @@
+# A realistic KUKA iiwa/LWR under torque control at 1 kHz (issue 23): the
+# simulated arms differ from the controllers' model as identified arms do,
+# and the controllers read encoders, not the simulator.  Sources and the
+# reasoning behind each number: docs/robot.md, docs/paper_reading.md.
+# An overlay: apply it on top of a scenario,
+#   drake-handover run scenarios/handover.yaml \
+#       --scenario_text "$(cat robots/iiwa_realistic.yaml)"
+robot:
+  link_mass_error: 0.1
+  link_com_error_m: 0.01
+  coulomb_friction: [1.0, 1.0, 0.7, 0.7, 0.4, 0.4, 0.2]
+  viscous_friction: [0.4, 0.4, 0.3, 0.3, 0.2, 0.2, 0.1]
+  encoder_noise_std: 2.0e-5
+  encoder_resolution: 1.0e-5
+  velocity_estimate:
+    method: filtered_difference
+    cutoff_hz: 100.0
+  actuation_delay_s: 0.001
+  torque_noise_std: 0.1
+# The coping: integral action in the joint impedance (docs/robot.md).
+impedance:
+  integral_gain: [2000.0, 2000.0, 2000.0, 2000.0, 2000.0, 2000.0, 2000.0]
