@@ -211,8 +211,8 @@ def test_integral_action_removes_the_offset_of_a_wrong_model():
     q, _, q_d = _settled(mass_scale=1.15)
     assert np.max(np.abs(q - q_d)) > 5e-3
     q, v, q_d = _settled(mass_scale=1.15, integral_gain=0.25 * KP * KD,
-                         duration=4.0)
-    assert_allclose(q, q_d, atol=5e-4)
+                         duration=8.0)
+    assert_allclose(q, q_d, atol=1e-3)
     assert_allclose(v, 0.0, atol=1e-3)
     # Off by default: eq. (18) as printed, stateless.
     ctx = JointImpedanceController(make_arm(), KP, KD,

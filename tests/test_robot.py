@@ -42,6 +42,8 @@ robot:
   velocity_estimate: {method: filtered_difference, cutoff_hz: 100}
   actuation_delay_s: 0.002
   torque_noise_std: 0.1
+impedance:
+  integral_gain: [2000, 2000, 2000, 2000, 2000, 2000, 2000]
 """
 
 

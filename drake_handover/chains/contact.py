@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from typing import Optional
 
 from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
+from pydrake.systems.primitives import Adder
 
 from drake_handover.phases import Phase
 from drake_handover.scenario import Scenario
@@ -37,7 +38,7 @@ CONTROL_PERIOD = 0.001
 class ContactChain:
     """What `add_contact_chain` added."""
     controller: ProjectedInverseDynamics
-    # u1: [tau_l, tau_r] (14).
+    # u1: [tau_l, tau_r] (14) (plus the bias torque, when given).
     actuation: OutputPort
     # [qp status, qp failures, saturated steps, ...] (see the controller).
     qp_status: OutputPort
@@ -54,11 +55,17 @@ class ContactChain:
 def add_contact_chain(builder: DiagramBuilder, world, scenario: Scenario,
                       desired_object_state: OutputPort,
                       start_time: float = 0.0, armed: bool = False,
-                      period: float = CONTROL_PERIOD) -> ContactChain:
+                      period: float = CONTROL_PERIOD,
+                      bias_torque: Optional[OutputPort] = None
+                      ) -> ContactChain:
     """Add the contact controller of `scenario.grasp` on `world`'s arms,
     `robot_state` and `desired_object_state` (9) connected.  `armed`: skip
     the idle re-latching while the `armed` input (the supervisor's phase)
-    is neither closing nor contact (the hand-over)."""
+    is neither closing nor contact (the hand-over).  `bias_torque` (14):
+    the free-space joint impedance's integral torque, held while u1 drives
+    the arms, is added to u1 (docs/robot.md: it is the model's error at
+    the grasp posture, which u1's own model lacks); the observer reads u1
+    without it, so that its residual sees the load and not that error."""
     arms = world.arms
     params = controller_params(scenario.grasp, scenario.world, period=period,
                                start_time=start_time)
@@ -87,9 +94,16 @@ def add_contact_chain(builder: DiagramBuilder, world, scenario: Scenario,
                         observer.GetInputPort("controller_status"))
         builder.Connect(observer.GetOutputPort("pad_wrenches"),
                         controller.GetInputPort("observed_pad_wrenches"))
+    actuation = controller.GetOutputPort("actuation")
+    if bias_torque is not None:
+        total = builder.AddNamedSystem("contact_actuation_with_bias",
+                                       Adder(2, actuation.size()))
+        builder.Connect(actuation, total.get_input_port(0))
+        builder.Connect(bias_torque, total.get_input_port(1))
+        actuation = total.get_output_port()
     return ContactChain(
         controller=controller,
-        actuation=controller.GetOutputPort("actuation"),
+        actuation=actuation,
         qp_status=controller.GetOutputPort("qp_status"),
         predicted_wrenches=controller.GetOutputPort("predicted_wrenches"),
         contact_mode=controller.GetInputPort("contact_mode"),

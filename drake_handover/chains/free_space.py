@@ -58,6 +58,11 @@ class FreeSpaceChain:
     actuation: OutputPort
     # The impedance controller's saturation flag (1).
     saturated: OutputPort
+    # With impedance.integral_gain: the integral action's torque (14) and,
+    # with a supervisor, its hold input (1, the selector's mode: the
+    # integral holds while u1 drives the arms); else None.
+    integral_torque: Optional[OutputPort] = None
+    integral_hold: Optional[object] = None
 
 
 def add_centralized_ik(builder: DiagramBuilder, world, scenario: Scenario,
@@ -158,9 +163,12 @@ def add_free_space_chain(builder: DiagramBuilder, world, scenario: Scenario,
         references = supervisor
     for name in _REFERENCES:
         builder.Connect(references.GetOutputPort(name), ik.GetInputPort(name))
+    integral = any(k > 0 for k in scenario.impedance.integral_gain)
     impedance = builder.AddNamedSystem(
         "joint_impedance",
-        make_impedance_controller(arms.plant, scenario.impedance))
+        make_impedance_controller(
+            arms.plant, scenario.impedance,
+            integral_hold=integral and phase_params is not None))
     builder.Connect(world.robot_state,
                     impedance.GetInputPort("estimated_state"))
     builder.Connect(ik.GetOutputPort("desired_state"),
@@ -170,4 +178,9 @@ def add_free_space_chain(builder: DiagramBuilder, world, scenario: Scenario,
     return FreeSpaceChain(planner=planner, supervisor=supervisor, ik=ik,
                           impedance=impedance,
                           actuation=impedance.GetOutputPort("actuation"),
-                          saturated=impedance.GetOutputPort("saturated"))
+                          saturated=impedance.GetOutputPort("saturated"),
+                          integral_torque=(impedance.GetOutputPort(
+                              "integral_torque") if integral else None),
+                          integral_hold=(impedance.GetInputPort(
+                              "integral_hold") if integral
+                              and phase_params is not None else None))

@@ -122,7 +122,8 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
     # u1: projected inverse dynamics, on when the selector says so.
     contact = add_contact_chain(
         builder, world, scenario,
-        supervisor.GetOutputPort("desired_object_state"), armed=True)
+        supervisor.GetOutputPort("desired_object_state"), armed=True,
+        bias_torque=free.integral_torque)
     # The criterion (eq. 8, d = 6) and the selector (eq. 9 or a baseline);
     # the decision passes through the supervisor's release override.
     switching = add_switching(
@@ -145,6 +146,8 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
     builder.Connect(supervisor.GetOutputPort("phase"), contact.armed)
     builder.Connect(switching.mode, supervisor.GetInputPort("mode"))
     builder.Connect(switching.mode, free.ik.GetInputPort("hold"))
+    if free.integral_hold is not None:
+        builder.Connect(switching.mode, free.integral_hold)
     builder.Connect(switching.control, world.robot_actuation)
 
     # Ground truth and logs.

@@ -107,9 +107,11 @@ def build_hold(scenario: Scenario, meshcat=None) -> HoldDiagram:
     n = arms.plant.num_velocities()
 
     # Free space (before t0): eq. (18) holding the grasp posture.
+    integral = any(k > 0 for k in sc.impedance.integral_gain)
     free = builder.AddNamedSystem(
         "free_space_impedance",
-        make_impedance_controller(arms.plant, sc.impedance))
+        make_impedance_controller(arms.plant, sc.impedance,
+                                  integral_hold=integral))
     x_grasp = np.concatenate([q_grasp, np.zeros(n)])
     builder.Connect(world.robot_state, free.GetInputPort("estimated_state"))
     builder.Connect(
@@ -128,8 +130,11 @@ def build_hold(scenario: Scenario, meshcat=None) -> HoldDiagram:
     traj = desired_object_trajectory(sc, box_xyz, z_rest)
     desired = builder.AddNamedSystem(
         "desired_object_trajectory", TrajectorySource(traj, 2))
-    contact = add_contact_chain(builder, world, sc, desired.get_output_port(),
-                                start_time=h.switch_time_s)
+    contact = add_contact_chain(
+        builder, world, sc, desired.get_output_port(),
+        start_time=h.switch_time_s,
+        bias_torque=(free.GetOutputPort("integral_torque") if integral
+                     else None))
 
     # The forced switch at t0 through the eq. (9) selector.
     step = PiecewisePolynomial.ZeroOrderHold(
@@ -144,6 +149,9 @@ def build_hold(scenario: Scenario, meshcat=None) -> HoldDiagram:
     builder.Connect(forced.get_output_port(),
                     selector.GetInputPort("probability"))
     builder.Connect(selector.GetOutputPort("control"), world.robot_actuation)
+    if integral:
+        builder.Connect(selector.GetOutputPort("mode"),
+                        free.GetInputPort("integral_hold"))
 
     # Ground truth and logs.
     sources = {"predicted": contact.predicted_wrenches,

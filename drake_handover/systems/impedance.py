@@ -37,8 +37,8 @@ from pydrake.symbolic import Expression, Variable, if_then_else
 from pydrake.symbolic import abs as sym_abs
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (Adder, Demultiplexer, Gain,
-                                       LinearSystem, MatrixGain, Saturation,
-                                       SymbolicVectorSystem)
+                                       LinearSystem, MatrixGain, Multiplexer,
+                                       Saturation, SymbolicVectorSystem)
 
 
 def _per_dof(name: str, value, n: int) -> np.ndarray:
@@ -100,10 +100,12 @@ class JointImpedanceController(Diagram):
       stiffness: K_d diagonal, 1/s^2: a scalar or n entries.
       damping: D_d diagonal, 1/s: a scalar or n entries.
       integral_gain: K_i diagonal, 1/s^3 (a scalar or n entries; None or
-        0: none): adds - K_i integral (q - q_d) dt to the commanded
-        acceleration, a discrete integrator at `period` s (docs/robot.md:
-        it removes the steady offset that the model's gravity and the
-        unmodelled friction leave).
+        0: none): adds tau_i = - K_i / (M(q0)^-1)_ii integral (q - q_d) dt to the
+        torque, a discrete integrator at `period` s (docs/robot.md: it
+        removes the steady offset that the model's gravity and the
+        unmodelled friction leave); output `integral_torque` (n) is tau_i.
+      integral_hold: declare the input `integral_hold` (1): while it is
+        > 0.5 (another controller drives the arms) the integral holds.
       effort_limits: nu clip limits (N m); None takes the plant actuators'
         effort limits (inf where unset).
       plant_context: optional context whose parameters the controller copies.
@@ -111,7 +113,8 @@ class JointImpedanceController(Diagram):
 
     def __init__(self, plant: MultibodyPlant, stiffness, damping,
                  effort_limits=None, plant_context=None,
-                 integral_gain=None, period: float = 0.001):
+                 integral_gain=None, period: float = 0.001,
+                 integral_hold: bool = False):
         super().__init__()
         if not plant.is_finalized():
             raise ValueError("JointImpedanceController: the plant must be "
@@ -142,7 +145,7 @@ class JointImpedanceController(Diagram):
               else _per_dof("integral_gain", integral_gain, n))
         integral = bool(np.any(ki > 0))
         command = builder.AddNamedSystem("commanded_acceleration",
-                                         Adder(4 if integral else 3, n))
+                                         Adder(3, n))
         # tau = M vd_cmd + C qd - tau_g: one recursive Newton-Euler pass.
         dynamics = builder.AddNamedSystem("inverse_dynamics", InverseDynamics(
             plant, InverseDynamics.InverseDynamicsMode.kInverseDynamics,
@@ -161,21 +164,6 @@ class JointImpedanceController(Diagram):
         builder.Connect(gains.get_output_port(), split.get_input_port())
         builder.Connect(split.get_output_port(1), command.get_input_port(1))
         builder.Connect(split.get_output_port(0), command.get_input_port(2))
-        if integral:
-            # Integral action: - K_i z, z_{k+1} = z_k + h (q - q_d)_k, a
-            # discrete LinearSystem at `period` on the position error
-            # (the state error's first half, -K_p e_q / -K_p).
-            e_q = builder.AddNamedSystem("position_error", MatrixGain(
-                np.hstack([np.eye(n), np.zeros((n, n))])))
-            builder.Connect(error.get_output_port(), e_q.get_input_port())
-            I, Z = np.eye(n), np.zeros((n, n))
-            accumulate = builder.AddNamedSystem(
-                "position_error_integral",
-                LinearSystem(I, period * I, -np.diag(ki), Z, period))
-            builder.Connect(e_q.get_output_port(),
-                            accumulate.get_input_port())
-            builder.Connect(accumulate.get_output_port(),
-                            command.get_input_port(3))
         builder.Connect(command.get_output_port(),
                         dynamics.get_input_port_desired_acceleration())
         torque = dynamics.get_output_port_generalized_force()
@@ -187,11 +175,54 @@ class JointImpedanceController(Diagram):
                                                   MatrixGain(B_T))
             builder.Connect(torque, to_actuation.get_input_port())
             torque = to_actuation.get_output_port()
+        if integral:
+            torque = self._add_integral(builder, plant, plant_context, ki,
+                                        period, error, torque,
+                                        integral_hold)
         builder.Connect(torque, clip.get_input_port())
         builder.Connect(torque, count.get_input_port())
         builder.ExportOutput(clip.get_output_port(), "actuation")
         builder.ExportOutput(count.get_output_port(), "saturated")
         builder.BuildInto(self)
+
+    def _add_integral(self, builder, plant, plant_context, ki, period,
+                      error, torque, hold: bool):
+        """The integral action: tau + tau_i, tau_i = -K z (exported as
+        `integral_torque`), z_{k+1} = z_k + h e_k, e = q - q_d (zero while
+        the `integral_hold` input is > 0.5, when declared), K = K_i /
+        (M(q0)^-1)_ii (N m / (rad s)), a discrete LinearSystem at
+        `period`."""
+        n = ki.size
+        context = (plant_context if plant_context is not None
+                   else plant.CreateDefaultContext())
+        # Each joint's smallest effective inertia 1 / (M^-1)_ii: the
+        # conservative scale (M_ii itself over-states a coupled joint's).
+        gain = ki / np.diag(np.linalg.inv(plant.CalcMassMatrix(context)))
+        e_q = builder.AddNamedSystem("position_error", MatrixGain(
+            np.hstack([np.eye(n), np.zeros((n, n))])))
+        builder.Connect(error.get_output_port(), e_q.get_input_port())
+        e = e_q.get_output_port()
+        if hold:
+            x = [Variable(f"e{i}") for i in range(n)] + [Variable("hold")]
+            gate = builder.AddNamedSystem("integral_gate", SymbolicVectorSystem(
+                input=x, output=[if_then_else(x[n] > 0.5, 0.0, x[i])
+                                 for i in range(n)]))
+            mux = builder.AddNamedSystem("integral_gate_inputs",
+                                         Multiplexer([n, 1]))
+            builder.Connect(e, mux.get_input_port(0))
+            builder.ExportInput(mux.get_input_port(1), "integral_hold")
+            builder.Connect(mux.get_output_port(0), gate.get_input_port())
+            e = gate.get_output_port()
+        I, Z = np.eye(n), np.zeros((n, n))
+        accumulate = builder.AddNamedSystem(
+            "position_error_integral",
+            LinearSystem(I, period * I, -np.diag(gain), Z, period))
+        builder.Connect(e, accumulate.get_input_port())
+        builder.ExportOutput(accumulate.get_output_port(), "integral_torque")
+        total = builder.AddNamedSystem("integral_sum", Adder(2, n))
+        builder.Connect(torque, total.get_input_port(0))
+        builder.Connect(accumulate.get_output_port(), total.get_input_port(1))
+        return total.get_output_port()
 
     @property
     def effort_limits(self) -> np.ndarray:
@@ -199,7 +230,9 @@ class JointImpedanceController(Diagram):
 
 
 def make_impedance_controller(plant: MultibodyPlant, config,
-                              effort_limits=None) -> JointImpedanceController:
+                              effort_limits=None,
+                              integral_hold: bool = False
+                              ) -> JointImpedanceController:
     """The controller with gains from a scenario `ImpedanceConfig`.
 
     The config holds 7 gains shared by both arms; they are tiled over the
@@ -216,4 +249,4 @@ def make_impedance_controller(plant: MultibodyPlant, config,
         plant, np.tile(k, reps), np.tile(d, reps),
         effort_limits=effort_limits,
         integral_gain=(np.tile(ki, n // ki.size) if np.any(ki > 0)
-                       else None))
+                       else None), integral_hold=integral_hold)
