@@ -17,19 +17,8 @@ from drake_handover.scenario import ScenarioError, load_scenario
 
 from conftest import SCENARIOS
 
-# The ideal robot: the earlier rounds' (scenarios/handover_ideal.yaml).
-IDEAL = """
-robot:
-  link_mass_error: 0.0
-  link_com_error_m: 0.0
-  coulomb_friction: [0, 0, 0, 0, 0, 0, 0]
-  viscous_friction: [0, 0, 0, 0, 0, 0, 0]
-  encoder_noise_std: 0.0
-  encoder_resolution: 0.0
-  velocity_estimate: {method: exact}
-  actuation_delay_s: 0.0
-  torque_noise_std: 0.0
-"""
+# The ideal robot of the earlier rounds, as its overlay states it.
+IDEAL = (SCENARIOS.parent / "robots" / "ideal.yaml").read_text()
 
 ROBOT = """
 robot:
@@ -236,3 +225,23 @@ def test_no_controller_or_estimator_reads_the_simulators_truth(job):
         p = build_hold(ideal)
         assert ("free_space_impedance", "estimated_state") in \
             _truth_readers(p.diagram, p.world)
+
+
+def test_the_overlays_and_the_robot_sweep_load_on_every_arm_job():
+    from drake_handover.scenario.loading import apply_scenario_text
+    from drake_handover.sweep import load_sweep
+    robots = SCENARIOS.parent / "robots"
+    realistic = (robots / "iiwa_realistic.yaml").read_text()
+    for job in ("handover", "takeback", "hold"):
+        scenario = load_scenario(SCENARIOS / f"{job}.yaml",
+                                 scenario_text=realistic)
+        assert not scenario.robot.is_ideal()
+        assert load_scenario(SCENARIOS / f"{job}.yaml",
+                             scenario_text=IDEAL).robot.is_ideal()
+    sweep = load_sweep(SCENARIOS.parent / "sweeps" / "robot.yaml")
+    names = [axis.name for axis in sweep.axes]
+    assert names == ["link_mass_error", "link_com_error", "coulomb_friction",
+                     "encoder_noise", "actuation_delay", "torque_noise"]
+    for axis in sweep.axes:
+        for value in axis.values:
+            apply_scenario_text(scenario, value.override, value.label)

@@ -158,6 +158,8 @@ def build_hold(scenario: Scenario, meshcat=None) -> HoldDiagram:
                "status": contact.qp_status,
                "desired": desired.get_output_port(),
                "mode": selector.GetOutputPort("mode")}
+    if contact.observer is not None:
+        sources["observed"] = contact.observer.GetOutputPort("pad_wrenches")
     if world.operator is not None:
         sources["released"] = world.operator.GetOutputPort("released")
         sources["holding_force"] = world.operator.GetOutputPort(
@@ -229,6 +231,18 @@ def compute_metrics(hd: HoldDiagram, context, wall_s: float,
     place_window = after & (t >= t_free_end) & (t <= t_place_end + 0.5)
     max_err_place = (float(err_all[:, place_window].max())
                      if place_window.any() else None)
+    # The grip-load observer's pads' forces against the true ones (world
+    # frame), while the box hangs in the grasp before the carry: RMS over
+    # both pads of |f_obs - f_true|, N.
+    observer_rms = None
+    if "observed" in logs:
+        forces = [3, 4, 5, 9, 10, 11]
+        obs = logs["observed"].data()[forces]
+        world_true = logs["world_wrenches"].data()[forces]
+        w = hold_window & np.all(np.isfinite(obs), axis=0)
+        if w.any():
+            d = (obs[:, w] - world_true[:, w]).reshape(2, 3, -1)
+            observer_rms = float(np.sqrt(np.mean(np.sum(d ** 2, axis=1))))
     p_final = box[4:7, -1]
     final_status = status[:, -1]
     squeeze = fz_true[:, hold_window] if hold_window.any() else fz_true
@@ -243,6 +257,7 @@ def compute_metrics(hd: HoldDiagram, context, wall_s: float,
         "mean_predicted_vs_true_normal_force_error_N":
             float(force_err.mean()) if force_err.size else float("nan"),
         "max_normal_force_error_at_touchdown_N": max_err_place,
+        "observer_force_rms_error_N": observer_rms,
         "table_touch_time_s": t_touch,
         "qp_failures": int(final_status[1]),
         "saturated_steps": int(final_status[2]),
