@@ -17,3 +17,6 @@ robot:
   torque_noise_std: 0.0
 impedance:
   integral_gain: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+friction_compensation:
+  coulomb: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+  viscous: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]

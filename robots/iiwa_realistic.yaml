@@ -20,3 +20,11 @@ robot:
 # The coping: integral action in the joint impedance (docs/robot.md).
 impedance:
   integral_gain: [2000.0, 2000.0, 2000.0, 2000.0, 2000.0, 2000.0, 2000.0]
+# The controllers' friction model: the identified Coulomb friction at 75 %
+# of the simulated arms' (an identification's error, on the safe side:
+# over-compensation pushes a joint along its motion), on the estimated
+# velocity through tanh(v / 0.1 rad/s), wider than that estimate's noise.
+friction_compensation:
+  coulomb: [0.75, 0.75, 0.5, 0.5, 0.3, 0.3, 0.15]
+  viscous: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+  smoothing_velocity: 0.1

@@ -226,3 +226,35 @@ def add_robot_io(builder: DiagramBuilder, arms, scenario: Scenario,
     return RobotIO(measured_state=measured,
                    actuation=command.get_input_port(),
                    applied_actuation=applied, blocks=blocks)
+
+
+def add_friction_compensation(builder: DiagramBuilder, scenario: Scenario,
+                              measured_state: OutputPort,
+                              command: OutputPort) -> OutputPort:
+    """The command (14) plus the controllers' friction model on the
+    measured velocity, u + F_c tanh(v~ / v_c) + F_v v~
+    (`friction_compensation:`; one SymbolicVectorSystem), or `command`
+    itself when that model is zero.  Connect the result to the world's
+    robot_actuation; observers keep reading the uncompensated torque (their
+    residual then holds only the friction the model misses)."""
+    fc = scenario.friction_compensation
+    if fc.is_off():
+        return command
+    n = command.size()
+    reps = n // len(fc.coulomb)
+    coulomb = np.tile(np.asarray(fc.coulomb, float), reps)
+    viscous = np.tile(np.asarray(fc.viscous, float), reps)
+    x = [Variable(f"x{i}") for i in range(2 * n)]
+    u = [Variable(f"u{i}") for i in range(n)]
+    s = float(fc.smoothing_velocity)
+    out = [u[i] + float(coulomb[i]) * tanh(x[n + i] / s)
+           + float(viscous[i]) * x[n + i] for i in range(n)]
+    system = builder.AddNamedSystem("friction_compensation",
+                                    SymbolicVectorSystem(input=x + u,
+                                                         output=out))
+    mux = builder.AddNamedSystem("friction_compensation_inputs",
+                                 Multiplexer([2 * n, n]))
+    builder.Connect(measured_state, mux.get_input_port(0))
+    builder.Connect(command, mux.get_input_port(1))
+    builder.Connect(mux.get_output_port(0), system.get_input_port())
+    return system.get_output_port()

@@ -39,6 +39,7 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_handover import ground_truth as gt
+from drake_handover.chains.robot import add_friction_compensation
 from drake_handover.chains.contact import add_contact_chain
 from drake_handover.chains.free_space import add_free_space_chain
 from drake_handover.chains.ground_truth import add_ground_truth
@@ -148,7 +149,9 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
     builder.Connect(switching.mode, free.ik.GetInputPort("hold"))
     if free.integral_hold is not None:
         builder.Connect(switching.mode, free.integral_hold)
-    builder.Connect(switching.control, world.robot_actuation)
+    builder.Connect(add_friction_compensation(
+        builder, scenario, world.robot_state, switching.control),
+        world.robot_actuation)
 
     # Ground truth and logs.
     truth = add_ground_truth(builder, world, scenario.handover.log_period_s, {

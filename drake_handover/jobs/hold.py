@@ -41,6 +41,7 @@ from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_handover import ground_truth as gt
+from drake_handover.chains.robot import add_friction_compensation
 from drake_handover.chains.contact import (CONTROL_PERIOD, ContactChain,
                                            add_contact_chain)
 from drake_handover.chains.ground_truth import add_ground_truth
@@ -148,7 +149,9 @@ def build_hold(scenario: Scenario, meshcat=None) -> HoldDiagram:
     builder.Connect(contact.actuation, selector.GetInputPort("u_contact"))
     builder.Connect(forced.get_output_port(),
                     selector.GetInputPort("probability"))
-    builder.Connect(selector.GetOutputPort("control"), world.robot_actuation)
+    builder.Connect(add_friction_compensation(
+        builder, sc, world.robot_state, selector.GetOutputPort("control")),
+        world.robot_actuation)
     if integral:
         builder.Connect(selector.GetOutputPort("mode"),
                         free.GetInputPort("integral_hold"))

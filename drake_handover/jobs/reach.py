@@ -24,6 +24,7 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
+from drake_handover.chains.robot import add_friction_compensation
 from drake_handover.chains.free_space import add_free_space_chain
 from drake_handover.chains.world import add_world, make_local_meshcat
 from drake_handover.ground_truth import ReachProbe
@@ -60,7 +61,9 @@ def build_reach(scenario: Scenario, meshcat=None) -> Reach:
         raise ScenarioError("operator.enabled = false: the reach job needs "
                             "the person carrying the box; allowed: true")
     chain = add_free_space_chain(builder, world, scenario)
-    builder.Connect(chain.actuation, world.robot_actuation)
+    builder.Connect(add_friction_compensation(
+        builder, scenario, world.robot_state, chain.actuation),
+        world.robot_actuation)
     step = scenario.plant.time_step or 0.001
     sat_log = LogVectorOutput(chain.saturated, builder, step)
     sat_log.set_name("saturation_log")

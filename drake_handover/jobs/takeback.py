@@ -41,6 +41,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_handover import ground_truth as gt
 from drake_handover import takeback_truth as tt
+from drake_handover.chains.robot import add_friction_compensation
 from drake_handover.chains.contact import CONTROL_PERIOD, add_contact_chain
 from drake_handover.chains.ground_truth import add_ground_truth
 from drake_handover.chains.numerics import held_at_start
@@ -244,7 +245,9 @@ def build_takeback(scenario: Scenario, meshcat=None) -> TakebackParts:
                     selector.GetInputPort("u_contact"))
     builder.Connect(supervisor.GetOutputPort("decision"),
                     selector.GetInputPort("probability"))
-    builder.Connect(selector.GetOutputPort("control"), world.robot_actuation)
+    builder.Connect(add_friction_compensation(
+        builder, sc, world.robot_state, selector.GetOutputPort("control")),
+        world.robot_actuation)
 
     truth = add_ground_truth(builder, world, tb.log_period_s, {
         "pad_support": support.GetOutputPort("pad_support"),

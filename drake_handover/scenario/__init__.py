@@ -30,7 +30,7 @@ from drake_handover.scenario.control import (  # noqa: F401
     ImpedanceConfig, MetricsConfig, PlannerConfig, VisualizationConfig)
 from drake_handover.scenario.fields import Check, check_tree, spec
 from drake_handover.scenario.robot import (  # noqa: F401
-    RobotConfig, VelocityEstimateConfig)
+    FrictionCompensationConfig, RobotConfig, VelocityEstimateConfig)
 from drake_handover.scenario.sensing import (  # noqa: F401
     PROBABILITY_MODELS, SELECTOR_RULES, ConfidenceConfig, Example1dCase,
     Example1dConfig, MocapConfig, RuleConfig)
@@ -100,6 +100,10 @@ class Scenario:
     # The simulated arms' truth against the controllers' model: link
     # parameters, joint friction, encoders, drives (all 0: ideal).
     robot: RobotConfig = spec(factory=RobotConfig)
+    # The controllers' model of the joints' friction, compensated on every
+    # commanded torque (0: none).
+    friction_compensation: FrictionCompensationConfig = spec(
+        factory=FrictionCompensationConfig)
     # The virtual-object planner.
     planner: PlannerConfig = spec(factory=PlannerConfig)
     # The free-space joint impedance controller.

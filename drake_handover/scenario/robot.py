@@ -86,3 +86,19 @@ class RobotConfig:
         quantization's step / sqrt(12), independent."""
         return math.hypot(self.encoder_noise_std,
                           self.encoder_resolution / math.sqrt(12.0))
+
+
+@dataclass
+class FrictionCompensationConfig:
+    """The controllers' own model of the joints' friction, compensated on
+    every commanded torque (chains/robot.py): an identified model, not the
+    simulated truth (robot.coulomb_friction, robot.viscous_friction)."""
+    # Coulomb friction the controllers compensate per joint (7, both arms), N m (>= 0).
+    coulomb: typing.List[float] = spec([0.0] * 7, length=7, ge=0)
+    # Viscous friction the controllers compensate per joint (7), N m s/rad (>= 0).
+    viscous: typing.List[float] = spec([0.0] * 7, length=7, ge=0)
+    # The compensation's tanh(v / this) on the estimated velocity, rad/s (> 0): wider than the velocity estimate's noise.
+    smoothing_velocity: float = spec(0.1, gt=0)
+
+    def is_off(self) -> bool:
+        return not any(self.coulomb) and not any(self.viscous)
