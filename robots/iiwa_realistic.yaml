@@ -17,7 +17,12 @@ robot:
     cutoff_hz: 100.0
   actuation_delay_s: 0.001
   torque_noise_std: 0.1
-# The coping: integral action in the joint impedance (docs/robot.md).
+# The coping (docs/robot.md): integral action in the joint impedance, and
+# a quarter of u1's damping of the pads' relative translation (400 N s/m
+# with a 1 ms actuation delay shook the light wrist links when the pads are
+# not yet clamped on the box: the hold job's forced switch).
+grasp:
+  internal_translational_damping: 100.0
 impedance:
   integral_gain: [2000.0, 2000.0, 2000.0, 2000.0, 2000.0, 2000.0, 2000.0]
 # The controllers' friction model: the identified Coulomb friction at 75 %

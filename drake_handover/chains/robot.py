@@ -228,12 +228,33 @@ def add_robot_io(builder: DiagramBuilder, arms, scenario: Scenario,
                    applied_actuation=applied, blocks=blocks)
 
 
+#: The compensation's slope F_c / v_c and F_v together stay below this
+#: fraction of the joint impedance's damping D_d I (the law's own damping).
+COMPENSATION_DAMPING_FRACTION = 0.5
+
+
+def compensation_smoothing(coulomb, viscous, damping, inertia,
+                           smoothing: float) -> np.ndarray:
+    """v_c per joint of u + F_c tanh(v / v_c) + F_v v: at least
+    `smoothing`, and wide enough that the compensation's slope near v = 0,
+    F_c / v_c + F_v, stays below COMPENSATION_DAMPING_FRACTION of the
+    impedance's damping D_d I (I the joint's smallest effective inertia):
+    a compensation steeper than the damping is a negative damping wherever
+    the true friction is smaller or already saturated (a wrist joint of
+    0.01 kg m^2 has only 0.4 N m s/rad of D_d I at D_d = 40 1/s)."""
+    budget = COMPENSATION_DAMPING_FRACTION * np.asarray(damping) * inertia
+    room = np.maximum(budget - np.asarray(viscous), 1e-9)
+    return np.maximum(float(smoothing), np.asarray(coulomb) / room)
+
+
 def add_friction_compensation(builder: DiagramBuilder, scenario: Scenario,
                               measured_state: OutputPort,
-                              command: OutputPort) -> OutputPort:
+                              command: OutputPort, arms) -> OutputPort:
     """The command (14) plus the controllers' friction model on the
     measured velocity, u + F_c tanh(v~ / v_c) + F_v v~
-    (`friction_compensation:`; one SymbolicVectorSystem), or `command`
+    (`friction_compensation:`; v_c per joint from
+    `compensation_smoothing` on `arms`' (the controllers' ArmsPlant)
+    inertia and impedance.damping; one SymbolicVectorSystem), or `command`
     itself when that model is zero.  Connect the result to the world's
     robot_actuation; observers keep reading the uncompensated torque (their
     residual then holds only the friction the model misses)."""
@@ -244,10 +265,13 @@ def add_friction_compensation(builder: DiagramBuilder, scenario: Scenario,
     reps = n // len(fc.coulomb)
     coulomb = np.tile(np.asarray(fc.coulomb, float), reps)
     viscous = np.tile(np.asarray(fc.viscous, float), reps)
+    damping = np.tile(np.asarray(scenario.impedance.damping, float), reps)
+    smoothing = compensation_smoothing(coulomb, viscous, damping,
+                                       _joint_inertias(arms),
+                                       fc.smoothing_velocity)
     x = [Variable(f"x{i}") for i in range(2 * n)]
     u = [Variable(f"u{i}") for i in range(n)]
-    s = float(fc.smoothing_velocity)
-    out = [u[i] + float(coulomb[i]) * tanh(x[n + i] / s)
+    out = [u[i] + float(coulomb[i]) * tanh(x[n + i] / float(smoothing[i]))
            + float(viscous[i]) * x[n + i] for i in range(n)]
     system = builder.AddNamedSystem("friction_compensation",
                                     SymbolicVectorSystem(input=x + u,

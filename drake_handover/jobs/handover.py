@@ -150,8 +150,8 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
     if free.integral_hold is not None:
         builder.Connect(switching.mode, free.integral_hold)
     builder.Connect(add_friction_compensation(
-        builder, scenario, world.robot_state, switching.control),
-        world.robot_actuation)
+        builder, scenario, world.robot_state, switching.control,
+        world.arms), world.robot_actuation)
 
     # Ground truth and logs.
     truth = add_ground_truth(builder, world, scenario.handover.log_period_s, {

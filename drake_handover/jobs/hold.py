@@ -150,8 +150,8 @@ def build_hold(scenario: Scenario, meshcat=None) -> HoldDiagram:
     builder.Connect(forced.get_output_port(),
                     selector.GetInputPort("probability"))
     builder.Connect(add_friction_compensation(
-        builder, sc, world.robot_state, selector.GetOutputPort("control")),
-        world.robot_actuation)
+        builder, sc, world.robot_state, selector.GetOutputPort("control"),
+        world.arms), world.robot_actuation)
     if integral:
         builder.Connect(selector.GetOutputPort("mode"),
                         free.GetInputPort("integral_hold"))

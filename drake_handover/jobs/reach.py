@@ -62,8 +62,8 @@ def build_reach(scenario: Scenario, meshcat=None) -> Reach:
                             "the person carrying the box; allowed: true")
     chain = add_free_space_chain(builder, world, scenario)
     builder.Connect(add_friction_compensation(
-        builder, scenario, world.robot_state, chain.actuation),
-        world.robot_actuation)
+        builder, scenario, world.robot_state, chain.actuation,
+        world.arms), world.robot_actuation)
     step = scenario.plant.time_step or 0.001
     sat_log = LogVectorOutput(chain.saturated, builder, step)
     sat_log.set_name("saturation_log")

@@ -246,8 +246,8 @@ def build_takeback(scenario: Scenario, meshcat=None) -> TakebackParts:
     builder.Connect(supervisor.GetOutputPort("decision"),
                     selector.GetInputPort("probability"))
     builder.Connect(add_friction_compensation(
-        builder, sc, world.robot_state, selector.GetOutputPort("control")),
-        world.robot_actuation)
+        builder, sc, world.robot_state, selector.GetOutputPort("control"),
+        world.arms), world.robot_actuation)
 
     truth = add_ground_truth(builder, world, tb.log_period_s, {
         "pad_support": support.GetOutputPort("pad_support"),
