@@ -39,6 +39,7 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_handover.scene import truth as gt
+from drake_handover.chains.robot import add_friction_compensation
 from drake_handover.chains.contact import (add_contact_chain,
                                            check_carry_capacity)
 from drake_handover.chains.free_space import add_free_space_chain
@@ -140,7 +141,8 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
     # u1: projected inverse dynamics, on when the selector says so.
     contact = add_contact_chain(
         builder, world, scenario,
-        supervisor.GetOutputPort("desired_object_state"), armed=True)
+        supervisor.GetOutputPort("desired_object_state"), armed=True,
+        bias_torque=free.integral_torque)
     # The criterion (eq. 8, d = 6) and the selector (eq. 9 or a baseline);
     # the decision passes through the supervisor's release override.
     switching = add_switching(
@@ -167,7 +169,11 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
                         supervisor.GetInputPort("load_carried"))
     builder.Connect(switching.mode, supervisor.GetInputPort("mode"))
     builder.Connect(switching.mode, free.ik.GetInputPort("hold"))
-    builder.Connect(switching.control, world.robot_actuation)
+    if free.integral_hold is not None:
+        builder.Connect(switching.mode, free.integral_hold)
+    builder.Connect(add_friction_compensation(
+        builder, scenario, world.robot_state, switching.control,
+        world.arms), world.robot_actuation)
 
     # Ground truth and logs.
     measured = ({} if contact.load_estimator is None else {

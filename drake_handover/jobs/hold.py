@@ -41,6 +41,7 @@ from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_handover.scene import truth as gt
+from drake_handover.chains.robot import add_friction_compensation
 from drake_handover.chains.contact import (CONTROL_PERIOD, ContactChain,
                                            add_contact_chain)
 from drake_handover.chains.ground_truth import add_ground_truth
@@ -107,9 +108,11 @@ def build_hold(scenario: Scenario, meshcat=None) -> HoldDiagram:
     n = arms.plant.num_velocities()
 
     # Free space (before t0): eq. (18) holding the grasp posture.
+    integral = any(k > 0 for k in sc.impedance.integral_gain)
     free = builder.AddNamedSystem(
         "free_space_impedance",
-        make_impedance_controller(arms.plant, sc.impedance))
+        make_impedance_controller(arms.plant, sc.impedance,
+                                  integral_hold=integral))
     x_grasp = np.concatenate([q_grasp, np.zeros(n)])
     builder.Connect(world.robot_state, free.GetInputPort("estimated_state"))
     builder.Connect(
@@ -128,8 +131,11 @@ def build_hold(scenario: Scenario, meshcat=None) -> HoldDiagram:
     traj = desired_object_trajectory(sc, box_xyz, z_rest)
     desired = builder.AddNamedSystem(
         "desired_object_trajectory", TrajectorySource(traj, 2))
-    contact = add_contact_chain(builder, world, sc, desired.get_output_port(),
-                                start_time=h.switch_time_s)
+    contact = add_contact_chain(
+        builder, world, sc, desired.get_output_port(),
+        start_time=h.switch_time_s,
+        bias_torque=(free.GetOutputPort("integral_torque") if integral
+                     else None))
 
     # The forced switch at t0 through the eq. (9) selector.
     step = PiecewisePolynomial.ZeroOrderHold(
@@ -143,13 +149,20 @@ def build_hold(scenario: Scenario, meshcat=None) -> HoldDiagram:
     builder.Connect(contact.actuation, selector.GetInputPort("u_contact"))
     builder.Connect(forced.get_output_port(),
                     selector.GetInputPort("probability"))
-    builder.Connect(selector.GetOutputPort("control"), world.robot_actuation)
+    builder.Connect(add_friction_compensation(
+        builder, sc, world.robot_state, selector.GetOutputPort("control"),
+        world.arms), world.robot_actuation)
+    if integral:
+        builder.Connect(selector.GetOutputPort("mode"),
+                        free.GetInputPort("integral_hold"))
 
     # Ground truth and logs.
     sources = {"predicted": contact.predicted_wrenches,
                "status": contact.qp_status,
                "desired": desired.get_output_port(),
                "mode": selector.GetOutputPort("mode")}
+    if contact.observer is not None:
+        sources["observed"] = contact.observer.GetOutputPort("pad_wrenches")
     if world.operator is not None:
         sources["released"] = world.operator.GetOutputPort("released")
         sources["holding_force"] = world.operator.GetOutputPort(
@@ -221,6 +234,18 @@ def compute_metrics(hd: HoldDiagram, context, wall_s: float,
     place_window = after & (t >= t_free_end) & (t <= t_place_end + 0.5)
     max_err_place = (float(err_all[:, place_window].max())
                      if place_window.any() else None)
+    # The grip-load observer's pads' forces against the true ones (world
+    # frame), while the box hangs in the grasp before the carry: RMS over
+    # both pads of |f_obs - f_true|, N.
+    observer_rms = None
+    if "observed" in logs:
+        forces = [3, 4, 5, 9, 10, 11]
+        obs = logs["observed"].data()[forces]
+        world_true = logs["world_wrenches"].data()[forces]
+        w = hold_window & np.all(np.isfinite(obs), axis=0)
+        if w.any():
+            d = (obs[:, w] - world_true[:, w]).reshape(2, 3, -1)
+            observer_rms = float(np.sqrt(np.mean(np.sum(d ** 2, axis=1))))
     p_final = box[4:7, -1]
     final_status = status[:, -1]
     squeeze = fz_true[:, hold_window] if hold_window.any() else fz_true
@@ -235,6 +260,7 @@ def compute_metrics(hd: HoldDiagram, context, wall_s: float,
         "mean_predicted_vs_true_normal_force_error_N":
             float(force_err.mean()) if force_err.size else float("nan"),
         "max_normal_force_error_at_touchdown_N": max_err_place,
+        "observer_force_rms_error_N": observer_rms,
         "table_touch_time_s": t_touch,
         "qp_failures": int(final_status[1]),
         "saturated_steps": int(final_status[2]),

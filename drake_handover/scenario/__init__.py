@@ -11,8 +11,9 @@ Every field has a one-line doc comment, and what it allows is declared once,
 in its dataclass field (`spec(...)`, fields.py): one walker checks every
 field and raises `ScenarioError` naming the field (dotted path) and what is
 allowed.  Every number must be finite.  The sections live in sensing_config.py
-(confidence, rules, 1-D example, mocap), world_config.py (scene, person)
-and control_config.py (planner, IK, impedance, grasp, hold, hand-over, metrics,
+(confidence, rules, 1-D example, mocap), robot_config.py (the simulated
+arms' truth), world_config.py (scene, person) and control_config.py
+(planner, IK, impedance, grasp, hold, hand-over, metrics,
 Meshcat).  Layer: bottom.  This package imports no diagram and no system.
 """
 
@@ -28,6 +29,8 @@ from drake_handover.scenario.control_config import (  # noqa: F401
     GAMMAS, GraspConfig, HandoverConfig, HoldConfig, IkConfig,
     ImpedanceConfig, MetricsConfig, PlannerConfig, VisualizationConfig)
 from drake_handover.scenario.fields import Check, check_tree, spec
+from drake_handover.scenario.robot_config import (  # noqa: F401
+    FrictionCompensationConfig, RobotConfig, VelocityEstimateConfig)
 from drake_handover.scenario.sensing_config import (  # noqa: F401
     PROBABILITY_MODELS, SELECTOR_RULES, ConfidenceConfig, Example1dCase,
     Example1dConfig, MocapConfig, RuleConfig)
@@ -94,6 +97,13 @@ class Scenario:
     operator: OperatorConfig = spec(factory=OperatorConfig)
     # The motion capture.
     mocap: MocapConfig = spec(factory=MocapConfig)
+    # The simulated arms' truth against the controllers' model: link
+    # parameters, joint friction, encoders, drives (all 0: ideal).
+    robot: RobotConfig = spec(factory=RobotConfig)
+    # The controllers' model of the joints' friction, compensated on every
+    # commanded torque (0: none).
+    friction_compensation: FrictionCompensationConfig = spec(
+        factory=FrictionCompensationConfig)
     # The virtual-object planner.
     planner: PlannerConfig = spec(factory=PlannerConfig)
     # The free-space joint impedance controller.
