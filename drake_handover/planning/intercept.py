@@ -117,11 +117,20 @@ class InterceptEstimator:
         elif (reach == OUT_OF_REACH and rest_since >= 0.0
               and t - rest_since >= c.out_of_reach_dwell_s):
             target = self._safe
+        (x, y, z), (xd, yd, zd), (tx, ty, tz) = ic, icd, target
+        if (tx == x and ty == y and tz == z and xd == 0.0 and yd == 0.0
+                and zd == 0.0):
+            # At its target and at rest (the prior, through the approach):
+            # eq. (1) changes nothing, exactly.
+            return ([x, y, z, 0.0, 0.0, 0.0, rest_since, reach,
+                     *state[8:11], tx, ty, tz], [0.0, 0.0, 0.0])
         k1, k2 = self._k1, self._k2
-        acc = [k1 * (target[k] - ic[k]) - k2 * icd[k] for k in range(3)]
-        icd = [icd[k] + h * acc[k] for k in range(3)]
-        ic = [ic[k] + h * icd[k] for k in range(3)]
-        return [*ic, *icd, rest_since, reach, *state[8:11], *target], acc
+        ax = k1 * (tx - x) - k2 * xd
+        ay = k1 * (ty - y) - k2 * yd
+        az = k1 * (tz - z) - k2 * zd
+        xd, yd, zd = xd + h * ax, yd + h * ay, zd + h * az
+        return ([x + h * xd, y + h * yd, z + h * zd, xd, yd, zd, rest_since,
+                 reach, *state[8:11], tx, ty, tz], [ax, ay, az])
 
     @staticmethod
     def out_of_reach(state) -> bool:
