@@ -488,3 +488,44 @@ def plot_montecarlo(per_rule: dict, path, *, success_label: str = "success",
     if title:
         fig.suptitle(title, fontsize=10)
     return _save(plt, fig, path)
+
+
+def plot_axis_cells(names, rates: dict, delays: dict, path, *,
+                    seeds: int | None = None) -> Path:
+    """The cells of one-axis sweeps, one row each: the success rate and
+    the median detection delay (ms) side by side, one pair of panels per
+    rule (`rates`, `delays`: rule -> [[value]] per cell, NaN where not
+    run)."""
+    plt = _pyplot()
+    rules = list(rates)
+    fig, axes = plt.subplots(1, 2 * len(rules), figsize=(
+        3.2 + 2.2 * len(rules), 0.32 * len(names) + 1.4), squeeze=False,
+        constrained_layout=True)
+    finite = [v for g in delays.values() for v in np.ravel(
+        np.asarray(g, float)) if np.isfinite(v)]
+    top = 1000.0 * max(finite) if finite else 1.0
+    for k, rule in enumerate(rules):
+        for m, (data, scale, style, fmt, label) in enumerate((
+                (rates, 1.0, dict(vmin=0.0, vmax=1.0, cmap="RdYlGn"),
+                 "{:.2f}", "success"),
+                (delays, 1000.0, dict(vmin=0.0, vmax=max(top, 1.0),
+                                      cmap="viridis_r"),
+                 "{:.0f}", "median delay (ms)"))):
+            ax = axes[0][2 * k + m]
+            values = scale * np.asarray(data.get(rule, [[np.nan]] * len(
+                names)), float).reshape(len(names), 1)
+            ax.imshow(values, aspect="auto", **style)
+            for i, v in enumerate(values[:, 0]):
+                ax.text(0, i, "-" if np.isnan(v) else fmt.format(v),
+                        ha="center", va="center", fontsize=8)
+            ax.set_xticks([])
+            ax.set_yticks(range(len(names)),
+                          names if k == 0 and m == 0 else [])
+            ax.set_title(f"{rule}\n{label}" if len(rules) > 1 else label,
+                         fontsize=9)
+    if seeds:
+        fig.suptitle(f"{seeds} seeds per cell", fontsize=10)
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

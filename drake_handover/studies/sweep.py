@@ -474,14 +474,13 @@ def write_heatmaps(result: dict, out_dir) -> list:
     """One heat map per grid, success rate and median detection delay per
     rule: heatmap.png for the first, heatmap_<a>_x_<b>.png for the
     others; and axes.png, the same two for every cell of one axis alone."""
-    from drake_handover.plots import plot_success_heatmap
+    from drake_handover.plots import plot_axis_cells, plot_success_heatmap
     paths = []
     names, rates = axis_cells(result)
     if names:
-        paths.append(plot_success_heatmap(
-            names, [""], rates, Path(out_dir) / "axes.png",
-            seeds=result["seeds"],
-            delays=axis_cells(result, "median_delay_s")[1]))
+        paths.append(plot_axis_cells(
+            names, rates, axis_cells(result, "median_delay_s")[1],
+            Path(out_dir) / "axes.png", seeds=result["seeds"]))
     for i, grid in enumerate(result["grids"]):
         rows, cols, rates, seeds = grid_success(result, grid)
         delays = grid_success(result, grid, "median_delay_s")[2]
