@@ -149,10 +149,17 @@ class VirtualObjectPlanner(LeafSystem):
                              ">= 1")
         self._substeps = int(substeps)
         self._h = self._dt / self._substeps
-        # x_IC: fixed at `intercept`, or estimated (intercept_params).
+        # x_IC: fixed at `intercept` (the estimator's layout, never
+        # stepped), or estimated (intercept_params); an unreachable box
+        # sends the arms to the pads' midpoint at the default posture.
+        home = plant.CreateDefaultContext()
+        self._q_home = plant.GetPositions(home)
         self._estimator = None if intercept_params is None else \
-            InterceptEstimator(intercept_params, self._home_point())
-        self._intercept0 = [float(c) for c in intercept]
+            InterceptEstimator(intercept_params, np.mean(
+                [f.CalcPoseInWorld(home).translation() for f in self._pads],
+                axis=0))
+        self._intercept0 = (self._estimator or InterceptEstimator(
+            InterceptParams(tuple(intercept)), intercept)).initial_state()
 
         self._grab_in = self.DeclareVectorInputPort("grab_points", 6)
         self._valid_in = self.DeclareVectorInputPort("valid", 2)
@@ -191,26 +198,12 @@ class VirtualObjectPlanner(LeafSystem):
             prerequisites_of_calc=internal)
 
     # -- helpers -------------------------------------------------------
-    def _home_point(self):
-        """The pads' midpoint at the plant's default posture: where the
-        arms wait for a box that stopped out of reach."""
-        ctx = self._plant.CreateDefaultContext()
-        return np.mean([f.CalcPoseInWorld(ctx).translation()
-                        for f in self._pads], axis=0)
-
     def reachable(self, centre, axis) -> bool:
         """Whether both pads can reach their grab points (at the standoff)
         of a box centred at `centre` with grab axis `axis` (the IK)."""
-        q0 = self._plant.GetPositions(self._plant.CreateDefaultContext())
         return solve_grasp(self._plant, self._pads[0], self._pads[1],
                            centre, axis, self._half, self._standoff,
-                           q0) is not None
-
-    def _intercept_initial(self) -> list:
-        if self._estimator is None:       # (the same layout, never moved)
-            return InterceptEstimator(InterceptParams(
-                tuple(self._intercept0)), self._intercept0).initial_state()
-        return self._estimator.initial_state()
+                           self._q_home) is not None
 
     def _calc_object_estimate(self, context, output) -> None:
         x = context.get_discrete_state(self._internal).get_value()
@@ -264,7 +257,7 @@ class VirtualObjectPlanner(LeafSystem):
         groups = self._groups
         discrete_state.set_value(self._internal, self._pack(
             np.full(6, np.nan), np.array([0.0, 1.0, 0.0]), 0.0,
-            self._vo.position, 0.0, self._intercept_initial()))
+            self._vo.position, 0.0, self._intercept0))
         discrete_state.set_value(groups["desired_pad_positions"],
                                  pads.reshape(-1))
         discrete_state.set_value(groups["desired_pad_velocities"],
