@@ -38,6 +38,7 @@ from drake_handover.chains.robot import add_robot_io, world_arm_urls
 from drake_handover.scene.plant import (JOINT_NAMES, N_ARM, ArmsPlant, add_scene,
                                    make_arms_plant)
 from drake_handover.scenario import Scenario
+from drake_handover.systems.arm_pushes import add_arm_pushes
 from drake_handover.systems.mocap import add_mocap as _add_mocap
 from drake_handover.systems.operator import add_operator as _add_operator
 from drake_handover.systems.pad_kinematics import add_pad_forward_kinematics
@@ -101,7 +102,8 @@ class World:
     #   operator_released (1)                       when the person is wired;
     #   pad_positions (6), pad_normals (6)  FK of the encoders [left, right],
     #   mocap_grab_points (6), mocap_markers (6), mocap_valid (2),
-    #   mocap_all_valid (1)                         when the mocap is wired.
+    #   mocap_all_valid (1)                         when the mocap is wired;
+    #   arm_push_force (the bumps of world.arm_pushes) when there are any.
     # The FK's and the mocap's are C++ Demultiplexer outputs (pad_fk_split,
     # mocap_split) of one vector each, so that reading them costs no Python
     # call: evaluate one on its own system's context
@@ -224,14 +226,25 @@ def add_world(builder: DiagramBuilder, scenario: Scenario, meshcat=None,
         box_state=plant.get_state_output_port(box),
         body_poses=plant.get_body_poses_output_port(),
     )
-    if add_operator and scenario.operator.enabled:
+    pushes = scenario.world.arm_pushes
+    person = add_operator and scenario.operator.enabled
+    if person:
         world.operator = _add_operator(builder, scenario.operator, plant,
-                                       box_body)
+                                       box_body, connect_force=not pushes)
         for name in ("hand_position", "holding_force", "released"):
             world.ports[f"operator_{name}"] = world.operator.GetOutputPort(name)
         add_person_hands(builder, world, scenario,
                          world.operator.GetOutputPort("hand_position"),
                          released=world.operator.GetOutputPort("released"))
+    if pushes:
+        # The bumps on the arms (issue 24), merged with the person's force;
+        # when the caller adds its own person (add_operator False) it
+        # merges `arm_push_force` itself.
+        pusher = add_arm_pushes(
+            builder, plant, pushes, {"left": left, "right": right},
+            world.operator.GetOutputPort("applied_force") if person
+            else None, connect=add_operator)
+        world.ports["arm_push_force"] = pusher.get_output_port()
     if add_mocap:
         # On the measured state: the encoders' noise is already in it.
         fk = add_pad_forward_kinematics(builder, arms.plant, arms.pads)

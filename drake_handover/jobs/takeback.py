@@ -178,8 +178,12 @@ def build_takeback(scenario: Scenario, meshcat=None) -> TakebackParts:
                     taker.GetInputPort("body_poses"))
     builder.Connect(plant.get_body_spatial_velocities_output_port(),
                     taker.GetInputPort("body_spatial_velocities"))
+    bumps = world.ports.get("arm_push_force")
     forces = builder.AddNamedSystem(
-        "person_forces", ExternallyAppliedSpatialForceMultiplexer(2))
+        "person_forces", ExternallyAppliedSpatialForceMultiplexer(
+            2 if bumps is None else 3))
+    if bumps is not None:
+        builder.Connect(bumps, forces.get_input_port(2))
     builder.Connect(presenter.GetOutputPort("applied_force"),
                     forces.get_input_port(0))
     builder.Connect(taker.GetOutputPort("applied_force"),

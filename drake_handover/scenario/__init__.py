@@ -37,7 +37,7 @@ from drake_handover.scenario.sensing_config import (  # noqa: F401
 from drake_handover.scenario.takeback_config import TakebackConfig  # noqa: F401
 from drake_handover.scenario.world_config import (  # noqa: F401
     READY_POSTURE, READY_POSTURE_LEFT, READY_POSTURE_RIGHT, ArmMount,
-    OperatorConfig, PushConfig, WorldConfig)
+    ArmPushConfig, OperatorConfig, PushConfig, WorldConfig)
 
 SCENARIO_KINDS = ("paper_1d", "world", "reach", "hold", "handover",
                   "takeback")

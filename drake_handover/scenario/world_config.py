@@ -20,6 +20,9 @@ READY_POSTURE_LEFT = (0.35,) + READY_POSTURE[1:]
 READY_POSTURE_RIGHT = (-0.35,) + READY_POSTURE[1:]
 
 PUSH_DIRECTIONS = ("fixed", "random")
+#: The arms a `world.arm_pushes` entry may name, and the links it may push.
+ARMS = ("left", "right")
+ARM_LINKS = tuple(f"iiwa_link_{i}" for i in range(1, 8))
 HAND_FACES = ("+x", "-x", "+y", "-y", "+z", "-z")
 
 
@@ -43,6 +46,22 @@ class ArmMount:
 MAX_BOX_MASS_KG = 28.0
 _BOX_MASS_WHY = ("the two iiwa14-class arms carry 14 kg each at their "
                  "rated payload; a mass in grams?")
+
+
+@dataclass
+class ArmPushConfig:
+    """One push on an arm's link by the person (a bump before contact)."""
+    # Start, seconds of simulated time (>= 0).
+    time_s: float = spec(1.0, ge=0)
+    # Force [x, y, z] in newtons, world frame, at the link's origin.
+    force: typing.List[float] = spec([20.0, 0.0, 0.0], length=3)
+    # Duration of the (constant) push, seconds (> 0).
+    duration_s: float = spec(0.2, gt=0)
+    # The arm pushed: left or right.
+    arm: str = spec("left", choices=ARMS)
+    # The link pushed, at its origin: iiwa_link_1, iiwa_link_2, iiwa_link_3,
+    # iiwa_link_4, iiwa_link_5, iiwa_link_6 or iiwa_link_7.
+    link: str = spec("iiwa_link_4", choices=ARM_LINKS)
 
 
 @dataclass
@@ -100,6 +119,9 @@ class WorldConfig:
     # (checked when the world is built; the default table spans x in
     # [0.35, 0.95], y in [-0.5, 0.5]).
     place_target_xy: typing.List[float] = spec([0.6, 0.0], length=2)
+    # Pushes on the arms' links (scene/arm_pushes.py; empty: none; at most 100).
+    arm_pushes: typing.List[ArmPushConfig] = spec(
+        [], max_length=100, why="each push is a scheduled force event")
 
 
 @dataclass
