@@ -148,6 +148,8 @@ class Switching:
     # slices of its `outputs` state port split in C++ (reading them costs
     # no Python call); else its own output ports.
     outputs: dict = field(default_factory=dict)
+    # The estimator's inputs' sources by input name (time-aligned pads).
+    sources: dict = field(default_factory=dict)
 
 
 def add_switching(builder: DiagramBuilder, scenario: Scenario, rule, *,
@@ -206,6 +208,12 @@ def add_switching(builder: DiagramBuilder, scenario: Scenario, rule, *,
     builder.Connect(agent_state, estimator.GetInputPort("agent_state"))
     builder.Connect(pads_valid if per_pad else valid,
                     estimator.GetInputPort("valid"))
+    # What the estimator reads, by input name (a second estimator on the
+    # same samples: chains/contact_evidence.py).
+    sources = {"system_state": system_state, "agent_state": agent_state,
+               "valid": pads_valid if per_pad else valid}
+    if gap:
+        sources["pad_normals"] = delayed[1]
     extra = {} if log_capacity is None else {"log_capacity": log_capacity}
     if selector is None:
         selector = make_selector(rule, u_free.size(), period, c.delta,
@@ -233,7 +241,7 @@ def add_switching(builder: DiagramBuilder, scenario: Scenario, rule, *,
     return Switching(estimator=estimator, selector=selector, history=history,
                      decision=decision, decision_input=decision_input,
                      mode=selector.GetOutputPort("mode"), control=control,
-                     outputs=outputs)
+                     outputs=outputs, sources=sources)
 
 
 def _decision_input(selector, outputs: dict) -> InputPort:

@@ -40,6 +40,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from drake_handover.scene import truth as gt
 from drake_handover.chains.robot import add_friction_compensation
+from drake_handover.chains.contact_evidence import add_contact_evidence
 from drake_handover.chains.contact import (add_contact_chain,
                                            check_carry_capacity)
 from drake_handover.chains.free_space import add_free_space_chain
@@ -159,7 +160,14 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
     estimator, selector = switching.estimator, switching.selector
     builder.Connect(switching.outputs["mean_relative"],
                     supervisor.GetInputPort("mean_relative"))
-    builder.Connect(switching.decision, supervisor.GetInputPort("decision"))
+    # The arms' own contact evidence (rule.evidence other than mocap):
+    # the selector decides on its fused value instead.
+    evidence = (None if scenario.rule.evidence == "mocap" else
+                add_contact_evidence(builder, world, scenario, scenario.rule,
+                                     switching, free, contact))
+    builder.Connect(switching.decision if evidence is None
+                    else evidence.decision,
+                    supervisor.GetInputPort("decision"))
     builder.Connect(supervisor.GetOutputPort("decision"),
                     switching.decision_input)
     builder.Connect(switching.mode, contact.contact_mode)
@@ -189,6 +197,9 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
         "released": world.ports["operator_released"],
         "intercept": free.planner.GetOutputPort("intercept"),
         "out_of_reach": free.planner.GetOutputPort("out_of_reach"),
+        **({} if evidence is None else {
+            "normal_forces": evidence.normal_forces,
+            "fused_probability": evidence.decision}),
     }, with_logs=with_logs)
 
     colour = None

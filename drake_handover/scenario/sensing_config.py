@@ -14,6 +14,10 @@ PROBABILITY_MODELS = ("paper_normal", "paper_chi", "posterior", "trend")
 CRITERIA = ("per_pad", "joint_6d")
 DISTANCES = ("point", "normal_gap")
 SELECTOR_RULES = ("confidence", "threshold", "debounce", "moving_average")
+#: What the hand-over's confidence rule decides on (confidence/fusion.py):
+#: the mocap window alone, fused with the arms' observer, or the observer
+#: alone (a two-level threshold, or a CUSUM).
+EVIDENCE_KINDS = ("mocap", "fused", "observer_hysteresis", "observer_cusum")
 
 # The estimators keep a window of samples per seed (250 seeds per Monte
 # Carlo chunk): 10 000 samples are 10 s at 1 kHz and 40 MB per chunk in 2-D.
@@ -93,6 +97,34 @@ class RuleConfig:
     debounce_samples: int = spec(10, ge=1)
     # For selector=moving_average: samples averaged (>= 1; at most 10000).
     moving_average_samples: int = spec(30, ge=1, cap=10_000, why=_SAMPLES_WHY)
+    # The hand-over's evidence (selector=confidence): mocap (the window's P), fused (with the arms' momentum observer), observer_hysteresis or observer_cusum (the observer alone; P is 0 or 1).
+    evidence: str = spec("mocap", choices=EVIDENCE_KINDS)
+    # The contact observer's bandwidth K, 1/s (> 0; at most 200: K times its 4 ms tick < 1).
+    observer_gain: float = spec(100.0, gt=0, cap=200.0,
+                                why="the observer steps every 4 ms")
+    # The observer's normal forces' first-order low-pass cutoff, Hz, in [0, 100] (0: none).
+    force_filter_hz: float = spec(0.0, ge=0, le=100)
+    # f_c: the least normal force of a pad on its face in contact, N (> 0): the fused likelihood ratio's and the CUSUM's mean shift.
+    contact_force_n: float = spec(1.5, gt=0, unit="N")
+    # sigma_f: the std of the observer's normal force without contact, N (> 0).
+    force_noise_n: float = spec(0.3, gt=0, unit="N")
+    # The fused rule's mocap evidence: each pad's P of eq. (8) over its own window of this many valid samples (>= 2; at most 10000), not lagging the closing pad like the evidence-sized one.
+    fusion_window: int = spec(15, ge=2, cap=10_000, why=_SAMPLES_WHY,
+                              unit="samples")
+    # The fused rule's cap on logit P of that window for contact (> 0).
+    mocap_cap: float = spec(10.0, gt=0)
+    # ... and for open (> 0): a window lagging a closing pad, or starved by occlusion, reads "open" with a confidence that it does not have.
+    mocap_floor: float = spec(6.0, gt=0)
+    # The fused rule's cap on the force's log-likelihood ratio for contact (> 0).
+    evidence_cap: float = spec(12.0, gt=0)
+    # ... and for open (> 0).
+    evidence_floor: float = spec(5.0, gt=0)
+    # observer_hysteresis: enter when both pads push more than this, N (> 0).
+    force_on_n: float = spec(3.0, gt=0, unit="N")
+    # observer_hysteresis: leave when one pad pushes less than this, N, in [0, force_on_n].
+    force_off_n: float = spec(1.0, ge=0, le="force_on_n", unit="N")
+    # observer_cusum: the threshold h on each pad's CUSUM (> 0).
+    cusum_threshold: float = spec(10.0, gt=0)
 
 
 @dataclass
