@@ -26,7 +26,7 @@ world:
   # 11: the step in contact -23 % instructions; hold.yaml keeps its
   # fidelity).
   pad_hydroelastic: rigid
-  place_target_xy: [0.55, 0.12]
+  place_target_xy: [0.68, 0.0]
 operator:
   enabled: true
   handover_xyz: [0.6, 0.0, 0.7]

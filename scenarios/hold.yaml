@@ -28,7 +28,7 @@ world:
   # fidelity).
   pad_hydroelastic: rigid
   hunt_crossley_dissipation: 10.0
-  place_target_xy: [0.55, 0.12]
+  place_target_xy: [0.68, 0.0]
 planner:
   # Each pad starts this far outside its grab face.
   standoff: 0.005

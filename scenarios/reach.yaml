@@ -15,10 +15,10 @@ plant:
   contact_model: hydroelastic_with_fallback
 world:
   left_arm:
-    xyz: [0.0, 0.4, 0.0]
+    xyz: [0.1, 0.4, 0.0]
     q0: [0.35, 0.2, 0.0, -1.7, 0.0, -0.33, 0.0]
   right_arm:
-    xyz: [0.0, -0.4, 0.0]
+    xyz: [0.1, -0.4, 0.0]
     q0: [-0.35, 0.2, 0.0, -1.7, 0.0, -0.33, 0.0]
   box_xyz: [1.6, 0.0, 1.0]
 operator:

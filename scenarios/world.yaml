@@ -15,11 +15,11 @@ world:
   arm_model: package://drake_handover/iiwa14/iiwa14.urdf
   directives: package://drake_handover/handover_scene.dmd.yaml
   left_arm:
-    xyz: [0.0, 0.4, 0.0]
+    xyz: [0.1, 0.4, 0.0]
     rpy_deg: [0.0, 0.0, 0.0]
     q0: [0.35, 0.2, 0.0, -1.7, 0.0, -0.33, 0.0]
   right_arm:
-    xyz: [0.0, -0.4, 0.0]
+    xyz: [0.1, -0.4, 0.0]
     rpy_deg: [0.0, 0.0, 0.0]
     q0: [-0.35, 0.2, 0.0, -1.7, 0.0, -0.33, 0.0]
   box_size: [0.3, 0.4, 0.3]
@@ -34,7 +34,7 @@ world:
   point_stiffness: 1.0e+5
   hold_stiffness: 100.0
   hold_damping: 20.0
-  place_target_xy: [0.6, 0.0]
+  place_target_xy: [0.68, 0.0]
 operator:
   enabled: true
 mocap:

@@ -95,7 +95,7 @@ def test_arms_plant_state_order_and_mounts():
     assert X_left.translation()[1] > 0.3 and X_right.translation()[1] < -0.3
     base = plant.GetFrameByName("iiwa_link_0", arms.right).CalcPoseInWorld(
         context)
-    assert_allclose(base.translation(), [0.0, -0.4, 0.0])
+    assert_allclose(base.translation(), [0.1, -0.4, 0.0])
 
 
 def test_pad_and_box_contact_properties_come_from_the_scenario():
@@ -143,7 +143,7 @@ def test_box_grab_and_marker_frames():
                         X_WG.translation() - 0.17 * np.array([0, sign, 0]),
                         atol=1e-12)
     X_WT = world.place_target.CalcPoseInWorld(context)
-    assert_allclose(X_WT.translation(), [0.6, 0.0, 0.40], atol=1e-12)
+    assert_allclose(X_WT.translation(), [0.68, 0.0, 0.30], atol=1e-12)
 
 
 def _hold_drift(scenario, kp, kd, compensate=True, duration=2.0):

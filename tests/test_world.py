@@ -26,8 +26,8 @@ def _scenario(world=None, **top):
 
 
 def test_box_resting_on_the_table_stays_there():
-    # Box bottom 1 mm above the table top (z = 0.40); no person.
-    scenario = _scenario({"box_xyz": [0.6, 0.05, 0.551]},
+    # Box bottom 1 mm above the table top (z = 0.30); no person.
+    scenario = _scenario({"box_xyz": [0.6, 0.05, 0.451]},
                          operator={"enabled": False})
     diagram, world = build_world_job(scenario)
     simulator = Simulator(diagram)
@@ -35,7 +35,7 @@ def test_box_resting_on_the_table_stays_there():
     plant_context = world.plant.GetMyContextFromRoot(context)
     simulator.AdvanceTo(0.3)       # settle onto the table
     p_settled = world.box_pose(plant_context).translation().copy()
-    assert p_settled[2] == pytest.approx(0.55, abs=3e-3)
+    assert p_settled[2] == pytest.approx(0.45, abs=3e-3)
     simulator.AdvanceTo(1.5)
     X_WB = world.box_pose(plant_context)
     assert_allclose(X_WB.translation(), p_settled, atol=1e-3)

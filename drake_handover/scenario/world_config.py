@@ -56,10 +56,10 @@ class WorldConfig:
     directives: str = "package://drake_handover/handover_scene.dmd.yaml"
     # The left arm's mount (the arm on +y).
     left_arm: ArmMount = spec(factory=lambda: ArmMount(
-        xyz=[0.0, 0.4, 0.0], q0=list(READY_POSTURE_LEFT)))
+        xyz=[0.1, 0.4, 0.0], q0=list(READY_POSTURE_LEFT)))
     # The right arm's mount (the arm on -y).
     right_arm: ArmMount = spec(factory=lambda: ArmMount(
-        xyz=[0.0, -0.4, 0.0], q0=list(READY_POSTURE_RIGHT)))
+        xyz=[0.1, -0.4, 0.0], q0=list(READY_POSTURE_RIGHT)))
     # Box size [x, y, z] in metres (each in (0, 1]).
     box_size: typing.List[float] = spec([0.3, 0.4, 0.3], length=3, gt=0,
                                         le=1, unit="m")
@@ -99,7 +99,7 @@ class WorldConfig:
     # Place target [x, y] in metres, world frame; must lie on the table top
     # (checked when the world is built; the default table spans x in
     # [0.35, 0.95], y in [-0.5, 0.5]).
-    place_target_xy: typing.List[float] = spec([0.6, 0.0], length=2)
+    place_target_xy: typing.List[float] = spec([0.68, 0.0], length=2)
 
 
 @dataclass
