@@ -168,13 +168,13 @@ def _squeeze_slip(contact_model, depth=0.02, kp=400.0):
     pads' total vertical force."""
     from pydrake.multibody.inverse_kinematics import InverseKinematics
     from pydrake.solvers import Solve
-    box = [0.55, 0.0, 0.75]
+    box = [0.65, 0.0, 0.75]
 
     def scenario(q=None):
         world = {"box_xyz": box}
         if q is not None:
-            world["left_arm"] = {"xyz": [0, 0.4, 0], "q0": q[:7].tolist()}
-            world["right_arm"] = {"xyz": [0, -0.4, 0], "q0": q[7:].tolist()}
+            world["left_arm"] = {"xyz": [0.1, 0.4, 0], "q0": q[:7].tolist()}
+            world["right_arm"] = {"xyz": [0.1, -0.4, 0], "q0": q[7:].tolist()}
         return _scenario(world, operator={"enabled": False},
                          plant={"time_step": 0.001,
                                 "discrete_contact_approximation": "sap",
