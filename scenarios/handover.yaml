@@ -118,6 +118,27 @@ montecarlo_rules:
   exit_threshold: 0.99
 - name: threshold_eq2
   selector: threshold
+# Issue 24: the arms' own momentum observer beside the mocap (the fused
+# rule) and alone (two levels; a CUSUM), each at its best setting of
+# sweeps/fusion_tuning.yaml (docs/results_fusion.md).
+- name: fused
+  selector: confidence
+  evidence: fused
+  entry_threshold: 0.99
+  exit_threshold: 0.01
+- name: observer_hysteresis
+  selector: confidence
+  evidence: observer_hysteresis
+  entry_threshold: 0.5
+  exit_threshold: 0.5
+  force_on_n: 2.0
+  force_off_n: 0.5
+- name: observer_cusum
+  selector: confidence
+  evidence: observer_cusum
+  entry_threshold: 0.5
+  exit_threshold: 0.5
+  cusum_threshold: 30.0
 planner:
   standoff: 0.006
   # The mocap filter rejects a box-centre sample more than 6 sigmas off its
