@@ -1,0 +1,27 @@
+"""The fused rule end to end (issue 24): at 3 mm marker noise, with a
+bump on one arm through the closing, the hand-over switches once, soon
+after both pads truly touch, and succeeds."""
+
+import drake_handover as dh
+
+from conftest import SCENARIOS
+
+FUSED = """
+rule: {name: fused, selector: confidence, evidence: fused,
+       entry_threshold: 0.99, exit_threshold: 0.01}
+mocap: {noise_std: 0.003}
+world: {arm_pushes: [{time_s: 3.0, force: [0.0, -40.0, 0.0],
+                      duration_s: 1.5, arm: left, link: iiwa_link_4}]}
+"""
+
+
+def test_fused_rule_switches_once_soon_after_the_touch_despite_noise_and_a_bump():
+    scenario = dh.load_scenario(str(SCENARIOS / "handover.yaml"),
+                                scenario_text=FUSED, seed=2)
+    station = dh.build(scenario)
+    metrics = dh.simulate(station, dh.make_simulator(station))
+    assert metrics["false_entries"] == 0
+    assert metrics["false_exits"] == 0
+    assert metrics["success"], metrics.get("failure_reason")
+    # The mocap-only criterion needs ~0.5 s at 3 mm (docs/faults_table.md).
+    assert 0.0 <= metrics["detection_delay_s"] < 0.05
