@@ -23,8 +23,9 @@ def world_with_hands():
     builder = DiagramBuilder()
     world = add_world(builder, scenario, add_mocap=False)
     hands = world.hands[0]
-    clearance = builder.AddSystem(HandClearance(hands.geometry_ids,
-                                                world.robot_geometries()))
+    clearance = builder.AddSystem(HandClearance(
+        hands.geometry_ids, world.robot_geometries(),
+        world.scene_graph.model_inspector()))
     builder.Connect(world.scene_graph.get_query_output_port(),
                     clearance.GetInputPort("geometry_query"))
     diagram = builder.Build()
@@ -56,6 +57,32 @@ def test_clearance_is_the_signed_distance_to_the_nearest_robot_geometry(
         _put_hand_on_the_left_pad(world, hands, diagram, context, height)
         value = port.Eval(clearance.GetMyContextFromRoot(context))[0]
         assert value == pytest.approx(height, abs=1e-6), height
+
+
+def test_clearance_is_the_least_distance_over_every_pair(world_with_hands):
+    # The bounding-sphere pruning returns exactly the brute-force minimum
+    # over all (hand, robot geometry) pairs, near and far.
+    _, world, hands, clearance, diagram = world_with_hands
+    context = diagram.CreateDefaultContext()
+    plant_ctx = world.plant.GetMyMutableContextFromRoot(context)
+    rng = np.random.default_rng(7)
+    lo = world.plant.GetPositionLowerLimits()
+    hi = world.plant.GetPositionUpperLimits()
+    arms = [i for i in range(world.plant.num_positions())
+            if np.isfinite(lo[i]) and np.isfinite(hi[i])]
+    for height in (0.3, 0.08, 0.01, -0.005):
+        q = world.plant.GetPositions(plant_ctx)
+        q[arms] = rng.uniform(0.3 * lo[arms], 0.3 * hi[arms])
+        world.plant.SetPositions(plant_ctx, q)
+        _put_hand_on_the_left_pad(world, hands, diagram, context, height)
+        query = world.scene_graph.get_query_output_port().Eval(
+            world.scene_graph.GetMyContextFromRoot(context))
+        brute = min(query.ComputeSignedDistancePairClosestPoints(h, r).distance
+                    for h in hands.geometry_ids
+                    for r in world.robot_geometries())
+        value = clearance.get_output_port().Eval(
+            clearance.GetMyContextFromRoot(context))[0]
+        assert value == brute
 
 
 def test_the_plant_does_not_touch_the_hands(world_with_hands):

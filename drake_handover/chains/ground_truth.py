@@ -110,7 +110,8 @@ def add_ground_truth(builder: DiagramBuilder, world, period: float,
     if world.hands:
         clearance = builder.AddNamedSystem("hand_clearance", HandClearance(
             [g for hands in world.hands for g in hands.geometry_ids],
-            world.robot_geometries()))
+            world.robot_geometries(),
+            world.scene_graph.model_inspector()))
         builder.Connect(world.scene_graph.get_query_output_port(),
                         clearance.GetInputPort("geometry_query"))
         truth.logs["hand_clearance"] = LogVectorOutput(
