@@ -5,7 +5,10 @@ on the arms-only plant (Drake's `InverseKinematics`; no systems).
 of a box centred at `centre` whose grab axis (right -> left face normal,
 unit) is `axis`, with the pad's +z anti-parallel to its face's outward
 normal, near the posture `q_guess`.  It returns the posture, or None where
-no such posture exists within the joint limits.
+the solver finds none within the joint limits.  The IK is local: from a
+single guess it can miss a reachable grasp, so `q_guess` may be a list of
+postures (rows), tried in turn until one succeeds (cost and initial guess
+both that row).
 
 Layer: numerics (Drake's multibody IK, no systems).
 """
@@ -25,6 +28,17 @@ ANGLE_TOLERANCE = 1e-3
 def solve_grasp(plant, left_pad, right_pad, centre, axis, half_width: float,
                 standoff: float, q_guess):
     """[q_l, q_r] (plant's positions) or None (module doc)."""
+    guesses = np.atleast_2d(np.asarray(q_guess, float))
+    for guess in guesses:
+        q = _solve_grasp(plant, left_pad, right_pad, centre, axis,
+                         half_width, standoff, guess)
+        if q is not None:
+            return q
+    return None
+
+
+def _solve_grasp(plant, left_pad, right_pad, centre, axis, half_width,
+                 standoff, q_guess):
     ik = InverseKinematics(plant, plant.CreateDefaultContext())
     q = ik.q()
     axis = np.asarray(axis, float)
@@ -38,7 +52,6 @@ def solve_grasp(plant, left_pad, right_pad, centre, axis, half_width: float,
         ik.AddAngleBetweenVectorsConstraint(
             plant.world_frame(), -sign * axis, frame,
             np.array([0.0, 0.0, 1.0]), 0.0, ANGLE_TOLERANCE)
-    q_guess = np.asarray(q_guess, float)
     ik.prog().AddQuadraticErrorCost(np.eye(len(q_guess)), q_guess, q)
     ik.prog().SetInitialGuess(q, q_guess)
     result = Solve(ik.prog())

@@ -154,6 +154,13 @@ class VirtualObjectPlanner(LeafSystem):
         # sends the arms to the pads' midpoint at the default posture.
         home = plant.CreateDefaultContext()
         self._q_home = plant.GetPositions(home)
+        # The reach check's IK guesses: the start posture, then the grasp
+        # at the prior (the IK is local; module doc of control/grasp_ik).
+        at_prior = solve_grasp(plant, self._pads[0], self._pads[1],
+                               intercept, [0.0, 1.0, 0.0], self._half,
+                               self._standoff, self._q_home)
+        self._guesses = (self._q_home if at_prior is None
+                         else np.vstack([self._q_home, at_prior]))
         self._estimator = None if intercept_params is None else \
             InterceptEstimator(intercept_params, np.mean(
                 [f.CalcPoseInWorld(home).translation() for f in self._pads],
@@ -203,7 +210,7 @@ class VirtualObjectPlanner(LeafSystem):
         of a box centred at `centre` with grab axis `axis` (the IK)."""
         return solve_grasp(self._plant, self._pads[0], self._pads[1],
                            centre, axis, self._half, self._standoff,
-                           self._q_home) is not None
+                           self._guesses) is not None
 
     def _calc_object_estimate(self, context, output) -> None:
         x = context.get_discrete_state(self._internal).get_value()
