@@ -1,5 +1,7 @@
 """The numerics of projected inverse dynamics, eqs. (19)-(27), on random
-and analytic matrices (no MultibodyPlant)."""
+and analytic matrices (no MultibodyPlant): the package's fused
+`contact_law` against the equation-by-equation oracle (grasp_oracle.py),
+and the QP of eq. (27)."""
 
 import numpy as np
 import pytest
@@ -7,9 +9,9 @@ from numpy.testing import assert_allclose
 
 from drake_handover.control import contact_law
 
-from drake_handover.control import grasp
-
 from drake_handover.control import grasp_qp
+
+import grasp_oracle as grasp
 
 N = 14
 
@@ -46,7 +48,7 @@ def _limits(mu=0.8, f_min=2.0, f_max=200.0):
 
 def _obj(G, J_blk, mass=1.5):
     return grasp.object_model(G, J_blk, mass,
-                              grasp.box_inertia(mass, [0.3, 0.4, 0.3]),
+                              contact_law.box_inertia(mass, [0.3, 0.4, 0.3]),
                               np.zeros(6))
 
 
@@ -128,11 +130,11 @@ def _composed_law(M, H, J_blk, Jdot_v, p_pads, inertia_W, mass, v, posture,
     return proj, imp, model, J_blk.T @ W_d
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("seed", [0, 1, 2, 3, 4, 5])
 def test_fused_contact_law_equals_the_composed_equations(seed):
     rng, J_blk, M, H, *_ = _random_case(seed)
     p_pads = P_PADS + rng.normal(size=(2, 3)) * 0.05
-    args = dict(Jdot_v=rng.normal(size=12), inertia_W=grasp.box_inertia(
+    args = dict(Jdot_v=rng.normal(size=12), inertia_W=contact_law.box_inertia(
         1.5, [0.3, 0.4, 0.3]), mass=1.5, v=rng.normal(size=N),
         posture=rng.normal(size=N), v_d=rng.normal(size=3),
         a_d=rng.normal(size=3), x_err=0.01 * rng.normal(size=6),
@@ -141,18 +143,19 @@ def test_fused_contact_law_equals_the_composed_equations(seed):
     proj, imp, model, tau_damp = _composed_law(M, H, J_blk, p_pads=p_pads,
                                                **args)
     d_int = args.pop("d_int")
-    law = contact_law.contact_law(M, H, J_blk, r=0.5 * (p_pads[0] - p_pads[1]),
-                            internal_damping=d_int, **args)
-    assert_allclose(law.P, proj.P, atol=1e-12)
+    law = contact_law.contact_law(M, H, J_blk,
+                                  r=0.5 * (p_pads[0] - p_pads[1]),
+                                  internal_damping=d_int, **args)
     Q = law.basis
-    assert_allclose(Q @ Q.T, np.eye(N) - proj.P, atol=1e-12)
-    scale = np.abs(imp.u1u).max()
-    assert_allclose(law.u1u, imp.u1u, atol=1e-10 * scale)
-    assert_allclose(law.model.B, model.B, atol=1e-10)
-    assert_allclose(law.model.c, model.c, atol=1e-9 * np.abs(model.c).max())
-    assert_allclose(law.model.B_reduced, model.B @ Q, atol=1e-10)
-    assert_allclose(law.tau_damp, tau_damp, atol=1e-10 * np.abs(
-        tau_damp).max())
+    # The package's law and the oracle agree within 1e-12 of each
+    # quantity's largest entry.
+    for fused, oracle in ((law.P, proj.P), (Q @ Q.T, np.eye(N) - proj.P),
+                          (law.u1u, imp.u1u), (law.model.B, model.B),
+                          (law.model.c, model.c),
+                          (law.model.B_reduced, model.B @ Q),
+                          (law.tau_damp, tau_damp)):
+        assert_allclose(fused, oracle, rtol=0,
+                        atol=1e-12 * np.abs(oracle).max())
 
 
 @pytest.mark.parametrize("cone", grasp_qp.CONE_TYPES)
@@ -194,7 +197,7 @@ def test_constrained_acceleration_eq23(seed):
 def test_torque_split_eq25():
     rng, *_, P = _random_case(3)
     u1u, u1c = rng.normal(size=N), rng.normal(size=N)
-    tau = grasp.split_torque(P, u1u, u1c)
+    tau = contact_law.split_torque(P, u1u, u1c)
     assert_allclose(P @ tau, P @ u1u, atol=1e-12)
     assert_allclose(tau - P @ tau, u1c - P @ u1c, atol=1e-12)
 
@@ -225,7 +228,7 @@ def test_cartesian_impedance_decouples_object_acceleration():
     tau_0 = rng.normal(size=N)
     imp = grasp.cartesian_impedance(J, M_c, P, H, np.zeros(6), xdd_d,
                                     xd_err, x_err, K, D, tau_0=tau_0)
-    tau = grasp.split_torque(P, imp.u1u, rng.normal(size=N))
+    tau = contact_law.split_torque(P, imp.u1u, rng.normal(size=N))
     qdd = grasp.constrained_acceleration(M_c, P, tau, H)
     expected = xdd_d - np.linalg.solve(imp.Lambda_c, D * xd_err + K * x_err)
     assert_allclose(J @ qdd, expected, atol=1e-8)
@@ -247,9 +250,9 @@ def test_qp_solution_inside_every_cone(cone, seed):
     assert sol.success and qp.failures == 0
     # The "true" wrench: the independent constrained-dynamics solution for
     # the torque actually sent.
-    tau = grasp.split_torque(P, u1u, sol.u1c)
+    tau = contact_law.split_torque(P, u1u, sol.u1c)
     qdd, F_true = _kkt_wrenches(M, H, J_blk, J_c, G, tau, obj)
-    local = grasp.to_pad_frames(F_true, R_PADS)
+    local = contact_law.to_pad_frames(F_true, R_PADS)
     assert_allclose(local, sol.wrenches_local, atol=1e-7)
     for i in range(2):
         assert grasp_qp.cone_violation(local[6 * i:6 * i + 6], limits[i]) < 1e-6

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from drake_handover.control import grasp
+import grasp_oracle as grasp
+from drake_handover.control import contact_law
 
 from drake_handover.control import grasp_qp
 
@@ -93,7 +94,7 @@ def test_load_case_raises_the_squeeze_to_hold_an_observed_push(cone):
     assert np.all(squeeze > 0.99 * need)
     assert np.all(squeeze < 1.01 * scale * need)
     F_load = model(pushed.u1c) + offset
-    local = grasp.to_pad_frames(F_load, R_PADS)
+    local = contact_law.to_pad_frames(F_load, R_PADS)
     for i, lim in enumerate(load_limits):
         assert grasp_qp.cone_violation(local[6 * i:6 * i + 6], lim) < 1e-3
     # A push along the pads' normal unloads one pad: the squeeze rises by
@@ -101,7 +102,7 @@ def test_load_case_raises_the_squeeze_to_hold_an_observed_push(cone):
     # the weight), both inside the load cones.
     normal = proj.G_pinv @ [0, 0, 0, 0, 50.0, 0]
     along = qp.solve(P, model, R_PADS, basis, load_offset=normal)
-    local = grasp.to_pad_frames(model(along.u1c) + normal, R_PADS)
+    local = contact_law.to_pad_frames(model(along.u1c) + normal, R_PADS)
     assert along.success
     for i, lim in enumerate(load_limits):
         assert grasp_qp.cone_violation(local[6 * i:6 * i + 6], lim) < 1e-3

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from drake_handover.control import grasp
+import grasp_oracle as grasp
+from drake_handover.control import contact_law
 
 from drake_handover.control import grasp_qp
 from drake_handover.chains.numerics import grasp_posture
@@ -91,7 +92,7 @@ def test_static_hold_torque_produces_the_predicted_wrenches(setup):
     M, H, J_blk, _, R, p = ctrl._kinematics(x)
     F = np.linalg.lstsq(J_blk.T, tau - H, rcond=None)[0]
     assert_allclose(J_blk.T @ F, tau - H, atol=1e-6)
-    local = grasp.to_pad_frames(F, R)
+    local = contact_law.to_pad_frames(F, R)
     assert_allclose(local, out["predicted_wrenches"], atol=1e-6)
     G = grasp.grasp_matrix(p, p.mean(axis=0))
     W = G @ F

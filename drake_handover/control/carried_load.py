@@ -58,7 +58,7 @@ vertical sum S = f_1,z + f_2,z is what the robots hold up.
    limits (the pads share the weight and squeeze it by friction), and
    that the QP's squeeze can hold by friction within grasp.max_normal_force.
 
-Layer: numerics (numpy; grasp.GRAVITY).
+Layer: numerics (numpy; `contact_law.GRAVITY`).
 """
 
 from __future__ import annotations
@@ -67,9 +67,9 @@ import math
 
 import numpy as np
 
-from drake_handover.control.grasp import GRAVITY
+from drake_handover.control.contact_law import GRAVITY
 
-#: g, m/s^2 (the models' gravity, grasp.GRAVITY = (0, 0, -g)).
+#: g, m/s^2 (the models' gravity, contact_law.GRAVITY = (0, 0, -g)).
 G = -float(GRAVITY[2])
 
 

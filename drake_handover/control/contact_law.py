@@ -1,22 +1,141 @@
-"""The contact controller's per-step law, fused: eqs. (19)-(26) and the
-predicted pad wrenches of `grasp` for two pads about their midpoint
-(`contact_law`), with G, G^+ and a null(G) basis in closed form
-(`two_pad_matrices`), in as few numpy/LAPACK calls as it takes.  The
-equation-by-equation functions of `grasp` are its reference
+"""The contact phase's per-step law: projected inverse dynamics, eqs. (19)-(27).
+
+Two arms (n joints in all, here 14) hold one object with two flat pads.
+Every wrench here is a 6-vector in Drake's spatial-force order [m; f]
+(moment first), and every twist [w; v].
+
+Grasp geometry
+  G (6 x 12), the grasp matrix: the object wrench about the reference point
+  p_o produced by the two pad wrenches, each applied at its pad contact point
+  p_i:  F_o = G [F_1; F_2],  G_i = [[I, [p_i - p_o]x], [0, I]].
+  J_c = (I - G^+ G) blkdiag(J_1, J_2)                                   (24)
+  (I - G^+ G) projects the pads' stacked twists onto the null space of G:
+  the pads' motion relative to each other, which a rigid grasp forbids.
+  P = I - J_c^+ J_c, the projector onto the motions the grasp allows  (19, 20)
+  M_c = P M + I - P                                                     (22)
+  qdd = M_c^-1 P (tau - H)                                              (23)
+  tau = P u1u + (I - P) u1c                                             (25)
+
+u1u, the Cartesian impedance of eq. (26)
+  u1u = J^T [h_c + Lambda_c xdd_d - D_d (xd - xd_d) - K_d (x - x_d)]     (26)
+  with J the OBJECT Jacobian J = (G^T)^+ blkdiag(J_1, J_2) (the object twist
+  from the pads' twists).  As printed, Lambda_c = (J M_c^-1 P J_c^T)^-1 is
+  not square (6 x 12) and is in fact zero, because P J_c^T = 0 by the
+  definition of P.  We read it as the operational-space inertia of the
+  constrained system, Lambda_c = (J M_c^-1 P J^T)^-1 (6 x 6), which is the
+  only reading under which (26) decouples the object's acceleration:
+  xdd = xdd_d - Lambda_c^-1 (D_d ed + K_d e).  h_c is as printed,
+  h_c = Lambda_c (J M_c^-1 (P H - Pdot qd) - Jdot qd), except that the
+  Pdot qd term is dropped (it is second order in the slow motions of a held
+  box, and P is not differentiated analytically here).  K_d and D_d are in
+  force units (N/m, N m/rad): (26) does not multiply them by Lambda_c.
+  Added (not in the paper): the two arms have 14 - 6 (grasp) - 6 (object)
+  = 2 self-motion DOF (the elbows) that (26) leaves undamped; a joint
+  posture/damping torque tau_0 is added through the dynamically consistent
+  null space N^T = I - J^T Lambda_c J M_c^-1 P, which leaves xdd unchanged.
+
+The object's load.  Eq. (23) treats the grasp as a massless rigid link.  The
+box is a known rigid body (mass m_o, inertia I_o, the object model M_o =
+blkdiag(I_o, m_o I)) moving with the pads, a_o = J qdd + Jdot_o qd, which
+the pads must push with G F = M_o a_o - w_g (w_g = [0; m_o g], gravity).
+Eliminating the object part of F, the arms see the augmented model
+  M_aug = M + J^T M_o J,   H_aug = H + J^T (M_o Jdot_o qd - w_g)
+(the classical augmented-object dynamics), and every M, H below is this
+M_aug, H_aug.  Without it, Lambda_c would miss the box's inertia, which
+about the grasp axis is ten times the pads' own: the impedance would be
+tuned for the wrong plant.
+
+The predicted pad wrenches (`WrenchModel`), affine in the
+constrained torque u1c of eq. (25):
+  J_c^T lambda = (I - P)(M qdd + H - tau),  qdd from (23),
+and since P tau = P u1u does not depend on u1c, qdd does not either:
+  F = G^+ (M_o a_o - w_g) - lambda = B u1c + c,
+  B = (J_c^+)^T (I - P),   c = G^+ (M_o a_o - w_g) - B (M qdd + H),
+with a_o = J qdd + Jdot_o qd the object's predicted acceleration.
+The QP of eq. (27) on these wrenches is `grasp_qp.GraspQP`.
+
+`contact_law` is all of the above for two pads about their midpoint, fused
+(G, G^+ and a null(G) basis in closed form, `two_pad_matrices`); the
+equation-by-equation form is its test oracle, tests/grasp_oracle.py
 (tests/test_grasp.py checks they agree).
 
-Layer: numerics.  numpy and scipy's LAPACK only.
+Layer: numerics.  numpy and scipy's LAPACK only: no MultibodyPlant, no
+systems, no solvers.
 """
 
 from __future__ import annotations
 
 import functools
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import lapack as _lapack
 
-from drake_handover.control.grasp import (GRAVITY, WrenchModel, _UPPER6, _eye,
-                                  _solve)
+
+#: Gravity (m/s^2), the world frame's; MultibodyPlant's default gravity
+#: field, which every plant here keeps.
+GRAVITY = np.array([0.0, 0.0, -9.81])
+GRAVITY.setflags(write=False)
+_UPPER6 = np.triu(np.ones((6, 6)))
+_EYES: dict = {}
+
+
+def _eye(n: int) -> np.ndarray:
+    """A shared, read-only n x n identity."""
+    eye = _EYES.get(n)
+    if eye is None:
+        eye = np.eye(n)
+        eye.setflags(write=False)
+        _EYES[n] = eye
+    return eye
+
+
+def _solve(A: np.ndarray, B: np.ndarray, overwrite_a: bool = False
+           ) -> np.ndarray:
+    """A^-1 B by LU (LAPACK gesv, as numpy.linalg.solve); `overwrite_a`:
+    A is a temporary LAPACK may factor in place (no copy)."""
+    _, _, X, info = _lapack.dgesv(A, B, overwrite_a=int(overwrite_a))
+    if info != 0:
+        raise np.linalg.LinAlgError(f"singular matrix (gesv info {info})")
+    return X
+
+
+def box_inertia(mass: float, size) -> np.ndarray:
+    """The rotational inertia (3 x 3, about the centre, box axes) of a solid
+    box of the given mass and size [x, y, z]."""
+    sx, sy, sz = (float(v) for v in size)
+    return mass / 12.0 * np.diag([sy**2 + sz**2, sx**2 + sz**2,
+                                  sx**2 + sy**2])
+
+
+@dataclass
+class WrenchModel:
+    """The predicted pad-on-object wrenches, affine in u1c: F = B u1c + c
+    (12: [m1; f1; m2; f2], world frame, at each pad's contact point).
+    `B_reduced`, when known, is B Q for the orthonormal basis Q of
+    range(I - P) that comes with it (`contact_law`): the QP's matrix in its
+    reduced unknowns."""
+    B: np.ndarray
+    c: np.ndarray
+    B_reduced: np.ndarray | None = None
+
+    def __call__(self, u1c: np.ndarray) -> np.ndarray:
+        return self.B.dot(u1c) + self.c
+
+
+def split_torque(P: np.ndarray, u1u: np.ndarray,
+                 u1c: np.ndarray) -> np.ndarray:
+    """tau = P u1u + (I - P) u1c, eq. (25)."""
+    return P.dot(u1u - u1c) + u1c
+
+
+def to_pad_frames(F_world: np.ndarray, R_WC) -> np.ndarray:
+    """Stacked world wrenches [m; f] per pad -> each in its pad frame
+    (R_WC: one 3 x 3 rotation per pad, a list or a k x 3 x 3 array): as
+    rows, w_P^T = w_W^T R_WC."""
+    k = len(R_WC)
+    F = np.asarray(F_world, dtype=float).reshape(k, 2, 3)
+    return np.matmul(F, np.asarray(R_WC, dtype=float)).reshape(6 * k)
 
 
 # [G^T | G^+ | Z] of `two_pad_matrices`, entry by entry: numbers, or
@@ -66,15 +185,15 @@ _TWO_PAD_TEMPLATE, _TWO_PAD_POS, _TWO_PAD_SRC = _parse_two_pad_layout()
 def two_pad_matrices(r: np.ndarray) -> np.ndarray:
     """[G^T | G^+ | Z] (12 x 18) of two pads at p_o + r and p_o - r (p_o
     their midpoint), in closed form from r = (p_1 - p_2) / 2:
-      G = `grasp_matrix`, with S = [r]x: G = [[I, S, I, -S], [0, I, 0, I]];
+      G the grasp matrix, with S = [r]x: G = [[I, S, I, -S], [0, I, 0, I]];
       G G^T = blkdiag(2 ((1 + |r|^2) I - r r^T), 2 I), whose inverse is
       blkdiag(h (I + r r^T), I / 2), h = 1 / (2 (1 + |r|^2)) (Sherman-
       Morrison), so G^+ = G^T (G G^T)^-1 = [[A, 0], [-h S, I/2], [A, 0],
       [h S, I/2]] with A = h (I + r r^T) ([r]x r = 0);
       Z = [I; [[-I, -2 S], [0, -I]]], a basis of null(G) (G Z = 0), the
-      one of `grasp_projection`.
-    A constant template and one scatter of 15 values and their negatives
-    (_TWO_PAD_LAYOUT), ~2 us instead of ~10 numpy calls."""
+      one of the oracle's `grasp_projection`.
+    Filled as a constant template and one scatter of 15 values and their
+    negatives (_TWO_PAD_LAYOUT)."""
     x, y, z = (r.tolist() if isinstance(r, np.ndarray)
                else (float(a) for a in r))
     h = 0.5 / (1.0 + x * x + y * y + z * z)
@@ -118,11 +237,10 @@ def contact_law(M: np.ndarray, H: np.ndarray, J_blk: np.ndarray,
                 v_d: np.ndarray, a_d: np.ndarray, x_err: np.ndarray,
                 K: np.ndarray, D: np.ndarray,
                 internal_damping: np.ndarray) -> ContactLaw:
-    """The per-step law of two pads about their midpoint, fused: the same
-    quantities as `grasp_projection`, `object_model`, `constrained_inertia`,
-    `cartesian_impedance` (tau_0 = H_aug - posture) and
-    `predicted_wrench_model` composed (tests check it), in ~50 numpy and
-    LAPACK calls instead of ~150.
+    """The per-step law of two pads about their midpoint (the module doc):
+    P of eqs. (19)-(20) from J_c of eq. (24), M_c of eq. (22), u1u of eq.
+    (26) on the augmented model with the null-space torque tau_0 = H_aug -
+    posture, and the predicted pad wrenches F = B u1c + c.
 
     M, H: the arms' (not augmented); J_blk (12 x n), Jdot_v (12): the pads';
     r = (p_1 - p_2) / 2; inertia_W: the object's about its centre, world
@@ -130,11 +248,7 @@ def contact_law(M: np.ndarray, H: np.ndarray, J_blk: np.ndarray,
     k (q - q_ref) + d v (tau_0 = H_aug - posture); v_d, a_d: the desired
     object velocity and acceleration (the desired angular ones zero);
     x_err (6) = x - x_d; K, D (6 x 6) of eq. (26); internal_damping (12):
-    D_int of W_d = -(I - G^+ G) D_int blkdiag(J) v.
-
-    Products are ndarray.dot, not @: on these 3 x 3 .. 14 x 14 operands @
-    goes through numpy's matmul gufunc and iterator set-up, about twice
-    dot's per-call cost (same BLAS, same values)."""
+    D_int of W_d = -(I - G^+ G) D_int blkdiag(J) v."""
     X = two_pad_matrices(r)
     G_pinv, Z = X[:, 6:12], X[:, 12:]
     GpT = G_pinv.T

@@ -31,7 +31,7 @@ pad's predicted wrench inside its contact constraints:
   load case's rows that its model-case twins imply (`_LoadCase.update`):
   the same feasible set in fewer rows.
 
-The predicted wrenches F = B u1c + c are `grasp.WrenchModel`'s (world
+The predicted wrenches F = B u1c + c are `contact_law.WrenchModel`'s (world
 frame, [m; f] per pad); each pad's wrench is constrained in its pad frame.
 
 Layer: numerics.  numpy and pydrake.solvers (MathematicalProgram) only.
@@ -49,7 +49,7 @@ from pydrake.solvers import (ClarabelSolver, MathematicalProgram,
                              MathematicalProgramResult, OsqpSolver,
                              SolverOptions)
 
-from drake_handover.control import grasp
+from drake_handover.control import contact_law
 
 CONE_TYPES = ("socp", "pyramid")
 #: Clarabel's settings (its defaults otherwise), measured on the 3340 QPs of
@@ -261,7 +261,7 @@ class GraspQP:
         """The u1c `hold` keeps (the last feasible one; do not modify)."""
         return self._last
 
-    def hold(self, model: grasp.WrenchModel, R_WC: list) -> QpSolution:
+    def hold(self, model: contact_law.WrenchModel, R_WC: list) -> QpSolution:
         """No solve: the last u1c and the pad-local wrenches the model
         predicts at it (success: no new failure)."""
         return self.hold_at(model(self._last), R_WC)
@@ -270,7 +270,7 @@ class GraspQP:
         """`hold` given the model's world wrenches at the last u1c, F_last
         = model(last_u1c) (12), e.g. computed once for another use too."""
         return QpSolution(u1c=self._last.copy(), success=True,
-                          wrenches_local=grasp.to_pad_frames(F_last, R_WC),
+                          wrenches_local=contact_law.to_pad_frames(F_last, R_WC),
                           solve_time_s=0.0)
 
     def set_min_normal_force(self, f_min: float) -> None:
@@ -279,7 +279,7 @@ class GraspQP:
         for r0, lim in zip(self._f_min_rows, self.limits):
             self._ub_offset[r0] = -min(max(f_min, lim.f_min), lim.f_max)
 
-    def solve(self, P: np.ndarray, model: grasp.WrenchModel, R_WC: list,
+    def solve(self, P: np.ndarray, model: contact_law.WrenchModel, R_WC: list,
               basis: np.ndarray | None = None,
               load_offset: np.ndarray | None = None) -> QpSolution:
         """One step: the cost from P, the constraints from the predicted

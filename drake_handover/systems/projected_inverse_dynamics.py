@@ -1,6 +1,6 @@
 """The contact-phase controller u1: projected inverse dynamics, eqs. (19)-(27).
 
-A thin LeafSystem over `drake_handover.control.grasp`.  Each control period (1 kHz)
+A thin LeafSystem over `drake_handover.control.contact_law`.  Each control period (1 kHz)
 it evaluates, on its OWN model of the two arms (an ArmModel on the
 arms-only plant, never the simulated plant's; `arm_model` shares it, e.g.
 with the PadWrenchObserver, so the terms are computed once per state), the
@@ -8,7 +8,7 @@ per-step law fused in `contact_law.contact_law`:
   * M(q), H(q, qd) = C(q, qd) qd - tau_g(q), the pads' Jacobians J_1, J_2
     and bias accelerations Jdot qd (pad_contact frames, world);
   * G, J_c (24), P (19)-(20), M_c (22) with the box as the arms' known
-    load (augmented M and H: its mass, inertia and weight, see grasp.py);
+    load (augmented M and H: its mass, inertia and weight, see contact_law.py);
   * u1u, the object Cartesian impedance of eq. (26) toward the desired
     object trajectory, plus a null-space torque (added): the bias H_aug
     that h_c leaves out of the self-motion space, and a posture spring and
@@ -96,7 +96,7 @@ Ports
     last_qp_time (1, s); with load_limits load_filter (12, F_f of
     grip_load eq. (1)), load_envelope (12, d_hat of its eq. (4))
 
-Layer: systems.  Imports numerics (grasp.py, contact_law.py, grasp_qp.py,
+Layer: systems.  Imports numerics (contact_law.py, grasp_qp.py,
 grip_load.py, packing.py, rotation.py), arm_model.py (its M, H, J, poses)
 and pydrake only.
 """
@@ -115,10 +115,10 @@ from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import LeafSystem
 
 from drake_handover.control.rotation import exp_rotation, rotation_log_floats
-from drake_handover.control import grasp
 from drake_handover.control import grasp_qp
 from drake_handover.control import grip_load
-from drake_handover.control.contact_law import contact_law
+from drake_handover.control.contact_law import (GRAVITY, box_inertia,
+                                                contact_law, split_torque)
 from drake_handover.control.packing import packed_slices
 from drake_handover.systems.impedance import plant_effort_limits
 from drake_handover.systems.arm_model import ArmModel
@@ -344,7 +344,7 @@ class ProjectedInverseDynamics(LeafSystem):
         if solve_qp:
             if p.friction_floor is not None:
                 self._qp.set_min_normal_force(
-                    min(-mass * grasp.GRAVITY[2] / (2.0 * p.friction_floor),
+                    min(-mass * GRAVITY[2] / (2.0 * p.friction_floor),
                         p.floor_cap * p.pad_limits[0].f_max))
             sol = self._qp.solve(law.P, model, R_WC, law.basis,
                                  load_offset=None if load is None else d_hat)
@@ -359,7 +359,7 @@ class ProjectedInverseDynamics(LeafSystem):
                 F_f, F_pred, p.load_observer_gain, p.period)
         # The damping of the pads' relative motion (law.tau_damp), added
         # after the QP.
-        tau = grasp.split_torque(law.P, law.u1u, sol.u1c) + law.tau_damp
+        tau = split_torque(law.P, law.u1u, sol.u1c) + law.tau_damp
         return tau, sol, x_err
 
     # -- events -----------------------------------------------------------
@@ -493,7 +493,7 @@ def controller_params(grasp_config, world_config, period: float = 0.001,
             else g.object_mass)
     return ControllerParams(
         object_mass=mass,
-        object_inertia=grasp.box_inertia(mass, world_config.box_size),
+        object_inertia=box_inertia(mass, world_config.box_size),
         pad_limits=[lim, lim], cone=g.cone,
         stiffness=np.array([g.rotational_stiffness] * 3
                            + [g.translational_stiffness] * 3),

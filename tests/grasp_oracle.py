@@ -1,67 +1,10 @@
-"""The numerics of the contact phase: projected inverse dynamics, eqs. (19)-(27).
-
-Two arms (n joints in all, here 14) hold one object with two flat pads.
-Every wrench here is a 6-vector in Drake's spatial-force order [m; f]
-(moment first), and every twist [w; v].
-
-Grasp geometry
-  G (6 x 12), the grasp matrix: the object wrench about the reference point
-  p_o produced by the two pad wrenches, each applied at its pad contact point
-  p_i:  F_o = G [F_1; F_2],  G_i = [[I, [p_i - p_o]x], [0, I]].
-  J_c = (I - G^+ G) blkdiag(J_1, J_2)                                   (24)
-  (I - G^+ G) projects the pads' stacked twists onto the null space of G:
-  the pads' motion relative to each other, which a rigid grasp forbids.
-  P = I - J_c^+ J_c, the projector onto the motions the grasp allows  (19, 20)
-  M_c = P M + I - P                                                     (22)
-  qdd = M_c^-1 P (tau - H)                                              (23)
-  tau = P u1u + (I - P) u1c                                             (25)
-
-u1u, the Cartesian impedance of eq. (26)
-  u1u = J^T [h_c + Lambda_c xdd_d - D_d (xd - xd_d) - K_d (x - x_d)]     (26)
-  with J the OBJECT Jacobian J = (G^T)^+ blkdiag(J_1, J_2) (the object twist
-  from the pads' twists).  As printed, Lambda_c = (J M_c^-1 P J_c^T)^-1 is
-  not square (6 x 12) and is in fact zero, because P J_c^T = 0 by the
-  definition of P.  We read it as the operational-space inertia of the
-  constrained system, Lambda_c = (J M_c^-1 P J^T)^-1 (6 x 6), which is the
-  only reading under which (26) decouples the object's acceleration:
-  xdd = xdd_d - Lambda_c^-1 (D_d ed + K_d e).  h_c is as printed,
-  h_c = Lambda_c (J M_c^-1 (P H - Pdot qd) - Jdot qd), except that the
-  Pdot qd term is dropped (it is second order in the slow motions of a held
-  box, and P is not differentiated analytically here).  K_d and D_d are in
-  force units (N/m, N m/rad): (26) does not multiply them by Lambda_c.
-  Added (not in the paper): the two arms have 14 - 6 (grasp) - 6 (object)
-  = 2 self-motion DOF (the elbows) that (26) leaves undamped; a joint
-  posture/damping torque tau_0 is added through the dynamically consistent
-  null space N^T = I - J^T Lambda_c J M_c^-1 P, which leaves xdd unchanged.
-
-The object's load.  Eq. (23) treats the grasp as a massless rigid link.  The
-box is a known rigid body (mass m_o, inertia I_o, the object model M_o =
-blkdiag(I_o, m_o I)) moving with the pads, a_o = J qdd + Jdot_o qd, which
-the pads must push with G F = M_o a_o - w_g (w_g = [0; m_o g], gravity).
-Eliminating the object part of F, the arms see the augmented model
-  M_aug = M + J^T M_o J,   H_aug = H + J^T (M_o Jdot_o qd - w_g)
-(the classical augmented-object dynamics), and every M, H below is this
-M_aug, H_aug.  Without it, Lambda_c would miss the box's inertia, which
-about the grasp axis is ten times the pads' own: the impedance would be
-tuned for the wrong plant.
-
-The predicted pad wrenches (`predicted_wrench_model`), affine in the
-constrained torque u1c of eq. (25):
-  J_c^T lambda = (I - P)(M qdd + H - tau),  qdd from (23),
-and since P tau = P u1u does not depend on u1c, qdd does not either:
-  F = G^+ (M_o a_o - w_g) - lambda = B u1c + c,
-  B = (J_c^+)^T (I - P),   c = G^+ (M_o a_o - w_g) - B (M qdd + H),
-with a_o = J qdd + Jdot_o qd the object's predicted acceleration.
-The QP of eq. (27) on these wrenches is `grasp_qp.GraspQP`.
-
-`contact_law.contact_law` is the controller's per-step form of all of the
-above for two pads about their midpoint, in as few numpy/LAPACK calls as it
-takes; the equation-by-equation functions here are its reference
-(tests/test_grasp.py).
-
-Layer: numerics.  numpy and scipy's LAPACK only: no MultibodyPlant, no
-systems, no solvers.
+"""The contact law of `drake_handover.control.contact_law`, equation by
+equation: the test oracle of the fused `contact_law.contact_law`
+(tests/test_grasp.py checks they agree within 1e-12).  Each function is one
+equation of the paper, eqs. (19)-(27), as written in contact_law's module
+doc; nothing in the package calls these.
 """
+
 
 from __future__ import annotations
 
@@ -70,20 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import lapack as _lapack
 
+from drake_handover.control.contact_law import (GRAVITY, WrenchModel, _eye,
+                                                _solve, _UPPER6)
 
-GRAVITY = np.array([0.0, 0.0, -9.81])
 _EYE6 = np.eye(6)
-_EYES: dict = {}
-
-
-def _eye(n: int) -> np.ndarray:
-    """A shared, read-only n x n identity (np.eye costs ~3 us a call)."""
-    eye = _EYES.get(n)
-    if eye is None:
-        eye = np.eye(n)
-        eye.setflags(write=False)
-        _EYES[n] = eye
-    return eye
 
 
 def skew(v: np.ndarray) -> np.ndarray:
@@ -111,21 +44,6 @@ def grasp_matrix(p_contacts: np.ndarray, p_object: np.ndarray) -> np.ndarray:
 
 def _pinv(A: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
     return np.linalg.pinv(A, rcond=rtol)
-
-
-# The per-step numerics below call LAPACK directly: numpy.linalg's wrappers
-# cost 10-50 us each on these 6 x 6 .. 14 x 14 matrices, LAPACK itself ~2-6.
-def _solve(A: np.ndarray, B: np.ndarray, overwrite_a: bool = False
-           ) -> np.ndarray:
-    """A^-1 B by LU (LAPACK gesv, as numpy.linalg.solve); `overwrite_a`:
-    A is a temporary LAPACK may factor in place (no copy)."""
-    _, _, X, info = _lapack.dgesv(A, B, overwrite_a=int(overwrite_a))
-    if info != 0:
-        raise np.linalg.LinAlgError(f"singular matrix (gesv info {info})")
-    return X
-
-
-_UPPER6 = np.triu(np.ones((6, 6)))
 
 
 def _inv6(A: np.ndarray) -> np.ndarray:
@@ -163,25 +81,12 @@ def grasp_pinv(G: np.ndarray) -> np.ndarray:
 
 @dataclass
 class GraspProjection:
-    """The grasp's projections, computed once per step (see `grasp_projection`).
-
-    `J_c` may be given as a callable returning it; it is then computed on
-    first access (the controller never reads it)."""
+    """The grasp's projections (see `grasp_projection`)."""
     G_pinv: np.ndarray      # (12 x 6) G^+
-    _J_c: object            # (12 x n) eq. (24), or a callable producing it
+    J_c: np.ndarray         # (12 x n) eq. (24)
     P: np.ndarray           # (n x n) eqs. (19)-(20)
     JcT_pinv: np.ndarray    # (12 x n) (J_c^T)^+ = (J_c^+)^T
     constrained_basis: np.ndarray  # (n x 6) orthonormal basis of range(I - P)
-
-    def __init__(self, G_pinv, J_c, P, JcT_pinv, constrained_basis):
-        self.G_pinv, self._J_c, self.P = G_pinv, J_c, P
-        self.JcT_pinv, self.constrained_basis = JcT_pinv, constrained_basis
-
-    @property
-    def J_c(self) -> np.ndarray:
-        if callable(self._J_c):
-            self._J_c = self._J_c()
-        return self._J_c
 
 
 def grasp_projection(G: np.ndarray, J_blk: np.ndarray) -> GraspProjection:
@@ -221,7 +126,7 @@ def grasp_projection(G: np.ndarray, J_blk: np.ndarray) -> GraspProjection:
                                     "(singular posture)")
     P = _eye(n) - Q @ Q.T     # Q Q^T is a BLAS syrk: exactly symmetric
     return GraspProjection(G_pinv=grasp_pinv(G),
-                           J_c=lambda: Z @ _solve(Z.T @ Z, A), P=P,
+                           J_c=Z @ _solve(Z.T @ Z, A), P=P,
                            JcT_pinv=(Z @ R_inv) @ Q.T,
                            constrained_basis=Q)
 
@@ -237,12 +142,6 @@ def constrained_acceleration(M_c: np.ndarray, P: np.ndarray,
     return _solve(M_c, P @ (tau - H))
 
 
-def split_torque(P: np.ndarray, u1u: np.ndarray,
-                 u1c: np.ndarray) -> np.ndarray:
-    """tau = P u1u + (I - P) u1c, eq. (25)."""
-    return P.dot(u1u - u1c) + u1c
-
-
 def object_jacobian(G: np.ndarray, J_blk: np.ndarray,
                     G_pinv: np.ndarray | None = None) -> np.ndarray:
     """J (6 x n): the object twist [w; v] at G's reference point from the
@@ -251,14 +150,6 @@ def object_jacobian(G: np.ndarray, J_blk: np.ndarray,
     wrenches G^+ F_o."""
     G_pinv = _pinv(G) if G_pinv is None else G_pinv
     return G_pinv.T @ J_blk
-
-
-def box_inertia(mass: float, size) -> np.ndarray:
-    """The rotational inertia (3 x 3, about the centre, box axes) of a solid
-    box of the given mass and size [x, y, z]."""
-    sx, sy, sz = (float(v) for v in size)
-    return mass / 12.0 * np.diag([sy**2 + sz**2, sx**2 + sz**2,
-                                  sx**2 + sy**2])
 
 
 @dataclass
@@ -276,23 +167,13 @@ class ObjectModel:
         return self.M_o @ (self.J @ qdd + self.Jdot_qdot) - self.w_g
 
 
-_OBJECT_CONSTANTS: dict = {}
-
-
 def _object_constants(mass: float):
-    """(M_o with a zero inertia block, w_g) for this mass; built once."""
-    out = _OBJECT_CONSTANTS.get(mass)
-    if out is None:
-        M_o = np.zeros((6, 6))
-        M_o[3:, 3:] = mass * np.eye(3)
-        w_g = np.zeros(6)
-        w_g[3:] = mass * GRAVITY
-        M_o.setflags(write=False)
-        w_g.setflags(write=False)
-        if len(_OBJECT_CONSTANTS) > 64:
-            _OBJECT_CONSTANTS.clear()
-        out = _OBJECT_CONSTANTS[mass] = (M_o, w_g)
-    return out
+    """(M_o with a zero inertia block, w_g) for this mass."""
+    M_o = np.zeros((6, 6))
+    M_o[3:, 3:] = mass * np.eye(3)
+    w_g = np.zeros(6)
+    w_g[3:] = mass * GRAVITY
+    return M_o, w_g
 
 
 def object_model(G: np.ndarray, J_blk: np.ndarray, mass: float,
@@ -348,21 +229,6 @@ def cartesian_impedance(J: np.ndarray, M_c: np.ndarray, P: np.ndarray,
                            MinvP=MinvP)
 
 
-@dataclass
-class WrenchModel:
-    """The predicted pad-on-object wrenches, affine in u1c: F = B u1c + c
-    (12: [m1; f1; m2; f2], world frame, at each pad's contact point).
-    `B_reduced`, when known, is B Q for the orthonormal basis Q of
-    range(I - P) that comes with it (`contact_law.contact_law`): the QP's matrix in
-    its reduced unknowns."""
-    B: np.ndarray
-    c: np.ndarray
-    B_reduced: np.ndarray | None = None
-
-    def __call__(self, u1c: np.ndarray) -> np.ndarray:
-        return self.B.dot(u1c) + self.c
-
-
 def predicted_wrench_model(M: np.ndarray, H: np.ndarray, P: np.ndarray,
                            M_c: np.ndarray, J_c: np.ndarray, G: np.ndarray,
                            u1u: np.ndarray,
@@ -390,13 +256,3 @@ def predicted_wrench_model(M: np.ndarray, H: np.ndarray, P: np.ndarray,
     external = (np.zeros(6) if obj is None else obj.required_wrench(qdd))
     c = G_pinv @ external - B @ (M @ qdd + H)
     return WrenchModel(B=B, c=c)
-
-
-def to_pad_frames(F_world: np.ndarray, R_WC) -> np.ndarray:
-    """Stacked world wrenches [m; f] per pad -> each in its pad frame
-    (R_WC: one 3 x 3 rotation per pad, a list or a k x 3 x 3 array).  As
-    rows, w_P^T = w_W^T R_WC: one batched product (a loop of R^T products
-    costs ~10 us, this ~1.5)."""
-    k = len(R_WC)
-    F = np.asarray(F_world, dtype=float).reshape(k, 2, 3)
-    return np.matmul(F, np.asarray(R_WC, dtype=float)).reshape(6 * k)
