@@ -302,3 +302,46 @@ def test_the_switching_sizes_the_window_and_caps_it():
     sc.confidence.evidence_ratio = 400.0
     with pytest.raises(ScenarioError, match="evidence_ratio"):
         confidence_params(sc, sc.rule, 1, 0.003, 1 / 240)
+
+
+@pytest.mark.parametrize("model", cf.PROBABILITY_MODELS)
+@pytest.mark.parametrize("d", [1, 3, 6])
+@pytest.mark.parametrize("noise_std", [0.004, None])
+@pytest.mark.parametrize("drift_var", [0.0, 1e-6])
+def test_one_formula_equals_the_vectorised_oracle(model, d, noise_std,
+                                                  drift_var):
+    """`probability_from_sums` (the package's one formula, one window in
+    floats) against the vectorised oracle (tests/probability_oracle.py)
+    within 1e-12, on windows across the band where P is neither 0 nor 1,
+    partial and empty windows, and stale ones."""
+    from probability_oracle import probability_from_sums_vectorised
+    T, delta = 12, 0.01
+    rng = np.random.default_rng(d * 100 + (noise_std is None))
+    cases = [dict()]
+    if model == "posterior" and d == 1:
+        cases.append(dict(delta_in=0.004))
+    for extra in cases:
+        p = ConfidenceParams(window=T, dim=d, delta=delta, model=model,
+                             noise_std=noise_std, drift_var=drift_var,
+                             **extra)
+        n = 400
+        count = rng.integers(0, T + 1, n)
+        count[:300] = T
+        x = rng.normal(0, 0.004, (n, T, d)) + rng.uniform(
+            -0.03, 0.03, (n, 1, d)) / np.sqrt(d)
+        x *= (np.arange(T)[None, :, None] < count[:, None, None])
+        r2 = np.einsum("ntd,ntd->nt", x, x)
+        sum_x, sum_x2, sum_r = x.sum(1), r2.sum(1), np.sqrt(r2).sum(1)
+        gap = rng.integers(0, 30, n)
+        want_p, want_e = probability_from_sums_vectorised(
+            p, count, sum_x, sum_x2, sum_r, sum_x2, gap)
+        for i in range(n):
+            got_p, got_e = cf.probability_from_sums(
+                p, int(count[i]), sum_x[i].tolist(), float(sum_x2[i]),
+                float(sum_r[i]), int(gap[i]))
+            assert abs(got_p - want_p[i]) <= 1e-12, (i, got_p, want_p[i])
+            if math.isnan(want_e[i]):
+                assert math.isnan(got_e)
+            else:
+                assert got_e == pytest.approx(want_e[i], rel=1e-12, abs=0)
+        assert 0.0 < want_p.mean() < 1.0      # both sides of the band

@@ -1,9 +1,10 @@
 """The confidence criterion of Section III: P(||x^ - x^e|| <= delta), eq. (8).
 
-Pure numpy/scipy (no Drake).  `probability_from_sums` is vectorised over `n`
-independent windows (`drake_handover.confidence.windows`, which holds the windows
-themselves), so that the Drake `ConfidenceEstimator` and the vectorised
-Monte Carlo (n = seeds) compute P by the same formulas.
+Pure numpy/scipy (no Drake).  `probability_from_sums` is the one formula
+of P, for one window from its running sums: the windows of
+`drake_handover.confidence.windows` call it, one window in the Drake
+estimators (`ScalarWindow`) and n windows in the vectorised Monte Carlo
+(`WindowBank`).  This is the file to open to change the confidence model.
 
 Reading of the paper (docs/paper_reading.md):
 
@@ -227,129 +228,93 @@ def chi_mean(d: int) -> float:
                                      - special.gammaln(d / 2.0))
 
 
-def probability_from_sums(params: ConfidenceParams, count, sum_x, sum_x2,
-                          sum_r, sum_r2, gap=None
-                          ) -> tuple[np.ndarray, np.ndarray]:
-    """P of eq. (8) and the distance estimate, from a window's sums.
+_SQRT1_2 = math.sqrt(0.5)
 
-    count (n,), sum_x (n, d) = sum of relative vectors, sum_x2 (n,) = sum of
-    ||x||^2, sum_r (n,) = sum of ||x||, sum_r2 (n,) = sum of ||x||^2 (same as
-    sum_x2; kept apart for clarity of the two families).  Returns
-    (probability (n,), estimated_distance (n,)); P = 0 where count < T_k.
-    gap (n,): updates since each window's newest valid sample; with
-    params.drift_var > 0 the estimate's variance is inflated by the
-    staleness law (`inflated_variance`).
-    """
+
+def _ndtr(x: float) -> float:
+    """Phi(x) in plain floats (scipy's ndtr is erfc-based the same way)."""
+    return 0.5 * math.erfc(-x * _SQRT1_2)
+
+
+def probability_from_sums(params: ConfidenceParams, count: int, sum_x,
+                          sum_x2: float, sum_r: float,
+                          gap: int = 0) -> tuple[float, float]:
+    """P of eq. (8) and the distance estimate of one window, from its sums,
+    in plain Python floats: count, sum_x (d floats) = sum of the relative
+    vectors, sum_x2 = sum of ||x||^2, sum_r = sum of ||x||; gap, the
+    updates since the newest valid sample (with params.drift_var > 0 the
+    estimate's variance is inflated by the staleness law,
+    `inflated_variance`).  Returns (P, estimate): P = 0 while count < T_k,
+    the estimate NaN while the window is empty.  The models (module doc):
+    ``posterior``, ||m|| with ncx2 (two normal CDFs for d = 1, an interval
+    for delta_in > 0) only inside the band where P is neither 0 nor 1;
+    ``paper_normal`` and ``paper_chi`` on the mean and variance of the
+    distances."""
     T, d, delta = params.window, params.dim, params.delta
-    count = np.asarray(count, dtype=float)
-    full = count >= T
-    n_safe = np.maximum(count, 1.0)
-    mean = sum_x / n_safe[:, None]
-    mean_sq = np.einsum("ij,ij->i", mean, mean)
-    extra = (None if gap is None or params.drift_var <= 0
-             or not np.any(gap) else
-             inflated_variance(0.0, np.asarray(gap, float), params.drift_var))
-    if params.model == "posterior":
-        p, estimate = _posterior(params, full, mean_sq, n_safe, sum_x2,
-                                 extra, mean[:, 0])
-        return p, np.where(count > 0, estimate, np.nan)
-    mu = sum_r / n_safe
-    var = np.maximum(sum_r2 - n_safe * mu * mu, 0.0) / np.maximum(
-        n_safe - 1.0, 1.0)
-    if extra is not None:
-        var = var + extra
-    std = np.sqrt(var)
-    estimate = mu
-    step = std <= _STEP_RATIO * delta
-    std_safe = np.where(step, 1.0, std)
-    if params.model == "paper_normal":
-        p = special.ndtr((delta - mu) / std_safe)
-    else:  # paper_chi: r = loc + scale * chi_d, moment-matched.
-        md = chi_mean(d)
-        scale = std_safe / math.sqrt(max(d - md * md, 1e-300))
-        loc = mu - scale * md
-        z = np.maximum((delta - loc) / scale, 0.0)
-        p = special.gammainc(d / 2.0, 0.5 * z * z)
-    p = np.where(step, (mu <= delta).astype(float), p)
-    p = np.where(full, np.clip(np.nan_to_num(p, nan=0.0), 0.0, 1.0), 0.0)
-    estimate = np.where(count > 0, estimate, np.nan)
-    return p, estimate
-
-
-def _interval(params: ConfidenceParams, full, mean_sq, n_safe, sum_x2,
-              extra, signed):
-    """P(-delta <= Delta <= delta_in) = Phi((delta_in - m) / s)
-    - Phi((-delta - m) / s), Delta | data ~ N(m, s^2) with s^2 =
-    sigma~^2 / T_k (+ the staleness law's `extra`), d = 1."""
-    T, delta, delta_in = params.window, params.delta, params.delta_in
-    if params.noise_std is not None:
-        s2 = float(params.noise_std) ** 2 / T
-    else:
-        resid = np.maximum(sum_x2 - n_safe * mean_sq, 0.0)
-        s2 = resid / np.maximum(n_safe - 1.0, 1.0) / T
-    if extra is not None:
-        s2 = s2 + extra
-    s = np.sqrt(s2)
-    step = s <= _STEP_RATIO * delta
-    s_safe = np.where(step, 1.0, s)
-    p = (special.ndtr((delta_in - signed) / s_safe)
-         - special.ndtr((-delta - signed) / s_safe))
-    p = np.where(step, ((signed >= -delta) & (signed <= delta_in)).astype(
-        float), p)
-    return np.where(full, np.clip(np.nan_to_num(p, nan=0.0), 0.0, 1.0), 0.0)
-
-
-def _posterior(params: ConfidenceParams, full, mean_sq, n_safe, sum_x2,
-               extra=None, signed=None):
-    """The posterior model's (P, ||m||); ncx2 only inside the band of ||m||
-    where P is neither 0 nor 1 (bounds above `_one_radius`); `extra` (n,)
-    the staleness law's added variance (None: none)."""
-    T, d, delta = params.window, params.dim, params.delta
-    estimate = np.sqrt(mean_sq)
-    if params.delta_in > 0:
-        return _interval(params, full, mean_sq, n_safe, sum_x2, extra,
-                         signed), estimate
-    if params.noise_std is not None and extra is None:
-        # One sigma~ for every window: scalar arithmetic, same values.
-        sigma = float(params.noise_std)
-        if sigma <= _STEP_RATIO * delta:
-            return (full & (estimate <= delta)).astype(float), estimate
-        s2 = sigma * sigma / T
-        step = np.False_
-    elif params.noise_std is not None:
-        sigma = float(params.noise_std)
-        s2 = inflated_variance(sigma * sigma / T, extra, 1.0)
-        step = s2 <= (_STEP_RATIO * delta) ** 2
-        s2 = np.where(step, 1.0, s2)
-    else:
-        resid = np.maximum(sum_x2 - n_safe * mean_sq, 0.0)
-        sigma = np.sqrt(resid / (np.maximum(n_safe - 1.0, 1.0) * d))
-        if extra is None:
-            step = sigma <= _STEP_RATIO * delta
-            s2 = np.where(step, 1.0, sigma * sigma) / T
+    if count == 0:
+        return 0.0, math.nan
+    extra = (inflated_variance(0.0, gap, params.drift_var)
+             if gap and params.drift_var > 0 else 0.0)
+    mean_sq = 0
+    for s in sum_x:
+        mean_sq += s * s
+    mean_sq = mean_sq / (count * count)
+    if params.model == "posterior" and params.delta_in > 0:
+        # P(-delta <= Delta <= delta_in) (the interval model).
+        estimate = math.sqrt(mean_sq)
+        m = sum_x[0] / count
+        if params.noise_std is not None:
+            s2 = float(params.noise_std) ** 2 / T + extra
         else:
-            s2 = sigma * sigma / T + extra
-            step = s2 <= (_STEP_RATIO * delta) ** 2
-            s2 = np.where(step, 1.0, s2)
-    s = np.sqrt(s2)
-    p = (full & (estimate <= delta - _one_radius(d) * s)).astype(float)
-    band = full & ~step & (p == 0.0) & (estimate < delta + _Z_ZERO * s)
-    if band.any():
-        s2_band = s2 if np.ndim(s2) == 0 else s2[band]
-        if d == 1:
-            # ncx2 with one degree of freedom: |N(m, s^2)| within delta,
-            # two normal CDFs (what the scalar path computes too).
-            sb, eb = np.sqrt(s2_band), estimate[band]
-            value = special.ndtr((delta - eb) / sb) - special.ndtr(
-                (-delta - eb) / sb)
+            resid = max(sum_x2 - count * mean_sq, 0.0)
+            s2 = resid / max(count - 1, 1) / T + extra
+        s = math.sqrt(s2)
+        if s <= _STEP_RATIO * delta:
+            p = 1.0 if -delta <= m <= params.delta_in else 0.0
         else:
-            with np.errstate(over="ignore", invalid="ignore"):
-                value = special.chndtr(delta * delta / s2_band, d,
-                                       mean_sq[band] / s2_band)
-        p[band] = np.clip(np.nan_to_num(value, nan=0.0), 0.0, 1.0)
-    if np.ndim(step):
-        p = np.where(step & full, (estimate <= delta).astype(float), p)
-    return p, estimate
+            # Phi(b) - Phi(a) (`_ndtr` written out).
+            p = (0.5 * math.erfc(-((params.delta_in - m) / s) * _SQRT1_2)
+                 - 0.5 * math.erfc(-((-delta - m) / s) * _SQRT1_2))
+    elif params.model == "posterior":
+        estimate = math.sqrt(mean_sq)
+        if params.noise_std is not None:
+            sigma = float(params.noise_std)
+        else:
+            resid = max(sum_x2 - count * mean_sq, 0.0)
+            sigma = math.sqrt(resid / (max(count - 1, 1) * d))
+        s2 = sigma * sigma / T + extra
+        if (sigma <= _STEP_RATIO * delta if extra == 0.0
+                else s2 <= (_STEP_RATIO * delta) ** 2):
+            p = 1.0 if estimate <= delta else 0.0
+        else:
+            s = math.sqrt(s2)
+            if count < T or estimate >= delta + _Z_ZERO * s:
+                p = 0.0      # the band's bound (_Z_ZERO)
+            elif estimate <= delta - _one_radius(d) * s:
+                p = 1.0
+            elif d == 1:
+                p = (_ndtr((delta - estimate) / s)
+                     - _ndtr((-delta - estimate) / s))
+            else:
+                p = float(special.chndtr(delta * delta / s2, d,
+                                         mean_sq / s2))
+    else:
+        mu = sum_r / count
+        var = max(sum_x2 - count * mu * mu, 0.0) / max(count - 1, 1) + extra
+        std = math.sqrt(var)
+        estimate = mu
+        if std <= _STEP_RATIO * delta:
+            p = 1.0 if mu <= delta else 0.0
+        elif params.model == "paper_normal":
+            p = float(special.ndtr((delta - mu) / std))
+        else:
+            md = chi_mean(d)
+            scale = std / math.sqrt(max(d - md * md, 1e-300))
+            z = max((delta - (mu - scale * md)) / scale, 0.0)
+            p = float(special.gammainc(d / 2.0, 0.5 * z * z))
+    if count < T or not math.isfinite(p):
+        p = 0.0
+    return min(max(p, 0.0), 1.0), estimate
 
 
 def window_probability(rel, params: ConfidenceParams) -> np.ndarray:
@@ -369,7 +334,9 @@ def window_probability(rel, params: ConfidenceParams) -> np.ndarray:
     ok = np.all(np.isfinite(x), axis=2)
     x = np.where(ok[:, :, None], x, 0.0)
     r2 = np.einsum("ktd,ktd->kt", x, x)
-    p, _ = probability_from_sums(params, ok.sum(axis=1), x.sum(axis=1),
-                                 r2.sum(axis=1), np.sqrt(r2).sum(axis=1),
-                                 r2.sum(axis=1))
-    return p.reshape(lead)
+    p = [probability_from_sums(params, c, sx, s2, sr)[0]
+         for c, sx, s2, sr in zip(ok.sum(axis=1).tolist(),
+                                  x.sum(axis=1).tolist(),
+                                  r2.sum(axis=1).tolist(),
+                                  np.sqrt(r2).sum(axis=1).tolist())]
+    return np.array(p).reshape(lead)

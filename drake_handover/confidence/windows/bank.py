@@ -151,12 +151,22 @@ class WindowBank:
             self._push(idx, rel[idx])
         if not self.with_probability:
             return
-        fresh, self.estimated_distance = probability_from_sums(
-            p, self.count, self.sum_x, self.sum_x2, self.sum_r, self.sum_r2,
-            self.gap)
+        fresh, self.estimated_distance = self._probabilities()
         # Not full: P held at its last full-window value.
         self.held = np.where(self.count >= p.window, fresh, self.held)
         self.probability = self.held
+
+    def _probabilities(self) -> tuple[np.ndarray, np.ndarray]:
+        """(P (n,), estimate (n,)) of every window, by the one formula
+        `probability_from_sums`, window by window."""
+        p = self.params
+        out = [probability_from_sums(p, c, sx, s2, sr, g)
+               for c, sx, s2, sr, g in zip(
+                   self.count.tolist(), self.sum_x.tolist(),
+                   self.sum_x2.tolist(), self.sum_r.tolist(),
+                   self.gap.tolist())]
+        prob, estimate = np.array(out).T
+        return prob, estimate
 
     def _push_all(self, x) -> None:
         """`_push` into every window at once: whole arrays, no index lists

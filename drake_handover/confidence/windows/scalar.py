@@ -1,7 +1,6 @@
-"""`ScalarWindow`: one window of eq. (8) in plain Python floats, and
-`_probability_scalar`, `confidence.probability_from_sums` for one window;
-the semantics and the state layout are `bank.WindowBank`'s
-(`drake_handover.confidence.windows`).
+"""`ScalarWindow`: one window of eq. (8) in plain Python floats; P from
+`confidence.probability.probability_from_sums`; the semantics and the
+state layout are `bank.WindowBank`'s (`drake_handover.confidence.windows`).
 
 Layer: numerics.
 """
@@ -11,92 +10,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import special
 
-from drake_handover.confidence.probability import (_STEP_RATIO, _Z_ZERO,
-                                       ConfidenceParams, _one_radius,
-                                       chi_mean, inflated_variance)
+from drake_handover.confidence.probability import (ConfidenceParams,
+                                                   probability_from_sums)
 from drake_handover.confidence.windows.layout import _streak, state_layout
-
-
-def _ndtr(x: float) -> float:
-    """Phi(x) in plain floats (scipy's ndtr is erfc-based the same way)."""
-    return 0.5 * math.erfc(-x * _SQRT1_2)
-
-
-_SQRT1_2 = math.sqrt(0.5)
-
-
-def _probability_scalar(params: ConfidenceParams, count: int, sum_x,
-                        sum_x2: float, sum_r: float,
-                        gap: int = 0) -> tuple[float, float]:
-    """`probability_from_sums` for one window, in plain Python floats (the
-    scalar path: the same formulas without numpy's per-call overhead)."""
-    T, d, delta = params.window, params.dim, params.delta
-    if count == 0:
-        return 0.0, math.nan
-    extra = (inflated_variance(0.0, gap, params.drift_var)
-             if gap and params.drift_var > 0 else 0.0)
-    mean_sq = 0
-    for s in sum_x:
-        mean_sq += s * s
-    mean_sq = mean_sq / (count * count)
-    if params.model == "posterior" and params.delta_in > 0:
-        # P(-delta <= Delta <= delta_in) (`confidence._interval`).
-        estimate = math.sqrt(mean_sq)
-        m = sum_x[0] / count
-        if params.noise_std is not None:
-            s2 = float(params.noise_std) ** 2 / T + extra
-        else:
-            resid = max(sum_x2 - count * mean_sq, 0.0)
-            s2 = resid / max(count - 1, 1) / T + extra
-        s = math.sqrt(s2)
-        if s <= _STEP_RATIO * delta:
-            p = 1.0 if -delta <= m <= params.delta_in else 0.0
-        else:
-            # Phi(b) - Phi(a) (`_ndtr`, written out: the hot path).
-            p = (0.5 * math.erfc(-((params.delta_in - m) / s) * _SQRT1_2)
-                 - 0.5 * math.erfc(-((-delta - m) / s) * _SQRT1_2))
-    elif params.model == "posterior":
-        estimate = math.sqrt(mean_sq)
-        if params.noise_std is not None:
-            sigma = float(params.noise_std)
-        else:
-            resid = max(sum_x2 - count * mean_sq, 0.0)
-            sigma = math.sqrt(resid / (max(count - 1, 1) * d))
-        s2 = sigma * sigma / T + extra
-        if (sigma <= _STEP_RATIO * delta if extra == 0.0
-                else s2 <= (_STEP_RATIO * delta) ** 2):
-            p = 1.0 if estimate <= delta else 0.0
-        else:
-            s = math.sqrt(s2)
-            if count < T or estimate >= delta + _Z_ZERO * s:
-                p = 0.0      # the band's bound (confidence._Z_ZERO)
-            elif estimate <= delta - _one_radius(d) * s:
-                p = 1.0
-            elif d == 1:
-                p = (_ndtr((delta - estimate) / s)
-                     - _ndtr((-delta - estimate) / s))
-            else:
-                p = float(special.chndtr(delta * delta / s2, d,
-                                         mean_sq / s2))
-    else:
-        mu = sum_r / count
-        var = max(sum_x2 - count * mu * mu, 0.0) / max(count - 1, 1) + extra
-        std = math.sqrt(var)
-        estimate = mu
-        if std <= _STEP_RATIO * delta:
-            p = 1.0 if mu <= delta else 0.0
-        elif params.model == "paper_normal":
-            p = float(special.ndtr((delta - mu) / std))
-        else:
-            md = chi_mean(d)
-            scale = std / math.sqrt(max(d - md * md, 1e-300))
-            z = max((delta - (mu - scale * md)) / scale, 0.0)
-            p = float(special.gammainc(d / 2.0, 0.5 * z * z))
-    if count < T or not math.isfinite(p):
-        p = 0.0
-    return min(max(p, 0.0), 1.0), estimate
 
 
 class ScalarWindow:
@@ -226,7 +143,7 @@ class ScalarWindow:
             self._push(x)
         if not self.with_probability:
             return
-        fresh, self.estimated_distance = _probability_scalar(
+        fresh, self.estimated_distance = probability_from_sums(
             p, self.count, self.sum_x, self.sum_x2, self.sum_r, self.gap)
         if self.count >= self._T:
             self.held = fresh
