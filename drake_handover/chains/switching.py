@@ -51,12 +51,13 @@ from typing import Optional
 from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
 from pydrake.systems.primitives import Demultiplexer, Multiplexer
 
-from drake_handover.confidence.probability import (ConfidenceParams, evidence_window,
-                                       noise_std_for, relative_noise_std)
+from drake_handover.confidence.probability import (
+    DISTANCES, ConfidenceParams, evidence_window, noise_std_for,
+    relative_noise_std)
 from drake_handover.scenario import Scenario, ScenarioError
 from drake_handover.systems.confidence_estimator import ConfidenceEstimator
 from drake_handover.systems.pad_confidence_estimator import (
-    DISTANCES, PAD_DIM, PadConfidenceEstimator)
+    PAD_DIM, PadConfidenceEstimator)
 from drake_handover.systems.pad_history import PadHistory
 from drake_handover.systems.selector import add_control_switch, make_selector
 

@@ -65,10 +65,18 @@ from scipy import special
 from drake_handover.errors import fail
 from drake_handover.confidence.rules import check_thresholds  # noqa: F401 (re-export)
 
-# The models of the windows here (drake_handover.confidence.windows); plus the
-# motion-compensated one of trend.py, every model `ConfidenceParams` accepts.
-PROBABILITY_MODELS = ("paper_normal", "paper_chi", "posterior")
-MODELS = PROBABILITY_MODELS + ("trend",)
+#: The registry of the confidence models (`rule.model`, `ConfidenceParams.
+#: model`; the scenario's validation reads it): the windows' models of this
+#: file (drake_handover.confidence.windows) and the motion-compensated one
+#: of trend.py.
+MODELS = ("paper_normal", "paper_chi", "posterior", "trend")
+#: The models `probability_from_sums` computes (all but trend).
+PROBABILITY_MODELS = MODELS[:3]
+#: The registry of the per-pad contact distances (`confidence.distance`)
+#: and the dimension d of each one's relative vector: point, the pad to its
+#: grab point (d = 3); normal_gap, the signed gap along the face's normal
+#: (d = 1).
+DISTANCES = {"point": 3, "normal_gap": 1}
 
 # Below this ratio sigma~/delta the probability is the exact step function
 # (the ncx2 arguments would overflow long before sigma~ reaches 0).
@@ -113,7 +121,7 @@ class ConfidenceParams:
     dim: int
     #: delta, the contact distance threshold (> 0).
     delta: float
-    #: One of PROBABILITY_MODELS.
+    #: One of MODELS.
     model: str = "posterior"
     #: sigma~, the per-axis std of the relative noise (>= 0); None estimates
     #: it from the window (needs window > dim).

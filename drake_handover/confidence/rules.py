@@ -44,6 +44,8 @@ from drake_handover.errors import fail
 FREE = 0
 CONTACT = 1
 #: The rules `step` knows.
+#: The registry of the switching rules (`rule.selector`; the scenario's
+#: validation reads it).
 KINDS = ("confidence", "threshold", "debounce", "moving_average")
 #: Slack (s) when comparing the time since the last switch to the dwell.
 DWELL_EPS = 1e-9

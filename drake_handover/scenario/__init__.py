@@ -32,7 +32,7 @@ from drake_handover.scenario.fields import Check, check_tree, spec
 from drake_handover.scenario.robot_config import (  # noqa: F401
     FrictionCompensationConfig, RobotConfig, VelocityEstimateConfig)
 from drake_handover.scenario.sensing_config import (  # noqa: F401
-    PROBABILITY_MODELS, SELECTOR_RULES, ConfidenceConfig, Example1dCase,
+    SELECTOR_RULES, ConfidenceConfig, Example1dCase,
     Example1dConfig, MocapConfig, RuleConfig)
 from drake_handover.scenario.takeback_config import TakebackConfig  # noqa: F401
 from drake_handover.scenario.world_config import (  # noqa: F401

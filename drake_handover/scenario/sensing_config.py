@@ -1,19 +1,21 @@
 """Scenario sections of the sensing and the switching: the confidence
 estimator (eq. 8), the selector rules (eqs. 2, 9 and baselines), the paper's
 1-D example (eqs. 10-11) and the motion capture.  Each field's doc comment
-states what its `spec` allows (fields.py checks it).  Layer: bottom.
+states what its `spec` allows (fields.py checks it).  The registries of
+the choices (models, distances, selectors) are the code's own, read here:
+`confidence.probability.MODELS` and `DISTANCES`, `confidence.rules.KINDS`.
+Layer: bottom (with those registries).
 """
 
 import typing
 from dataclasses import dataclass
 
+from drake_handover.confidence.probability import DISTANCES, MODELS
+from drake_handover.confidence.rules import KINDS as SELECTOR_RULES
 from drake_handover.errors import check_choice, fail
 from drake_handover.scenario.fields import spec
 
-PROBABILITY_MODELS = ("paper_normal", "paper_chi", "posterior", "trend")
 CRITERIA = ("per_pad", "joint_6d")
-DISTANCES = ("point", "normal_gap")
-SELECTOR_RULES = ("confidence", "threshold", "debounce", "moving_average")
 
 # The estimators keep a window of samples per seed (250 seeds per Monte
 # Carlo chunk): 10 000 samples are 10 s at 1 kHz and 40 MB per chunk in 2-D.
@@ -53,7 +55,7 @@ class ConfidenceConfig:
     criterion: str = spec("per_pad", choices=CRITERIA)
     # The per_pad criterion's contact distance: point (pad - grab point,
     # d = 3) or normal_gap (the signed gap along the pad's normal, d = 1).
-    distance: str = spec("point", choices=DISTANCES)
+    distance: str = spec("point", choices=tuple(DISTANCES))
     # The mocap latency the hand-over's estimator assumes, in seconds
     # (>= 0): the pads' FK are compared with each mocap sample at that
     # sample's time; None = the mocap's configured latency (calibrated).
@@ -77,7 +79,7 @@ class RuleConfig:
     # confidence (eq. 9), threshold (eq. 2), debounce, or moving_average.
     selector: str = spec("confidence", choices=SELECTOR_RULES)
     # For selector=confidence: paper_normal, paper_chi, posterior or trend.
-    model: str = spec("posterior", choices=PROBABILITY_MODELS)
+    model: str = spec("posterior", choices=MODELS)
     # For model=trend: its own window length in samples (>= 3; at most
     # 10000); None = confidence.window.
     trend_window: typing.Optional[int] = spec(None, ge=3, cap=10_000,

@@ -67,16 +67,14 @@ import numpy as np
 
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_handover.confidence.probability import ConfidenceParams
+from drake_handover.confidence.probability import ConfidenceParams, DISTANCES
 from drake_handover.errors import fail
 from drake_handover.systems.confidence_estimator import (
     declare_update_and_outputs)
 from drake_handover.confidence.windows import ScalarWindow, make_window
 
-#: The dimension of one pad's relative vector.
-PAD_DIM = 3
-#: The contact distances (`distance`) and their d.
-DISTANCES = {"point": PAD_DIM, "normal_gap": 1}
+#: The dimension of one pad's position (the point distance's d).
+PAD_DIM = DISTANCES["point"]
 
 
 def face_normals(grabs, pad_normals) -> np.ndarray:
