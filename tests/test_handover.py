@@ -300,7 +300,7 @@ def test_supervisor_holds_the_pads_after_an_exit_and_re_closes():
     fix("grab_points", latched)
     t0 = sim.get_context().get_time()
     sim.AdvanceTo(t0 + PARAMS.regrasp_close_s + 0.02)
-    depth = PARAMS.regrasp_squeeze
+    depth = PARAMS.regrasp_squeeze_m
     np.testing.assert_allclose(
         out.Eval(ctx), latched + depth * NORMALS, atol=1e-12)
     # Re-entry: the desired object state is the pads' midpoint, at rest.

@@ -15,13 +15,13 @@ from drake_handover.planning.trajectories import (ObjectTimeline, min_jerk,
                                          object_trajectory)
 
 P = PhaseParams(
-    standoff=0.005, close_tolerance=0.01, close_max_speed=0.03,
-    align_tolerance=0.0015, align_timeout_s=0.5,
-    close_dwell_s=0.05, close_duration_s=0.2, squeeze=0.003, lift=0.02,
+    standoff=0.005, close_tolerance_m=0.01, close_max_speed=0.03,
+    align_tolerance_m=0.0015, align_timeout_s=0.5,
+    close_dwell_s=0.05, close_duration_s=0.2, squeeze_m=0.003, lift_m=0.02,
     lift_delay_s=0.1, lift_duration_s=0.2, carry_delay_s=0.5,
     carry_duration_s=0.5, lower_duration_s=0.4, settle_s=0.1,
-    place_xy=(0.55, 0.12), place_z=0.547, retreat_opening=0.1,
-    retreat_lift=0.1, retreat_duration_s=0.3, release_value=0.0,
+    place_xy=(0.55, 0.12), place_z=0.547, retreat_opening_m=0.1,
+    retreat_lift_m=0.1, retreat_duration_s=0.3, release_value=0.0,
     period=0.001)
 GRABS = np.array([[0.6, 0.2, 0.7], [0.6, -0.2, 0.7]])
 NORMALS = np.array([[0.0, -1.0, 0.0], [0.0, 1.0, 0.0]])
@@ -116,7 +116,7 @@ def test_unaligned_pads_close_after_the_alignment_timeout_and_dwell():
 def test_the_closing_ramp_moves_the_references_into_the_faces():
     planner = (PADS, np.zeros((2, 3)), NORMALS)
     s = SupervisorState(phase=Phase.CLOSING, t_close=1.0)
-    depth = P.standoff + P.squeeze
+    depth = P.standoff + P.squeeze_m
     for t, expect_s in ((0.9, 0.0), (1.0, 0.0), (1.1, 0.5), (1.2, 1.0),
                         (2.0, 1.0)):
         pos, vel, nrm = phases.pad_references(s, t, False, planner, PADS,
@@ -130,7 +130,7 @@ def test_the_closing_ramp_moves_the_references_into_the_faces():
     # At the end: squeeze inside the grab faces.
     pos, _, _ = phases.pad_references(s, 1.3, False, planner, PADS,
                                       NORMALS, P)
-    assert_allclose(pos, GRABS + P.squeeze * NORMALS, atol=1e-15)
+    assert_allclose(pos, GRABS + P.squeeze_m * NORMALS, atol=1e-15)
     # Before any closing: the planner's references untouched.
     pos, vel, _ = phases.pad_references(SupervisorState(), 1.1, False,
                                         planner, PADS, NORMALS, P)
@@ -327,9 +327,9 @@ def test_with_the_box_between_the_pads_they_re_close_along_the_normals():
     assert not between(np.full((2, 3), np.nan))
     s = phases.step(s, _exit_inputs(1.205, grabs=grabs), P)
     assert s.t_reclose == 1.205
-    assert_allclose(s.reclose_depth, [0.002 + P.regrasp_squeeze] * 2)
+    assert_allclose(s.reclose_depth, [0.002 + P.regrasp_squeeze_m] * 2)
     # The ramp: minimum-jerk along the latched normals, never outward.
-    depth = 0.002 + P.regrasp_squeeze
+    depth = 0.002 + P.regrasp_squeeze_m
     pos, vel, _ = phases.pad_references(s, 1.205 + 0.5 * P.regrasp_close_s,
                                         False, PLANNER_AWAY, TOUCHING,
                                         NORMALS, P)
@@ -344,10 +344,10 @@ def test_with_the_box_between_the_pads_they_re_close_along_the_normals():
     # The depth: the normal gap clipped to [0, standoff + close_tolerance].
     far = TOUCHING + 0.5 * NORMALS
     assert_allclose(phases.reclose_depth(TOUCHING, NORMALS, far, P),
-                    [P.standoff + P.close_tolerance + P.regrasp_squeeze] * 2)
+                    [P.standoff + P.close_tolerance_m + P.regrasp_squeeze_m] * 2)
     assert_allclose(phases.reclose_depth(TOUCHING, NORMALS,
                                          TOUCHING - 0.002 * NORMALS, P),
-                    [P.regrasp_squeeze] * 2)
+                    [P.regrasp_squeeze_m] * 2)
 
 
 def test_a_re_entry_continues_the_timeline_from_where_the_box_is():

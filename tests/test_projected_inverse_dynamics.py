@@ -150,7 +150,7 @@ def test_contact_mode_input_overrides_start_time(setup):
 def _ticking(sc, arms, q, qp_period, **kwargs):
     """A contact-mode controller whose state carries over between ticks."""
     params = controller_params(sc.grasp, sc.world)
-    params.qp_period = qp_period
+    params.qp_period_s = qp_period
     ctrl = ProjectedInverseDynamics(arms.plant, arms.pads, params, **kwargs)
     context = ctrl.CreateDefaultContext()
     _desire_pads_midpoint(ctrl, context, arms, q)

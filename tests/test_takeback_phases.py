@@ -99,7 +99,8 @@ def test_bad_parameters():
     with pytest.raises(ValueError, match="release_rule"):
         tp.TakebackPhaseParams(release_rule="never")
     with pytest.raises(ValueError):
-        tp.TakebackPhaseParams(entry_threshold=0.5, exit_threshold=0.7)
+        tp.TakebackPhaseParams(entry_threshold=0.5,
+                               release_exit_threshold=0.7)
     assert tp.TakebackPhaseParams().rule.kind == "confidence"
     assert tp.initial_state(tp.TakebackPhaseParams()).rule.mode[0] == \
         rules.FREE

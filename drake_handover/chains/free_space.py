@@ -39,6 +39,8 @@ from drake_handover.scene.plant import PAD_FRAMES, make_robot_diagram
 from drake_handover.scenario import Scenario, ScenarioError
 from drake_handover.systems.ik import CentralizedIk
 from drake_handover.systems.impedance import make_impedance_controller
+from drake_handover.systems.projected_inverse_dynamics import (
+    assumed_object_mass, contact_friction)
 from drake_handover.systems.phase_supervisor import (
     PhaseParams, PhaseSupervisor)
 from drake_handover.systems.virtual_object import make_planner
@@ -96,17 +98,14 @@ def regrasp_offsets(arms, q, scenario: Scenario) -> tuple:
     exert on the box: N n_i (n_i its +z, into the box) plus half the
     box's weight upward, N = handover.regrasp_force_safety * m g / (2 mu)
     (the least squeeze that holds the weight by friction at both pads).
-    mu: grasp.friction, else Drake's 2ab/(a+b) of the pad's and box's."""
+    mu: `contact_friction`, m: `assumed_object_mass`."""
     plant = arms.plant
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, np.asarray(q, float))
     stiffness = np.tile(np.asarray(scenario.impedance.stiffness, float), 2)
     joint_stiffness = plant.CalcMassMatrix(context) * stiffness[None, :]
-    w = scenario.world
-    mu = scenario.grasp.friction or (2.0 * w.pad_friction * w.box_friction
-                                     / (w.pad_friction + w.box_friction))
-    mass = scenario.grasp.object_mass or w.box_mass
-    weight = mass * G
+    mu = contact_friction(scenario.grasp, scenario.world)
+    weight = assumed_object_mass(scenario.grasp, scenario.world) * G
     squeeze = scenario.handover.regrasp_force_safety * weight / (2.0 * mu)
     offsets = []
     for frame in (arms.left_pad, arms.right_pad):

@@ -54,48 +54,9 @@ from drake_handover.runner import (LiveControls, measure_series,
 from drake_handover.scenario import Scenario, ScenarioError
 from drake_handover.control.carried_load import G
 from drake_handover.scene.outcome import RunFacts, failure_reason
-from drake_handover.planning.phases import PhaseParams, release_value_for
+from drake_handover.planning.phases import PhaseParams
 from drake_handover.systems.phase_supervisor import PhaseSupervisor
 from drake_handover.systems.selector import HybridSelector
-
-def phase_params(scenario: Scenario, z_rest: float) -> PhaseParams:
-    h = scenario.handover
-    return PhaseParams(
-        standoff=scenario.planner.standoff,
-        close_tolerance=h.close_tolerance_m,
-        close_max_speed=h.close_max_speed,
-        align_tolerance=h.align_tolerance_m,
-        align_timeout_s=h.align_timeout_s,
-        close_dwell_s=h.close_dwell_s,
-        close_duration_s=h.close_duration_s, squeeze=h.squeeze_m,
-        lift=h.lift_m, lift_delay_s=h.lift_delay_s,
-        lift_duration_s=h.lift_duration_s, carry_delay_s=h.carry_delay_s,
-        carry_duration_s=h.carry_duration_s,
-        lower_duration_s=h.lower_duration_s, settle_s=h.settle_s,
-        place_xy=tuple(scenario.world.place_target_xy),
-        place_z=z_rest - h.place_press_m,
-        retreat_opening=h.retreat_opening_m, retreat_lift=h.retreat_lift_m,
-        retreat_duration_s=h.retreat_duration_s,
-        release_value=release_value_for(scenario.rule.selector),
-        period=scenario.ik.period_s,
-        regrasp_tolerance=h.regrasp_tolerance_m,
-        regrasp_tangential=h.regrasp_tangential_m,
-        regrasp_blend_s=h.regrasp_blend_s,
-        regrasp_squeeze=h.regrasp_squeeze_m,
-        regrasp_close_s=h.regrasp_close_s,
-        carry_gate=scenario.grasp.estimate_mass,
-        lift_steps_max=lift_steps_max(scenario))
-
-
-def lift_steps_max(scenario: Scenario) -> int:
-    """The lift's steps at most: handover.lift_max_m over lift_m with
-    grasp.estimate_mass (the lift until the load is carried), else 1."""
-    h = scenario.handover
-    if (not scenario.grasp.estimate_mass or h.lift_max_m is None
-            or h.lift_m <= 0.0):
-        return 1
-    return max(1, int(math.floor(h.lift_max_m / h.lift_m + 1e-9)))
-
 
 @dataclass
 class HandoverParts:
@@ -133,7 +94,8 @@ def build_handover_diagram(scenario: Scenario, meshcat=None,
 
     # u2: planner -> supervisor -> IK -> joint impedance.
     free = add_free_space_chain(builder, world, scenario,
-                                phase_params=phase_params(scenario, z_rest))
+                                phase_params=PhaseParams.from_scenario(
+                                    scenario, z_rest))
     supervisor = free.supervisor
     # A box beyond what the arms carry is refused before simulating.
     check_carry_capacity(world.arms, scenario, handover_posture(

@@ -143,7 +143,7 @@ def build_hold(scenario: Scenario, meshcat=None) -> HoldDiagram:
         np.array([[0.0, 1.0, 1.0]]))
     forced = builder.AddNamedSystem("forced_switch", TrajectorySource(step))
     selector = builder.AddNamedSystem(
-        "selector", HybridSelector(n, CONTROL_PERIOD, entry_threshold=0.5))
+        "selector", HybridSelector.forced(n, CONTROL_PERIOD))
     builder.Connect(free.GetOutputPort("actuation"),
                     selector.GetInputPort("u_free"))
     builder.Connect(contact.actuation, selector.GetInputPort("u_contact"))

@@ -51,6 +51,7 @@ from drake_handover.chains.numerics import held_at_start
 from drake_handover.chains.switching import mocap_relative_noise_std
 from drake_handover.chains.station import World, add_world, make_local_meshcat
 from drake_handover.confidence.probability import ConfidenceParams, noise_std_for
+from drake_handover.control.carried_load import G
 from drake_handover.planning.hand_path import TAKE_DRAWS, TakePath
 from drake_handover.results import RunOptions, write_json
 from drake_handover.runner import measure_series, run_simulation
@@ -59,6 +60,7 @@ from drake_handover.systems.confidence_estimator import ConfidenceEstimator
 from drake_handover.systems.operator import add_operator
 from drake_handover.systems.person_hands import add_person_hands
 from drake_handover.systems.release_controller import ReleaseController
+from drake_handover.systems.projected_inverse_dynamics import assumed_object_mass
 from drake_handover.systems.selector import HybridSelector
 from drake_handover.systems.support_estimator import (SupportEstimator,
                                                       SupportParams)
@@ -100,19 +102,6 @@ def presentation_trajectory(scenario: Scenario, start_xyz):
     samples = np.tile(np.asarray(start_xyz, float)[:, None], len(breaks))
     samples[2] += z
     return PiecewisePolynomial.CubicShapePreserving(breaks, samples, True)
-
-
-def phase_params(scenario: Scenario) -> TakebackPhaseParams:
-    tb = scenario.takeback
-    return TakebackPhaseParams(
-        switch_time_s=scenario.hold.switch_time_s,
-        release_rule=tb.release_rule,
-        entry_threshold=tb.entry_threshold, exit_threshold=0.5,
-        fraction=tb.fraction, timer_s=tb.timer_s,
-        squeeze_ramp_s=tb.squeeze_ramp_s, open_m=tb.open_m,
-        open_duration_s=tb.open_duration_s, retreat_m=tb.retreat_m,
-        retreat_lift_m=tb.retreat_lift_m,
-        retreat_duration_s=tb.retreat_duration_s)
 
 
 def support_params(scenario: Scenario, weight: float) -> SupportParams:
@@ -205,14 +194,12 @@ def build_takeback(scenario: Scenario, meshcat=None) -> TakebackParts:
     builder.Connect(world.robot_state, release.GetInputPort("robot_state"))
     builder.Connect(contact.actuation, release.GetInputPort("u_contact"))
 
-    mass = (sc.grasp.object_mass if sc.grasp.object_mass is not None
-            else sc.world.box_mass)
-    weight = float(mass) * float(np.linalg.norm(
-        plant.gravity_field().gravity_vector()))
+    weight = float(assumed_object_mass(sc.grasp, sc.world)) * G
     support = builder.AddNamedSystem("support_estimator", SupportEstimator(
         arms.plant, arms.pads, support_params(sc, weight)))
     selector = builder.AddNamedSystem("selector", HybridSelector(
-        arms.plant.num_velocities(), CONTROL_PERIOD, entry_threshold=0.99,
+        arms.plant.num_velocities(), CONTROL_PERIOD,
+        entry_threshold=tb.contact_entry_threshold,
         exit_threshold=tb.exit_threshold))
     builder.Connect(world.robot_state, support.GetInputPort("robot_state"))
     builder.Connect(selector.GetOutputPort("control"),
@@ -240,7 +227,8 @@ def build_takeback(scenario: Scenario, meshcat=None) -> TakebackParts:
                         pad_p.get_input_port(i))
 
     supervisor = builder.AddNamedSystem("takeback_supervisor",
-                                        TakebackSupervisor(phase_params(sc)))
+                                        TakebackSupervisor(
+                                            TakebackPhaseParams.from_scenario(sc)))
     for name, port in (("support_probability",
                         support.GetOutputPort("probability")),
                        ("support_share", support.GetOutputPort("share")),

@@ -12,10 +12,10 @@ hand-over are ours (the LeafSystem is `systems/phase_supervisor.py`):
             first; never a raw sample: `near_evidence`), the box is
             slower than `close_max_speed`
             (m/s), and both pads' offsets from their grab points across the
-            pad normals are below `align_tolerance` (m) -- or have been near
+            pad normals are below `align_tolerance_m` (m) -- or have been near
             and slow for `align_timeout_s` -- for `close_dwell_s`: the
             references move along the desired pad normals from the standoff
-            to `squeeze` (m) inside the faces, minimum-jerk over
+            to `squeeze_m` (m) inside the faces, minimum-jerk over
             `close_duration_s` (`pad_references`);
   CONTACT   from the selector's first switch: the desired object trajectory
             of eq. (26) (`object_reference`: hold, lift, carry, lower, the
@@ -28,20 +28,20 @@ hand-over are ours (the LeafSystem is `systems/phase_supervisor.py`):
             decision passed to the selector is overridden by
             `release_value` (P := 0 for the confidence rule, a far distance
             for the baselines, `release_value_for`), and u2's references
-            open each pad by `retreat_opening` along its normal and lift it
-            by `retreat_lift` (m) over `retreat_duration_s`.
+            open each pad by `retreat_opening_m` along its normal and lift it
+            by `retreat_lift_m` (m) over `retreat_duration_s`.
 
 The safe exit (an exit of the selector from contact in CONTACT, before the
 lowering is done, or while still out of contact at the timed release): the
 pads never open. At the exit (`t_exit`) u2's references latch the measured
 pads and their normals and hold them (they do not chase the planner, whose
 references follow the box at the standoff). While the mocap's grab points (held
-at their last sample when occluded) are within `regrasp_tolerance` (m) of
-both latched pads along their normals and `regrasp_tangential` (m) across
+at their last sample when occluded) are within `regrasp_tolerance_m` (m) of
+both latched pads along their normals and `regrasp_tangential_m` (m) across
 them (checked from the exit's own tick on), the box is still between them
 (`box_between`): the references re-close from the latched pads along the
 latched normals by the normal gap then measured (clipped to [0, standoff +
-close_tolerance]) plus `regrasp_squeeze`, and by `regrasp_offsets` (where
+close_tolerance]) plus `regrasp_squeeze_m`, and by `regrasp_offsets` (where
 u2's joint impedance exerts the holding force: its compliance times the
 squeeze and half the box's weight), minimum-jerk over
 `regrasp_close_s` (`t_reclose`; once started it is kept): quicker and
@@ -85,6 +85,16 @@ class Phase(enum.IntEnum):
     RETREAT = 3
 
 
+def lift_steps_max(scenario) -> int:
+    """The lift's steps at most: handover.lift_max_m over lift_m with
+    grasp.estimate_mass (the lift until the load is carried), else 1."""
+    h = scenario.handover
+    if (not scenario.grasp.estimate_mass or h.lift_max_m is None
+            or h.lift_m <= 0.0):
+        return 1
+    return max(1, int(math.floor(h.lift_max_m / h.lift_m + 1e-9)))
+
+
 def release_value_for(selector: str) -> float:
     """The decision value that means "free" for a selector rule: P = 0 for
     "confidence", FAR_DECISION (a distance, m) for the distance baselines."""
@@ -95,14 +105,14 @@ def release_value_for(selector: str) -> float:
 class PhaseParams:
     """The supervisor's numbers (from scenario.handover/planner/world)."""
     standoff: float
-    close_tolerance: float
+    close_tolerance_m: float
     close_max_speed: float
-    align_tolerance: float
+    align_tolerance_m: float
     align_timeout_s: float
     close_dwell_s: float
     close_duration_s: float
-    squeeze: float
-    lift: float
+    squeeze_m: float
+    lift_m: float
     lift_delay_s: float
     lift_duration_s: float
     carry_delay_s: float
@@ -112,23 +122,23 @@ class PhaseParams:
     place_xy: tuple
     # Desired object height at the end of the lowering (rest - press), m.
     place_z: float
-    retreat_opening: float
-    retreat_lift: float
+    retreat_opening_m: float
+    retreat_lift_m: float
     retreat_duration_s: float
     # The decision value that means "free" for the selector in use.
     release_value: float = 0.0
     period: float = 0.001
     # The safe exit: the box is between the latched pads while both grab
-    # points are within `regrasp_tolerance` of them along their normals
-    # and `regrasp_tangential` across, m; the re-entry's blend into the
+    # points are within `regrasp_tolerance_m` of them along their normals
+    # and `regrasp_tangential_m` across, m; the re-entry's blend into the
     # object timeline, s.
-    regrasp_tolerance: float = 0.02
-    regrasp_tangential: float = 0.05
+    regrasp_tolerance_m: float = 0.02
+    regrasp_tangential_m: float = 0.05
     regrasp_blend_s: float = 0.5
     # The re-closing: this far inside the faces (m; u2's joint impedance
     # must squeeze the box's weight by friction), minimum-jerk over this
     # long (s; the box is falling).
-    regrasp_squeeze: float = 0.01
+    regrasp_squeeze_m: float = 0.01
     regrasp_close_s: float = 0.05
     # Each pad's reference offset (world, m) that makes u2's joint
     # impedance exert the re-grasp's holding force: C_i f_i, C_i its
@@ -137,10 +147,31 @@ class PhaseParams:
     regrasp_offsets: tuple = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     # The lift until the load is carried (`lift_plan`): with `carry_gate`
     # the carry waits for the load to be measured carried, and the lift
-    # goes on meanwhile, at most this many steps of `lift`; without it,
+    # goes on meanwhile, at most this many steps of `lift_m`; without it,
     # one step and the carry on its clock.
     carry_gate: bool = False
     lift_steps_max: int = 1
+
+    @classmethod
+    def from_scenario(cls, scenario, z_rest: float) -> "PhaseParams":
+        """The phase logic's numbers from a Scenario: every field named as
+        one of `scenario.handover`'s is that field; the others are the
+        planner's standoff, the IK's period, the place target
+        (world.place_target_xy, z_rest - handover.place_press_m), the
+        selector's "free" value, grasp.estimate_mass (the carry gate) and
+        `lift_steps_max`; z_rest the box's height at rest on the table."""
+        h = scenario.handover
+        given = dict(
+            standoff=scenario.planner.standoff,
+            place_xy=tuple(scenario.world.place_target_xy),
+            place_z=z_rest - h.place_press_m,
+            release_value=release_value_for(scenario.rule.selector),
+            period=scenario.ik.period_s,
+            carry_gate=scenario.grasp.estimate_mass,
+            lift_steps_max=lift_steps_max(scenario))
+        named = {f.name: getattr(h, f.name) for f in dataclasses.fields(cls)
+                 if f.name not in given and hasattr(h, f.name)}
+        return cls(**given, **named)
 
     @property
     def release_delay_s(self) -> float:
@@ -152,7 +183,7 @@ class PhaseParams:
     def lift_plan(self, t_carried: float) -> tuple[int, float]:
         """(lift steps, shift of the carry and all after it, s) for a load
         measured carried `t_carried` s after the switch (NaN: not yet).
-        The lift rises in steps of `lift` (each minimum-jerk over
+        The lift rises in steps of `lift_m` (each minimum-jerk over
         `lift_duration_s`, back to back) while the load is not measured
         carried, at most `lift_steps_max`; the step in progress when it is
         carried is finished.  The carry starts at `carry_delay_s`, or at
@@ -176,7 +207,7 @@ class PhaseParams:
         switch, on the clock of the time since the switch: `steps` lift
         steps, the carry `shift` s after `carry_delay_s` (`lift_plan`)."""
         return ObjectTimeline(
-            start=np.asarray(p0, float), lift=self.lift,
+            start=np.asarray(p0, float), lift=self.lift_m,
             place_xy=tuple(self.place_xy), place_z=self.place_z,
             lift_start_s=self.lift_delay_s,
             lift_duration_s=self.lift_duration_s,
@@ -268,7 +299,7 @@ def near_evidence(mean_relative, p: PhaseParams) -> bool:
     means (NaN, no full window yet, is not near): never on one raw mocap
     sample, which a single wrong sample would make far (or near)."""
     m = _floats(mean_relative, 6)
-    limit = p.standoff + p.close_tolerance
+    limit = p.standoff + p.close_tolerance_m
     return _norm3(m, 0) <= limit and _norm3(m, 3) <= limit
 
 
@@ -315,8 +346,8 @@ def lowered(state: SupervisorState, t: float, p: PhaseParams) -> bool:
 
 def box_between(pads_exit, normals_exit, grabs, p: PhaseParams) -> bool:
     """The box is still between the latched pads: for both pads, the grab
-    point (finite) is within `regrasp_tolerance` of the pad along its
-    normal and within `regrasp_tangential` across it (the pad is still on
+    point (finite) is within `regrasp_tolerance_m` of the pad along its
+    normal and within `regrasp_tangential_m` across it (the pad is still on
     its face, even if the box slid along it)."""
     g = np.asarray(grabs, float).reshape(2, 3)
     if not np.all(np.isfinite(g)):
@@ -324,18 +355,18 @@ def box_between(pads_exit, normals_exit, grabs, p: PhaseParams) -> bool:
     rel = g - pads_exit
     normal = np.sum(rel * normals_exit, axis=1)
     across = np.linalg.norm(rel - normal[:, None] * normals_exit, axis=1)
-    return bool(np.all(np.abs(normal) <= p.regrasp_tolerance)
-                and np.all(across <= p.regrasp_tangential))
+    return bool(np.all(np.abs(normal) <= p.regrasp_tolerance_m)
+                and np.all(across <= p.regrasp_tangential_m))
 
 
 def reclose_depth(pads_exit, normals_exit, grabs, p: PhaseParams):
     """(2,): how far each pad re-closes along its normal: its normal gap
     to the grab point, clipped to [0, standoff + close_tolerance], plus
-    `regrasp_squeeze`."""
+    `regrasp_squeeze_m`."""
     gap = np.sum((np.asarray(grabs, float).reshape(2, 3) - pads_exit)
                  * normals_exit, axis=1)
-    return np.clip(gap, 0.0, p.standoff + p.close_tolerance) + \
-        p.regrasp_squeeze
+    return np.clip(gap, 0.0, p.standoff + p.close_tolerance_m) + \
+        p.regrasp_squeeze_m
 
 
 def _release(state: SupervisorState, u: SupervisorInputs):
@@ -395,7 +426,7 @@ def _approach(state: SupervisorState, u: SupervisorInputs,
         t_slow = t
     if near:
         left, right = tangential_norms(u.mean_relative, u.planner_normals)
-        near = ((left <= p.align_tolerance and right <= p.align_tolerance)
+        near = ((left <= p.align_tolerance_m and right <= p.align_tolerance_m)
                 or t - t_slow >= p.align_timeout_s - 1e-9)
     t_near = state.t_near
     if not near:
@@ -422,7 +453,7 @@ def closing_offset(t_close: float, t: float,
     if math.isnan(t_close):
         return 0.0, 0.0
     s, ds, _ = min_jerk((t - t_close) / p.close_duration_s)
-    depth = p.standoff + p.squeeze
+    depth = p.standoff + p.squeeze_m
     return depth * s, depth * ds / p.close_duration_s
 
 
@@ -430,7 +461,7 @@ def retreat_references(state: SupervisorState, t: float, p: PhaseParams):
     """(positions, velocities) (2, 3) of the opening and lifting pads."""
     s, ds, _ = min_jerk((t - state.t_release) / p.retreat_duration_s)
     up = np.array([0.0, 0.0, 1.0])
-    move = np.array([-p.retreat_opening * n + p.retreat_lift * up
+    move = np.array([-p.retreat_opening_m * n + p.retreat_lift_m * up
                      for n in state.normals_release])
     return (state.pads_release + s * move,
             (ds / p.retreat_duration_s) * move)

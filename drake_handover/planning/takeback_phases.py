@@ -33,6 +33,7 @@ The release is latched: once RELEASE, never back to HOLD.
 from __future__ import annotations
 
 import math
+import dataclasses
 from dataclasses import dataclass, replace
 from enum import IntEnum
 
@@ -58,7 +59,7 @@ class TakebackPhaseParams:
     switch_time_s: float = 0.3
     release_rule: str = "confidence"
     entry_threshold: float = 0.99
-    exit_threshold: float = 0.5
+    release_exit_threshold: float = 0.5
     min_dwell_s: float = 0.0
     fraction: float = 0.3
     timer_s: float = 0.3
@@ -73,13 +74,24 @@ class TakebackPhaseParams:
         if self.release_rule not in RELEASE_RULES:
             fail("takeback.release_rule", self.release_rule,
                  ", ".join(RELEASE_RULES))
-        rules.check_thresholds(self.entry_threshold, self.exit_threshold)
+        rules.check_thresholds(self.entry_threshold,
+                               self.release_exit_threshold)
+
+    @classmethod
+    def from_scenario(cls, scenario) -> "TakebackPhaseParams":
+        """From a Scenario: every field named as one of
+        `scenario.takeback`'s is that field; switch_time_s is hold's."""
+        tb = scenario.takeback
+        given = dict(switch_time_s=scenario.hold.switch_time_s)
+        named = {f.name: getattr(tb, f.name) for f in dataclasses.fields(cls)
+                 if f.name not in given and hasattr(tb, f.name)}
+        return cls(**given, **named)
 
     @property
     def rule(self) -> rules.RuleParams:
         return rules.RuleParams("confidence",
                                 entry_threshold=self.entry_threshold,
-                                exit_threshold=self.exit_threshold,
+                                exit_threshold=self.release_exit_threshold,
                                 min_dwell_s=self.min_dwell_s)
 
 

@@ -79,6 +79,10 @@ class TakebackConfig:
     retreat_duration_s: float = spec(1.0, gt=0)
     # The exit threshold delta_p_exit of the per-pad contact criteria, in [0, 1).
     exit_threshold: float = spec(0.5, ge=0, lt=1)
+    # delta_p of the per-pad contact criteria (the contact/free selector), in (0, 1).
+    contact_entry_threshold: float = spec(0.99, gt=0, lt=1)
+    # delta_p_exit of the release rule's hysteresis, in [0, entry_threshold].
+    release_exit_threshold: float = spec(0.5, ge=0, le="entry_threshold")
     # The release rules the Monte Carlo compares (each confidence, timer or raw_threshold; at most 3).
     montecarlo_release_rules: typing.List[str] = spec(
         ["confidence", "timer", "raw_threshold"], choices=RELEASE_RULES,

@@ -243,6 +243,12 @@ class HybridSelector(_SelectorBase):
                          [rule.entry_threshold, rule.exit_threshold,
                           rule.min_dwell_s], log_capacity)
 
+    @classmethod
+    def forced(cls, size: int, period: float) -> "HybridSelector":
+        """The selector of a forced switch: its decision input a 0/1 step
+        (1: contact), entered and left halfway."""
+        return cls(size, period, entry_threshold=0.5)
+
     def _rule_params(self, params):
         rule = self._rule
         if (params[0], params[1], params[2]) != (
