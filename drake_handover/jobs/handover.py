@@ -56,6 +56,7 @@ from drake_handover.control.carried_load import G
 from drake_handover.scene.outcome import RunFacts, failure_reason
 from drake_handover.planning.phases import PhaseParams
 from drake_handover.systems.phase_supervisor import PhaseSupervisor
+from drake_handover.systems.projected_inverse_dynamics import QP_STATUS
 from drake_handover.systems.selector import HybridSelector
 
 @dataclass
@@ -277,7 +278,7 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
         "slip_m": slip_m,
         "place_error_m": place_error,
         "dropped": dropped,
-        "qp_failures": int(qp[1]),
+        "qp_failures": int(qp[QP_STATUS["failures"]]),
         **hands,
         "real_time_factor": sim_s / wall_s if wall_s > 0 else None,
         "switch_time_s": t_switch,
@@ -292,7 +293,7 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
         "false_transition_details": false_in,
         "false_exit_details": false_out,
         "box_final_xyz": final.tolist(),
-        "qp_saturated_steps": int(qp[2]),
+        "qp_saturated_steps": int(qp[QP_STATUS["saturated_steps"]]),
         **carried_load_metrics(parts, sup_ctx, data),
         "delta_m": float(sc.confidence.delta),
         # The window in use (evidence_ratio may lengthen confidence.window,

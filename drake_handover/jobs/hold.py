@@ -51,6 +51,7 @@ from drake_handover.results import RunOptions, write_json
 from drake_handover.runner import measure_series, run_simulation
 from drake_handover.scenario import Scenario, ScenarioError
 from drake_handover.systems.impedance import make_impedance_controller
+from drake_handover.systems.projected_inverse_dynamics import QP_STATUS
 from drake_handover.systems.selector import HybridSelector
 from drake_handover.planning.trajectories import ObjectTimeline
 
@@ -262,8 +263,8 @@ def compute_metrics(hd: HoldDiagram, context, wall_s: float,
         "max_normal_force_error_at_touchdown_N": max_err_place,
         "observer_force_rms_error_N": observer_rms,
         "table_touch_time_s": t_touch,
-        "qp_failures": int(final_status[1]),
-        "saturated_steps": int(final_status[2]),
+        "qp_failures": int(final_status[QP_STATUS["failures"]]),
+        "saturated_steps": int(final_status[QP_STATUS["saturated_steps"]]),
         "release_time_s": t_release,
         "switch_time_s": float(h.switch_time_s),
         "mean_squeeze_N": float(squeeze.mean()),

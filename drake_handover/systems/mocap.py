@@ -34,11 +34,16 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from pydrake.systems.primitives import RandomSource
 
 from drake_handover.control.free_body import rotation_of_quaternion
+from drake_handover.control.packing import packed_slices
 from drake_handover.control.rotation import exp_rotation
 from drake_handover.scenario import MocapConfig
 
-# One sample: grab points (6), markers (6), valid flags (2).
-_GRAB, _MARKERS, _VALID, _SAMPLE = 0, 6, 12, 14
+# One sample: grab points (6), markers (6), valid flags (2); the first
+# place of each (the ring of samples is read on plain lists).
+_SAMPLE_FIELDS, _SAMPLE = packed_slices(
+    (("grab_points", 6), ("markers", 6), ("valid", 2)))
+_GRAB, _MARKERS, _VALID = (_SAMPLE_FIELDS[name].start
+                           for name in ("grab_points", "markers", "valid"))
 # Gaussian draws per sample: marker noise (2 x 3), outlier directions
 # (2 x 3), orientation noise (3).
 NUM_GAUSSIAN = 15

@@ -15,8 +15,8 @@ is active (the selectors pass u_contact through in contact mode).
 
 Ports
   inputs   robot_state (28) [q, v]; actuation (14) u1's torque;
-           controller_status (4) the controller's qp_status (index 3:
-           active)
+           controller_status (4) the controller's qp_status (its
+           QP_STATUS["active"])
   outputs  pad_wrenches (12, N and N m; NaN while inactive)
   discrete state: pad_wrenches (12); and the memory, one group read and
     written once per tick: residual r (14), integral (14), p0 (14),
@@ -34,6 +34,7 @@ from pydrake.systems.framework import LeafSystem
 from drake_handover.control import support
 from drake_handover.control.packing import packed_slices
 from drake_handover.systems.arm_model import ArmModel
+from drake_handover.systems.projected_inverse_dynamics import QP_STATUS
 from drake_handover.systems.support_estimator import joint_damping
 
 
@@ -62,7 +63,8 @@ class PadWrenchObserver(LeafSystem):
         self._damping = joint_damping(plant)
         self._x_in = self.DeclareVectorInputPort("robot_state", 2 * n)
         self._tau_in = self.DeclareVectorInputPort("actuation", n)
-        self._status_in = self.DeclareVectorInputPort("controller_status", 4)
+        self._status_in = self.DeclareVectorInputPort("controller_status",
+                                                      len(QP_STATUS))
         # The observer's memory, one group (read and written once per
         # tick): r, the integral of eq. (1), p0 and started.
         self._mem, size = packed_slices([("r", n), ("integral", n),
@@ -80,7 +82,7 @@ class PadWrenchObserver(LeafSystem):
     def _update(self, context, discrete_state):
         mem = context.get_discrete_state(self._mem_state).get_value()
         started = mem[self._started] > 0.5
-        if self._status_in.Eval(context)[3] < 0.5:
+        if self._status_in.Eval(context)[QP_STATUS["active"]] < 0.5:
             if started:
                 new_mem = mem.copy()
                 new_mem[self._started] = 0.0

@@ -59,6 +59,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 from drake_handover.planning import phases
 from drake_handover.planning.phases import (Phase, PhaseParams,  # noqa: F401
                                    SupervisorInputs, SupervisorState)
+from drake_handover.control.packing import packed_slices
 from drake_handover.planning.trajectories import object_state
 
 _TIMES = ("t_near", "t_slow", "t_close", "t_switch", "t_release", "t_exit",
@@ -67,31 +68,29 @@ _TIMES = ("t_near", "t_slow", "t_close", "t_switch", "t_release", "t_exit",
 _VECTORS = {"p0": (3,), "p_reentry": (3,), "pads_release": (2, 3),
             "normals_release": (2, 3), "pads_exit": (2, 3),
             "normals_exit": (2, 3), "reclose_depth": (2,)}
-# Their places in the state vector: phase, the times, the vectors.
-_SLICES = {}
-_start = 1 + len(_TIMES)
-for _name, _shape in _VECTORS.items():
-    _size = int(np.prod(_shape))
-    _SLICES[_name] = (slice(_start, _start + _size), _shape)
-    _start += _size
-_SIZE = _start
+# Their places in the state vector: phase, the times (together), the
+# vectors.
+_LAYOUT, _SIZE = packed_slices(
+    [("phase", 1), ("times", len(_TIMES))]
+    + [(name, int(np.prod(shape))) for name, shape in _VECTORS.items()])
+_PHASE = _LAYOUT["phase"].start
 
 
 def _pack(s: SupervisorState) -> np.ndarray:
     x = np.empty(_SIZE)
-    x[0] = float(s.phase)
-    x[1:1 + len(_TIMES)] = [getattr(s, name) for name in _TIMES]
-    for name, (where, _) in _SLICES.items():
-        x[where] = np.asarray(getattr(s, name), float).reshape(-1)
+    x[_PHASE] = float(s.phase)
+    x[_LAYOUT["times"]] = [getattr(s, name) for name in _TIMES]
+    for name in _VECTORS:
+        x[_LAYOUT[name]] = np.asarray(getattr(s, name), float).reshape(-1)
     return x
 
 
 def _unpack(x) -> SupervisorState:
-    times = x[1:1 + len(_TIMES)].tolist()
+    times = x[_LAYOUT["times"]].tolist()
     return SupervisorState(
-        phase=Phase(int(x[0])), **dict(zip(_TIMES, times)),
-        **{name: np.array(x[where]).reshape(shape)
-           for name, (where, shape) in _SLICES.items()})
+        phase=Phase(int(x[_PHASE])), **dict(zip(_TIMES, times)),
+        **{name: np.array(x[_LAYOUT[name]]).reshape(shape)
+           for name, shape in _VECTORS.items()})
 
 
 def _planner_enabled(phase: Phase) -> float:

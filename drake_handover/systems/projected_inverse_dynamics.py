@@ -89,7 +89,7 @@ Ports
                                  saturated steps so far, active (0/1)]
     object_pose_error       (6)  [rotation vector; position] x - x_d
   discrete state (one group each): actuation (14), predicted_wrenches (12),
-    qp_status (4, a namedview QpStatus), object_pose_error (6); and the
+    qp_status (4, its places QP_STATUS), object_pose_error (6); and the
     memory, one group read and written once per tick: latched at
     activation R_LO, R_RO (9 each, row-major, pad -> object), q_ref (14);
     last_u1c (14, the last feasible QP torque, `last_u1c()`),
@@ -109,7 +109,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pydrake.common.containers import namedview
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import LeafSystem
@@ -119,7 +118,7 @@ from drake_handover.control import grasp_qp
 from drake_handover.control import grip_load
 from drake_handover.control.contact_law import (GRAVITY, box_inertia,
                                                 contact_law, split_torque)
-from drake_handover.control.packing import packed_slices
+from drake_handover.control.packing import packed_indices, packed_slices
 from drake_handover.systems.impedance import plant_effort_limits
 from drake_handover.systems.arm_model import ArmModel
 
@@ -177,8 +176,10 @@ def _finite(a: np.ndarray) -> bool:
     float check, cheaper than np.isfinite(a).all())."""
     return math.isfinite(float(a.sum()))
 
-QpStatus = namedview("QpStatus",
-                     ["ok", "failures", "saturated_steps", "active"])
+#: The places in the `qp_status` state and output: the last solve ok
+#: (0/1), the failures so far, the steps saturated so far, active (0/1).
+QP_STATUS, QP_STATUS_SIZE = packed_indices(
+    ("ok", "failures", "saturated_steps", "active"))
 
 
 class ProjectedInverseDynamics(LeafSystem):
@@ -244,7 +245,7 @@ class ProjectedInverseDynamics(LeafSystem):
         # Discrete state groups.
         self._tau_state = self.DeclareDiscreteState(n)
         self._wrench_state = self.DeclareDiscreteState(12)
-        self._status_state = self.DeclareDiscreteState(4)
+        self._status_state = self.DeclareDiscreteState(QP_STATUS_SIZE)
         self._error_state = self.DeclareDiscreteState(6)
         # The controller's memory, one group (read and written once per
         # tick): latched at activation R_LO, R_RO, q_ref; the last QP's u1c
@@ -384,7 +385,7 @@ class ProjectedInverseDynamics(LeafSystem):
         if armed or float(self._mode_in.Eval(context)[0]) > 0.5:
             return False
         return not context.get_discrete_state(
-            self._status_state).GetAtIndex(3) > 0.5
+            self._status_state).GetAtIndex(QP_STATUS["active"]) > 0.5
 
     def _update(self, context, discrete_state) -> None:
         if self._idle(context):
@@ -405,7 +406,9 @@ class ProjectedInverseDynamics(LeafSystem):
         # as views (compute and the QP copy what they keep).
         state = context.get_discrete_state
         status = state(self._status_state).get_value().tolist()
-        ok, failures, saturated, was_active = status
+        ok, failures, saturated, was_active = (
+            status[QP_STATUS["ok"]], status[QP_STATUS["failures"]],
+            status[QP_STATUS["saturated_steps"]], status[QP_STATUS["active"]])
         # The memory group, as a view (compute and the QP copy what they
         # keep).
         mem = state(self._memory_state).get_value()
@@ -451,7 +454,11 @@ class ProjectedInverseDynamics(LeafSystem):
             failures = float(qp.failures)
             if (clipped != u).any():                  # |u| > limits
                 saturated += 1.0
-        new_status = [ok, failures, saturated, 1.0 if active else 0.0]
+        new_status = [0.0] * QP_STATUS_SIZE
+        new_status[QP_STATUS["ok"]] = ok
+        new_status[QP_STATUS["failures"]] = failures
+        new_status[QP_STATUS["saturated_steps"]] = saturated
+        new_status[QP_STATUS["active"]] = 1.0 if active else 0.0
         if new_status != status:                      # mostly unchanged
             discrete_state.set_value(self._status_state, new_status)
         discrete_state.set_value(self._tau_state, clipped)

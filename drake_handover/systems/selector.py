@@ -46,6 +46,7 @@ from pydrake.systems.framework import (BasicVector, DiagramBuilder,
 from pydrake.systems.primitives import PortSwitch
 
 from drake_handover.confidence import rules
+from drake_handover.control.packing import packed_indices
 from drake_handover.errors import fail
 from drake_handover.confidence.rules import CONTACT, FREE, RuleParams  # noqa: F401
 
@@ -178,8 +179,9 @@ class _SelectorBase(LeafSystem):
         since = context.get_discrete_state(
             self._groups["since"]).GetAtIndex(0)
         new = rules.step_confidence_scalar(mode, since, t, value,
-                                           float(params[0]), float(params[1]),
-                                           float(params[2]))
+                                           float(params[_C["entry_threshold"]]),
+                                           float(params[_C["exit_threshold"]]),
+                                           float(params[_C["min_dwell_s"]]))
         if new == mode:
             return
         count = int(self._group(context, "count")[0])
@@ -222,6 +224,12 @@ class _SelectorBase(LeafSystem):
                  self.decision_name: float(r[3])} for r in rows]
 
 
+#: The places in HybridSelector's numeric parameter.
+_C, _ = packed_indices(("entry_threshold", "exit_threshold", "min_dwell_s"))
+#: The places in the distance selectors' numeric parameter.
+_D, _ = packed_indices(("delta", "min_dwell_s"))
+
+
 class HybridSelector(_SelectorBase):
     """Eq. (9) with hysteresis and minimum dwell (`rules.confidence_want`).
 
@@ -251,18 +259,23 @@ class HybridSelector(_SelectorBase):
 
     def _rule_params(self, params):
         rule = self._rule
-        if (params[0], params[1], params[2]) != (
+        entry, exit, dwell = (params[_C["entry_threshold"]],
+                              params[_C["exit_threshold"]],
+                              params[_C["min_dwell_s"]])
+        if (entry, exit, dwell) != (
                 rule.entry_threshold, rule.exit_threshold, rule.min_dwell_s):
-            rule = RuleParams("confidence", entry_threshold=float(params[0]),
-                              exit_threshold=float(params[1]),
-                              min_dwell_s=float(params[2]))
+            rule = RuleParams("confidence", entry_threshold=float(entry),
+                              exit_threshold=float(exit),
+                              min_dwell_s=float(dwell))
         return rule
 
     def entry_threshold(self, context) -> float:
-        return float(context.get_numeric_parameter(self._param).GetAtIndex(0))
+        return float(context.get_numeric_parameter(self._param).GetAtIndex(
+            _C["entry_threshold"]))
 
     def exit_threshold(self, context) -> float:
-        return float(context.get_numeric_parameter(self._param).GetAtIndex(1))
+        return float(context.get_numeric_parameter(self._param).GetAtIndex(
+            _C["exit_threshold"]))
 
     def set_thresholds(self, context, entry_threshold: float | None = None,
                        exit_threshold: float | None = None) -> None:
@@ -277,8 +290,8 @@ class HybridSelector(_SelectorBase):
             exit = float(exit_threshold)
         rules.check_thresholds(entry, exit)
         p = context.get_mutable_numeric_parameter(self._param)
-        p.SetAtIndex(0, entry)
-        p.SetAtIndex(1, exit)
+        p.SetAtIndex(_C["entry_threshold"], entry)
+        p.SetAtIndex(_C["exit_threshold"], exit)
 
 
 class _DistanceSelector(_SelectorBase):
@@ -295,14 +308,15 @@ class _DistanceSelector(_SelectorBase):
 
     def _rule_params(self, params):
         rule = self._rule
-        if (params[0], params[1]) != (rule.delta, rule.min_dwell_s):
-            rule = RuleParams(rule.kind, delta=float(params[0]),
-                              samples=rule.samples,
-                              min_dwell_s=float(params[1]))
+        delta, dwell = params[_D["delta"]], params[_D["min_dwell_s"]]
+        if (delta, dwell) != (rule.delta, rule.min_dwell_s):
+            rule = RuleParams(rule.kind, delta=float(delta),
+                              samples=rule.samples, min_dwell_s=float(dwell))
         return rule
 
     def delta(self, context) -> float:
-        return float(context.get_numeric_parameter(self._param).GetAtIndex(0))
+        return float(context.get_numeric_parameter(self._param).GetAtIndex(
+            _D["delta"]))
 
 
 class ThresholdSelector(_DistanceSelector):

@@ -11,7 +11,7 @@ Ports
   outputs  phase (1, takeback_phases.Phase), blend (1, alpha), opening
            (2: out along the normals, lift; m), decision (1, for the
            selector), release_time (1, NaN before)
-  discrete state: `progress`, a namedview TakebackProgress [phase,
+  discrete state: `progress`, its places PROGRESS [phase,
     t_release, t_exit, t_engaged, rule_mode, rule_since, rule_count, armed]
 """
 
@@ -21,15 +21,16 @@ from dataclasses import replace
 
 import numpy as np
 
-from pydrake.common.containers import namedview
 from pydrake.systems.framework import LeafSystem
 
 from drake_handover.confidence import rules
+from drake_handover.control.packing import packed_indices
 from drake_handover.planning import takeback_phases as tp
 
-TakebackProgress = namedview("TakebackProgress", [
+#: The places in the `progress` state.
+PROGRESS, PROGRESS_SIZE = packed_indices((
     "phase", "t_release", "t_exit", "t_engaged", "rule_mode", "rule_since",
-    "rule_count", "armed"])
+    "rule_count", "armed"))
 
 
 class TakebackSupervisor(LeafSystem):
@@ -69,22 +70,29 @@ class TakebackSupervisor(LeafSystem):
 
     @staticmethod
     def _pack(s: tp.TakebackState) -> np.ndarray:
-        return np.array([float(s.phase), s.t_release, s.t_exit, s.t_engaged,
-                         float(s.rule.mode[0]), float(s.rule.since[0]),
-                         float(s.rule.count[0]), float(s.armed)])
+        x = np.empty(PROGRESS_SIZE)
+        for name, value in (("phase", float(s.phase)),
+                            ("t_release", s.t_release), ("t_exit", s.t_exit),
+                            ("t_engaged", s.t_engaged),
+                            ("rule_mode", float(s.rule.mode[0])),
+                            ("rule_since", float(s.rule.since[0])),
+                            ("rule_count", float(s.rule.count[0])),
+                            ("armed", float(s.armed))):
+            x[PROGRESS[name]] = value
+        return x
 
     def state(self, context) -> tp.TakebackState:
         """This context's `takeback_phases.TakebackState`."""
-        v = TakebackProgress(
-            context.get_discrete_state(self._state_index).get_value())
+        x = context.get_discrete_state(self._state_index).get_value()
+        v = {name: x[i] for name, i in PROGRESS.items()}
         rule = replace(self._initial.rule,
-                       mode=np.array([int(v.rule_mode)], dtype=np.int64),
-                       since=np.array([v.rule_since]),
-                       count=np.array([int(v.rule_count)], dtype=np.int64))
-        return tp.TakebackState(phase=tp.Phase(int(v.phase)),
-                                t_release=v.t_release, t_exit=v.t_exit,
-                                t_engaged=v.t_engaged, rule=rule,
-                                armed=bool(v.armed > 0.5))
+                       mode=np.array([int(v["rule_mode"])], dtype=np.int64),
+                       since=np.array([v["rule_since"]]),
+                       count=np.array([int(v["rule_count"])], dtype=np.int64))
+        return tp.TakebackState(phase=tp.Phase(int(v["phase"])),
+                                t_release=v["t_release"], t_exit=v["t_exit"],
+                                t_engaged=v["t_engaged"], rule=rule,
+                                armed=bool(v["armed"] > 0.5))
 
     def _value(self, context, name) -> float:
         return float(self._inputs[name].Eval(context)[0])

@@ -57,36 +57,32 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_handover.control.grasp_ik import solve_grasp
 from drake_handover.planning.intercept import InterceptEstimator, InterceptParams
+from drake_handover.control.packing import packed_slices
 from drake_handover.planning.object_filter import ObjectFilter
 from drake_handover.planning.virtual_object_dynamics import VirtualObject, VirtualObjectParams
 
 # The internal discrete state, one vector (one read and one write a tick):
-# name -> (start, size).
-_INTERNAL = {}
-for _name, _size in (("filter_mean", 9), ("filter_covariance", 9),
-                     ("filter_since_sample", 1), ("filter_rejections", 1),
-                     ("filter_initialised", 1),
-                     ("virtual_object_velocity", 3),
-                     ("virtual_object_acceleration", 3), ("last_sample", 6),
-                     ("grab_axis", 3), ("started", 1),
-                     ("virtual_object", 3), ("gamma", 1),
-                     ("intercept", InterceptEstimator.STATE_SIZE)):
-    _INTERNAL[_name] = (sum(n for _, n in _INTERNAL.values()), _size)
-_INTERNAL_SIZE = sum(n for _, n in _INTERNAL.values())
-_SLICES = {name: slice(a, a + n) for name, (a, n) in _INTERNAL.items()}
+# the places of its fields.
+_SLICES, _INTERNAL_SIZE = packed_slices((
+    ("filter_mean", 9), ("filter_covariance", 9),
+    ("filter_since_sample", 1), ("filter_rejections", 1),
+    ("filter_initialised", 1), ("virtual_object_velocity", 3),
+    ("virtual_object_acceleration", 3), ("last_sample", 6),
+    ("grab_axis", 3), ("started", 1), ("virtual_object", 3), ("gamma", 1),
+    ("intercept", InterceptEstimator.STATE_SIZE)))
 # The state-output groups: (name, size).
 _OUTPUTS = (("desired_pad_positions", 6), ("desired_pad_velocities", 6),
             ("desired_pad_normals", 6))
 _S_MEAN, _S_COV = _SLICES["filter_mean"], _SLICES["filter_covariance"]
-_I_SINCE = _INTERNAL["filter_since_sample"][0]
-_I_REJ = _INTERNAL["filter_rejections"][0]
-_I_INIT = _INTERNAL["filter_initialised"][0]
+_I_SINCE = _SLICES["filter_since_sample"].start
+_I_REJ = _SLICES["filter_rejections"].start
+_I_INIT = _SLICES["filter_initialised"].start
 _S_VEL = _SLICES["virtual_object_velocity"]
 _S_ACC = _SLICES["virtual_object_acceleration"]
 _S_LAST, _S_AXIS = _SLICES["last_sample"], _SLICES["grab_axis"]
-_I_STARTED = _INTERNAL["started"][0]
+_I_STARTED = _SLICES["started"].start
 _S_VO = _SLICES["virtual_object"]
-_I_GAMMA = _INTERNAL["gamma"][0]
+_I_GAMMA = _SLICES["gamma"].start
 _S_IC = _SLICES["intercept"]
 
 
@@ -243,7 +239,7 @@ class VirtualObjectPlanner(LeafSystem):
     def _pack(self, last, axis, started, position, gamma, ic) -> list:
         """The internal state vector of the filter and the virtual object
         (its position x^v in the world: `position`), as one list in
-        `_INTERNAL`'s order (one conversion, no slices)."""
+        `_SLICES`' order (one conversion, no slices)."""
         f, vo = self._filter, self._vo
         return [*f.s.flat, *f.P.flat, f.since_sample, float(f.rejections),
                 1.0 if f.initialised else 0.0, *vo.vl, *vo.al, *last, *axis,
