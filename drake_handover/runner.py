@@ -187,6 +187,165 @@ def chunk_times(duration_s: float, chunk_s: float) -> list:
             for k in range(1, steps + 1)]
 
 
+class Replay:
+    """Meshcat's recording of a run (live, or with a `meshcat` and `html`):
+    started before the run at the visualizer's publish rate; at its end
+    (also after a stop, an interrupt or a failure) published as the page's
+    animation and written to `html` as the self-contained replay."""
+
+    def __init__(self, meshcat, scenario, live: bool, html):
+        self._meshcat, self._html = meshcat, html
+        self.on = meshcat is not None and (html is not None or live)
+        if self.on:
+            start_recording(meshcat, scenario, live)
+
+    def finish(self) -> None:
+        if self.on:
+            write_replay(self._meshcat, self._html)
+
+
+class LiveSession:
+    """The live controls during a run (module doc): `poll` once per chunk
+    applies the new pushes for their duration, the delta_p slider and
+    Stop, prints each ("live: ...") and keeps the log of RunRecord's
+    `controls_log`."""
+
+    def __init__(self, controls: LiveControls, meshcat):
+        self._c, self._meshcat = controls, meshcat
+        self.log = {"pushes": 0, "entry_threshold": None, "stopped": False,
+                    "max_connections": 0, "push_box_dv_mps": None}
+        self._push_until, self._probe0 = -1.0, None
+
+    def prepare(self, context) -> None:
+        """Before the run: no push."""
+        if self._c.push is not None:
+            self._c.push(context, False)
+
+    def start(self, context) -> None:
+        """After Initialize: the entry threshold it starts from."""
+        if self._c.entry_threshold is not None:
+            self.log["entry_threshold"] = float(
+                self._c.entry_threshold(context))
+
+    def _probe_change(self, context) -> None:
+        # The largest change of the probe since the push began, over the
+        # chunk ends while it lasts.
+        c = self._c
+        if c.push_probe is not None and self._probe0 is not None:
+            change = float(np.linalg.norm(c.push_probe(context)
+                                          - self._probe0))
+            self.log["push_box_dv_mps"] = max(
+                self.log["push_box_dv_mps"] or 0.0, change)
+
+    def poll(self, t: float, context) -> bool:
+        """Apply the controls at chunk end t; True when Stop was pressed."""
+        c, log = self._c, self.log
+        new_pushes, stop, value = c.source.poll()
+        if self._meshcat is not None:
+            log["max_connections"] = max(
+                log["max_connections"],
+                int(self._meshcat.GetNumActiveConnections()))
+        if new_pushes > 0 and c.push is not None:
+            log["pushes"] += int(new_pushes)
+            _event(f"Push box at t = {t:.2f} s (push {log['pushes']})")
+            self._push_until = t + c.push_duration_s
+            if c.push_probe is not None:
+                self._probe0 = np.array(c.push_probe(context))
+            c.push(context, True)
+        elif self._push_until >= 0:
+            self._probe_change(context)
+            if self._push_until <= t:
+                self._push_until = -1.0
+                c.push(context, False)
+                _event(f"push ended at t = {t:.2f} s")
+        if (value is not None and c.set_entry_threshold is not None
+                and abs(value - c.entry_threshold(context)) > 1e-9):
+            c.set_entry_threshold(context, float(value))
+            log["entry_threshold"] = float(value)
+            _event(f"delta_p = {float(value):.4f} at t = {t:.2f} s")
+        if stop:
+            _event(f"Stop at t = {t:.2f} s")
+            log["stopped"] = True
+            if self._push_until >= 0:
+                self._probe_change(context)
+        return bool(stop)
+
+    def close(self) -> None:
+        self._c.source.close()
+
+    def report_end(self, context, status: str) -> None:
+        _event(f"simulation ended at t = {context.get_time():.2f} s "
+               f"({status})")
+
+
+class _NoSession:
+    """The live session of a run without live controls: nothing to do."""
+    log = None
+
+    def prepare(self, context) -> None:
+        pass
+
+    start = prepare
+
+    def poll(self, t: float, context) -> bool:
+        return False
+
+    def close(self) -> None:
+        pass
+
+    def report_end(self, context, status: str) -> None:
+        pass
+
+
+class _Progress:
+    """The progress line: `progress` a bool (our ProgressLine) or a
+    callable(t, extra) of the caller's; live, also the rate over the last
+    second or so (the average since the start hides a run that falls
+    behind late) and the target rate."""
+
+    def __init__(self, progress, duration: float, label: str,
+                 may_end_early: bool, live_target: Optional[float]):
+        if callable(progress):
+            self._line, self._update = None, progress
+        else:
+            self._line = ProgressLine(duration, label, enabled=bool(progress),
+                                      may_end_early=may_end_early)
+            self._update = self._line.update
+        self._target = live_target
+        self._t_prev, self._wall_prev = 0.0, time.perf_counter()
+        self._recent = 0.0
+
+    def update(self, t: float, extra: str) -> None:
+        if self._target is not None:
+            now = time.perf_counter()
+            if now - self._wall_prev >= 1.0:
+                self._recent = (t - self._t_prev) / (now - self._wall_prev)
+                self._t_prev, self._wall_prev = t, now
+            extra = (f"{extra} last {self._recent:.2f}x, target "
+                     f"{self._target:g}x").strip()
+        self._update(t, extra)
+
+    def done(self) -> None:
+        if self._line is not None:
+            self._line.done()
+
+
+def make_simulator(diagram, scenario, config: Optional[SimulatorConfig],
+                   live: bool, seed: Optional[int]) -> Simulator:
+    """The Simulator of `diagram` with `config` (default the scenario's
+    SimulatorConfig; its real-time rate visualization.realtime_rate live,
+    else none) and every random source seeded (seed, default the
+    scenario's)."""
+    simulator = Simulator(diagram)
+    cfg = copy.copy(config if config is not None else scenario.simulator)
+    cfg.target_realtime_rate = (float(scenario.visualization.realtime_rate)
+                                if live else 0.0)
+    ApplySimulatorConfig(cfg, simulator)
+    diagram.SetRandomContext(simulator.get_mutable_context(), RandomGenerator(
+        scenario.seed if seed is None else seed))
+    return simulator
+
+
 def run_simulation(diagram, scenario, *, meshcat=None, live: bool = False,
                    progress=False, html=None,
                    controls: Optional[LiveControls] = None,
@@ -203,105 +362,34 @@ def run_simulation(diagram, scenario, *, meshcat=None, live: bool = False,
     on_start(context) runs after Initialize, on_chunk(t, context) after
     every chunk; finished(context) -> True after a chunk ends the run
     there, completed (the job is done before its time limit)."""
-    simulator = Simulator(diagram)
-    cfg = copy.copy(config if config is not None else scenario.simulator)
-    cfg.target_realtime_rate = (float(scenario.visualization.realtime_rate)
-                                if live else 0.0)
-    ApplySimulatorConfig(cfg, simulator)
+    simulator = make_simulator(diagram, scenario, config, live, seed)
     context = simulator.get_mutable_context()
-    diagram.SetRandomContext(context, RandomGenerator(
-        scenario.seed if seed is None else seed))
-    if not live:
-        controls = None
-    if controls is not None and controls.push is not None:
-        controls.push(context, False)
-    recording = meshcat is not None and (html is not None or live)
-    if recording:
-        start_recording(meshcat, scenario, live)
+    session = (LiveSession(controls, meshcat)
+               if live and controls is not None else _NoSession())
+    session.prepare(context)
+    replay = Replay(meshcat, scenario, live, html)
     duration = float(scenario.duration_s)
-    if callable(progress):
-        line, update = None, progress
-    else:
-        line = ProgressLine(duration, label or diagram.get_name(),
-                            enabled=bool(progress),
-                            may_end_early=finished is not None)
-        update = line.update
-    log = (None if controls is None else
-           {"pushes": 0, "entry_threshold": None, "stopped": False,
-            "max_connections": 0, "push_box_dv_mps": None})
+    clock = _Progress(progress, duration, label or diagram.get_name(),
+                      finished is not None,
+                      simulator.get_target_realtime_rate() if live else None)
     status, signum, error = COMPLETED, None, None
-    push_until, probe0 = -1.0, None
-
-    def probe_change(context):
-        # The largest change of the probe since the push began, over the
-        # chunk ends while it lasts.
-        if controls.push_probe is not None and probe0 is not None:
-            change = float(np.linalg.norm(controls.push_probe(context)
-                                          - probe0))
-            log["push_box_dv_mps"] = max(log["push_box_dv_mps"] or 0.0,
-                                         change)
-    times = chunk_times(duration, chunk_s or (LIVE_CHUNK_S if live
-                                              else CHUNK_S))
     wall0, cpu0 = time.perf_counter(), time.process_time()
-    t_prev, wall_prev, recent = 0.0, wall0, 0.0
     with _Signals():
         try:
             simulator.Initialize()
             if on_start is not None:
                 on_start(context)
-            if log is not None and controls.entry_threshold is not None:
-                log["entry_threshold"] = float(
-                    controls.entry_threshold(context))
-            for t in times:
+            session.start(context)
+            for t in chunk_times(duration, chunk_s or (
+                    LIVE_CHUNK_S if live else CHUNK_S)):
                 simulator.AdvanceTo(t)
                 if on_chunk is not None:
                     on_chunk(t, context)
-                extra = status_text(context) if status_text else ""
-                if live:
-                    # The rate over the last second or so too: the average
-                    # since the start hides a run that falls behind late.
-                    now = time.perf_counter()
-                    if now - wall_prev >= 1.0:
-                        recent = (t - t_prev) / (now - wall_prev)
-                        t_prev, wall_prev = t, now
-                    extra = (f"{extra} last {recent:.2f}x, target "
-                             f"{cfg.target_realtime_rate:g}x").strip()
-                update(t, extra)
+                clock.update(t, status_text(context) if status_text else "")
                 if finished is not None and finished(context):
                     break
-                if controls is None:
-                    continue
-                new_pushes, stop, value = controls.source.poll()
-                if meshcat is not None:
-                    log["max_connections"] = max(
-                        log["max_connections"],
-                        int(meshcat.GetNumActiveConnections()))
-                if new_pushes > 0 and controls.push is not None:
-                    log["pushes"] += int(new_pushes)
-                    _event(f"Push box at t = {t:.2f} s (push "
-                           f"{log['pushes']})")
-                    push_until = t + controls.push_duration_s
-                    if controls.push_probe is not None:
-                        probe0 = np.array(controls.push_probe(context))
-                    controls.push(context, True)
-                elif push_until >= 0:
-                    probe_change(context)
-                    if push_until <= t:
-                        push_until = -1.0
-                        controls.push(context, False)
-                        _event(f"push ended at t = {t:.2f} s")
-                if (value is not None and controls.set_entry_threshold
-                        is not None and abs(value - controls.entry_threshold(
-                            context)) > 1e-9):
-                    controls.set_entry_threshold(context, float(value))
-                    log["entry_threshold"] = float(value)
-                    _event(f"delta_p = {float(value):.4f} at t = {t:.2f} s")
-                if stop:
-                    _event(f"Stop at t = {t:.2f} s")
+                if session.poll(t, context):
                     status = STOPPED
-                    log["stopped"] = True
-                    if push_until >= 0:
-                        probe_change(context)
                     break
         except _Interrupt as e:
             status, signum = INTERRUPTED, e.signum
@@ -309,21 +397,15 @@ def run_simulation(diagram, scenario, *, meshcat=None, live: bool = False,
             status, signum = INTERRUPTED, int(signal.SIGINT)
         except Exception as e:   # noqa: BLE001 - reported in the status
             status, error = one_line(e), e
-    wall = time.perf_counter() - wall0
-    cpu = time.process_time() - cpu0
-    if line is not None:
-        line.done()
-    if controls is not None:
-        controls.source.close()
-    if recording:
-        write_replay(meshcat, html)
-    if log is not None:
-        _event(f"simulation ended at t = {context.get_time():.2f} s "
-               f"({status})")
+    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    clock.done()
+    session.close()
+    replay.finish()
+    session.report_end(context, status)
     return RunRecord(simulator=simulator, context=context, wall_s=wall,
                      sim_s=float(context.get_time()), status=status,
-                     cpu_s=cpu,
-                     controls_log=log, signal=signum, error=error)
+                     cpu_s=cpu, signal=signum, error=error,
+                     controls_log=session.log)
 
 
 def measure(record: RunRecord, compute: Callable[[], dict]) -> dict:
