@@ -114,7 +114,7 @@ def time_handover(scenario):
 
     metrics, _, parts = handover.simulate(scenario, meshcat=None,
                                           progress=chunk)
-    record = parts.extra["record"]
+    record = parts.record
     return record.wall_s, record.cpu_s, metrics, phases
 
 

@@ -373,7 +373,7 @@ def plot_takeback(series: dict, path, title: str = "") -> Path:
     mocap's) and true (from the plant's contact results) with the fraction
     f; P(share <= f) of support.py eq. (2) with delta_p, and each pad's P of
     eq. (8) with the exit threshold; the selector's mode, the phase and the
-    true contact (both pads).  series: from jobs/takeback.compute_metrics."""
+    true contact (both pads).  series: from jobs/takeback_metrics.compute_metrics."""
     plt = _pyplot()
     t = np.asarray(series["t"])
     fig, axes = plt.subplots(5, 1, figsize=(10, 11), sharex=True,

@@ -358,7 +358,7 @@ def test_live_controls_push_the_box_set_delta_p_and_stop():
     # (2000 N/m: ~1.5 cm); the person's hand sways by a few millimetres.
     assert series["box_xyz"][1, -1] > 0.008
     # The slider set delta_p on the selector during the run.
-    sel_ctx = parts.selector.GetMyContextFromRoot(parts.extra["context"])
+    sel_ctx = parts.selector.GetMyContextFromRoot(parts.record.context)
     assert parts.selector.entry_threshold(sel_ctx) == pytest.approx(0.95)
 
 

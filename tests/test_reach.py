@@ -16,7 +16,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drake_handover.jobs.reach import ARRIVAL_TOL, STAY_TOL, _arrival_time, run
+from drake_handover.jobs.reach import run
+from drake_handover.jobs.reach_metrics import (ARRIVAL_TOL, STAY_TOL,
+                                               _arrival_time)
 from drake_handover.results import RunOptions
 from drake_handover.scenario import ScenarioError, load_scenario
 
