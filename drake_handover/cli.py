@@ -43,7 +43,7 @@ RUNNERS = {kind: f"{module}:run" for kind, module in JOBS.items()}
 # out_dir, scheduler=None) -> dict.
 MONTECARLO = {
     "paper_1d": "drake_handover.studies.montecarlo:montecarlo_1d",
-    "handover": "drake_handover.studies.montecarlo:montecarlo_handover",
+    "handover": "drake_handover.studies.montecarlo_handover:montecarlo_handover",
     "takeback": "drake_handover.studies.montecarlo_takeback:montecarlo_takeback",
 }
 

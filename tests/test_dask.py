@@ -22,8 +22,9 @@ distributed = pytest.importorskip(
 from drake_handover.cli import main  # noqa: E402
 from drake_handover.studies import executors
 from drake_handover.studies.executors import SchedulerError, run_tasks  # noqa: E402
-from drake_handover.studies.montecarlo import (_handover_job,  # noqa: E402
-                                       montecarlo_1d)
+from drake_handover.studies.montecarlo import montecarlo_1d  # noqa: E402
+from drake_handover.studies.montecarlo_handover import (  # noqa: E402
+    _handover_job)
 from drake_handover.scenario import load_scenario, scenario_to_yaml  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]

@@ -6,9 +6,8 @@ import json
 import numpy as np
 import pytest
 
-from drake_handover.studies.montecarlo import (format_handover_table,
-                                       montecarlo_handover,
-                                       summarize_handover)
+from drake_handover.studies.montecarlo_handover import (
+    format_handover_table, montecarlo_handover, summarize_handover)
 from drake_handover.scenario import load_scenario
 
 from conftest import SCENARIOS

@@ -39,7 +39,8 @@ def test_kinds_count_runs_without_their_numbers():
 
 
 def test_the_monte_carlo_counts_failed_runs_by_kind():
-    from drake_handover.studies.montecarlo import failure_counts, format_failures
+    from drake_handover.studies.montecarlo_handover import (failure_counts,
+                                                            format_failures)
     runs = [{"success": True, "failure_reason": None},
             {"success": False, "failure_reason": "dropped at 6.20 s"},
             {"success": False, "failure_reason": "dropped at 2.51 s"},

@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from drake_handover.studies.executors import run_tasks
-from drake_handover.studies.montecarlo import write_study
-from drake_handover.results import to_jsonable, write_json
+from drake_handover.studies.montecarlo import fresh_journal, write_study
+from drake_handover.results import to_jsonable
 
 #: The per-run metrics kept in montecarlo.json's `runs`.
 RUN_KEYS = ("success", "failure_reason", "hand_contacts", "release_delay_s",
@@ -128,8 +128,7 @@ def montecarlo_takeback(scenario, seeds: int, workers: int, out_dir,
             for i in range(seeds)]
     runs = {rule: [] for rule in rules}
     start = time.perf_counter()
-    journal = out_dir / "montecarlo.runs.jsonl"
-    journal.write_text("")
+    journal = fresh_journal(out_dir)
 
     def record(i, result):
         rule, seed, m = result
@@ -150,16 +149,11 @@ def montecarlo_takeback(scenario, seeds: int, workers: int, out_dir,
     result = {"seeds": seeds, "first_seed": scenario.seed,
               "workers": workers, "wall_time_s": wall, "rules": rows,
               "runs": runs}
-    write_json(out_dir / "montecarlo.json", result)
-    table = format_takeback_table(rows)
-    write_study(out_dir, table, {
+    write_study(out_dir, result, format_takeback_table(rows), {
         rule: (row["success_rate"], _finite(runs[rule], "release_delay_s"))
         for rule, row in zip(rules, rows)},
         success="success", delay="release delay",
-        title=f"take-back, {seeds} seeds")
-    print(table, file=stream)
-    print(f"{seeds} seeds x {len(rules)} release rules in {wall:.1f} s on "
-          f"{workers} workers -> {out_dir} (montecarlo.json, table.md, "
-          f"montecarlo.png)", file=stream)
-    stream.flush()
+        title=f"take-back, {seeds} seeds",
+        done=f"{seeds} seeds x {len(rules)} release rules in {wall:.1f} s "
+             f"on {workers} workers", stream=stream)
     return result

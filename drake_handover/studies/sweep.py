@@ -26,7 +26,7 @@ sweep's rules on the same N seeds (scenario.seed .. + N - 1); a grid may
 add rules of its own, run in its cells on at most the first `seeds` of
 those seeds (the baselines of a heat map on fewer seeds, say).  Cells whose
 scenarios are identical (a grid row at the other axis' nominal value,
-say) share their runs.  A task is one (cell, rule, seed) hand-over (`montecarlo._handover_job`)
+say) share their runs.  A task is one (cell, rule, seed) hand-over (`montecarlo_handover._handover_job`)
 run by `executors.run_tasks` (processes or Dask); each finished task is
 appended to out/montecarlo.runs.jsonl under a key of its scenario's text,
 rule and seed, and `resume` skips the tasks whose keys it already holds.
@@ -57,9 +57,9 @@ from pydrake.common.yaml import yaml_load_typed
 
 from drake_handover.errors import ScenarioError, fail
 from drake_handover.studies.executors import run_tasks
-from drake_handover.studies.montecarlo import (_handover_job, _progress_bar,
-                                       _rules_for, format_failures,
-                                       summarize_handover)
+from drake_handover.studies.montecarlo import _rules_for
+from drake_handover.studies.montecarlo_handover import (
+    _handover_job, _progress_bar, format_failures, summarize_handover)
 from drake_handover.results import to_jsonable, write_json
 from drake_handover.scenario.fields import check_tree, spec
 from drake_handover.scenario.loading import (
