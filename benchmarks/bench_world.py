@@ -31,7 +31,7 @@ from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import Simulator
 
 from drake_handover.scenario import load_scenario
-from drake_handover.chains.station import build_world
+from drake_handover.chains.station import add_world
 from drake_handover.jobs.world import build_world_job
 
 REPO = Path(__file__).resolve().parents[1]
@@ -45,7 +45,7 @@ def _plant_only_diagram(scenario):
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
     builder = DiagramBuilder()
-    world = build_world(builder, scenario, add_operator=False,
+    world = add_world(builder, scenario, add_operator=False,
                         add_mocap=False)
     n = 14
     kp = np.full(n, scenario.world.hold_stiffness)

@@ -112,7 +112,7 @@ def plot_fig2(cases, path, delta: float | None = None) -> Path:
 
 
 # ---------------------------------------------------------------------------
-# The reach job (issue 4): pad errors, arm-arm distance, gamma.
+# The reach job: pad errors, arm-arm distance, gamma.
 # ---------------------------------------------------------------------------
 
 def plot_reach_distances(t, pad_errors, arm_arm, gamma, path,
@@ -304,7 +304,7 @@ def plot_fig5(series: dict, path, entry_threshold: float | None = None,
 
 
 # ---------------------------------------------------------------------------
-# The fault sweep (issue 10, item 6): success rate over a grid of two axes.
+# The fault sweep: success rate over a grid of two axes.
 # ---------------------------------------------------------------------------
 
 def plot_success_heatmap(row_labels, col_labels, rates: dict, path, *,
@@ -367,7 +367,7 @@ def plot_success_heatmap(row_labels, col_labels, rates: dict, path, *,
 
 
 def plot_takeback(series: dict, path, title: str = "") -> Path:
-    """Fig. 5 for the reverse direction (issue 13), one take-back: the box
+    """Fig. 5 for the reverse direction, one take-back: the box
     centre and the pads (z, and y: the opening), the person's hand; the
     robots' share of the weight estimated (fused; the observer's and the
     mocap's) and true (from the plant's contact results) with the fraction

@@ -365,17 +365,17 @@ def test_encoder_noise_spreads_pads_by_the_jacobian():
 
 
 def test_in_the_world_fk_pads_and_mocap_agree_with_the_world_plant():
-    """Wired by build_world: the pads' FK from `robot_state` (the arms-only
+    """Wired by add_world: the pads' FK from `robot_state` (the arms-only
     control plant) equals the world plant's own pad frames, and the mocap's
     grab points (noise off) equal the world plant's grab frames."""
-    from drake_handover.chains.station import build_world
+    from drake_handover.chains.station import add_world
     scenario = load_scenario(scenario_text=(
         "kind: world\nmocap: {noise_std: 0.0}\n"
         "world: {left_arm: {xyz: [0, 0.4, 0], q0: [0.3, 0.4, 0.1, -1.5, "
         "0.2, 0.5, 0.3]}, right_arm: {xyz: [0, -0.4, 0], q0: [-0.3, 0.4, "
         "-0.1, -1.5, -0.2, 0.5, -0.3]}}"))
     builder = DiagramBuilder()
-    world = build_world(builder, scenario)
+    world = add_world(builder, scenario)
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     diagram.SetRandomContext(context, RandomGenerator(0))

@@ -24,7 +24,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_handover.chains.ground_truth import add_ground_truth
-from drake_handover.chains.station import build_world
+from drake_handover.chains.station import add_world
 from drake_handover.scenario import load_scenario
 from drake_handover.systems.pad_wrench_sensor import (PadWrenchSensor,
                                                       pad_frame_wrenches)
@@ -172,7 +172,7 @@ def test_the_logged_truth_is_in_the_pad_frames_of_the_plants_own_poses():
     scenario = load_scenario(scenario_text=yaml.safe_dump(
         {"kind": "world", "operator": {"enabled": False}}))
     builder = DiagramBuilder()
-    world = build_world(builder, scenario, add_mocap=False)
+    world = add_world(builder, scenario, add_mocap=False)
     builder.ExportInput(world.robot_actuation, "tau")
     truth = add_ground_truth(builder, world, 0.01)
     diagram = builder.Build()

@@ -11,7 +11,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from drake_handover.scenario import load_scenario
 from drake_handover.systems.gravity_hold import GravityHold
-from drake_handover.chains.station import build_world
+from drake_handover.chains.station import add_world
 from drake_handover.scene.plant import JOINT_NAMES, make_arms_plant, make_parser
 
 ARM_URL = "package://drake_handover/iiwa14/iiwa14.urdf"
@@ -103,7 +103,7 @@ def test_pad_and_box_contact_properties_come_from_the_scenario():
                               box_friction=0.9, box_mass=1.2,
                               box_size=[0.25, 0.36, 0.28]))
     builder = DiagramBuilder()
-    world = build_world(builder, scenario, add_operator=False, add_mocap=False)
+    world = add_world(builder, scenario, add_operator=False, add_mocap=False)
     inspector = world.scene_graph.model_inspector()
     plant = world.plant
     for arm, pads in zip((world.left_arm, world.right_arm),
@@ -127,7 +127,7 @@ def test_pad_and_box_contact_properties_come_from_the_scenario():
 def test_box_grab_and_marker_frames():
     scenario = _scenario(mocap={"marker_offset": 0.17})
     builder = DiagramBuilder()
-    world = build_world(builder, scenario, add_operator=False, add_mocap=False)
+    world = add_world(builder, scenario, add_operator=False, add_mocap=False)
     context = world.plant.CreateDefaultContext()
     X_WB = world.box_pose(context)
     centre = X_WB.translation()
@@ -148,7 +148,7 @@ def test_box_grab_and_marker_frames():
 
 def _hold_drift(scenario, kp, kd, compensate=True, duration=2.0):
     builder = DiagramBuilder()
-    world = build_world(builder, scenario, add_operator=False, add_mocap=False)
+    world = add_world(builder, scenario, add_operator=False, add_mocap=False)
     hold = builder.AddSystem(GravityHold(world.arms.plant, world.arms.q0,
                                          kp=kp, kd=kd))
     builder.Connect(world.robot_state, hold.get_input_port())

@@ -16,7 +16,7 @@ from drake_handover.cli import main
 from drake_handover.results import RunOptions
 from drake_handover.scenario import ScenarioError, load_scenario
 from drake_handover.systems.gravity_hold import GravityHold
-from drake_handover.chains.station import build_world
+from drake_handover.chains.station import add_world
 from drake_handover.jobs.world import build_world_job, run
 
 
@@ -49,7 +49,7 @@ def test_box_resting_on_the_table_stays_there():
 def _robot_state_after(tau, duration=0.05):
     scenario = _scenario(operator={"enabled": False})
     builder = DiagramBuilder()
-    world = build_world(builder, scenario, add_mocap=False)
+    world = add_world(builder, scenario, add_mocap=False)
     builder.ExportInput(world.robot_actuation, "robot_actuation")
     builder.ExportOutput(world.robot_state, "robot_state")
     diagram = builder.Build()
@@ -159,7 +159,7 @@ def test_scenario_error_is_raised_by_the_builder_for_limits():
                                         "q0": [0, 0, 0, 0, 0, 0, -3.1]}})
     with pytest.raises(ScenarioError, match=r"world\.right_arm\.q0\[6\].*"
                        r"allowed: \[-3\.05"):
-        build_world(DiagramBuilder(), scenario)
+        add_world(DiagramBuilder(), scenario)
 
 
 def _squeeze_slip(contact_model, depth=0.02, kp=400.0):
@@ -180,7 +180,7 @@ def _squeeze_slip(contact_model, depth=0.02, kp=400.0):
                                 "discrete_contact_approximation": "sap",
                                 "contact_model": contact_model})
 
-    arms = build_world(DiagramBuilder(), scenario(), add_mocap=False).arms
+    arms = add_world(DiagramBuilder(), scenario(), add_mocap=False).arms
     plant = arms.plant
 
     def posture(d):
@@ -201,7 +201,7 @@ def _squeeze_slip(contact_model, depth=0.02, kp=400.0):
 
     q_touch, q_squeeze = posture(0.0), posture(depth)
     builder = DiagramBuilder()
-    world = build_world(builder, scenario(q_touch), add_mocap=False)
+    world = add_world(builder, scenario(q_touch), add_mocap=False)
     hold = builder.AddSystem(GravityHold(world.arms.plant, q_squeeze, kp=kp,
                                          kd=2 * np.sqrt(kp)))
     builder.Connect(world.robot_state, hold.get_input_port())

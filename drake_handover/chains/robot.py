@@ -1,4 +1,4 @@
-"""The simulated arms' truth, their drives and their encoders (issue 23):
+"""The simulated arms' truth, their drives and their encoders:
 what lies between the controllers and the world plant on a real robot.
 
     arm_urls = world_arm_urls(scenario)         # perturbed models, or None

@@ -49,7 +49,7 @@ from drake_handover.systems.person_hands import add_person_hands
 
 @dataclass
 class World:
-    """What `build_world` added, for controllers and diagrams to wire.
+    """What `add_world` added, for controllers and diagrams to wire.
 
     Ports are those of systems inside the builder (not exported): connect
     them with `builder.Connect(...)`, or `builder.ExportOutput(...)`."""
@@ -259,10 +259,6 @@ def add_world(builder: DiagramBuilder, scenario: Scenario, meshcat=None,
         add_visualization(builder, world, meshcat, scenario)
     return world
 
-
-
-#: The name the jobs and tests have always used.
-build_world = add_world
 
 # ---------------------------------------------------------------------------
 # Meshcat.

@@ -137,7 +137,7 @@ def trend_probability(params: TrendParams, count, a_hat, v, rss):
         sb = s[band]
         if d == 1:
             # ncx2 with one degree of freedom is |N(a_hat, s^2)| squared:
-            # the same P in two normal CDFs (100x cheaper than chndtr).
+            # the same P in two normal CDFs.
             eb = estimate[band]
             value = special.ndtr((delta - eb) / sb) - special.ndtr(
                 (-delta - eb) / sb)

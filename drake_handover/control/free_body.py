@@ -5,9 +5,9 @@ floats, to the bit of the plant's own body pose.
 
 The plant stores a free body's positions as [quaternion wxyz, p_WB] and its
 velocities as [w_WB, v_WB] (world frame); its body pose is
-RigidTransform(RotationMatrix(Quaternion(q)), p).  Reading the state vector
-(one vector port) is much cheaper per step than the plant's list-valued
-body-pose ports.  tests/test_operator.py checks the bits against the plant.
+RigidTransform(RotationMatrix(Quaternion(q)), p).  The blocks read the
+state vector (one vector port) instead of the plant's list-valued body-pose
+ports.  tests/test_operator.py checks the bits against the plant.
 
 Layer: numerics (no Drake).
 """

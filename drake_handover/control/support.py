@@ -104,9 +104,8 @@ def pad_wrenches(J_blk: np.ndarray, r: np.ndarray,
     """The pads' wrenches on the box F (12, [m, f] per pad, world) that
     explain the external torque r = -J_blk^T F in least squares (ridge
     regularised: the 14 x 12 J_blk^T may be near rank deficient)."""
-    # LAPACK gesv directly (numpy.linalg.solve's algorithm, without its
-    # ~5 us of wrapper on a 12 x 12 system; this runs every tick), on its
-    # own temporaries (overwritten, not copied).
+    # LAPACK gesv directly (numpy.linalg.solve's algorithm), on its own
+    # temporaries (overwritten, not copied).
     _, _, F, info = _lapack.dgesv(J_blk.dot(J_blk.T)
                                   + _ridge_eye(J_blk.shape[0], ridge),
                                   J_blk.dot(r), overwrite_a=1, overwrite_b=1)

@@ -1,4 +1,4 @@
-"""Kind `reach` (issue 4): the free-space phase of the hand-over.
+"""Kind `reach`: the free-space phase of the hand-over.
 
 The person carries the box in; the mocap sees it; the free-space chain
 (chains/free_space.py: planner, eqs. 14-16 -> centralised IK -> joint

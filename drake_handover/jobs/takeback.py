@@ -1,4 +1,4 @@
-"""Kind `takeback` (issue 13): a person takes the box back and the robots
+"""Kind `takeback`: a person takes the box back and the robots
 feel it, without a force sensor.
 
 The diagram:

@@ -161,8 +161,7 @@ class HandPath:
         return hi
 
     def __post_init__(self):
-        # Plain-float copies for `evaluate`, which runs at every plant step
-        # (scalar math is several times faster than numpy on 3-vectors).
+        # Plain-float copies for `evaluate`, which runs at every plant step.
         object.__setattr__(self, "_scalars", (
             tuple(float(x) for x in self.p0),
             tuple(float(x) for x in np.asarray(self.p1) - self.p0),
@@ -236,7 +235,7 @@ def withdrawal(p_release, direction, distance, duration_s, t_since):
 
 
 # ---------------------------------------------------------------------------
-# The take-back (issue 13): the person reaches in, takes hold, lifts away.
+# The take-back: the person reaches in, takes hold, lifts away.
 # ---------------------------------------------------------------------------
 
 #: U(0, 1) draws `TakePath.from_draws` consumes: start delay, reach speed,

@@ -1,4 +1,4 @@
-"""The take-back's phase logic (issue 13), pure (numpy; no Drake).
+"""The take-back's phase logic, pure (numpy; no Drake).
 
 Phases (`Phase`):
   WAIT     before t0 (switch_time_s): u2 holds the arms, the decision to

@@ -279,15 +279,8 @@ class VirtualObject:
             _floats3(xe_world), _floats3(xe_dot), _floats3(xe_ddot),
             _rows(offsets), _rows(pads), _rows(pad_vels), active))
 
-    def coupling_sum(self, offsets, pads, pad_vels, active=None) -> np.ndarray:
-        """sum_i [A2R (xd_i^v - xd_i) + A1R (x_i^v - x_i)] (A's Hurwitz)."""
-        return np.array(self._coupling(
-            self.xl, self.vl, _rows(offsets), _rows(pads), _rows(pad_vels),
-            active))
-
     # The arithmetic of eqs. (14)-(15) on Python floats, component by
-    # component (a planner step is a few dozen operations on 3-vectors, for
-    # which numpy's per-call cost dominates); lists of 3 floats in and out.
+    # component; lists of 3 floats in and out.
     def _acceleration(self, xe, xd, xa, offsets, pads, pad_vels, active):
         ic, icd, icdd = self._ic, self._icd, self._icdd
         r = [xe[0] - ic[0], xe[1] - ic[1], xe[2] - ic[2]]

@@ -1,5 +1,5 @@
 """Scenario section `robot:`: the truth of the simulated arms, as against the
-controllers' model (issue 23).
+controllers' model.
 
 The controllers, observers and estimators use the nominal arm model
 (world.arm_model) and read only what a real robot gives them; this section
@@ -38,7 +38,7 @@ class VelocityEstimateConfig:
 @dataclass
 class RobotConfig:
     """The simulated arms' truth: link parameters, joint friction, encoders,
-    drives (issue 23).  All zero: the ideal robot."""
+    drives.  All zero: the ideal robot."""
     # Relative std of each link's mass (links 1-7 of both arms, drawn from the seed), in [0, 0.3].
     link_mass_error: float = spec(0.0, ge=0, le=0.3)
     # Std of each link's centre-of-mass offset per axis (drawn from the seed), metres (in [0, 0.05]).

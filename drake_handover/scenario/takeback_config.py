@@ -15,7 +15,7 @@ RELEASE_RULES = ("confidence", "timer", "raw_threshold")
 
 @dataclass
 class TakebackConfig:
-    """The take-back (issue 13)."""
+    """The take-back."""
     # The taking person starts reaching at this time, s (>= 0) ...
     reach_start_s: float = spec(1.5, ge=0)
     # ... plus a seeded U(0, this), s (>= 0).

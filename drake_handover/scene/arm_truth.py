@@ -1,4 +1,4 @@
-"""The simulated arms' truth against the controllers' model (issue 23): plain
+"""The simulated arms' truth against the controllers' model: plain
 functions behind chains/robot.py.
 
   perturbed_arm_urdf(text, rng, ...)  a URDF with each link's mass and

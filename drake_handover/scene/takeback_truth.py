@@ -1,4 +1,4 @@
-"""The take-back's ground truth (issue 13): the metrics' vocabulary on top
+"""The take-back's ground truth: the metrics' vocabulary on top
 of scene/truth.py, from the plant's contact results and logged states
 (never from the controllers' view).
 

@@ -1,4 +1,4 @@
-"""The take-back Monte Carlo (issue 13): N seeds of every release rule of
+"""The take-back Monte Carlo: N seeds of every release rule of
 takeback.montecarlo_release_rules (the confidence rule and the baselines),
 each a full take-back diagram (jobs/takeback.py); the seed varies the
 taking person's path (delay, speed, direction, hesitation) and the mocap.

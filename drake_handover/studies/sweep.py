@@ -1,4 +1,4 @@
-"""The fault sweep of the hand-over Monte Carlo (issue 10, item 6).
+"""The fault sweep of the hand-over Monte Carlo.
 
     drake-handover montecarlo SCENARIO --seeds N --sweep FILE [--resume]
 

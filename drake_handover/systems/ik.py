@@ -239,10 +239,6 @@ class CentralizedIk(LeafSystem):
 
     # -- helpers -------------------------------------------------------
     @property
-    def collision_checker(self):
-        return self._checker
-
-    @property
     def plant(self):
         return self._plant
 
@@ -266,7 +262,7 @@ class CentralizedIk(LeafSystem):
         np.multiply(v, tau, out=out)
         out += q
         if clip:
-            # (np.clip's per-call cost is several times the two ufuncs'.)
+            # clip(out, lo, hi) as two ufuncs.
             np.maximum(out, self._q_lo, out=out)
             np.minimum(out, self._q_hi, out=out)
         return out
@@ -345,7 +341,7 @@ class CentralizedIk(LeafSystem):
                               g * (a[2] * n0 - a[0] * n2),
                               g * (a[0] * n1 - a[1] * n0)])
             # Each clipped to its norm limit (the norm via the dot
-            # product: np.linalg.norm costs several times more).
+            # product).
             n_w, n_v = math.sqrt(float(w.dot(w))), math.sqrt(float(v.dot(v)))
             if not n_w <= P.max_angular_speed:
                 w = w * (P.max_angular_speed / n_w)
@@ -382,8 +378,7 @@ class CentralizedIk(LeafSystem):
         x = np.zeros(3 * self._n + 2)
         x[-2] = 1.0                   # at rest: inside the limits
         q = x[:self._n]
-        # clip(q, lo, hi) as two ufuncs (np.clip's per-call cost is several
-        # times theirs; this runs on every held tick).
+        # clip(q, lo, hi) as two ufuncs.
         np.maximum(self._state_in.Eval(context)[:self._n], self._q_lo, out=q)
         np.minimum(q, self._q_hi, out=q)
         x[-1] = context.get_time()

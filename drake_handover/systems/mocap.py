@@ -122,8 +122,7 @@ class Mocap(LeafSystem):
         # group itself, in C++ (`add_world` splits it with a C++
         # Demultiplexer: no Python call to read the mocap).
         self._out = self.DeclareDiscreteState(_SAMPLE + 1)
-        # Both groups as plain ints for the per-sample reads and writes
-        # (pybind takes an int a third faster than a DiscreteStateIndex).
+        # Both groups as plain ints for the per-sample reads and writes.
         self._buffer_i, self._out_i = int(self._buffer), int(self._out)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         # Offset 0, like the RandomSources, so that both fire at exactly the
@@ -155,10 +154,6 @@ class Mocap(LeafSystem):
         return self._latency_samples
 
     # ------------------------------------------------------------ sampling
-    def true_markers(self, X_WB) -> np.ndarray:
-        """The two markers' true positions (2, 3) for box pose X_WB."""
-        return X_WB.translation() + self._P_BM @ X_WB.rotation().matrix().T
-
     def _take_sample(self, context, previous: list) -> list:
         """One new sample; `previous` is the latest sample (held on a drop).
         Plain floats where numpy would only add calls; the products with

@@ -155,8 +155,7 @@ class Operator(LeafSystem):
         x0[_BELOW_SINCE] = -1.0
         self._x0 = x0
         self._state = self.DeclareDiscreteState(x0)
-        # The group as a plain int for the per-step reads (pybind takes an
-        # int a third faster than a DiscreteStateIndex).
+        # The group as a plain int for the per-step reads.
         self._state_i = int(self._state)
         # The released flag again, on its own: the `released` output is
         # this group, in C++ (written with the state vector's flag).

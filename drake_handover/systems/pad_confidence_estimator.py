@@ -120,8 +120,7 @@ def normal_gaps(pads, grabs, normals, pad_normals=None,
 def _gaps_scalar(pads, grabs, pad_normals, radius: float) -> list:
     """`normal_gaps(pads, grabs, face_normals(grabs, z), z, radius)` in
     plain Python floats (the estimator's per-sample path: the same
-    formulas, written out for 3-vectors, without numpy's per-call
-    overhead)."""
+    formulas, written out for 3-vectors)."""
     k = len(pads) // PAD_DIM
     normals = [pad_normals[3 * i:3 * i + 3] for i in range(k)]
     faces = list(normals)
@@ -216,8 +215,7 @@ class PadConfidenceEstimator(LeafSystem):
                    + [math.nan] * n)
         self._group = self.DeclareDiscreteState(np.array(sum(initial, [])))
         self._outputs = self.DeclareDiscreteState(np.array(outputs))
-        # Both groups as plain ints for the per-sample reads and writes
-        # (pybind takes an int a third faster than a DiscreteStateIndex).
+        # Both groups as plain ints for the per-sample reads and writes.
         self._group_i, self._outputs_i = int(self._group), int(self._outputs)
         # The bytes of the state the scratch windows last wrote (loaded
         # from the context otherwise: any other context or a state set).
@@ -338,7 +336,6 @@ class PadConfidenceEstimator(LeafSystem):
         flat.append(_max_or_nan(estimates))
         flat.append(_max_or_nan(measured))
         flat += mean
-        # (fromiter: a third of np.array's time on a list of floats.)
         return np.fromiter(flat, float, len(flat))
 
 

@@ -64,8 +64,7 @@ class PadHistory(LeafSystem):
         # The delayed value, computed by the update that moves the ring:
         # the output is this group itself, in C++ (no Python call to read).
         self._delayed = self.DeclareDiscreteState(size)
-        # Both groups as plain ints for the per-tick writes (pybind takes
-        # an int a third faster than a DiscreteStateIndex).
+        # Both groups as plain ints for the per-tick writes.
         self._history_i = int(self._history)
         self._delayed_i = int(self._delayed)
         self.DeclarePeriodicDiscreteUpdateEvent(period, offset, self._shift)

@@ -1,5 +1,5 @@
 """The robots' own end-effector (pad) positions, from forward kinematics on
-the joint encoders (issue 3, part 4): the paper's x_k of eq. (8) for the
+the joint encoders: the paper's x_k of eq. (8) for the
 dual-arm experiment is the stacked pad positions (d = 6).
 
 The encoders may be noisy: q~ = q + encoder_noise_std * w, w ~ N(0, I) from

@@ -172,8 +172,7 @@ _NO_LOAD = np.full(12, np.nan)
 
 
 def _finite(a: np.ndarray) -> bool:
-    """All entries finite (a NaN or inf makes the sum non-finite; a plain
-    float check, cheaper than np.isfinite(a).all())."""
+    """All entries finite (a NaN or inf makes the sum non-finite)."""
     return math.isfinite(float(a.sum()))
 
 #: The places in the `qp_status` state and output: the last solve ok

@@ -1,4 +1,4 @@
-"""`ReleaseController`: the robots let go of the box and open (issue 13).
+"""`ReleaseController`: the robots let go of the box and open.
 
 The opening law u_o is a Cartesian impedance of each pad toward its pose
 latched at the release, moved `opening[0]` out along the pad's own normal

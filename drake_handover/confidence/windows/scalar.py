@@ -20,9 +20,8 @@ class ScalarWindow:
     """One window (the scalar path), in plain Python floats.
 
     The same semantics as `WindowBank(params, n=1)` and the same flat state
-    layout (`get_state` / `set_state` are interchangeable), at a fraction of
-    numpy's per-call overhead: this is what the Drake `ConfidenceEstimator`
-    runs at every sensor sample.  The ring (`buf`, T_k * d) and the gate's
+    layout (`get_state` / `set_state` are interchangeable), in plain floats:
+    what the Drake `ConfidenceEstimator` runs at every sensor sample.  The ring (`buf`, T_k * d) and the gate's
     streak are flat lists in that layout (row k of the ring is
     buf[k d:(k + 1) d]), so that `state_list` is a concatenation.
     """
@@ -76,7 +75,6 @@ class ScalarWindow:
     def get_state(self) -> np.ndarray:
         """The flat state, in `WindowBank`'s layout."""
         flat = self.state_list()
-        # (fromiter: a third of np.array's time on a list of floats.)
         return np.fromiter(flat, float, len(flat))
 
     def set_state(self, v) -> None:
