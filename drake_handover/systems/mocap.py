@@ -34,11 +34,16 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from pydrake.systems.primitives import RandomSource
 
 from drake_handover.control.free_body import rotation_of_quaternion
+from drake_handover.control.packing import packed_slices
 from drake_handover.control.rotation import exp_rotation
 from drake_handover.scenario import MocapConfig
 
-# One sample: grab points (6), markers (6), valid flags (2).
-_GRAB, _MARKERS, _VALID, _SAMPLE = 0, 6, 12, 14
+# One sample: grab points (6), markers (6), valid flags (2); the first
+# place of each (the ring of samples is read on plain lists).
+_SAMPLE_FIELDS, _SAMPLE = packed_slices(
+    (("grab_points", 6), ("markers", 6), ("valid", 2)))
+_GRAB, _MARKERS, _VALID = (_SAMPLE_FIELDS[name].start
+                           for name in ("grab_points", "markers", "valid"))
 # Gaussian draws per sample: marker noise (2 x 3), outlier directions
 # (2 x 3), orientation noise (3).
 NUM_GAUSSIAN = 15
@@ -117,8 +122,7 @@ class Mocap(LeafSystem):
         # group itself, in C++ (`add_world` splits it with a C++
         # Demultiplexer: no Python call to read the mocap).
         self._out = self.DeclareDiscreteState(_SAMPLE + 1)
-        # Both groups as plain ints for the per-sample reads and writes
-        # (pybind takes an int a third faster than a DiscreteStateIndex).
+        # Both groups as plain ints for the per-sample reads and writes.
         self._buffer_i, self._out_i = int(self._buffer), int(self._out)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         # Offset 0, like the RandomSources, so that both fire at exactly the
@@ -150,10 +154,6 @@ class Mocap(LeafSystem):
         return self._latency_samples
 
     # ------------------------------------------------------------ sampling
-    def true_markers(self, X_WB) -> np.ndarray:
-        """The two markers' true positions (2, 3) for box pose X_WB."""
-        return X_WB.translation() + self._P_BM @ X_WB.rotation().matrix().T
-
     def _take_sample(self, context, previous: list) -> list:
         """One new sample; `previous` is the latest sample (held on a drop).
         Plain floats where numpy would only add calls; the products with
