@@ -14,7 +14,7 @@ plant:
 world:
   box_size: [0.3, 0.4, 0.3]
   box_mass: 1.5
-  box_xyz: [0.6, 0.0, 0.7]
+  box_xyz: [0.7, 0.0, 0.7]
   pad_friction: 1.0
   box_friction: 1.0
   pad_hydroelastic_modulus: 2.0e+6
