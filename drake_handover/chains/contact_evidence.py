@@ -1,4 +1,4 @@
-"""The arms' own contact evidence beside the mocap's (issue 24):
+"""The arms' own contact evidence beside the mocap's:
 
     ev = add_contact_evidence(builder, world, scenario, rule, switching,
                               free, contact)

@@ -50,7 +50,7 @@ from drake_handover.systems.person_hands import add_person_hands
 
 @dataclass
 class World:
-    """What `build_world` added, for controllers and diagrams to wire.
+    """What `add_world` added, for controllers and diagrams to wire.
 
     Ports are those of systems inside the builder (not exported): connect
     them with `builder.Connect(...)`, or `builder.ExportOutput(...)`."""
@@ -237,7 +237,7 @@ def add_world(builder: DiagramBuilder, scenario: Scenario, meshcat=None,
                          world.operator.GetOutputPort("hand_position"),
                          released=world.operator.GetOutputPort("released"))
     if pushes:
-        # The bumps on the arms (issue 24), merged with the person's force;
+        # The bumps on the arms, merged with the person's force;
         # when the caller adds its own person (add_operator False) it
         # merges `arm_push_force` itself.
         pusher = add_arm_pushes(
@@ -272,10 +272,6 @@ def add_world(builder: DiagramBuilder, scenario: Scenario, meshcat=None,
         add_visualization(builder, world, meshcat, scenario)
     return world
 
-
-
-#: The name the jobs and tests have always used.
-build_world = add_world
 
 # ---------------------------------------------------------------------------
 # Meshcat.

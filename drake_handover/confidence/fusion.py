@@ -1,4 +1,4 @@
-"""Two senses, one confidence (issue 24): the pads' contact evidence from
+"""Two senses, one confidence: the pads' contact evidence from
 the arms' own momentum observer, fused with the mocap window's P of
 eq. (8).  Numerics only; the systems are systems/contact_observer.py (the
 observer and the pads' normal forces) and systems/fused_confidence.py
@@ -72,6 +72,10 @@ import math
 
 import numpy as np
 
+#: What the hand-over's confidence rule decides on (`rule.evidence`): the
+#: mocap window alone, fused with the arms' observer, or the observer alone
+#: (two levels, or a CUSUM).  The registry of the choice.
+EVIDENCE = ("mocap", "fused", "observer_hysteresis", "observer_cusum")
 #: logit of a probability, clipped where P is 0 or 1 (float64 ends).
 LOGIT_CAP = 700.0
 

@@ -1,4 +1,4 @@
-"""`ArmPushes`: the person bumping the arms (`world.arm_pushes`, issue 24).
+"""`ArmPushes`: the person bumping the arms (`world.arm_pushes`).
 
 Each entry is a constant force `force` (N, world frame) on one arm's link
 `link` (iiwa_link_1 .. iiwa_link_7), applied at that link's origin, over

@@ -1,5 +1,5 @@
 """`ContactObserver`: each pad's normal force from the arms' own
-proprioception, in free space and in contact (issue 24).
+proprioception, in free space and in contact.
 
 Every `period` (4 ms by default), on the arms' own model (an ArmModel,
 never the simulated plant; the contact chain's is shared, so that on the

@@ -1,6 +1,6 @@
 """`FusedConfidence`: the value the confidence selector decides on, from
 the mocap window's per-pad P_i and the arms' per-pad normal forces
-(issue 24; the rules are confidence/fusion.py's).
+(the rules are confidence/fusion.py's).
 
 `method` (rule.evidence):
   fused                P_i = expit(clip(logit P_i) + log LR_f(f_n,i)),
@@ -42,7 +42,8 @@ from pydrake.systems.framework import LeafSystem
 from drake_handover.confidence import fusion
 from drake_handover.planning.phases import Phase
 
-METHODS = ("fused", "observer_hysteresis", "observer_cusum")
+#: The rules this block runs: every `fusion.EVIDENCE` but the mocap alone.
+METHODS = fusion.EVIDENCE[1:]
 
 
 @dataclass(frozen=True)

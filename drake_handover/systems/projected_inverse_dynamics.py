@@ -1,6 +1,6 @@
 """The contact-phase controller u1: projected inverse dynamics, eqs. (19)-(27).
 
-A thin LeafSystem over `drake_handover.control.grasp`.  Each control period (1 kHz)
+A thin LeafSystem over `drake_handover.control.contact_law`.  Each control period (1 kHz)
 it evaluates, on its OWN model of the two arms (an ArmModel on the
 arms-only plant, never the simulated plant's; `arm_model` shares it, e.g.
 with the PadWrenchObserver, so the terms are computed once per state), the
@@ -8,7 +8,7 @@ per-step law fused in `contact_law.contact_law`:
   * M(q), H(q, qd) = C(q, qd) qd - tau_g(q), the pads' Jacobians J_1, J_2
     and bias accelerations Jdot qd (pad_contact frames, world);
   * G, J_c (24), P (19)-(20), M_c (22) with the box as the arms' known
-    load (augmented M and H: its mass, inertia and weight, see grasp.py);
+    load (augmented M and H: its mass, inertia and weight, see contact_law.py);
   * u1u, the object Cartesian impedance of eq. (26) toward the desired
     object trajectory, plus a null-space torque (added): the bias H_aug
     that h_c leaves out of the self-motion space, and a posture spring and
@@ -89,14 +89,14 @@ Ports
                                  saturated steps so far, active (0/1)]
     object_pose_error       (6)  [rotation vector; position] x - x_d
   discrete state (one group each): actuation (14), predicted_wrenches (12),
-    qp_status (4, a namedview QpStatus), object_pose_error (6); and the
+    qp_status (4, its places QP_STATUS), object_pose_error (6); and the
     memory, one group read and written once per tick: latched at
     activation R_LO, R_RO (9 each, row-major, pad -> object), q_ref (14);
     last_u1c (14, the last feasible QP torque, `last_u1c()`),
     last_qp_time (1, s); with load_limits load_filter (12, F_f of
     grip_load eq. (1)), load_envelope (12, d_hat of its eq. (4))
 
-Layer: systems.  Imports numerics (grasp.py, contact_law.py, grasp_qp.py,
+Layer: systems.  Imports numerics (contact_law.py, grasp_qp.py,
 grip_load.py, packing.py, rotation.py), arm_model.py (its M, H, J, poses)
 and pydrake only.
 """
@@ -109,58 +109,57 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pydrake.common.containers import namedview
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import LeafSystem
 
 from drake_handover.control.rotation import exp_rotation, rotation_log_floats
-from drake_handover.control import grasp
 from drake_handover.control import grasp_qp
 from drake_handover.control import grip_load
-from drake_handover.control.contact_law import contact_law
-from drake_handover.control.packing import packed_slices
+from drake_handover.control.contact_law import (GRAVITY, box_inertia,
+                                                contact_law, split_torque)
+from drake_handover.control.packing import packed_indices, packed_slices
 from drake_handover.systems.impedance import plant_effort_limits
 from drake_handover.systems.arm_model import ArmModel
 
 
 @dataclass
 class ControllerParams:
-    """The numbers of the contact controller (from GraspConfig + world)."""
-    # Object mass the controller assumes, kg.
+    """The numbers of the contact controller, made by `controller_params`
+    from the scenario's grasp and world sections (each field named as a
+    GraspConfig field is that field; see it for the meaning and unit)."""
+    # Object mass the controller assumes, kg (`assumed_object_mass`).
     object_mass: float
     # Object rotational inertia about its centre (3 x 3, object axes).
     object_inertia: np.ndarray
     # One grasp_qp.PadLimits per pad (left, right).
     pad_limits: list
-    # "socp" (Clarabel) or "pyramid" (OSQP).
-    cone: str = "socp"
+    # grasp.cone: "socp" (Clarabel) or "pyramid" (OSQP).
+    cone: str
     # Object impedance K_d of eq. (26): [rotation (N m/rad) x3, position (N/m) x3].
-    stiffness: np.ndarray = field(
-        default_factory=lambda: np.array([40.0] * 3 + [1500.0] * 3))
+    stiffness: np.ndarray
     # Object impedance D_d of eq. (26): [N m s/rad x3, N s/m x3].
-    damping: np.ndarray = field(
-        default_factory=lambda: np.array([2.0] * 3 + [150.0] * 3))
+    damping: np.ndarray
     # Null-space posture stiffness (N m/rad) and damping (N m s/rad) (added).
-    null_stiffness: float = 5.0
-    null_damping: float = 3.0
+    null_stiffness: float
+    null_damping: float
     # Damping of the pads' relative motion (added): N s/m, N m s/rad.
-    internal_translational_damping: float = 400.0
-    internal_rotational_damping: float = 0.5
+    internal_translational_damping: float
+    internal_rotational_damping: float
     # Weight of the added pad-moment cost in the QP (0: the paper's cost).
-    moment_weight: float = 0.0
+    moment_weight: float
+    # Period of the QP of eq. (27), s (>= period; u1c held in between).
+    qp_period_s: float
+    # Grip-load coupling (grip_load.py): the observer bandwidth K of its
+    # eq. (1), 1/s, and the ramp-down time of its eq. (4), s.
+    load_observer_gain: float
+    load_ramp_down_s: float
     # Controller period, s.
     period: float = 0.001
-    # Period of the QP of eq. (27), s (>= period; u1c held in between).
-    qp_period: float = 0.001
     # Activation time, s.
     start_time: float = 0.0
-    # Grip-load coupling (grip_load.py): the load case's PadLimits per pad
-    # (None: no coupling), the observer bandwidth K of its eq. (1), 1/s,
-    # and the ramp-down time of its eq. (4), s.
+    # The load case's PadLimits per pad (None: no grip-load coupling).
     load_limits: list | None = None
-    load_observer_gain: float = 100.0
-    load_ramp_down_s: float = 0.5
     # The squeeze for an unknown friction (None: off): every pad's f_min is
     # at least m g / (2 friction_floor), m the object mass in use (the
     # measured one with mass_input), capped at floor_cap x f_max; N/N.
@@ -173,12 +172,13 @@ _NO_LOAD = np.full(12, np.nan)
 
 
 def _finite(a: np.ndarray) -> bool:
-    """All entries finite (a NaN or inf makes the sum non-finite; a plain
-    float check, cheaper than np.isfinite(a).all())."""
+    """All entries finite (a NaN or inf makes the sum non-finite)."""
     return math.isfinite(float(a.sum()))
 
-QpStatus = namedview("QpStatus",
-                     ["ok", "failures", "saturated_steps", "active"])
+#: The places in the `qp_status` state and output: the last solve ok
+#: (0/1), the failures so far, the steps saturated so far, active (0/1).
+QP_STATUS, QP_STATUS_SIZE = packed_indices(
+    ("ok", "failures", "saturated_steps", "active"))
 
 
 class ProjectedInverseDynamics(LeafSystem):
@@ -240,11 +240,11 @@ class ProjectedInverseDynamics(LeafSystem):
         self._armed_values = (None if armed_values is None else
                               tuple(float(a) for a in np.ravel(armed_values)))
         # Solve the QP when at least this long (s) after the last solve.
-        self._qp_due = max(params.qp_period, params.period) - 1e-9
+        self._qp_due = max(params.qp_period_s, params.period) - 1e-9
         # Discrete state groups.
         self._tau_state = self.DeclareDiscreteState(n)
         self._wrench_state = self.DeclareDiscreteState(12)
-        self._status_state = self.DeclareDiscreteState(4)
+        self._status_state = self.DeclareDiscreteState(QP_STATUS_SIZE)
         self._error_state = self.DeclareDiscreteState(6)
         # The controller's memory, one group (read and written once per
         # tick): latched at activation R_LO, R_RO, q_ref; the last QP's u1c
@@ -344,7 +344,7 @@ class ProjectedInverseDynamics(LeafSystem):
         if solve_qp:
             if p.friction_floor is not None:
                 self._qp.set_min_normal_force(
-                    min(-mass * grasp.GRAVITY[2] / (2.0 * p.friction_floor),
+                    min(-mass * GRAVITY[2] / (2.0 * p.friction_floor),
                         p.floor_cap * p.pad_limits[0].f_max))
             sol = self._qp.solve(law.P, model, R_WC, law.basis,
                                  load_offset=None if load is None else d_hat)
@@ -359,7 +359,7 @@ class ProjectedInverseDynamics(LeafSystem):
                 F_f, F_pred, p.load_observer_gain, p.period)
         # The damping of the pads' relative motion (law.tau_damp), added
         # after the QP.
-        tau = grasp.split_torque(law.P, law.u1u, sol.u1c) + law.tau_damp
+        tau = split_torque(law.P, law.u1u, sol.u1c) + law.tau_damp
         return tau, sol, x_err
 
     # -- events -----------------------------------------------------------
@@ -384,7 +384,7 @@ class ProjectedInverseDynamics(LeafSystem):
         if armed or float(self._mode_in.Eval(context)[0]) > 0.5:
             return False
         return not context.get_discrete_state(
-            self._status_state).GetAtIndex(3) > 0.5
+            self._status_state).GetAtIndex(QP_STATUS["active"]) > 0.5
 
     def _update(self, context, discrete_state) -> None:
         if self._idle(context):
@@ -405,7 +405,9 @@ class ProjectedInverseDynamics(LeafSystem):
         # as views (compute and the QP copy what they keep).
         state = context.get_discrete_state
         status = state(self._status_state).get_value().tolist()
-        ok, failures, saturated, was_active = status
+        ok, failures, saturated, was_active = (
+            status[QP_STATUS["ok"]], status[QP_STATUS["failures"]],
+            status[QP_STATUS["saturated_steps"]], status[QP_STATUS["active"]])
         # The memory group, as a view (compute and the QP copy what they
         # keep).
         mem = state(self._memory_state).get_value()
@@ -451,7 +453,11 @@ class ProjectedInverseDynamics(LeafSystem):
             failures = float(qp.failures)
             if (clipped != u).any():                  # |u| > limits
                 saturated += 1.0
-        new_status = [ok, failures, saturated, 1.0 if active else 0.0]
+        new_status = [0.0] * QP_STATUS_SIZE
+        new_status[QP_STATUS["ok"]] = ok
+        new_status[QP_STATUS["failures"]] = failures
+        new_status[QP_STATUS["saturated_steps"]] = saturated
+        new_status[QP_STATUS["active"]] = 1.0 if active else 0.0
         if new_status != status:                      # mostly unchanged
             discrete_state.set_value(self._status_state, new_status)
         discrete_state.set_value(self._tau_state, clipped)
@@ -469,14 +475,32 @@ class ProjectedInverseDynamics(LeafSystem):
             self._mem["last_u1c"]].copy()
 
 
+def contact_friction(grasp_config, world_config) -> float:
+    """The pad-box friction coefficient the controllers assume:
+    grasp.friction, else Drake's combination 2ab/(a+b) of
+    world.pad_friction and world.box_friction."""
+    if grasp_config.friction is not None:
+        return grasp_config.friction
+    a, b = world_config.pad_friction, world_config.box_friction
+    return 2 * a * b / (a + b)
+
+
+def assumed_object_mass(grasp_config, world_config) -> float:
+    """The box mass the controllers assume, kg: grasp.object_mass, else
+    world.box_mass (the true one)."""
+    return (world_config.box_mass if grasp_config.object_mass is None
+            else grasp_config.object_mass)
+
+
 def controller_params(grasp_config, world_config, period: float = 0.001,
                       start_time: float = 0.0) -> ControllerParams:
-    """ControllerParams from the scenario's `grasp` and `world` sections."""
+    """ControllerParams from the scenario's `grasp` and `world` sections:
+    every field named as one of GraspConfig's is that field; the mass
+    (`assumed_object_mass`), the box's inertia, the pads' limits (the
+    friction of `contact_friction` times grasp.friction_margin), the
+    impedance's K_d and D_d and the friction floor are derived here."""
     g = grasp_config
-    mu = g.friction
-    if mu is None:
-        a, b = world_config.pad_friction, world_config.box_friction
-        mu = 2 * a * b / (a + b)          # Drake's combination rule
+    mu = contact_friction(g, world_config)
     lim = grasp_qp.PadLimits(mu=g.friction_margin * mu,
                           gamma=g.torsion_coefficient,
                           dx=g.cop_limits[0], dy=g.cop_limits[1],
@@ -489,23 +513,19 @@ def controller_params(grasp_config, world_config, period: float = 0.001,
     load = (None if not g.grip_load_coupling else
             [dataclasses.replace(lim, mu=g.load_friction_margin * mu,
                                  gamma=gamma_load)] * 2)
-    mass = (world_config.box_mass if g.object_mass is None
-            else g.object_mass)
-    return ControllerParams(
+    mass = assumed_object_mass(g, world_config)
+    given = dict(
         object_mass=mass,
-        object_inertia=grasp.box_inertia(mass, world_config.box_size),
-        pad_limits=[lim, lim], cone=g.cone,
+        object_inertia=box_inertia(mass, world_config.box_size),
+        pad_limits=[lim, lim],
         stiffness=np.array([g.rotational_stiffness] * 3
                            + [g.translational_stiffness] * 3),
         damping=np.array([g.rotational_damping] * 3
                          + [g.translational_damping] * 3),
-        null_stiffness=g.null_stiffness, null_damping=g.null_damping,
-        moment_weight=g.moment_weight,
-        internal_translational_damping=g.internal_translational_damping,
-        internal_rotational_damping=g.internal_rotational_damping,
-        period=period, qp_period=g.qp_period_s,
-        start_time=start_time, load_limits=load,
-        load_observer_gain=g.load_observer_gain,
-        load_ramp_down_s=g.load_ramp_down_s,
+        period=period, start_time=start_time, load_limits=load,
         friction_floor=(None if g.friction_floor is None
                         else g.friction_margin * g.friction_floor))
+    named = {f.name: getattr(g, f.name)
+             for f in dataclasses.fields(ControllerParams)
+             if f.name not in given and hasattr(g, f.name)}
+    return ControllerParams(**given, **named)
