@@ -11,6 +11,12 @@ def test_the_earliest_failure_explains_the_run():
     r = failure_reason(RunFacts(switched=False, out_of_reach=True,
                                 person_released=False, dropped=True))
     assert "out of reach" in r
+    # A person who lets go before any switch explains the box's fall and
+    # where it ends (out of reach, on the floor).
+    r = failure_reason(RunFacts(switched=False, out_of_reach=True,
+                                person_release_time_s=1.976, dropped=True))
+    assert r == ("never switched: the person let go at 1.98 s, before the "
+                 "arms held the box")
     r = failure_reason(RunFacts(switched=False, close_started=False,
                                 closest_gap_m=0.031))
     assert "never closed" in r and "31 mm" in r

@@ -102,6 +102,7 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
         hand_contacts=hands["hand_contacts"],
         hand_contact_time_s=hands["hand_contact_time_s"],
         person_released=t_release is not None,
+        person_release_time_s=t_release,
         measured_load_n=(G * float(data["carried_load"][0, -1])
                          if "carried_load" in data else None),
         weight_n=G * sc.world.box_mass,

@@ -4,8 +4,9 @@
 along the hand-over's order of events (the earliest failure explains the
 rest: a box never reached is also never placed):
 
-  1. never switched: the box stopped out of reach / the pads never closed
-     onto it / the confidence stayed below delta_p;
+  1. never switched: the person let go first (the box fell) / the box
+     stopped out of reach / the pads never closed onto it / the
+     confidence stayed below delta_p;
   2. the robot touched the person's hand;
   3. the person never let go;
   4. dropped (with the time);
@@ -40,6 +41,8 @@ class RunFacts:
     hand_contacts: int = 0
     hand_contact_time_s: Optional[float] = None
     person_released: bool = True
+    # When the person let go (None: never).
+    person_release_time_s: Optional[float] = None
     # The load the arms measured when the person should have let go, N,
     # and the share of the weight the person's release needs, N.
     measured_load_n: Optional[float] = None
@@ -54,6 +57,10 @@ class RunFacts:
 def failure_reason(f: RunFacts) -> Optional[str]:
     """None for a success; else why the run failed (module doc)."""
     if not f.switched:
+        if f.person_release_time_s is not None:
+            return (f"never switched: the person let go at "
+                    f"{f.person_release_time_s:.2f} s, before the arms held "
+                    "the box")
         if f.out_of_reach:
             return ("never switched: the box stopped out of reach of both "
                     "arms (they waited at their start posture)")
