@@ -32,12 +32,12 @@ from drake_handover.scenario.fields import Check, check_tree, spec
 from drake_handover.scenario.robot_config import (  # noqa: F401
     FrictionCompensationConfig, RobotConfig, VelocityEstimateConfig)
 from drake_handover.scenario.sensing_config import (  # noqa: F401
-    SELECTOR_RULES, ConfidenceConfig, Example1dCase,
+    EVIDENCE_KINDS, SELECTOR_RULES, ConfidenceConfig, Example1dCase,
     Example1dConfig, MocapConfig, RuleConfig)
 from drake_handover.scenario.takeback_config import TakebackConfig  # noqa: F401
 from drake_handover.scenario.world_config import (  # noqa: F401
     READY_POSTURE, READY_POSTURE_LEFT, READY_POSTURE_RIGHT, ArmMount,
-    OperatorConfig, PushConfig, WorldConfig)
+    ArmPushConfig, OperatorConfig, PushConfig, WorldConfig)
 
 SCENARIO_KINDS = ("paper_1d", "world", "reach", "hold", "handover",
                   "takeback")
