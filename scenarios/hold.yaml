@@ -1,68 +1,98 @@
-# The contact phase (issue 5): the two arms hold the box with projected
+# The contact phase: the two arms hold the box with projected
 # inverse dynamics (eqs. 19-27), the person lets go, a 20 N push, then the
 # arms carry the box over the place target and lower it onto the table.
 #   drake-handover run scenarios/hold.yaml            # headless
 #   drake-handover run scenarios/hold.yaml --meshcat  # live, real time
 #   drake-handover run scenarios/hold.yaml --html results/hold.html
+# The job this scenario runs: paper_1d, world, reach, hold, handover or takeback.
 kind: hold
+# The seed of every random draw (>= 0).
 seed: 0
-# t0 = 0.3 s switch, ~0.4 s later the person lets go, push at release + 2 s,
-# hold until 11 s (>= 10 s of holding), carry 3 s, lower 2 s, settle 1 s.
+# The simulated time limit, s.
 duration_s: 17.0
+# The MultibodyPlant: SAP at 1 ms by default (time_step >= 0).
 plant:
+  # The plant's discrete time step, s (0: continuous).
   time_step: 0.001
+  # Drake's discrete contact solver: sap, tamsi, similar or lagged.
   discrete_contact_approximation: sap
+  # Drake's contact model: point, hydroelastic or hydroelastic_with_fallback.
   contact_model: hydroelastic_with_fallback
+# The physical scene.
 world:
+  # Box size [x, y, z] in metres (each in (0, 1]).
   box_size: [0.3, 0.4, 0.3]
+  # Box mass in kg (> 0; at most 28: what the two arms can carry).
   box_mass: 1.5
-  # The box starts between the pads, held by the person.
+  # Initial box position [x, y, z] in metres.
   box_xyz: [0.6, 0.0, 0.7]
+  # The pads' Coulomb friction (> 0). Drake combines two surfaces' mu as 2ab/(a+b): pad on box is 1.0 with the defaults.
   pad_friction: 1.0
+  # The box's Coulomb friction (> 0).
   box_friction: 1.0
+  # The pads' hydroelastic modulus, Pa (> 0): compliant-hydroelastic pads.
   pad_hydroelastic_modulus: 2.0e+6
+  # The box's hydroelastic modulus, Pa (> 0): a compliant-hydroelastic box.
   box_hydroelastic_modulus: 1.0e+7
-  # Rigid pads against the compliant box: a rigid-compliant contact
-  # surface instead of two compliant volumes intersected each step (issue
-  # 11: the step in contact -23 % instructions; hold.yaml keeps its
-  # fidelity).
+  # The pads' hydroelastic model: compliant (pad_hydroelastic_modulus; pad and box meet as two compliant volumes) or rigid (the box's compliance alone; the plant's step in contact takes about 23 % fewer instructions).
   pad_hydroelastic: rigid
+  # Hunt-Crossley dissipation of the pads and the box, s/m (>= 0).
   hunt_crossley_dissipation: 10.0
+  # Place target [x, y] in metres, world frame; must lie on the table top (checked when the world is built; the default table spans x in [0.35, 0.95], y in [-0.5, 0.5]).
   place_target_xy: [0.68, 0.0]
+# The virtual-object planner.
 planner:
-  # Each pad starts this far outside its grab face.
+  # Standoff of each pad from its face before contact, metres (>= 0).
   standoff: 0.005
+# The simulated person.
 operator:
+  # Whether the person carries the box at all.
   enabled: true
+  # Sway amplitude A per axis, metres (>= 0): offset A (sin(2 pi f t + phi) - sin phi), at most 2A.
   sway_amplitude: 0.002
+  # Yaw sway amplitude of the hand, degrees (>= 0).
   sway_yaw_deg: 0.2
+  # Pushes on the box after the hand-over (empty: none; at most 100).
   pushes:
+  # Start, seconds after the person lets go (>= 0).
   - time_s: 2.0
+    # Force [x, y, z] in newtons, world frame, applied at the box's centre of mass.
     force: [-20.0, 0.0, 0.0]
+    # Duration of the (constant) push, seconds (> 0).
     duration_s: 0.3
+# The contact-phase controller.
 grasp:
+  # Minimum normal force per pad in the QP of eq. (27), newtons (>= 0).
   min_normal_force: 2.0
+  # Maximum normal force per pad (do not crush the box), newtons (> min_normal_force).
   max_normal_force: 150.0
+  # Safety factor on mu used by the QP, in (0, 1]: the QP holds the box with margin * mu (1 puts the predicted wrench on the cone's surface). The margin also covers unmodelled loads (a push): SAP's regularised friction creeps when the shear nears the cone (0.4 let a 20 N push creep 6 mm; 0.3 keeps it under 3 mm).
   friction_margin: 0.3
+  # Torsional coefficient gamma of eq. (27), metres (>= 0): |m_z| <= gamma f_z.
   torsion_coefficient: 0.01
+  # Centre-of-pressure limits [dx, dy] of eq. (27), metres (each in [0, 0.05]: at most the pad's half-size): |m_y| <= dx f_z, |m_x| <= dy f_z.
   cop_limits: [0.02, 0.02]
+  # Friction cone of the QP: socp (exact cone, Clarabel) or pyramid (8 facets, OSQP).
   cone: socp
-  # The QP of eq. (27) every 5 ms, the law (25) every 1 ms (u1c held in
-  # between): slip and the predicted squeeze as with a 1 ms QP (issue 11).
+  # Period of the QP of eq. (27), seconds (> 0): between solves the last u1c is held and projected by each step's (I - P) of eq. (25); the law runs every 1 ms.
   qp_period_s: 0.005
-  # Grip-load coupling (drake_handover/control/grip_load.py): the momentum
-  # observer's pad wrenches (encoders and commanded torque, no force
-  # sensor) minus the model's make a second load case of the QP, held at
-  # load_friction_margin, so the squeeze follows a push and ramps down over
-  # load_ramp_down_s after it.  Without it a 50 N push tilts the pads on
-  # the faces and moves the box 3-4 cm in the grip (drops it).
+  # Grip-load coupling (grip_load.py, added): the momentum observer's pad wrenches make a second load case of the QP of eq. (27), so the squeeze follows a push.
   grip_load_coupling: true
+  # Bandwidth K of that momentum observer (support.py eq. (1)), 1/s (in (0, 1000): K times the 1 ms period below 1). 100 lags a step push ~10 ms; 300 made the hold job's squeeze collapse and drop the box.
   load_observer_gain: 100.0
+  # Safety factor on mu in the load case, in (0, 1]: the observed load is known, so it needs less margin than friction_margin's cover for unmodelled loads.
   load_friction_margin: 0.6
+  # Ramp-down time of the load case after the load goes away (grip_load eq. (4)), s (> 0).
   load_ramp_down_s: 0.5
+# The hold job's timeline (kind: hold).
 hold:
+  # t0: the switch to the contact controller is forced at this time, s (>= 0).
   switch_time_s: 0.3
+  # When the arms start carrying the box to the place target, s (> switch_time_s + lift_delay_s + lift_duration_s).
   carry_start_s: 11.0
+  # Duration of the carry to above the target (at the hold height), s (> 0).
   carry_duration_s: 3.0
+  # Duration of the lowering onto the table, s (> 0).
   lower_duration_s: 2.0
+  # The lowering aims this far below the box's resting height, m (in [0, 0.05]): a light press.
   place_press_m: 0.003

@@ -1,111 +1,173 @@
 # The paper's 1-D example (eqs. 10-11, Fig. 2) and its Monte Carlo.
 #   drake-handover run scenarios/paper_1d.yaml --out results/paper_1d
 #   drake-handover montecarlo scenarios/paper_1d.yaml --seeds 1000 --out results/mc1d
+# The job this scenario runs: paper_1d, world, reach, hold, handover or takeback.
 kind: paper_1d
+# The seed of every random draw (>= 0).
 seed: 0
-# t_f of Fig. 2.
+# The simulated time limit, s.
 duration_s: 3.0
+# The confidence estimator's window, delta and noise model.
 confidence:
-  # T_k
+  # T_k: the number of valid samples in the window (>= 2; at most 10000).
   window: 30
-  # delta of eqs. (2) and (8), metres.
+  # delta: the contact distance threshold of eqs. (2) and (8), in metres (> 0).
   delta: 0.02
-  # sigma~ derived from the sensors: sqrt(2) * 0.007.
+  # sigma~ per axis of the relative vector (>= 0); None derives it from the sensors' noise, sqrt(sigma_system^2 + sigma_agent^2).
   noise_std: null
+  # Estimate sigma~ from the window's sample covariance instead (needs window > d, and noise_std: null).
   estimate_noise: false
+  # Outlier gate k: reject a sample farther than k*sigma~ from the window median (>= 0; 0 disables).
   outlier_gate: 0.0
-# The rule `run` uses when a case does not name one (Fig. 2 cases do).
+# The switching rule used by `run`.
 rule:
+  # A short name for tables and plots.
   name: posterior_hysteresis
+  # confidence (eq. 9), threshold (eq. 2), debounce, or moving_average.
   selector: confidence
+  # For selector=confidence: paper_normal, paper_chi, posterior or trend.
   model: posterior
+  # delta_p: enter contact when P > entry_threshold; in (0, 1).
   entry_threshold: 0.99
+  # delta_p_exit: leave contact when P <= exit_threshold; in [0, entry_threshold]. Equal to entry_threshold is the paper's rule exactly.
   exit_threshold: 0.5
+# The 1-D example (kind: paper_1d).
 example_1d:
+  # x(0) of eq. (10), in [-10, 10].
   x0: 0.1
+  # x^e(0) of eq. (11), in [-10, 10].
   xe0: 0.0
+  # Agent velocity of eq. (11), x^e' (per second), in [-10, 10].
   agent_velocity: 0.1
+  # Sensor sampling period in seconds, in (0, 1].
   sample_period_s: 0.001
+  # Measurement noise std on x and x^e, for Monte Carlo and the default case (>= 0).
   noise_std: 0.007
+  # The rules the cases may name (Monte Carlo uses montecarlo_rules); unique names, at most 64.
   rules:
-    # Eq. (2): contact iff the latest measured distance <= delta.
+    # A short name for tables and plots.
     - name: threshold
+      # confidence (eq. 9), threshold (eq. 2), debounce, or moving_average.
       selector: threshold
-    # Eq. (9), corrected per NOTES.md: enter at P > 0.99, leave at P <= 0.5.
+    # A short name for tables and plots.
     - name: posterior_hysteresis
+      # confidence (eq. 9), threshold (eq. 2), debounce, or moving_average.
       selector: confidence
+      # For selector=confidence: paper_normal, paper_chi, posterior or trend.
       model: posterior
+      # delta_p: enter contact when P > entry_threshold; in (0, 1).
       entry_threshold: 0.99
+      # delta_p_exit: leave contact when P <= exit_threshold; in [0, entry_threshold]. Equal to entry_threshold is the paper's rule exactly.
       exit_threshold: 0.5
+  # The cases `run` simulates (Fig. 2 has four); empty: one case with the scenario's `rule` at noise_std. Unique names, at most 64.
   cases:
     - {name: noiseless_eq2, rule: threshold, noise_std: 0.0}
     - {name: noiseless_eq9, rule: posterior_hysteresis, noise_std: 0.0}
     - {name: noisy_eq2, rule: threshold, noise_std: 0.007}
     - {name: noisy_eq9, rule: posterior_hysteresis, noise_std: 0.007}
-# The rules `montecarlo` compares (noise: example_1d.noise_std).
+# The rules compared by `montecarlo` (empty: just `rule`); unique names, at most 64.
 montecarlo_rules:
+  # A short name for tables and plots.
   - name: threshold
+    # confidence (eq. 9), threshold (eq. 2), debounce, or moving_average.
     selector: threshold
+  # A short name for tables and plots.
   - name: debounce
+    # confidence (eq. 9), threshold (eq. 2), debounce, or moving_average.
     selector: debounce
+    # For selector=debounce: consecutive samples within delta needed (>= 1).
     debounce_samples: 10
+  # A short name for tables and plots.
   - name: moving_average
+    # confidence (eq. 9), threshold (eq. 2), debounce, or moving_average.
     selector: moving_average
+    # For selector=moving_average: samples averaged (>= 1; at most 10000).
     moving_average_samples: 30
-  # The paper's rule exactly (exit = entry) under each probability model.
+  # A short name for tables and plots.
   - name: paper_normal
+    # confidence (eq. 9), threshold (eq. 2), debounce, or moving_average.
     selector: confidence
+    # For selector=confidence: paper_normal, paper_chi, posterior or trend.
     model: paper_normal
+    # delta_p: enter contact when P > entry_threshold; in (0, 1).
     entry_threshold: 0.99
+    # delta_p_exit: leave contact when P <= exit_threshold; in [0, entry_threshold]. Equal to entry_threshold is the paper's rule exactly.
     exit_threshold: 0.99
+  # A short name for tables and plots.
   - name: paper_chi
+    # confidence (eq. 9), threshold (eq. 2), debounce, or moving_average.
     selector: confidence
+    # For selector=confidence: paper_normal, paper_chi, posterior or trend.
     model: paper_chi
+    # delta_p: enter contact when P > entry_threshold; in (0, 1).
     entry_threshold: 0.99
+    # delta_p_exit: leave contact when P <= exit_threshold; in [0, entry_threshold]. Equal to entry_threshold is the paper's rule exactly.
     exit_threshold: 0.99
+  # A short name for tables and plots.
   - name: posterior
+    # confidence (eq. 9), threshold (eq. 2), debounce, or moving_average.
     selector: confidence
+    # For selector=confidence: paper_normal, paper_chi, posterior or trend.
     model: posterior
+    # delta_p: enter contact when P > entry_threshold; in (0, 1).
     entry_threshold: 0.99
+    # delta_p_exit: leave contact when P <= exit_threshold; in [0, entry_threshold]. Equal to entry_threshold is the paper's rule exactly.
     exit_threshold: 0.99
+  # A short name for tables and plots.
   - name: posterior_hysteresis
+    # confidence (eq. 9), threshold (eq. 2), debounce, or moving_average.
     selector: confidence
+    # For selector=confidence: paper_normal, paper_chi, posterior or trend.
     model: posterior
+    # delta_p: enter contact when P > entry_threshold; in (0, 1).
     entry_threshold: 0.99
+    # delta_p_exit: leave contact when P <= exit_threshold; in [0, entry_threshold]. Equal to entry_threshold is the paper's rule exactly.
     exit_threshold: 0.5
-  # The motion-compensated eq. (8) (trend.py): a least-squares line over its
-  # own window, P for the distance now.  Its endpoint variance is ~4/W of
-  # sigma~^2 against 1/T for the mean, so W > T; it has no half-window lag.
+  # A short name for tables and plots.
   - name: trend_120_hysteresis
+    # confidence (eq. 9), threshold (eq. 2), debounce, or moving_average.
     selector: confidence
+    # For selector=confidence: paper_normal, paper_chi, posterior or trend.
     model: trend
+    # For model=trend: its own window length in samples (>= 3; at most 10000); None = confidence.window.
     trend_window: 120
+    # delta_p: enter contact when P > entry_threshold; in (0, 1).
     entry_threshold: 0.99
+    # delta_p_exit: leave contact when P <= exit_threshold; in [0, entry_threshold]. Equal to entry_threshold is the paper's rule exactly.
     exit_threshold: 0.5
+  # A short name for tables and plots.
   - name: trend_200_hysteresis
+    # confidence (eq. 9), threshold (eq. 2), debounce, or moving_average.
     selector: confidence
+    # For selector=confidence: paper_normal, paper_chi, posterior or trend.
     model: trend
+    # For model=trend: its own window length in samples (>= 3; at most 10000); None = confidence.window.
     trend_window: 200
+    # delta_p: enter contact when P > entry_threshold; in (0, 1).
     entry_threshold: 0.99
+    # delta_p_exit: leave contact when P <= exit_threshold; in [0, entry_threshold]. Equal to entry_threshold is the paper's rule exactly.
     exit_threshold: 0.5
+  # A short name for tables and plots.
   - name: trend_300_hysteresis
+    # confidence (eq. 9), threshold (eq. 2), debounce, or moving_average.
     selector: confidence
+    # For selector=confidence: paper_normal, paper_chi, posterior or trend.
     model: trend
+    # For model=trend: its own window length in samples (>= 3; at most 10000); None = confidence.window.
     trend_window: 300
+    # delta_p: enter contact when P > entry_threshold; in (0, 1).
     entry_threshold: 0.99
+    # delta_p_exit: leave contact when P <= exit_threshold; in [0, entry_threshold]. Equal to entry_threshold is the paper's rule exactly.
     exit_threshold: 0.5
-  # The winner (issue 10's 1-D goal): the trend model with delta_p set
-  # from the false-contact budget.  An unbiased estimate of the distance
-  # *now* says "inside" at the tick the truth reaches delta with
-  # probability 1 - delta_p, and the ticks before add to it (a repeated
-  # test) as does the line's bias on a decelerating approach
-  # (e'' W^2 / 12 = 0.5 sigma at W = 250); 1 - delta_p = 1e-4 leaves a
-  # factor 10 for both under the 1e-3 goal.  W = 250 buys back the margin
-  # z = 3.72 sigma costs: sigma~ sqrt(4/W) = 1.25 mm, 3.72 x 1.25 mm at
-  # 0.12 m/s = 39 ms less the bias (docs/paper_reading.md).
+  # A short name for tables and plots.
   - name: trend_250_p9999
+    # confidence (eq. 9), threshold (eq. 2), debounce, or moving_average.
     selector: confidence
+    # For selector=confidence: paper_normal, paper_chi, posterior or trend.
     model: trend
+    # For model=trend: its own window length in samples (>= 3; at most 10000); None = confidence.window.
     trend_window: 250
+    # delta_p: enter contact when P > entry_threshold; in (0, 1).
     entry_threshold: 0.9999
+    # delta_p_exit: leave contact when P <= exit_threshold; in [0, entry_threshold]. Equal to entry_threshold is the paper's rule exactly.
     exit_threshold: 0.5

@@ -1,42 +1,76 @@
-# The take-back (issue 13): the robots hold the box at a presentation pose,
+# The take-back: the robots hold the box at a presentation pose,
 # a person reaches in, takes hold and lifts it away; the robots feel it
 # without a force sensor (momentum observer + mocap, P(share <= f)), let
 # go, open along the pads' normals, confirm contact is gone and retreat.
 #   drake-handover run scenarios/takeback.yaml --out results/takeback
 #   drake-handover montecarlo scenarios/takeback.yaml --seeds 50
+# The job this scenario runs: paper_1d, world, reach, hold, handover or takeback.
 kind: takeback
+# The seed of every random draw (>= 0).
 seed: 0
+# The simulated time limit, s.
 duration_s: 5.0
+# The MultibodyPlant: SAP at 1 ms by default (time_step >= 0).
 plant:
+  # The plant's discrete time step, s (0: continuous).
   time_step: 0.001
+  # Drake's discrete contact solver: sap, tamsi, similar or lagged.
   discrete_contact_approximation: sap
+  # Drake's contact model: point, hydroelastic or hydroelastic_with_fallback.
   contact_model: hydroelastic_with_fallback
+# The physical scene.
 world:
+  # Box size [x, y, z] in metres (each in (0, 1]).
   box_size: [0.3, 0.4, 0.3]
+  # Box mass in kg (> 0; at most 28: what the two arms can carry).
   box_mass: 1.5
+  # Initial box position [x, y, z] in metres.
   box_xyz: [0.6, 0.0, 0.7]
+  # The pads' Coulomb friction (> 0). Drake combines two surfaces' mu as 2ab/(a+b): pad on box is 1.0 with the defaults.
   pad_friction: 1.0
+  # The box's Coulomb friction (> 0).
   box_friction: 1.0
+  # The pads' hydroelastic modulus, Pa (> 0): compliant-hydroelastic pads.
   pad_hydroelastic_modulus: 2.0e+6
+  # The box's hydroelastic modulus, Pa (> 0): a compliant-hydroelastic box.
   box_hydroelastic_modulus: 1.0e+7
+  # Hunt-Crossley dissipation of the pads and the box, s/m (>= 0).
   hunt_crossley_dissipation: 10.0
+# The virtual-object planner.
 planner:
+  # Standoff of each pad from its face before contact, metres (>= 0).
   standoff: 0.005
+# The simulated person.
 operator:
+  # Whether the person carries the box at all.
   enabled: true
+  # Sway amplitude A per axis, metres (>= 0): offset A (sin(2 pi f t + phi) - sin phi), at most 2A.
   sway_amplitude: 0.002
+  # Yaw sway amplitude of the hand, degrees (>= 0).
   sway_yaw_deg: 0.2
+# The contact-phase controller.
 grasp:
+  # Minimum normal force per pad in the QP of eq. (27), newtons (>= 0).
   min_normal_force: 2.0
+  # Maximum normal force per pad (do not crush the box), newtons (> min_normal_force).
   max_normal_force: 150.0
+  # Safety factor on mu used by the QP, in (0, 1]: the QP holds the box with margin * mu (1 puts the predicted wrench on the cone's surface). The margin also covers unmodelled loads (a push): SAP's regularised friction creeps when the shear nears the cone (0.4 let a 20 N push creep 6 mm; 0.3 keeps it under 3 mm).
   friction_margin: 0.3
+  # Torsional coefficient gamma of eq. (27), metres (>= 0): |m_z| <= gamma f_z.
   torsion_coefficient: 0.01
+  # Centre-of-pressure limits [dx, dy] of eq. (27), metres (each in [0, 0.05]: at most the pad's half-size): |m_y| <= dx f_z, |m_x| <= dy f_z.
   cop_limits: [0.02, 0.02]
+  # Friction cone of the QP: socp (exact cone, Clarabel) or pyramid (8 facets, OSQP).
   cone: socp
+# The confidence estimator's window, delta and noise model.
 confidence:
+  # T_k: the number of valid samples in the window (>= 2; at most 10000).
   window: 15
-  # Per-pad contact tolerance: above the box's sag in the grasp (~4 mm).
+  # delta: the contact distance threshold of eqs. (2) and (8), in metres (> 0).
   delta: 0.008
+# The take-back job (kind: takeback).
 takeback:
+  # The taking person starts reaching at this time, s (>= 0) ...
   reach_start_s: 1.0
+  # The hesitation lasts U(lo, hi), s (each > 0).
   hesitation_duration_s: [0.8, 1.5]
