@@ -39,8 +39,8 @@ from drake_handover.scene.plant import PAD_FRAMES, make_robot_diagram
 from drake_handover.scenario import Scenario, ScenarioError
 from drake_handover.systems.ik import CentralizedIk
 from drake_handover.systems.impedance import make_impedance_controller
-from drake_handover.systems.projected_inverse_dynamics import (
-    assumed_object_mass, contact_friction)
+from drake_handover.control.contact_params import (assumed_object_mass,
+                                                   contact_friction)
 from drake_handover.systems.phase_supervisor import (
     PhaseParams, PhaseSupervisor)
 from drake_handover.systems.virtual_object import make_planner

@@ -32,44 +32,35 @@ def _transitions(parts: HandoverParts, context, t, mode) -> list:
     return [{"time_s": float(t[k]), "from": int(1 - mode[k]),
              "to": int(mode[k])} for k in changes]
 
-def compute_metrics(parts: HandoverParts, context, wall_s: float,
-                    sim_s: float):
-    """metrics (dict) and series (dict of arrays) of a (partial) run."""
+def _truth(parts: HandoverParts, context):
+    """(logs, their sample times t, their data, the true geometry, the
+    pads' touching (per sample and pad) and gaps) of a run."""
     sc = parts.scenario
     logs = {k: v.FindLog(context) for k, v in parts.logs.items()}
     t = logs["robot"].sample_times()
     data = {k: v.data() for k, v in logs.items()}
-    robot, box = data["robot"], data["box"]
-    geometry = gt.true_geometry(sc, robot, box)
+    geometry = gt.true_geometry(sc, data["robot"], data["box"])
     touch = gt.touching(data["true_wrenches"], sc.metrics.touch_force_n)
-    gap = gt.gaps(geometry, touch)
-    both = touch.all(axis=1)
-    t_touch = gt.first_time(t, both)
+    return logs, t, data, geometry, touch, gt.gaps(geometry, touch)
 
-    transitions = _transitions(parts, context, t, data["mode"][0])
-    entries = [tr for tr in transitions if tr["to"] == 1]
-    t_switch = entries[0]["time_s"] if entries else None
-    delay = (t_switch - t_touch if (t_switch is not None and
-                                    t_touch is not None) else None)
 
-    sup_ctx = parts.supervisor.GetMyContextFromRoot(context)
-    t_close = parts.supervisor.close_time(sup_ctx)
-    t_release_robot = parts.supervisor.release_time(sup_ctx)
-    t_release = gt.first_time(t, data["released"][0] > 0.5)
+def _place_end(parts: HandoverParts, sup_ctx, t_switch, t_reentry):
+    """The end of the lowering (s; None before a switch): the switch plus
+    the carry's delay and shift, the carry and the lowering, or a
+    re-grasp's blend back into that timeline (phases module doc)."""
     p = parts.supervisor.params
-    robot_release = None if math.isnan(t_release_robot) else t_release_robot
-    false_in = gt.false_entries(t, transitions, gap, sc.metrics.false_gap_m)
-    false_out = gt.false_exits(t, transitions, touch, robot_release,
-                               slack=p.period)
-    t_reentry = parts.supervisor.reentry_time(sup_ctx)
     t_place_end = (None if t_switch is None else t_switch + p.carry_delay_s
                    + parts.supervisor.carry_shift(sup_ctx)
                    + p.carry_duration_s + p.lower_duration_s)
     if t_place_end is not None and not math.isnan(t_reentry):
-        # A re-grasp blends back into the timeline (phases module doc).
         t_place_end = max(t_place_end, t_reentry + p.regrasp_blend_s)
-    # Slip (both pads), from just after the person lets go to the end of
-    # the lowering; dropped: it exceeds the limit in that window.
+    return t_place_end
+
+
+def _slip(sc, t, geometry, t_release, t_place_end):
+    """(slip, m, of both pads from just after the person lets go to the end
+    of the lowering; dropped: it exceeds metrics.drop_slip_m in that
+    window; the time it first does), (None, False, None) without both."""
     slip_m, dropped, t_drop = None, False, None
     if t_release is not None and t_place_end is not None:
         t_ref = t_release + sc.metrics.slip_reference_delay_s
@@ -78,6 +69,79 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
         held = (t >= t_ref) & (t <= t_place_end)
         dropped = gt.dropped(slip, held, sc.metrics.drop_slip_m)
         t_drop = gt.first_time(t, held & (slip > sc.metrics.drop_slip_m))
+    return slip_m, dropped, t_drop
+
+
+def _before_switch(sc, data, gap, before) -> dict:
+    """The closest both pads came and the largest P before the switch
+    (None without samples), and the threshold P had to pass."""
+    return dict(
+        closest_gap_m=(float(np.min(np.max(gap[before], axis=1)))
+                       if before.any() else None),
+        max_probability=(float(np.max(data["probability"][0][before]))
+                         if before.any() else None),
+        entry_threshold=(sc.rule.entry_threshold
+                         if sc.rule.selector == "confidence" else None))
+
+
+def _none_if_nan(value: float):
+    return None if math.isnan(value) else value
+
+
+def _times(t_switch, t_touch, t_close, t_release, robot_release,
+           t_reentry) -> dict:
+    """The run's event times, s (None: never)."""
+    return {"switch_time_s": t_switch, "true_touch_time_s": t_touch,
+            "close_start_time_s": None if math.isnan(t_close) else t_close,
+            "person_release_time_s": t_release,
+            "robot_release_time_s": robot_release,
+            "last_reentry_time_s": (None if math.isnan(t_reentry)
+                                    else t_reentry)}
+
+
+def _failure_reason(sc, data, gap, before, switched, t_close, hands,
+                    t_release, dropped, t_drop, on_table, place_error):
+    """`outcome.failure_reason` of the run's facts (None: a success)."""
+    return failure_reason(RunFacts(
+        switched=switched,
+        out_of_reach=bool(data["out_of_reach"][0, -1] > 0.5),
+        close_started=not math.isnan(t_close),
+        **_before_switch(sc, data, gap, before),
+        hand_contacts=hands["hand_contacts"],
+        hand_contact_time_s=hands["hand_contact_time_s"],
+        person_released=t_release is not None,
+        measured_load_n=(G * float(data["carried_load"][0, -1])
+                         if "carried_load" in data else None),
+        weight_n=G * sc.world.box_mass,
+        dropped=dropped, drop_time_s=t_drop, on_table=on_table,
+        place_error_m=place_error,
+        place_tolerance_m=sc.metrics.place_tolerance_m))
+
+
+def compute_metrics(parts: HandoverParts, context, wall_s: float,
+                    sim_s: float):
+    """metrics (dict) and series (dict of arrays) of a (partial) run."""
+    sc = parts.scenario
+    logs, t, data, geometry, touch, gap = _truth(parts, context)
+    box = data["box"]
+    both = touch.all(axis=1)
+    t_touch = gt.first_time(t, both)
+    transitions = _transitions(parts, context, t, data["mode"][0])
+    entries = [tr for tr in transitions if tr["to"] == 1]
+    t_switch = entries[0]["time_s"] if entries else None
+    delay = (t_switch - t_touch if (t_switch is not None and
+                                    t_touch is not None) else None)
+    sup_ctx = parts.supervisor.GetMyContextFromRoot(context)
+    t_close = parts.supervisor.close_time(sup_ctx)
+    t_release = gt.first_time(t, data["released"][0] > 0.5)
+    robot_release = _none_if_nan(parts.supervisor.release_time(sup_ctx))
+    false_in = gt.false_entries(t, transitions, gap, sc.metrics.false_gap_m)
+    false_out = gt.false_exits(t, transitions, touch, robot_release,
+                               slack=parts.supervisor.params.period)
+    t_reentry = parts.supervisor.reentry_time(sup_ctx)
+    slip_m, dropped, t_drop = _slip(
+        sc, t, geometry, t_release,
+        _place_end(parts, sup_ctx, t_switch, t_reentry))
     # The box must end resting on the table (not on the floor, not in a hand).
     final = box[4:7, -1]
     on_table = gt.on_table(final, parts.z_rest, sc.metrics.rest_tolerance_m)
@@ -89,25 +153,9 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
     # The robots against the person's hands (HandoverSim: any contact fails).
     hands = gt.hand_contacts(logs["hand_clearance"].sample_times(),
                              data["hand_clearance"][0])
-    reason = failure_reason(RunFacts(
-        switched=bool(entries),
-        out_of_reach=bool(data["out_of_reach"][0, -1] > 0.5),
-        close_started=not math.isnan(t_close),
-        closest_gap_m=(float(np.min(np.max(gap[before], axis=1)))
-                       if before.any() else None),
-        max_probability=(float(np.max(data["probability"][0][before]))
-                         if before.any() else None),
-        entry_threshold=(sc.rule.entry_threshold
-                         if sc.rule.selector == "confidence" else None),
-        hand_contacts=hands["hand_contacts"],
-        hand_contact_time_s=hands["hand_contact_time_s"],
-        person_released=t_release is not None,
-        measured_load_n=(G * float(data["carried_load"][0, -1])
-                         if "carried_load" in data else None),
-        weight_n=G * sc.world.box_mass,
-        dropped=dropped, drop_time_s=t_drop, on_table=on_table,
-        place_error_m=place_error,
-        place_tolerance_m=sc.metrics.place_tolerance_m))
+    reason = _failure_reason(sc, data, gap, before, bool(entries), t_close,
+                             hands, t_release, dropped, t_drop, on_table,
+                             place_error)
     success = reason is None
     metrics = {
         "success": success,
@@ -125,13 +173,8 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
         "qp_failures": int(qp[QP_STATUS["failures"]]),
         **hands,
         "real_time_factor": sim_s / wall_s if wall_s > 0 else None,
-        "switch_time_s": t_switch,
-        "true_touch_time_s": t_touch,
-        "close_start_time_s": None if math.isnan(t_close) else t_close,
-        "person_release_time_s": t_release,
-        "robot_release_time_s": robot_release,
-        "last_reentry_time_s": (None if math.isnan(t_reentry)
-                                else t_reentry),
+        **_times(t_switch, t_touch, t_close, t_release, robot_release,
+                 t_reentry),
         "gap_at_switch_m": (None if t_switch is None else gap[max(0, int(
             np.searchsorted(t, t_switch, side="right")) - 1)].tolist()),
         "false_transition_details": false_in,
@@ -147,16 +190,14 @@ def compute_metrics(parts: HandoverParts, context, wall_s: float,
         "sim_time_s": float(sim_s),
         "wall_time_s": float(wall_s),
     }
-    series = {"t": t, "box_xyz": box[4:7], "pads": geometry.pads,
-              "grabs": geometry.grabs, "mocap_grabs": data["grab_points"],
-              "gap": gap, "probability": data["probability"][0],
-              "mode": data["mode"][0], "phase": data["phase"][0],
-              "touching": both,
-              "measured_distance": data["measured_distance"][0],
-              "intercept": data["intercept"],
-              "t_switch": t_switch, "t_touch": t_touch,
-              "t_release": t_release}
-    return metrics, series
+    return metrics, {
+        "t": t, "box_xyz": box[4:7], "pads": geometry.pads,
+        "grabs": geometry.grabs, "mocap_grabs": data["grab_points"],
+        "gap": gap, "probability": data["probability"][0],
+        "mode": data["mode"][0], "phase": data["phase"][0],
+        "touching": both, "measured_distance": data["measured_distance"][0],
+        "intercept": data["intercept"], "t_switch": t_switch,
+        "t_touch": t_touch, "t_release": t_release}
 
 def carried_load_metrics(parts: HandoverParts, sup_ctx, data) -> dict:
     """With grasp.estimate_mass: the mass the controller measured and held

@@ -20,6 +20,43 @@ if TYPE_CHECKING:
 def _nan(value):
     return float("nan") if value is None else value
 
+def _held_after_push(sc, t, lost, t_release):
+    """The box still held (not lost) over the second after the last push
+    (up to the carry); None without pushes or a release."""
+    pushes, h = sc.operator.pushes, sc.hold
+    if not pushes or t_release is None:
+        return None
+    t_push_end = t_release + max(p.time_s + p.duration_s for p in pushes)
+    after_push = (t >= t_push_end) & (t <= min(t_push_end + 1.0,
+                                               h.carry_start_s))
+    return bool(after_push.any() and not np.any(lost[after_push]))
+
+
+def _observer_rms(logs, hold_window):
+    """The grip-load observer's pads' forces against the true ones (world
+    frame), while the box hangs in the grasp before the carry: RMS over
+    both pads of |f_obs - f_true|, N (None without the observer)."""
+    if "observed" not in logs:
+        return None
+    forces = [3, 4, 5, 9, 10, 11]
+    obs = logs["observed"].data()[forces]
+    world_true = logs["world_wrenches"].data()[forces]
+    w = hold_window & np.all(np.isfinite(obs), axis=0)
+    if not w.any():
+        return None
+    d = (obs[:, w] - world_true[:, w]).reshape(2, 3, -1)
+    return float(np.sqrt(np.mean(np.sum(d ** 2, axis=1))))
+
+
+def _model(sc) -> dict:
+    """The plant's step and contact model and the QP's cone of the run."""
+    return {"time_step_s": float(sc.plant.time_step),
+            "contact_model": sc.plant.contact_model,
+            "discrete_contact_approximation":
+                sc.plant.discrete_contact_approximation,
+            "qp_cone": sc.grasp.cone}
+
+
 def compute_metrics(hd: HoldDiagram, context, wall_s: float,
                     sim_s: float = None) -> tuple:
     """metrics (dict) and series (dict of arrays) of a (partial) run."""
@@ -47,13 +84,7 @@ def compute_metrics(hd: HoldDiagram, context, wall_s: float,
     lost = slip > sc.metrics.drop_slip_m
     after = t >= t_ref
     dropped = gt.dropped(slip, after, sc.metrics.drop_slip_m)
-    pushes = sc.operator.pushes
-    held_after_push = None
-    if pushes and t_release is not None:
-        t_push_end = t_release + max(p.time_s + p.duration_s for p in pushes)
-        after_push = (t >= t_push_end) & (t <= min(t_push_end + 1.0,
-                                                   h.carry_start_s))
-        held_after_push = bool(after_push.any() and not np.any(lost[after_push]))
+    held_after_push = _held_after_push(sc, t, lost, t_release)
     # Predicted vs true normal force, from the reference on, while the box
     # hangs in the grasp: until it first comes within 5 mm of resting on
     # the table (the table's contact is not in the controller's model; the
@@ -70,18 +101,7 @@ def compute_metrics(hd: HoldDiagram, context, wall_s: float,
     place_window = after & (t >= t_free_end) & (t <= t_place_end + 0.5)
     max_err_place = (float(err_all[:, place_window].max())
                      if place_window.any() else None)
-    # The grip-load observer's pads' forces against the true ones (world
-    # frame), while the box hangs in the grasp before the carry: RMS over
-    # both pads of |f_obs - f_true|, N.
-    observer_rms = None
-    if "observed" in logs:
-        forces = [3, 4, 5, 9, 10, 11]
-        obs = logs["observed"].data()[forces]
-        world_true = logs["world_wrenches"].data()[forces]
-        w = hold_window & np.all(np.isfinite(obs), axis=0)
-        if w.any():
-            d = (obs[:, w] - world_true[:, w]).reshape(2, 3, -1)
-            observer_rms = float(np.sqrt(np.mean(np.sum(d ** 2, axis=1))))
+    observer_rms = _observer_rms(logs, hold_window)
     p_final = box[4:7, -1]
     final_status = status[:, -1]
     squeeze = fz_true[:, hold_window] if hold_window.any() else fz_true
@@ -110,15 +130,10 @@ def compute_metrics(hd: HoldDiagram, context, wall_s: float,
         "sim_time_s": sim_s,
         "wall_time_s": wall_s,
         "real_time_factor": sim_s / wall_s if wall_s > 0 else None,
-        "time_step_s": float(sc.plant.time_step),
-        "contact_model": sc.plant.contact_model,
-        "discrete_contact_approximation":
-            sc.plant.discrete_contact_approximation,
-        "qp_cone": sc.grasp.cone,
+        **_model(sc),
     }
-    series = {"t": t, "slip": slip, "fz_pred": fz_pred, "fz_true": fz_true,
-              "box_z": box[6], "box_xyz": box[4:7],
-              "desired_xyz": logs["desired"].data()[:3],
-              "pred": pred, "true": true, "t_release": t_release,
-              "mode": logs["mode"].data()[0]}
-    return metrics, series
+    return metrics, {
+        "t": t, "slip": slip, "fz_pred": fz_pred, "fz_true": fz_true,
+        "box_z": box[6], "box_xyz": box[4:7],
+        "desired_xyz": logs["desired"].data()[:3], "pred": pred,
+        "true": true, "t_release": t_release, "mode": logs["mode"].data()[0]}

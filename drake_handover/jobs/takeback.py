@@ -58,7 +58,7 @@ from drake_handover.systems.confidence_estimator import ConfidenceEstimator
 from drake_handover.systems.operator import add_operator
 from drake_handover.systems.person_hands import add_person_hands
 from drake_handover.systems.release_controller import ReleaseController
-from drake_handover.systems.projected_inverse_dynamics import assumed_object_mass
+from drake_handover.control.contact_params import assumed_object_mass
 from drake_handover.systems.selector import HybridSelector
 from drake_handover.systems.support_estimator import (SupportEstimator,
                                                       SupportParams)
@@ -143,19 +143,12 @@ def _pad_estimator(builder, scenario, i, pads, grabs, valid, sigma):
     return est
 
 
-def build_takeback(scenario: Scenario, meshcat=None) -> TakebackParts:
-    """The take-back diagram (module doc)."""
-    tb = scenario.takeback
-    if not scenario.operator.enabled:
-        raise ScenarioError("operator.enabled = false: the take-back needs "
-                            "the person presenting the box; allowed: true")
-    box_xyz = np.asarray(scenario.world.box_xyz, float)
-    sc, _ = held_at_start(scenario)
-    sc.operator.pushes = []
-
-    builder = DiagramBuilder()
-    world = add_world(builder, sc, meshcat=meshcat, add_operator=False)
-    plant, arms = world.plant, world.arms
+def _add_people(builder, world, sc, box_xyz):
+    """The person presenting the box (the hold's start) and the one taking
+    it (their forces on the box through one multiplexer) and their hands
+    as geometry: the presenter's until they let go, the taker's from the
+    reach on.  Returns (presenter, taker)."""
+    plant = world.plant
     presenter = add_operator(builder, sc.operator, plant, world.box_body,
                              name="presenter", connect_force=False)
     path = take_path(sc, box_xyz + [0.0, 0.0, sc.hold.lift_m])
@@ -182,6 +175,63 @@ def build_takeback(scenario: Scenario, meshcat=None) -> TakebackParts:
     add_person_hands(builder, world, sc, taker.GetOutputPort("hand_position"),
                      holding=taker.GetOutputPort("engaged"),
                      name="taker_hands")
+    return presenter, taker
+
+
+def _add_pad_probabilities(builder, world, sc):
+    """Each pad's confidence of contact (eq. (8), d = 3, against its grab
+    point), multiplexed: the supervisor's `pad_probabilities`."""
+    demux = {name: builder.AddNamedSystem(f"{name}_split", Demultiplexer(
+        sizes)) for name, sizes in (("pads", [3, 3]), ("grabs", [3, 3]),
+                                    ("valid", [1, 1]))}
+    builder.Connect(world.ports["pad_positions"], demux["pads"].get_input_port())
+    builder.Connect(world.ports["mocap_grab_points"],
+                    demux["grabs"].get_input_port())
+    builder.Connect(world.ports["mocap_valid"], demux["valid"].get_input_port())
+    sigma = mocap_relative_noise_std(sc)
+    pad_est = [_pad_estimator(builder, sc, i, demux["pads"], demux["grabs"],
+                              demux["valid"], sigma) for i in range(2)]
+    pad_p = builder.AddNamedSystem("pad_probabilities", Multiplexer([1, 1]))
+    for i, est in enumerate(pad_est):
+        builder.Connect(est.GetOutputPort("probability"),
+                        pad_p.get_input_port(i))
+    return pad_p
+
+
+def _logged(world, support, pad_p, selector, supervisor, taker, presenter):
+    """The ports the take-back logs beside the ground truth, by name."""
+    return {
+        "pad_support": support.GetOutputPort("pad_support"),
+        "share": support.GetOutputPort("share"),
+        "share_observer": support.GetOutputPort("share_observer"),
+        "share_mocap": support.GetOutputPort("share_mocap"),
+        "support_probability": support.GetOutputPort("probability"),
+        "pad_probabilities": pad_p.get_output_port(),
+        "mode": selector.GetOutputPort("mode"),
+        "phase": supervisor.GetOutputPort("phase"),
+        "blend": supervisor.GetOutputPort("blend"),
+        "hand": taker.GetOutputPort("hand_position"),
+        "taker_force": taker.GetOutputPort("holding_force"),
+        "engaged": taker.GetOutputPort("engaged"),
+        "presenter_released": presenter.GetOutputPort("released"),
+        "pad_positions": world.ports["pad_positions"],
+    }
+
+
+def build_takeback(scenario: Scenario, meshcat=None) -> TakebackParts:
+    """The take-back diagram (module doc)."""
+    tb = scenario.takeback
+    if not scenario.operator.enabled:
+        raise ScenarioError("operator.enabled = false: the take-back needs "
+                            "the person presenting the box; allowed: true")
+    box_xyz = np.asarray(scenario.world.box_xyz, float)
+    sc, _ = held_at_start(scenario)
+    sc.operator.pushes = []
+
+    builder = DiagramBuilder()
+    world = add_world(builder, sc, meshcat=meshcat, add_operator=False)
+    plant, arms = world.plant, world.arms
+    presenter, taker = _add_people(builder, world, sc, box_xyz)
 
     desired = builder.AddNamedSystem("presentation_pose", TrajectorySource(
         presentation_trajectory(sc, box_xyz), 2))
@@ -209,20 +259,7 @@ def build_takeback(scenario: Scenario, meshcat=None) -> TakebackParts:
     builder.Connect(world.ports["mocap_all_valid"],
                     support.GetInputPort("mocap_valid"))
 
-    demux = {name: builder.AddNamedSystem(f"{name}_split", Demultiplexer(
-        sizes)) for name, sizes in (("pads", [3, 3]), ("grabs", [3, 3]),
-                                    ("valid", [1, 1]))}
-    builder.Connect(world.ports["pad_positions"], demux["pads"].get_input_port())
-    builder.Connect(world.ports["mocap_grab_points"],
-                    demux["grabs"].get_input_port())
-    builder.Connect(world.ports["mocap_valid"], demux["valid"].get_input_port())
-    sigma = mocap_relative_noise_std(sc)
-    pad_est = [_pad_estimator(builder, sc, i, demux["pads"], demux["grabs"],
-                              demux["valid"], sigma) for i in range(2)]
-    pad_p = builder.AddNamedSystem("pad_probabilities", Multiplexer([1, 1]))
-    for i, est in enumerate(pad_est):
-        builder.Connect(est.GetOutputPort("probability"),
-                        pad_p.get_input_port(i))
+    pad_p = _add_pad_probabilities(builder, world, sc)
 
     supervisor = builder.AddNamedSystem("takeback_supervisor",
                                         TakebackSupervisor(
@@ -248,22 +285,8 @@ def build_takeback(scenario: Scenario, meshcat=None) -> TakebackParts:
         builder, sc, world.robot_state, selector.GetOutputPort("control"),
         world.arms), world.robot_actuation)
 
-    truth = add_ground_truth(builder, world, tb.log_period_s, {
-        "pad_support": support.GetOutputPort("pad_support"),
-        "share": support.GetOutputPort("share"),
-        "share_observer": support.GetOutputPort("share_observer"),
-        "share_mocap": support.GetOutputPort("share_mocap"),
-        "support_probability": support.GetOutputPort("probability"),
-        "pad_probabilities": pad_p.get_output_port(),
-        "mode": selector.GetOutputPort("mode"),
-        "phase": supervisor.GetOutputPort("phase"),
-        "blend": supervisor.GetOutputPort("blend"),
-        "hand": taker.GetOutputPort("hand_position"),
-        "taker_force": taker.GetOutputPort("holding_force"),
-        "engaged": taker.GetOutputPort("engaged"),
-        "presenter_released": presenter.GetOutputPort("released"),
-        "pad_positions": world.ports["pad_positions"],
-    })
+    truth = add_ground_truth(builder, world, tb.log_period_s, _logged(
+        world, support, pad_p, selector, supervisor, taker, presenter))
     diagram = builder.Build()
     diagram.set_name("takeback")
     return TakebackParts(diagram=diagram, world=world, taker=taker,

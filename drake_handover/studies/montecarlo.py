@@ -307,10 +307,10 @@ def write_study(out_dir, result: dict, table: str, per_rule: dict, *,
                 stream) -> list:
     """The one writer of every study's results: out_dir/montecarlo.json
     (`result`), out_dir/table.md (`table`) and out_dir/montecarlo.png
-    (`plots.plot_montecarlo` of per_rule: rule -> (success rate, delays
+    (`figures.plot_montecarlo` of per_rule: rule -> (success rate, delays
     in s)); then prints the table and "`done` -> out_dir (the files)" to
     `stream`.  Returns the paths."""
-    from drake_handover.plots import plot_montecarlo
+    from drake_handover.studies.figures import plot_montecarlo
     out_dir = Path(out_dir)
     write_json(out_dir / "montecarlo.json", result)
     table_md = out_dir / "table.md"

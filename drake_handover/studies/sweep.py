@@ -474,7 +474,8 @@ def write_heatmaps(result: dict, out_dir) -> list:
     """One heat map per grid, success rate and median detection delay per
     rule: heatmap.png for the first, heatmap_<a>_x_<b>.png for the
     others; and axes.png, the same two for every cell of one axis alone."""
-    from drake_handover.plots import plot_axis_cells, plot_success_heatmap
+    from drake_handover.studies.figures import (plot_axis_cells,
+                                                plot_success_heatmap)
     paths = []
     names, rates = axis_cells(result)
     if names:
