@@ -25,11 +25,9 @@ is what the model misses: a push, the arms' reaction to the unplanned
 motion it causes (the pads' split of the load and their moments: a push
 along the faces tilts a pad on the face, which the CoP limits of eq. (27)
 must then hold), a person still holding the box, a wrong mass.  All 12
-components, not only the object wrench G d: with G^+ G d a 50 N push (seed
-0) still tilted a pad 10 degrees on its face (37 mm at the box centre) with
-the squeeze doubled; and the load case keeps the torsion and CoP rows of
-eq. (27): without them the 12 components give seeds 0 / 1 slips of 43 / 24
-mm (with them 3.5 / 2.6 mm).  The observed tilt moments (~6 N m per pad
+components, not only the object wrench G d, and the load case keeps the
+torsion and CoP rows of eq. (27) (docs/paper_reading.md, "Why the code
+is as it is").  The observed tilt moments (~6 N m per pad
 under a 50 N push along the faces, hold job) are what drive the squeeze to
 f_max: |m| <= d f_z with d = 2 cm.  Matching the filter keeps the current
 u1c out of d (it enters only lagged, through F_f and F_obs alike), so the

@@ -16,8 +16,7 @@ Each period (`planner.period_s`, from `planner.offset_s`) it
    of period_s / substeps, each after a filter prediction, the pads moving
    on along their measured velocities (the hand-over: 2 steps of 1.25 ms
    every 2.5 ms, which still sees every 240 Hz sample; substeps keep
-   eq. (14)'s step near the 1 ms it was tuned at, since one 5 ms step of
-   the stiff arm coupling dropped the box on 1 seed in 50);
+   eq. (14)'s step near 1 ms);
 4. outputs each arm's desired pad state: position x_i^v (the grab point
    pushed out along the grab axis by half the width, the standoff and an
    opening that closes, smoothstep over `opening_distance`, as the virtual
