@@ -25,7 +25,7 @@ world:
   # Box mass in kg (> 0; at most 28: what the two arms can carry).
   box_mass: 1.5
   # Initial box position [x, y, z] in metres.
-  box_xyz: [0.6, 0.0, 0.7]
+  box_xyz: [0.7, 0.0, 0.7]
   # The pads' Coulomb friction (> 0). Drake combines two surfaces' mu as 2ab/(a+b): pad on box is 1.0 with the defaults.
   pad_friction: 1.0
   # The box's Coulomb friction (> 0).
