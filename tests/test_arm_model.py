@@ -10,7 +10,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from drake_handover.control import support
 from drake_handover.scene.plant import make_arms_plant
 from drake_handover.scenario import load_scenario
-from drake_handover.systems.arm_model import ArmModel
+from drake_handover.systems.arm_model import ArmModel, ArmTerms
 from drake_handover.systems.pad_wrench_observer import PadWrenchObserver
 
 
@@ -91,3 +91,98 @@ def test_observer_on_a_shared_model_equals_its_own(arms):
     with pytest.raises(ValueError, match="arm_model"):
         PadWrenchObserver(arms.plant, arms.pads[::-1], 100.0,
                           arm_model=shared)
+
+
+def _drake_terms(plant, ctx, frames, q, v):
+    world, kV = plant.world_frame(), JacobianWrtVariable.kV
+    plant.SetPositions(ctx, q)
+    plant.SetVelocities(ctx, v)
+    J = np.vstack([plant.CalcJacobianSpatialVelocity(
+        ctx, kV, f, np.zeros(3), world, world) for f in frames])
+    Jdot_v = np.concatenate([plant.CalcBiasSpatialAcceleration(
+        ctx, kV, f, np.zeros(3), world, world).get_coeffs() for f in frames])
+    X = np.array([f.CalcPoseInWorld(ctx).GetAsMatrix34() for f in frames])
+    return (plant.CalcMassMatrix(ctx), plant.CalcBiasTerm(ctx),
+            plant.CalcGravityGeneralizedForces(ctx), J, Jdot_v, X)
+
+
+def _arms_with(overrides, reflected=None):
+    """The controllers' arms plant of hold.yaml with `overrides`, and with
+    rotor inertia and gear ratio set on every actuator (reflected: (rotor
+    kg m^2, ratio)) before Finalize."""
+    from pydrake.multibody.plant import MultibodyPlant
+    from drake_handover.scene import plant as scene_plant
+    scenario = load_scenario("scenarios/hold.yaml", scenario_text=overrides)
+    if reflected is None:
+        return make_arms_plant(scenario)
+    plant = MultibodyPlant(0.0)
+    left, right = scene_plant.add_arms(
+        plant, scene_plant.make_parser(plant), scenario)
+    rotor, ratio = reflected
+    for i, a in enumerate(plant.GetJointActuatorIndices()):
+        act = plant.get_joint_actuator(a)
+        act.set_default_rotor_inertia(rotor * (1 + i))
+        act.set_default_gear_ratio(ratio)
+    plant.Finalize()
+    return plant, (plant.GetFrameByName("pad_contact", left),
+                   plant.GetFrameByName("pad_contact", right))
+
+
+@pytest.mark.parametrize("case", ["nominal", "tilted_mounts_reflected"])
+def test_pinocchio_terms_equal_drakes_at_1e_9(case):
+    """control/arm_model.py's Pinocchio model of the plant: M (reflected
+    rotor inertias on its diagonal when the actuators have them), C v,
+    gravity, the pads' spatial Jacobians, bias accelerations and poses
+    (pad_contact's offset on link 7 included), on random states of the
+    nominal arms and of arms on tilted mounts with rotor inertias."""
+    from drake_handover.control.arm_model import PinocchioArms
+    if case == "nominal":
+        arms = make_arms_plant(load_scenario("scenarios/hold.yaml"))
+        plant, frames = arms.plant, arms.pads
+        # The URDF's joints are damped; Drake's M and C v leave it out,
+        # and so does the model (checked against them below).
+        assert (support_damping(plant) == 0.5).all()
+    else:
+        plant, frames = _arms_with(
+            "{world: {left_arm: {rpy_deg: [10.0, -20.0, 35.0]}, "
+            "right_arm: {xyz: [0.1, -0.5, 0.2], "
+            "rpy_deg: [-90.0, 5.0, 180.0]}}}",
+            reflected=(1e-4, 100.0))
+    model = PinocchioArms(plant, frames)
+    ctx = plant.CreateDefaultContext()
+    n = plant.num_velocities()
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        q = rng.uniform(-np.pi, np.pi, n)
+        v = rng.normal(scale=2.0, size=n)
+        got = model.terms(q, v)
+        want = _drake_terms(plant, ctx, frames, q, v)
+        for a, b in zip(got, want):
+            assert_allclose(a, b, rtol=0, atol=1e-9)
+        plant.SetPositions(ctx, q)
+        assert_allclose(model.mass_matrix(q), plant.CalcMassMatrix(ctx),
+                        rtol=0, atol=1e-9)
+    if case != "nominal":
+        assert model.model.armature.min() > 0.9   # 1e-4 x 100^2 x (1 + i)
+
+
+def support_damping(plant):
+    from drake_handover.systems.support_estimator import joint_damping
+    return joint_damping(plant)
+
+
+def test_the_two_backends_agree(arms):
+    pin_model = ArmModel(arms.plant, arms.pads)
+    drake_model = ArmModel(arms.plant, arms.pads, backend="drake")
+    assert pin_model.backend == "pinocchio"
+    for seed in (3, 4):
+        x = _state(arms, seed)
+        a, b = pin_model.terms(x), drake_model.terms(x)
+        for name in ArmTerms.__slots__:
+            assert_allclose(getattr(a, name), getattr(b, name), rtol=0,
+                            atol=1e-9)
+        assert_allclose(pin_model.coriolis_transpose(x),
+                        drake_model.coriolis_transpose(x), rtol=0,
+                        atol=1e-7)
+    with pytest.raises(ValueError, match="backend"):
+        ArmModel(arms.plant, arms.pads, backend="mujoco")

@@ -21,9 +21,16 @@ returned arrays.
                          (M one step eps = 1e-6 / |v| along v ahead, on a
                          second context; 0 at rest)
 
+Two backends compute the same terms (to ~1e-14, tests/test_arm_model.py):
+`backend="pinocchio"` (the default: control/arm_model.py's PinocchioArms,
+the plant's bodies rebuilt in Pinocchio, ~3x fewer microseconds a state,
+docs/speed.md) and `backend="drake"` (the plant's own Calc* calls on a
+context).
+
 Not a LeafSystem: a numerics cache the systems hold (no ports, no state).
 
-Layer: systems.  Imports support.py (numerics) and pydrake only.
+Layer: systems.  Imports support.py and arm_model.py (numerics) and
+pydrake only.
 """
 
 from __future__ import annotations
@@ -36,6 +43,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from drake_handover.control import support
+from drake_handover.control.arm_model import PinocchioArms
 
 
 class ArmTerms:
@@ -52,12 +60,22 @@ class ArmTerms:
 
 class ArmModel:
     """See the module doc.  `plant`: the arms-only plant (nq == nv,
-    finalized); `pad_frames`: its two pad_contact frames."""
+    finalized); `pad_frames`: its two pad_contact frames; `backend`:
+    "pinocchio" or "drake"."""
 
-    def __init__(self, plant: MultibodyPlant, pad_frames):
+    BACKENDS = ("pinocchio", "drake")
+
+    def __init__(self, plant: MultibodyPlant, pad_frames,
+                 backend: str = "pinocchio"):
+        if backend not in self.BACKENDS:
+            raise ValueError(f"ArmModel: backend = {backend!r}; allowed: "
+                             f"{', '.join(self.BACKENDS)}")
         self.plant = plant
         self.pads = tuple(pad_frames)
         self.n = plant.num_velocities()
+        self.backend = backend
+        self._pin = (PinocchioArms(plant, self.pads)
+                     if backend == "pinocchio" else None)
         self._ctx = plant.CreateDefaultContext()
         self._ahead = plant.CreateDefaultContext()
         self._world = plant.world_frame()
@@ -75,7 +93,16 @@ class ArmModel:
 
     def _compute(self, key: bytes, x: np.ndarray) -> ArmTerms:
         """The terms at x (key: x's bytes), stored."""
-        plant, ctx, n = self.plant, self._ctx, self.n
+        n = self.n
+        if self._pin is not None:
+            x = np.asarray(x, dtype=float)
+            M, bias, gravity, J_blk, Jdot_v, X = self._pin.terms(x[:n],
+                                                                 x[n:])
+            terms = ArmTerms(M, bias, gravity, J_blk, Jdot_v, X[:, :, :3],
+                             X[:, :, 3])
+            self._key, self._terms = key, terms
+            return terms
+        plant, ctx = self.plant, self._ctx
         plant.SetPositionsAndVelocities(ctx, x)
         world, zero3, kV = self._world, self._zero3, JacobianWrtVariable.kV
         left, right = self.pads
@@ -112,10 +139,14 @@ class ArmModel:
         speed = math.sqrt(float(v.dot(v)))
         if speed > 1e-9:
             eps = 1e-6 / speed
-            self.plant.SetPositions(self._ahead, x[:n] + eps * v)
-            ct = support.coriolis_transpose_term(
-                terms.M, self.plant.CalcMassMatrix(self._ahead), eps, v,
-                terms.bias)
+            q_ahead = x[:n] + eps * v
+            if self._pin is not None:
+                M_ahead = self._pin.mass_matrix(q_ahead)
+            else:
+                self.plant.SetPositions(self._ahead, q_ahead)
+                M_ahead = self.plant.CalcMassMatrix(self._ahead)
+            ct = support.coriolis_transpose_term(terms.M, M_ahead, eps, v,
+                                                 terms.bias)
         else:
             ct = np.zeros(n)
         self._ct_key, self._ct = key, ct
