@@ -4,7 +4,8 @@ A thin LeafSystem over `drake_handover.control.grasp`.  Each control period (1 k
 it evaluates, on its OWN model of the two arms (an ArmModel on the
 arms-only plant, never the simulated plant's; `arm_model` shares it, e.g.
 with the PadWrenchObserver, so the terms are computed once per state), the
-per-step law fused in `contact_law.contact_law`:
+per-step law fused in `contact_law.contact_law` (run as one compiled call,
+kernels/contact_law_kernel.py):
   * M(q), H(q, qd) = C(q, qd) qd - tau_g(q), the pads' Jacobians J_1, J_2
     and bias accelerations Jdot qd (pad_contact frames, world);
   * G, J_c (24), P (19)-(20), M_c (22) with the box as the arms' known
@@ -97,8 +98,8 @@ Ports
     grip_load eq. (1)), load_envelope (12, d_hat of its eq. (4))
 
 Layer: systems.  Imports numerics (grasp.py, contact_law.py, grasp_qp.py,
-grip_load.py, packing.py, rotation.py), arm_model.py (its M, H, J, poses)
-and pydrake only.
+grip_load.py, packing.py, rotation.py, kernels/contact_law_kernel.py),
+arm_model.py (its M, H, J, poses) and pydrake only.
 """
 
 from __future__ import annotations
@@ -118,7 +119,7 @@ from drake_handover.control.rotation import exp_rotation, rotation_log_floats
 from drake_handover.control import grasp
 from drake_handover.control import grasp_qp
 from drake_handover.control import grip_load
-from drake_handover.control.contact_law import contact_law
+from drake_handover.kernels.contact_law_kernel import contact_law
 from drake_handover.control.packing import packed_slices
 from drake_handover.systems.impedance import plant_effort_limits
 from drake_handover.systems.arm_model import ArmModel
