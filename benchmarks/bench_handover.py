@@ -29,7 +29,13 @@ Prints, from one invocation on the same machine:
     as "Drake C++".  cProfile slows Python down, so the table's total is
     larger than the un-profiled CPU time printed above it; the shares are
     upper bounds for the Python blocks.  The free-space chain (planner +
-    supervisor + IK + impedance) is summed on its own line.
+    supervisor + IK + impedance) is summed on its own line;
+  * "our blocks: X ms per simulated ms": the Python blocks' share of the
+    profiled loop times the un-profiled CPU per simulated ms (cProfile
+    slows Python more than C++, so this is an upper bound); with --floor
+    also the hand-over's CPU minus that of the replay of its torques into
+    the same world with controllers that cost nothing
+    (bench_controller_floor.py's measure, two more runs).
 Nothing asserts these numbers.
 """
 
@@ -63,6 +69,8 @@ BLOCKS = {
     "ik.py": "centralised IK",
     "impedance.py": "joint impedance (eq. 18)",
     "arm_model.py": "arm model (M, J; shared by u1 and the observer)",
+    "support_estimator.py": "support estimator (take-back)",
+    "carried_load_estimator.py": "carried-load estimator",
     "pad_wrench_observer.py": "grip-load observer",
     "pad_confidence_estimator.py": "confidence estimator (eq. 8)",
     "pad_history.py": "pad history",
@@ -200,6 +208,9 @@ def main():
     p.add_argument("--no-profile", action="store_true")
     p.add_argument("--repeat", type=int, default=1, metavar="N",
                    help="N hand-over/world pairs, alternately (median, best)")
+    p.add_argument("--floor", action="store_true",
+                   help="also measure our blocks as the hand-over's CPU "
+                        "minus the replay's (bench_controller_floor.py)")
     p.add_argument("--save-profile", default=None, metavar="PATH",
                    help="also write the cProfile stats (pstats) to PATH")
     args = p.parse_args()
@@ -271,6 +282,30 @@ def main():
     print(f"| free-space chain (planner + supervisor + IK + impedance) "
           f"| {free * per_ms:.1f} | {100 * free / total:.1f} % |")
     print(f"(outside the loop: {seconds.get(OUTSIDE, 0.0):.2f} s)")
+    ours = sum(v for k, v in loop.items() if k != CPP)
+    unprofiled = np.median([p[2] for p in pairs]) / sim    # CPU s per sim s
+    print(f"our blocks: {unprofiled * ours / total:.3f} ms per simulated ms "
+          f"(the profile's Python share {100 * ours / total:.0f} % of the "
+          f"un-profiled {unprofiled:.3f} CPU ms per simulated ms; an upper "
+          "bound)")
+    if args.floor:
+        print(f"our blocks: {floor(scenario):.3f} ms per simulated ms "
+              "(the hand-over's CPU minus the replay's, "
+              "bench_controller_floor.py)")
+
+
+def floor(scenario) -> float:
+    """Our blocks' CPU ms per simulated ms: the hand-over minus the replay
+    of its recorded torques with controllers that cost nothing."""
+    import sys
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import bench_controller_floor as fl
+    times, torques, _, _ = fl.record(scenario)
+    t_end = float(times[-1])
+    diagram, _ = fl.build_replay(scenario, times, torques)
+    replay = sum(fl.timed_phases(diagram, scenario, [t_end])[0])
+    hand = sum(fl.timed_handover(scenario, [t_end]))
+    return (hand - replay) / t_end
 
 
 if __name__ == "__main__":
