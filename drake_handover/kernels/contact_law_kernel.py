@@ -20,7 +20,13 @@ from __future__ import annotations
 import numpy as np
 
 from drake_handover.control import contact_law as _law
-from drake_handover.kernels import _contact_law_kernel
+try:
+    from drake_handover.kernels import _contact_law_kernel
+except ImportError as e:                     # an install from before it
+    raise ImportError(
+        "drake_handover's compiled kernels are not built (" + str(e) + "): "
+        "install the package again (pip install -e . in the checkout), "
+        "which compiles drake_handover/kernels/*.cpp") from None
 
 _G_Z = float(_law.GRAVITY[2])
 _MESSAGES = {1: "A = Z^T blkdiag(J) is rank deficient (singular posture)",
