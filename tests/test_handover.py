@@ -300,7 +300,7 @@ def test_supervisor_holds_the_pads_after_an_exit_and_re_closes():
     fix("grab_points", latched)
     t0 = sim.get_context().get_time()
     sim.AdvanceTo(t0 + PARAMS.regrasp_close_s + 0.02)
-    depth = PARAMS.regrasp_squeeze
+    depth = PARAMS.regrasp_squeeze_m
     np.testing.assert_allclose(
         out.Eval(ctx), latched + depth * NORMALS, atol=1e-12)
     # Re-entry: the desired object state is the pads' midpoint, at rest.
@@ -358,7 +358,7 @@ def test_live_controls_push_the_box_set_delta_p_and_stop():
     # (2000 N/m: ~1.5 cm); the person's hand sways by a few millimetres.
     assert series["box_xyz"][1, -1] > 0.008
     # The slider set delta_p on the selector during the run.
-    sel_ctx = parts.selector.GetMyContextFromRoot(parts.extra["context"])
+    sel_ctx = parts.selector.GetMyContextFromRoot(parts.record.context)
     assert parts.selector.entry_threshold(sel_ctx) == pytest.approx(0.95)
 
 

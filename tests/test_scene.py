@@ -11,7 +11,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from drake_handover.scenario import load_scenario
 from drake_handover.systems.gravity_hold import GravityHold
-from drake_handover.chains.station import build_world
+from drake_handover.chains.station import add_world
 from drake_handover.scene.plant import JOINT_NAMES, make_arms_plant, make_parser
 
 ARM_URL = "package://drake_handover/iiwa14/iiwa14.urdf"
@@ -95,7 +95,7 @@ def test_arms_plant_state_order_and_mounts():
     assert X_left.translation()[1] > 0.3 and X_right.translation()[1] < -0.3
     base = plant.GetFrameByName("iiwa_link_0", arms.right).CalcPoseInWorld(
         context)
-    assert_allclose(base.translation(), [0.0, -0.4, 0.0])
+    assert_allclose(base.translation(), [0.1, -0.4, 0.0])
 
 
 def test_pad_and_box_contact_properties_come_from_the_scenario():
@@ -103,7 +103,7 @@ def test_pad_and_box_contact_properties_come_from_the_scenario():
                               box_friction=0.9, box_mass=1.2,
                               box_size=[0.25, 0.36, 0.28]))
     builder = DiagramBuilder()
-    world = build_world(builder, scenario, add_operator=False, add_mocap=False)
+    world = add_world(builder, scenario, add_operator=False, add_mocap=False)
     inspector = world.scene_graph.model_inspector()
     plant = world.plant
     for arm, pads in zip((world.left_arm, world.right_arm),
@@ -127,7 +127,7 @@ def test_pad_and_box_contact_properties_come_from_the_scenario():
 def test_box_grab_and_marker_frames():
     scenario = _scenario(mocap={"marker_offset": 0.17})
     builder = DiagramBuilder()
-    world = build_world(builder, scenario, add_operator=False, add_mocap=False)
+    world = add_world(builder, scenario, add_operator=False, add_mocap=False)
     context = world.plant.CreateDefaultContext()
     X_WB = world.box_pose(context)
     centre = X_WB.translation()
@@ -143,12 +143,12 @@ def test_box_grab_and_marker_frames():
                         X_WG.translation() - 0.17 * np.array([0, sign, 0]),
                         atol=1e-12)
     X_WT = world.place_target.CalcPoseInWorld(context)
-    assert_allclose(X_WT.translation(), [0.6, 0.0, 0.40], atol=1e-12)
+    assert_allclose(X_WT.translation(), [0.68, 0.0, 0.30], atol=1e-12)
 
 
 def _hold_drift(scenario, kp, kd, compensate=True, duration=2.0):
     builder = DiagramBuilder()
-    world = build_world(builder, scenario, add_operator=False, add_mocap=False)
+    world = add_world(builder, scenario, add_operator=False, add_mocap=False)
     hold = builder.AddSystem(GravityHold(world.arms.plant, world.arms.q0,
                                          kp=kp, kd=kd))
     builder.Connect(world.robot_state, hold.get_input_port())

@@ -16,7 +16,7 @@ from drake_handover.cli import main
 from drake_handover.results import RunOptions
 from drake_handover.scenario import ScenarioError, load_scenario
 from drake_handover.systems.gravity_hold import GravityHold
-from drake_handover.chains.station import build_world
+from drake_handover.chains.station import add_world
 from drake_handover.jobs.world import build_world_job, run
 
 
@@ -26,8 +26,8 @@ def _scenario(world=None, **top):
 
 
 def test_box_resting_on_the_table_stays_there():
-    # Box bottom 1 mm above the table top (z = 0.40); no person.
-    scenario = _scenario({"box_xyz": [0.6, 0.05, 0.551]},
+    # Box bottom 1 mm above the table top (z = 0.30); no person.
+    scenario = _scenario({"box_xyz": [0.6, 0.05, 0.451]},
                          operator={"enabled": False})
     diagram, world = build_world_job(scenario)
     simulator = Simulator(diagram)
@@ -35,7 +35,7 @@ def test_box_resting_on_the_table_stays_there():
     plant_context = world.plant.GetMyContextFromRoot(context)
     simulator.AdvanceTo(0.3)       # settle onto the table
     p_settled = world.box_pose(plant_context).translation().copy()
-    assert p_settled[2] == pytest.approx(0.55, abs=3e-3)
+    assert p_settled[2] == pytest.approx(0.45, abs=3e-3)
     simulator.AdvanceTo(1.5)
     X_WB = world.box_pose(plant_context)
     assert_allclose(X_WB.translation(), p_settled, atol=1e-3)
@@ -49,7 +49,7 @@ def test_box_resting_on_the_table_stays_there():
 def _robot_state_after(tau, duration=0.05):
     scenario = _scenario(operator={"enabled": False})
     builder = DiagramBuilder()
-    world = build_world(builder, scenario, add_mocap=False)
+    world = add_world(builder, scenario, add_mocap=False)
     builder.ExportInput(world.robot_actuation, "robot_actuation")
     builder.ExportOutput(world.robot_state, "robot_state")
     diagram = builder.Build()
@@ -159,7 +159,7 @@ def test_scenario_error_is_raised_by_the_builder_for_limits():
                                         "q0": [0, 0, 0, 0, 0, 0, -3.1]}})
     with pytest.raises(ScenarioError, match=r"world\.right_arm\.q0\[6\].*"
                        r"allowed: \[-3\.05"):
-        build_world(DiagramBuilder(), scenario)
+        add_world(DiagramBuilder(), scenario)
 
 
 def _squeeze_slip(contact_model, depth=0.02, kp=400.0):
@@ -168,19 +168,19 @@ def _squeeze_slip(contact_model, depth=0.02, kp=400.0):
     pads' total vertical force."""
     from pydrake.multibody.inverse_kinematics import InverseKinematics
     from pydrake.solvers import Solve
-    box = [0.55, 0.0, 0.75]
+    box = [0.65, 0.0, 0.75]
 
     def scenario(q=None):
         world = {"box_xyz": box}
         if q is not None:
-            world["left_arm"] = {"xyz": [0, 0.4, 0], "q0": q[:7].tolist()}
-            world["right_arm"] = {"xyz": [0, -0.4, 0], "q0": q[7:].tolist()}
+            world["left_arm"] = {"xyz": [0.1, 0.4, 0], "q0": q[:7].tolist()}
+            world["right_arm"] = {"xyz": [0.1, -0.4, 0], "q0": q[7:].tolist()}
         return _scenario(world, operator={"enabled": False},
                          plant={"time_step": 0.001,
                                 "discrete_contact_approximation": "sap",
                                 "contact_model": contact_model})
 
-    arms = build_world(DiagramBuilder(), scenario(), add_mocap=False).arms
+    arms = add_world(DiagramBuilder(), scenario(), add_mocap=False).arms
     plant = arms.plant
 
     def posture(d):
@@ -201,7 +201,7 @@ def _squeeze_slip(contact_model, depth=0.02, kp=400.0):
 
     q_touch, q_squeeze = posture(0.0), posture(depth)
     builder = DiagramBuilder()
-    world = build_world(builder, scenario(q_touch), add_mocap=False)
+    world = add_world(builder, scenario(q_touch), add_mocap=False)
     hold = builder.AddSystem(GravityHold(world.arms.plant, q_squeeze, kp=kp,
                                          kd=2 * np.sqrt(kp)))
     builder.Connect(world.robot_state, hold.get_input_port())
