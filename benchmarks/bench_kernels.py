@@ -9,8 +9,9 @@ they replace (issue 25), warm, in a loop, on the controllers' real arms:
   * the second mass matrix of C(q, v)^T v (coriolis_transpose);
   * the fused contact law: control/contact_law.py (numpy, LAPACK) and
     kernels/contact_law_kernel.py (C++), with their largest difference.
-Prints the best of R repeats of N calls (the machine is shared: the best
-is the least disturbed).  Nothing asserts these numbers.
+Prints the best of R repeats of N calls, in CPU time (the machine is
+shared: CPU time does not count the time the process waits for a core,
+and the best repeat is the least disturbed).  Nothing asserts these numbers.
 """
 
 from __future__ import annotations
@@ -30,10 +31,10 @@ from drake_handover.systems.arm_model import ArmModel
 def best_us(f, calls, repeat):
     out = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for _ in range(calls):
             f()
-        out.append((time.perf_counter() - t0) / calls * 1e6)
+        out.append((time.process_time() - t0) / calls * 1e6)
     return min(out)
 
 
