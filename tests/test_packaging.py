@@ -128,7 +128,9 @@ def wheel(tmp_path_factory) -> Path:
     subprocess.run(
         [sys.executable, "-m", "pip", "wheel", str(REPO), "--no-deps",
          "--no-build-isolation", "--no-index", "-q", "-w", str(out)],
-        check=True, timeout=120, cwd=build,
+        # The build compiles the C++ kernels (~10 s of CPU; minutes on a
+        # loaded 2-core machine).
+        check=True, timeout=600, cwd=build,
         env={**os.environ, "PIP_NO_CACHE_DIR": "1"})
     (found,) = out.glob("drake_handover-*.whl")
     return found
