@@ -113,6 +113,42 @@ montecarlo_rules:
 - name: threshold_eq2
   # confidence (eq. 9), threshold (eq. 2), debounce, or moving_average.
   selector: threshold
+# A short name for tables and plots.
+- name: fused
+  # confidence (eq. 9), threshold (eq. 2), debounce, or moving_average.
+  selector: confidence
+  # The evidence: mocap, fused (with the arms' momentum observer), observer_hysteresis or observer_cusum.
+  evidence: fused
+  # delta_p: enter contact when P > entry_threshold; in (0, 1).
+  entry_threshold: 0.99
+  # delta_p_exit: leave contact when P <= exit_threshold; in [0, entry_threshold].
+  exit_threshold: 0.01
+# A short name for tables and plots.
+- name: observer_hysteresis
+  # confidence (eq. 9), threshold (eq. 2), debounce, or moving_average.
+  selector: confidence
+  # The evidence: mocap, fused (with the arms' momentum observer), observer_hysteresis or observer_cusum.
+  evidence: observer_hysteresis
+  # delta_p: enter contact when P > entry_threshold; in (0, 1).
+  entry_threshold: 0.5
+  # delta_p_exit: leave contact when P <= exit_threshold; in [0, entry_threshold].
+  exit_threshold: 0.5
+  # Enter when both pads push more than this, N (> 0).
+  force_on_n: 2.0
+  # Leave when one pad pushes less than this, N, in [0, force_on_n].
+  force_off_n: 0.5
+# A short name for tables and plots.
+- name: observer_cusum
+  # confidence (eq. 9), threshold (eq. 2), debounce, or moving_average.
+  selector: confidence
+  # The evidence: mocap, fused (with the arms' momentum observer), observer_hysteresis or observer_cusum.
+  evidence: observer_cusum
+  # delta_p: enter contact when P > entry_threshold; in (0, 1).
+  entry_threshold: 0.5
+  # delta_p_exit: leave contact when P <= exit_threshold; in [0, entry_threshold].
+  exit_threshold: 0.5
+  # The threshold h on each pad's CUSUM (> 0).
+  cusum_threshold: 30.0
 # The virtual-object planner.
 planner:
   # Standoff of each pad from its face before contact, metres (>= 0).

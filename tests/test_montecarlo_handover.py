@@ -101,7 +101,8 @@ def test_rules_flag_picks_rules_and_names_a_misspelled_one(tmp_path,
     assert [r.name for r in scenario.montecarlo_rules] == [
         "threshold_eq2", "posterior_hysteresis"]
     assert select_rules(load_scenario("handover"), "all") == [
-        "posterior_hysteresis", "paper_normal", "threshold_eq2"]
+        "posterior_hysteresis", "paper_normal", "threshold_eq2", "fused",
+        "observer_hysteresis", "observer_cusum"]
     assert cli.main(["montecarlo", "handover", "--seeds", "1", "--rules",
                      "treshold_eq2", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()

@@ -151,3 +151,21 @@ class ArmModel:
             ct = np.zeros(n)
         self._ct_key, self._ct = key, ct
         return ct
+
+
+def observer_model(owner: str, plant, pad_frames, gain: float,
+                   period: float, arm_model: "ArmModel | None") -> "ArmModel":
+    """The ArmModel a momentum observer `owner` runs on: `arm_model` when
+    it is of `plant` and `pad_frames` (to share one evaluation per tick),
+    a new one when None.  Raises ValueError unless 0 < gain * period < 1
+    (the discrete observer's stability) or for another plant's model."""
+    if not 0.0 < gain * period < 1.0:
+        raise ValueError(f"{owner}: gain * period = {gain * period}; "
+                         "allowed: in (0, 1)")
+    pad_frames = tuple(pad_frames)
+    if arm_model is None:
+        return ArmModel(plant, pad_frames)
+    if arm_model.plant is not plant or arm_model.pads != pad_frames:
+        raise ValueError(f"{owner}: arm_model is of another plant or other "
+                         "pad frames")
+    return arm_model

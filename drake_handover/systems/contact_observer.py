@@ -49,7 +49,7 @@ from pydrake.systems.primitives import LinearSystem, Multiplexer
 from drake_handover.confidence.fusion import pad_force
 from drake_handover.control import support
 from drake_handover.control.packing import packed_slices
-from drake_handover.systems.arm_model import ArmModel
+from drake_handover.systems.arm_model import ArmModel, observer_model
 from drake_handover.systems.support_estimator import joint_damping
 
 
@@ -63,16 +63,9 @@ class ContactObserver(LeafSystem):
                  period: float = 0.004, arm_model: ArmModel | None = None,
                  filter_hz: float = 0.0):
         super().__init__()
-        if not 0.0 < gain * period < 1.0:
-            raise ValueError(f"ContactObserver: gain * period = "
-                             f"{gain * period}; allowed: in (0, 1)")
         pad_frames = tuple(pad_frames)
-        if arm_model is None:
-            arm_model = ArmModel(plant, pad_frames)
-        elif arm_model.plant is not plant or arm_model.pads != pad_frames:
-            raise ValueError("ContactObserver: arm_model is of another "
-                             "plant or other pad frames")
-        self._model = arm_model
+        self._model = observer_model("ContactObserver", plant, pad_frames,
+                                     gain, period, arm_model)
         self._n = n = plant.num_velocities()
         self._half = n // 2
         self._gain, self._period = float(gain), float(period)

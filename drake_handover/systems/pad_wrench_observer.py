@@ -33,7 +33,7 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_handover.control import support
 from drake_handover.control.packing import packed_slices
-from drake_handover.systems.arm_model import ArmModel
+from drake_handover.systems.arm_model import ArmModel, observer_model
 from drake_handover.systems.projected_inverse_dynamics import QP_STATUS
 from drake_handover.systems.support_estimator import joint_damping
 
@@ -48,16 +48,9 @@ class PadWrenchObserver(LeafSystem):
     def __init__(self, plant, pad_frames, gain: float,
                  period: float = 0.001, arm_model: ArmModel | None = None):
         super().__init__()
-        if not 0.0 < gain * period < 1.0:
-            raise ValueError(f"PadWrenchObserver: gain * period = "
-                             f"{gain * period}; allowed: in (0, 1)")
         pad_frames = tuple(pad_frames)
-        if arm_model is None:
-            arm_model = ArmModel(plant, pad_frames)
-        elif arm_model.plant is not plant or arm_model.pads != pad_frames:
-            raise ValueError("PadWrenchObserver: arm_model is of another "
-                             "plant or other pad frames")
-        self._model = arm_model
+        self._model = observer_model("PadWrenchObserver", plant, pad_frames,
+                                     gain, period, arm_model)
         self._n = n = plant.num_velocities()
         self._gain, self._period = float(gain), float(period)
         self._damping = joint_damping(plant)
