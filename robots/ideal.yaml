@@ -1,4 +1,4 @@
-# The ideal robot of the earlier rounds (issue 23): the simulated arms are
+# The ideal robot: the simulated arms are
 # the controllers' model, read exactly, driven without delay or friction.
 # These are the scenario defaults; apply this overlay to make it explicit
 # on a scenario that sets a robot: section,

@@ -1,4 +1,4 @@
-# A realistic KUKA iiwa/LWR under torque control at 1 kHz (issue 23): the
+# A realistic KUKA iiwa/LWR under torque control at 1 kHz: the
 # simulated arms differ from the controllers' model as identified arms do,
 # and the controllers read encoders, not the simulator.  Sources and the
 # reasoning behind each number: docs/robot.md, docs/paper_reading.md.

@@ -1,4 +1,4 @@
-# The fault sweep of issue 10, item 6: one fault at a time on the scenario
+# The fault sweep: one fault at a time on the scenario
 # (each axis alone), plus the latency x wrong-samples grid, on the same
 # seeds in every cell: the confidence rule everywhere, and in the grid also
 # the two baselines (eq. 2 and the paper's literal model) on the first 2

@@ -1,4 +1,4 @@
-# Issue 24's study: the sensing cells where the mocap's evidence runs out,
+# The contact-evidence study: the sensing cells where the mocap's evidence runs out,
 # and bumps on the arms before contact, for each switching rule on the
 # same seeds (the mocap-only criterion, the fused one, the observer alone
 # with two levels and with a CUSUM; their settings are

@@ -1,4 +1,4 @@
-# The fair tuning of issue 24's rules: each rule's one knob on a small
+# The fair tuning of the contact-evidence rules: each rule's one knob on a small
 # grid, on seeds 100-101 (not the study's seeds 0-4), in one hard cell:
 # 3 mm marker noise (the mocap's evidence at its weakest short of
 # blindness) with a 60 N bump on the left elbow (iiwa_link_4, toward the

@@ -1,4 +1,4 @@
-# The robot axes of issue 23: one error of the simulated arms at a time, on
+# The robot axes: one error of the simulated arms at a time, on
 # top of the realistic iiwa (robots/iiwa_realistic.yaml: the other fields
 # stay at its values), on the same seeds in every cell.
 #   drake-handover montecarlo scenarios/handover.yaml --seeds 20 \

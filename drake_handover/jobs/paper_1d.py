@@ -212,7 +212,7 @@ class CaseResult:
 
 def case_metrics(t: np.ndarray, true_distance: np.ndarray, transitions,
                  delta: float, period: float) -> dict:
-    """The issue's per-run metrics from a run's transitions.
+    """The per-run metrics from a run's transitions.
 
     t, true_distance: at the sample ticks.  false_contacts counts entries
     into contact at a tick where the true distance is > delta;

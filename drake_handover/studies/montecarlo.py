@@ -198,7 +198,7 @@ def _outliers(seeds, n_ticks: int, probability: float, magnitude: float
 
 
 def summarize(name: str, result: Sim1dResult) -> dict:
-    """The issue's per-rule statistics over the seeds."""
+    """The per-rule statistics over the seeds."""
     sc = result.switch_count
     # Every run starts in FREE: its entries into contact are ceil(count/2).
     entries = int(np.sum((sc + 1) // 2))

@@ -54,7 +54,7 @@ def _finite_values(runs: list, key: str) -> np.ndarray:
 
 
 def summarize_handover(name: str, runs: list[dict]) -> dict:
-    """The issue's per-rule statistics of the hand-over over the seeds."""
+    """The per-rule statistics of the hand-over over the seeds."""
     def finite(key):
         return _finite_values(runs, key)
     tc = finite("transition_count")
