@@ -24,8 +24,7 @@ Each period (`planner.period_s`, from `planner.offset_s`) it
    the desired outward pad normal (anti-parallel to the grab face's outward
    normal: the pad faces its grab point).  The clearance: while the
    filtered box is off the virtual object along the grab axis by e (a
-   person stopping to one side of where x_IC still is; while the box moves,
-   its offset across its own travel), each pad is also
+   person stopping to one side of where x_IC still is), each pad is also
    held at least the standoff plus _FACE_CLEARANCE x (opening fraction
    left) outside the box's own face, so that a box coming in to one side
    does not run into the waiting pad; the term vanishes with the opening.
@@ -71,9 +70,6 @@ from drake_handover.planning.virtual_object_dynamics import VirtualObject, Virtu
 #: The least clearance of a waiting pad from the incoming box's face, m,
 #: beyond the standoff (scaled by the opening still left).
 _FACE_CLEARANCE = 0.02
-#: The box speed, m/s, from which its offset is taken across its travel
-#: only (below it, blended toward all of it).
-_TRAVEL_SPEED = 0.05
 
 _SLICES, _INTERNAL_SIZE = packed_slices((
     ("filter_mean", 9), ("filter_covariance", 9),
@@ -372,15 +368,7 @@ class VirtualObjectPlanner(LeafSystem):
             # face while the box is off the virtual object along the axis
             # (module doc: the clearance).
             reach = self._half + extra + self._standoff
-            # e: the box's offset along the axis across its own travel
-            # (the part of d along the box's velocity is where it is going,
-            # not where it will pass), all of d once it is at rest.
-            speed2 = xd[0] * xd[0] + xd[1] * xd[1] + xd[2] * xd[2]
-            along = (d[0] * xd[0] + d[1] * xd[1] + d[2] * xd[2]) / speed2 \
-                if speed2 > 0.0 else 0.0
-            w = min(1.0, math.sqrt(speed2) / _TRAVEL_SPEED) * along
-            e = ((d[0] - w * xd[0]) * ax[0] + (d[1] - w * xd[1]) * ax[1]
-                 + (d[2] - w * xd[2]) * ax[2])
+            e = d[0] * ax[0] + d[1] * ax[1] + d[2] * ax[2]
             clear = (self._half + self._standoff
                      + _FACE_CLEARANCE * extra / self._opening
                      if self._opening > 0.0 else reach)
