@@ -22,12 +22,7 @@ Each period (`planner.period_s`, from `planner.offset_s`) it
    opening that closes, smoothstep over `opening_distance`, as the virtual
    object meets the object), velocity xd^v (plus the opening's rate), and
    the desired outward pad normal (anti-parallel to the grab face's outward
-   normal: the pad faces its grab point).  The clearance: while the
-   filtered box is off the virtual object along the grab axis by e (a
-   person stopping to one side of where x_IC still is), each pad is also
-   held at least the standoff plus _FACE_CLEARANCE x (opening fraction
-   left) outside the box's own face, so that a box coming in to one side
-   does not run into the waiting pad; the term vanishes with the opening.
+   normal: the pad faces its grab point).
 
 Before the first mocap sample the outputs hold the pads where they are.
 All outputs come from the discrete state (no direct feedthrough).  The
@@ -67,10 +62,6 @@ from drake_handover.planning.virtual_object_dynamics import VirtualObject, Virtu
 
 # The internal discrete state, one vector (one read and one write a tick):
 # the places of its fields.
-#: The least clearance of a waiting pad from the incoming box's face, m,
-#: beyond the standoff (scaled by the opening still left).
-_FACE_CLEARANCE = 0.02
-
 _SLICES, _INTERNAL_SIZE = packed_slices((
     ("filter_mean", 9), ("filter_covariance", 9),
     ("filter_since_sample", 1), ("filter_rejections", 1),
@@ -364,33 +355,17 @@ class VirtualObjectPlanner(LeafSystem):
             else:
                 extra_rate = 0.0
             # grab_offsets(...) of the points +-axis, without
-            # re-normalising; each pad also kept outside the box's own
-            # face while the box is off the virtual object along the axis
-            # (module doc: the clearance).
+            # re-normalising.
             reach = self._half + extra + self._standoff
-            e = d[0] * ax[0] + d[1] * ax[1] + d[2] * ax[2]
-            clear = (self._half + self._standoff
-                     + _FACE_CLEARANCE * extra / self._opening
-                     if self._opening > 0.0 else reach)
-            reach_l, reach_r = max(reach, clear + e), max(reach, clear - e)
-            rate_l = rate_r = extra_rate
-            if reach_l > reach or reach_r > reach:
-                e_rate = ((xd[0] - vv[0]) * ax[0] + (xd[1] - vv[1]) * ax[1]
-                          + (xd[2] - vv[2]) * ax[2])
-                c_rate = _FACE_CLEARANCE * extra_rate / self._opening
-                if reach_l > reach:
-                    rate_l = c_rate + e_rate
-                if reach_r > reach:
-                    rate_r = c_rate - e_rate
-            offsets = [[reach_l * ax[0], reach_l * ax[1], reach_l * ax[2]],
-                       [-reach_r * ax[0], -reach_r * ax[1], -reach_r * ax[2]]]
+            offsets = [[reach * ax[0], reach * ax[1], reach * ax[2]],
+                       [-reach * ax[0], -reach * ax[1], -reach * ax[2]]]
             vo.step_floats(h, xe, xd, xa, offsets, P, V)
 
         # 4. The arms' references (eq. 16): the grab points x^v + o_i and
         # their velocity xd^v; the opening moves each along the grab axis,
         # so its rate is fed forward too (left: +axis, right: -axis).
         # (On Python floats, like the steps.)
-        position, v = vo.xl, vo.vl
+        position, v, r = vo.xl, vo.vl, extra_rate
         groups = self._groups
         discrete_state.set_value(self._internal, self._pack(
             last, axis, 1.0, position, vo.gamma, ic))
@@ -398,10 +373,9 @@ class VirtualObjectPlanner(LeafSystem):
         discrete_state.set_value(groups["desired_pad_positions"], [
             p[0] + ol[0], p[1] + ol[1], p[2] + ol[2],
             p[0] + orr[0], p[1] + orr[1], p[2] + orr[2]])
-        rl, rr = rate_l, rate_r
         discrete_state.set_value(groups["desired_pad_velocities"], [
-            v[0] + rl * ax[0], v[1] + rl * ax[1], v[2] + rl * ax[2],
-            v[0] + -rr * ax[0], v[1] + -rr * ax[1], v[2] + -rr * ax[2]])
+            v[0] + r * ax[0], v[1] + r * ax[1], v[2] + r * ax[2],
+            v[0] + -r * ax[0], v[1] + -r * ax[1], v[2] + -r * ax[2]])
         if new_axis or starting:              # (else: unchanged)
             discrete_state.set_value(groups["desired_pad_normals"], [
                 -ax[0], -ax[1], -ax[2], ax[0], ax[1], ax[2]])
