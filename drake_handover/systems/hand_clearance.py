@@ -61,11 +61,13 @@ class HandClearance(LeafSystem):
         if not self._hands or not self._robots:
             raise ValueError("HandClearance needs at least one hand and one "
                              "robot geometry")
-        radius = [bounding_radius(inspector.GetShape(g))
-                  for g in self._hands + self._robots]
-        n = len(self._hands)
-        # R_h + R_r per pair, (hands, robots).
+        self._ids = self._hands + self._robots
+        self._n = n = len(self._hands)
+        radius = [bounding_radius(inspector.GetShape(g)) for g in self._ids]
+        # R_h + R_r per pair, (hands, robots), and the pairs in that
+        # (row-major) order.
         self._radii = np.add.outer(radius[:n], radius[n:])
+        self._pairs = [(h, r) for h in self._hands for r in self._robots]
         self._query = self.DeclareAbstractInputPort(
             "geometry_query", AbstractValue.Make(QueryObject()))
         self.DeclareVectorOutputPort("clearance", 1, self._calc)
@@ -73,18 +75,15 @@ class HandClearance(LeafSystem):
     def _calc(self, context, output):
         query = self._query.Eval(context)
         centre = np.array([query.GetPoseInWorld(g).translation()
-                           for g in self._hands + self._robots])
-        n = len(self._hands)
+                           for g in self._ids])
+        n = self._n
         gap = centre[:n, None, :] - centre[None, n:, :]
-        bound = np.sqrt(np.einsum("ijk,ijk->ij", gap, gap)) - self._radii
-        order = np.argsort(bound, axis=None)
-        bound = bound.ravel()
+        bound = (np.sqrt(np.einsum("ijk,ijk->ij", gap, gap))
+                 - self._radii).ravel()
         distance = query.ComputeSignedDistancePairClosestPoints
-        m = len(self._robots)
         best = math.inf
-        for k in order.tolist():
+        for k in np.argsort(bound).tolist():
             if bound[k] >= best:
                 break
-            best = min(best, distance(self._hands[k // m],
-                                      self._robots[k % m]).distance)
+            best = min(best, distance(*self._pairs[k]).distance)
         output.SetAtIndex(0, best)
