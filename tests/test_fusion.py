@@ -1,6 +1,7 @@
 """The fused per-pad confidence and the observer-only rules (issue 24):
 confidence/fusion.py and systems/fused_confidence.py."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -11,8 +12,9 @@ from drake_handover.planning.phases import Phase
 from drake_handover.systems.fused_confidence import (FusedConfidence,
                                                      FusionParams,
                                                      fusion_step)
+from drake_handover.scenario.sensing_config import RuleConfig
 
-FUSED = FusionParams(method="fused")
+FUSED = FusionParams.from_rule(RuleConfig(evidence="fused"))
 
 
 def _fused(p, forces):
@@ -70,8 +72,9 @@ def test_cusum_accumulates_a_mean_shift_and_resets_at_zero():
 
 
 def test_cusum_rule_needs_both_pads():
-    p = FusionParams(method="observer_cusum", contact_force=2.0, noise=0.5,
-                     cusum_threshold=10.0)
+    p = dataclasses.replace(
+        FusionParams.from_rule(RuleConfig(evidence="observer_cusum")),
+        contact_force=2.0, noise=0.5, cusum_threshold=10.0)
     mem = [0.0] * 5
     for _ in range(10):
         mem, out = fusion_step(p, mem, [0, 0], [3.0, 0.0])

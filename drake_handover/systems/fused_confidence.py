@@ -48,18 +48,18 @@ METHODS = fusion.EVIDENCE[1:]
 
 @dataclass(frozen=True)
 class FusionParams:
-    """The rule's numbers (scenario.RuleConfig's fields of the same
-    meaning)."""
+    """The rule's numbers: scenario.RuleConfig's fields of the same
+    meaning (their defaults and units are there; `from_rule`)."""
     method: str
-    contact_force: float = 1.5
-    noise: float = 0.3
-    cap_contact: float = 12.0
-    cap_open: float = 5.0
-    mocap_cap: float = 10.0
-    mocap_floor: float = 6.0
-    force_on: float = 3.0
-    force_off: float = 1.0
-    cusum_threshold: float = 10.0
+    contact_force: float
+    noise: float
+    cap_contact: float
+    cap_open: float
+    mocap_cap: float
+    mocap_floor: float
+    force_on: float
+    force_off: float
+    cusum_threshold: float
 
     @classmethod
     def from_rule(cls, rule) -> "FusionParams":
