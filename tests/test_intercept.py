@@ -38,19 +38,44 @@ def test_a_box_at_rest_away_from_the_prior_becomes_the_intercept():
     assert_allclose(s[:3], stop, atol=1e-4)
 
 
-def test_a_box_moving_in_or_hesitating_leaves_the_prior_alone():
-    """While the box moves, and through a pause out of reach shorter than
-    out_of_reach_dwell_s, x_IC stays at the prior."""
+def test_a_box_moving_in_puts_x_ic_on_its_line_of_travel():
+    """While the box travels, x_IC goes to the point of its line of travel
+    nearest the prior (eq. 2), and a pause out of reach shorter than
+    out_of_reach_dwell_s leaves it there."""
     est = InterceptEstimator(InterceptParams(prior=tuple(PRIOR)), SAFE)
     v = np.array([-0.3, 0.0, 0.0])
     start = PRIOR + [1.2, 0.1, 0.3]
+    on_line = PRIOR + [0.0, 0.1, 0.3]      # nearest the prior
 
-    def path(t):                           # a 0.6 s pause at t = 0.5 s
-        if 0.5 <= t < 1.1:
-            return start + v * 0.5, np.zeros(3)
-        return start + v * (min(t, 0.5) + max(t - 1.1, 0.0)), v
-    s, log = run(est, path, 1.5, reachable=False)
-    assert np.max(np.linalg.norm(log - PRIOR, axis=1)) < 1e-9
+    def path(t):                           # a 0.6 s pause at t = 2.5 s
+        if 2.5 <= t < 3.1:
+            return start + v * 2.5, np.zeros(3)
+        return start + v * (min(t, 2.5) + max(t - 3.1, 0.0)), v
+    s, log = run(est, path, 3.3, reachable=False)
+    assert_allclose(s[11:14], on_line, atol=1e-12)       # the target
+    assert_allclose(log[int(2.5 / H)], on_line, atol=2e-3)
+    assert np.max(np.linalg.norm(log[int(2.5 / H):] - on_line, axis=1)) \
+        < 2e-3
+
+
+def test_a_person_stopping_to_one_side_is_met_before_the_box_rests():
+    """A box travelling in on a line 15 cm to the side of the prior: x_IC
+    is on that line before the box stops; with travel_speed 0 (the box
+    only at rest) it is still at the prior then."""
+    stop = PRIOR + [0.0, 0.15, 0.0]
+    start = stop + [1.0, 0.0, 0.3]
+
+    def path(t):                           # min-jerk-like: 1 s in
+        u = min(t / 1.0, 1.0)
+        s = u * u * u * (10 - 15 * u + 6 * u * u)
+        ds = 30 * u * u * (1 - u) ** 2 / 1.0
+        return start + s * (stop - start), ds * (stop - start)
+    for speed, near in ((0.15, True), (0.0, False)):
+        est = InterceptEstimator(InterceptParams(prior=tuple(PRIOR),
+                                                 travel_speed=speed), SAFE)
+        s, log = run(est, path, 1.0)
+        lateral = log[-1][1]
+        assert (abs(lateral - stop[1]) < 0.03) == near, (speed, lateral)
 
 
 def test_an_unreachable_rest_point_sends_the_arms_to_the_safe_point():

@@ -8,8 +8,15 @@ where the box comes to rest:
 
     x_IC'' = w_n^2 (p* - x_IC) - 2 w_n x_IC'   (critically damped)     (1)
 
-toward a latched target p*: the prior at first; once the filtered box has
-been at rest (speed < `rest_speed`) for `rest_dwell_s`, the caller checks
+toward a target p*: the prior at first; while the box travels (speed at
+least `travel_speed`), the point of its line of travel nearest the prior,
+
+    p* = p + ((x_0 - p) . v / |v|^2) v,                              (2)
+
+held when the box slows down (a point-to-point reach is close to a
+straight line, Flash & Hogan 1985: where the person is heading across the
+line is known from the motion, how far along it only from the prior); once
+the filtered box has been at rest (speed < `rest_speed`) for `rest_dwell_s`, the caller checks
 with the IK whether both arms can grasp it there (`needs_check`,
 `record_check`), and
 
@@ -18,10 +25,15 @@ with the IK whether both arms can grasp it there (`needs_check`,
   * out of reach: after `out_of_reach_dwell_s` at rest, p* = the arms'
     safe point (where they started, away from the person);
   * the box moves on (farther than `recheck_distance`): p* stays where it
-    was latched until the next rest (a hesitation is not a stop).
+    was latched until the box travels again ((2)) or rests again (a
+    hesitation is not a stop).
+
+Without (2) (`travel_speed` 0) the waiting pads sit around the prior: a
+person stopping 17 cm to one side of it ran the box's front face into the
+pad waiting inside its footprint.
 
 While the box moves in, x_IC stays where the best guess of its stop is
-(the prior, or where it last rested), so the planner's gamma(x^e - x_IC)
+(the prior moved onto the box's line of travel, (2)), so the planner's gamma(x^e - x_IC)
 keeps its meaning (how near the box is to where it will be handed over).
 Wherever it comes to rest within reach, x_IC -> p exponentially and
 gamma(x^e - x_IC) -> gamma(0) = 1: the virtual object meets the box there
@@ -56,6 +68,9 @@ class InterceptParams:
     out_of_reach_dwell_s: float = 1.0
     # How far the box must move from the point checked to be checked again, m.
     recheck_distance: float = 0.05
+    # The box travels above this speed, m/s: p* = (2) (0: p* stays at
+    # the prior until the box rests).
+    travel_speed: float = 0.15
 
 
 # reach: 0 not checked since the box last moved, 1 reachable, -1 not.
@@ -114,6 +129,12 @@ class InterceptEstimator:
                 reach = UNCHECKED
         if reach == REACHABLE:
             target = [p[0], p[1], p[2]]
+        elif (reach == UNCHECKED and c.travel_speed > 0.0
+              and speed >= c.travel_speed):
+            x0 = self._prior                                    # eq. (2)
+            s = ((x0[0] - p[0]) * v[0] + (x0[1] - p[1]) * v[1]
+                 + (x0[2] - p[2]) * v[2]) / (speed * speed)
+            target = [p[0] + s * v[0], p[1] + s * v[1], p[2] + s * v[2]]
         elif (reach == OUT_OF_REACH and rest_since >= 0.0
               and t - rest_since >= c.out_of_reach_dwell_s):
             target = self._safe
