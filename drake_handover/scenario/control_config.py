@@ -34,6 +34,8 @@ class PlannerConfig:
     out_of_reach_dwell_s: float = spec(1.0, ge=0)
     # How far the box must move from where it rested to be checked again, metres (> 0).
     recheck_distance: float = spec(0.05, gt=0)
+    # Box speed above which x_IC goes to the point of the box's line of travel nearest the prior, m/s (>= 0; 0: x_IC stays at the prior until the box rests).
+    intercept_travel_speed: float = spec(0.15, ge=0)
     # The coordination parameter gamma: exp (the authors'), rational, tanh, saturating or constant.
     gamma: str = spec("exp", choices=GAMMAS)
     # k of gamma = exp(-k r^2), 1/(1 + k r^2) or tanh(sqrt(k) r)/(sqrt(k) r), 1/m^2 (> 0); the authors' 0.1.
@@ -75,6 +77,8 @@ class PlannerConfig:
     opening: float = spec(0.08, ge=0)
     # Object-to-virtual-object distance at which the opening is full, metres (> 0).
     opening_distance: float = spec(0.15, gt=0)
+    # The least clearance of a waiting pad outside the incoming box's grab face beyond the standoff, scaled by the opening left, metres (>= 0; 0: none; planning/pad_clearance.py).
+    face_clearance: float = spec(0.02, ge=0)
 
 
 @dataclass
@@ -227,6 +231,8 @@ class IkConfig:
     posture_gain: float = spec(1.0, ge=0)
     # Safety distance of the CollisionConstraint (arm-arm, arm-table), metres (> 0).
     safety_distance: float = spec(0.03, gt=0)
+    # The least distance of the arm links (but the pads' link 7) from the box the mocap sees, while the arms wait and close, metres (>= 0; 0: the box is no obstacle).
+    box_clearance: float = spec(0.01, ge=0)
     # Pairs farther than this are ignored by the CollisionConstraint, metres (> safety_distance).
     influence_distance: float = spec(0.15, gt="safety_distance")
     # Joint limit margin where the velocity limit reaches 0, rad (>= 0).

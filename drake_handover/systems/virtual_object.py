@@ -22,7 +22,9 @@ Each period (`planner.period_s`, from `planner.offset_s`) it
    opening that closes, smoothstep over `opening_distance`, as the virtual
    object meets the object), velocity xd^v (plus the opening's rate), and
    the desired outward pad normal (anti-parallel to the grab face's outward
-   normal: the pad faces its grab point).
+   normal: the pad faces its grab point); each pad pushed out along the
+   grab axis while the box comes in to its side of the virtual object
+   (`planning.pad_clearance`, `planner.face_clearance`).
 
 Before the first mocap sample the outputs hold the pads where they are.
 All outputs come from the discrete state (no direct feedthrough).  The
@@ -58,6 +60,7 @@ from drake_handover.control.grasp_ik import solve_grasp
 from drake_handover.planning.intercept import InterceptEstimator, InterceptParams
 from drake_handover.control.packing import packed_slices
 from drake_handover.planning.object_filter import ObjectFilter
+from drake_handover.planning.pad_clearance import face_clearance
 from drake_handover.planning.virtual_object_dynamics import VirtualObject, VirtualObjectParams
 
 # The internal discrete state, one vector (one read and one write a tick):
@@ -105,6 +108,8 @@ class VirtualObjectPlanner(LeafSystem):
       gamma                      (1)  the coordination parameter
       virtual_object             (3)  x^v in the world
       object_estimate            (6)  filtered [x^e, xd^e] in the world
+      box_pose                   (6)  [x^e, grab axis] while enabled and
+                                      the box has been seen, else NaN
 
     Args:
       plant, pad_frames: the arms plant (state [q, v]) and its two pad
@@ -124,7 +129,8 @@ class VirtualObjectPlanner(LeafSystem):
                  noise_std: float, opening: float = 0.0,
                  opening_distance: float = 0.15, filter_kwargs=None,
                  period: float = 0.001, offset: float = 0.0,
-                 substeps: int = 1, intercept_params=None):
+                 substeps: int = 1, intercept_params=None,
+                 face_clearance: float = 0.0, box_radius: float = 0.0):
         super().__init__()
         self._plant = plant
         self._pads = list(pad_frames)
@@ -138,6 +144,8 @@ class VirtualObjectPlanner(LeafSystem):
         self._standoff = float(standoff)
         self._opening = float(opening)
         self._opening_distance = float(opening_distance)
+        self._clearance = float(face_clearance)
+        self._radius = float(box_radius)
         self._dt = float(period)
         if int(substeps) != substeps or substeps < 1:
             raise ValueError(f"substeps = {substeps}; allowed: an integer "
@@ -190,6 +198,10 @@ class VirtualObjectPlanner(LeafSystem):
             prerequisites_of_calc={self.discrete_state_ticket(
                 self._internal)})
         self.DeclareVectorOutputPort(
+            "box_pose", 6, self._calc_box_pose,
+            prerequisites_of_calc={self.discrete_state_ticket(
+                self._internal), self._enabled_in.ticket()})
+        self.DeclareVectorOutputPort(
             "intercept", 3, lambda c, o: o.SetFromVector(
                 c.get_discrete_state(self._internal).get_value()[_S_IC][:3]),
             prerequisites_of_calc=internal)
@@ -210,6 +222,17 @@ class VirtualObjectPlanner(LeafSystem):
     def _calc_object_estimate(self, context, output) -> None:
         x = context.get_discrete_state(self._internal).get_value()
         output.SetFromVector(x[0:6])          # filter rows p, v
+
+    def _calc_box_pose(self, context, output) -> None:
+        """[x^e, grab axis] while the planner runs and has seen the box;
+        NaN otherwise (the IK's obstacle is then parked)."""
+        x = context.get_discrete_state(self._internal).get_value()
+        enabled = self._enabled_in
+        if x[_I_INIT] < 0.5 or (enabled.HasValue(context)
+                                and enabled.Eval(context)[0] < 0.5):
+            output.SetFromVector(np.full(6, np.nan))
+            return
+        output.SetFromVector(np.concatenate([x[0:3], x[_S_AXIS]]))
 
     def pad_states(self, robot_state, with_normals: bool = True):
         """(positions (2, 3), velocities (2, 3), +z normals (2, 3); None
@@ -346,26 +369,36 @@ class VirtualObjectPlanner(LeafSystem):
             d = (xe[0] - xv[0], xe[1] - xv[1], xe[2] - xv[2])
             gap = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
             s_open = gap / self._opening_distance
-            extra = self._opening * _smoothstep(s_open)
+            f_open = _smoothstep(s_open)
+            extra = self._opening * f_open
             if 0.0 < s_open < 1.0:
                 gap_rate = (d[0] * (xd[0] - vv[0]) + d[1] * (xd[1] - vv[1])
                             + d[2] * (xd[2] - vv[2])) / gap
-                extra_rate = self._opening * 6.0 * s_open * (1.0 - s_open) \
-                    * gap_rate / self._opening_distance
+                f_rate = 6.0 * s_open * (1.0 - s_open) * gap_rate \
+                    / self._opening_distance
             else:
-                extra_rate = 0.0
+                f_rate = 0.0
+            extra_rate = self._opening * f_rate
+            # Each pad kept outside the incoming box's face (pad_clearance:
+            # the pushes along its outward axis and their rates).
+            push_l, push_r, rate_l, rate_r = face_clearance(
+                d, (xd[0] - vv[0], xd[1] - vv[1], xd[2] - vv[2]), ax,
+                f_open, f_rate, self._opening, self._clearance,
+                self._radius, self._opening_distance)
             # grab_offsets(...) of the points +-axis, without
             # re-normalising.
             reach = self._half + extra + self._standoff
-            offsets = [[reach * ax[0], reach * ax[1], reach * ax[2]],
-                       [-reach * ax[0], -reach * ax[1], -reach * ax[2]]]
+            reach_l, reach_r = reach + push_l, reach + push_r
+            offsets = [[reach_l * ax[0], reach_l * ax[1], reach_l * ax[2]],
+                       [-reach_r * ax[0], -reach_r * ax[1], -reach_r * ax[2]]]
             vo.step_floats(h, xe, xd, xa, offsets, P, V)
 
         # 4. The arms' references (eq. 16): the grab points x^v + o_i and
         # their velocity xd^v; the opening moves each along the grab axis,
         # so its rate is fed forward too (left: +axis, right: -axis).
         # (On Python floats, like the steps.)
-        position, v, r = vo.xl, vo.vl, extra_rate
+        position, v = vo.xl, vo.vl
+        rl, rr = extra_rate + rate_l, extra_rate + rate_r
         groups = self._groups
         discrete_state.set_value(self._internal, self._pack(
             last, axis, 1.0, position, vo.gamma, ic))
@@ -374,8 +407,8 @@ class VirtualObjectPlanner(LeafSystem):
             p[0] + ol[0], p[1] + ol[1], p[2] + ol[2],
             p[0] + orr[0], p[1] + orr[1], p[2] + orr[2]])
         discrete_state.set_value(groups["desired_pad_velocities"], [
-            v[0] + r * ax[0], v[1] + r * ax[1], v[2] + r * ax[2],
-            v[0] + -r * ax[0], v[1] + -r * ax[1], v[2] + -r * ax[2]])
+            v[0] + rl * ax[0], v[1] + rl * ax[1], v[2] + rl * ax[2],
+            v[0] - rr * ax[0], v[1] - rr * ax[1], v[2] - rr * ax[2]])
         if new_axis or starting:              # (else: unchanged)
             discrete_state.set_value(groups["desired_pad_normals"], [
                 -ax[0], -ax[1], -ax[2], ax[0], ax[1], ax[2]])
@@ -401,7 +434,8 @@ def make_planner(arms, scenario) -> VirtualObjectPlanner:
         prior=tuple(intercept), bandwidth=cfg.intercept_bandwidth,
         rest_speed=cfg.rest_speed, rest_dwell_s=cfg.rest_dwell_s,
         out_of_reach_dwell_s=cfg.out_of_reach_dwell_s,
-        recheck_distance=cfg.recheck_distance) \
+        recheck_distance=cfg.recheck_distance,
+        travel_speed=cfg.intercept_travel_speed) \
         if cfg.intercept_estimated else None
     return VirtualObjectPlanner(
         arms.plant, arms.pads, params, intercept,
@@ -409,4 +443,7 @@ def make_planner(arms, scenario) -> VirtualObjectPlanner:
         noise_std=scenario.mocap.noise_std, opening=cfg.opening,
         opening_distance=cfg.opening_distance, filter_kwargs=filter_kwargs,
         period=cfg.period_s, offset=cfg.offset_s, substeps=cfg.substeps,
-        intercept_params=intercept_params)
+        intercept_params=intercept_params,
+        face_clearance=cfg.face_clearance,
+        box_radius=math.hypot(0.5 * scenario.world.box_size[0],
+                              0.5 * scenario.world.box_size[2]))
