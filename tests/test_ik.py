@@ -191,3 +191,56 @@ def test_the_handover_posture_is_solved_once_per_scenario_and_seed_blind():
     wider = posture(sc)
     assert len(numerics._POSTURES) == 2
     assert np.max(np.abs(wider - first)) > 1e-4
+
+
+def make_ik_with_box(box_clearance=0.01):
+    from drake_handover.scene.plant import make_robot_diagram
+    scenario = Scenario(kind="reach")
+    scenario.ik.box_clearance = box_clearance
+    robot, instances = make_robot_diagram(scenario, box_obstacle=True)
+    q0 = np.concatenate([scenario.world.left_arm.q0,
+                         scenario.world.right_arm.q0])
+    return CentralizedIk(robot, instances, PADS, q0, scenario.ik), q0, \
+        scenario
+
+
+def test_the_box_keeps_the_arm_links_off_it_but_lets_the_pads_reach_it():
+    """With the box the mocap sees as an obstacle, the pads still reach
+    their standoff goals on its grab faces (link 7 may touch it), while
+    every other link keeps ik.box_clearance from it; parked (NaN), the
+    obstacle changes nothing."""
+    ik, q0, scenario = make_ik_with_box()
+    centre = np.array([0.6, 0.0, 0.7])
+    half = 0.5 * scenario.world.box_size[1] + 0.006
+    goal = np.concatenate([centre + [0, half, 0], centre - [0, half, 0]])
+    box_pose = np.concatenate([centre, [0.0, 1.0, 0.0]])
+    ctx = ik.CreateDefaultContext()
+    ik.GetInputPort("box_pose").FixValue(ctx, box_pose)
+    ik.GetInputPort("robot_state").FixValue(ctx, np.concatenate(
+        [q0, np.zeros(14)]))
+    ik.GetInputPort("desired_pad_positions").FixValue(ctx, goal)
+    ik.GetInputPort("desired_pad_velocities").FixValue(ctx, np.zeros(6))
+    ik.GetInputPort("desired_pad_normals").FixValue(ctx, NORMALS)
+    sim = Simulator(ik, ctx)
+    sim.AdvanceTo(2.5)
+    pads = ik.GetOutputPort("pad_positions").Eval(ctx)
+    assert_allclose(pads, goal, atol=3e-3)
+    # The links' distance to the (grown or shrunk) obstacle: the safety
+    # distance, i.e. box_clearance from the box itself.
+    q = np.asarray(ik.GetOutputPort("desired_state").Eval(ctx)[:14])
+    assert ik._clearance(q) >= scenario.ik.safety_distance - 2e-3
+    # The same posture against the parked obstacle: nothing near.
+    ik._pose_box(np.full(6, np.nan))
+    far = ik._clearance(q)
+    ik._pose_box(np.concatenate([q_link4_point(ik, q), [0.0, 1.0, 0.0]]))
+    assert ik._clearance(q) < 0.0 < far      # a box on the elbow is seen
+
+
+def q_link4_point(ik, q):
+    """The left arm's elbow (iiwa_link_4's origin) at q."""
+    plant = ik.plant
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, q)
+    left = plant.GetModelInstanceByName("left_arm")
+    return plant.GetBodyByName("iiwa_link_4", left).EvalPoseInWorld(
+        ctx).translation()

@@ -76,9 +76,13 @@ def add_centralized_ik(builder: DiagramBuilder, world, scenario: Scenario,
     return _add_ik(builder, world, scenario, name)[0]
 
 
-def _add_ik(builder, world, scenario, name="centralized_ik"):
-    """add_centralized_ik's IK and its centering posture (14)."""
-    robot, instances = make_robot_diagram(scenario)
+def _add_ik(builder, world, scenario, name="centralized_ik",
+            box_obstacle=False):
+    """add_centralized_ik's IK and its centering posture (14); with
+    `box_obstacle` (and ik.box_clearance > 0) the box is an obstacle of
+    its collision constraint (its `box_pose` input to be connected)."""
+    robot, instances = make_robot_diagram(
+        scenario, box_obstacle and scenario.ik.box_clearance > 0)
     q0 = world.arms.q0
     ik = builder.AddNamedSystem(name, CentralizedIk(
         robot, instances, PAD_FRAMES, q0, scenario.ik))
@@ -138,7 +142,11 @@ def add_free_space_chain(builder: DiagramBuilder, world, scenario: Scenario,
     builder.Connect(world.robot_state, planner.GetInputPort("robot_state"))
     references = planner
     supervisor = None
-    ik, q_nominal = _add_ik(builder, world, scenario)
+    ik, q_nominal = _add_ik(builder, world, scenario, box_obstacle=True)
+    # The box the planner sees keeps the arm links off it (the pads may
+    # touch it); NaN once the planner stops, after the closing.
+    builder.Connect(planner.GetOutputPort("box_pose"),
+                    ik.GetInputPort("box_pose"))
     if phase_params is not None:
         if scenario.handover.regrasp_force_safety > 0:
             phase_params = dataclasses.replace(

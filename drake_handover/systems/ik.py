@@ -57,12 +57,15 @@ import numpy as np
 from pydrake.common.value import AbstractValue, Value
 from pydrake.multibody.inverse_kinematics import (
     DifferentialInverseKinematicsSystem as DiffIk)
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.math import SpatialVelocity
 from pydrake.planning import DofMask, JointLimits, SceneGraphCollisionChecker
 from pydrake.systems.framework import (BasicVector, BusValue, LeafSystem,
                                        ValueProducer)
 
 from drake_handover.scenario import IkConfig
+from drake_handover.scene.plant import (BOX_OBSTACLE, BOX_OBSTACLE_PARKED,
+                                        BOX_OBSTACLE_POSE)
 
 _LIBC = ctypes.CDLL(None)
 # The bus entries' value type (AbstractValue.Make looks it up per call).
@@ -87,6 +90,26 @@ class _QuietStdout:
         return False
 
 
+def box_transform(box_pose) -> RigidTransform:
+    """X_WB of a box seen as [centre, grab axis] (6): y_B along the axis,
+    z_B the world's up made orthogonal to it, x_B = y_B x z_B; NaN (or a
+    degenerate axis): BOX_OBSTACLE_PARKED."""
+    p = np.asarray(box_pose[:3], float)
+    y = np.asarray(box_pose[3:6], float)
+    n = float(np.linalg.norm(y))
+    if not (np.isfinite(p).all() and np.isfinite(y).all()) or n < 1e-6:
+        return RigidTransform(list(BOX_OBSTACLE_PARKED))
+    y = y / n
+    z = np.array([0.0, 0.0, 1.0]) - y[2] * y
+    nz = float(np.linalg.norm(z))
+    if nz < 1e-6:                             # the axis is vertical
+        z = np.array([1.0, 0.0, 0.0]) - y[0] * y
+        nz = float(np.linalg.norm(z))
+    z = z / nz
+    R = np.column_stack([np.cross(y, z), y, z])
+    return RigidTransform(RotationMatrix(R), p)
+
+
 class CentralizedIk(LeafSystem):
     """Differential IK of both arms in one QP, integrated to q_d.
 
@@ -98,6 +121,10 @@ class CentralizedIk(LeafSystem):
         desired_pad_positions     (6)  [left xyz, right xyz], world
         desired_pad_velocities    (6)  feed-forward linear velocities
         desired_pad_normals       (6)  desired +z of each pad_contact, world
+        box_pose                  (6)  optional, with a box obstacle in
+                                  the model: the box the mocap sees,
+                                  [centre, grab axis] (world; NaN: none,
+                                  the obstacle is parked)
         hold                      (1)  optional: > 0.5 while another
                                   controller drives the arms (the
                                   hand-over: the selector's mode, u1 in
@@ -117,7 +144,11 @@ class CentralizedIk(LeafSystem):
 
     Args:
       robot_diagram: a RobotDiagram (RobotDiagramBuilder) holding the two
-        arms and the scenery; its positions must be exactly [q_l, q_r].
+        arms and the scenery, and optionally the box obstacle
+        (`scene.plant.add_box_obstacle`: then the collision constraint
+        keeps every arm link but the pads' link 7 off the box, posed each
+        solve from `box_pose`, its +z kept as near world +z as the grab
+        axis allows); its positions must be exactly [q_l, q_r].
         Ownership passes to the collision checker.
       robot_instances: the arms' ModelInstanceIndex list (left, right).
       pad_frames: scoped names of the pads, e.g. "left_arm::pad_contact".
@@ -147,6 +178,15 @@ class CentralizedIk(LeafSystem):
                                                name.split("::")[0]))
                       for name in self._pad_names]
         self._plant_context = plant.CreateDefaultContext()
+        self._box_frame = None
+        if plant.HasModelInstanceNamed(BOX_OBSTACLE):
+            box = plant.GetBodyByName(BOX_OBSTACLE)
+            for instance in robot_instances:       # the pads may touch it
+                self._checker.SetCollisionFilteredBetween(
+                    box.index(), plant.GetBodyByName(
+                        "iiwa_link_7", instance).index(), True)
+            self._box_frame = plant.GetFrameByName(BOX_OBSTACLE_POSE)
+        self._box_posed = None                # the pose last applied
 
         limits = JointLimits(plant)
         self._q_lo = limits.position_lower()
@@ -202,6 +242,7 @@ class CentralizedIk(LeafSystem):
         self._v_in = self.DeclareVectorInputPort("desired_pad_velocities", 6)
         self._n_in = self.DeclareVectorInputPort("desired_pad_normals", 6)
         self._hold_in = self.DeclareVectorInputPort("hold", 1)
+        self._box_in = self.DeclareVectorInputPort("box_pose", 6)
         # State: q_d (n), v (n), a (n), 1 if the segment q_d + tau v,
         # tau in [0, h], is inside the position limits (1), the time t_k
         # of the last solve (1).
@@ -305,6 +346,18 @@ class CentralizedIk(LeafSystem):
                       right.CalcPoseInWorld(ctx).GetAsMatrix34()])
         return X[:, :, 3], X[:, :, 2]
 
+    def _pose_box(self, box_pose) -> None:
+        """Move the box obstacle to box_pose ([centre, grab axis]) in every
+        context of the collision checker (unless it is already there)."""
+        key = tuple(box_pose.tolist())
+        if key == self._box_posed:
+            return
+        self._box_posed = key
+        X = box_transform(box_pose)
+        frame = self._box_frame
+        self._checker.PerformOperationAgainstAllModelContexts(
+            lambda _, c: frame.SetPoseInParentFrame(c.plant_context(), X))
+
     def _clearance(self, q) -> float:
         clearance = self._checker.CalcContextRobotClearance(
             self._checker_context, q, self._params.influence_distance)
@@ -391,6 +444,8 @@ class CentralizedIk(LeafSystem):
         if hold.HasValue(context) and hold.Eval(context)[0] > 0.5:
             self._initialize(context, discrete_state)
             return
+        if self._box_frame is not None and self._box_in.HasValue(context):
+            self._pose_box(self._box_in.Eval(context))
         n = self._n
         x = self._x(context)
         v_prev = x[n:2 * n]
