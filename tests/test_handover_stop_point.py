@@ -8,6 +8,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from conftest import SCENARIOS
 from drake_handover.jobs.handover import simulate
@@ -17,19 +18,24 @@ HANDOVER = SCENARIOS / "handover.yaml"
 PRIOR = "planner: {intercept_xyz: [0.6, 0.0, 0.7]}"
 
 
-def test_a_stop_13_cm_to_the_side_of_the_prior_is_taken_once():
-    scenario = load_scenario(HANDOVER, seed=2468, scenario_text=(
-        "{" + PRIOR + ", operator: {handover_xyz: [0.6, 0.13, 0.7], "
+@pytest.mark.parametrize("seed, y", [(2468, 0.13), (14, 0.17)])
+def test_a_stop_to_the_side_of_the_prior_is_taken_once(seed, y):
+    """13 and 17 cm to the side: at 17 cm the pad waiting around the prior
+    is inside the incoming box's footprint unless the planner follows the
+    box's line of travel and keeps the pads out of its faces."""
+    scenario = load_scenario(HANDOVER, seed=seed, scenario_text=(
+        "{" + PRIOR + f", operator: {{handover_xyz: [0.6, {y}, 0.7], "
         "handover_half_extent: [0.0, 0.0, 0.0]}}"))
     m, series, _ = simulate(scenario)
     assert m["success"], m
     assert m["failure_reason"] is None
+    assert m["hand_contacts"] == 0 and not m["dropped"]
     assert m["transition_count"] == 1 and m["false_transitions"] == 0
     assert 0.0 <= m["detection_delay_s"] <= 0.08
     # The planner's intercept went to where the box stopped.
     ic = series["intercept"][:, np.searchsorted(series["t"],
                                                 m["switch_time_s"])]
-    assert abs(ic[1] - 0.13) < 0.02
+    assert abs(ic[1] - y) < 0.02
 
 
 def test_an_unreachable_stop_ends_with_its_reason_and_status_0(tmp_path):
