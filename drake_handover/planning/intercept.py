@@ -8,8 +8,11 @@ where the box comes to rest:
 
     x_IC'' = w_n^2 (p* - x_IC) - 2 w_n x_IC'   (critically damped)     (1)
 
-toward a target p*: the prior at first; while the box travels (speed at
-least `travel_speed`), the point of its line of travel nearest the prior,
+toward a target p*: the prior at first; while the box travels (filtered
+speed at least `travel_speed` plus 3 standard deviations of the filter's
+velocity per axis times sqrt(3), so that the filter's first samples, whose
+velocity is still noise, do not count), toward the prior (the prior ahead
+of it), the point of its line of travel nearest the prior,
 
     p* = p + ((x_0 - p) . v / |v|^2) v,                              (2)
 
@@ -73,6 +76,9 @@ class InterceptParams:
     travel_speed: float = 0.15
 
 
+#: 3 sqrt(3): a speed significant at 3 sigma whatever its direction.
+_SQRT3_3 = 3.0 * math.sqrt(3.0)
+
 # reach: 0 not checked since the box last moved, 1 reachable, -1 not.
 UNCHECKED, REACHABLE, OUT_OF_REACH = 0.0, 1.0, -1.0
 
@@ -109,9 +115,10 @@ class InterceptEstimator:
         s[8:11] = [float(p[0]), float(p[1]), float(p[2])]
         return s
 
-    def step(self, state, h: float, t: float, p, v):
+    def step(self, state, h: float, t: float, p, v, v_std: float = 0.0):
         """Advance eq. (1) by h at time t for the filtered box (p, v) (lists
-        of 3 floats).  Returns (state, x_IC'' (3))."""
+        of 3 floats; v_std: the filter's velocity std per axis, m/s).
+        Returns (state, x_IC'' (3))."""
         c = self.params
         ic, icd = state[0:3], state[3:6]
         rest_since, reach, target = state[6], state[7], state[11:14]
@@ -130,11 +137,13 @@ class InterceptEstimator:
         if reach == REACHABLE:
             target = [p[0], p[1], p[2]]
         elif (reach == UNCHECKED and c.travel_speed > 0.0
-              and speed >= c.travel_speed):
+              and speed >= c.travel_speed + _SQRT3_3 * v_std):
             x0 = self._prior                                    # eq. (2)
             s = ((x0[0] - p[0]) * v[0] + (x0[1] - p[1]) * v[1]
                  + (x0[2] - p[2]) * v[2]) / (speed * speed)
-            target = [p[0] + s * v[0], p[1] + s * v[1], p[2] + s * v[2]]
+            if s > 0.0:                            # (the prior ahead)
+                target = [p[0] + s * v[0], p[1] + s * v[1],
+                          p[2] + s * v[2]]
         elif (reach == OUT_OF_REACH and rest_since >= 0.0
               and t - rest_since >= c.out_of_reach_dwell_s):
             target = self._safe

@@ -360,7 +360,7 @@ class VirtualObjectPlanner(LeafSystem):
             if estimator is not None:
                 # x_IC (intercept.py), from the filtered box.
                 ic, icdd = estimator.step(ic, h, context.get_time() + j * h,
-                                          xe, xd)
+                                          xe, xd, math.sqrt(f.P[1, 1]))
                 vo.set_intercept(ic[0:3], ic[3:6], icdd)
             # The opening and its rate, analytically: d extra / dt =
             # opening smoothstep'(s) d gap/dt / D, with d gap/dt from the
