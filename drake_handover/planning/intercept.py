@@ -11,8 +11,9 @@ where the box comes to rest:
 toward a target p*: the prior at first; while the box travels (filtered
 speed at least `travel_speed` plus 3 standard deviations of the filter's
 velocity per axis times sqrt(3), so that the filter's first samples, whose
-velocity is still noise, do not count), toward the prior (the prior ahead
-of it), the point of its line of travel nearest the prior,
+velocity is still noise, do not count) for `travel_dwell_s`, toward the
+prior (the prior ahead of it), the point of its line of travel nearest the
+prior,
 
     p* = p + ((x_0 - p) . v / |v|^2) v,                              (2)
 
@@ -74,6 +75,8 @@ class InterceptParams:
     # The box travels above this speed, m/s: p* = (2) (0: p* stays at
     # the prior until the box rests).
     travel_speed: float = 0.15
+    # ... for at least this long, s (a flicker of the filter is not travel).
+    travel_dwell_s: float = 0.1
 
 
 #: 3 sqrt(3): a speed significant at 3 sigma whatever its direction.
@@ -88,9 +91,10 @@ class InterceptEstimator:
 
     State (a flat list, `STATE_SIZE`): x_IC (3), x_IC' (3), rest_since (1,
     s; -1 while moving), reach (1: UNCHECKED/REACHABLE/OUT_OF_REACH), the
-    rest point last checked (3), the latched target p* (3)."""
+    rest point last checked (3), the latched target p* (3), travel_since
+    (1, s; -1 while not travelling)."""
 
-    STATE_SIZE = 14
+    STATE_SIZE = 15
 
     def __init__(self, params: InterceptParams, safe_point):
         self.params = params
@@ -101,7 +105,7 @@ class InterceptEstimator:
 
     def initial_state(self) -> list:
         return [*self._prior, 0.0, 0.0, 0.0, -1.0, UNCHECKED,
-                math.nan, math.nan, math.nan, *self._prior]
+                math.nan, math.nan, math.nan, *self._prior, -1.0]
 
     def needs_check(self, state, t: float) -> bool:
         """Whether the box has rested long enough, unchecked, for the IK."""
@@ -134,10 +138,17 @@ class InterceptEstimator:
                               + (p[2] - q[2]) ** 2)
             if moved > c.recheck_distance:
                 reach = UNCHECKED
+        travel_since = state[14]
+        if c.travel_speed > 0.0 and speed >= c.travel_speed \
+                + _SQRT3_3 * v_std:
+            if travel_since < 0.0:
+                travel_since = t
+        else:
+            travel_since = -1.0
         if reach == REACHABLE:
             target = [p[0], p[1], p[2]]
-        elif (reach == UNCHECKED and c.travel_speed > 0.0
-              and speed >= c.travel_speed + _SQRT3_3 * v_std):
+        elif (reach == UNCHECKED and travel_since >= 0.0
+              and t - travel_since >= c.travel_dwell_s):
             x0 = self._prior                                    # eq. (2)
             s = ((x0[0] - p[0]) * v[0] + (x0[1] - p[1]) * v[1]
                  + (x0[2] - p[2]) * v[2]) / (speed * speed)
@@ -153,14 +164,16 @@ class InterceptEstimator:
             # At its target and at rest (the prior, through the approach):
             # eq. (1) changes nothing, exactly.
             return ([x, y, z, 0.0, 0.0, 0.0, rest_since, reach,
-                     *state[8:11], tx, ty, tz], [0.0, 0.0, 0.0])
+                     *state[8:11], tx, ty, tz, travel_since],
+                    [0.0, 0.0, 0.0])
         k1, k2 = self._k1, self._k2
         ax = k1 * (tx - x) - k2 * xd
         ay = k1 * (ty - y) - k2 * yd
         az = k1 * (tz - z) - k2 * zd
         xd, yd, zd = xd + h * ax, yd + h * ay, zd + h * az
         return ([x + h * xd, y + h * yd, z + h * zd, xd, yd, zd, rest_since,
-                 reach, *state[8:11], tx, ty, tz], [ax, ay, az])
+                 reach, *state[8:11], tx, ty, tz, travel_since],
+                [ax, ay, az])
 
     @staticmethod
     def out_of_reach(state) -> bool:

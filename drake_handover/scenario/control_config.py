@@ -36,6 +36,8 @@ class PlannerConfig:
     recheck_distance: float = spec(0.05, gt=0)
     # Box speed above which x_IC goes to the point of the box's line of travel nearest the prior, m/s (>= 0; 0: x_IC stays at the prior until the box rests).
     intercept_travel_speed: float = spec(0.15, ge=0)
+    # How long the box must travel above that speed before x_IC follows its line, seconds (>= 0).
+    intercept_travel_dwell_s: float = spec(0.1, ge=0)
     # The coordination parameter gamma: exp (the authors'), rational, tanh, saturating or constant.
     gamma: str = spec("exp", choices=GAMMAS)
     # k of gamma = exp(-k r^2), 1/(1 + k r^2) or tanh(sqrt(k) r)/(sqrt(k) r), 1/m^2 (> 0); the authors' 0.1.

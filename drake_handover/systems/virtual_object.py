@@ -435,7 +435,8 @@ def make_planner(arms, scenario) -> VirtualObjectPlanner:
         rest_speed=cfg.rest_speed, rest_dwell_s=cfg.rest_dwell_s,
         out_of_reach_dwell_s=cfg.out_of_reach_dwell_s,
         recheck_distance=cfg.recheck_distance,
-        travel_speed=cfg.intercept_travel_speed) \
+        travel_speed=cfg.intercept_travel_speed,
+        travel_dwell_s=cfg.intercept_travel_dwell_s) \
         if cfg.intercept_estimated else None
     return VirtualObjectPlanner(
         arms.plant, arms.pads, params, intercept,
