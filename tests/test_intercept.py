@@ -117,3 +117,19 @@ def test_the_virtual_object_meets_a_box_that_stopped_off_the_prior():
     assert np.linalg.norm(fixed.position - stop) > 0.01
     assert moving.gamma > 1 - 1e-6
     assert np.linalg.norm(moving.position - stop) < 1e-4
+
+
+def test_a_flicker_of_the_filter_is_not_travel():
+    """A box at rest whose filtered velocity jumps for a few samples (the
+    young filter's first, wrong sample) leaves x_IC at the prior; the
+    same velocity held past travel_dwell_s moves it onto the line."""
+    est = InterceptEstimator(InterceptParams(prior=tuple(PRIOR)), SAFE)
+    start = PRIOR + [1.0, 0.0, 0.3]
+    spike = np.array([-4.7, 1.8, 2.2])
+
+    def flicker(t):
+        return start, (spike if t < 0.05 else np.zeros(3))
+    s, log = run(est, flicker, 0.5, reachable=False)
+    assert np.max(np.linalg.norm(log - PRIOR, axis=1)) < 1e-12
+    s, log = run(est, lambda t: (start, spike), 0.5, reachable=False)
+    assert np.linalg.norm(s[11:14] - PRIOR) > 0.1
