@@ -26,4 +26,8 @@ def test_fused_rule_switches_once_soon_after_the_touch_despite_noise_and_a_bump(
     assert metrics["false_exits"] == 0
     assert metrics["success"], metrics.get("failure_reason")
     # The mocap-only criterion needs ~0.5 s at 3 mm (docs/faults_table.md).
-    assert 0.0 <= metrics["detection_delay_s"] < 0.05
+    assert metrics["detection_delay_s"] < 0.05
+    # A switch before the first touch is one within delta of it: every
+    # pad's true gap then is below the criterion's contact distance.
+    if metrics["detection_delay_s"] < 0.0:
+        assert max(metrics["gap_at_switch_m"]) <= scenario.confidence.delta
