@@ -164,12 +164,14 @@ def serve_until_closed(meshcat, poll_s: float = 0.1) -> Optional[int]:
     clicked or SIGINT/SIGTERM arrives.  Returns the signal, or None for
     Close."""
     meshcat.AddButton(CLOSE)
-    print(f"Meshcat keeps serving the final state and the recording at "
-          f"{meshcat.web_url()} (Animations: play or scrub); Ctrl-C or the "
-          f"page's {CLOSE} button ends it", flush=True)
     signum = None
     with _Signals():
         try:
+            # (Said once the handlers are in: a SIGINT sent on reading
+            # this line must end the serving, not the program.)
+            print(f"Meshcat keeps serving the final state and the recording "
+                  f"at {meshcat.web_url()} (Animations: play or scrub); "
+                  f"Ctrl-C or the page's {CLOSE} button ends it", flush=True)
             while meshcat.GetButtonClicks(CLOSE) == 0:
                 time.sleep(poll_s)
         except _Interrupt as e:
