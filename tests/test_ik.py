@@ -15,19 +15,26 @@ PADS = ["left_arm::pad_contact", "right_arm::pad_contact"]
 NORMALS = np.array([0.0, -1.0, 0.0, 0.0, 1.0, 0.0])
 
 
-def make_ik(config=None):
+def make_ik(config=None, box_clearance=None):
+    """The IK on the reach scene; with box_clearance, the box as its
+    obstacle at that clearance (then also returns the scenario)."""
     from drake_handover.scene.plant import make_robot_diagram
     scenario = Scenario(kind="reach")
-    robot, instances = make_robot_diagram(scenario)
+    if box_clearance is not None:
+        scenario.ik.box_clearance = box_clearance
+    robot, instances = make_robot_diagram(scenario,
+                                          box_obstacle=box_clearance is not None)
     q0 = np.concatenate([scenario.world.left_arm.q0,
                          scenario.world.right_arm.q0])
-    cfg = config or IkConfig()
+    cfg = scenario.ik if box_clearance is not None else (config or IkConfig())
     ik = CentralizedIk(robot, instances, PADS, q0, cfg)
-    return ik, q0
+    return (ik, q0) if box_clearance is None else (ik, q0, scenario)
 
 
-def run_to(ik, q0, p_goal, T=2.0):
+def run_to(ik, q0, p_goal, T=2.0, box_pose=None):
     ctx = ik.CreateDefaultContext()
+    if box_pose is not None:
+        ik.GetInputPort("box_pose").FixValue(ctx, box_pose)
     ik.GetInputPort("robot_state").FixValue(ctx, np.concatenate(
         [q0, np.zeros(14)]))
     ik.GetInputPort("desired_pad_positions").FixValue(ctx, p_goal)
@@ -193,36 +200,17 @@ def test_the_handover_posture_is_solved_once_per_scenario_and_seed_blind():
     assert np.max(np.abs(wider - first)) > 1e-4
 
 
-def make_ik_with_box(box_clearance=0.01):
-    from drake_handover.scene.plant import make_robot_diagram
-    scenario = Scenario(kind="reach")
-    scenario.ik.box_clearance = box_clearance
-    robot, instances = make_robot_diagram(scenario, box_obstacle=True)
-    q0 = np.concatenate([scenario.world.left_arm.q0,
-                         scenario.world.right_arm.q0])
-    return CentralizedIk(robot, instances, PADS, q0, scenario.ik), q0, \
-        scenario
-
-
 def test_the_box_keeps_the_arm_links_off_it_but_lets_the_pads_reach_it():
     """With the box the mocap sees as an obstacle, the pads still reach
     their standoff goals on its grab faces (link 7 may touch it), while
     every other link keeps ik.box_clearance from it; parked (NaN), the
     obstacle changes nothing."""
-    ik, q0, scenario = make_ik_with_box()
+    ik, q0, scenario = make_ik(box_clearance=0.01)
     centre = np.array([0.6, 0.0, 0.7])
     half = 0.5 * scenario.world.box_size[1] + 0.006
     goal = np.concatenate([centre + [0, half, 0], centre - [0, half, 0]])
     box_pose = np.concatenate([centre, [0.0, 1.0, 0.0]])
-    ctx = ik.CreateDefaultContext()
-    ik.GetInputPort("box_pose").FixValue(ctx, box_pose)
-    ik.GetInputPort("robot_state").FixValue(ctx, np.concatenate(
-        [q0, np.zeros(14)]))
-    ik.GetInputPort("desired_pad_positions").FixValue(ctx, goal)
-    ik.GetInputPort("desired_pad_velocities").FixValue(ctx, np.zeros(6))
-    ik.GetInputPort("desired_pad_normals").FixValue(ctx, NORMALS)
-    sim = Simulator(ik, ctx)
-    sim.AdvanceTo(2.5)
+    ctx, _, _ = run_to(ik, q0, goal, T=2.5, box_pose=box_pose)
     pads = ik.GetOutputPort("pad_positions").Eval(ctx)
     assert_allclose(pads, goal, atol=3e-3)
     # The links' distance to the (grown or shrunk) obstacle: the safety

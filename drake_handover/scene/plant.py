@@ -33,15 +33,14 @@ import numpy as np
 
 from pydrake.geometry import (
     AddCompliantHydroelasticProperties, AddContactMaterial,
-    AddRigidHydroelasticProperties, Box, ProximityProperties, RoleAssign,
+    AddRigidHydroelasticProperties, ProximityProperties, RoleAssign,
     SceneGraph)
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import (
     LoadModelDirectives, LoadModelDirectivesFromString, Parser,
     ProcessModelDirectives)
 from pydrake.multibody.plant import CoulombFriction, MultibodyPlant
-from pydrake.multibody.tree import (FixedOffsetFrame, Frame, ModelInstanceIndex,
-                                   SpatialInertia)
+from pydrake.multibody.tree import FixedOffsetFrame, Frame, ModelInstanceIndex
 from pydrake.planning import RobotDiagramBuilder
 
 from drake_handover import resources
@@ -210,45 +209,11 @@ def make_arms_plant(scenario: Scenario, time_step: float = 0.0) -> ArmsPlant:
 PAD_FRAMES = ("left_arm::pad_contact", "right_arm::pad_contact")
 
 
-#: The IK's box obstacle: its instance, body and pose frame (the frame's
-#: pose in the world is a context parameter: where the mocap sees the box).
-BOX_OBSTACLE = "box_obstacle"
-BOX_OBSTACLE_POSE = "box_obstacle_pose"
-#: Where the obstacle waits while no box is seen, world, m.
-BOX_OBSTACLE_PARKED = (0.0, 0.0, -10.0)
-
-
-def add_box_obstacle(plant: MultibodyPlant, scenario: Scenario) -> None:
-    """The box as an obstacle of the IK's model: a body welded to the
-    world through frame BOX_OBSTACLE_POSE (moved by setting that frame's
-    pose in a context), with the box's collision shape grown by
-    ik.box_clearance - ik.safety_distance per side, so that the collision
-    constraint's safety distance keeps the arm links box_clearance from
-    the box itself (the IK filters the pads' links against it)."""
-    grow = scenario.ik.box_clearance - scenario.ik.safety_distance
-    size = [float(v) + 2.0 * grow for v in scenario.world.box_size]
-    if min(size) <= 0.0:
-        raise ScenarioError(
-            f"ik.box_clearance = {scenario.ik.box_clearance!r} is out of "
-            "range; allowed: 0 (no obstacle) or more than ik.safety_distance "
-            f"- {0.5 * min(scenario.world.box_size):g} (half the box's "
-            "smallest side), metres")
-    instance = plant.AddModelInstance(BOX_OBSTACLE)
-    body = plant.AddRigidBody(BOX_OBSTACLE, instance,
-                              SpatialInertia.SolidBoxWithMass(1.0, *size))
-    frame = plant.AddFrame(FixedOffsetFrame(
-        BOX_OBSTACLE_POSE, plant.world_frame(),
-        RigidTransform(list(BOX_OBSTACLE_PARKED))))
-    plant.WeldFrames(frame, body.body_frame())
-    plant.RegisterCollisionGeometry(body, RigidTransform(), Box(*size),
-                                    BOX_OBSTACLE, CoulombFriction(0.5, 0.5))
-
-
 def make_robot_diagram(scenario: Scenario, box_obstacle: bool = False):
     """The IK's model: both arms (as in the world) plus the static scenery,
     in a RobotDiagram from a RobotDiagramBuilder (for the
     SceneGraphCollisionChecker), and with `box_obstacle` the box as an
-    obstacle (`add_box_obstacle`).  Its positions are exactly [q_l, q_r].
+    obstacle (`scene.box_obstacle.add_box_obstacle`).  Its positions are exactly [q_l, q_r].
     Returns (robot_diagram, (left_instance, right_instance))."""
     rdb = RobotDiagramBuilder(time_step=0.0)
     plant, parser = rdb.plant(), rdb.parser()
@@ -258,6 +223,7 @@ def make_robot_diagram(scenario: Scenario, box_obstacle: bool = False):
         LoadModelDirectives(directives_path(scenario)), plant,
         parser)
     if box_obstacle:
+        from drake_handover.scene.box_obstacle import add_box_obstacle
         add_box_obstacle(plant, scenario)
     plant.Finalize()
     assert plant.num_positions() == 14, "the IK model must hold only the arms"

@@ -57,15 +57,15 @@ import numpy as np
 from pydrake.common.value import AbstractValue, Value
 from pydrake.multibody.inverse_kinematics import (
     DifferentialInverseKinematicsSystem as DiffIk)
-from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.math import SpatialVelocity
 from pydrake.planning import DofMask, JointLimits, SceneGraphCollisionChecker
 from pydrake.systems.framework import (BasicVector, BusValue, LeafSystem,
                                        ValueProducer)
 
 from drake_handover.scenario import IkConfig
-from drake_handover.scene.plant import (BOX_OBSTACLE, BOX_OBSTACLE_PARKED,
-                                        BOX_OBSTACLE_POSE)
+from drake_handover.scene.box_obstacle import (BOX_OBSTACLE,
+                                               BOX_OBSTACLE_POSE,
+                                               box_transform)
 
 _LIBC = ctypes.CDLL(None)
 # The bus entries' value type (AbstractValue.Make looks it up per call).
@@ -88,26 +88,6 @@ class _QuietStdout:
         os.dup2(self._saved, 1)
         os.close(self._saved)
         return False
-
-
-def box_transform(box_pose) -> RigidTransform:
-    """X_WB of a box seen as [centre, grab axis] (6): y_B along the axis,
-    z_B the world's up made orthogonal to it, x_B = y_B x z_B; NaN (or a
-    degenerate axis): BOX_OBSTACLE_PARKED."""
-    p = np.asarray(box_pose[:3], float)
-    y = np.asarray(box_pose[3:6], float)
-    n = float(np.linalg.norm(y))
-    if not (np.isfinite(p).all() and np.isfinite(y).all()) or n < 1e-6:
-        return RigidTransform(list(BOX_OBSTACLE_PARKED))
-    y = y / n
-    z = np.array([0.0, 0.0, 1.0]) - y[2] * y
-    nz = float(np.linalg.norm(z))
-    if nz < 1e-6:                             # the axis is vertical
-        z = np.array([1.0, 0.0, 0.0]) - y[0] * y
-        nz = float(np.linalg.norm(z))
-    z = z / nz
-    R = np.column_stack([np.cross(y, z), y, z])
-    return RigidTransform(RotationMatrix(R), p)
 
 
 class CentralizedIk(LeafSystem):
@@ -145,7 +125,7 @@ class CentralizedIk(LeafSystem):
     Args:
       robot_diagram: a RobotDiagram (RobotDiagramBuilder) holding the two
         arms and the scenery, and optionally the box obstacle
-        (`scene.plant.add_box_obstacle`: then the collision constraint
+        (`scene.box_obstacle.add_box_obstacle`: then the collision constraint
         keeps every arm link but the pads' link 7 off the box, posed each
         solve from `box_pose`, its +z kept as near world +z as the grab
         axis allows); its positions must be exactly [q_l, q_r].
