@@ -78,3 +78,22 @@ def test_blend_mixes_u1_and_the_opening_law(arms):
     u_o = rc.GetOutputPort("free_actuation").Eval(ctx)
     npt.assert_allclose(rc.GetOutputPort("contact_actuation").Eval(ctx),
                         0.75 * u1 + 0.25 * u_o, atol=1e-12)
+
+
+def test_the_last_joint_is_damped_within_what_1khz_can_apply(arms):
+    """The pad's rotational damping would put 4 N m s/rad on link 7
+    (I = 0.001 kg m^2): h D / I = 4, a limit cycle; the law applies at most
+    discrete_damping's bound."""
+    from drake_handover.control.discrete_damping import DAMPING_BOUND
+    rc, ctx, x = _system(arms, 0.0, [0.0, 0.0])
+    _update(rc, ctx)                         # latch the poses at rest
+    moving = x.copy()
+    moving[14 + 6] = 1.0                     # the left arm's joint 7
+    u = rc.law(moving, *[ctx.get_discrete_state(i).value()
+                         for i in (1, 2)], [0.0, 0.0])
+    plant = arms.plant
+    g = -plant.CalcGravityGeneralizedForces(plant.CreateDefaultContext())
+    inertia = 1.0 / np.linalg.inv(plant.CalcMassMatrix(
+        plant.CreateDefaultContext()))[6, 6]
+    damping = g[6] - u[6]
+    assert 0.0 < damping <= DAMPING_BOUND * inertia / 1e-3 + 1e-9

@@ -8,8 +8,12 @@ compensation and joint damping, on the arms' model:
     u_o = g(q) + sum_i J_i^T [K_r log(R_i* R_i^T) - D_r w_i;
                               K_t (p_i* - p_i) - D_t p_dot_i] - D_q v
 
-(g: the torque gravity needs; p_i*, R_i*: latched, moved as above).  It
-never looks at the box or the mocap (u2 never chases the box).  Until the
+(g: the torque gravity needs; p_i*, R_i*: latched, moved as above).  Its
+damping, D_q + sum_i J_i^T diag(D_r, D_t) J_i in the joints, is limited to
+what a 1 kHz controller can apply (discrete_damping.limit_damping, on each
+joint's smallest effective inertia at the plant's default posture): the
+pad's rotational damping on the iiwa's light last joint alone is 4x that
+bound.  It never looks at the box or the mocap (u2 never chases the box).  Until the
 first release (blend > 0) it holds the poses latched at its first update.
 
 Outputs (14 each, clipped at the effort limits):
@@ -36,6 +40,7 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
+from drake_handover.control.discrete_damping import limit_damping
 from drake_handover.control.rotation import rotation_log
 from drake_handover.systems.impedance import plant_effort_limits
 
@@ -62,6 +67,11 @@ class ReleaseController(LeafSystem):
         self._pads = tuple(pad_frames)
         self._g = gains
         self._limits = plant_effort_limits(plant)
+        self._period = float(period)
+        # Each joint's smallest effective inertia 1 / (M^-1)_ii, the scale
+        # of the damping's bound (the last joint's barely moves with q).
+        self._inertia = 1.0 / np.diag(np.linalg.inv(
+            plant.CalcMassMatrix(self._ctx)))
         self._x = self.DeclareVectorInputPort("robot_state", 2 * n)
         self._u1 = self.DeclareVectorInputPort("u_contact", n)
         self._blend = self.DeclareVectorInputPort("blend", 1)
@@ -94,20 +104,22 @@ class ReleaseController(LeafSystem):
         v = x[n:]
         poses = self._poses(x)
         tau = -self._plant.CalcGravityGeneralizedForces(self._ctx)
-        tau = tau - g.joint_damping * v
+        damping = g.joint_damping * np.eye(n)
+        c = np.array([g.rotational_damping] * 3
+                     + [g.translational_damping] * 3)
         up = np.array([0.0, 0.0, 1.0])
         for i, (p, R, J) in enumerate(poses):
             R_star = np.asarray(R_latched[9 * i:9 * i + 9]).reshape(3, 3)
             normal = R_star[:, 2]
             p_star = (np.asarray(p_latched[3 * i:3 * i + 3])
                       - opening[0] * normal + opening[1] * up)
-            V = J @ v
             w = np.concatenate([
-                g.rotational_stiffness * rotation_log(R_star @ R.T)
-                - g.rotational_damping * V[:3],
-                g.translational_stiffness * (p_star - p)
-                - g.translational_damping * V[3:]])
+                g.rotational_stiffness * rotation_log(R_star @ R.T),
+                g.translational_stiffness * (p_star - p)])
             tau = tau + J.T @ w
+            damping = damping + (J.T * c) @ J
+        tau = tau - limit_damping(damping, self._inertia,
+                                  self._period) @ v
         return tau
 
     def _update(self, context, discrete_state):
