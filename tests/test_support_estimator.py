@@ -94,3 +94,76 @@ def test_the_mocap_share_needs_its_reference(arms):
     _, _, out = _run(arms, _load(1.0), grabs_z=0.71, z_d=0.70)
     npt.assert_allclose(out["share_mocap"], 1.0, atol=1e-9)
     npt.assert_allclose(out["share"], 1.0, atol=1e-3)
+
+
+def _learn_then_hold(arms, bias_F, load_F, t_learn=0.3, t_end=0.6, **kw):
+    """Free space until t_learn with the model's error looking like bias_F
+    on the pads (the arms held still by a torque the model does not
+    explain), then the box's load_F on top.  Returns the outputs at t_end
+    and at t_learn."""
+    est = SupportEstimator(arms.plant, arms.pads, SupportParams(
+        weight=W, window=20, window_sigma=0.03,
+        bias_learning_until_s=t_learn, **kw), arms=arms)
+    ctx = est.CreateDefaultContext()
+    x, tau_free = _torque_holding(arms, bias_F)
+    est.GetInputPort("robot_state").FixValue(ctx, x)
+    est.GetInputPort("actuation").FixValue(ctx, tau_free)
+    est.GetInputPort("desired_object_state").FixValue(
+        ctx, np.r_[0.6, 0.0, 0.7, np.zeros(6)])
+    est.GetInputPort("mocap_grab_points").FixValue(ctx, np.zeros(6))
+    est.GetInputPort("mocap_valid").FixValue(ctx, [0.0])
+    sim = Simulator(est, ctx)
+    sim.AdvanceTo(t_learn - 0.01)
+    before = {n: est.GetOutputPort(n).Eval(ctx)[0]
+              for n in ("pad_support", "probability", "window_sigma")}
+    sim.AdvanceTo(t_learn)
+    _, tau = _torque_holding(arms, bias_F + load_F)
+    est.GetInputPort("actuation").FixValue(ctx, tau)
+    sim.AdvanceTo(t_end)
+    after = {n: est.GetOutputPort(n).Eval(ctx)[0]
+             for n in ("pad_support", "share", "probability",
+                       "window_sigma")}
+    return before, after
+
+
+def test_a_model_error_learned_in_free_space_is_not_load(arms):
+    # The model's error reads as the robots carrying 6 N that no box
+    # puts on the pads; the box's weight comes after the learning.
+    bias = _load(6.0 / W)
+    bias[3], bias[9] = 1.5, -0.5
+    before, after = _learn_then_hold(arms, bias, _load(1.0))
+    npt.assert_allclose(before["pad_support"], 0.0, atol=0.02)
+    npt.assert_allclose(after["pad_support"], W, rtol=1e-3)
+    assert after["probability"] < 1e-9
+    # The person carrying it all: the robots' share is 0, not 6 N's.
+    _, after = _learn_then_hold(arms, bias, _load(0.0))
+    npt.assert_allclose(after["pad_support"], 0.0, atol=0.02)
+    assert after["probability"] > 1 - 1e-9
+    # Without the learning the same error is 0.41 of the weight.
+    _, _, out = _run(arms, bias + _load(0.0))
+    npt.assert_allclose(out["pad_support"], 6.0, rtol=1e-3)
+
+
+def test_the_window_sigma_widens_by_the_link_errors_away_from_where_learned(
+        arms):
+    est = SupportEstimator(arms.plant, arms.pads, SupportParams(
+        weight=W, window=20, window_sigma=0.03, bias_learning_until_s=0.2,
+        link_mass_error=0.1, link_com_error_m=0.01), arms=arms)
+    ctx = est.CreateDefaultContext()
+    x, tau = _torque_holding(arms, _load(1.0))
+    for name, value in (("robot_state", x), ("actuation", tau),
+                        ("desired_object_state", np.zeros(9)),
+                        ("mocap_grab_points", np.zeros(6)),
+                        ("mocap_valid", [0.0])):
+        est.GetInputPort(name).FixValue(ctx, value)
+    sim = Simulator(est, ctx)
+    sim.AdvanceTo(0.3)
+    # Where it was learned: no noise, no change, sigma_w as calibrated.
+    npt.assert_allclose(est.GetOutputPort("window_sigma").Eval(ctx)[0], 0.03,
+                        atol=1e-3)
+    moved = x.copy()
+    moved[1] += 0.1
+    moved[8] += 0.1
+    est.GetInputPort("robot_state").FixValue(ctx, moved)
+    sim.AdvanceTo(0.35)
+    assert est.GetOutputPort("window_sigma").Eval(ctx)[0] > 0.033

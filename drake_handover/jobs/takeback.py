@@ -103,7 +103,7 @@ def presentation_trajectory(scenario: Scenario, start_xyz):
 
 
 def support_params(scenario: Scenario, weight: float) -> SupportParams:
-    tb, m = scenario.takeback, scenario.mocap
+    tb, m, r = scenario.takeback, scenario.mocap, scenario.robot
     sigma_m = (tb.use_mocap and scenario.grasp.translational_stiffness
                * m.noise_std / weight) or float("inf")
     return SupportParams(
@@ -112,7 +112,12 @@ def support_params(scenario: Scenario, weight: float) -> SupportParams:
         sigma_observer=tb.observer_noise_std,
         sigma_mocap=sigma_m if sigma_m > 0 else float("inf"),
         fraction=tb.fraction, window=int(tb.window),
-        window_sigma=tb.window_noise_std, period=CONTROL_PERIOD)
+        window_sigma=tb.window_noise_std, period=CONTROL_PERIOD,
+        # A robot that is not its model: the observer's bias is learned
+        # while the pads wait at their standoff (until u1 closes them).
+        bias_learning_until_s=(None if r.is_ideal()
+                               else scenario.hold.switch_time_s),
+        link_mass_error=r.link_mass_error, link_com_error_m=r.link_com_error_m)
 
 
 @dataclass
@@ -248,7 +253,7 @@ def build_takeback(scenario: Scenario, meshcat=None) -> TakebackParts:
 
     weight = float(assumed_object_mass(sc.grasp, sc.world)) * G
     support = builder.AddNamedSystem("support_estimator", SupportEstimator(
-        arms.plant, arms.pads, support_params(sc, weight)))
+        arms.plant, arms.pads, support_params(sc, weight), arms=arms))
     selector = builder.AddNamedSystem("selector", HybridSelector(
         arms.plant.num_velocities(), CONTROL_PERIOD,
         entry_threshold=tb.contact_entry_threshold,
