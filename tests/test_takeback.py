@@ -54,3 +54,26 @@ def test_run_writes_the_replay_as_the_hand_over_does(tmp_path):
     # Meshcat's self-contained page, with the recorded animation.
     text = html.read_text()
     assert "<title>Drake MeshCat</title>" in text and len(text) > 10_000
+
+
+def _realistic(text):
+    """The take-back on the realistic robot (robots/iiwa_realistic.yaml:
+    link errors, friction, encoders, delay) with `text` on top."""
+    from pathlib import Path
+    from drake_handover.scenario.loading import apply_scenario_text
+    robot = (Path(__file__).parents[1] / "robots"
+             / "iiwa_realistic.yaml").read_text()
+    scenario = load_scenario("scenarios/takeback.yaml", scenario_text=robot)
+    return apply_scenario_text(scenario, text, "test")
+
+
+def test_the_realistic_robot_releases_a_lifting_person_and_not_a_hesitating_one():
+    """The model's gravity error and the encoders' noise are not read as
+    the person carrying the box (the bias-aware support observer)."""
+    m, _, _ = takeback.simulate(_realistic(FAST % (2.2, 1.0)))
+    assert m["hesitating"] and m["grip_time_s"] is not None
+    assert m["release_time_s"] is None and m["false_releases"] == 0
+    m, _, _ = takeback.simulate(_realistic(FAST % (2.6, 0.0)))
+    assert m["success"], m
+    assert m["false_releases"] == 0 and not m["dropped"]
+    assert m["person_share_at_release"] >= 0.7
