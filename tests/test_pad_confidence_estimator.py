@@ -257,17 +257,50 @@ def test_the_scalar_gaps_equal_the_numpy_ones():
     rng = np.random.default_rng(4)
     for k in range(300):
         grabs = np.r_[0.6, 0.2, 0.7, 0.6, -0.2, 0.7] + rng.normal(0, 0.01, 6)
-        pads = grabs + rng.normal(0, 0.005, 6)
+        # Some pads across the face's rim (face_radius 0.05 below).
+        pads = grabs + rng.normal(0, 0.005 if k % 2 else 0.05, 6)
         z = NORMALS + rng.normal(0, 0.1, 6)
         if k % 50 == 7:
             grabs[1] = np.nan
         if k % 50 == 9:
             z[3:] = 0.0
-        for radius in (0.0, 0.05):
-            ref = normal_gaps(pads, grabs, face_normals(grabs, z), z, radius)
+        for radius, face in ((0.0, math.inf), (0.05, math.inf), (0.05, 0.05)):
+            ref = normal_gaps(pads, grabs, face_normals(grabs, z), z, radius,
+                              face)
             got = _gaps_scalar(pads.tolist(), grabs.tolist(), z.tolist(),
-                               radius)
+                               radius, face)
             npt.assert_allclose(got, ref, rtol=0, atol=1e-15)
+
+
+def test_a_pad_off_the_face_is_open_wherever_it_is_along_the_normal():
+    """A pad in (or past) the face's plane but a metre across it is not
+    touching the face: open by its distance to the face's disc.  (The
+    arms' start swung a pad through the right face's plane 0.9 m from the
+    box, and the criterion switched at 0.3 s.)"""
+    face = 0.34
+    across = np.array([0.0, 0.0, 0.9] * 2)
+    for along in (0.0, 0.002):
+        pads = GRABS + along * NORMALS + across
+        gaps = normal_gaps(pads, GRABS, NORMALS, face_radius=face)
+        npt.assert_allclose(gaps, [-math.hypot(along, 0.9 - face)] * 2,
+                            atol=1e-12)
+    # Over the face the gap is the plane's: a pad 0.3 m across it, 2 mm
+    # pressed in, is in contact.
+    pads = GRABS + 0.002 * NORMALS + np.array([0.0, 0.0, 0.3] * 2)
+    npt.assert_allclose(normal_gaps(pads, GRABS, NORMALS, face_radius=face),
+                        [0.002] * 2, atol=1e-12)
+    # The estimator on such samples: never confident of contact.
+    p = _params(window=5, dim=1, delta=0.002)
+    est = PadConfidenceEstimator(p, PERIOD, distance="normal_gap",
+                                 face_radius=face)
+    c = est.CreateDefaultContext()
+    est.GetInputPort("pad_normals").FixValue(c, NORMALS)
+    for _ in range(10):
+        _step(est, c, GRABS + across, GRABS)
+    assert est.GetOutputPort("probability").Eval(c)[0] < 1e-6
+    with pytest.raises(ValueError, match="face_radius"):
+        PadConfidenceEstimator(p, PERIOD, distance="normal_gap",
+                               face_radius=0.0)
 
 
 def test_two_contexts_interleaved_equal_each_alone():

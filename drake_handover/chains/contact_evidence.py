@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pydrake.systems.framework import OutputPort
 
 from drake_handover.chains.switching import (PAD_RADIUS_M, confidence_params,
+                                             face_radius,
                                              mocap_relative_noise_std)
 from drake_handover.scenario import ScenarioError
 from drake_handover.systems.pad_confidence_estimator import (
@@ -82,7 +83,7 @@ def add_contact_evidence(builder, world, scenario, rule, switching, free,
         short = builder.AddNamedSystem(
             "fusion_window", PadConfidenceEstimator(
                 params, period, pads=2, distance=c.distance,
-                pad_radius=PAD_RADIUS_M))
+                pad_radius=PAD_RADIUS_M, face_radius=face_radius(scenario)))
         for name, port in switching.sources.items():
             builder.Connect(port, short.GetInputPort(name))
         probabilities = short.GetOutputPort("probabilities")

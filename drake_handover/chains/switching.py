@@ -67,6 +67,14 @@ ARM_REACH_M = 1.0
 # The pads' half-size (models/iiwa14: a 0.1 x 0.1 m pad): the radius of
 # the disc the normal-gap distance takes a pad for.
 PAD_RADIUS_M = 0.05
+def face_radius(scenario: Scenario) -> float:
+    """How far across its normal a pad's centre may be from its grab point
+    (the face's centre) and still touch the face, m: half the box's
+    diagonal (at least any face's half-diagonal, whichever way it is
+    grabbed) plus the pad's radius."""
+    return 0.5 * math.hypot(*scenario.world.box_size) + PAD_RADIUS_M
+
+
 # The most samples a window may hold (confidence.window's cap).
 WINDOW_CAP = 10_000
 
@@ -177,7 +185,8 @@ def add_switching(builder: DiagramBuilder, scenario: Scenario, rule, *,
     if per_pad:
         estimator = PadConfidenceEstimator(
             params, period, pads=system_state.size() // PAD_DIM,
-            distance=c.distance, pad_radius=PAD_RADIUS_M)
+            distance=c.distance, pad_radius=PAD_RADIUS_M,
+            face_radius=face_radius(scenario))
     else:
         estimator = ConfidenceEstimator(params, period)
     builder.AddNamedSystem(names[0], estimator)

@@ -17,7 +17,11 @@ contact distances (`distance`):
   touches it with its rim), so g_i = -standoff at the standoff and ~0 on
   the face.  A box sliding along the faces is no evidence of lost contact;
   only the pad leaving its face is.  |g_i| is a strictly monotonic distance
-  in the sense of the paper's Section V (docs/paper_reading.md).
+  in the sense of the paper's Section V (docs/paper_reading.md).  A pad
+  farther than `face_radius` from its grab point across the normal is off
+  the face, open by its distance to the face's disc, wherever it is along
+  the normal (a pad swinging through the face's plane a metre from the
+  box is not touching it).
 
 The value the selector decides on is
 
@@ -96,31 +100,44 @@ def face_normals(grabs, pad_normals) -> np.ndarray:
 
 
 def normal_gaps(pads, grabs, normals, pad_normals=None,
-                radius: float = 0.0) -> np.ndarray:
+                radius: float = 0.0,
+                face_radius: float = math.inf) -> np.ndarray:
     """(k,): the signed gap of each pad's surface to its face's plane,
     g_i = n_i . (pad_i - grab_i) + radius * sqrt(1 - (n_i . z_i)^2):
     the pad's centre's gap along the (normalised) face normal n_i, plus,
     for a pad tilted against the face (its own normal z_i, `pad_normals`),
     how much nearer its rim is (the pad as a disc of `radius`, m).
-    Negative: open.  A zero or non-finite normal gives NaN (no evidence)."""
+    Negative: open.  A zero or non-finite normal gives NaN (no evidence).
+
+    Off the face: a pad whose centre lies farther than `face_radius` (m)
+    from the grab point across the normal cannot touch the face, wherever
+    it is along the normal; its gap is -hypot(g_i, e_i), e_i that excess
+    (open, by its distance to the face's disc).  Over the face (e_i <= 0)
+    g_i is unchanged."""
     r = (np.asarray(pads, float) - np.asarray(grabs, float)).reshape(-1, 3)
     n = np.asarray(normals, float).reshape(-1, 3)
     norm = np.linalg.norm(n, axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         n = n / norm[:, None]
-        g = np.sum(r * n, axis=1)
+        along = np.sum(r * n, axis=1)
+        g = along
         if pad_normals is not None and radius > 0:
             z = np.asarray(pad_normals, float).reshape(-1, 3)
             z = z / np.linalg.norm(z, axis=1)[:, None]
             cos = np.clip(np.abs(np.sum(n * z, axis=1)), 0.0, 1.0)
             g = g + radius * np.sqrt(1.0 - cos * cos)
+        across = np.sqrt(np.maximum(
+            np.sum(r * r, axis=1) - along * along, 0.0))
+        excess = across - face_radius
+        g = np.where(excess > 0, -np.hypot(g, excess), g)
     return np.where(norm > 1e-9, g, np.nan)
 
 
-def _gaps_scalar(pads, grabs, pad_normals, radius: float) -> list:
-    """`normal_gaps(pads, grabs, face_normals(grabs, z), z, radius)` in
-    plain Python floats (the estimator's per-sample path: the same
-    formulas, written out for 3-vectors)."""
+def _gaps_scalar(pads, grabs, pad_normals, radius: float,
+                 face_radius: float = math.inf) -> list:
+    """`normal_gaps(pads, grabs, face_normals(grabs, z), z, radius,
+    face_radius)` in plain Python floats (the estimator's per-sample path:
+    the same formulas, written out for 3-vectors)."""
     k = len(pads) // PAD_DIM
     normals = [pad_normals[3 * i:3 * i + 3] for i in range(k)]
     faces = list(normals)
@@ -144,8 +161,10 @@ def _gaps_scalar(pads, grabs, pad_normals, radius: float) -> list:
             continue
         nx, ny, nz = nx / nn, ny / nn, nz / nn
         j = 3 * i
-        gap = ((pads[j] - grabs[j]) * nx + (pads[j + 1] - grabs[j + 1]) * ny
-               + (pads[j + 2] - grabs[j + 2]) * nz)
+        rx, ry, rz = (pads[j] - grabs[j], pads[j + 1] - grabs[j + 1],
+                      pads[j + 2] - grabs[j + 2])
+        along = rx * nx + ry * ny + rz * nz
+        gap = along
         if radius > 0:
             zx, zy, zz = normals[i]
             zn = math.sqrt(zx * zx + zy * zy + zz * zz)
@@ -155,6 +174,10 @@ def _gaps_scalar(pads, grabs, pad_normals, radius: float) -> list:
             cos = min(max(abs(nx * (zx / zn) + ny * (zy / zn)
                               + nz * (zz / zn)), 0.0), 1.0)
             gap = gap + radius * math.sqrt(1.0 - cos * cos)
+        excess = math.sqrt(max(rx * rx + ry * ry + rz * rz - along * along,
+                               0.0)) - face_radius
+        if excess > 0:
+            gap = -math.hypot(gap, excess)
         out.append(gap)
     return out
 
@@ -164,7 +187,8 @@ class PadConfidenceEstimator(LeafSystem):
 
     def __init__(self, params: ConfidenceParams, period: float,
                  pads: int = 2, offset: float = 0.0,
-                 distance: str = "point", pad_radius: float = 0.0):
+                 distance: str = "point", pad_radius: float = 0.0,
+                 face_radius: float = math.inf):
         super().__init__()
         if distance not in DISTANCES:
             fail("distance", distance, " or ".join(DISTANCES))
@@ -179,6 +203,9 @@ class PadConfidenceEstimator(LeafSystem):
         if not (pad_radius >= 0 and math.isfinite(pad_radius)):
             fail("pad_radius", pad_radius, "a finite number >= 0")
         self._gap, self._radius = distance == "normal_gap", float(pad_radius)
+        if not face_radius > 0:
+            fail("face_radius", face_radius, "> 0 (m; inf: no limit)")
+        self._face_radius = float(face_radius)
         self._windows = [make_window(params)[0] for _ in range(pads)]
         # The 3-D windows behind mean_relative: the criterion's own with
         # `point`, a second set (same window and gate) with `normal_gap`.
@@ -294,7 +321,8 @@ class PadConfidenceEstimator(LeafSystem):
             ok.append(valid[i] > 0.5)
         if self._gap:
             z = self._normals.Eval(context).tolist()
-            gaps = _gaps_scalar(pads, grabs, z, self._radius)
+            gaps = _gaps_scalar(pads, grabs, z, self._radius,
+                                self._face_radius)
             for i in range(k):
                 windows[i].update_floats([gaps[i]], ok[i], t)
                 points[i].update_floats(rel[i], ok[i], t)
