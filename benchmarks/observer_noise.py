@@ -1,6 +1,6 @@
 """The contact observer's noise model, by measurement (issue 24).
 
-    python benchmarks/observer_noise.py [--seeds 0,1,2] [--realistic]
+    python benchmarks/observer_noise.py [--seeds 0,1,2] [--ideal]
         [--scenario_text YAML] [--duration S]
 
 Runs the hand-over with the fused rule (the observer wired; what it reads
@@ -10,8 +10,8 @@ true pad force along the pad's normal (ground truth, pad frame): in free
 space before either pad touches (mean, std, largest |error|), and in the
 first 50 ms after each pad touches (the signal: median f_n and true
 force), and the 1 kHz observer update's CPU cost per tick (timed over
-the run, `ContactObserver` calls).  --realistic applies
-robots/iiwa_realistic.yaml.  Nothing asserts these numbers.
+the run, `ContactObserver` calls).  The robot is the
+scenario's (the realistic iiwa); --ideal applies robots/ideal.yaml.  Nothing asserts these numbers.
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ def _timed_update():
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", default="0,1,2")
-    ap.add_argument("--realistic", action="store_true")
+    ap.add_argument("--ideal", action="store_true")
     ap.add_argument("--scenario_text", default="")
     ap.add_argument("--duration", type=float, default=None)
     ap.add_argument("--period", type=float, default=None,
@@ -62,10 +62,10 @@ def main():
     for seed in [int(s) for s in a.seeds.split(",")]:
         sc = dh.load_scenario(str(REPO / "scenarios/handover.yaml"),
                               scenario_text=FUSED, seed=seed)
-        if a.realistic:
+        if a.ideal:
             sc = apply_scenario_text(
-                sc, (REPO / "robots/iiwa_realistic.yaml").read_text(),
-                "robots/iiwa_realistic.yaml")
+                sc, (REPO / "robots/ideal.yaml").read_text(),
+                "robots/ideal.yaml")
         if a.scenario_text:
             sc = apply_scenario_text(sc, a.scenario_text, "--scenario_text")
         station = dh.build(sc)

@@ -9,9 +9,10 @@ Each DIR is the --out of a run that already happened:
                  --scenario_text "montecarlo_rules: []" [+ the overlay]
   takeback:  drake-handover montecarlo scenarios/takeback.yaml --seeds N
   hold:      drake-handover run scenarios/hold.yaml
-with the realistic one on top of robots/iiwa_realistic.yaml (docs/robot.md).
+the realistic one as the scenarios stand, the ideal one with
+robots/ideal.yaml on top (docs/robot.md).
 Prints one markdown table: success, median and p95 detection delay, median
-slip and place error (hand-over), the hold job's slip and its grip-load
+slip, place error and switch time (hand-over), the hold job's slip and its grip-load
 observer's force RMS error, the take-back's false releases and its
 support estimate's RMS error.  Reads files only; simulates nothing.
 """
@@ -56,6 +57,9 @@ def handover_rows(folder) -> dict:
             [r["slip_m"] for r in runs], 1e3),
         "hand-over median place error (mm)": _median(
             [r["place_error_m"] for r in runs], 1e3),
+        # How long the person holds the box out: the switch from t = 0.
+        "hand-over median switch time (s)": _median(
+            [r["switch_time_s"] for r in runs]),
     }
 
 

@@ -1,7 +1,8 @@
-# The ideal robot: the simulated arms are
-# the controllers' model, read exactly, driven without delay or friction.
-# These are the scenario defaults; apply this overlay to make it explicit
-# on a scenario that sets a robot: section,
+# The ideal robot: the simulated arms are the controllers' model, read
+# exactly, driven without delay or friction, with the controllers' gains
+# for that robot.  handover.yaml, takeback.yaml and hold.yaml carry the
+# realistic iiwa (their robot: section); this overlay turns it back into
+# the ideal robot, to compare against:
 #   drake-handover run scenarios/handover.yaml \
 #       --scenario_text "$(cat robots/ideal.yaml)"
 robot:
@@ -15,6 +16,8 @@ robot:
     method: exact
   actuation_delay_s: 0.0
   torque_noise_std: 0.0
+grasp:
+  internal_translational_damping: 400.0
 impedance:
   integral_gain: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 friction_compensation:

@@ -149,6 +149,38 @@ montecarlo_rules:
   exit_threshold: 0.5
   # The threshold h on each pad's CUSUM (> 0).
   cusum_threshold: 30.0
+# The simulated arms' truth against the controllers' model: a realistic KUKA iiwa/LWR under torque control at 1 kHz (sources: docs/paper_reading.md, "The robot is not its model"; robots/ideal.yaml is the ideal robot).
+robot:
+  # Relative std of each link's mass (links 1-7 of both arms, drawn from the seed), in [0, 0.3].
+  link_mass_error: 0.1
+  # Std of each link's centre-of-mass offset per axis (drawn from the seed), metres (in [0, 0.05]).
+  link_com_error_m: 0.01
+  # Coulomb friction per joint (7, both arms), N m (>= 0); the controllers do not model it.
+  coulomb_friction: [1.0, 1.0, 0.7, 0.7, 0.4, 0.4, 0.2]
+  # Viscous friction per joint (7, both arms) beyond the model's joint damping, N m s/rad (>= 0).
+  viscous_friction: [0.4, 0.4, 0.3, 0.3, 0.2, 0.2, 0.1]
+  # Std of the joint encoders' noise on every position a controller or estimator reads, radians (>= 0).
+  encoder_noise_std: 2.0e-5
+  # The encoders' quantization step, radians (>= 0; 0: none).
+  encoder_resolution: 1.0e-5
+  # How the controllers get the joint velocities from the encoder positions.
+  velocity_estimate:
+    # exact (the simulator's v: the ideal robot only) or filtered_difference ((q_k - q_{k-1}) / h through a first-order low-pass at cutoff_hz).
+    method: filtered_difference
+    # The low-pass's cut-off frequency, Hz (in (0, 500]: below the 1 kHz loop's Nyquist frequency).
+    cutoff_hz: 100.0
+  # Delay from a commanded torque to the joints, seconds (in [0, 0.05]; whole 1 ms control periods).
+  actuation_delay_s: 0.001
+  # Std of a white torque noise at the joints, drawn every control period, N m (>= 0).
+  torque_noise_std: 0.1
+# The controllers' model of the joints' friction, compensated on every commanded torque (0: none).
+friction_compensation:
+  # Coulomb friction the controllers compensate per joint (7, both arms), N m (>= 0).
+  coulomb: [0.75, 0.75, 0.5, 0.5, 0.3, 0.3, 0.15]
+  # Viscous friction the controllers compensate per joint (7), N m s/rad (>= 0).
+  viscous: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+  # The compensation's tanh(v / this) on the estimated velocity, rad/s (> 0): wider than the velocity estimate's noise.
+  smoothing_velocity: 0.1
 # The virtual-object planner.
 planner:
   # Standoff of each pad from its face before contact, metres (>= 0).
@@ -183,6 +215,8 @@ impedance:
   stiffness: [400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0]
   # D_d diagonal, one per joint (7 entries; > 0).
   damping: [40.0, 40.0, 40.0, 40.0, 40.0, 40.0, 40.0]
+  # K_i diagonal of an added integral action on q - q_d, one per joint, 1/s^3 (7 entries; >= 0; 0: none, eq. 18 as printed).
+  integral_gain: [2000.0, 2000.0, 2000.0, 2000.0, 2000.0, 2000.0, 2000.0]
 # The centralised IK of both arms.
 ik:
   # QP period h, seconds (> 0); the reference is interpolated in between.
@@ -225,6 +259,8 @@ grasp:
   release_stiffness: 300.0
   # The least friction the box may have (> 0; null: the cones' mu alone): each pad squeezes at least the (measured) weight over 2 friction_margin friction_floor, capped at 0.9 max_normal_force (docs/paper_reading.md, "A box of unknown weight").
   friction_floor: 0.4
+  # Damping of the pads' relative (internal) translation, N s/m (>= 0; added): it damps the pads' closing onto the box and vanishes in a rigid grasp.
+  internal_translational_damping: 100.0
 # The hand-over job's phases (kind: handover).
 handover:
   # Closing starts once both pads are within this of their standoff targets, m (> 0).

@@ -1,8 +1,7 @@
 # The robot axes: one error of the simulated arms at a time, on
-# top of the realistic iiwa (robots/iiwa_realistic.yaml: the other fields
-# stay at its values), on the same seeds in every cell.
+# top of the realistic iiwa (handover.yaml's robot: section: the other
+# fields stay at its values), on the same seeds in every cell.
 #   drake-handover montecarlo scenarios/handover.yaml --seeds 20 \
-#       --scenario_text "$(cat robots/iiwa_realistic.yaml)" \
 #       --sweep sweeps/robot.yaml --workers 2 --out results/robot
 # Each `override` is YAML applied on top of the scenario as --scenario_text.
 rules: [posterior_hysteresis]

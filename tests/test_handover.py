@@ -22,7 +22,7 @@ PAPER = str(SCENARIOS / "handover_paper.yaml")
 
 # The same hand-over as handover.yaml (same approach, same detection),
 # with a quicker carry, lowering and retreat, to keep the test short.
-QUICK = ("{duration_s: 10.0, handover: {carry_delay_s: 1.4, "
+QUICK = ("{duration_s: 12.0, handover: {carry_delay_s: 1.4, "
          "carry_duration_s: 1.2, lower_duration_s: 0.9, settle_s: 0.2, "
          "retreat_duration_s: 0.5}}")
 
@@ -63,9 +63,9 @@ def test_full_handover_switches_once_at_the_touch_and_places_the_box(
     assert m["real_time_factor"] > 0
     # The run ends once the retreat is done and the box has rested
     # end_after_retreat_s (0.5 s; checked every 0.1 s chunk), before its
-    # 10 s limit.
+    # 12 s limit.
     done = m["robot_release_time_s"] + 0.5 + 0.5
-    assert done - 1e-9 <= m["sim_time_s"] <= done + 0.1 + 1e-9 < 10.0
+    assert done - 1e-9 <= m["sim_time_s"] <= done + 0.1 + 1e-9 < 12.0
 
 
 def test_full_handover_writes_fig5_and_the_replay(full_run):
@@ -85,7 +85,7 @@ def test_threshold_baseline_runs_and_differs(full_run, tmp_path):
     _, m_conf = full_run
     out = tmp_path / "threshold"
     rc = cli.main(["run", THRESHOLD, "--out", str(out), "--quiet",
-                   "--scenario_text", "{duration_s: 4.6}"])
+                   "--scenario_text", "{duration_s: 6.4}"])
     assert rc == 0
     m = json.loads((out / "metrics.json").read_text())
     assert m["rule"] == "threshold_eq2"

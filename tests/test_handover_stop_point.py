@@ -31,7 +31,16 @@ def test_a_stop_to_the_side_of_the_prior_is_taken_once(seed, y):
     assert m["failure_reason"] is None
     assert m["hand_contacts"] == 0 and not m["dropped"]
     assert m["transition_count"] == 1 and m["false_transitions"] == 0
-    assert 0.0 <= m["detection_delay_s"] <= 0.08
+    assert m["detection_delay_s"] <= 0.08
+    # A switch before the first touch is one within delta of it: every
+    # pad's true gap then is below the criterion's contact distance, up to
+    # three stds of the window mean the criterion decides on (delta / r,
+    # confidence.evidence_ratio r: seed 2468 on the realistic robot
+    # switched 7 ms early, a pad 1.47 mm off).
+    c = scenario.confidence
+    if m["detection_delay_s"] < 0.0:
+        assert max(m["gap_at_switch_m"]) <= c.delta * (
+            1.0 + 3.0 / c.evidence_ratio)
     # The planner's intercept went to where the box stopped.
     ic = series["intercept"][:, np.searchsorted(series["t"],
                                                 m["switch_time_s"])]

@@ -15,10 +15,7 @@ from drake_handover.scene import arm_truth
 from drake_handover.chains.station import add_world
 from drake_handover.scenario import ScenarioError, load_scenario
 
-from conftest import SCENARIOS
-
-# The ideal robot of the earlier rounds, as its overlay states it.
-IDEAL = (SCENARIOS.parent / "robots" / "ideal.yaml").read_text()
+from conftest import IDEAL, SCENARIOS
 
 ROBOT = """
 robot:
@@ -230,11 +227,9 @@ def test_no_controller_or_estimator_reads_the_simulators_truth(job):
 def test_the_overlays_and_the_robot_sweep_load_on_every_arm_job():
     from drake_handover.scenario.loading import apply_scenario_text
     from drake_handover.studies.sweep import load_sweep
-    robots = SCENARIOS.parent / "robots"
-    realistic = (robots / "iiwa_realistic.yaml").read_text()
     for job in ("handover", "takeback", "hold"):
-        scenario = load_scenario(SCENARIOS / f"{job}.yaml",
-                                 scenario_text=realistic)
+        # The realistic robot is the scenarios' default.
+        scenario = load_scenario(SCENARIOS / f"{job}.yaml")
         assert not scenario.robot.is_ideal()
         assert load_scenario(SCENARIOS / f"{job}.yaml",
                              scenario_text=IDEAL).robot.is_ideal()

@@ -32,8 +32,10 @@ def test_the_robots_release_when_the_person_carries_it(lifted):
     assert m["person_share_at_release"] >= 0.7
     # The exit comes after both pads truly let go of the box.
     assert m["exit_delay_s"] >= 0.0 and not m["exit_before_open"]
-    # The support estimate against the plant's contact results.
-    assert m["estimator_error_N"]["rms"] < 1.5
+    # The support estimate against the plant's contact results: on the
+    # realistic robot (takeback.yaml's) mostly the encoders' noise through
+    # the momentum observer, 3.2 N of its 3.7 N median (docs/robot.md).
+    assert m["estimator_error_N"]["rms"] < 6.0
     assert m["share_error"]["samples"] > 100
 
 
@@ -57,14 +59,9 @@ def test_run_writes_the_replay_as_the_hand_over_does(tmp_path):
 
 
 def _realistic(text):
-    """The take-back on the realistic robot (robots/iiwa_realistic.yaml:
+    """The take-back on the realistic robot (takeback.yaml's default:
     link errors, friction, encoders, delay) with `text` on top."""
-    from pathlib import Path
-    from drake_handover.scenario.loading import apply_scenario_text
-    robot = (Path(__file__).parents[1] / "robots"
-             / "iiwa_realistic.yaml").read_text()
-    scenario = load_scenario("scenarios/takeback.yaml", scenario_text=robot)
-    return apply_scenario_text(scenario, text, "test")
+    return load_scenario("scenarios/takeback.yaml", scenario_text=text)
 
 
 def test_the_realistic_robot_releases_a_lifting_person_and_not_a_hesitating_one():
