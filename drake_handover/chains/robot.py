@@ -15,22 +15,29 @@ nominal.  Between them, all built from Drake's C++ primitives (no Python
 runs per tick):
 
   drives   commanded tau -> DiscreteTimeDelay (robot.actuation_delay_s, in
-           1 ms periods) -> + torque noise (RandomSource at 1 ms x
+           1 ms periods) -> + torque noise (drawn every 1 ms x
            robot.torque_noise_std) + Coulomb friction tau_f = -F_c
            tanh(v / v_s) (a SymbolicVectorSystem of the true v; v_s per
            joint from arm_truth.coulomb_smoothing) -> the plant's actuation;
-  encoders true q -> + noise (RandomSource at 1 ms x
+  encoders true q -> + noise (drawn every 1 ms x
            robot.encoder_noise_std) -> quantized to
            robot.encoder_resolution (a SymbolicVectorSystem) -> q~;
   velocity robot.velocity_estimate: `filtered_difference` is one discrete
            LinearSystem at 1 ms: v~ = a v~_prev + (1 - a) (q~ - q~_prev) / h,
-           a = exp(-2 pi f_c h) (direct feedthrough of the newest q~, so
-           that a reader at the plant's step sees that step's encoders);
+           a = exp(-2 pi f_c h); it outputs q~ as read and v~ as its last
+           update computed it (its state), never a difference formed at
+           output time: between two updates the plant's sampled state port
+           already equals q~_prev, so a direct feedthrough of
+           b (q~ - q~_prev) read a v~ shrunk to a v~ (the damping of every
+           controller cut by a: 0.53 at 100 Hz) and, with no actuation
+           delay, the arms' tracking errors grew to 20-50 mm;
            `exact` passes the true v (the ideal robot only).
 
 Every random draw comes from the scenario seed (the URDF's from
-default_rng([seed, 23]), the RandomSources' from the diagram's
-SetRandomContext).  With the ideal robot (robot.is_ideal()) nothing is
+default_rng([seed, 23]), the noises' from default_rng([seed, 23,
+stream]) as held sequences, `_noise`: they leave the diagram's
+SetRandomContext draws, the person's and the mocap's, as the ideal robot
+has them).  With the ideal robot (robot.is_ideal()) nothing is
 added: the measured state is the true state, bit for bit.
 
 Layer: chains.
@@ -43,13 +50,14 @@ from typing import Optional
 
 import numpy as np
 
-from pydrake.common import RandomDistribution
 from pydrake.symbolic import Variable, floor, tanh
+from pydrake.trajectories import PiecewisePolynomial
 from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
 from pydrake.systems.primitives import (Adder, Demultiplexer,
+                                        TrajectorySource,
                                         DiscreteTimeDelay, Gain,
                                         LinearSystem, Multiplexer,
-                                        PassThrough, RandomSource,
+                                        PassThrough,
                                         SymbolicVectorSystem)
 
 from drake_handover.scene import arm_truth
@@ -121,28 +129,43 @@ def _quantizer(step: float, n: int) -> SymbolicVectorSystem:
 
 def _velocity_filter(cutoff_hz: float, q0, h: float) -> LinearSystem:
     """The discrete LinearSystem of the module doc: state [q~_prev, v~]
-    (from [q0, 0]), input q~, output [q~, v~] (direct feedthrough)."""
+    (from [q0, 0]), input q~, output [q~, v~]: the encoders passed
+    through, the velocity as the last update computed it."""
     n = len(q0)
     a = arm_truth.lowpass_coefficient(cutoff_hz, h)
     I, Z = np.eye(n), np.zeros((n, n))
     b = (1.0 - a) / h
-    # x+ = [q~, a v~ + b (q~ - q~_prev)];  y = [q~, the same v~+].
+    # x+ = [q~, a v~ + b (q~ - q~_prev)];  y = [q~, v~].
     A = np.block([[Z, Z], [-b * I, a * I]])
     B = np.vstack([I, b * I])
-    C = np.block([[Z, Z], [-b * I, a * I]])
-    D = np.vstack([I, b * I])
+    C = np.block([[Z, Z], [Z, I]])
+    D = np.vstack([I, Z])
     system = LinearSystem(A, B, C, D, h)
     system.configure_default_state(np.concatenate([q0, np.zeros(n)]))
     return system
 
 
-def _noise(builder, name: str, n: int, std: float, h: float):
-    """std * N(0, I) drawn every h: a RandomSource and a Gain."""
-    source = builder.AddNamedSystem(f"{name}_source", RandomSource(
-        RandomDistribution.kGaussian, n, h))
-    gain = builder.AddNamedSystem(name, Gain(float(std), n))
-    builder.Connect(source.get_output_port(0), gain.get_input_port())
-    return gain.get_output_port()
+#: The robot's noise streams: default_rng([seed, ARM_STREAM, stream]).
+NOISE_STREAMS = {"torque_noise": 1, "encoder_noise": 2}
+
+
+def _noise(builder, scenario: Scenario, name: str, n: int, std: float,
+           h: float):
+    """std * N(0, I) drawn every h, held in between: a TrajectorySource
+    of a zero-order hold over the run (plus a second), drawn from
+    default_rng([seed, ARM_STREAM, NOISE_STREAMS[name]]).  Not a
+    RandomSource: those take their seeds from the diagram's
+    SetRandomContext in the order they were added, so adding the robot's
+    noise would change every later draw (the person's path, the mocap's
+    noise) and the ideal and the realistic robot would not meet the same
+    person on the same seed."""
+    steps = int(np.ceil((float(scenario.duration_s) + 1.0) / h)) + 1
+    rng = np.random.default_rng([int(scenario.seed), arm_truth.ARM_STREAM,
+                                 NOISE_STREAMS[name]])
+    samples = float(std) * rng.standard_normal((n, steps))
+    source = builder.AddNamedSystem(name, TrajectorySource(
+        PiecewisePolynomial.ZeroOrderHold(np.arange(steps) * h, samples)))
+    return source.get_output_port()
 
 
 def add_robot_io(builder: DiagramBuilder, arms, scenario: Scenario,
@@ -168,7 +191,8 @@ def add_robot_io(builder: DiagramBuilder, arms, scenario: Scenario,
         applied = delay.get_output_port()
     terms = [applied]
     if r.torque_noise_std > 0:
-        terms.append(_noise(builder, "torque_noise", n, r.torque_noise_std,
+        terms.append(_noise(builder, scenario, "torque_noise", n,
+                            r.torque_noise_std,
                             h))
         blocks["torque_noise"] = terms[-1].get_system()
     friction = np.tile(np.asarray(r.coulomb_friction, float),
@@ -201,7 +225,7 @@ def add_robot_io(builder: DiagramBuilder, arms, scenario: Scenario,
         if noisy:
             add = builder.AddNamedSystem("encoder_sum", Adder(2, n))
             builder.Connect(q, add.get_input_port(0))
-            builder.Connect(_noise(builder, "encoder_noise", n,
+            builder.Connect(_noise(builder, scenario, "encoder_noise", n,
                                    r.encoder_noise_std, h),
                             add.get_input_port(1))
             q = add.get_output_port()
