@@ -21,7 +21,7 @@ The Python API, in the style of Drake's hardware_sim (`MakeHardwareStation`):
       of the rule's (hand-over; chains/switching.py says what it needs).
   make_simulator(station, seed=None) -> Simulator: scenario.simulator
       (Drake's SimulatorConfig) applied and every random source seeded
-      (diagram.SetRandomContext) from scenario.seed, or `seed`.
+      (runner.seed_random_sources) from scenario.seed, or `seed`.
   simulate(station, simulator=None, duration_s=None) -> dict: advance
       for `duration_s` simulated seconds from where the simulator is, or
       (None) to the scenario's end (duration_s, or earlier when the job is
@@ -176,17 +176,8 @@ def make_simulator(station: Station, seed: Optional[int] = None):
     (ApplySimulatorConfig, as fast as it goes: no real-time rate) and every
     random source of the diagram seeded from scenario.seed (or `seed`),
     so the same seed gives the same numbers."""
-    import copy
-    from pydrake.common import RandomGenerator
-    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
-    simulator = Simulator(station.diagram)
-    config = copy.copy(station.scenario.simulator)
-    config.target_realtime_rate = 0.0
-    ApplySimulatorConfig(config, simulator)
-    station.diagram.SetRandomContext(
-        simulator.get_mutable_context(),
-        RandomGenerator(station.scenario.seed if seed is None else seed))
-    return simulator
+    from drake_handover.runner import make_simulator as _make
+    return _make(station.diagram, station.scenario, None, False, seed)
 
 
 def simulate(station: Station, simulator=None,

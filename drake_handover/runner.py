@@ -8,8 +8,9 @@
     SimulatorConfig) with ApplySimulatorConfig (a job may pass its own
     `config`); its target_realtime_rate applies to live runs only, which
     run at `visualization.realtime_rate`;
-  * seeds every random source: diagram.SetRandomContext(context,
-    RandomGenerator(seed)), seed = scenario.seed unless given;
+  * seeds every random source (`seed_random_sources`: each RandomSource
+    the next draw of RandomGenerator(seed)), seed = scenario.seed unless
+    given;
   * advances to scenario.duration_s in chunks of `chunk_s` (t_k =
     min(D, k D / ceil(D / chunk_s))), calling on_chunk(t, context) after
     each and updating the progress line (the achieved real-time rate;
@@ -49,6 +50,8 @@ from typing import Any, Callable, Optional
 import numpy as np
 
 from pydrake.common import RandomGenerator
+from pydrake.systems.framework import Diagram
+from pydrake.systems.primitives import RandomSource
 from pydrake.systems.analysis import (ApplySimulatorConfig, Simulator,
                                       SimulatorConfig)
 
@@ -332,6 +335,28 @@ class _Progress:
             self._line.done()
 
 
+def seed_random_sources(diagram, context, seed: int) -> None:
+    """Seed every `RandomSource` of `diagram` (depth first, in the order
+    the systems were added) with the next draw of RandomGenerator(seed),
+    and randomize nothing else.  Diagram.SetRandomContext would do the
+    same for the sources, but it also lets every other system draw from
+    the same generator: a discrete LinearSystem takes 2 n + 4 draws even
+    with no random state configured, so a block added before the person
+    (the robot's velocity filter) changed the person's path and the
+    mocap's noise on the same seed.  Here a source's stream depends only
+    on the sources before it."""
+    generator = RandomGenerator(int(seed))
+
+    def visit(system, ctx):
+        if isinstance(system, Diagram):
+            for sub in system.GetSystems():
+                visit(sub, sub.GetMyMutableContextFromRoot(context))
+        elif isinstance(system, RandomSource):
+            system.SetRandomContext(ctx, generator)
+
+    visit(diagram, context)
+
+
 def make_simulator(diagram, scenario, config: Optional[SimulatorConfig],
                    live: bool, seed: Optional[int]) -> Simulator:
     """The Simulator of `diagram` with `config` (default the scenario's
@@ -343,8 +368,8 @@ def make_simulator(diagram, scenario, config: Optional[SimulatorConfig],
     cfg.target_realtime_rate = (float(scenario.visualization.realtime_rate)
                                 if live else 0.0)
     ApplySimulatorConfig(cfg, simulator)
-    diagram.SetRandomContext(simulator.get_mutable_context(), RandomGenerator(
-        scenario.seed if seed is None else seed))
+    seed_random_sources(diagram, simulator.get_mutable_context(),
+                        scenario.seed if seed is None else seed)
     return simulator
 
 
