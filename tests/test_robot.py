@@ -110,13 +110,31 @@ def test_velocity_estimate_is_the_filtered_difference_of_the_encoders():
             rng.standard_normal(14)
         system.get_input_port().FixValue(context, q)
         v_ref = a * v_ref + (1 - a) * (q - q_prev) / h
-        y = system.get_output_port().Eval(context)
-        # The newest encoder sample, and the estimate that includes it.
-        assert_allclose(y[:14], q)
-        assert_allclose(y[14:], v_ref, rtol=1e-9, atol=1e-9)
         context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(
             context).get_vector().value())
+        y = system.get_output_port().Eval(context)
+        # The encoder sample as read, and the estimate its update made.
+        assert_allclose(y[:14], q)
+        assert_allclose(y[14:], v_ref, rtol=1e-9, atol=1e-9)
         q_prev = q
+
+
+def test_the_velocity_estimate_in_the_loop_is_the_true_velocity_lagged():
+    """In the world (the plant stepping at 1 ms beside the filter), the
+    estimate is the true velocity lagged by the filter, not shrunk: a
+    difference formed at output time read a v~ shrunk to a v~ (a = 0.53 at
+    100 Hz), since between updates the plant's sampled state port already
+    equals the filter's stored q~_prev."""
+    text = ("robot: {velocity_estimate: {method: filtered_difference,"
+            " cutoff_hz: 500}}\n")
+    out = _simulated(text, np.zeros(14), 0.3)
+    measured = np.array([o[1] for o in out])[100:, 14:]
+    true = np.array([o[2] for o in out])[100:, 14:]
+    moving = np.abs(true) > 0.05
+    assert moving.sum() > 100
+    # At 500 Hz the lag is 0.3 ms: the estimate is the velocity.
+    ratio = np.sum(measured * true) / np.sum(true * true)
+    assert 0.9 < ratio < 1.1, ratio
 
 
 def _simulated(text, tau, duration):
