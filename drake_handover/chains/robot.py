@@ -35,9 +35,9 @@ runs per tick):
 
 Every random draw comes from the scenario seed (the URDF's from
 default_rng([seed, 23]), the noises' from default_rng([seed, 23,
-stream]) as held sequences, `_noise`: they leave the diagram's
-SetRandomContext draws, the person's and the mocap's, as the ideal robot
-has them).  With the ideal robot (robot.is_ideal()) nothing is
+stream]) as held sequences, `_noise`: they leave the RandomSources'
+draws, the person's and the mocap's (runner.seed_random_sources), as the
+ideal robot has them).  With the ideal robot (robot.is_ideal()) nothing is
 added: the measured state is the true state, bit for bit.
 
 Layer: chains.
@@ -54,11 +54,10 @@ from pydrake.symbolic import Variable, floor, tanh
 from pydrake.trajectories import PiecewisePolynomial
 from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
 from pydrake.systems.primitives import (Adder, Demultiplexer,
-                                        TrajectorySource,
-                                        DiscreteTimeDelay, Gain,
-                                        LinearSystem, Multiplexer,
-                                        PassThrough,
-                                        SymbolicVectorSystem)
+                                        DiscreteTimeDelay, LinearSystem,
+                                        Multiplexer, PassThrough,
+                                        SymbolicVectorSystem,
+                                        TrajectorySource)
 
 from drake_handover.scene import arm_truth
 from drake_handover.scene.plant import ARM_NAMES, MODELS_DIR, resolve_model
@@ -192,8 +191,7 @@ def add_robot_io(builder: DiagramBuilder, arms, scenario: Scenario,
     terms = [applied]
     if r.torque_noise_std > 0:
         terms.append(_noise(builder, scenario, "torque_noise", n,
-                            r.torque_noise_std,
-                            h))
+                            r.torque_noise_std, h))
         blocks["torque_noise"] = terms[-1].get_system()
     friction = np.tile(np.asarray(r.coulomb_friction, float),
                        n // len(r.coulomb_friction))

@@ -67,16 +67,16 @@ ARM_REACH_M = 1.0
 # The pads' half-size (models/iiwa14: a 0.1 x 0.1 m pad): the radius of
 # the disc the normal-gap distance takes a pad for.
 PAD_RADIUS_M = 0.05
+# The most samples a window may hold (confidence.window's cap).
+WINDOW_CAP = 10_000
+
+
 def face_radius(scenario: Scenario) -> float:
     """How far across its normal a pad's centre may be from its grab point
     (the face's centre) and still touch the face, m: half the box's
     diagonal (at least any face's half-diagonal, whichever way it is
     grabbed) plus the pad's radius."""
     return 0.5 * math.hypot(*scenario.world.box_size) + PAD_RADIUS_M
-
-
-# The most samples a window may hold (confidence.window's cap).
-WINDOW_CAP = 10_000
 
 
 def mocap_relative_noise_std(scenario: Scenario) -> float:
